@@ -1,0 +1,159 @@
+/* shearcast — handlers: the paper's run-time objects with
+ * init / invoke / terminate and self-describing parameters.
+ *
+ * One frame runs five stages; each has exactly one active handler:
+ *   resample   voxel rows            -> data values (and gradients)
+ *   classify   data values           -> t (windowed, [0,1]) and colour +
+ *                                       opacity per unit length (RGBA)
+ *   shade      gradients + RGBA      -> shaded RGBA
+ *   integrate  t / RGBA of one slice -> accumulated into intermediate pixels
+ *   warp       intermediate image    -> final image
+ * Handlers work on spans of samples, never one sample per call.
+ *
+ * Each handler is one file whose only external symbol is a const
+ * sc_handler_class.  The framework allocates and zeroes the private state
+ * (priv_size bytes), applies parameter defaults, calls init, and always
+ * calls terminate (which must survive a partial init).
+ */
+#ifndef SHEARCAST_HANDLER_H
+#define SHEARCAST_HANDLER_H
+
+#include <stdint.h>
+#include "error.h"
+#include "param.h"
+#include "volume.h"
+#include "view.h"
+#include "image.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum sc_stage {
+    SC_RESAMPLE = 0,
+    SC_CLASSIFY,
+    SC_SHADE,
+    SC_INTEGRATE,
+    SC_WARP,
+    SC_STAGE_COUNT
+} sc_stage;
+
+/* "resample", "classify", "shade", "integrate", "warp". */
+const char *sc_stage_name(sc_stage s);
+
+/* What the integrators compute, so the reference ray caster can implement
+ * the contract's mode independently of the shear-warp code. */
+typedef enum sc_mode {
+    SC_MODE_OTHER = 0,
+    SC_MODE_XRAY,
+    SC_MODE_MIP,
+    SC_MODE_MINIP,
+    SC_MODE_AVERAGE,
+    SC_MODE_EA
+} sc_mode;
+
+/* Per-frame information handed to begin_frame and to every invoke. */
+typedef struct sc_frame {
+    const sc_volume *vol;
+    const sc_factor *factor;   /* NULL when the engine is not shear-warp */
+    /* Element strides (in voxels) of the permuted axes x, y, z and their
+     * sizes; for the ray caster the identity permutation. */
+    int64_t stride[3];
+    int64_t n[3];
+    /* Index-space gradient (per unit voxel index along the frame's axes)
+     * to eye-space gradient of the data value per object unit. */
+    double grad_to_eye[9];
+    double delta;              /* object length a full sample stands for */
+} sc_frame;
+
+/* A run of n samples along permuted x in slice z: sample m is at
+ * permuted voxel position (x + m, y, z).  Positions lie inside the domain
+ * (sc_axis_bounds) up to rounding; resamplers clamp neighbour indices. */
+typedef struct sc_span {
+    int n;
+    int64_t z;
+    double x, y;
+} sc_span;
+
+typedef struct sc_handler sc_handler;
+
+typedef struct sc_handler_class {
+    const char *name;          /* [a-z0-9_-], unique within its stage */
+    sc_stage stage;
+    const char *help;          /* one sentence */
+    size_t priv_size;
+    const sc_param *params;    /* may be NULL: no parameters */
+    sc_mode mode;              /* integrators: which contract mode */
+    unsigned flags;            /* SC_HANDLER_* */
+
+    /* Optional.  Called after the defaults are applied and again after a
+     * non-runtime parameter changed (after terminate). */
+    int (*init)(sc_handler *h, sc_context *ctx);
+    /* Optional.  Called once per frame before any invoke. */
+    int (*begin_frame)(sc_handler *h, sc_context *ctx, const sc_frame *f);
+    /* Optional.  Frees what init allocated; must survive a partial init. */
+    void (*terminate)(sc_handler *h);
+
+    /* resample: data values of the span (n floats) */
+    void (*resample)(const sc_handler *h, const sc_frame *f,
+                     const sc_span *s, float *value);
+    /* resample: central-difference gradients of the data value at the
+     * span's samples, 3 floats per sample along the frame's axes. */
+    void (*gradient)(const sc_handler *h, const sc_frame *f,
+                     const sc_span *s, float *grad);
+
+    /* classify: t[m] = window(value[m]) in [0,1]; when rgba is non-NULL
+     * also colour and opacity per unit length (4 floats per sample). */
+    void (*classify)(const sc_handler *h, int n, const float *value,
+                     float *t, float *rgba);
+
+    /* shade: modifies the colour of rgba from the index-space gradients
+     * (mapped to eye space by f->grad_to_eye). */
+    void (*shade)(const sc_handler *h, const sc_frame *f, int n,
+                  const float *grad, float *rgba);
+
+    /* integrate: accumulate one sample per pixel into acc (4 floats per
+     * pixel); weight scales the frame's delta for this slice (end slices
+     * stand for half a step). */
+    float acc_init[4];         /* value of an untouched accumulator pixel */
+    void (*integrate)(const sc_handler *h, int n, const float *t,
+                      const float *rgba, float weight, float *acc);
+    /* integrate: accumulator pixels -> RGB (3 floats per pixel). */
+    void (*finish)(const sc_handler *h, int64_t n, const float *acc,
+                   float *rgb);
+
+    /* warp: samples the intermediate image `in` for every pixel of `out`
+     * through f->factor->warp; pixels outside `in` read as black. */
+    void (*warp)(const sc_handler *h, const sc_frame *f, const sc_image *in,
+                 sc_image *out);
+} sc_handler_class;
+
+enum {
+    SC_HANDLER_NEEDS_RGBA = 1u << 0,     /* integrate: uses classify's RGBA */
+    SC_HANDLER_NEEDS_GRADIENT = 1u << 1  /* shade: uses gradients */
+};
+
+/* An instance.  The framework owns it; handlers see priv and stats. */
+struct sc_handler {
+    const sc_handler_class *cls;
+    void *priv;                /* priv_size bytes, owned by the framework */
+    int initialised;
+    /* runtime counters (the paper's table 2) */
+    uint64_t calls;
+    uint64_t ns;
+};
+
+/* The registry of built-in handlers: NULL-terminated. */
+const sc_handler_class *const *sc_handler_classes(void);
+/* Looks up a class by stage and name; NULL if none. */
+const sc_handler_class *sc_handler_class_find(sc_stage stage,
+                                              const char *name);
+
+/* The handler list with every parameter's descriptor, as JSON (the same
+ * text the server sends clients).  *out is malloc'ed, owned by caller. */
+int sc_handlers_json(sc_context *ctx, char **out);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

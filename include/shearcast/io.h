@@ -1,0 +1,61 @@
+/* shearcast — reading volumes, writing images, built-in demo volumes. */
+#ifndef SHEARCAST_IO_H
+#define SHEARCAST_IO_H
+
+#include "volume.h"
+#include "image.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct sc_load_options {
+    size_t max_bytes;      /* refuse volumes whose voxel data exceeds this;
+                              0 means sc_default_max_bytes() */
+    /* Raw files: set raw to a spec "NXxNYxNZ:TYPE[:ENDIAN]" (ENDIAN is
+       "le" or "be", default le), or leave NULL to detect by extension. */
+    const char *raw;
+    int64_t raw_offset;    /* bytes to skip at the start of a raw file */
+    int volume_index;      /* which volume of a 4-D file (0 = first) */
+} sc_load_options;
+
+/* Half the physical memory, at least 256 MiB. */
+size_t sc_default_max_bytes(void);
+
+/* Reads a volume file.  The format comes from opts->raw (raw) or the
+ * extension: .nii .nii.gz (NIfTI-1/-2, niftilib), .nrrd .nhdr (teem),
+ * .den (VolPack).  "demo", "demo:NAME" and "demo:NAME:N" name a built-in
+ * phantom (see sc_phantom_create).  Every failure names the file and the
+ * field.  *out is owned by the caller (sc_volume_destroy). */
+int sc_volume_load(sc_context *ctx, const char *path,
+                   const sc_load_options *opts, sc_volume **out);
+
+/* Individual readers (same contract as sc_volume_load). */
+int sc_load_nifti(sc_context *ctx, const char *path,
+                  const sc_load_options *opts, sc_volume **out);
+int sc_load_nrrd(sc_context *ctx, const char *path,
+                 const sc_load_options *opts, sc_volume **out);
+int sc_load_den(sc_context *ctx, const char *path,
+                const sc_load_options *opts, sc_volume **out);
+int sc_load_raw(sc_context *ctx, const char *path,
+                const sc_load_options *opts, sc_volume **out);
+
+/* Built-in phantoms: "shepp-logan" (3-D Shepp–Logan head, uint8),
+ * "marschner-lobb" (the Marschner–Lobb test signal, uint8),
+ * n voxels per axis (2..SC_MAX_DIM; 0 = 128). */
+int sc_phantom_create(sc_context *ctx, const char *name, int64_t n,
+                      size_t max_bytes, sc_volume **out);
+/* NULL-terminated list of phantom names. */
+const char *const *sc_phantom_names(void);
+
+/* Writes an 8-bit RGB PNG (libpng), value round(255*clamp(x,0,1)) with
+ * halves rounded up. */
+int sc_png_write(sc_context *ctx, const char *path, const sc_image *img);
+/* Reads an 8-bit grey/RGB/RGBA PNG into an image (values v/255); used by
+ * tests and tools.  *out owned by caller. */
+int sc_png_read(sc_context *ctx, const char *path, sc_image **out);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

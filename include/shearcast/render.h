@@ -1,0 +1,99 @@
+/* shearcast — the pipeline of handlers and rendering a frame. */
+#ifndef SHEARCAST_RENDER_H
+#define SHEARCAST_RENDER_H
+
+#include "handler.h"
+#include "image.h"
+#include "view.h"
+#include "volume.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum sc_engine {
+    SC_ENGINE_SERIAL = 0,  /* plain shear-warp, one thread: the default */
+    SC_ENGINE_RAYCAST,     /* brute-force trilinear 3-D ray caster: the
+                              slow, obviously correct reference */
+    SC_ENGINE_COUNT
+} sc_engine;
+
+/* "serial", "raycast". */
+const char *sc_engine_name(sc_engine e);
+const char *sc_engine_help(sc_engine e);
+int sc_engine_parse(sc_context *ctx, const char *name, sc_engine *out);
+
+/* A pipeline owns one instance of every registered handler (so switching
+ * handlers keeps their parameters) and the active handler of each stage.
+ * Parameter changes and handler switches are staged and applied together
+ * by sc_pipeline_commit (sc_render commits first). */
+typedef struct sc_pipeline sc_pipeline;
+
+int sc_pipeline_create(sc_context *ctx, sc_pipeline **out);
+void sc_pipeline_destroy(sc_pipeline **p);
+
+/* Stages the active handler of a stage by name.  SC_EINVAL listing the
+ * valid names. */
+int sc_pipeline_select(sc_context *ctx, sc_pipeline *p, sc_stage stage,
+                       const char *name);
+/* Stages a parameter: key is "HANDLER.PARAM" or "STAGE.HANDLER.PARAM";
+ * text is parsed and checked now, applied at commit.  Errors name the
+ * handler, the parameter and the range, or list the valid names. */
+int sc_pipeline_set(sc_context *ctx, sc_pipeline *p, const char *key,
+                    const char *text);
+/* Parses "KEY=VALUE" and calls sc_pipeline_set. */
+int sc_pipeline_set_arg(sc_context *ctx, sc_pipeline *p, const char *arg);
+/* Applies staged selections and parameters (re-initialising handlers
+ * whose non-runtime parameters changed). */
+int sc_pipeline_commit(sc_context *ctx, sc_pipeline *p);
+
+/* The active (committed) handler of a stage. */
+sc_handler *sc_pipeline_active(sc_pipeline *p, sc_stage stage);
+/* The instance of a handler by stage and name (committed state); NULL if
+ * no such handler. */
+sc_handler *sc_pipeline_handler(sc_pipeline *p, sc_stage stage,
+                                const char *name);
+
+/* Timing of the last frame (the paper's table 2). */
+typedef struct sc_frame_stats {
+    double frame_ms;       /* whole sc_render call */
+    double stage_ms[SC_STAGE_COUNT];   /* time inside the active handlers */
+    uint64_t stage_calls[SC_STAGE_COUNT];
+    double setup_ms;       /* factorization, buffers, begin_frame */
+    double overhead_ms;    /* frame_ms minus everything above */
+    uint64_t samples;      /* samples taken (resample outputs) */
+} sc_frame_stats;
+
+typedef struct sc_render_options {
+    sc_engine engine;
+    int width, height;     /* final image */
+    double zoom;           /* pixels per object unit; <= 0: fit */
+    sc_view view;
+    int timings;           /* measure per-handler times (costs a clock read
+                              per handler call) */
+    double ray_step;       /* raycast: step in object units; <= 0: 0.25 of
+                              the smallest spacing */
+} sc_render_options;
+
+/* Renders one frame.  *out is created (owned by the caller) or, when it is
+ * already an image of the right size, reused.  stats may be NULL. */
+int sc_render(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
+              const sc_render_options *opt, sc_image **out,
+              sc_frame_stats *stats);
+
+/* Engine entry points (called by sc_render with the pipeline committed and
+ * the output image allocated and zeroed). */
+int sc_engine_serial(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
+                     const sc_render_options *opt, sc_image *out,
+                     sc_frame_stats *stats);
+int sc_engine_raycast(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
+                      const sc_render_options *opt, sc_image *out,
+                      sc_frame_stats *stats);
+
+/* Monotonic clock in nanoseconds. */
+uint64_t sc_now_ns(void);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

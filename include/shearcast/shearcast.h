@@ -1,0 +1,18 @@
+/* shearcast — distributed shear-warp volume rendering.  The whole public
+ * API; see docs/ for the conventions and the architecture. */
+#ifndef SHEARCAST_SHEARCAST_H
+#define SHEARCAST_SHEARCAST_H
+
+#define SC_VERSION "0.1.0"
+
+#include "error.h"
+#include "volume.h"
+#include "image.h"
+#include "view.h"
+#include "param.h"
+#include "handler.h"
+#include "colormap.h"
+#include "render.h"
+#include "io.h"
+
+#endif

@@ -1,0 +1,89 @@
+/* shearcast — the camera and the shear-warp factorization (paper eq. 1–2).
+ *
+ * Conventions (shared/CONTRACT.md): object point of voxel (i,j,k) is
+ * p = ((i-(nx-1)/2)·sx, (j-(ny-1)/2)·sy, (k-(nz-1)/2)·sz); eye e = R·p with
+ * R = Rz(roll)·Rx(el)·Ry(az); orthographic, viewer at e.z = +inf; final
+ * pixel (u,v) is the ray e.x = (u+0.5-W/2)/zoom, e.y = (H/2-v-0.5)/zoom.
+ */
+#ifndef SHEARCAST_VIEW_H
+#define SHEARCAST_VIEW_H
+
+#include <stdint.h>
+#include "error.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct sc_view {
+    double az, el, roll;   /* degrees */
+} sc_view;
+
+/* R = Rz(roll)·Rx(el)·Ry(az), row-major 3x3. */
+void sc_view_rotation(const sc_view *view, double R[9]);
+
+/* The zoom (pixels per object unit) that fits the volume's bounding sphere
+ * (the box of voxel centres, slabs counted as thickness 1) into W×H, so the
+ * zoom does not change as the view rotates. */
+double sc_fit_zoom(const int64_t dim[3], const double spacing[3], int width,
+                   int height);
+
+/* Lower and upper bounds of the contract's domain along one axis in voxel
+ * index units: [0, n-1], or [-0.5, 0.5] for an axis of length 1. */
+void sc_axis_bounds(int64_t n, double *lo, double *hi);
+
+/* The factorization of one view for one volume and image.
+ *
+ * After the permutation the principal axis is z: permuted voxel (x,y,z) is
+ * object voxel index idx[perm[c]] = q[c].  Slice z lands in the intermediate
+ * image translated by o(z) = shear·z + trans, i.e. intermediate pixel (u,v)
+ * (centre at integer u,v) samples slice z at permuted voxel position
+ * (u - o_x(z), v - o_y(z)).  Final pixel (px,py) (integer column and row)
+ * samples the intermediate image at
+ *   u = warp[0] + warp[1]·px + warp[2]·py,  v = warp[3] + warp[4]·px + warp[5]·py.
+ */
+typedef struct sc_factor {
+    int axis;              /* principal axis in object index space: 0=i,1=j,2=k */
+    int perm[3];           /* object axis of permuted x, y, z (cyclic) */
+    int64_t n[3];          /* permuted dims */
+    double lo[3], hi[3];   /* permuted domain bounds (sc_axis_bounds) */
+    double R[9];           /* the view rotation */
+    double M[9];           /* permuted voxel offset -> eye: R·diag(spacing)·P */
+    double shear[2];       /* s_x, s_y: intermediate offset per slice (|s| <= 1
+                              in voxel units of x,y) */
+    double trans[2];       /* t: offset of slice 0 */
+    int64_t z_first;       /* front slice: n[2]-1 or 0 */
+    int z_step;            /* -1 or +1: front to back */
+    int inter_w, inter_h;  /* intermediate image size */
+    double delta;          /* object length of a ray between adjacent slices */
+    double warp[6];        /* final pixel -> intermediate coordinates */
+    double inv_warp[6];    /* intermediate coordinates -> final pixel */
+    double grad_to_eye[9]; /* permuted index-space gradient -> eye space
+                              gradient: R·diag(1/spacing)·P */
+    int width, height;     /* final image */
+    double zoom;           /* pixels per object unit */
+} sc_factor;
+
+/* Factorizes the view.  zoom <= 0 selects sc_fit_zoom.  Errors (SC_EINVAL)
+ * for non-finite angles or spacing, bad sizes; never divides by zero. */
+int sc_factorize(sc_context *ctx, const int64_t dim[3],
+                 const double spacing[3], const sc_view *view, int width,
+                 int height, double zoom, sc_factor *out);
+
+/* Offset o(z) of slice z in the intermediate image. */
+static inline double sc_factor_offset_x(const sc_factor *f, int64_t z)
+{
+    return f->shear[0] * (double)z + f->trans[0];
+}
+static inline double sc_factor_offset_y(const sc_factor *f, int64_t z)
+{
+    return f->shear[1] * (double)z + f->trans[1];
+}
+
+/* Parses "AZ,EL,ROLL" (missing parts 0). SC_EINVAL on bad text. */
+int sc_view_parse(sc_context *ctx, const char *text, sc_view *out);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,79 @@
+/* shearcast — volumes in memory.
+ *
+ * Voxels are kept in their native type (8- and 16-bit data stay 8- and
+ * 16-bit), in native byte order, i fastest then j then k (NIfTI / raw order).
+ * The data value of a voxel is stored * slope + inter (the contract's NIfTI
+ * scl_slope/scl_inter rule, resolved at load: slope 1 and inter 0 when the
+ * file has no scaling).
+ */
+#ifndef SHEARCAST_VOLUME_H
+#define SHEARCAST_VOLUME_H
+
+#include <stdint.h>
+#include <stddef.h>
+#include "error.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum sc_dtype {
+    SC_U8 = 0,
+    SC_I8,
+    SC_U16,
+    SC_I16,
+    SC_I32,
+    SC_F32,
+    SC_F64,
+    SC_DTYPE_COUNT
+} sc_dtype;
+
+/* Largest size of one axis the library accepts (all index arithmetic is
+ * int64_t, but spans and images use int). */
+#define SC_MAX_DIM 65535
+
+typedef struct sc_volume {
+    int64_t dim[3];        /* nx, ny, nz, each 1..SC_MAX_DIM */
+    sc_dtype type;
+    double spacing[3];     /* sx, sy, sz: finite, > 0 */
+    double slope, inter;   /* data value = stored * slope + inter */
+    double vmin, vmax;     /* range of the data values (finite voxels) */
+    void *data;            /* owned: dim[0]*dim[1]*dim[2] elements of type */
+    char orientation[4];   /* e.g. "RAS" from sform/qform; "" when unknown */
+    char format[16];       /* "nifti1", "nifti2", "nrrd", "den", "raw", "demo" */
+} sc_volume;
+
+/* Size in bytes of one element of type t; 0 for an invalid type. */
+size_t sc_dtype_size(sc_dtype t);
+/* "uint8", "int8", "uint16", "int16", "int32", "float32", "float64". */
+const char *sc_dtype_name(sc_dtype t);
+/* Parses a name above (also "u8", "i16", "f32", "float", "double", ...).
+ * Returns SC_OK or SC_EINVAL with a message listing the names. */
+int sc_dtype_parse(sc_context *ctx, const char *name, sc_dtype *out);
+
+/* Creates a volume with zeroed data of the given size and type, spacing 1,
+ * slope 1, inter 0.  Checks dims (1..SC_MAX_DIM), overflow of the byte
+ * count and max_bytes (0: no limit).  *out is owned by the caller. */
+int sc_volume_create(sc_context *ctx, const int64_t dim[3], sc_dtype type,
+                     size_t max_bytes, sc_volume **out);
+/* Frees the volume and its data; sets *vol to NULL.  NULL is fine. */
+void sc_volume_destroy(sc_volume **vol);
+
+/* Number of voxels and bytes of data. */
+int64_t sc_volume_voxels(const sc_volume *vol);
+size_t sc_volume_bytes(const sc_volume *vol);
+
+/* Data value (scaled) of voxel (i,j,k); no bounds check. */
+double sc_volume_value(const sc_volume *vol, int64_t i, int64_t j, int64_t k);
+
+/* Recomputes vmin/vmax over the finite data values. */
+void sc_volume_update_range(sc_volume *vol);
+
+/* Checks the invariants above (dims, spacing, slope, type, data); returns
+ * SC_EFORMAT naming the field.  Loaders call it before returning. */
+int sc_volume_validate(sc_context *ctx, const sc_volume *vol);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,178 @@
+/* Volumes in memory: creation, typed access, range, validation. */
+#include <shearcast/volume.h>
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+static const struct {
+    const char *name;
+    size_t size;
+} dtypes[SC_DTYPE_COUNT] = {
+    [SC_U8] = {"uint8", 1},     [SC_I8] = {"int8", 1},
+    [SC_U16] = {"uint16", 2},   [SC_I16] = {"int16", 2},
+    [SC_I32] = {"int32", 4},    [SC_F32] = {"float32", 4},
+    [SC_F64] = {"float64", 8},
+};
+
+size_t sc_dtype_size(sc_dtype t)
+{
+    return (unsigned)t < SC_DTYPE_COUNT ? dtypes[t].size : 0;
+}
+
+const char *sc_dtype_name(sc_dtype t)
+{
+    return (unsigned)t < SC_DTYPE_COUNT ? dtypes[t].name : "invalid";
+}
+
+int sc_dtype_parse(sc_context *ctx, const char *name, sc_dtype *out)
+{
+    static const struct { const char *alias; sc_dtype t; } aliases[] = {
+        {"u8", SC_U8},    {"uchar", SC_U8},   {"i8", SC_I8},
+        {"char", SC_I8},  {"u16", SC_U16},    {"ushort", SC_U16},
+        {"i16", SC_I16},  {"short", SC_I16},  {"i32", SC_I32},
+        {"int", SC_I32},  {"f32", SC_F32},    {"float", SC_F32},
+        {"f64", SC_F64},  {"double", SC_F64},
+    };
+    for (int t = 0; t < SC_DTYPE_COUNT; t++)
+        if (strcasecmp(name, dtypes[t].name) == 0) {
+            *out = (sc_dtype)t;
+            return SC_OK;
+        }
+    for (size_t a = 0; a < sizeof aliases / sizeof aliases[0]; a++)
+        if (strcasecmp(name, aliases[a].alias) == 0) {
+            *out = aliases[a].t;
+            return SC_OK;
+        }
+    return sc_error(ctx, SC_EINVAL,
+                    "unknown data type '%s' (expected uint8, int8, uint16, "
+                    "int16, int32, float32 or float64)", name);
+}
+
+int sc_volume_create(sc_context *ctx, const int64_t dim[3], sc_dtype type,
+                     size_t max_bytes, sc_volume **out)
+{
+    size_t esize = sc_dtype_size(type);
+    size_t bytes;
+    sc_volume *v;
+
+    *out = NULL;
+    if (!esize)
+        return sc_error(ctx, SC_EINVAL, "invalid data type %d", (int)type);
+    for (int a = 0; a < 3; a++)
+        if (dim[a] < 1 || dim[a] > SC_MAX_DIM)
+            return sc_error(ctx, SC_EFORMAT,
+                            "dim[%d]=%lld, expected 1..%d", a + 1,
+                            (long long)dim[a], SC_MAX_DIM);
+    /* dims <= 65535 each: the product fits in 48 bits, times 8 in 51. */
+    bytes = (size_t)dim[0] * (size_t)dim[1] * (size_t)dim[2] * esize;
+    if (max_bytes && bytes > max_bytes)
+        return sc_error(ctx, SC_ELIMIT,
+                        "%lldx%lldx%lld %s needs %.1f MiB, more than the "
+                        "memory limit of %.1f MiB (--max-memory)",
+                        (long long)dim[0], (long long)dim[1],
+                        (long long)dim[2], sc_dtype_name(type),
+                        (double)bytes / 1048576.0,
+                        (double)max_bytes / 1048576.0);
+    v = calloc(1, sizeof *v);
+    if (!v)
+        return sc_error(ctx, SC_ENOMEM, "out of memory for a volume");
+    v->data = calloc(1, bytes ? bytes : 1);
+    if (!v->data) {
+        free(v);
+        return sc_error(ctx, SC_ENOMEM, "out of memory: %.1f MiB of voxels",
+                        (double)bytes / 1048576.0);
+    }
+    memcpy(v->dim, dim, sizeof v->dim);
+    v->type = type;
+    v->spacing[0] = v->spacing[1] = v->spacing[2] = 1.0;
+    v->slope = 1.0;
+    v->inter = 0.0;
+    *out = v;
+    return SC_OK;
+}
+
+void sc_volume_destroy(sc_volume **vol)
+{
+    if (vol && *vol) {
+        free((*vol)->data);
+        free(*vol);
+        *vol = NULL;
+    }
+}
+
+int64_t sc_volume_voxels(const sc_volume *vol)
+{
+    return vol->dim[0] * vol->dim[1] * vol->dim[2];
+}
+
+size_t sc_volume_bytes(const sc_volume *vol)
+{
+    return (size_t)sc_volume_voxels(vol) * sc_dtype_size(vol->type);
+}
+
+static double stored_at(const sc_volume *vol, int64_t idx)
+{
+    switch (vol->type) {
+    case SC_U8: return ((const uint8_t *)vol->data)[idx];
+    case SC_I8: return ((const int8_t *)vol->data)[idx];
+    case SC_U16: return ((const uint16_t *)vol->data)[idx];
+    case SC_I16: return ((const int16_t *)vol->data)[idx];
+    case SC_I32: return ((const int32_t *)vol->data)[idx];
+    case SC_F32: return ((const float *)vol->data)[idx];
+    case SC_F64: return ((const double *)vol->data)[idx];
+    default: return 0.0;
+    }
+}
+
+double sc_volume_value(const sc_volume *vol, int64_t i, int64_t j, int64_t k)
+{
+    int64_t idx = i + vol->dim[0] * (j + vol->dim[1] * k);
+    return stored_at(vol, idx) * vol->slope + vol->inter;
+}
+
+void sc_volume_update_range(sc_volume *vol)
+{
+    int64_t n = sc_volume_voxels(vol);
+    double lo = INFINITY, hi = -INFINITY;
+    for (int64_t i = 0; i < n; i++) {
+        double s = stored_at(vol, i);
+        if (isfinite(s)) {
+            if (s < lo) lo = s;
+            if (s > hi) hi = s;
+        }
+    }
+    if (lo > hi)
+        lo = hi = 0.0;   /* no finite voxel */
+    lo = lo * vol->slope + vol->inter;
+    hi = hi * vol->slope + vol->inter;
+    vol->vmin = lo < hi ? lo : hi;   /* a negative slope swaps them */
+    vol->vmax = lo < hi ? hi : lo;
+}
+
+int sc_volume_validate(sc_context *ctx, const sc_volume *vol)
+{
+    if (!vol || !vol->data)
+        return sc_error(ctx, SC_EINTERNAL, "volume has no data");
+    if (!sc_dtype_size(vol->type))
+        return sc_error(ctx, SC_EFORMAT, "invalid data type %d",
+                        (int)vol->type);
+    for (int a = 0; a < 3; a++) {
+        if (vol->dim[a] < 1 || vol->dim[a] > SC_MAX_DIM)
+            return sc_error(ctx, SC_EFORMAT, "dim[%d]=%lld, expected 1..%d",
+                            a + 1, (long long)vol->dim[a], SC_MAX_DIM);
+        if (!isfinite(vol->spacing[a]) || vol->spacing[a] <= 0.0)
+            return sc_error(ctx, SC_EFORMAT,
+                            "spacing[%d]=%g, expected a finite value > 0",
+                            a + 1, vol->spacing[a]);
+    }
+    if (!isfinite(vol->slope) || vol->slope == 0.0)
+        return sc_error(ctx, SC_EFORMAT,
+                        "scale slope=%g, expected finite and nonzero",
+                        vol->slope);
+    if (!isfinite(vol->inter))
+        return sc_error(ctx, SC_EFORMAT, "scale intercept=%g, expected finite",
+                        vol->inter);
+    return SC_OK;
+}

@@ -1,0 +1,33 @@
+# Every tests/test_*.c is one executable and one CTest test; every
+# tests/cli_*.sh is a shell test run with the built shearcast binary.
+# Exit status 77 means "skipped" (a data package is missing outside CI).
+file(GLOB SC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
+file(GLOB SC_TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.c)
+if(SC_TEST_SUPPORT)
+  add_library(sc_testsupport STATIC ${SC_TEST_SUPPORT})
+  target_link_libraries(sc_testsupport PUBLIC shearcast)
+  target_include_directories(sc_testsupport PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support
+                             ${PROJECT_SOURCE_DIR}/src)
+endif()
+foreach(src ${SC_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_compile_options(${name} PRIVATE ${SC_WARNINGS})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src ${Teem_INCLUDE_DIRS})
+  if(SC_TEST_SUPPORT)
+    target_link_libraries(${name} PRIVATE sc_testsupport)
+  else()
+    target_link_libraries(${name} PRIVATE shearcast)
+  endif()
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77
+    ENVIRONMENT "SC_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp;SC_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endforeach()
+
+file(GLOB SC_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli_*.sh)
+foreach(script ${SC_CLI_TESTS})
+  get_filename_component(name ${script} NAME_WE)
+  add_test(NAME ${name} COMMAND bash ${script} $<TARGET_FILE:shearcast-cli>)
+  set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77
+    ENVIRONMENT "SC_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp/${name};SC_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endforeach()
