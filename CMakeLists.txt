@@ -21,7 +21,7 @@ set(CMAKE_SHARED_LINKER_FLAGS_ASAN "-fsanitize=address,undefined" CACHE STRING "
 set(CMAKE_C_FLAGS_RELEASE "-O2 -g" CACHE STRING "" FORCE)
 
 set(SC_WARNINGS -Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes
-    -Wno-unused-parameter -Wvla)
+    -Wno-unused-parameter -Wvla -Wno-format-truncation)
 if(SC_WERROR)
   list(APPEND SC_WARNINGS -Werror)
 endif()
@@ -29,21 +29,27 @@ endif()
 find_package(PkgConfig REQUIRED)
 find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
-find_package(NIFTI REQUIRED CONFIG)
-find_package(Teem REQUIRED CONFIG)
+# Debian 12's NIFTIConfig.cmake points at /usr/lib/libznz.so.3.0.0, which the
+# package installs elsewhere, and teem ships no usable imported target: find
+# the libraries and headers directly.
+find_path(NIFTI_INCLUDE_DIR nifti2_io.h PATH_SUFFIXES nifti REQUIRED)
+find_library(NIFTI2_LIBRARY nifti2 REQUIRED)
+find_library(ZNZ_LIBRARY znz REQUIRED)
+find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
+find_library(TEEM_LIBRARY teem REQUIRED)
+set(Teem_INCLUDE_DIRS ${TEEM_INCLUDE_DIR})
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 
 file(GLOB_RECURSE SC_LIB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.c)
 add_library(shearcast STATIC ${SC_LIB_SOURCES})
 target_include_directories(shearcast
   PUBLIC ${PROJECT_SOURCE_DIR}/include
-  PRIVATE ${PROJECT_SOURCE_DIR}/src ${Teem_INCLUDE_DIRS})
+  PRIVATE ${PROJECT_SOURCE_DIR}/src ${NIFTI_INCLUDE_DIR} ${TEEM_INCLUDE_DIR})
 target_compile_definitions(shearcast PUBLIC _POSIX_C_SOURCE=200809L)
 target_compile_options(shearcast PRIVATE ${SC_WARNINGS})
 target_link_libraries(shearcast
-  PUBLIC PNG::PNG ZLIB::ZLIB NIFTI::nifti2 NIFTI::niftiio PkgConfig::JANSSON
-         ${Teem_LIBRARIES} m)
-target_link_directories(shearcast PUBLIC ${Teem_LIBRARY_DIRS} /usr/lib)
+  PUBLIC PNG::PNG ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY} ZLIB::ZLIB PkgConfig::JANSSON
+         ${TEEM_LIBRARY} m)
 
 file(GLOB SC_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cli/*.c)
 add_executable(shearcast-cli ${SC_CLI_SOURCES})

@@ -113,11 +113,11 @@ typedef struct sc_handler_class {
                   const float *grad, float *rgba);
 
     /* integrate: accumulate one sample per pixel into acc (4 floats per
-     * pixel); weight scales the frame's delta for this slice (end slices
-     * stand for half a step). */
+     * pixel); length is the object length of ray each sample stands for
+     * (the frame's delta, half of it on the first and last slice). */
     float acc_init[4];         /* value of an untouched accumulator pixel */
     void (*integrate)(const sc_handler *h, int n, const float *t,
-                      const float *rgba, float weight, float *acc);
+                      const float *rgba, float length, float *acc);
     /* integrate: accumulator pixels -> RGB (3 floats per pixel). */
     void (*finish)(const sc_handler *h, int64_t n, const float *acc,
                    float *rgb);

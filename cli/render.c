@@ -1,0 +1,376 @@
+/* shearcast render: one volume, one view, one PNG — with the contract's
+ * options, handler selection, --set for any handler parameter, and
+ * per-handler timings (the paper's table 2). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "cli.h"
+
+static const char render_help[] =
+    "usage: shearcast render IN -o OUT.png [options]\n"
+    "\n"
+    "IN is a volume file (.nii .nii.gz .nrrd .nhdr .den, or raw with --raw)\n"
+    "or a built-in phantom: demo, demo:shepp-logan[:N], demo:marschner-lobb[:N].\n"
+    "\n"
+    "  -o, --output FILE     PNG to write (required)\n"
+    "  --size WxH            image size (default 512x512)\n"
+    "  --zoom Z              pixels per object unit (default: fit the volume's\n"
+    "                        bounding sphere, the same for every view)\n"
+    "  --view AZ,EL,ROLL     degrees (default 0,0,0: +i right, +j up)\n"
+    "  --mode M              integration: mip (default), xray, ea, minip, average\n"
+    "  --window LO,HI        data values mapped to t = 0 and 1 (default: data range)\n"
+    "  --gain G              xray attenuation per object unit (default 0.02)\n"
+    "  --tf SPEC             ea transfer function: ramp:T0,T1,AMAX, a preset name\n"
+    "                        (grey, hot, viridis, bone, ...) or FILE.json\n"
+    "                        (ParaView colour-map preset)\n"
+    "  --resample nearest|bilinear   slice resampling (default bilinear)\n"
+    "  --warp nearest|bilinear       final 2-D warp (default bilinear)\n"
+    "  --shade none|phong    lighting for ea (default none)\n"
+    "  --set H.P=V           set any handler parameter (see shearcast handlers)\n"
+    "  --engine E            rendering engine (see below)\n"
+    "  --ray-step S          raycast engine: step in object units\n"
+    "                        (default 0.25 x smallest spacing)\n"
+    "  --repeat N            render the frame N times (for timing)\n"
+    "  --timings [table|json] print per-handler times (median over --repeat)\n";
+
+static int parse_size(const char *text, int *w, int *h)
+{
+    char *end;
+    long a = strtol(text, &end, 10), b;
+    if (end == text || (*end != 'x' && *end != 'X'))
+        return -1;
+    text = end + 1;
+    b = strtol(text, &end, 10);
+    if (end == text || *end)
+        return -1;
+    if (a < 1 || b < 1 || a > SC_MAX_IMAGE || b > SC_MAX_IMAGE)
+        return -1;
+    *w = (int)a;
+    *h = (int)b;
+    return 0;
+}
+
+static int parse_doubles(const char *text, double *out, int n)
+{
+    const char *s = text;
+    for (int i = 0; i < n; i++) {
+        char *end;
+        out[i] = strtod(s, &end);
+        if (end == s || !isfinite(out[i]))
+            return -1;
+        s = end;
+        if (i < n - 1) {
+            if (*s != ',')
+                return -1;
+            s++;
+        }
+    }
+    return *s ? -1 : 0;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+static double median(double *v, int n)
+{
+    qsort(v, (size_t)n, sizeof *v, cmp_double);
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/* Sets lo/hi on every classifier, so a switch of classifier keeps them. */
+static int set_window(sc_context *ctx, sc_pipeline *p, const char *lo,
+                      const char *hi)
+{
+    char key[128];
+    for (const sc_handler_class *const *c = sc_handler_classes(); *c; c++) {
+        if ((*c)->stage != SC_CLASSIFY || !sc_param_find((*c)->params, "lo"))
+            continue;
+        snprintf(key, sizeof key, "classify.%s.lo", (*c)->name);
+        if (sc_pipeline_set(ctx, p, key, lo))
+            return ctx->code;
+        snprintf(key, sizeof key, "classify.%s.hi", (*c)->name);
+        if (sc_pipeline_set(ctx, p, key, hi))
+            return ctx->code;
+    }
+    return SC_OK;
+}
+
+static int apply_tf(sc_context *ctx, sc_pipeline *p, const char *spec)
+{
+    if (!strncmp(spec, "ramp:", 5)) {
+        double v[3];
+        char buf[3][64];
+        if (parse_doubles(spec + 5, v, 3))
+            return sc_error(ctx, SC_EINVAL,
+                            "--tf '%s': expected ramp:T0,T1,AMAX (numbers)", spec);
+        for (int i = 0; i < 3; i++)
+            snprintf(buf[i], sizeof buf[i], "%.17g", v[i]);
+        if (sc_pipeline_select(ctx, p, SC_CLASSIFY, "ramp") ||
+            sc_pipeline_set(ctx, p, "ramp.t0", buf[0]) ||
+            sc_pipeline_set(ctx, p, "ramp.t1", buf[1]))
+            return sc_error_prefix(ctx, "--tf");
+        /* the contract clamps AMAX to [0,1] */
+        snprintf(buf[2], sizeof buf[2], "%.17g", v[2] < 0 ? 0 : v[2] > 1 ? 1 : v[2]);
+        if (sc_pipeline_set(ctx, p, "ramp.max_opacity", buf[2]))
+            return sc_error_prefix(ctx, "--tf");
+        return SC_OK;
+    }
+    if (sc_pipeline_select(ctx, p, SC_CLASSIFY, "lut") ||
+        sc_pipeline_set(ctx, p, "lut.colormap", spec))
+        return sc_error_prefix(ctx, "--tf");
+    return SC_OK;
+}
+
+int cli_render(int argc, char **argv)
+{
+    sc_context ctx = {0};
+    sc_load_options lopt = {0};
+    sc_render_options ro = {0};
+    sc_pipeline *p = NULL;
+    sc_volume *vol = NULL;
+    sc_image *img = NULL;
+    const char *in = NULL, *outpath = NULL, *tf = NULL, *timings = NULL;
+    const char *window = NULL, *gain = NULL;
+    const char *select[SC_STAGE_COUNT] = {0};
+    const char **sets = NULL;
+    int nsets = 0, repeat = 1, status = CLI_BAD;
+    double *frame_ms = NULL, *stage_ms[SC_STAGE_COUNT] = {0}, *setup_ms = NULL,
+           *over_ms = NULL;
+
+    ro.engine = SC_ENGINE_SERIAL;
+    ro.width = ro.height = 512;
+    sets = calloc((size_t)argc, sizeof *sets);
+    if (!sets)
+        return CLI_FAIL;
+
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        int lo = cli_load_option(argc, argv, &i, &lopt);
+        if (lo < 0)
+            goto out;
+        if (lo > 0)
+            continue;
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            printf("%s\nengines:\n", render_help);
+            for (int e = 0; e < SC_ENGINE_COUNT; e++)
+                printf("  %-9s %s\n", sc_engine_name((sc_engine)e),
+                       sc_engine_help((sc_engine)e));
+            printf("\nvolume options:\n%s", cli_load_help);
+            status = CLI_OK;
+            goto out;
+        }
+        if (a[0] != '-' || !a[1]) {
+            if (in) {
+                cli_usage_error("render: more than one input ('%s' and '%s')", in, a);
+                goto out;
+            }
+            in = a;
+            continue;
+        }
+        if (!strcmp(a, "--timings")) {
+            timings = "table";
+            if (i + 1 < argc && (!strcmp(argv[i + 1], "table") ||
+                                 !strcmp(argv[i + 1], "json")))
+                timings = argv[++i];
+            continue;
+        }
+        if (i + 1 >= argc) {
+            cli_usage_error("render: option %s needs a value", a);
+            goto out;
+        }
+        const char *v = argv[++i];
+        if (!strcmp(a, "-o") || !strcmp(a, "--output"))
+            outpath = v;
+        else if (!strcmp(a, "--size")) {
+            if (parse_size(v, &ro.width, &ro.height)) {
+                cli_usage_error("--size '%s': expected WxH, each 1..%d", v,
+                                SC_MAX_IMAGE);
+                goto out;
+            }
+        } else if (!strcmp(a, "--zoom")) {
+            char *end;
+            ro.zoom = strtod(v, &end);
+            if (end == v || *end || !isfinite(ro.zoom) || ro.zoom <= 0) {
+                cli_usage_error("--zoom '%s': expected a number > 0 (pixels "
+                                "per object unit)", v);
+                goto out;
+            }
+        } else if (!strcmp(a, "--view")) {
+            if (sc_view_parse(&ctx, v, &ro.view)) {
+                status = cli_report(&ctx);
+                goto out;
+            }
+        } else if (!strcmp(a, "--mode"))
+            select[SC_INTEGRATE] = v;
+        else if (!strcmp(a, "--resample"))
+            select[SC_RESAMPLE] = v;
+        else if (!strcmp(a, "--warp"))
+            select[SC_WARP] = v;
+        else if (!strcmp(a, "--shade"))
+            select[SC_SHADE] = v;
+        else if (!strcmp(a, "--classify"))
+            select[SC_CLASSIFY] = v;
+        else if (!strcmp(a, "--window"))
+            window = v;
+        else if (!strcmp(a, "--gain"))
+            gain = v;
+        else if (!strcmp(a, "--tf"))
+            tf = v;
+        else if (!strcmp(a, "--set"))
+            sets[nsets++] = v;
+        else if (!strcmp(a, "--engine")) {
+            if (sc_engine_parse(&ctx, v, &ro.engine)) {
+                status = cli_report(&ctx);
+                goto out;
+            }
+        } else if (!strcmp(a, "--ray-step")) {
+            char *end;
+            ro.ray_step = strtod(v, &end);
+            if (end == v || *end || !isfinite(ro.ray_step) || ro.ray_step <= 0) {
+                cli_usage_error("--ray-step '%s': expected a number > 0", v);
+                goto out;
+            }
+        } else if (!strcmp(a, "--repeat")) {
+            char *end;
+            long n = strtol(v, &end, 10);
+            if (end == v || *end || n < 1 || n > 100000) {
+                cli_usage_error("--repeat '%s': expected 1..100000", v);
+                goto out;
+            }
+            repeat = (int)n;
+        } else {
+            cli_usage_error("render: unknown option '%s' (see shearcast render "
+                            "--help)", a);
+            goto out;
+        }
+    }
+    if (!in) {
+        cli_usage_error("render: no input volume (see shearcast render --help)");
+        goto out;
+    }
+    if (!outpath) {
+        cli_usage_error("render: no output file: give -o OUT.png");
+        goto out;
+    }
+    ro.timings = timings != NULL;
+
+    /* The pipeline: selections first, then the shorthand options, then
+     * --set in order, so an explicit --set wins. */
+    if (sc_pipeline_create(&ctx, &p))
+        goto report;
+    for (int s = 0; s < SC_STAGE_COUNT; s++)
+        if (select[s] && sc_pipeline_select(&ctx, p, (sc_stage)s, select[s]))
+            goto report;
+    if (tf && apply_tf(&ctx, p, tf))
+        goto report;
+    if (window) {
+        double w[2];
+        char lo[64], hi[64];
+        if (parse_doubles(window, w, 2)) {
+            cli_usage_error("--window '%s': expected LO,HI (numbers)", window);
+            goto out;
+        }
+        snprintf(lo, sizeof lo, "%.17g", w[0]);
+        snprintf(hi, sizeof hi, "%.17g", w[1]);
+        if (set_window(&ctx, p, lo, hi)) {
+            sc_error_prefix(&ctx, "--window");
+            goto report;
+        }
+    }
+    if (gain && sc_pipeline_set(&ctx, p, "xray.gain", gain)) {
+        sc_error_prefix(&ctx, "--gain");
+        goto report;
+    }
+    for (int i = 0; i < nsets; i++)
+        if (sc_pipeline_set_arg(&ctx, p, sets[i])) {
+            sc_error_prefix(&ctx, "--set");
+            goto report;
+        }
+    if (sc_pipeline_commit(&ctx, p))
+        goto report;
+
+    if (sc_volume_load(&ctx, in, &lopt, &vol))
+        goto report;
+
+    frame_ms = calloc((size_t)repeat, sizeof *frame_ms);
+    setup_ms = calloc((size_t)repeat, sizeof *setup_ms);
+    over_ms = calloc((size_t)repeat, sizeof *over_ms);
+    for (int s = 0; s < SC_STAGE_COUNT; s++)
+        stage_ms[s] = calloc((size_t)repeat, sizeof(double));
+    if (!frame_ms || !setup_ms || !over_ms || !stage_ms[SC_STAGE_COUNT - 1]) {
+        status = CLI_FAIL;
+        goto out;
+    }
+    for (int r = 0; r < repeat; r++) {
+        sc_frame_stats st;
+        if (sc_render(&ctx, vol, p, &ro, &img, &st))
+            goto report;
+        frame_ms[r] = st.frame_ms;
+        setup_ms[r] = st.setup_ms;
+        over_ms[r] = st.overhead_ms;
+        for (int s = 0; s < SC_STAGE_COUNT; s++)
+            stage_ms[s][r] = st.stage_ms[s];
+    }
+    if (sc_png_write(&ctx, outpath, img))
+        goto report;
+
+    if (timings) {
+        double fmin = frame_ms[0], fmax = frame_ms[0];
+        for (int r = 1; r < repeat; r++) {
+            if (frame_ms[r] < fmin) fmin = frame_ms[r];
+            if (frame_ms[r] > fmax) fmax = frame_ms[r];
+        }
+        double fmed = median(frame_ms, repeat);
+        if (!strcmp(timings, "json")) {
+            printf("{\"engine\": \"%s\", \"frames\": %d, \"frame_ms\": "
+                   "{\"median\": %.4f, \"min\": %.4f, \"max\": %.4f}, "
+                   "\"handlers\": {",
+                   sc_engine_name(ro.engine), repeat, fmed, fmin, fmax);
+            for (int s = 0; s < SC_STAGE_COUNT; s++)
+                printf("%s\"%s.%s\": %.4f", s ? ", " : "",
+                       sc_stage_name((sc_stage)s),
+                       sc_pipeline_active(p, (sc_stage)s)->cls->name,
+                       median(stage_ms[s], repeat));
+            printf("}, \"setup_ms\": %.4f, \"overhead_ms\": %.4f}\n",
+                   median(setup_ms, repeat), median(over_ms, repeat));
+        } else {
+            printf("%-22s %10s %7s\n", "handler", "ms", "%");
+            for (int s = 0; s < SC_STAGE_COUNT; s++) {
+                char name[64];
+                double ms = median(stage_ms[s], repeat);
+                snprintf(name, sizeof name, "%s/%s", sc_stage_name((sc_stage)s),
+                         sc_pipeline_active(p, (sc_stage)s)->cls->name);
+                printf("%-22s %10.3f %6.1f%%\n", name, ms,
+                       fmed > 0 ? 100.0 * ms / fmed : 0.0);
+            }
+            double su = median(setup_ms, repeat), ov = median(over_ms, repeat);
+            printf("%-22s %10.3f %6.1f%%\n", "setup (factor, buffers)", su,
+                   fmed > 0 ? 100.0 * su / fmed : 0.0);
+            printf("%-22s %10.3f %6.1f%%\n", "framework overhead", ov,
+                   fmed > 0 ? 100.0 * ov / fmed : 0.0);
+            printf("%-22s %10.3f  (median of %d; min %.3f, max %.3f; engine %s)\n",
+                   "frame", fmed, repeat, fmin, fmax, sc_engine_name(ro.engine));
+            printf("Per-handler times include one clock read per call "
+                   "(the paper's \"timing\" cost).\n");
+        }
+    }
+    status = CLI_OK;
+    goto out;
+report:
+    status = cli_report(&ctx);
+out:
+    free(sets);
+    free(frame_ms);
+    free(setup_ms);
+    free(over_ms);
+    for (int s = 0; s < SC_STAGE_COUNT; s++)
+        free(stage_ms[s]);
+    sc_image_destroy(&img);
+    sc_volume_destroy(&vol);
+    sc_pipeline_destroy(&p);
+    return status;
+}

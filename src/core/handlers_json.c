@@ -1,0 +1,90 @@
+/* The handler list as JSON: a generic walk over the registry and the
+ * parameter tables (what `shearcast handlers --json` prints and the server
+ * sends to clients). */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <jansson.h>
+#include <shearcast/handler.h>
+
+static json_t *param_json(const sc_param *p)
+{
+    json_t *o = json_object();
+    json_object_set_new(o, "name", json_string(p->name));
+    json_object_set_new(o, "type", json_string(sc_param_type_name(p->type)));
+    json_object_set_new(o, "help", json_string(p->help));
+    switch (p->type) {
+    case SC_PARAM_BOOL:
+        json_object_set_new(o, "default", json_boolean(p->def.i));
+        break;
+    case SC_PARAM_INT:
+        json_object_set_new(o, "default", json_integer(p->def.i));
+        json_object_set_new(o, "min", json_real(p->min));
+        json_object_set_new(o, "max", json_real(p->max));
+        break;
+    case SC_PARAM_FLOAT:
+        json_object_set_new(o, "default",
+                            isnan(p->def.d) ? json_null() : json_real(p->def.d));
+        json_object_set_new(o, "min", json_real(p->min));
+        json_object_set_new(o, "max", json_real(p->max));
+        break;
+    case SC_PARAM_ENUM: {
+        json_t *items = json_array();
+        for (int i = 0; p->items && p->items[i].name; i++) {
+            json_t *it = json_object();
+            json_object_set_new(it, "name", json_string(p->items[i].name));
+            json_object_set_new(it, "help",
+                                json_string(p->items[i].help ? p->items[i].help : ""));
+            json_array_append_new(items, it);
+        }
+        json_object_set_new(o, "default",
+                            json_string(p->items ? p->items[p->def.i].name : ""));
+        json_object_set_new(o, "choices", items);
+        break;
+    }
+    case SC_PARAM_STRING:
+        json_object_set_new(o, "default", json_string(p->def.s ? p->def.s : ""));
+        break;
+    }
+    json_object_set_new(o, "runtime", json_boolean(p->flags & SC_PARAM_RUNTIME));
+    json_object_set_new(o, "auto", json_boolean(p->flags & SC_PARAM_AUTO));
+    json_object_set_new(o, "advanced", json_boolean(p->flags & SC_PARAM_ADVANCED));
+    return o;
+}
+
+int sc_handlers_json(sc_context *ctx, char **out)
+{
+    json_t *root = json_object(), *stages = json_array();
+    const sc_handler_class *const *reg = sc_handler_classes();
+    *out = NULL;
+    json_object_set_new(root, "version", json_integer(1));
+    for (int s = 0; s < SC_STAGE_COUNT; s++) {
+        json_t *st = json_object(), *hs = json_array();
+        const char *def = NULL;
+        for (const sc_handler_class *const *c = reg; *c; c++) {
+            json_t *h, *ps;
+            if ((int)(*c)->stage != s)
+                continue;
+            if (!def)
+                def = (*c)->name;
+            h = json_object();
+            ps = json_array();
+            json_object_set_new(h, "name", json_string((*c)->name));
+            json_object_set_new(h, "help", json_string((*c)->help));
+            for (const sc_param *p = (*c)->params; p && p->name; p++)
+                json_array_append_new(ps, param_json(p));
+            json_object_set_new(h, "params", ps);
+            json_array_append_new(hs, h);
+        }
+        json_object_set_new(st, "name", json_string(sc_stage_name((sc_stage)s)));
+        json_object_set_new(st, "default", json_string(def ? def : ""));
+        json_object_set_new(st, "handlers", hs);
+        json_array_append_new(stages, st);
+    }
+    json_object_set_new(root, "stages", stages);
+    *out = json_dumps(root, JSON_INDENT(2) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(15));
+    json_decref(root);
+    if (!*out)
+        return sc_error(ctx, SC_ENOMEM, "out of memory for the handler list");
+    return SC_OK;
+}

@@ -1,0 +1,336 @@
+/* The pipeline: one instance of every registered handler, the active one
+ * per stage, and staged changes applied together at commit (the frame
+ * boundary), like OSPRay's set-then-commit. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <shearcast/render.h>
+
+typedef struct instance {
+    sc_handler h;
+    void *pending;     /* staged parameter values (a copy of priv), or NULL */
+    int reinit;        /* a staged non-runtime parameter changed */
+} instance;
+
+struct sc_pipeline {
+    instance *inst;
+    int count;
+    int active[SC_STAGE_COUNT];   /* committed: index into inst */
+    int staged[SC_STAGE_COUNT];   /* selected, applied at commit */
+};
+
+static int init_instance(sc_context *ctx, instance *in)
+{
+    const sc_handler_class *c = in->h.cls;
+    if (c->init) {
+        int rc = c->init(&in->h, ctx);
+        if (rc)
+            return sc_error_prefix(ctx, c->name);
+    }
+    in->h.initialised = 1;
+    return SC_OK;
+}
+
+static void terminate_instance(instance *in)
+{
+    if (in->h.cls->terminate && in->h.priv)
+        in->h.cls->terminate(&in->h);
+    in->h.initialised = 0;
+}
+
+static void drop_pending(instance *in)
+{
+    if (in->pending) {
+        sc_param_free(in->h.cls->params, in->pending);
+        free(in->pending);
+        in->pending = NULL;
+    }
+    in->reinit = 0;
+}
+
+int sc_pipeline_create(sc_context *ctx, sc_pipeline **out)
+{
+    const sc_handler_class *const *reg = sc_handler_classes();
+    sc_pipeline *p;
+    int n = 0, rc = SC_OK;
+    *out = NULL;
+    while (reg[n])
+        n++;
+    p = calloc(1, sizeof *p);
+    if (!p || !(p->inst = calloc((size_t)n, sizeof *p->inst))) {
+        free(p);
+        return sc_error(ctx, SC_ENOMEM, "out of memory for the pipeline");
+    }
+    for (int s = 0; s < SC_STAGE_COUNT; s++)
+        p->active[s] = p->staged[s] = -1;
+    for (int i = 0; i < n; i++) {
+        instance *in = &p->inst[i];
+        in->h.cls = reg[i];
+        p->count = i + 1;
+        in->h.priv = calloc(1, reg[i]->priv_size ? reg[i]->priv_size : 1);
+        if (!in->h.priv) {
+            rc = sc_error(ctx, SC_ENOMEM, "out of memory for handler %s",
+                          reg[i]->name);
+            break;
+        }
+        if ((rc = sc_param_defaults(ctx, reg[i]->params, in->h.priv)))
+            break;
+        if ((rc = init_instance(ctx, in)))
+            break;
+        if (p->active[reg[i]->stage] < 0)
+            p->active[reg[i]->stage] = p->staged[reg[i]->stage] = i;
+    }
+    if (rc) {
+        sc_pipeline_destroy(&p);
+        return rc;
+    }
+    *out = p;
+    return SC_OK;
+}
+
+void sc_pipeline_destroy(sc_pipeline **pp)
+{
+    sc_pipeline *p;
+    if (!pp || !(p = *pp))
+        return;
+    for (int i = 0; i < p->count; i++) {
+        instance *in = &p->inst[i];
+        terminate_instance(in);
+        drop_pending(in);
+        if (in->h.priv) {
+            sc_param_free(in->h.cls->params, in->h.priv);
+            free(in->h.priv);
+        }
+    }
+    free(p->inst);
+    free(p);
+    *pp = NULL;
+}
+
+/* Comma-separated names of the handlers of a stage (or of all stages). */
+static void list_handlers(const sc_pipeline *p, int stage, char *buf,
+                          size_t size)
+{
+    size_t len = 0;
+    buf[0] = '\0';
+    for (int i = 0; i < p->count; i++) {
+        const sc_handler_class *c = p->inst[i].h.cls;
+        if (stage >= 0 && (int)c->stage != stage)
+            continue;
+        if (len < size)
+            len += (size_t)snprintf(buf + len, size - len, "%s%s%s%s",
+                                    len ? ", " : "",
+                                    stage < 0 ? sc_stage_name(c->stage) : "",
+                                    stage < 0 ? "." : "", c->name);
+    }
+}
+
+static int find_stage(const char *name)
+{
+    for (int s = 0; s < SC_STAGE_COUNT; s++)
+        if (strcmp(name, sc_stage_name((sc_stage)s)) == 0)
+            return s;
+    return -1;
+}
+
+static int find_instance(const sc_pipeline *p, int stage, const char *name)
+{
+    for (int i = 0; i < p->count; i++)
+        if ((int)p->inst[i].h.cls->stage == stage &&
+            strcmp(p->inst[i].h.cls->name, name) == 0)
+            return i;
+    return -1;
+}
+
+int sc_pipeline_select(sc_context *ctx, sc_pipeline *p, sc_stage stage,
+                       const char *name)
+{
+    char names[512];
+    int i;
+    if ((unsigned)stage >= SC_STAGE_COUNT)
+        return sc_error(ctx, SC_EINVAL, "invalid stage %d", (int)stage);
+    i = find_instance(p, (int)stage, name);
+    if (i < 0) {
+        list_handlers(p, (int)stage, names, sizeof names);
+        return sc_error(ctx, SC_EINVAL, "unknown %s handler '%s' (valid: %s)",
+                        sc_stage_name(stage), name, names);
+    }
+    p->staged[stage] = i;
+    return SC_OK;
+}
+
+static void list_params(const sc_handler_class *c, char *buf, size_t size)
+{
+    size_t len = 0;
+    buf[0] = '\0';
+    for (const sc_param *q = c->params; q && q->name; q++)
+        if (len < size)
+            len += (size_t)snprintf(buf + len, size - len, "%s%s",
+                                    len ? ", " : "", q->name);
+}
+
+int sc_pipeline_set(sc_context *ctx, sc_pipeline *p, const char *key,
+                    const char *text)
+{
+    char buf[256], names[1024], owner[128];
+    char *parts[3] = {NULL, NULL, NULL};
+    int nparts = 0, idx = -1;
+    const sc_param *param;
+    instance *in;
+
+    if (strlen(key) >= sizeof buf)
+        return sc_error(ctx, SC_EINVAL, "parameter name too long: %.40s...", key);
+    strcpy(buf, key);
+    parts[0] = buf;
+    nparts = 1;
+    for (char *c = buf; *c; c++)
+        if (*c == '.') {
+            if (nparts == 3) {
+                nparts = 4;   /* too many dots */
+                break;
+            }
+            *c = '\0';
+            parts[nparts++] = c + 1;
+        }
+    if (nparts < 2 || nparts > 3 || !parts[0][0] || !parts[1][0] ||
+        (nparts == 3 && !parts[2][0]))
+        return sc_error(ctx, SC_EINVAL,
+                        "parameter '%s': expected HANDLER.PARAM or "
+                        "STAGE.HANDLER.PARAM", key);
+    if (nparts == 3) {
+        int st = find_stage(parts[0]);
+        if (st < 0)
+            return sc_error(ctx, SC_EINVAL,
+                            "parameter '%s': unknown stage '%s' (valid: "
+                            "resample, classify, shade, integrate, warp)",
+                            key, parts[0]);
+        idx = find_instance(p, st, parts[1]);
+        if (idx < 0) {
+            list_handlers(p, st, names, sizeof names);
+            return sc_error(ctx, SC_EINVAL,
+                            "parameter '%s': unknown %s handler '%s' (valid: %s)",
+                            key, parts[0], parts[1], names);
+        }
+        parts[1] = parts[2];
+    } else {
+        /* HANDLER.PARAM: the handler name may exist in several stages; take
+         * the one that has the parameter, and refuse if that is ambiguous. */
+        int found = 0, with_param = 0;
+        for (int i = 0; i < p->count; i++) {
+            const sc_handler_class *c = p->inst[i].h.cls;
+            if (strcmp(c->name, parts[0]) != 0)
+                continue;
+            found++;
+            if (sc_param_find(c->params, parts[1])) {
+                with_param++;
+                idx = i;
+            } else if (idx < 0 || !sc_param_find(p->inst[idx].h.cls->params, parts[1])) {
+                idx = i;
+            }
+        }
+        if (!found) {
+            list_handlers(p, -1, names, sizeof names);
+            return sc_error(ctx, SC_EINVAL,
+                            "parameter '%s': unknown handler '%s' (valid: %s)",
+                            key, parts[0], names);
+        }
+        if (with_param > 1)
+            return sc_error(ctx, SC_EINVAL,
+                            "parameter '%s': handler name '%s' is ambiguous; "
+                            "write STAGE.%s.%s", key, parts[0], parts[0],
+                            parts[1]);
+    }
+    in = &p->inst[idx];
+    snprintf(owner, sizeof owner, "%s", in->h.cls->name);
+    param = sc_param_find(in->h.cls->params, parts[1]);
+    if (!param) {
+        list_params(in->h.cls, names, sizeof names);
+        if (!names[0])
+            return sc_error(ctx, SC_EINVAL,
+                            "%s %s has no parameters (asked for '%s')",
+                            sc_stage_name(in->h.cls->stage), owner, parts[1]);
+        return sc_error(ctx, SC_EINVAL,
+                        "%s has no parameter '%s' (valid: %s)", owner,
+                        parts[1], names);
+    }
+    if (!in->pending) {
+        int rc;
+        in->pending = calloc(1, in->h.cls->priv_size);
+        if (!in->pending)
+            return sc_error(ctx, SC_ENOMEM, "out of memory");
+        if ((rc = sc_param_copy(ctx, in->h.cls->params, in->pending, in->h.priv))) {
+            drop_pending(in);
+            return rc;
+        }
+    }
+    {
+        int rc = sc_param_parse(ctx, owner, param, text, in->pending);
+        if (rc)
+            return rc;
+    }
+    if (!(param->flags & SC_PARAM_RUNTIME))
+        in->reinit = 1;
+    return SC_OK;
+}
+
+int sc_pipeline_set_arg(sc_context *ctx, sc_pipeline *p, const char *arg)
+{
+    const char *eq = strchr(arg, '=');
+    char key[256];
+    if (!eq || eq == arg)
+        return sc_error(ctx, SC_EINVAL,
+                        "--set '%s': expected HANDLER.PARAM=VALUE", arg);
+    if ((size_t)(eq - arg) >= sizeof key)
+        return sc_error(ctx, SC_EINVAL, "--set: parameter name too long");
+    memcpy(key, arg, (size_t)(eq - arg));
+    key[eq - arg] = '\0';
+    return sc_pipeline_set(ctx, p, key, eq + 1);
+}
+
+int sc_pipeline_commit(sc_context *ctx, sc_pipeline *p)
+{
+    for (int i = 0; i < p->count; i++) {
+        instance *in = &p->inst[i];
+        int rc;
+        if (!in->pending)
+            continue;
+        if (in->reinit)
+            terminate_instance(in);
+        rc = sc_param_copy(ctx, in->h.cls->params, in->h.priv, in->pending);
+        if (!rc && (in->reinit || !in->h.initialised))
+            rc = init_instance(ctx, in);
+        drop_pending(in);
+        if (rc) {
+            /* keep the handler usable: back to its defaults */
+            int err = ctx ? ctx->code : rc;
+            char msg[SC_MSG_MAX];
+            if (ctx)
+                memcpy(msg, ctx->msg, sizeof msg);
+            terminate_instance(in);
+            sc_param_free(in->h.cls->params, in->h.priv);
+            sc_param_defaults(NULL, in->h.cls->params, in->h.priv);
+            init_instance(NULL, in);
+            if (ctx) {
+                memcpy(ctx->msg, msg, sizeof msg);
+                ctx->code = err;
+            }
+            return err;
+        }
+    }
+    memcpy(p->active, p->staged, sizeof p->active);
+    return SC_OK;
+}
+
+sc_handler *sc_pipeline_active(sc_pipeline *p, sc_stage stage)
+{
+    if ((unsigned)stage >= SC_STAGE_COUNT || p->active[stage] < 0)
+        return NULL;
+    return &p->inst[p->active[stage]].h;
+}
+
+sc_handler *sc_pipeline_handler(sc_pipeline *p, sc_stage stage,
+                                const char *name)
+{
+    int i = find_instance(p, (int)stage, name);
+    return i < 0 ? NULL : &p->inst[i].h;
+}

@@ -1,0 +1,98 @@
+/* shade/phong: Phong lighting from the gradient of the data value,
+ * computed on the fly from central differences (the volume is not moved,
+ * so the neighbours are at hand — the paper's section 4; no normal volume
+ * is precomputed).  Headlight by default: the light comes from the viewer,
+ * turned by light_az/light_el.  The normal is −∇v/|∇v|; two-sided lighting
+ * uses |n·l| so surfaces seen from inside are lit too. */
+#include <stddef.h>
+#include "core/internal.h"
+
+struct phong_priv {
+    double ambient, diffuse, specular, shininess;
+    double light_az, light_el;
+    int two_sided;
+    float l[3], hv[3];     /* eye-space light and half vector, per frame */
+    float m[9];            /* gradient to eye space, per frame */
+};
+
+static const sc_param phong_params[] = {
+    {"ambient", "ambient coefficient", SC_PARAM_FLOAT,
+     offsetof(struct phong_priv, ambient), {.d = 0.3}, 0.0, 1.0, SC_PARAM_RUNTIME, NULL},
+    {"diffuse", "diffuse coefficient", SC_PARAM_FLOAT,
+     offsetof(struct phong_priv, diffuse), {.d = 0.7}, 0.0, 1.0, SC_PARAM_RUNTIME, NULL},
+    {"specular", "specular coefficient (white highlights)", SC_PARAM_FLOAT,
+     offsetof(struct phong_priv, specular), {.d = 0.3}, 0.0, 1.0, SC_PARAM_RUNTIME, NULL},
+    {"shininess", "specular exponent", SC_PARAM_FLOAT,
+     offsetof(struct phong_priv, shininess), {.d = 20.0}, 1.0, 256.0, SC_PARAM_RUNTIME, NULL},
+    {"light_az", "light direction: degrees to the right of the viewer", SC_PARAM_FLOAT,
+     offsetof(struct phong_priv, light_az), {.d = 0.0}, -180.0, 180.0, SC_PARAM_RUNTIME, NULL},
+    {"light_el", "light direction: degrees above the viewer", SC_PARAM_FLOAT,
+     offsetof(struct phong_priv, light_el), {.d = 0.0}, -90.0, 90.0, SC_PARAM_RUNTIME, NULL},
+    {"two_sided", "light back faces too (|n·l|)", SC_PARAM_BOOL,
+     offsetof(struct phong_priv, two_sided), {.i = 1}, 0, 1, SC_PARAM_RUNTIME, NULL},
+    {NULL},
+};
+
+static int phong_begin(sc_handler *h, sc_context *ctx, const sc_frame *f)
+{
+    struct phong_priv *p = h->priv;
+    const double d = 3.14159265358979323846 / 180.0;
+    double az = p->light_az * d, el = p->light_el * d;
+    double l[3] = {sin(az) * cos(el), sin(el), cos(az) * cos(el)};
+    double hv[3] = {l[0], l[1], l[2] + 1.0};   /* viewer at +z */
+    double hn = sqrt(hv[0] * hv[0] + hv[1] * hv[1] + hv[2] * hv[2]);
+    for (int i = 0; i < 3; i++) {
+        p->l[i] = (float)l[i];
+        p->hv[i] = (float)(hn > 0 ? hv[i] / hn : l[i]);
+    }
+    for (int i = 0; i < 9; i++)
+        p->m[i] = (float)f->grad_to_eye[i];
+    return SC_OK;
+}
+
+static void phong_shade(const sc_handler *h, const sc_frame *f, int n,
+                        const float *grad, float *rgba)
+{
+    const struct phong_priv *p = h->priv;
+    float ka = (float)p->ambient, kd = (float)p->diffuse;
+    float ks = (float)p->specular, sh = (float)p->shininess;
+    for (int m = 0; m < n; m++) {
+        const float *g = grad + 3 * m;
+        float *c = rgba + 4 * m;
+        float e[3], len2, nl, nh, light, spec;
+        if (c[3] <= 0.0f)
+            continue;   /* invisible: no need to light it */
+        for (int r = 0; r < 3; r++)
+            e[r] = p->m[3 * r] * g[0] + p->m[3 * r + 1] * g[1] + p->m[3 * r + 2] * g[2];
+        len2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+        if (!(len2 > 1e-20f)) {
+            /* no gradient, no surface: lit as if facing the light */
+            nl = 1.0f;
+            nh = 1.0f;
+        } else {
+            float inv = -1.0f / sqrtf(len2);
+            nl = (e[0] * p->l[0] + e[1] * p->l[1] + e[2] * p->l[2]) * inv;
+            nh = (e[0] * p->hv[0] + e[1] * p->hv[1] + e[2] * p->hv[2]) * inv;
+            if (p->two_sided) {
+                nl = fabsf(nl);
+                nh = fabsf(nh);
+            }
+        }
+        light = ka + kd * (nl > 0.0f ? nl : 0.0f);
+        spec = nh > 0.0f ? ks * powf(nh, sh) : 0.0f;
+        c[0] = c[0] * light + spec;
+        c[1] = c[1] * light + spec;
+        c[2] = c[2] * light + spec;
+    }
+}
+
+const sc_handler_class sc_shade_phong = {
+    .name = "phong",
+    .stage = SC_SHADE,
+    .help = "Phong lighting from on-the-fly central-difference gradients",
+    .priv_size = sizeof(struct phong_priv),
+    .params = phong_params,
+    .flags = SC_HANDLER_NEEDS_GRADIENT,
+    .begin_frame = phong_begin,
+    .shade = phong_shade,
+};
