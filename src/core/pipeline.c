@@ -23,9 +23,9 @@ static int init_instance(sc_context *ctx, instance *in)
 {
     const sc_handler_class *c = in->h.cls;
     if (c->init) {
-        int rc = c->init(&in->h, ctx);
+        int rc = c->init(&in->h, ctx);   /* its message names the handler */
         if (rc)
-            return sc_error_prefix(ctx, c->name);
+            return rc;
     }
     in->h.initialised = 1;
     return SC_OK;
@@ -279,7 +279,7 @@ int sc_pipeline_set_arg(sc_context *ctx, sc_pipeline *p, const char *arg)
     char key[256];
     if (!eq || eq == arg)
         return sc_error(ctx, SC_EINVAL,
-                        "--set '%s': expected HANDLER.PARAM=VALUE", arg);
+                        "'%s': expected HANDLER.PARAM=VALUE", arg);
     if ((size_t)(eq - arg) >= sizeof key)
         return sc_error(ctx, SC_EINVAL, "--set: parameter name too long");
     memcpy(key, arg, (size_t)(eq - arg));

@@ -1,0 +1,237 @@
+/* PNG output and input with libpng.
+ *
+ * libpng reports errors by calling an error callback that must not return;
+ * its default prints to stderr and longjmps.  The library must never print,
+ * so both callbacks are replaced: errors are recorded in a png_state and
+ * longjmp back to the setjmp in the caller, warnings are recorded and
+ * otherwise ignored.  Everything that has to be freed on the error path is
+ * held in volatile locals set before (or tracked across) the setjmp.
+ */
+#include <shearcast/io.h>
+
+#include <png.h>
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct png_state {
+    char msg[256];         /* libpng's last error message */
+    char warning[256];     /* libpng's last warning (kept for debugging) */
+} png_state;
+
+static void on_error(png_structp png, png_const_charp msg)
+{
+    png_state *st = png_get_error_ptr(png);
+    if (st)
+        snprintf(st->msg, sizeof st->msg, "%s", msg ? msg : "unknown error");
+    png_longjmp(png, 1);
+}
+
+static void on_warning(png_structp png, png_const_charp msg)
+{
+    png_state *st = png_get_error_ptr(png);
+    if (st)
+        snprintf(st->warning, sizeof st->warning, "%s",
+                 msg ? msg : "unknown warning");
+}
+
+int sc_png_write(sc_context *ctx, const char *path, const sc_image *img)
+{
+    png_state st = {{0}, {0}};
+    png_structp png = NULL;
+    png_infop info = NULL;
+    FILE *fp;
+    uint8_t *row;
+    int failed, werr;
+
+    if (!path || !img || !img->px || img->width < 1 || img->height < 1)
+        return sc_error(ctx, SC_EINVAL, "%s: no image to write",
+                        path ? path : "(null)");
+    /* One row at a time: a full 8-bit copy of a 16k x 16k image would be
+     * 768 MiB for nothing. */
+    row = malloc((size_t)img->width * 3);
+    if (!row)
+        return sc_error(ctx, SC_ENOMEM, "%s: out of memory for a PNG row",
+                        path);
+    fp = fopen(path, "wb");
+    if (!fp) {
+        int err = errno;
+        free(row);
+        return sc_error(ctx, SC_EIO, "%s: cannot open for writing: %s", path,
+                        strerror(err));
+    }
+    png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &st, on_error,
+                                  on_warning);
+    if (png)
+        info = png_create_info_struct(png);
+    if (!png || !info) {
+        png_destroy_write_struct(&png, &info);
+        fclose(fp);
+        remove(path);
+        free(row);
+        return sc_error(ctx, SC_ENOMEM, "%s: out of memory in libpng", path);
+    }
+    /* png, info, fp and row are not modified after setjmp, so they need
+     * not be volatile. */
+    if (setjmp(png_jmpbuf(png))) {
+        failed = 1;
+    } else {
+        png_init_io(png, fp);
+        png_set_IHDR(png, info, (png_uint_32)img->width,
+                     (png_uint_32)img->height, 8, PNG_COLOR_TYPE_RGB,
+                     PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
+                     PNG_FILTER_TYPE_DEFAULT);
+        png_write_info(png, info);
+        for (int y = 0; y < img->height; y++) {
+            const float *src = img->px + (size_t)y * (size_t)img->width * 3;
+            for (size_t i = 0; i < (size_t)img->width * 3; i++)
+                row[i] = sc_to_u8(src[i]);
+            png_write_row(png, row);
+        }
+        png_write_end(png, NULL);
+        failed = 0;
+    }
+    png_destroy_write_struct(&png, &info);
+    free(row);
+    if (failed) {
+        fclose(fp);
+        /* A half-written PNG would look like a result; remove it. */
+        remove(path);
+        return sc_error(ctx, SC_EIO, "%s: cannot write PNG: %s", path,
+                        st.msg);
+    }
+    /* Buffered data reaches the disk only at fclose: a full disk shows up
+     * here, not in libpng. */
+    werr = ferror(fp) ? EIO : 0;
+    if (fclose(fp) != 0)
+        werr = errno;
+    if (werr) {
+        remove(path);
+        return sc_error(ctx, SC_EIO, "%s: cannot write PNG: %s", path,
+                        strerror(werr));
+    }
+    return SC_OK;
+}
+
+int sc_png_read(sc_context *ctx, const char *path, sc_image **out)
+{
+    png_state st = {{0}, {0}};
+    png_structp png = NULL;
+    png_infop info = NULL;
+    unsigned char sig[8];
+    size_t got;
+    FILE *fp;
+    /* Set after setjmp and freed on the longjmp path: must be volatile. */
+    png_bytep *volatile rows = NULL;
+    unsigned char *volatile pixels = NULL;
+    sc_image *volatile img = NULL;
+    volatile int rc = SC_OK;
+
+    *out = NULL;
+    fp = fopen(path, "rb");
+    if (!fp) {
+        int err = errno;
+        return sc_error(ctx, SC_EIO, "%s: cannot open: %s", path,
+                        strerror(err));
+    }
+    got = fread(sig, 1, sizeof sig, fp);
+    if (got != sizeof sig || png_sig_cmp(sig, 0, sizeof sig)) {
+        int io = ferror(fp), err = errno;
+        fclose(fp);
+        if (io)
+            return sc_error(ctx, SC_EIO, "%s: cannot read: %s", path,
+                            strerror(err));
+        if (got != sizeof sig)
+            return sc_error(ctx, SC_EFORMAT,
+                            "%s: not a PNG file (only %zu bytes)", path, got);
+        return sc_error(ctx, SC_EFORMAT,
+                        "%s: not a PNG file (bad signature)", path);
+    }
+    png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &st, on_error,
+                                 on_warning);
+    if (png)
+        info = png_create_info_struct(png);
+    if (!png || !info) {
+        png_destroy_read_struct(&png, &info, NULL);
+        fclose(fp);
+        return sc_error(ctx, SC_ENOMEM, "%s: out of memory in libpng", path);
+    }
+    if (setjmp(png_jmpbuf(png))) {
+        /* A short read is libpng's "Read Error"; only ferror tells a real
+         * I/O failure from a truncated file. */
+        if (ferror(fp))
+            rc = sc_error(ctx, SC_EIO, "%s: cannot read: %s", path, st.msg);
+        else
+            rc = sc_error(ctx, SC_EFORMAT, "%s: malformed or truncated PNG: %s",
+                          path, st.msg);
+    } else {
+        png_uint_32 w, h;
+        int depth, ctype;
+        size_t rowbytes;
+
+        png_init_io(png, fp);
+        png_set_sig_bytes(png, sizeof sig);
+        /* Refuse absurd headers before libpng allocates for them. */
+        png_set_user_limits(png, SC_MAX_IMAGE, SC_MAX_IMAGE);
+        png_read_info(png, info);
+        png_get_IHDR(png, info, &w, &h, &depth, &ctype, NULL, NULL, NULL);
+        /* Normalise every colour type to 8-bit RGB: alpha carries no
+         * information for the image comparisons this reader serves. */
+        if (depth == 16)
+            png_set_strip_16(png);
+        if (ctype == PNG_COLOR_TYPE_PALETTE)
+            png_set_palette_to_rgb(png);
+        if (ctype == PNG_COLOR_TYPE_GRAY && depth < 8)
+            png_set_expand_gray_1_2_4_to_8(png);
+        if (ctype == PNG_COLOR_TYPE_GRAY || ctype == PNG_COLOR_TYPE_GRAY_ALPHA)
+            png_set_gray_to_rgb(png);
+        /* A tRNS chunk becomes an alpha channel during expansion; strip
+         * that too. */
+        if ((ctype & PNG_COLOR_MASK_ALPHA) ||
+            png_get_valid(png, info, PNG_INFO_tRNS))
+            png_set_strip_alpha(png);
+        png_set_interlace_handling(png);
+        png_read_update_info(png, info);
+        rowbytes = png_get_rowbytes(png, info);
+        if (rowbytes != (size_t)w * 3) {
+            rc = sc_error(ctx, SC_EUNSUPPORTED,
+                          "%s: PNG colour type %d, depth %d is not supported",
+                          path, ctype, depth);
+        } else {
+            sc_image *tmp = NULL;
+            rc = sc_image_create(ctx, (int)w, (int)h, &tmp);
+            img = tmp;
+            if (rc) {
+                sc_error_prefix(ctx, path);
+            } else {
+                pixels = malloc(rowbytes * h);
+                rows = malloc(h * sizeof *rows);
+                if (!pixels || !rows) {
+                    rc = sc_error(ctx, SC_ENOMEM,
+                                  "%s: out of memory for a %ux%u PNG", path,
+                                  (unsigned)w, (unsigned)h);
+                } else {
+                    for (png_uint_32 y = 0; y < h; y++)
+                        rows[y] = pixels + (size_t)y * rowbytes;
+                    png_read_image(png, rows);
+                    png_read_end(png, NULL);
+                    for (size_t i = 0; i < rowbytes * h; i++)
+                        img->px[i] = (float)pixels[i] / 255.0f;
+                }
+            }
+        }
+    }
+    png_destroy_read_struct(&png, &info, NULL);
+    fclose(fp);
+    free(rows);
+    free(pixels);
+    if (rc) {
+        sc_image *tmp = img;
+        sc_image_destroy(&tmp);
+        return rc;
+    }
+    *out = img;
+    return SC_OK;
+}
