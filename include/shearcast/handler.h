@@ -106,6 +106,11 @@ typedef struct sc_handler_class {
      * also colour and opacity per unit length (4 floats per sample). */
     void (*classify)(const sc_handler *h, int n, const float *value,
                      float *t, float *rgba);
+    /* classify, optional: for the grey modes (integrators without
+     * SC_HANDLER_NEEDS_RGBA), maps each finished grey pixel (R = G = B = x
+     * in [0,1]) to the classifier's colour at t = x — a MIP through a
+     * colour map.  NULL keeps the grey. */
+    void (*colorize)(const sc_handler *h, int64_t n, float *rgb);
 
     /* shade: modifies the colour of rgba from the index-space gradients
      * (mapped to eye space by f->grad_to_eye). */

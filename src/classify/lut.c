@@ -80,6 +80,18 @@ static void lut_classify(const sc_handler *h, int n, const float *value,
     }
 }
 
+static void lut_colorize(const sc_handler *h, int64_t n, float *rgb)
+{
+    const struct lut_priv *p = h->priv;
+    for (int64_t m = 0; m < n; m++) {
+        float c[4];
+        sc_colormap_lookup(p->cm, rgb[3 * m], c);
+        rgb[3 * m] = c[0];
+        rgb[3 * m + 1] = c[1];
+        rgb[3 * m + 2] = c[2];
+    }
+}
+
 const sc_handler_class sc_classify_lut = {
     .name = "lut",
     .stage = SC_CLASSIFY,
@@ -91,4 +103,5 @@ const sc_handler_class sc_classify_lut = {
     .terminate = lut_terminate,
     .begin_frame = lut_begin,
     .classify = lut_classify,
+    .colorize = lut_colorize,
 };

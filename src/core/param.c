@@ -3,6 +3,7 @@
 #include <shearcast/param.h>
 
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -155,7 +156,8 @@ int sc_param_parse(sc_context *ctx, const char *owner, const sc_param *p,
             return sc_error(ctx, SC_EINVAL,
                             "%s.%s: '%s' is not an integer (range [%.0f, %.0f])",
                             owner, p->name, text, p->min, p->max);
-        if ((double)v < p->min || (double)v > p->max)
+        if ((double)v < p->min || (double)v > p->max || v < INT_MIN ||
+            v > INT_MAX)
             return range_error(ctx, owner, p, text);
         *FIELD(priv, p, int) = (int)v;
         return SC_OK;

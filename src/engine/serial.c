@@ -162,6 +162,9 @@ int sc_engine_serial(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
 
     TIMED(SC_INTEGRATE,
           h[SC_INTEGRATE]->cls->finish(h[SC_INTEGRATE], npix, acc, inter->px));
+    if (!need_rgba && h[SC_CLASSIFY]->cls->colorize)
+        TIMED(SC_CLASSIFY,
+              h[SC_CLASSIFY]->cls->colorize(h[SC_CLASSIFY], npix, inter->px));
     TIMED(SC_WARP, h[SC_WARP]->cls->warp(h[SC_WARP], &fr, inter, out));
 
     /* Clip to the projected box: the warp's bilinear footprint spills
