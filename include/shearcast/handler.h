@@ -107,9 +107,10 @@ typedef struct sc_handler_class {
     void (*classify)(const sc_handler *h, int n, const float *value,
                      float *t, float *rgba);
     /* classify, optional: for the grey modes (integrators without
-     * SC_HANDLER_NEEDS_RGBA), maps each finished grey pixel (R = G = B = x
-     * in [0,1]) to the classifier's colour at t = x — a MIP through a
-     * colour map.  NULL keeps the grey. */
+     * SC_HANDLER_NEEDS_RGBA), maps each final grey pixel (R = G = B = x
+     * in [0,1], after the warp) to the classifier's colour at t = x — a
+     * MIP through a colour map.  Pixels whose ray misses the volume stay
+     * black.  NULL keeps the grey. */
     void (*colorize)(const sc_handler *h, int64_t n, float *rgb);
 
     /* shade: modifies the colour of rgba from the index-space gradients

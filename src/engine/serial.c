@@ -162,10 +162,14 @@ int sc_engine_serial(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
 
     TIMED(SC_INTEGRATE,
           h[SC_INTEGRATE]->cls->finish(h[SC_INTEGRATE], npix, acc, inter->px));
+    TIMED(SC_WARP, h[SC_WARP]->cls->warp(h[SC_WARP], &fr, inter, out));
+    /* A grey mode through a colour map: colour the final grey values (after
+     * the warp, so an edge pixel is the map's colour of its grey value). */
     if (!need_rgba && h[SC_CLASSIFY]->cls->colorize)
         TIMED(SC_CLASSIFY,
-              h[SC_CLASSIFY]->cls->colorize(h[SC_CLASSIFY], npix, inter->px));
-    TIMED(SC_WARP, h[SC_WARP]->cls->warp(h[SC_WARP], &fr, inter, out));
+              h[SC_CLASSIFY]->cls->colorize(h[SC_CLASSIFY],
+                                            (int64_t)out->width * out->height,
+                                            out->px));
 
     /* Clip to the projected box: the warp's bilinear footprint spills
      * about a pixel past it, and the contract's domain ends there. */
