@@ -27,8 +27,9 @@ int cli_usage_error(const char *fmt, ...)
 /* Options shared by every subcommand that loads a volume:
  *   --raw DIMxDIMxDIM:TYPE[:ENDIAN]   --raw-offset BYTES
  *   --max-memory SIZE (bytes, or with K/M/G/T suffix)   --volume N (4-D index)
- * If argv[*i] is one of them, consumes it (and its value), advances *i past
- * it and returns 1; returns 0 if it is not a load option; returns -1 after
+ * If argv[*i] is one of them, consumes it (and its value) and returns 1,
+ * leaving *i on the last argument consumed (the caller's loop i++ steps
+ * past it); returns 0 if it is not a load option; returns -1 after
  * reporting a bad value (the caller exits CLI_BAD). */
 int cli_load_option(int argc, char **argv, int *i, sc_load_options *opts);
 /* Help text lines for the options above. */

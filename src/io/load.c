@@ -1,0 +1,124 @@
+/* sc_volume_load: picks the reader from --raw, "demo..." or the extension. */
+#include <shearcast/io.h>
+
+#include <errno.h>
+#include <limits.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <unistd.h>
+
+#define MIN_DEFAULT_BYTES ((size_t)256 << 20)
+
+size_t sc_default_max_bytes(void)
+{
+    long pages = sysconf(_SC_PHYS_PAGES);
+    long psize = sysconf(_SC_PAGESIZE);
+    uint64_t half;
+    if (pages <= 0 || psize <= 0)
+        return MIN_DEFAULT_BYTES;
+    /* pages * psize cannot overflow 64 bits for any real machine, but a
+     * 32-bit size_t can be smaller than half the RAM: clamp. */
+    half = (uint64_t)pages / 2 * (uint64_t)psize;
+    if (half > SIZE_MAX)
+        half = SIZE_MAX;
+    return half < MIN_DEFAULT_BYTES ? MIN_DEFAULT_BYTES : (size_t)half;
+}
+
+static int ends_with(const char *s, const char *suffix)
+{
+    size_t n = strlen(s), m = strlen(suffix);
+    return n >= m && strcasecmp(s + n - m, suffix) == 0;
+}
+
+/* "demo", "demo:NAME", "demo:NAME:N". */
+static int load_demo(sc_context *ctx, const char *spec, size_t max_bytes,
+                     sc_volume **out)
+{
+    char name[128] = "shepp-logan";
+    int64_t n = 0;
+    const char *p = spec + 4;
+    int rc;
+
+    if (*p == ':') {
+        const char *colon = strchr(p + 1, ':');
+        size_t len = colon ? (size_t)(colon - (p + 1)) : strlen(p + 1);
+        if (len == 0)
+            return sc_error(ctx, SC_EINVAL,
+                            "%s: empty phantom name (expected demo, "
+                            "demo:NAME or demo:NAME:N)", spec);
+        if (len >= sizeof name)
+            return sc_error(ctx, SC_EINVAL, "%s: phantom name too long",
+                            spec);
+        memcpy(name, p + 1, len);
+        name[len] = '\0';
+        if (colon) {
+            char *end;
+            long long v;
+            errno = 0;
+            v = strtoll(colon + 1, &end, 10);
+            if (colon[1] == '\0' || *end != '\0' || errno == ERANGE ||
+                v < 0 || v > SC_MAX_DIM)
+                return sc_error(ctx, SC_EINVAL,
+                                "%s: size '%s' is not an integer in 2..%d",
+                                spec, colon + 1, SC_MAX_DIM);
+            n = v;
+        }
+    } else if (*p != '\0') {
+        return sc_error(ctx, SC_EINTERNAL, "%s: not a demo spec", spec);
+    }
+    rc = sc_phantom_create(ctx, name, n, max_bytes, out);
+    if (rc != SC_OK)
+        return sc_error_prefix(ctx, spec);
+    sc_volume_update_range(*out);
+    if ((rc = sc_volume_validate(ctx, *out)) != SC_OK) {
+        sc_volume_destroy(out);
+        return sc_error_prefix(ctx, spec);
+    }
+    if ((*out)->format[0] == '\0')
+        snprintf((*out)->format, sizeof (*out)->format, "demo");
+    return SC_OK;
+}
+
+int sc_volume_load(sc_context *ctx, const char *path,
+                   const sc_load_options *opts, sc_volume **out)
+{
+    sc_load_options o = {0};
+    int rc;
+
+    *out = NULL;
+    if (!path || !*path)
+        return sc_error(ctx, SC_EINVAL, "no volume file given");
+    if (opts)
+        o = *opts;
+    if (!o.max_bytes)
+        o.max_bytes = sc_default_max_bytes();
+
+    if (o.raw)
+        rc = sc_load_raw(ctx, path, &o, out);
+    else if (strcmp(path, "demo") == 0 || strncmp(path, "demo:", 5) == 0)
+        return load_demo(ctx, path, o.max_bytes, out);
+    else if (ends_with(path, ".nii") || ends_with(path, ".nii.gz"))
+        rc = sc_load_nifti(ctx, path, &o, out);
+    else if (ends_with(path, ".nrrd") || ends_with(path, ".nhdr"))
+        rc = sc_load_nrrd(ctx, path, &o, out);
+    else if (ends_with(path, ".den"))
+        rc = sc_load_den(ctx, path, &o, out);
+    else
+        return sc_error(ctx, SC_EUNSUPPORTED,
+                        "%s: unknown file type (expected .nii, .nii.gz, "
+                        ".nrrd, .nhdr or .den; use --raw "
+                        "NXxNYxNZ:TYPE[:ENDIAN] for raw data, or demo[:NAME])",
+                        path);
+    if (rc != SC_OK)
+        return rc;
+    /* The readers already computed the range and validated; this guards
+     * against a reader forgetting, at the cost of a few comparisons. */
+    if ((rc = sc_volume_validate(ctx, *out)) != SC_OK) {
+        sc_volume_destroy(out);
+        return sc_error_prefix(ctx, path);
+    }
+    return SC_OK;
+}
