@@ -57,6 +57,12 @@ set_target_properties(shearcast-cli PROPERTIES OUTPUT_NAME shearcast)
 target_compile_options(shearcast-cli PRIVATE ${SC_WARNINGS})
 target_link_libraries(shearcast-cli PRIVATE shearcast)
 
+# Benchmark anchors (VolPack, VTK) and tools: built only when their
+# packages are present.
+if(EXISTS ${PROJECT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()
+
 include(CTest)
 if(BUILD_TESTING)
   add_subdirectory(tests)

@@ -73,6 +73,13 @@ void sc_volume_update_range(sc_volume *vol);
  * SC_EFORMAT naming the field.  Loaders call it before returning. */
 int sc_volume_validate(sc_context *ctx, const sc_volume *vol);
 
+/* Resamples vol to dim (trilinear in index space, same type, values
+ * rounded for integer types) keeping the physical extent of the box of
+ * voxel centres: spacing' = spacing·(n−1)/(n'−1).  Used to make the
+ * benchmark's 256³ brain.  *out owned by the caller. */
+int sc_volume_resize(sc_context *ctx, const sc_volume *vol,
+                     const int64_t dim[3], size_t max_bytes, sc_volume **out);
+
 #ifdef __cplusplus
 }
 #endif

@@ -1,0 +1,53 @@
+/* Trilinear resizing of a volume (the benchmark's 256³ brain). */
+#include <math.h>
+#include <string.h>
+#include "core/internal.h"
+
+int sc_volume_resize(sc_context *ctx, const sc_volume *vol,
+                     const int64_t dim[3], size_t max_bytes, sc_volume **out)
+{
+    sc_volume *r;
+    double scale[3];
+    int rc = sc_volume_create(ctx, dim, vol->type, max_bytes, &r);
+    if (rc)
+        return rc;
+    for (int a = 0; a < 3; a++) {
+        scale[a] = dim[a] > 1 ? (double)(vol->dim[a] - 1) / (double)(dim[a] - 1) : 0.0;
+        r->spacing[a] = dim[a] > 1 && vol->dim[a] > 1
+                            ? vol->spacing[a] * scale[a]
+                            : vol->spacing[a] * (double)vol->dim[a] / (double)dim[a];
+    }
+    r->slope = vol->slope;
+    r->inter = vol->inter;
+    memcpy(r->orientation, vol->orientation, sizeof r->orientation);
+    memcpy(r->format, vol->format, sizeof r->format);
+    const int64_t nx = vol->dim[0], ny = vol->dim[1], nz = vol->dim[2];
+    int is_int = vol->type != SC_F32 && vol->type != SC_F64;
+#define V(a, b, c) sc_stored(vol, (a) + nx * ((b) + ny * (c)))
+    SC_FOR_EACH_TYPE(vol->type, T, {
+        T *dst = (T *)r->data;
+        for (int64_t k = 0; k < dim[2]; k++) {
+            double z = k * scale[2], zf = floor(z), wz = z - zf;
+            int64_t z0 = sc_clamp_i64((int64_t)zf, 0, nz - 1), z1 = sc_clamp_i64(z0 + 1, 0, nz - 1);
+            for (int64_t j = 0; j < dim[1]; j++) {
+                double y = j * scale[1], yf = floor(y), wy = y - yf;
+                int64_t y0 = sc_clamp_i64((int64_t)yf, 0, ny - 1), y1 = sc_clamp_i64(y0 + 1, 0, ny - 1);
+                for (int64_t i = 0; i < dim[0]; i++) {
+                    double x = i * scale[0], xf = floor(x), wx = x - xf;
+                    int64_t x0 = sc_clamp_i64((int64_t)xf, 0, nx - 1), x1 = sc_clamp_i64(x0 + 1, 0, nx - 1);
+                    double c00 = V(x0, y0, z0) + wx * (V(x1, y0, z0) - V(x0, y0, z0));
+                    double c10 = V(x0, y1, z0) + wx * (V(x1, y1, z0) - V(x0, y1, z0));
+                    double c01 = V(x0, y0, z1) + wx * (V(x1, y0, z1) - V(x0, y0, z1));
+                    double c11 = V(x0, y1, z1) + wx * (V(x1, y1, z1) - V(x0, y1, z1));
+                    double c0 = c00 + wy * (c10 - c00), c1 = c01 + wy * (c11 - c01);
+                    double v = c0 + wz * (c1 - c0);
+                    dst[i + dim[0] * (j + dim[1] * k)] = (T)(is_int ? floor(v + 0.5) : v);
+                }
+            }
+        }
+    })
+#undef V
+    sc_volume_update_range(r);
+    *out = r;
+    return SC_OK;
+}
