@@ -16,13 +16,15 @@ static void bilinear_resample(const sc_handler *h, const sc_frame *f,
     int64_t sx = f->stride[0];
     float slope = (float)vol->slope, inter = (float)vol->inter;
     float fwy = (float)wy;
+    /* The fractional part is the same for the whole span (and slice). */
+    double xf = floor(s->x);
+    float wx = (float)(s->x - xf);
+    int64_t xi = (int64_t)xf;
     SC_FOR_EACH_TYPE(vol->type, T, {
         const T *d = (const T *)vol->data;
         for (int m = 0; m < s->n; m++) {
-            double xm = s->x + m, xf = floor(xm);
-            float wx = (float)(xm - xf);
-            int64_t x0 = sc_clamp_i64((int64_t)xf, 0, nx - 1);
-            int64_t x1 = sc_clamp_i64((int64_t)xf + 1, 0, nx - 1);
+            int64_t x0 = sc_clamp_i64(xi + m, 0, nx - 1);
+            int64_t x1 = sc_clamp_i64(xi + m + 1, 0, nx - 1);
             float a = (float)d[r0 + x0 * sx], b = (float)d[r0 + x1 * sx];
             float c = (float)d[r1 + x0 * sx], e = (float)d[r1 + x1 * sx];
             float top = a + wx * (b - a), bot = c + wx * (e - c);
@@ -38,10 +40,11 @@ static void bilinear_gradient(const sc_handler *h, const sc_frame *f,
     double yf = floor(s->y), wy = s->y - yf;
     int64_t y0 = sc_clamp_i64((int64_t)yf, 0, ny - 1);
     int64_t y1 = sc_clamp_i64((int64_t)yf + 1, 0, ny - 1);
+    double xf = floor(s->x), wx = s->x - xf;
+    int64_t xi = (int64_t)xf;
     for (int m = 0; m < s->n; m++) {
-        double xm = s->x + m, xf = floor(xm), wx = xm - xf;
-        int64_t x0 = sc_clamp_i64((int64_t)xf, 0, nx - 1);
-        int64_t x1 = sc_clamp_i64((int64_t)xf + 1, 0, nx - 1);
+        int64_t x0 = sc_clamp_i64(xi + m, 0, nx - 1);
+        int64_t x1 = sc_clamp_i64(xi + m + 1, 0, nx - 1);
         for (int q = 0; q < 3; q++) {
             double a = sc_voxel_diff(f, x0, y0, s->z, q);
             double b = sc_voxel_diff(f, x1, y0, s->z, q);

@@ -11,10 +11,11 @@ static void nearest_resample(const sc_handler *h, const sc_frame *f,
     int64_t row = y * f->stride[1] + s->z * f->stride[2];
     int64_t sx = f->stride[0];
     float slope = (float)vol->slope, inter = (float)vol->inter;
+    int64_t xi = (int64_t)floor(s->x + 0.5);
     SC_FOR_EACH_TYPE(vol->type, T, {
         const T *d = (const T *)vol->data;
         for (int m = 0; m < s->n; m++) {
-            int64_t x = sc_clamp_i64((int64_t)floor(s->x + m + 0.5), 0, nx - 1);
+            int64_t x = sc_clamp_i64(xi + m, 0, nx - 1);
             value[m] = (float)d[row + x * sx] * slope + inter;
         }
     })
@@ -25,8 +26,9 @@ static void nearest_gradient(const sc_handler *h, const sc_frame *f,
 {
     int64_t nx = f->n[0], ny = f->n[1];
     int64_t y = sc_clamp_i64((int64_t)floor(s->y + 0.5), 0, ny - 1);
+    int64_t xi = (int64_t)floor(s->x + 0.5);
     for (int m = 0; m < s->n; m++) {
-        int64_t x = sc_clamp_i64((int64_t)floor(s->x + m + 0.5), 0, nx - 1);
+        int64_t x = sc_clamp_i64(xi + m, 0, nx - 1);
         for (int q = 0; q < 3; q++)
             grad[3 * m + q] = (float)sc_voxel_diff(f, x, y, s->z, q);
     }

@@ -1,0 +1,430 @@
+/* The reference engine: a brute-force trilinear 3-D ray caster written from
+ * shared/CONTRACT.md alone, independent of the shear-warp code.
+ *
+ * For every final pixel (u,v) the eye-space ray e.x = (u+0.5-W/2)/zoom,
+ * e.y = (H/2-v-0.5)/zoom runs towards -z; in object space it is
+ * p(s) = R^T·(e.x, e.y, 0) + s·R^T·(0,0,-1), s in object units, front to
+ * back with increasing s.  It is clipped to the domain (the box of voxel
+ * centres, an axis of length 1 being a slab of ±0.5 voxel) to [s0,s1],
+ * which is divided into N = max(1, ceil((s1-s0)/step)) equal segments of
+ * length Δ; one sample sits at the middle of each.  Samples are trilinear
+ * interpolations of the data values (neighbour indices clamped at the
+ * edges), classified and shaded through the pipeline's active handlers on
+ * spans of samples of one ray, and integrated here, per the contract's
+ * mode, from the integrate handler's `mode`.
+ */
+#include <shearcast/render.h>
+#include <shearcast/view.h>
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define RC_CHUNK 256              /* samples per handler call */
+#define RC_MAX_SAMPLES 50000000.0 /* per ray: guards a silly ray_step */
+
+typedef struct rc_volume {
+    int64_t n[3];
+    int64_t stride[3];
+    float *val;       /* data values, i fastest */
+    float *grad;      /* 3 floats per voxel (index-space central
+                         differences), NULL unless needed */
+} rc_volume;
+
+/* Trilinear interpolation at index-space position q: the offset of the
+ * lower corner, the steps to the upper neighbours (0 along an axis of
+ * length 1, which is constant) and the weights of the upper neighbours.
+ * Positions are clamped into the grid, so neighbour indices never leave
+ * it. */
+typedef struct rc_cell {
+    int64_t base;
+    int64_t step[3];
+    double f[3];
+} rc_cell;
+
+static inline void rc_locate(const rc_volume *rv, const double q[3],
+                             rc_cell *c)
+{
+    c->base = 0;
+    for (int a = 0; a < 3; a++) {
+        int64_t n = rv->n[a], i;
+        double x = q[a];
+        if (n == 1) {
+            c->step[a] = 0;
+            c->f[a] = 0.0;
+            continue;
+        }
+        if (!(x > 0.0)) x = 0.0;                 /* also NaN */
+        if (x > (double)(n - 1)) x = (double)(n - 1);
+        i = (int64_t)x;                          /* x >= 0: floor */
+        if (i > n - 2) i = n - 2;
+        c->base += i * rv->stride[a];
+        c->step[a] = rv->stride[a];
+        c->f[a] = x - (double)i;
+    }
+}
+
+static inline double rc_lerp(double a, double b, double f)
+{
+    return a + f * (b - a);
+}
+
+/* Trilinear interpolation of a field with `comps` floats per voxel,
+ * component c. */
+static inline double rc_interp(const float *field, int comps, int comp,
+                               const rc_cell *c)
+{
+    const float *p = field + c->base * comps + comp;
+    int64_t sx = c->step[0] * comps, sy = c->step[1] * comps,
+            sz = c->step[2] * comps;
+    double c00 = rc_lerp(p[0], p[sx], c->f[0]);
+    double c10 = rc_lerp(p[sy], p[sy + sx], c->f[0]);
+    double c01 = rc_lerp(p[sz], p[sz + sx], c->f[0]);
+    double c11 = rc_lerp(p[sz + sy], p[sz + sy + sx], c->f[0]);
+    return rc_lerp(rc_lerp(c00, c10, c->f[1]), rc_lerp(c01, c11, c->f[1]),
+                   c->f[2]);
+}
+
+static int rc_prepare(sc_context *ctx, const sc_volume *vol, int need_grad,
+                      rc_volume *rv)
+{
+    int64_t nx = vol->dim[0], ny = vol->dim[1], nz = vol->dim[2];
+    size_t nvox = (size_t)nx * (size_t)ny * (size_t)nz;
+
+    memset(rv, 0, sizeof *rv);
+    rv->n[0] = nx;
+    rv->n[1] = ny;
+    rv->n[2] = nz;
+    rv->stride[0] = 1;
+    rv->stride[1] = nx;
+    rv->stride[2] = nx * ny;
+    rv->val = malloc(nvox * sizeof(float));
+    if (!rv->val)
+        return sc_error(ctx, SC_ENOMEM,
+                        "raycast: out of memory for %zu voxel values", nvox);
+    for (int64_t k = 0; k < nz; k++)
+        for (int64_t j = 0; j < ny; j++)
+            for (int64_t i = 0; i < nx; i++)
+                rv->val[i + j * nx + k * nx * ny] =
+                    (float)sc_volume_value(vol, i, j, k);
+    if (!need_grad)
+        return SC_OK;
+
+    rv->grad = malloc(nvox * 3 * sizeof(float));
+    if (!rv->grad)
+        return sc_error(ctx, SC_ENOMEM,
+                        "raycast: out of memory for %zu voxel gradients", nvox);
+    for (int64_t k = 0; k < nz; k++)
+        for (int64_t j = 0; j < ny; j++)
+            for (int64_t i = 0; i < nx; i++) {
+                int64_t idx[3] = {i, j, k};
+                int64_t o = i + j * nx + k * nx * ny;
+                for (int c = 0; c < 3; c++) {
+                    int64_t n = rv->n[c], s = rv->stride[c];
+                    double g;
+                    if (n == 1)
+                        g = 0.0;
+                    else if (idx[c] == 0)
+                        g = (double)rv->val[o + s] - (double)rv->val[o];
+                    else if (idx[c] == n - 1)
+                        g = (double)rv->val[o] - (double)rv->val[o - s];
+                    else
+                        g = 0.5 * ((double)rv->val[o + s] -
+                                   (double)rv->val[o - s]);
+                    rv->grad[3 * o + c] = (float)g;
+                }
+            }
+    return SC_OK;
+}
+
+static void rc_release(rc_volume *rv)
+{
+    free(rv->val);
+    free(rv->grad);
+    rv->val = rv->grad = NULL;
+}
+
+/* Clips the line q(s) = q0 + s·dq (index space) to the domain box.
+ * Returns 0 when it misses (or only touches it over zero length). */
+static int rc_clip(const double q0[3], const double dq[3], const double lo[3],
+                   const double hi[3], double *s0, double *s1)
+{
+    double a = -INFINITY, b = INFINITY;
+    for (int c = 0; c < 3; c++) {
+        if (dq[c] == 0.0) {
+            if (q0[c] < lo[c] || q0[c] > hi[c])
+                return 0;
+            continue;
+        }
+        double ta = (lo[c] - q0[c]) / dq[c];
+        double tb = (hi[c] - q0[c]) / dq[c];
+        if (ta > tb) {
+            double x = ta;
+            ta = tb;
+            tb = x;
+        }
+        if (ta > a) a = ta;
+        if (tb < b) b = tb;
+    }
+    if (!(b > a))
+        return 0;
+    *s0 = a;
+    *s1 = b;
+    return 1;
+}
+
+int sc_engine_raycast(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
+                      const sc_render_options *opt, sc_image *out,
+                      sc_frame_stats *stats)
+{
+    uint64_t t_start = sc_now_ns();
+    sc_handler *cls, *sh, *integ;
+    sc_handler *used[3];
+    sc_mode mode;
+    int need_rgba, need_grad, status = SC_OK;
+    double gain = 1.0, term = 1.0;
+    double R[9], zoom, step, lo[3], hi[3], dq[3], diag = 0.0;
+    int W, H;
+    uint64_t nsamples = 0;
+    rc_volume rv;
+    sc_frame frame;
+    float *value = NULL, *tv = NULL, *rgba = NULL, *grad = NULL;
+
+    if (!vol || !p || !opt || !out)
+        return sc_error(ctx, SC_EINVAL, "raycast: NULL argument");
+    W = out->width;
+    H = out->height;
+    cls = sc_pipeline_active(p, SC_CLASSIFY);
+    sh = sc_pipeline_active(p, SC_SHADE);
+    integ = sc_pipeline_active(p, SC_INTEGRATE);
+    if (!cls || !cls->cls || !cls->cls->classify)
+        return sc_error(ctx, SC_EINTERNAL,
+                        "raycast: no active classify handler");
+    if (!integ || !integ->cls)
+        return sc_error(ctx, SC_EINTERNAL,
+                        "raycast: no active integrate handler");
+    mode = integ->cls->mode;
+    switch (mode) {
+    case SC_MODE_XRAY:
+        gain = sc_param_get_float(integ->cls->params, integ->priv, "gain", 1.0);
+        break;
+    case SC_MODE_EA:
+        term = sc_param_get_float(integ->cls->params, integ->priv,
+                                  "termination", 1.0);
+        break;
+    case SC_MODE_MIP:
+    case SC_MODE_MINIP:
+    case SC_MODE_AVERAGE:
+        break;
+    default:
+        return sc_error(ctx, SC_EUNSUPPORTED,
+                        "raycast: integrate handler '%s' has no contract mode "
+                        "the reference ray caster implements",
+                        integ->cls->name);
+    }
+    need_rgba = mode == SC_MODE_EA;
+    need_grad = need_rgba && sh && sh->cls && sh->cls->shade &&
+                (sh->cls->flags & SC_HANDLER_NEEDS_GRADIENT);
+
+    for (int c = 0; c < 3; c++)
+        if (!(vol->spacing[c] > 0.0) || !isfinite(vol->spacing[c]))
+            return sc_error(ctx, SC_EINVAL, "raycast: spacing[%d] = %g", c,
+                            vol->spacing[c]);
+    if (!isfinite(opt->view.az) || !isfinite(opt->view.el) ||
+        !isfinite(opt->view.roll))
+        return sc_error(ctx, SC_EINVAL, "raycast: non-finite view angle");
+    sc_view_rotation(&opt->view, R);
+    zoom = opt->zoom > 0.0 ? opt->zoom
+                           : sc_fit_zoom(vol->dim, vol->spacing, W, H);
+    if (!(zoom > 0.0) || !isfinite(zoom))
+        return sc_error(ctx, SC_EINVAL, "raycast: zoom %g", zoom);
+    step = opt->ray_step;
+    if (!(step > 0.0)) {
+        step = vol->spacing[0];
+        if (vol->spacing[1] < step) step = vol->spacing[1];
+        if (vol->spacing[2] < step) step = vol->spacing[2];
+        step *= 0.25;
+    }
+    if (!isfinite(step))
+        return sc_error(ctx, SC_EINVAL, "raycast: ray step %g", step);
+    for (int c = 0; c < 3; c++) {
+        double ext;
+        sc_axis_bounds(vol->dim[c], &lo[c], &hi[c]);
+        ext = (hi[c] - lo[c]) * vol->spacing[c];
+        diag += ext * ext;
+        /* object direction R^T·(0,0,-1), in index units per object unit */
+        dq[c] = -R[6 + c] / vol->spacing[c];
+    }
+    diag = sqrt(diag);
+    if (diag / step > RC_MAX_SAMPLES)
+        return sc_error(ctx, SC_EINVAL,
+                        "raycast: ray step %g gives more than %.0f samples a "
+                        "ray", step, RC_MAX_SAMPLES);
+
+    status = rc_prepare(ctx, vol, need_grad, &rv);
+    if (status != SC_OK)
+        goto done;
+    value = malloc(RC_CHUNK * sizeof *value);
+    tv = malloc(RC_CHUNK * sizeof *tv);
+    rgba = malloc(RC_CHUNK * 4 * sizeof *rgba);
+    grad = malloc(RC_CHUNK * 3 * sizeof *grad);
+    if (!value || !tv || !rgba || !grad) {
+        status = sc_error(ctx, SC_ENOMEM, "raycast: out of memory");
+        goto done;
+    }
+
+    memset(&frame, 0, sizeof frame);
+    frame.vol = vol;
+    frame.factor = NULL;
+    for (int c = 0; c < 3; c++) {
+        frame.stride[c] = rv.stride[c];
+        frame.n[c] = rv.n[c];
+    }
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++)
+            frame.grad_to_eye[3 * r + c] = R[3 * r + c] / vol->spacing[c];
+    /* Δ varies a little per ray (len/N): begin_frame sees the nominal step,
+     * shade calls see the ray's own Δ. */
+    frame.delta = step;
+
+    used[0] = cls;
+    used[1] = need_grad ? sh : NULL;
+    used[2] = integ;
+    for (int u = 0; u < 3; u++)
+        if (used[u] && used[u]->cls->begin_frame) {
+            status = used[u]->cls->begin_frame(used[u], ctx, &frame);
+            if (status != SC_OK)
+                goto done;
+        }
+
+    for (int v = 0; v < H; v++) {
+        for (int u = 0; u < W; u++) {
+            double ex = ((double)u + 0.5 - 0.5 * (double)W) / zoom;
+            double ey = (0.5 * (double)H - (double)v - 0.5) / zoom;
+            double q0[3], s0, s1, len, delta;
+            float *px = out->px + 3 * ((size_t)v * (size_t)W + (size_t)u);
+            int64_t N;
+            /* accumulators */
+            double sum = 0.0, vmax = -INFINITY, vmin = INFINITY;
+            double C[3] = {0.0, 0.0, 0.0}, A = 0.0, last_a1 = -1.0, last_a = 0.0;
+            int stop = 0;
+
+            for (int c = 0; c < 3; c++) {
+                /* p = R^T·(ex, ey, 0) */
+                double pc = R[c] * ex + R[3 + c] * ey;
+                q0[c] = pc / vol->spacing[c] +
+                        0.5 * (double)(vol->dim[c] - 1);
+            }
+            if (!rc_clip(q0, dq, lo, hi, &s0, &s1)) {
+                px[0] = px[1] = px[2] = 0.0f;
+                continue;
+            }
+            len = s1 - s0;
+            N = (int64_t)ceil(len / step);
+            if (N < 1) N = 1;
+            delta = len / (double)N;
+            frame.delta = delta;
+
+            for (int64_t m0 = 0; m0 < N && !stop; m0 += RC_CHUNK) {
+                int n = (int)((N - m0) < RC_CHUNK ? (N - m0) : RC_CHUNK);
+                for (int m = 0; m < n; m++) {
+                    double s = s0 + ((double)(m0 + m) + 0.5) * delta;
+                    double q[3];
+                    rc_cell cell;
+                    for (int c = 0; c < 3; c++)
+                        q[c] = q0[c] + s * dq[c];
+                    rc_locate(&rv, q, &cell);
+                    value[m] = (float)rc_interp(rv.val, 1, 0, &cell);
+                    if (need_grad)
+                        for (int c = 0; c < 3; c++)
+                            grad[3 * m + c] =
+                                (float)rc_interp(rv.grad, 3, c, &cell);
+                }
+                nsamples += (uint64_t)n;
+                cls->cls->classify(cls, n, value, tv, need_rgba ? rgba : NULL);
+                cls->calls++;
+                if (need_grad) {
+                    sh->cls->shade(sh, &frame, n, grad, rgba);
+                    sh->calls++;
+                }
+                switch (mode) {
+                case SC_MODE_XRAY:
+                case SC_MODE_AVERAGE:
+                    for (int m = 0; m < n; m++)
+                        sum += (double)tv[m];
+                    break;
+                case SC_MODE_MIP:
+                    for (int m = 0; m < n; m++)
+                        if ((double)tv[m] > vmax) vmax = tv[m];
+                    break;
+                case SC_MODE_MINIP:
+                    for (int m = 0; m < n; m++)
+                        if ((double)tv[m] < vmin) vmin = tv[m];
+                    break;
+                case SC_MODE_EA:
+                    for (int m = 0; m < n; m++) {
+                        double a1 = rgba[4 * m + 3], a, wgt;
+                        if (!(a1 > 0.0))
+                            continue;               /* α = 0: no change */
+                        if (a1 > 1.0) a1 = 1.0;
+                        if (a1 != last_a1) {        /* runs of equal α₁ */
+                            last_a1 = a1;
+                            last_a = 1.0 - pow(1.0 - a1, delta);
+                        }
+                        a = last_a;
+                        wgt = (1.0 - A) * a;
+                        for (int c = 0; c < 3; c++)
+                            C[c] += wgt * (double)rgba[4 * m + c];
+                        A += wgt;
+                        if (term < 1.0 && A >= term) {
+                            stop = 1;
+                            break;
+                        }
+                    }
+                    break;
+                default:
+                    break;
+                }
+            }
+
+            switch (mode) {
+            case SC_MODE_XRAY:
+                px[0] = (float)(1.0 - exp(-gain * sum * delta));
+                break;
+            case SC_MODE_AVERAGE:
+                px[0] = (float)(sum / (double)N);
+                break;
+            case SC_MODE_MIP:
+                px[0] = (float)vmax;
+                break;
+            case SC_MODE_MINIP:
+                px[0] = (float)vmin;
+                break;
+            default:
+                break;
+            }
+            if (mode == SC_MODE_EA) {
+                px[0] = (float)C[0];
+                px[1] = (float)C[1];
+                px[2] = (float)C[2];
+            } else {
+                px[1] = px[2] = px[0];
+                /* a grey mode through the classifier's colour map */
+                if (cls->cls->colorize)
+                    cls->cls->colorize(cls, 1, px);
+            }
+        }
+    }
+
+done:
+    free(value);
+    free(tv);
+    free(rgba);
+    free(grad);
+    rc_release(&rv);
+    if (stats) {
+        stats->samples = nsamples;
+        stats->frame_ms = (double)(sc_now_ns() - t_start) * 1e-6;
+    }
+    return status;
+}
