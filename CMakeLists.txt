@@ -27,6 +27,7 @@ if(SC_WERROR)
 endif()
 
 find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
 find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
 # Debian 12's NIFTIConfig.cmake points at /usr/lib/libznz.so.3.0.0, which the
@@ -47,9 +48,18 @@ target_include_directories(shearcast
   PRIVATE ${PROJECT_SOURCE_DIR}/src ${NIFTI_INCLUDE_DIR} ${TEEM_INCLUDE_DIR})
 target_compile_definitions(shearcast PUBLIC _POSIX_C_SOURCE=200809L)
 target_compile_options(shearcast PRIVATE ${SC_WARNINGS})
+# Vector code must do exactly the scalar code's float operations: no FMA
+# contraction anywhere (tested: every instruction set gives the same bits).
+target_compile_options(shearcast PUBLIC -ffp-contract=off)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/src/engine/kernel_avx2.c
+    PROPERTIES COMPILE_OPTIONS "-mavx2")
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/src/engine/kernel_sse2.c
+    PROPERTIES COMPILE_OPTIONS "-msse2")
+endif()
 target_link_libraries(shearcast
   PUBLIC PNG::PNG ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY} ZLIB::ZLIB PkgConfig::JANSSON
-         ${TEEM_LIBRARY} m)
+         ${TEEM_LIBRARY} Threads::Threads m)
 
 file(GLOB SC_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cli/*.c)
 add_executable(shearcast-cli ${SC_CLI_SOURCES})

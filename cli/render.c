@@ -31,6 +31,8 @@ static const char render_help[] =
     "  --engine E            rendering engine (see below)\n"
     "  --ray-step S          raycast engine: step in object units\n"
     "                        (default 0.25 x smallest spacing)\n"
+    "  --threads N           threads engine: worker threads (default: all cores)\n"
+    "  --generic             threads engine: run the handlers, no fused kernels\n"
     "  --repeat N            render the frame N times (for timing)\n"
     "  --timings [table|json] print per-handler times (median over --repeat)\n";
 
@@ -171,6 +173,10 @@ int cli_render(int argc, char **argv)
             in = a;
             continue;
         }
+        if (!strcmp(a, "--generic")) {
+            ro.generic = 1;
+            continue;
+        }
         if (!strcmp(a, "--timings")) {
             timings = "table";
             if (i + 1 < argc && (!strcmp(argv[i + 1], "table") ||
@@ -234,6 +240,14 @@ int cli_render(int argc, char **argv)
                 cli_usage_error("--ray-step '%s': expected a number > 0", v);
                 goto out;
             }
+        } else if (!strcmp(a, "--threads")) {
+            char *end;
+            long n = strtol(v, &end, 10);
+            if (end == v || *end || n < 1 || n > 1024) {
+                cli_usage_error("--threads '%s': expected 1..1024", v);
+                goto out;
+            }
+            ro.threads = (int)n;
         } else if (!strcmp(a, "--repeat")) {
             char *end;
             long n = strtol(v, &end, 10);

@@ -67,12 +67,16 @@ typedef struct sc_frame {
 } sc_frame;
 
 /* A run of n samples along permuted x in slice z: sample m is at
- * permuted voxel position (x + m, y, z).  Positions lie inside the domain
- * (sc_axis_bounds) up to rounding; resamplers clamp neighbour indices. */
+ * permuted voxel position (xi + m + wx, yi + wy, z).  The weights wx, wy in
+ * [0,1) are the fractional part of the slice's offset, the same for every
+ * span of the slice (so splitting a row into spans cannot change a sample).
+ * Positions lie inside the domain (sc_axis_bounds) up to rounding;
+ * resamplers clamp neighbour indices. */
 typedef struct sc_span {
     int n;
     int64_t z;
-    double x, y;
+    int64_t xi, yi;        /* voxel index at or below the first sample */
+    float wx, wy;          /* bilinear weights of voxel xi+1 and row yi+1 */
 } sc_span;
 
 typedef struct sc_handler sc_handler;
@@ -106,12 +110,13 @@ typedef struct sc_handler_class {
      * also colour and opacity per unit length (4 floats per sample). */
     void (*classify)(const sc_handler *h, int n, const float *value,
                      float *t, float *rgba);
-    /* classify, optional: for the grey modes (integrators without
-     * SC_HANDLER_NEEDS_RGBA), maps each final grey pixel (R = G = B = x
-     * in [0,1], after the warp) to the classifier's colour at t = x — a
-     * MIP through a colour map.  Pixels whose ray misses the volume stay
-     * black.  NULL keeps the grey. */
-    void (*colorize)(const sc_handler *h, int64_t n, float *rgb);
+    /* classify, optional: the transfer function alone — colour and opacity
+     * per unit length (4 floats) at window values t.  Engines use it to
+     * tabulate the transfer function for fused kernels, and to colour the
+     * grey modes: each final grey pixel x (R = G = B, after the warp) of a
+     * ray that meets the volume becomes transfer(x).rgb — a MIP through a
+     * colour map (the identity for grey colours). */
+    void (*transfer)(const sc_handler *h, int n, const float *t, float *rgba);
 
     /* shade: modifies the colour of rgba from the index-space gradients
      * (mapped to eye space by f->grad_to_eye). */

@@ -15,10 +15,12 @@ typedef enum sc_engine {
     SC_ENGINE_SERIAL = 0,  /* plain shear-warp, one thread: the default */
     SC_ENGINE_RAYCAST,     /* brute-force trilinear 3-D ray caster: the
                               slow, obviously correct reference */
+    SC_ENGINE_THREADS,     /* bands of intermediate rows on a thread pool,
+                              fused SIMD kernels, empty-space skipping */
     SC_ENGINE_COUNT
 } sc_engine;
 
-/* "serial", "raycast". */
+/* "serial", "raycast", "threads". */
 const char *sc_engine_name(sc_engine e);
 const char *sc_engine_help(sc_engine e);
 int sc_engine_parse(sc_context *ctx, const char *name, sc_engine *out);
@@ -73,6 +75,9 @@ typedef struct sc_render_options {
                               per handler call) */
     double ray_step;       /* raycast: step in object units; <= 0: 0.25 of
                               the smallest spacing */
+    int threads;           /* threaded engines: workers (0: all cores) */
+    int generic;           /* threaded engines: always run the handlers,
+                              never a fused kernel (for comparison) */
 } sc_render_options;
 
 /* Renders one frame.  *out is created (owned by the caller) or, when it is
@@ -87,6 +92,9 @@ int sc_engine_serial(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
                      const sc_render_options *opt, sc_image *out,
                      sc_frame_stats *stats);
 int sc_engine_raycast(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
+                      const sc_render_options *opt, sc_image *out,
+                      sc_frame_stats *stats);
+int sc_engine_threads(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
                       const sc_render_options *opt, sc_image *out,
                       sc_frame_stats *stats);
 

@@ -65,31 +65,25 @@ static int lut_begin(sc_handler *h, sc_context *ctx, const sc_frame *f)
     return SC_OK;
 }
 
-static void lut_classify(const sc_handler *h, int n, const float *value,
-                         float *t, float *rgba)
+static void lut_transfer(const sc_handler *h, int n, const float *t,
+                         float *rgba)
 {
     const struct lut_priv *p = h->priv;
     float op = (float)p->max_opacity;
-    for (int m = 0; m < n; m++)
-        t[m] = sc_window_apply(&p->win, value[m]);
-    if (!rgba)
-        return;
     for (int m = 0; m < n; m++) {
         sc_colormap_lookup(p->cm, t[m], rgba + 4 * m);
         rgba[4 * m + 3] *= op;
     }
 }
 
-static void lut_colorize(const sc_handler *h, int64_t n, float *rgb)
+static void lut_classify(const sc_handler *h, int n, const float *value,
+                         float *t, float *rgba)
 {
     const struct lut_priv *p = h->priv;
-    for (int64_t m = 0; m < n; m++) {
-        float c[4];
-        sc_colormap_lookup(p->cm, rgb[3 * m], c);
-        rgb[3 * m] = c[0];
-        rgb[3 * m + 1] = c[1];
-        rgb[3 * m + 2] = c[2];
-    }
+    for (int m = 0; m < n; m++)
+        t[m] = sc_window_apply(&p->win, value[m]);
+    if (rgba)
+        lut_transfer(h, n, t, rgba);
 }
 
 const sc_handler_class sc_classify_lut = {
@@ -103,5 +97,5 @@ const sc_handler_class sc_classify_lut = {
     .terminate = lut_terminate,
     .begin_frame = lut_begin,
     .classify = lut_classify,
-    .colorize = lut_colorize,
+    .transfer = lut_transfer,
 };

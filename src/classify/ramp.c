@@ -27,23 +27,29 @@ static int ramp_begin(sc_handler *h, sc_context *ctx, const sc_frame *f)
     return SC_OK;
 }
 
-static void ramp_classify(const sc_handler *h, int n, const float *value,
-                          float *t, float *rgba)
+static void ramp_transfer(const sc_handler *h, int n, const float *t,
+                          float *rgba)
 {
     const struct ramp_priv *p = h->priv;
     float t0 = (float)p->t0, amax = (float)p->amax;
     int step = p->t1 <= p->t0;
     float inv = step ? 0.0f : (float)(1.0 / (p->t1 - p->t0));
-    for (int m = 0; m < n; m++)
-        t[m] = sc_window_apply(&p->win, value[m]);
-    if (!rgba)
-        return;
     for (int m = 0; m < n; m++) {
         float a = step ? (t[m] >= t0 ? 1.0f : 0.0f)
                        : sc_clamp01((t[m] - t0) * inv);
         rgba[4 * m] = rgba[4 * m + 1] = rgba[4 * m + 2] = t[m];
         rgba[4 * m + 3] = amax * a;
     }
+}
+
+static void ramp_classify(const sc_handler *h, int n, const float *value,
+                          float *t, float *rgba)
+{
+    const struct ramp_priv *p = h->priv;
+    for (int m = 0; m < n; m++)
+        t[m] = sc_window_apply(&p->win, value[m]);
+    if (rgba)
+        ramp_transfer(h, n, t, rgba);
 }
 
 const sc_handler_class sc_classify_ramp = {
@@ -55,4 +61,5 @@ const sc_handler_class sc_classify_ramp = {
     .params = ramp_params,
     .begin_frame = ramp_begin,
     .classify = ramp_classify,
+    .transfer = ramp_transfer,
 };

@@ -23,18 +23,25 @@ static int window_begin(sc_handler *h, sc_context *ctx, const sc_frame *f)
     return SC_OK;
 }
 
+static void window_transfer(const sc_handler *h, int n, const float *t,
+                            float *rgba)
+{
+    const struct window_priv *p = h->priv;
+    float op = (float)p->opacity;
+    for (int m = 0; m < n; m++) {
+        rgba[4 * m] = rgba[4 * m + 1] = rgba[4 * m + 2] = t[m];
+        rgba[4 * m + 3] = op * t[m];
+    }
+}
+
 static void window_classify(const sc_handler *h, int n, const float *value,
                             float *t, float *rgba)
 {
     const struct window_priv *p = h->priv;
-    float op = (float)p->opacity;
     for (int m = 0; m < n; m++)
         t[m] = sc_window_apply(&p->win, value[m]);
     if (rgba)
-        for (int m = 0; m < n; m++) {
-            rgba[4 * m] = rgba[4 * m + 1] = rgba[4 * m + 2] = t[m];
-            rgba[4 * m + 3] = op * t[m];
-        }
+        window_transfer(h, n, t, rgba);
 }
 
 const sc_handler_class sc_classify_window = {
@@ -45,4 +52,5 @@ const sc_handler_class sc_classify_window = {
     .params = window_params,
     .begin_frame = window_begin,
     .classify = window_classify,
+    .transfer = window_transfer,
 };

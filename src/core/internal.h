@@ -75,4 +75,9 @@ static inline float sc_window_apply(const sc_window *w, float v)
  * box of the factored volume. */
 int sc_factor_ray_hits(const sc_factor *f, double u, double v);
 
+/* The slot where engines keep per-pipeline state (thread pool, volume
+ * layouts, bricks) across frames; free_fn is called on it when the
+ * pipeline is destroyed. */
+void **sc_pipeline_cache(sc_pipeline *p, void (*free_fn)(void *));
+
 #endif

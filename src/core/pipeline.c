@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <shearcast/render.h>
+#include "core/internal.h"
 
 typedef struct instance {
     sc_handler h;
@@ -17,7 +18,15 @@ struct sc_pipeline {
     int count;
     int active[SC_STAGE_COUNT];   /* committed: index into inst */
     int staged[SC_STAGE_COUNT];   /* selected, applied at commit */
+    void *cache;                  /* the engines' per-pipeline state */
+    void (*cache_free)(void *cache);
 };
+
+void **sc_pipeline_cache(sc_pipeline *p, void (*free_fn)(void *))
+{
+    p->cache_free = free_fn;
+    return &p->cache;
+}
 
 static int init_instance(sc_context *ctx, instance *in)
 {
@@ -93,6 +102,8 @@ void sc_pipeline_destroy(sc_pipeline **pp)
     sc_pipeline *p;
     if (!pp || !(p = *pp))
         return;
+    if (p->cache && p->cache_free)
+        p->cache_free(p->cache);
     for (int i = 0; i < p->count; i++) {
         instance *in = &p->inst[i];
         terminate_instance(in);

@@ -18,6 +18,8 @@ static const struct {
     [SC_ENGINE_SERIAL] = {"serial", "plain shear-warp on one thread (default)"},
     [SC_ENGINE_RAYCAST] = {"raycast", "brute-force trilinear 3-D ray caster: the "
                                       "slow reference"},
+    [SC_ENGINE_THREADS] = {"threads", "shear-warp on all cores: bands of rows, fused "
+                                      "SIMD kernels, empty-space skipping"},
 };
 
 const char *sc_engine_name(sc_engine e)
@@ -37,8 +39,8 @@ int sc_engine_parse(sc_context *ctx, const char *name, sc_engine *out)
             *out = (sc_engine)e;
             return SC_OK;
         }
-    return sc_error(ctx, SC_EINVAL, "unknown engine '%s' (valid: serial, raycast)",
-                    name);
+    return sc_error(ctx, SC_EINVAL, "unknown engine '%s' (valid: serial, raycast, "
+                    "threads)", name);
 }
 
 int sc_render(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
@@ -75,6 +77,9 @@ int sc_render(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
         break;
     case SC_ENGINE_RAYCAST:
         rc = sc_engine_raycast(ctx, vol, p, opt, *out, stats);
+        break;
+    case SC_ENGINE_THREADS:
+        rc = sc_engine_threads(ctx, vol, p, opt, *out, stats);
         break;
     default:
         rc = sc_error(ctx, SC_EINVAL, "invalid engine %d", (int)opt->engine);

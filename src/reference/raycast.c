@@ -409,9 +409,14 @@ int sc_engine_raycast(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
                 px[2] = (float)C[2];
             } else {
                 px[1] = px[2] = px[0];
-                /* a grey mode through the classifier's colour map */
-                if (cls->cls->colorize)
-                    cls->cls->colorize(cls, 1, px);
+                /* a grey mode through the transfer function's colours */
+                if (cls->cls->transfer) {
+                    float rgba4[4];
+                    cls->cls->transfer(cls, 1, px, rgba4);
+                    px[0] = rgba4[0];
+                    px[1] = rgba4[1];
+                    px[2] = rgba4[2];
+                }
             }
         }
     }

@@ -1,0 +1,409 @@
+/* volpack_anchor — VolPack's classified run-length-encoded shear-warp
+ * (Lacroute & Levoy 1994, Debian libvolpack1-dev) on shearcast's volume,
+ * view, image size and transfer function, timed, for `shearcast bench`.
+ *
+ *   volpack_anchor IN [--raw NXxNYxNZ:TYPE[:ENDIAN]] [--resize N]
+ *       [--view AZ,EL,ROLL] [--size WxH] [--zoom Z] [--frames F]
+ *       [--mode ea|mip] [--max-ray-opacity A] [--octree]
+ *       [--save-volume FILE.raw] --out IMG.png
+ *
+ * The volume is loaded with sc_volume_load, resized to N³ with
+ * sc_volume_resize when asked, and its spacing is then set to 1,1,1:
+ * VolPack knows only cubic voxels, and its opacities are per voxel length.
+ * --save-volume writes exactly these voxels as raw uint8 (i fastest), the
+ * file shearcast and vtk_anchor.py read for the same picture:
+ *   shearcast render FILE.raw --raw NxNxN:uint8 --window 0,255 --mode ea \
+ *       --tf ramp:0.156863,0.784314,1 ...
+ *
+ * Transfer function (VolPack's own classification model, applied to voxels
+ * before interpolation — pre-classification): opacity per voxel
+ * 0 below 40, 1 above 200, linear between (on 0..255); colour = value/255
+ * through a one-material lookup shader (no lighting).  VolPack corrects the
+ * opacity for the voxel's apparent thickness along the ray,
+ * 1 − (1 − α)^√(1+s_i²+s_j²), which is shearcast's α₁ per unit length.
+ *
+ * Camera: VolPack's view matrix is viewport·PROJECT·VIEW·MODEL·prematrix,
+ * where prematrix maps voxel index q to (q − n/2)/max(n) and viewport maps
+ * clip [-1,1]² to image pixels whose centres are integers, row 0 at the
+ * bottom, with the image depth increasing towards the viewer.  MODEL and
+ * VIEW are left identity and PROJECT is solved so that the whole product is
+ * shearcast's camera (shared/CONTRACT.md): voxel q → p = q − (n−1)/2 →
+ * e = R·p, R = Rz(roll)·Rx(el)·Ry(az) → pixel centre column
+ * zoom·e.x + W/2 − 0.5, row (from the bottom) zoom·e.y + H/2 − 0.5; the
+ * image is flipped to row 0 at the top when written.
+ *
+ * MIP: VolPack 1.1 has no maximum-intensity projection (no option in
+ * volpack.h; its compositing is over-operator only): --mode mip exits with
+ * status 3 and a one-line message, which the bench reports as "absent".
+ *
+ * Early ray termination: VP_MAX_RAY_OPACITY (--max-ray-opacity, default
+ * 0.99, the contract's lowest allowed threshold; 1 turns it off, since
+ * VolPack stops only once the opacity exceeds it).  --octree builds
+ * VolPack's min-max octree before classifying (octree_ms).
+ *
+ * Timing: vpClassifyVolume once (classify_ms: builds the three RLE
+ * encodings), then F calls of vpRenderClassifiedVolume at the same view
+ * (VolPack re-composites and re-warps every call; only the factorization is
+ * cached).  One JSON line on stdout.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <volpack.h>
+
+#include "shearcast/shearcast.h"
+
+#define RAMP_LO 40
+#define RAMP_HI 200
+
+static void die(int status, const char *fmt, const char *a)
+{
+    fprintf(stderr, "volpack_anchor: ");
+    fprintf(stderr, fmt, a);
+    fprintf(stderr, "\n");
+    exit(status);
+}
+
+static void vp_check(vpContext *vpc, vpResult r, const char *what)
+{
+    if (r != VP_OK) {
+        fprintf(stderr, "volpack_anchor: %s: VolPack error: %s\n", what,
+                vpGetErrorString(vpGetError(vpc)));
+        exit(1);
+    }
+}
+
+static double now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* c = a·b for 4x4 matrices */
+static void mat4_mul(double c[4][4], double a[4][4], double b[4][4])
+{
+    double t[4][4];
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j < 4; j++) {
+            double s = 0;
+            for (int k = 0; k < 4; k++)
+                s += a[i][k] * b[k][j];
+            t[i][j] = s;
+        }
+    memcpy(c, t, sizeof t);
+}
+
+static void usage(void)
+{
+    fprintf(stderr,
+            "usage: volpack_anchor IN --out IMG.png [--raw NXxNYxNZ:TYPE[:ENDIAN]]\n"
+            "       [--resize N] [--view AZ,EL,ROLL] [--size WxH] [--zoom Z]\n"
+            "       [--frames F] [--mode ea|mip] [--max-ray-opacity A] [--octree]\n"
+            "       [--save-volume FILE.raw]\n");
+    exit(2);
+}
+
+int main(int argc, char **argv)
+{
+    const char *in = NULL, *out = NULL, *raw = NULL, *save = NULL;
+    const char *mode = "ea";
+    long resize = 0, frames = 10;
+    int W = 512, H = 512;
+    double zoom = 0, max_ray_opacity = 0.99;
+    int use_octree = 0;
+    sc_view view = {0, 0, 0};
+    sc_context ctx = {0};
+
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        const char *v = (i + 1 < argc) ? argv[i + 1] : NULL;
+        if (a[0] != '-') {
+            if (in)
+                usage();
+            in = a;
+            continue;
+        }
+        if (!strcmp(a, "--octree")) {
+            use_octree = 1;
+            continue;
+        }
+        if (!v)
+            die(2, "option %s needs a value", a);
+        i++;
+        if (!strcmp(a, "--out") || !strcmp(a, "-o"))
+            out = v;
+        else if (!strcmp(a, "--raw"))
+            raw = v;
+        else if (!strcmp(a, "--save-volume"))
+            save = v;
+        else if (!strcmp(a, "--mode"))
+            mode = v;
+        else if (!strcmp(a, "--resize")) {
+            resize = strtol(v, NULL, 10);
+            if (resize < 2 || resize > VP_MAX_VOLUME_DIM)
+                die(2, "--resize %s: need 2..1024 (VP_MAX_VOLUME_DIM)", v);
+        } else if (!strcmp(a, "--frames")) {
+            frames = strtol(v, NULL, 10);
+            if (frames < 1 || frames > 100000)
+                die(2, "--frames %s: need 1..100000", v);
+        } else if (!strcmp(a, "--size")) {
+            if (sscanf(v, "%dx%d", &W, &H) != 2 || W < 1 || H < 1 ||
+                W > 16384 || H > 16384)
+                die(2, "--size %s: need WxH, 1..16384", v);
+        } else if (!strcmp(a, "--zoom")) {
+            zoom = strtod(v, NULL);
+            if (!(zoom > 0))
+                die(2, "--zoom %s: need a positive number", v);
+        } else if (!strcmp(a, "--max-ray-opacity")) {
+            max_ray_opacity = strtod(v, NULL);
+            if (!(max_ray_opacity > 0 && max_ray_opacity <= 1))
+                die(2, "--max-ray-opacity %s: need 0 < A <= 1", v);
+        } else if (!strcmp(a, "--view")) {
+            if (sc_view_parse(&ctx, v, &view) != SC_OK)
+                die(2, "--view: %s", ctx.msg);
+        } else
+            usage();
+    }
+    if (!in || !out)
+        usage();
+    if (!strcmp(mode, "mip")) {
+        fprintf(stderr, "volpack_anchor: --mode mip: VolPack 1.1 has no "
+                        "maximum-intensity projection (compositing only)\n");
+        return 3;
+    }
+    if (strcmp(mode, "ea"))
+        die(2, "--mode %s: need ea (or mip, which VolPack lacks)", mode);
+
+    /* ---- the volume ------------------------------------------------- */
+    sc_load_options lo = {0};
+    lo.raw = raw;
+    sc_volume *vol = NULL;
+    if (sc_volume_load(&ctx, in, &lo, &vol) != SC_OK)
+        die(2, "%s", ctx.msg);
+    if (resize) {
+        int64_t d[3] = {resize, resize, resize};
+        sc_volume *r = NULL;
+        if (sc_volume_resize(&ctx, vol, d, 0, &r) != SC_OK)
+            die(2, "resize: %s", ctx.msg);
+        sc_volume_destroy(&vol);
+        vol = r;
+    }
+    for (int a = 0; a < 3; a++) {
+        vol->spacing[a] = 1.0;
+        if (vol->dim[a] > VP_MAX_VOLUME_DIM)
+            die(2, "%s: an axis exceeds VolPack's VP_MAX_VOLUME_DIM (1024)", in);
+    }
+    int nx = (int)vol->dim[0], ny = (int)vol->dim[1], nz = (int)vol->dim[2];
+    size_t nvox = (size_t)nx * (size_t)ny * (size_t)nz;
+    unsigned char *voxels = malloc(nvox);
+    if (!voxels)
+        die(1, "%s", "out of memory");
+    if (vol->type == SC_U8 && vol->slope == 1.0 && vol->inter == 0.0) {
+        memcpy(voxels, vol->data, nvox);
+    } else {
+        /* Not 8-bit: quantize the data range to 0..255 (shearcast's default
+         * window); the saved volume is then what both renderers see. */
+        double lo_v = vol->vmin, span = vol->vmax - vol->vmin;
+        fprintf(stderr, "volpack_anchor: note: %s is %s; quantizing its "
+                "range to 0..255\n", in, sc_dtype_name(vol->type));
+        size_t n = 0;
+        for (int64_t k = 0; k < vol->dim[2]; k++)
+            for (int64_t j = 0; j < vol->dim[1]; j++)
+                for (int64_t i = 0; i < vol->dim[0]; i++, n++) {
+                    double t = span > 0 ? (sc_volume_value(vol, i, j, k) - lo_v) / span : 0;
+                    t = t < 0 ? 0 : t > 1 ? 1 : t;
+                    voxels[n] = (unsigned char)floor(t * 255.0 + 0.5);
+                }
+    }
+    if (save) {
+        FILE *f = fopen(save, "wb");
+        if (!f || fwrite(voxels, 1, nvox, f) != nvox || fclose(f) != 0)
+            die(2, "--save-volume %s: cannot write", save);
+    }
+    int64_t dim[3] = {nx, ny, nz};
+    double spacing[3] = {1, 1, 1};
+    if (zoom <= 0)
+        zoom = sc_fit_zoom(dim, spacing, W, H);
+    sc_volume_destroy(&vol);
+
+    /* ---- VolPack: a voxel is {uint16 colour index, uint8 density}: the
+     * lookup shader needs a 2-byte index field (VPCheckShader), the
+     * classifier reads the density byte; both hold the value 0..255. */
+    typedef struct {
+        unsigned short colour;
+        unsigned char density;
+    } anchor_voxel;
+    anchor_voxel *raw_voxels = malloc(nvox * sizeof(anchor_voxel));
+    if (!raw_voxels)
+        die(1, "%s", "out of memory");
+    for (size_t n = 0; n < nvox; n++) {
+        raw_voxels[n].colour = voxels[n];
+        raw_voxels[n].density = voxels[n];
+    }
+    int vsize = (int)sizeof(anchor_voxel);
+    vpContext *vpc = vpCreateContext();
+    vp_check(vpc, vpSetVolumeSize(vpc, nx, ny, nz), "vpSetVolumeSize");
+    vp_check(vpc, vpSetVoxelSize(vpc, vsize, 2, 1, 1), "vpSetVoxelSize");
+    vp_check(vpc, vpSetVoxelField(vpc, 0, 2, (int)offsetof(anchor_voxel, colour), 255),
+             "vpSetVoxelField");
+    vp_check(vpc, vpSetVoxelField(vpc, 1, 1, (int)offsetof(anchor_voxel, density), 255),
+             "vpSetVoxelField");
+    vp_check(vpc, vpSetRawVoxels(vpc, raw_voxels, (int)(nvox * sizeof(anchor_voxel)),
+                                 vsize, nx * vsize, nx * ny * vsize),
+             "vpSetRawVoxels");
+
+    static float opacity[256], colour[256];
+    for (int v = 0; v < 256; v++) {
+        double a = (double)(v - RAMP_LO) / (double)(RAMP_HI - RAMP_LO);
+        opacity[v] = (float)(a < 0 ? 0 : a > 1 ? 1 : a);
+        colour[v] = (float)v; /* VolPack colours are on 0..255 */
+    }
+    vp_check(vpc, vpSetClassifierTable(vpc, 0, 1, opacity, sizeof opacity),
+             "vpSetClassifierTable");
+    /* keep every voxel with a non-zero ramp opacity (value >= 41) */
+    vp_check(vpc, vpSetd(vpc, VP_MIN_VOXEL_OPACITY, 1e-3), "VP_MIN_VOXEL_OPACITY");
+    vp_check(vpc, vpSetLookupShader(vpc, 1, 1, 0, colour, sizeof colour, 0,
+                                    NULL, 0), "vpSetLookupShader");
+    vp_check(vpc, vpSetd(vpc, VP_MAX_RAY_OPACITY, max_ray_opacity),
+             "VP_MAX_RAY_OPACITY");
+
+    double octree_ms = -1;
+    if (use_octree) {
+        /* VolPack's min-max octree (built once from the raw voxels, like
+         * its example makeoctree.c: threshold 4, base node 4) lets
+         * vpClassifyVolume skip transparent regions. */
+        double t = now_ms();
+        vp_check(vpc, vpMinMaxOctreeThreshold(vpc, 0, 4), "vpMinMaxOctreeThreshold");
+        vp_check(vpc, vpCreateMinMaxOctree(vpc, 0, 4), "vpCreateMinMaxOctree");
+        octree_ms = now_ms() - t;
+    }
+    double t0 = now_ms();
+    vp_check(vpc, vpClassifyVolume(vpc), "vpClassifyVolume");
+    double classify_ms = now_ms() - t0;
+
+    /* ---- camera: solve PROJECT so the whole product is shearcast's ---- */
+    double R[9];
+    sc_view_rotation(&view, R);
+    int maxdim = nx > ny ? nx : ny;
+    if (nz > maxdim)
+        maxdim = nz;
+    double s = 1.0 / maxdim;
+    double half[3] = {nx * 0.5, ny * 0.5, nz * 0.5};
+    double cen[3] = {(nx - 1) * 0.5, (ny - 1) * 0.5, (nz - 1) * 0.5};
+    double radius = 0.5 * sqrt((double)(nx - 1) * (nx - 1) + (double)(ny - 1) * (ny - 1) +
+                               (double)(nz - 1) * (nz - 1));
+    if (radius <= 0)
+        radius = 1;
+    /* prematrix inverse: unit-cube coordinate x' -> voxel index x'/s + n/2 */
+    double preinv[4][4] = {{1 / s, 0, 0, half[0]},
+                           {0, 1 / s, 0, half[1]},
+                           {0, 0, 1 / s, half[2]},
+                           {0, 0, 0, 1}};
+    /* target: voxel index -> image (X, Y up, depth growing towards viewer) */
+    double scale_row[3] = {zoom, zoom, 0.5 / radius};
+    double off_row[3] = {W * 0.5 - 0.5, H * 0.5 - 0.5, 0.5};
+    double target[4][4] = {{0}};
+    for (int r = 0; r < 3; r++) {
+        double c = off_row[r];
+        for (int k = 0; k < 3; k++) {
+            target[r][k] = scale_row[r] * R[3 * r + k];
+            c -= scale_row[r] * R[3 * r + k] * cen[k];
+        }
+        target[r][3] = c;
+    }
+    target[3][3] = 1;
+    /* viewport inverse: image -> clip */
+    double vpinv[4][4] = {{2.0 / W, 0, 0, -1},
+                          {0, 2.0 / H, 0, -1},
+                          {0, 0, -2, 1},
+                          {0, 0, 0, 1}};
+    double proj[4][4];
+    mat4_mul(proj, target, preinv);
+    mat4_mul(proj, vpinv, proj);
+    vp_check(vpc, vpCurrentMatrix(vpc, VP_MODEL), "vpCurrentMatrix");
+    vp_check(vpc, vpIdentityMatrix(vpc), "vpIdentityMatrix");
+    vp_check(vpc, vpCurrentMatrix(vpc, VP_VIEW), "vpCurrentMatrix");
+    vp_check(vpc, vpIdentityMatrix(vpc), "vpIdentityMatrix");
+    vp_check(vpc, vpCurrentMatrix(vpc, VP_PROJECT), "vpCurrentMatrix");
+    vp_check(vpc, vpSetMatrix(vpc, proj), "vpSetMatrix");
+
+    unsigned char *img = malloc((size_t)W * (size_t)H);
+    double *ms = malloc(sizeof(double) * (size_t)frames);
+    if (!img || !ms)
+        die(1, "%s", "out of memory");
+    vp_check(vpc, vpSetImage(vpc, img, W, H, W, VP_LUMINANCE), "vpSetImage");
+
+    for (long f = 0; f < frames; f++) {
+        double a = now_ms();
+        vp_check(vpc, vpRenderClassifiedVolume(vpc), "vpRenderClassifiedVolume");
+        ms[f] = now_ms() - a;
+    }
+
+    if (getenv("VOLPACK_ANCHOR_DEBUG")) {
+        vpMatrix4 scr;
+        int iw = 0, ih = 0, axis = -1, mx = 0;
+        vpGetMatrix(vpc, VP_SCREEN, scr);
+        vpGeti(vpc, VP_INTERMEDIATE_WIDTH, &iw);
+        vpGeti(vpc, VP_INTERMEDIATE_HEIGHT, &ih);
+        vpGeti(vpc, VP_VIEW_AXIS, &axis);
+        for (size_t n = 0; n < (size_t)W * (size_t)H; n++)
+            if (img[n] > mx)
+                mx = img[n];
+        fprintf(stderr, "screen matrix:\n");
+        for (int r = 0; r < 4; r++)
+            fprintf(stderr, "  %10.5f %10.5f %10.5f %10.5f\n", scr[r][0], scr[r][1],
+                    scr[r][2], scr[r][3]);
+        fprintf(stderr, "intermediate %dx%d axis %d, image max %d\n", iw, ih, axis, mx);
+    }
+
+    /* ---- the last frame, row 0 at the top ------------------------------ */
+    sc_image *pic = NULL;
+    if (sc_image_create(&ctx, W, H, &pic) != SC_OK)
+        die(1, "%s", ctx.msg);
+    for (int y = 0; y < H; y++) {
+        const unsigned char *src = img + (size_t)(H - 1 - y) * (size_t)W;
+        float *dst = pic->px + (size_t)3 * (size_t)y * (size_t)W;
+        for (int x = 0; x < W; x++)
+            dst[3 * x] = dst[3 * x + 1] = dst[3 * x + 2] = (float)src[x] / 255.0f;
+    }
+    if (sc_png_write(&ctx, out, pic) != SC_OK)
+        die(2, "%s", ctx.msg);
+    sc_image_destroy(&pic);
+
+    double *sorted = malloc(sizeof(double) * (size_t)frames);
+    memcpy(sorted, ms, sizeof(double) * (size_t)frames);
+    qsort(sorted, (size_t)frames, sizeof(double), cmp_double);
+    double median = (frames % 2) ? sorted[frames / 2]
+                                 : 0.5 * (sorted[frames / 2 - 1] + sorted[frames / 2]);
+    char octree_buf[32] = "null";
+    if (octree_ms >= 0)
+        snprintf(octree_buf, sizeof octree_buf, "%.3f", octree_ms);
+    printf("{\"renderer\":\"volpack\",\"mode\":\"%s\",\"classify_ms\":%.3f,"
+           "\"frame_ms\":{\"median\":%.3f,\"min\":%.3f,\"max\":%.3f},"
+           "\"frames\":%ld,\"size\":[%d,%d],\"view\":[%g,%g,%g],"
+           "\"dims\":[%d,%d,%d],\"zoom\":%.6f,\"max_ray_opacity\":%g,"
+           "\"octree_ms\":%s}\n",
+           mode, classify_ms, median, sorted[0], sorted[frames - 1], frames, W, H,
+           view.az, view.el, view.roll, nx, ny, nz, zoom, max_ray_opacity, octree_buf);
+
+    free(sorted);
+    free(ms);
+    free(img);
+    vpDestroyContext(vpc);
+    free(raw_voxels);
+    free(voxels);
+    return 0;
+}

@@ -1,0 +1,211 @@
+/* Shared pieces of the shear-warp engines. */
+#include <stdlib.h>
+#include <string.h>
+#include "engine/engine.h"
+
+#define EPS 1e-9
+
+int sc_factor_ray_hits(const sc_factor *f, double u, double v)
+{
+    /* The ray through (u,v) visits permuted voxel positions
+     * (u − s_x z − t_x, v − s_y z − t_y, z); it meets the box when the
+     * z-intervals where x and y are inside overlap [lo_z, hi_z]. */
+    double zlo = f->lo[2] - EPS, zhi = f->hi[2] + EPS;
+    double pos[2] = {u - f->trans[0], v - f->trans[1]};
+    for (int q = 0; q < 2 && zlo <= zhi; q++) {
+        double s = f->shear[q], a, b;
+        double lo = f->lo[q] - EPS, hi = f->hi[q] + EPS;
+        if (fabs(s) < 1e-15) {
+            if (pos[q] < lo || pos[q] > hi)
+                return 0;
+            continue;
+        }
+        /* lo <= pos − s z <= hi  ⇔  z in [(pos−hi)/s, (pos−lo)/s] (s>0) */
+        a = (pos[q] - hi) / s;
+        b = (pos[q] - lo) / s;
+        if (a > b) { double t = a; a = b; b = t; }
+        if (a > zlo) zlo = a;
+        if (b < zhi) zhi = b;
+    }
+    return zlo <= zhi;
+}
+
+/* First and last integer coordinate c whose sample lo <= c − o <= hi. */
+static void span_range(double lo, double hi, double o, int limit, int *c0, int *c1)
+{
+    double a = ceil(lo + o - EPS), b = floor(hi + o + EPS);
+    if (a < 0) a = 0;
+    if (b > limit - 1) b = limit - 1;
+    *c0 = (int)a;
+    *c1 = (int)b;
+}
+
+int sc_slice_setup(const sc_factor *f, int64_t k, sc_slice *s)
+{
+    double ox, oy, fx, fy;
+    s->z = f->z_first + k * f->z_step;
+    ox = sc_factor_offset_x(f, s->z);
+    oy = sc_factor_offset_y(f, s->z);
+    /* End slices stand for half a step: the domain ends at the voxel
+     * centres.  A single slice is a slab of one voxel. */
+    s->length = (float)(f->n[2] == 1 ? f->delta
+                        : (k == 0 || k == f->n[2] - 1) ? 0.5 * f->delta : f->delta);
+    span_range(f->lo[0], f->hi[0], ox, f->inter_w, &s->u0, &s->u1);
+    span_range(f->lo[1], f->hi[1], oy, f->inter_h, &s->v0, &s->v1);
+    fx = floor(-ox);
+    fy = floor(-oy);
+    s->bx = (int64_t)fx;
+    s->by = (int64_t)fy;
+    s->wx = (float)(-ox - fx);
+    s->wy = (float)(-oy - fy);
+    return s->u0 <= s->u1 && s->v0 <= s->v1;
+}
+
+int sc_engine_prepare(sc_context *ctx, sc_pipeline *p, const sc_volume *vol,
+                      const sc_factor *f, sc_frame *fr,
+                      sc_handler *h[SC_STAGE_COUNT])
+{
+    int64_t so[3] = {1, vol->dim[0], vol->dim[0] * vol->dim[1]};
+    for (int s = 0; s < SC_STAGE_COUNT; s++)
+        h[s] = sc_pipeline_active(p, (sc_stage)s);
+    if (!h[SC_RESAMPLE]->cls->resample || !h[SC_CLASSIFY]->cls->classify ||
+        !h[SC_INTEGRATE]->cls->integrate || !h[SC_INTEGRATE]->cls->finish ||
+        !h[SC_WARP]->cls->warp)
+        return sc_error(ctx, SC_EINTERNAL, "a handler lacks its invoke callback");
+    memset(fr, 0, sizeof *fr);
+    fr->vol = vol;
+    fr->factor = f;
+    for (int q = 0; q < 3; q++) {
+        fr->stride[q] = so[f->perm[q]];
+        fr->n[q] = f->n[q];
+    }
+    memcpy(fr->grad_to_eye, f->grad_to_eye, sizeof fr->grad_to_eye);
+    fr->delta = f->delta;
+    for (int s = 0; s < SC_STAGE_COUNT; s++)
+        if (h[s]->cls->begin_frame) {
+            int rc = h[s]->cls->begin_frame(h[s], ctx, fr);
+            if (rc)
+                return sc_error_prefix(ctx, h[s]->cls->name);
+        }
+    return SC_OK;
+}
+
+struct clear_job { float *acc; int64_t npix; const float *init; };
+
+static void clear_worker(void *arg, int w, int n)
+{
+    struct clear_job *j = arg;
+    int64_t a = j->npix * w / n, b = j->npix * (w + 1) / n;
+    for (int64_t i = a; i < b; i++)
+        memcpy(j->acc + 4 * i, j->init, 4 * sizeof(float));
+}
+
+void sc_acc_clear(sc_pool *pool, float *acc, int64_t npix, const float init[4])
+{
+    struct clear_job j = {acc, npix, init};
+    if (pool)
+        sc_pool_run(pool, clear_worker, &j);
+    else
+        clear_worker(&j, 0, 1);
+}
+
+/* The end of a frame, on rows [a, b) of the intermediate and final images
+ * of worker w of n. */
+struct finish_job {
+    const sc_frame *fr;
+    sc_handler *const *h;
+    int need_rgba, timing;
+    const float *acc;
+    sc_image *inter, *out;
+    uint64_t *wns;                 /* per worker × stage: ns */
+};
+
+static void finish_rows_worker(void *arg, int w, int n)
+{
+    struct finish_job *j = arg;
+    sc_handler *const *h = j->h;
+    uint64_t *ns = j->wns + (size_t)w * SC_STAGE_COUNT, t0 = 0;
+    int ih = j->inter->height, iw = j->inter->width;
+    int a = ih * w / n, b = ih * (w + 1) / n;
+    if (j->timing) t0 = sc_now_ns();
+    h[SC_INTEGRATE]->cls->finish(h[SC_INTEGRATE], (int64_t)(b - a) * iw,
+                                 j->acc + 4 * (size_t)a * iw,
+                                 j->inter->px + 3 * (size_t)a * iw);
+    if (j->timing) ns[SC_INTEGRATE] += sc_now_ns() - t0;
+}
+
+static void warp_rows_worker(void *arg, int w, int n)
+{
+    struct finish_job *j = arg;
+    const sc_factor *f = j->fr->factor;
+    sc_handler *const *h = j->h;
+    uint64_t *ns = j->wns + (size_t)w * SC_STAGE_COUNT, t0 = 0;
+    int oa = j->out->height * w / n, ob = j->out->height * (w + 1) / n;
+    if (oa >= ob)
+        return;
+    if (j->timing) t0 = sc_now_ns();
+    /* rows [oa, ob) of the final image: a sub-image whose warp starts oa
+     * rows down */
+    sc_factor sub = *f;
+    sc_frame fr = *j->fr;
+    sc_image part = {j->out->width, ob - oa, j->out->px + 3 * (size_t)oa * j->out->width};
+    sub.warp[0] += f->warp[2] * oa;
+    sub.warp[3] += f->warp[5] * oa;
+    fr.factor = &sub;
+    h[SC_WARP]->cls->warp(h[SC_WARP], &fr, j->inter, &part);
+    if (j->timing) { uint64_t t = sc_now_ns(); ns[SC_WARP] += t - t0; t0 = t; }
+    if (!j->need_rgba && h[SC_CLASSIFY]->cls->transfer) {
+        /* A grey mode through the transfer function's colours (after the
+         * warp, so an edge pixel is the map's colour of its grey value). */
+        float t[256], rgba[4 * 256];
+        int64_t npx = (int64_t)part.width * part.height;
+        for (int64_t i = 0; i < npx; i += 256) {
+            int cnt = npx - i < 256 ? (int)(npx - i) : 256;
+            for (int m = 0; m < cnt; m++)
+                t[m] = part.px[3 * (i + m)];
+            h[SC_CLASSIFY]->cls->transfer(h[SC_CLASSIFY], cnt, t, rgba);
+            for (int m = 0; m < cnt; m++)
+                memcpy(part.px + 3 * (i + m), rgba + 4 * m, 3 * sizeof(float));
+        }
+        if (j->timing) { uint64_t t1 = sc_now_ns(); ns[SC_CLASSIFY] += t1 - t0; t0 = t1; }
+    }
+    /* Clip to the projected box: the warp's bilinear footprint spills about
+     * a pixel past it, and the contract's domain ends there. */
+    for (int py = oa; py < ob; py++)
+        for (int px = 0; px < j->out->width; px++) {
+            double u = f->warp[0] + f->warp[1] * px + f->warp[2] * py;
+            double v = f->warp[3] + f->warp[4] * px + f->warp[5] * py;
+            if (!sc_factor_ray_hits(f, u, v)) {
+                float *o = j->out->px + 3 * ((size_t)py * j->out->width + px);
+                o[0] = o[1] = o[2] = 0.0f;
+            }
+        }
+}
+
+int sc_engine_finish(sc_context *ctx, sc_pool *pool, const sc_frame *fr,
+                     sc_handler *const h[SC_STAGE_COUNT], int need_rgba,
+                     const float *acc, sc_image *inter, sc_image *out,
+                     sc_frame_stats *stats, int timing)
+{
+    int n = pool ? sc_pool_size(pool) : 1;
+    struct finish_job j = {fr, h, need_rgba, timing, acc, inter, out, NULL};
+    j.wns = calloc((size_t)n * SC_STAGE_COUNT, sizeof(uint64_t));
+    if (!j.wns)
+        return sc_error(ctx, SC_ENOMEM, "out of memory");
+    if (pool) {
+        sc_pool_run(pool, finish_rows_worker, &j);
+        sc_pool_run(pool, warp_rows_worker, &j);
+    } else {
+        finish_rows_worker(&j, 0, 1);
+        warp_rows_worker(&j, 0, 1);
+    }
+    for (int w = 0; w < n; w++)
+        for (int s = 0; s < SC_STAGE_COUNT; s++) {
+            uint64_t ns = j.wns[(size_t)w * SC_STAGE_COUNT + s];
+            stats->stage_ms[s] += (double)ns * 1e-6 / n;
+            if (ns && timing)
+                stats->stage_calls[s]++;
+        }
+    free(j.wns);
+    return SC_OK;
+}
