@@ -140,7 +140,9 @@ int cli_render(int argc, char **argv)
     const char *select[SC_STAGE_COUNT] = {0};
     const char **sets = NULL;
     int nsets = 0, repeat = 1, status = CLI_BAD;
-    double *frame_ms = NULL, *stage_ms[SC_STAGE_COUNT] = {0}, *setup_ms = NULL,
+    uint64_t last_samples = 0;
+    int nframes = 0, ntimed = 0;
+    double *frame_ms = NULL, *tframe_ms = NULL, *stage_ms[SC_STAGE_COUNT] = {0}, *setup_ms = NULL,
            *over_ms = NULL;
 
     ro.engine = SC_ENGINE_SERIAL;
@@ -270,7 +272,6 @@ int cli_render(int argc, char **argv)
         cli_usage_error("render: no output file: give -o OUT.png");
         goto out;
     }
-    ro.timings = timings != NULL;
 
     /* The pipeline: selections first, then the shorthand options, then
      * --set in order, so an explicit --set wins. */
@@ -312,64 +313,80 @@ int cli_render(int argc, char **argv)
 
     frame_ms = calloc((size_t)repeat, sizeof *frame_ms);
     setup_ms = calloc((size_t)repeat, sizeof *setup_ms);
+    tframe_ms = calloc((size_t)repeat, sizeof *tframe_ms);
     over_ms = calloc((size_t)repeat, sizeof *over_ms);
     for (int s = 0; s < SC_STAGE_COUNT; s++)
         stage_ms[s] = calloc((size_t)repeat, sizeof(double));
-    if (!frame_ms || !setup_ms || !over_ms || !stage_ms[SC_STAGE_COUNT - 1]) {
+    if (!frame_ms || !tframe_ms || !setup_ms || !over_ms || !stage_ms[SC_STAGE_COUNT - 1]) {
         status = CLI_FAIL;
         goto out;
     }
+    /* With --timings and --repeat, frame times come from frames rendered
+     * without per-handler clocks (every other frame), the handler times
+     * from the frames with them, so timing does not inflate frame_ms. */
     for (int r = 0; r < repeat; r++) {
         sc_frame_stats st;
+        ro.timings = timings != NULL && (repeat == 1 || r % 2 == 1);
         if (sc_render(&ctx, vol, p, &ro, &img, &st))
             goto report;
-        frame_ms[r] = st.frame_ms;
-        setup_ms[r] = st.setup_ms;
-        over_ms[r] = st.overhead_ms;
-        for (int s = 0; s < SC_STAGE_COUNT; s++)
-            stage_ms[s][r] = st.stage_ms[s];
+        last_samples = st.samples;
+        if (!ro.timings || repeat == 1)
+            frame_ms[nframes++] = st.frame_ms;
+        if (ro.timings) {
+            setup_ms[ntimed] = st.setup_ms;
+            over_ms[ntimed] = st.overhead_ms;
+            tframe_ms[ntimed] = st.frame_ms;
+            for (int s = 0; s < SC_STAGE_COUNT; s++)
+                stage_ms[s][ntimed] = st.stage_ms[s];
+            ntimed++;
+        }
     }
     if (sc_png_write(&ctx, outpath, img))
         goto report;
 
     if (timings) {
         double fmin = frame_ms[0], fmax = frame_ms[0];
-        for (int r = 1; r < repeat; r++) {
+        for (int r = 1; r < nframes; r++) {
             if (frame_ms[r] < fmin) fmin = frame_ms[r];
             if (frame_ms[r] > fmax) fmax = frame_ms[r];
         }
-        double fmed = median(frame_ms, repeat);
+        double fmed = median(frame_ms, nframes);
         if (!strcmp(timings, "json")) {
             printf("{\"engine\": \"%s\", \"frames\": %d, \"frame_ms\": "
                    "{\"median\": %.4f, \"min\": %.4f, \"max\": %.4f}, "
                    "\"handlers\": {",
-                   sc_engine_name(ro.engine), repeat, fmed, fmin, fmax);
+                   sc_engine_name(ro.engine), nframes, fmed, fmin, fmax);
             for (int s = 0; s < SC_STAGE_COUNT; s++)
                 printf("%s\"%s.%s\": %.4f", s ? ", " : "",
                        sc_stage_name((sc_stage)s),
                        sc_pipeline_active(p, (sc_stage)s)->cls->name,
-                       median(stage_ms[s], repeat));
-            printf("}, \"setup_ms\": %.4f, \"overhead_ms\": %.4f}\n",
-                   median(setup_ms, repeat), median(over_ms, repeat));
+                       median(stage_ms[s], ntimed));
+            printf("}, \"setup_ms\": %.4f, \"overhead_ms\": %.4f, \"samples\": %llu}\n",
+                   median(setup_ms, ntimed), median(over_ms, ntimed),
+                   (unsigned long long)last_samples);
         } else {
-            printf("%-22s %10s %7s\n", "handler", "ms", "%");
+            double tmed = median(tframe_ms, ntimed);
+            printf("%-24s %10s %7s\n", "handler", "ms", "%");
             for (int s = 0; s < SC_STAGE_COUNT; s++) {
                 char name[64];
-                double ms = median(stage_ms[s], repeat);
+                double ms = median(stage_ms[s], ntimed);
                 snprintf(name, sizeof name, "%s/%s", sc_stage_name((sc_stage)s),
                          sc_pipeline_active(p, (sc_stage)s)->cls->name);
-                printf("%-22s %10.3f %6.1f%%\n", name, ms,
-                       fmed > 0 ? 100.0 * ms / fmed : 0.0);
+                printf("%-24s %10.3f %6.1f%%\n", name, ms,
+                       tmed > 0 ? 100.0 * ms / tmed : 0.0);
             }
-            double su = median(setup_ms, repeat), ov = median(over_ms, repeat);
-            printf("%-22s %10.3f %6.1f%%\n", "setup (factor, buffers)", su,
-                   fmed > 0 ? 100.0 * su / fmed : 0.0);
-            printf("%-22s %10.3f %6.1f%%\n", "framework overhead", ov,
-                   fmed > 0 ? 100.0 * ov / fmed : 0.0);
-            printf("%-22s %10.3f  (median of %d; min %.3f, max %.3f; engine %s)\n",
-                   "frame", fmed, repeat, fmin, fmax, sc_engine_name(ro.engine));
-            printf("Per-handler times include one clock read per call "
-                   "(the paper's \"timing\" cost).\n");
+            double su = median(setup_ms, ntimed), ov = median(over_ms, ntimed);
+            printf("%-24s %10.3f %6.1f%%\n", "setup (factor, buffers)", su,
+                   tmed > 0 ? 100.0 * su / tmed : 0.0);
+            printf("%-24s %10.3f %6.1f%%\n", "framework overhead", ov,
+                   tmed > 0 ? 100.0 * ov / tmed : 0.0);
+            printf("%-24s %10.3f  (handler clocks on, median of %d)\n", "frame, timed", tmed,
+                   ntimed);
+            printf("%-24s %10.3f  (median of %d; min %.3f, max %.3f; engine %s)\n",
+                   "frame", fmed, nframes, fmin, fmax, sc_engine_name(ro.engine));
+            printf("Handler times cost one clock read per call (the paper's \"timing\");\n"
+                   "\"frame\" is measured without them%s.\n",
+                   repeat > 1 ? " (every other frame)" : " (not here: --repeat 1)");
         }
     }
     status = CLI_OK;
@@ -379,6 +396,7 @@ report:
 out:
     free(sets);
     free(frame_ms);
+    free(tframe_ms);
     free(setup_ms);
     free(over_ms);
     for (int s = 0; s < SC_STAGE_COUNT; s++)

@@ -25,6 +25,25 @@ static inline float k_window(const sc_window *w, float v)
 }
 #endif
 
+#if VW > 0 && !defined(K_LOAD_ISA)
+#define K_GEN_ K_CAT(load, KTN, KRES, KMODE)
+typedef float K_CAT(vf, KTN, KRES, KMODE) __attribute__((vector_size(VW * 4)));
+/* widen VW voxels to floats: integers through int32 */
+static inline K_CAT(vf, KTN, KRES, KMODE) K_GEN_(const KT *ptr)
+{
+    typedef int32_t vi_ __attribute__((vector_size(VW * 4)));
+    typedef KT kv_ __attribute__((vector_size(VW * sizeof(KT))));
+    kv_ k;
+    memcpy(&k, ptr, sizeof k);
+#if KFLOAT
+    return (K_CAT(vf, KTN, KRES, KMODE))k;
+#else
+    return __builtin_convertvector(__builtin_convertvector(k, vi_), K_CAT(vf, KTN, KRES, KMODE));
+#endif
+}
+#define k_load_generic K_GEN_
+#endif
+
 static void K_FN(const sc_kernel_frame *kf, const sc_span *sp, float length,
                  float *acc)
 {
@@ -61,13 +80,13 @@ static void K_FN(const sc_kernel_frame *kf, const sc_span *sp, float length,
         {
             typedef float vf __attribute__((vector_size(VW * 4)));
             typedef int32_t vi __attribute__((vector_size(VW * 4)));
-            typedef KT kv __attribute__((vector_size(VW * sizeof(KT))));
             /* integers widen to int32 first (one instruction), then to
              * float; floats are loaded as they are */
-#if KFLOAT
-#define K_TO_FLOAT(x) (x)
+#ifdef K_LOAD_ISA
+            /* the instruction set's widening load (e.g. vpmovzxbd) */
+#define K_LOAD(ptr) ((vf)K_LOAD_ISA(KTN, ptr))
 #else
-#define K_TO_FLOAT(x) __builtin_convertvector(__builtin_convertvector((x), vi), vf)
+#define K_LOAD(ptr) k_load_generic(ptr)
 #endif
             const vf vzero = {0}, vone = vzero + 1.0f;
             const vf vslope = vzero + slope, vinter = vzero + inter;
@@ -79,17 +98,11 @@ static void K_FN(const sc_kernel_frame *kf, const sc_span *sp, float length,
              * below 0 comes from rounding at the edge: scalar code) */
             if (xb >= 0) {
                 for (; m + VW <= cn && xb + m + VW - 1 <= last; m += VW) {
-                    kv ka;
-                    memcpy(&ka, r0 + xb + m, sizeof ka);
-                    vf a = K_TO_FLOAT(ka);
+                    vf a = K_LOAD(r0 + xb + m);
 #if KRES == 1
-                    kv kb, kc, ke;
-                    memcpy(&kb, r0 + xb + m + 1, sizeof kb);
-                    memcpy(&kc, r1 + xb + m, sizeof kc);
-                    memcpy(&ke, r1 + xb + m + 1, sizeof ke);
-                    vf b = K_TO_FLOAT(kb);
-                    vf c = K_TO_FLOAT(kc);
-                    vf e = K_TO_FLOAT(ke);
+                    vf b = K_LOAD(r0 + xb + m + 1);
+                    vf c = K_LOAD(r1 + xb + m);
+                    vf e = K_LOAD(r1 + xb + m + 1);
                     vf top = a + vwx * (b - a), bot = c + vwx * (e - c);
                     vf v = (top + vwy * (bot - top)) * vslope + vinter;
 #else
@@ -142,26 +155,37 @@ static void K_FN(const sc_kernel_frame *kf, const sc_span *sp, float length,
             p[0] += t * length;
             p[1] += length;
 #elif KMODE == 4 /* ea */
-            if (p[3] >= stop)
-                continue;
+            /* branch-free: an opaque pixel (p[3] >= stop) or a
+             * transparent sample adds exactly nothing */
             const float fi = t * (float)(SC_TF_TABLE - 1);
             int i = (int)fi;
-            if (i > SC_TF_TABLE - 2)
-                i = SC_TF_TABLE - 2;
+            i = i > SC_TF_TABLE - 2 ? SC_TF_TABLE - 2 : i;
             const float w = fi - (float)i;
             const float *q = tab + 4 * i;
-            const float al = q[3] + w * (q[7] - q[3]);
-            if (!(al > 0.0f))
-                continue;
-            const float g = 1.0f - p[3];
+            const float g = p[3] < stop ? 1.0f - p[3] : 0.0f;
+#if VW > 0
+            /* one pixel's RGBA as a 4-vector: the same four operations */
+            typedef float v4 __attribute__((vector_size(16)));
+            v4 q0, q1, pv;
+            memcpy(&q0, q, 16);
+            memcpy(&q1, q + 4, 16);
+            memcpy(&pv, p, 16);
+            pv += g * (q0 + w * (q1 - q0));
+            memcpy(p, &pv, 16);
+#else
             p[0] += g * (q[0] + w * (q[4] - q[0]));
             p[1] += g * (q[1] + w * (q[5] - q[1]));
             p[2] += g * (q[2] + w * (q[6] - q[2]));
-            p[3] += g * al;
+            p[3] += g * (q[3] + w * (q[7] - q[3]));
+#endif
 #endif
         }
     }
 }
 
 #undef K_FN
-#undef K_TO_FLOAT
+#ifdef K_GEN_
+#undef K_GEN_
+#undef k_load_generic
+#endif
+#undef K_LOAD

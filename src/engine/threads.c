@@ -17,7 +17,7 @@
 #include "engine/kernel.h"
 #include "engine/engine.h"
 
-#define BAND_ROWS 4
+#define BAND_ROWS 16
 
 struct job {
     const sc_factor *f;
@@ -34,6 +34,7 @@ struct job {
     /* per worker */
     struct scratch {
         float *value, *t, *rgba, *grad;
+        int *skip;               /* BAND_ROWS × (W+1): next open pixel */
         uint64_t ns[SC_STAGE_COUNT], calls[SC_STAGE_COUNT], samples;
         int failed;
     } *ws;
@@ -67,6 +68,61 @@ static void run_handlers(struct job *job, struct scratch *w, const sc_span *sp,
                                                            length, arow));
 }
 
+/* Early ray termination (Lacroute's dynamic screen): skip[u] == u for a
+ * pixel still open, else a link towards the next open pixel, compressed as
+ * it is followed.  skip[W] == W ends every row. */
+static int next_open(int *skip, int u)
+{
+    int r = u;
+    while (skip[r] != r)
+        r = skip[r];
+    while (skip[u] != u) {
+        int nx = skip[u];
+        skip[u] = r;
+        u = nx;
+    }
+    return r;
+}
+
+static void run(struct job *job, struct scratch *w, const sc_span *row, int a,
+                int m, int m1, float length, float *arow, int *skip)
+{
+    if (!skip) {
+        sc_span sp = *row;
+        sp.n = m1 - m;
+        sp.xi += m;
+        if (job->kernel.span)
+            TIMED(w, SC_INTEGRATE, job->kernel.span(&job->kernel.kf, &sp, length,
+                                                    arow + 4 * (size_t)(a + m)));
+        else
+            run_handlers(job, w, &sp, length, arow + 4 * (size_t)(a + m));
+        w->samples += (uint64_t)sp.n;
+        return;
+    }
+    /* only the runs of pixels still open */
+    for (int u = a + m, uend = a + m1; u < uend;) {
+        u = next_open(skip, u);
+        if (u >= uend)
+            break;
+        int e = u + 1;
+        for (;;) {
+            while (e < uend && skip[e] == e)
+                e++;
+            /* bridge short opaque gaps: one longer span costs less than
+             * several calls (the integrator skips opaque pixels anyway) */
+            int u2 = e < uend ? next_open(skip, e) : uend;
+            if (u2 >= uend || u2 - e > 16)
+                break;
+            e = u2 + 1;
+        }
+        run(job, w, row, a, u - a, e - a, length, arow, NULL);
+        for (int q = u; q < e; q++)
+            if (arow[4 * (size_t)q + 3] >= job->stop)
+                skip[q] = q + 1;
+        u = e;
+    }
+}
+
 static void band_worker(void *arg, int wi, int nw)
 {
     struct job *job = arg;
@@ -77,14 +133,13 @@ static void band_worker(void *arg, int wi, int nw)
     (void)nw;
     while ((b = atomic_fetch_add(&job->next, 1)) < job->nbands) {
         int v0 = b * BAND_ROWS, v1 = v0 + BAND_ROWS;
-        /* the still-open pixels of each row of the band (ea termination) */
-        int open_lo[BAND_ROWS], open_hi[BAND_ROWS];
+        int term = job->stop <= 1.0f;
         if (v1 > f->inter_h)
             v1 = f->inter_h;
-        for (int r = 0; r < BAND_ROWS; r++) {
-            open_lo[r] = 0;
-            open_hi[r] = W - 1;
-        }
+        if (term)
+            for (int r = 0; r < BAND_ROWS; r++)
+                for (int u = 0; u <= W; u++)
+                    w->skip[r * (W + 1) + u] = u;
         for (int64_t k = 0; k < f->n[2]; k++) {
             sc_slice sl;
             if (!sc_slice_setup(f, k, &sl))
@@ -94,10 +149,9 @@ static void band_worker(void *arg, int wi, int nw)
             for (int iv = va; iv <= vb; iv++) {
                 int r = iv - v0, a = sl.u0, e = sl.u1;
                 float *arow = job->acc + 4 * (size_t)iv * W;
-                if (a < open_lo[r]) a = open_lo[r];
-                if (e > open_hi[r]) e = open_hi[r];
-                if (a > e)
-                    continue;
+                int *skip = term ? w->skip + r * (W + 1) : NULL;
+                if (skip && next_open(skip, a) > e)
+                    continue;   /* the whole row is opaque here */
                 sc_span row = sc_slice_span(&sl, a, iv, e - a + 1);
                 /* sample m reads voxels xi+m and xi+m+1 of rows yi, yi+1:
                  * the bricks are grown by one voxel, so brick (xi+m)/B of
@@ -106,41 +160,28 @@ static void band_worker(void *arg, int wi, int nw)
                 const uint8_t *vrow = job->visible
                     ? job->visible + (size_t)(job->nb[0] * (by + job->nb[1] * bz)) : NULL;
                 int m = 0, n = row.n;
+                const int64_t xlast = f->n[0] - 1, blast = xlast / SC_BRICK;
                 while (m < n) {
                     int m1 = n;
                     if (vrow) {
                         /* the run of bricks with the same visibility */
-                        int vis = vrow[sc_clamp_i64(row.xi + m, 0, f->n[0] - 1) / SC_BRICK];
-                        m1 = m;
-                        while (m1 < n &&
-                               vrow[sc_clamp_i64(row.xi + m1, 0, f->n[0] - 1) / SC_BRICK] == vis) {
-                            int64_t bx = sc_clamp_i64(row.xi + m1, 0, f->n[0] - 1) / SC_BRICK;
-                            int64_t next = (bx + 1) * SC_BRICK - row.xi;  /* first m of the next brick */
-                            m1 = next > m1 ? (int)(next < n ? next : n) : m1 + 1;
+                        int64_t bx = sc_clamp_i64(row.xi + m, 0, xlast) / SC_BRICK, be = bx;
+                        int vis = vrow[bx];
+                        while (be < blast && vrow[be + 1] == vis)
+                            be++;
+                        if (be < blast) {
+                            int64_t e1 = (be + 1) * SC_BRICK - row.xi;  /* first m past the run */
+                            m1 = e1 < n ? (int)e1 : n;
+                            if (m1 <= m)
+                                m1 = m + 1;
                         }
                         if (!vis) {
                             m = m1;
                             continue;
                         }
                     }
-                    sc_span sp = row;
-                    sp.n = m1 - m;
-                    sp.xi += m;
-                    float *ar = arow + 4 * (size_t)(a + m);
-                    if (job->kernel.span)
-                        TIMED(w, SC_INTEGRATE, job->kernel.span(&job->kernel.kf, &sp, sl.length, ar));
-                    else
-                        run_handlers(job, w, &sp, sl.length, ar);
-                    w->samples += (uint64_t)sp.n;
+                    run(job, w, &row, a, m, m1, sl.length, arow, skip);
                     m = m1;
-                }
-                if (job->stop <= 1.0f) {
-                    /* shrink the open range past opaque pixels at its ends */
-                    int lo = open_lo[r], hi = open_hi[r];
-                    while (lo <= hi && arow[4 * (size_t)lo + 3] >= job->stop) lo++;
-                    while (hi >= lo && arow[4 * (size_t)hi + 3] >= job->stop) hi--;
-                    open_lo[r] = lo;
-                    open_hi[r] = hi;
                 }
             }
         }
@@ -221,7 +262,8 @@ int sc_engine_threads(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
         s->t = malloc(sizeof(float) * (size_t)f.inter_w);
         s->rgba = malloc(sizeof(float) * 4 * (size_t)f.inter_w);
         s->grad = malloc(sizeof(float) * 3 * (size_t)f.inter_w);
-        if (!s->value || !s->t || !s->rgba || !s->grad) {
+        s->skip = malloc(sizeof(int) * BAND_ROWS * ((size_t)f.inter_w + 1));
+        if (!s->value || !s->t || !s->rgba || !s->grad || !s->skip) {
             rc = sc_error(ctx, SC_ENOMEM, "out of memory for worker buffers");
             goto done;
         }
@@ -250,6 +292,7 @@ done:
             free(job.ws[i].t);
             free(job.ws[i].rgba);
             free(job.ws[i].grad);
+            free(job.ws[i].skip);
         }
     free(job.ws);
     free(job.acc);
