@@ -321,12 +321,13 @@ int cli_render(int argc, char **argv)
         status = CLI_FAIL;
         goto out;
     }
-    /* With --timings and --repeat, frame times come from frames rendered
-     * without per-handler clocks (every other frame), the handler times
-     * from the frames with them, so timing does not inflate frame_ms. */
-    for (int r = 0; r < repeat; r++) {
+    /* With --timings and --repeat N, the N frame times come from frames
+     * rendered without per-handler clocks, and N more frames with them give
+     * the handler times, so timing does not inflate frame_ms. */
+    int total = timings && repeat > 1 ? 2 * repeat : repeat;
+    for (int r = 0; r < total; r++) {
         sc_frame_stats st;
-        ro.timings = timings != NULL && (repeat == 1 || r % 2 == 1);
+        ro.timings = timings != NULL && (repeat == 1 || r >= repeat);
         if (sc_render(&ctx, vol, p, &ro, &img, &st))
             goto report;
         last_samples = st.samples;
@@ -386,7 +387,7 @@ int cli_render(int argc, char **argv)
                    "frame", fmed, nframes, fmin, fmax, sc_engine_name(ro.engine));
             printf("Handler times cost one clock read per call (the paper's \"timing\");\n"
                    "\"frame\" is measured without them%s.\n",
-                   repeat > 1 ? " (every other frame)" : " (not here: --repeat 1)");
+                   repeat > 1 ? " (another N frames)" : " (not here: --repeat 1)");
         }
     }
     status = CLI_OK;
