@@ -5,6 +5,7 @@
 
 #include "core/internal.h"
 #include "engine/pool.h"
+#include "engine/kernel.h"
 
 /* Slice k (front to back) of a factorization. */
 typedef struct sc_slice {
@@ -43,5 +44,59 @@ int sc_engine_finish(sc_context *ctx, sc_pool *pool, const sc_frame *fr,
                      sc_handler *const h[SC_STAGE_COUNT], int need_rgba,
                      const float *acc, sc_image *inter, sc_image *out,
                      sc_frame_stats *stats, int timing);
+
+/* Per-worker scratch and counters. */
+typedef struct sc_worker {
+    float *value, *t, *rgba, *grad;   /* one row of samples each */
+    uint64_t ns[SC_STAGE_COUNT], calls[SC_STAGE_COUNT], samples;
+} sc_worker;
+
+int sc_worker_init(sc_context *ctx, sc_worker *w, int width);
+void sc_worker_release(sc_worker *w);
+/* Adds the workers' handler times (averaged over them) and samples. */
+void sc_workers_stats(const sc_worker *w, int n, sc_frame_stats *stats);
+
+/* What runs a span: a fused kernel when there is one, else the handlers
+ * resample → classify → shade → integrate. */
+typedef struct sc_spanner {
+    const sc_frame *fr;
+    sc_handler *const *h;
+    int need_rgba, need_grad, timing;
+    sc_span_fn kernel;              /* NULL: the handlers */
+    const void *kernel_frame;       /* its sc_kernel_frame */
+} sc_spanner;
+
+void sc_spanner_run(const sc_spanner *s, sc_worker *w, const sc_span *sp,
+                    float length, float *acc);
+
+/* The set-up the threaded engines share: factorization, the volume in the
+ * principal axis' layout, the handlers, the kernel or handler spanner, the
+ * ea termination threshold, brick visibility for this transfer function,
+ * and the accumulators. */
+typedef struct sc_fast_frame {
+    sc_factor f;
+    sc_volume view;              /* the volume seen through the layout */
+    sc_frame fr;
+    sc_handler *h[SC_STAGE_COUNT];
+    sc_spanner spanner;
+    sc_kernel kernel;
+    float stop;                  /* ea termination (2: off) */
+    const uint8_t *visible;      /* per permuted brick, NULL: no skipping */
+    int64_t nb[3];
+    struct sc_accel *accel;
+    float *acc;                  /* inter_w × inter_h × 4, cleared */
+    sc_image *inter;
+} sc_fast_frame;
+
+int sc_fast_frame_setup(sc_context *ctx, sc_pipeline *p, const sc_volume *vol,
+                        const sc_render_options *opt, sc_fast_frame *ff);
+void sc_fast_frame_release(sc_fast_frame *ff);
+
+/* Empty-space skipping along a row: starting at sample m of a row whose
+ * sample 0 reads voxel xi (and xi+1) in a brick row vrow (nx voxels),
+ * returns whether the run is visible and sets *m1 past the run of samples
+ * whose bricks share that visibility. */
+int sc_brick_run(const uint8_t *vrow, int64_t xi, int m, int n, int64_t nx,
+                 int *m1);
 
 #endif

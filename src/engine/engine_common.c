@@ -2,6 +2,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include "engine/engine.h"
+#include "engine/kernel.h"
+#include "engine/accel.h"
 
 #define EPS 1e-9
 
@@ -208,4 +210,164 @@ int sc_engine_finish(sc_context *ctx, sc_pool *pool, const sc_frame *fr,
         }
     free(j.wns);
     return SC_OK;
+}
+
+int sc_worker_init(sc_context *ctx, sc_worker *w, int width)
+{
+    memset(w, 0, sizeof *w);
+    w->value = malloc(sizeof(float) * (size_t)width);
+    w->t = malloc(sizeof(float) * (size_t)width);
+    w->rgba = malloc(sizeof(float) * 4 * (size_t)width);
+    w->grad = malloc(sizeof(float) * 3 * (size_t)width);
+    if (!w->value || !w->t || !w->rgba || !w->grad) {
+        sc_worker_release(w);
+        return sc_error(ctx, SC_ENOMEM, "out of memory for worker buffers");
+    }
+    return SC_OK;
+}
+
+void sc_worker_release(sc_worker *w)
+{
+    free(w->value);
+    free(w->t);
+    free(w->rgba);
+    free(w->grad);
+    w->value = w->t = w->rgba = w->grad = NULL;
+}
+
+void sc_workers_stats(const sc_worker *w, int n, sc_frame_stats *stats)
+{
+    for (int i = 0; i < n; i++) {
+        for (int s = 0; s < SC_STAGE_COUNT; s++) {
+            stats->stage_ms[s] += (double)w[i].ns[s] * 1e-6 / n;
+            stats->stage_calls[s] += w[i].calls[s];
+        }
+        stats->samples += w[i].samples;
+    }
+}
+
+#define TIMED(stage, call)                                                    \
+    do {                                                                      \
+        if (s->timing) {                                                      \
+            uint64_t t_ = sc_now_ns();                                        \
+            call;                                                             \
+            w->ns[stage] += sc_now_ns() - t_;                                 \
+            w->calls[stage]++;                                                \
+        } else {                                                              \
+            call;                                                             \
+        }                                                                     \
+    } while (0)
+
+void sc_spanner_run(const sc_spanner *s, sc_worker *w, const sc_span *sp,
+                    float length, float *acc)
+{
+    sc_handler *const *h = s->h;
+    w->samples += (uint64_t)sp->n;
+    if (s->kernel) {
+        /* fused: resample, classify and integrate, counted as integrate */
+        TIMED(SC_INTEGRATE, s->kernel((const sc_kernel_frame *)s->kernel_frame, sp,
+                                      length, acc));
+        return;
+    }
+    TIMED(SC_RESAMPLE, h[SC_RESAMPLE]->cls->resample(h[SC_RESAMPLE], s->fr, sp, w->value));
+    if (s->need_grad)
+        TIMED(SC_RESAMPLE, h[SC_RESAMPLE]->cls->gradient(h[SC_RESAMPLE], s->fr, sp, w->grad));
+    TIMED(SC_CLASSIFY, h[SC_CLASSIFY]->cls->classify(h[SC_CLASSIFY], sp->n, w->value, w->t,
+                                                     s->need_rgba ? w->rgba : NULL));
+    if (s->need_rgba && h[SC_SHADE]->cls->shade)
+        TIMED(SC_SHADE, h[SC_SHADE]->cls->shade(h[SC_SHADE], s->fr, sp->n, w->grad, w->rgba));
+    TIMED(SC_INTEGRATE, h[SC_INTEGRATE]->cls->integrate(h[SC_INTEGRATE], sp->n, w->t, w->rgba,
+                                                        length, acc));
+}
+
+int sc_brick_run(const uint8_t *vrow, int64_t xi, int m, int n, int64_t nx, int *m1)
+{
+    const int64_t xlast = nx - 1, blast = xlast / SC_BRICK;
+    int64_t bx = sc_clamp_i64(xi + m, 0, xlast) / SC_BRICK, be = bx;
+    int vis = vrow[bx];
+    while (be < blast && vrow[be + 1] == vis)
+        be++;
+    *m1 = n;
+    if (be < blast) {
+        int64_t e1 = (be + 1) * SC_BRICK - xi;   /* first m past the run */
+        *m1 = e1 < n ? (int)e1 : n;
+        if (*m1 <= m)
+            *m1 = m + 1;
+    }
+    return vis;
+}
+
+int sc_fast_frame_setup(sc_context *ctx, sc_pipeline *p, const sc_volume *vol,
+                        const sc_render_options *opt, sc_fast_frame *ff)
+{
+    const void *layout;
+    sc_accel *a;
+    int rc;
+
+    memset(ff, 0, sizeof *ff);
+    if ((rc = sc_factorize(ctx, vol->dim, vol->spacing, &opt->view, opt->width,
+                           opt->height, opt->zoom, &ff->f)))
+        return rc;
+    if ((rc = sc_accel_get(ctx, p, vol, opt->threads, &a)))
+        return rc;
+    ff->accel = a;
+    if ((rc = sc_accel_layout(ctx, a, vol, &ff->f, &layout)))
+        return rc;
+    /* the frame sees the volume in the axis' layout: contiguous x */
+    ff->view = *vol;
+    ff->view.data = (void *)layout;
+    for (int q = 0; q < 3; q++)
+        ff->view.dim[q] = ff->f.n[q];
+    if ((rc = sc_engine_prepare(ctx, p, &ff->view, &ff->f, &ff->fr, ff->h)))
+        return rc;
+    ff->fr.stride[0] = 1;
+    ff->fr.stride[1] = ff->f.n[0];
+    ff->fr.stride[2] = ff->f.n[0] * ff->f.n[1];
+
+    sc_spanner *sp = &ff->spanner;
+    sp->fr = &ff->fr;
+    sp->h = ff->h;
+    sp->need_rgba = (ff->h[SC_INTEGRATE]->cls->flags & SC_HANDLER_NEEDS_RGBA) != 0;
+    sp->need_grad = sp->need_rgba && ff->h[SC_SHADE]->cls->shade &&
+                    (ff->h[SC_SHADE]->cls->flags & SC_HANDLER_NEEDS_GRADIENT);
+    sp->timing = opt->timings;
+    ff->stop = 2.0f;
+    if (ff->h[SC_INTEGRATE]->cls->mode == SC_MODE_EA) {
+        double term = sc_param_get_float(ff->h[SC_INTEGRATE]->cls->params,
+                                         ff->h[SC_INTEGRATE]->priv, "termination", 1.0);
+        if (term < 1.0)
+            ff->stop = (float)term;
+    }
+    /* empty-space skipping for this transfer function */
+    sc_skip_rule rule = sc_skip_rule_for(ff->h[SC_INTEGRATE]);
+    if (rule != SC_SKIP_NONE) {
+        if ((rc = sc_accel_visibility(ctx, a, vol, &ff->f, ff->h[SC_CLASSIFY], rule, ff->nb)))
+            return rc;
+        ff->visible = a->visible;
+    }
+    if (!opt->generic) {
+        int k = sc_kernel_setup(&ff->kernel, sc_isa_best(), &ff->fr, ff->h, sp->need_grad,
+                                ff->stop);
+        if (k < 0)
+            return sc_error(ctx, SC_ENOMEM, "out of memory for the transfer-function table");
+        sp->kernel = ff->kernel.span;
+        sp->kernel_frame = &ff->kernel.kf;
+    }
+    if ((rc = sc_image_create(ctx, ff->f.inter_w, ff->f.inter_h, &ff->inter)))
+        return rc;
+    ff->acc = malloc(sizeof(float) * 4 * (size_t)ff->f.inter_w * (size_t)ff->f.inter_h);
+    if (!ff->acc)
+        return sc_error(ctx, SC_ENOMEM, "out of memory for a %dx%d intermediate image",
+                        ff->f.inter_w, ff->f.inter_h);
+    sc_acc_clear(a->pool, ff->acc, (int64_t)ff->f.inter_w * ff->f.inter_h,
+                 ff->h[SC_INTEGRATE]->cls->acc_init);
+    return SC_OK;
+}
+
+void sc_fast_frame_release(sc_fast_frame *ff)
+{
+    sc_kernel_release(&ff->kernel);
+    free(ff->acc);
+    ff->acc = NULL;
+    sc_image_destroy(&ff->inter);
 }

@@ -2,6 +2,8 @@
 #include "engine/pool.h"
 
 #include <pthread.h>
+#include <sched.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <unistd.h>
 
@@ -16,6 +18,9 @@ struct sc_pool {
     int quit;
     sc_pool_fn fn;
     void *arg;
+    /* sense-reversing barrier for jobs */
+    atomic_int bar_count;
+    atomic_int bar_sense;
 };
 
 struct start { sc_pool *pool; int index; };
@@ -106,6 +111,21 @@ void sc_pool_destroy(sc_pool **pp)
     free(pool->threads);
     free(pool);
     *pp = NULL;
+}
+
+void sc_pool_barrier(sc_pool *pool)
+{
+    if (pool->n == 1)
+        return;
+    int sense = atomic_load(&pool->bar_sense);
+    if (atomic_fetch_add(&pool->bar_count, 1) == pool->n - 1) {
+        atomic_store(&pool->bar_count, 0);
+        atomic_store(&pool->bar_sense, !sense);
+        return;
+    }
+    for (int spin = 0; atomic_load(&pool->bar_sense) == sense; spin++)
+        if (spin > 200)
+            sched_yield();
 }
 
 int sc_pool_size(const sc_pool *pool)

@@ -14,6 +14,9 @@ void sc_pool_destroy(sc_pool **pool);
 int sc_pool_size(const sc_pool *pool);
 /* Runs fn(arg, w, n) for w = 0..n-1 concurrently; returns when all end. */
 void sc_pool_run(sc_pool *pool, sc_pool_fn fn, void *arg);
+/* Inside a job: waits until every worker of the pool has arrived.  Spins
+ * briefly, then yields (the machine may be oversubscribed). */
+void sc_pool_barrier(sc_pool *pool);
 /* Number of online cores (>= 1). */
 int sc_cpu_count(void);
 
