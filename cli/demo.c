@@ -33,6 +33,7 @@ int cli_demo(int argc, char **argv)
     sc_image *img = NULL;
     int status = CLI_OK;
 
+    ro.engine = SC_ENGINE_THREADS;
     ro.width = ro.height = 512;
     ro.view.az = 30;
     ro.view.el = 20;

@@ -28,7 +28,7 @@ static const char render_help[] =
     "  --warp nearest|bilinear       final 2-D warp (default bilinear)\n"
     "  --shade none|phong    lighting for ea (default none)\n"
     "  --set H.P=V           set any handler parameter (see shearcast handlers)\n"
-    "  --engine E            rendering engine (see below)\n"
+    "  --engine E            rendering engine (default threads; see below)\n"
     "  --ray-step S          raycast engine: step in object units\n"
     "                        (default 0.25 x smallest spacing)\n"
     "  --threads N           threads engine: worker threads (default: all cores)\n"
@@ -145,7 +145,7 @@ int cli_render(int argc, char **argv)
     double *frame_ms = NULL, *tframe_ms = NULL, *stage_ms[SC_STAGE_COUNT] = {0}, *setup_ms = NULL,
            *over_ms = NULL;
 
-    ro.engine = SC_ENGINE_SERIAL;
+    ro.engine = SC_ENGINE_THREADS;
     ro.width = ro.height = 512;
     sets = calloc((size_t)argc, sizeof *sets);
     if (!sets)

@@ -1,4 +1,6 @@
-/* Every engine, thread count and instruction set gives the serial engine's
+/* Every engine (threads: bands; grid: the paper's worker grid with strips
+ * handed between neighbours), thread count and instruction set gives the
+ * serial engine's
  * image: bit for bit for mip, xray, minip and average (the same float
  * operations), and for ea through the handlers; the fused ea kernel (a
  * tabulated transfer function) within one 8-bit level.  The SIMD kernels
@@ -114,10 +116,17 @@ static void compare_engines(const char *label, const sc_volume *vol)
                 sc_image *ref = NULL, *img = NULL;
                 render_one(vol, SC_ENGINE_SERIAL, 0, 0, modes[mi], res, cls, extra,
                            &views[vi], &ref);
-                int threads[] = {1, 2, 3, 5};
-                for (int ti = 0; ti < 4 && ref; ti++)
+                /* threads: 1, 2, 3, 5 bands workers; grid: 1×1, 2×1, 3×1,
+                 * 2×2, 3×2 and 3×3 tiles */
+                static const struct { sc_engine e; int n; } runs[] = {
+                    {SC_ENGINE_THREADS, 1}, {SC_ENGINE_THREADS, 2}, {SC_ENGINE_THREADS, 3},
+                    {SC_ENGINE_THREADS, 5}, {SC_ENGINE_GRID, 1}, {SC_ENGINE_GRID, 2},
+                    {SC_ENGINE_GRID, 3}, {SC_ENGINE_GRID, 4}, {SC_ENGINE_GRID, 6},
+                    {SC_ENGINE_GRID, 9},
+                };
+                for (size_t ti = 0; ti < sizeof runs / sizeof runs[0] && ref; ti++)
                     for (int generic = 0; generic < 2; generic++) {
-                        render_one(vol, SC_ENGINE_THREADS, threads[ti], generic, modes[mi],
+                        render_one(vol, runs[ti].e, runs[ti].n, generic, modes[mi],
                                    res, cls, extra, &views[vi], &img);
                         if (!img)
                             continue;
@@ -132,10 +141,10 @@ static void compare_engines(const char *label, const sc_volume *vol)
                             close_ones++;
                             continue;
                         }
-                        TU_CHECK(0, "%s view %g,%g,%g %s %s %s threads %d%s: differs "
+                        TU_CHECK(0, "%s view %g,%g,%g %s %s %s %s %d%s: differs "
                                  "from serial (max %d levels, PSNR %.1f)",
                                  label, views[vi].az, views[vi].el, views[vi].roll,
-                                 modes[mi], res, cls, threads[ti],
+                                 modes[mi], res, cls, sc_engine_name(runs[ti].e), runs[ti].n,
                                  generic ? " generic" : "", d.max_diff, d.psnr);
                     }
                 sc_image_destroy(&ref);

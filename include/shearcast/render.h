@@ -17,10 +17,13 @@ typedef enum sc_engine {
                               slow, obviously correct reference */
     SC_ENGINE_THREADS,     /* bands of intermediate rows on a thread pool,
                               fused SIMD kernels, empty-space skipping */
+    SC_ENGINE_GRID,        /* the paper's worker grid: volume tiles that
+                              never move, intermediate strips handed to the
+                              8 neighbours on a torus */
     SC_ENGINE_COUNT
 } sc_engine;
 
-/* "serial", "raycast", "threads". */
+/* "serial", "raycast", "threads", "grid". */
 const char *sc_engine_name(sc_engine e);
 const char *sc_engine_help(sc_engine e);
 int sc_engine_parse(sc_context *ctx, const char *name, sc_engine *out);
@@ -97,6 +100,9 @@ int sc_engine_raycast(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
 int sc_engine_threads(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
                       const sc_render_options *opt, sc_image *out,
                       sc_frame_stats *stats);
+int sc_engine_grid(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
+                   const sc_render_options *opt, sc_image *out,
+                   sc_frame_stats *stats);
 
 /* Monotonic clock in nanoseconds. */
 uint64_t sc_now_ns(void);

@@ -15,11 +15,14 @@ uint64_t sc_now_ns(void)
 static const struct {
     const char *name, *help;
 } engines[SC_ENGINE_COUNT] = {
-    [SC_ENGINE_SERIAL] = {"serial", "plain shear-warp on one thread (default)"},
+    [SC_ENGINE_SERIAL] = {"serial", "plain shear-warp on one thread: the reference "
+                                    "the fast engines equal"},
     [SC_ENGINE_RAYCAST] = {"raycast", "brute-force trilinear 3-D ray caster: the "
                                       "slow reference"},
     [SC_ENGINE_THREADS] = {"threads", "shear-warp on all cores: bands of rows, fused "
-                                      "SIMD kernels, empty-space skipping"},
+                                      "SIMD kernels, empty-space skipping (default)"},
+    [SC_ENGINE_GRID] = {"grid", "the paper's worker grid: fixed volume tiles, "
+                                "intermediate strips handed to 8 neighbours"},
 };
 
 const char *sc_engine_name(sc_engine e)
@@ -40,7 +43,7 @@ int sc_engine_parse(sc_context *ctx, const char *name, sc_engine *out)
             return SC_OK;
         }
     return sc_error(ctx, SC_EINVAL, "unknown engine '%s' (valid: serial, raycast, "
-                    "threads)", name);
+                    "threads, grid)", name);
 }
 
 int sc_render(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
@@ -80,6 +83,9 @@ int sc_render(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
         break;
     case SC_ENGINE_THREADS:
         rc = sc_engine_threads(ctx, vol, p, opt, *out, stats);
+        break;
+    case SC_ENGINE_GRID:
+        rc = sc_engine_grid(ctx, vol, p, opt, *out, stats);
         break;
     default:
         rc = sc_error(ctx, SC_EINVAL, "invalid engine %d", (int)opt->engine);

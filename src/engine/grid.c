@@ -1,0 +1,283 @@
+/* The worker-grid shear-warp engine: the paper's section 4 on threads.
+ *
+ * Workers form a px × py grid over the permuted (x, y) voxel plane; worker
+ * (i, j) owns the voxel columns [X_i, X_i+1) × [Y_j, Y_j+1) through all
+ * slices (plus the duplicated edge column and row that bilinear sampling
+ * reads: on shared memory a view into the one layout, under MPI a copy)
+ * and never moves them.  It holds the partial pixels of the rays that are
+ * inside its tile at the current slice: intermediate pixel u samples slice
+ * z at voxel u + b_x(z) (b = floor(−o(z))), so the worker's window is
+ * [X_i − b_x, X_i+1 − b_x) × [Y_j − b_y, Y_j+1 − b_y), the size of its
+ * tile, kept in a toroidal buffer (pixel u in slot u mod width).  When the
+ * shear moves b between slices, the window shifts by a column and/or a
+ * row: the pixels leaving it — a column, a row and their corner, the
+ * paper's three shift areas — go to the neighbour that now owns them, in
+ * one of eight directions, through the communication interface
+ * (src/engine/comm.h), and the same slots take the pixels arriving from the
+ * opposite neighbours.  A ray leaving the grid at its edge is finished:
+ * the worker writes it to the intermediate image (a strip that would wrap
+ * around the torus carries only finished rays); a ray entering at the edge
+ * starts empty.  After the last slice every worker writes its window out,
+ * and the frame ends as in every engine (finish, warp, clip). */
+#include <stdlib.h>
+#include <string.h>
+#include "engine/accel.h"
+#include "engine/comm.h"
+#include "engine/engine.h"
+
+typedef struct tile {
+    int64_t x0, x1, y0, y1;     /* voxel columns owned (x0 may be −1) */
+    int tw, th;                 /* window size = tile size */
+    float *win;                 /* th × tw × 4 */
+    float *send;                /* SC_DIRS strips of up to maxp pixels */
+    sc_worker wk;
+} tile;
+
+struct grid_job {
+    sc_fast_frame *ff;
+    sc_comm *comm;
+    tile *tiles;
+    int px, py, maxp;
+    int failed;
+};
+
+static int mod(int64_t a, int m)
+{
+    int r = (int)(a % m);
+    return r < 0 ? r + m : r;
+}
+
+static float *slot(const tile *t, int64_t u, int64_t v)
+{
+    return t->win + 4 * ((size_t)mod(v, t->th) * t->tw + (size_t)mod(u, t->tw));
+}
+
+/* A finished ray: into the intermediate accumulators (if it is one of
+ * their pixels). */
+static void retire(const sc_fast_frame *ff, int64_t u, int64_t v, const float *p)
+{
+    if (u >= 0 && v >= 0 && u < ff->f.inter_w && v < ff->f.inter_h)
+        memcpy(ff->acc + 4 * ((size_t)v * ff->f.inter_w + (size_t)u), p, 4 * sizeof(float));
+}
+
+static int sgn(int64_t a)
+{
+    return (a > 0) - (a < 0);
+}
+
+/* One slice through this worker's window: each row's pixels inside both
+ * the window and the slice's footprint, split where the toroidal buffer
+ * wraps and where bricks are empty. */
+static void slice_tile(const sc_fast_frame *ff, tile *t, const sc_slice *sl)
+{
+    const sc_factor *f = &ff->f;
+    int64_t ou = t->x0 - sl->bx, ov = t->y0 - sl->by;
+    int64_t ua = ou > sl->u0 ? ou : sl->u0, ub = ou + t->tw - 1 < sl->u1 ? ou + t->tw - 1 : sl->u1;
+    int64_t va = ov > sl->v0 ? ov : sl->v0, vb = ov + t->th - 1 < sl->v1 ? ov + t->th - 1 : sl->v1;
+    int64_t bz = sl->z / SC_BRICK;
+    for (int64_t v = va; v <= vb; v++)
+        for (int64_t a = ua; a <= ub;) {
+            /* up to the wrap of the buffer */
+            int64_t e = a + (t->tw - mod(a, t->tw)) - 1;
+            if (e > ub)
+                e = ub;
+            sc_span row = sc_slice_span(sl, (int)a, (int)v, (int)(e - a + 1));
+            float *acc = slot(t, a, v);
+            int64_t by = sc_clamp_i64(row.yi, 0, f->n[1] - 1) / SC_BRICK;
+            const uint8_t *vrow = ff->visible
+                ? ff->visible + (size_t)(ff->nb[0] * (by + ff->nb[1] * bz)) : NULL;
+            for (int m = 0, m1; m < row.n; m = m1) {
+                m1 = row.n;
+                if (vrow && !sc_brick_run(vrow, row.xi, m, row.n, f->n[0], &m1))
+                    continue;
+                sc_span sp = row;
+                sp.n = m1 - m;
+                sp.xi += m;
+                sc_spanner_run(&ff->spanner, &t->wk, &sp, sl->length, acc + 4 * (size_t)m);
+            }
+            a = e + 1;
+        }
+}
+
+/* The window moves from origin (ou, ov) by (−dx, −dy): hand the leaving
+ * pixels to their new owners and take the arriving ones. */
+static int shift(struct grid_job *job, int w, int64_t ou, int64_t ov, int64_t dx, int64_t dy)
+{
+    const sc_fast_frame *ff = job->ff;
+    tile *t = &job->tiles[w];
+    const int i = w % job->px, j = w / job->px;
+    const int64_t nu = ou - dx, nv = ov - dy;     /* the new origin */
+    sc_strip send[SC_DIRS], recv[SC_DIRS];
+    int taken[SC_DIRS] = {0};
+    const float *init = ff->h[SC_INTEGRATE]->cls->acc_init;
+
+    for (int d = 0; d < SC_DIRS; d++) {
+        send[d].count = 0;
+        send[d].px = t->send + (size_t)d * job->maxp * 4;
+    }
+    /* leaving: old window minus new, in v-major, u order */
+    for (int64_t v = ov; v < ov + t->th; v++)
+        for (int64_t u = ou; u < ou + t->tw; u++) {
+            int hx = (u < nu || u >= nu + t->tw) ? sgn(dx) : 0;
+            int hy = (v < nv || v >= nv + t->th) ? sgn(dy) : 0;
+            if (!hx && !hy)
+                continue;
+            const float *p = slot(t, u, v);
+            if (i + hx < 0 || i + hx >= job->px || j + hy < 0 || j + hy >= job->py) {
+                retire(ff, u, v, p);      /* it leaves the grid: finished */
+            } else {
+                sc_strip *s = &send[sc_dir(hx, hy)];
+                memcpy(s->px + 4 * (size_t)s->count++, p, 4 * sizeof(float));
+            }
+        }
+    if (job->comm->ops->exchange(job->comm, w, send, recv))
+        return SC_EINTERNAL;
+    /* arriving: new window minus old, in the same order as the senders */
+    for (int64_t v = nv; v < nv + t->th; v++)
+        for (int64_t u = nu; u < nu + t->tw; u++) {
+            int fx = (u < ou || u >= ou + t->tw) ? -sgn(dx) : 0;
+            int fy = (v < ov || v >= ov + t->th) ? -sgn(dy) : 0;
+            if (!fx && !fy)
+                continue;
+            float *p = slot(t, u, v);
+            if (i + fx < 0 || i + fx >= job->px || j + fy < 0 || j + fy >= job->py) {
+                memcpy(p, init, 4 * sizeof(float));   /* a ray entering the grid */
+            } else {
+                int d = sc_dir(fx, fy);
+                if (taken[d] >= recv[d].count)
+                    return SC_EINTERNAL;
+                memcpy(p, recv[d].px + 4 * (size_t)taken[d]++, 4 * sizeof(float));
+            }
+        }
+    for (int d = 0; d < SC_DIRS; d++)
+        if (taken[d] != recv[d].count)
+            return SC_EINTERNAL;
+    return SC_OK;
+}
+
+static void grid_worker(void *arg, int w, int nw)
+{
+    struct grid_job *job = arg;
+    const sc_fast_frame *ff = job->ff;
+    const sc_factor *f = &ff->f;
+    (void)nw;
+    if (w >= job->px * job->py)
+        return;   /* more threads than tiles */
+    tile *t = &job->tiles[w];
+    const float *init = ff->h[SC_INTEGRATE]->cls->acc_init;
+    for (size_t q = 0; q < (size_t)t->tw * t->th; q++)
+        memcpy(t->win + 4 * q, init, 4 * sizeof(float));
+    sc_slice sl, next;
+    sc_slice_setup(f, 0, &sl);
+    for (int64_t k = 0; k < f->n[2]; k++) {
+        if (sl.u0 <= sl.u1 && sl.v0 <= sl.v1)
+            slice_tile(ff, t, &sl);
+        if (k + 1 == f->n[2])
+            break;
+        sc_slice_setup(f, k + 1, &next);
+        /* every worker sees the same b, so all exchange at the same slices */
+        if (next.bx != sl.bx || next.by != sl.by) {
+            if (shift(job, w, t->x0 - sl.bx, t->y0 - sl.by, next.bx - sl.bx,
+                      next.by - sl.by))
+                job->failed = 1;
+        }
+        sl = next;
+    }
+    /* the rays still in the window are finished too */
+    for (int64_t v = t->y0 - sl.by; v < t->y0 - sl.by + t->th; v++)
+        for (int64_t u = t->x0 - sl.bx; u < t->x0 - sl.bx + t->tw; u++)
+            retire(ff, u, v, slot(t, u, v));
+}
+
+/* px × py = workers, the longer side of the slice split more often. */
+static void grid_shape(int workers, int64_t n0, int64_t n1, int *px, int *py)
+{
+    int best = 1;
+    for (int d = 1; d * d <= workers; d++)
+        if (workers % d == 0)
+            best = d;
+    int a = workers / best, b = best;   /* a >= b */
+    if (n0 >= n1) { *px = a; *py = b; } else { *px = b; *py = a; }
+    while (*px > n0) (*px)--;
+    while (*py > n1) (*py)--;
+    if (*px < 1) *px = 1;
+    if (*py < 1) *py = 1;
+}
+
+int sc_engine_grid(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
+                   const sc_render_options *opt, sc_image *out,
+                   sc_frame_stats *stats)
+{
+    uint64_t t_setup = sc_now_ns();
+    sc_fast_frame ff;
+    struct grid_job job;
+    int rc, nw = 0, ntiles = 0;
+
+    memset(&job, 0, sizeof job);
+    if ((rc = sc_fast_frame_setup(ctx, p, vol, opt, &ff)))
+        goto done;
+    nw = sc_pool_size(ff.accel->pool);
+    job.ff = &ff;
+    grid_shape(nw, ff.f.n[0], ff.f.n[1], &job.px, &job.py);
+    ntiles = job.px * job.py;
+    job.tiles = calloc((size_t)ntiles, sizeof *job.tiles);
+    if (!job.tiles) {
+        rc = sc_error(ctx, SC_ENOMEM, "out of memory for the worker grid");
+        goto done;
+    }
+    for (int w = 0; w < ntiles; w++) {
+        tile *t = &job.tiles[w];
+        int i = w % job.px, j = w / job.px;
+        t->x0 = ff.f.n[0] * i / job.px;
+        t->x1 = ff.f.n[0] * (i + 1) / job.px;
+        t->y0 = ff.f.n[1] * j / job.py;
+        t->y1 = ff.f.n[1] * (j + 1) / job.py;
+        /* a sample a rounding error below 0 (or inside a slab's lower half)
+         * reads voxel −1 clamped to 0: the first tile takes it */
+        if (i == 0) t->x0 = -1;
+        if (j == 0) t->y0 = -1;
+        t->tw = (int)(t->x1 - t->x0);
+        t->th = (int)(t->y1 - t->y0);
+        int m = t->tw > t->th ? t->tw : t->th;
+        if (m + 1 > job.maxp)
+            job.maxp = m + 1;
+    }
+    for (int w = 0; w < ntiles; w++) {
+        tile *t = &job.tiles[w];
+        t->win = malloc(sizeof(float) * 4 * (size_t)t->tw * t->th);
+        t->send = malloc(sizeof(float) * 4 * SC_DIRS * (size_t)job.maxp);
+        if (!t->win || !t->send) {
+            rc = sc_error(ctx, SC_ENOMEM, "out of memory for a worker's window");
+            goto done;
+        }
+        if ((rc = sc_worker_init(ctx, &t->wk, t->tw)))
+            goto done;
+    }
+    if ((rc = sc_comm_shm_create(ctx, job.px, job.py, job.maxp, &job.comm)))
+        goto done;
+    stats->setup_ms = (double)(sc_now_ns() - t_setup) * 1e-6;
+
+    sc_pool_run(ff.accel->pool, grid_worker, &job);
+    if (job.failed) {
+        rc = sc_error(ctx, SC_EINTERNAL, "grid engine: a hand-over between workers "
+                      "did not match (a bug)");
+        goto done;
+    }
+    for (int w = 0; w < ntiles; w++)
+        sc_workers_stats(&job.tiles[w].wk, 1, stats);
+    for (int s = 0; s < SC_STAGE_COUNT; s++)
+        stats->stage_ms[s] /= ntiles;
+    rc = sc_engine_finish(ctx, ff.accel->pool, &ff.fr, ff.h, ff.spanner.need_rgba,
+                          ff.acc, ff.inter, out, stats, opt->timings);
+done:
+    for (int w = 0; job.tiles && w < ntiles; w++) {
+        free(job.tiles[w].win);
+        free(job.tiles[w].send);
+        sc_worker_release(&job.tiles[w].wk);
+    }
+    free(job.tiles);
+    if (job.comm)
+        job.comm->ops->destroy(job.comm);
+    sc_fast_frame_release(&ff);
+    return rc;
+}
