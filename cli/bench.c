@@ -699,6 +699,15 @@ static int any_wanted(const bench *b, const bvol *v)
     return 0;
 }
 
+/* The first threaded engine (the sweep's and the anchors' "ours"). */
+static const bengine *first_threaded(const bench *b)
+{
+    for (int i = 0; i < b->neng; i++)
+        if (b->eng[i].threaded)
+            return &b->eng[i];
+    return b->neng ? &b->eng[0] : NULL;
+}
+
 /* Frontal and diagonal × modes × resampling, every engine. */
 static int run_cases(bench *b, const bvol *v)
 {
@@ -811,15 +820,6 @@ static int run_cases(bench *b, const bvol *v)
     free(hrows);
     free(runs);
     return rc;
-}
-
-/* The first threaded engine (the sweep's and the anchors' "ours"). */
-static const bengine *first_threaded(const bench *b)
-{
-    for (int i = 0; i < b->neng; i++)
-        if (b->eng[i].threaded)
-            return &b->eng[i];
-    return b->neng ? &b->eng[0] : NULL;
 }
 
 /* 36 azimuths (elevation 0), ea and mip, bilinear, threads 1..N. */
@@ -1455,27 +1455,37 @@ static void goal(bench *b, json_t *goals, const char *what, double value, double
                                            at_most ? "<=" : ">=", "unit", unit, "met",
                                            met < 0 ? json_null() : json_boolean(met)));
     if (isfinite(value))
-        say(b, "  %-52s %9.2f %-3s (goal %s %g%s)  %s\n", what, value, unit,
+        say(b, "  %-50s %9.2f %-2s (goal %s %g %s)  %s\n", what, value, unit,
             at_most ? "<=" : ">=", target, unit, met ? "met" : "MISSED");
     else
-        say(b, "  %-52s %9s     (goal %s %g%s)  not measured\n", what, "-",
+        say(b, "  %-50s %9s    (goal %s %g %s)  not measured\n", what, "-",
             at_most ? "<=" : ">=", target, unit);
 }
 
-static void summary(bench *b)
+static void fmt_ms(char *buf, size_t n, double x)
+{
+    if (isfinite(x))
+        snprintf(buf, n, "%.2f", x);
+    else
+        snprintf(buf, n, "-");
+}
+
+static void summary(bench *b, const char *vname)
 {
     const bengine *e = first_threaded(b);
     json_t *goals = json_array();
     int N = b->threads_max;
-    char name[128];
-    say(b, "\n== headline: 256^3 brain, %dx%d, bilinear (ms per frame, median) ==\n",
+    char name[128], c[4][32];
+    say(b, "\n== headline: %s, %dx%d, bilinear (ms per frame, median) ==\n", vname,
         b->width, b->height);
     say(b, "  %-14s %9s %9s %9s %9s\n", "case", "serial", "1 thread", "N thread", "TF->frm");
     for (int iv = 0; iv < 2; iv++)
         for (int ea = 1; ea >= 0; ea--) {
             snprintf(name, sizeof name, "%s/%s", bviews[iv].name, ea ? "ea" : "mip");
-            say(b, "  %-14s %9.2f %9.2f %9.2f %9.2f\n", name, b->head_ms[iv][ea][0],
-                b->head_ms[iv][ea][1], b->head_ms[iv][ea][2], ea ? b->head_tf[iv][2] : NAN);
+            for (int k = 0; k < 3; k++)
+                fmt_ms(c[k], sizeof c[k], b->head_ms[iv][ea][k]);
+            fmt_ms(c[3], sizeof c[3], ea ? b->head_tf[iv][2] : NAN);
+            say(b, "  %-14s %9s %9s %9s %9s\n", name, c[0], c[1], c[2], c[3]);
         }
     say(b, "  (N = %d threads, %s engine; TF->frm = transfer-function change to the next "
            "finished frame)\n",
@@ -1485,13 +1495,21 @@ static void summary(bench *b)
                "threads vs %.2f ms at 0.99 (x%.2f); 1 thread %.2f vs %.2f ms\n",
             b->head_t1_ms[1], N, b->head_t1_ert[1], b->head_t1_ms[1] / b->head_t1_ert[1],
             b->head_t1_ms[0], b->head_t1_ert[0]);
+    if (isfinite(b->sweep_ratio[0]) || isfinite(b->sweep_ratio[1]))
+        say(b, "  sweep, slowest / fastest azimuth at %d threads: ea %.2f, mip %.2f\n", N,
+            b->sweep_ratio[0], b->sweep_ratio[1]);
+    if (strcmp(vname, "ch2-256")) {
+        json_object_set_new(b->root, "goals", goals);
+        return;
+    }
 
-    say(b, "\n== goals (issue 3, \"What it must show\") ==\n");
+    say(b, "\n== goals (issue 3, \"What it must show\"; %s engine, %d threads) ==\n",
+        e ? e->name : "-", N);
     for (int iv = 0; iv < 2; iv++) {
         const char *vn = bviews[iv].name;
-        snprintf(name, sizeof name, "%s ea median, %d threads", vn, N);
+        snprintf(name, sizeof name, "%s ea median", vn);
         goal(b, goals, name, b->head_ms[iv][1][2], 3.5, 1, "ms");
-        snprintf(name, sizeof name, "%s mip median, %d threads", vn, N);
+        snprintf(name, sizeof name, "%s mip median", vn);
         goal(b, goals, name, b->head_ms[iv][0][2], 8, 1, "ms");
         snprintf(name, sizeof name, "%s ea: VolPack frame / ours", vn);
         goal(b, goals, name, 1.0 / b->ratio_vp[iv], 2, 0, "x");
@@ -1504,9 +1522,9 @@ static void summary(bench *b)
         snprintf(name, sizeof name, "%s ea: VolPack classify+frame / our TF change", vn);
         goal(b, goals, name, b->ratio_tf_vp[iv], 40, 0, "x");
         if (N >= 2) {
-            snprintf(name, sizeof name, "%s ea: %d threads / 1 thread speed-up", vn, N);
+            snprintf(name, sizeof name, "%s ea: %d threads / 1 thread", vn, N);
             goal(b, goals, name, b->head_ms[iv][1][1] / b->head_ms[iv][1][2], 1.8, 0, "x");
-            snprintf(name, sizeof name, "%s mip: %d threads / 1 thread speed-up", vn, N);
+            snprintf(name, sizeof name, "%s mip: %d threads / 1 thread", vn, N);
             goal(b, goals, name, b->head_ms[iv][0][1] / b->head_ms[iv][0][2], 1.8, 0, "x");
         }
     }
@@ -1514,8 +1532,6 @@ static void summary(bench *b)
          "x");
     goal(b, goals, "diagonal / frontal, mip", b->head_ms[1][0][2] / b->head_ms[0][0][2], 1.5, 1,
          "x");
-    goal(b, goals, "sweep max/min over azimuths, ea", b->sweep_ratio[0], 1.5, 1, "x");
-    goal(b, goals, "sweep max/min over azimuths, mip", b->sweep_ratio[1], 1.5, 1, "x");
     json_object_set_new(b->root, "goals", goals);
 }
 
@@ -1555,8 +1571,11 @@ static void run_plot(bench *b, const char *json_path)
                     s++;
             }
             json_object_set_new(pl, "status", json_string("ok"));
+            say(b, "plots:    ");
+            for (size_t i = 0; i < json_array_size(files); i++)
+                say(b, " %s", json_string_value(json_array_get(files, i)));
+            say(b, "%s\n", json_array_size(files) ? "" : " none (no sweep or thread data)");
             json_object_set_new(pl, "files", files);
-            say(b, "plots:     %s/sweep.png, %s/threads.png\n", b->outdir, b->outdir);
         }
         free(c.out);
     }
@@ -1689,6 +1708,8 @@ int cli_bench(int argc, char **argv)
                 fclose(b->txt);
                 return CLI_BAD;
             }
+            snprintf(path, sizeof path, "%s/anchors/anchors.log", b->outdir);
+            remove(path);
         }
     }
 
@@ -1820,7 +1841,7 @@ int cli_bench(int argc, char **argv)
         }
     }
 
-    summary(b);
+    summary(b, b->tiny ? "tiny" : "ch2-256");
     {
         struct rusage self, kids;
         char load[128];

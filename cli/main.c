@@ -14,6 +14,7 @@ static const struct {
     {"info", cli_info, "print a volume file's header and value range"},
     {"handlers", cli_handlers, "list the handlers and their parameters"},
     {"demo", cli_demo, "render the built-in phantom in every integration mode"},
+    {"bench", cli_bench, "run the benchmark suite (tables, JSON, plots, anchors)"},
 };
 
 static void usage(FILE *out)

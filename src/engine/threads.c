@@ -70,9 +70,8 @@ static void run(const sc_fast_frame *ff, sc_worker *w, const sc_span *row, int a
             e = u2 + 1;
         }
         run(ff, w, row, a, u - a, e - a, length, arow, NULL);
-        for (int q = u; q < e; q++)
-            if (arow[4 * (size_t)q + 3] >= ff->stop)
-                skip[q] = q + 1;
+        for (int q = u; q < e; q++)   /* branch-free: cmov */
+            skip[q] = arow[4 * (size_t)q + 3] >= ff->stop ? q + 1 : skip[q];
         u = e;
     }
 }
