@@ -73,6 +73,12 @@ void sc_volume_update_range(sc_volume *vol);
  * SC_EFORMAT naming the field.  Loaders call it before returning. */
 int sc_volume_validate(sc_context *ctx, const sc_volume *vol);
 
+/* The last step of every reader: sets vol->format (when format is
+ * non-NULL), computes the value range and validates, prefixing any error
+ * with source (the file name).  Returns the status. */
+int sc_volume_finish(sc_context *ctx, sc_volume *vol, const char *source,
+                     const char *format);
+
 /* Resamples vol to dim (trilinear in index space, same type, values
  * rounded for integer types) keeping the physical extent of the box of
  * voxel centres: spacing' = spacing·(n−1)/(n'−1).  Used to make the

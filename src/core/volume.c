@@ -2,6 +2,7 @@
 #include <shearcast/volume.h>
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
@@ -175,4 +176,16 @@ int sc_volume_validate(sc_context *ctx, const sc_volume *vol)
         return sc_error(ctx, SC_EFORMAT, "scale intercept=%g, expected finite",
                         vol->inter);
     return SC_OK;
+}
+
+int sc_volume_finish(sc_context *ctx, sc_volume *vol, const char *source,
+                     const char *format)
+{
+    int rc;
+    if (format)
+        snprintf(vol->format, sizeof vol->format, "%s", format);
+    sc_volume_update_range(vol);
+    if ((rc = sc_volume_validate(ctx, vol)) != SC_OK && source)
+        sc_error_prefix(ctx, source);
+    return rc;
 }

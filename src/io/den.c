@@ -124,12 +124,8 @@ int sc_load_den(sc_context *ctx, const char *path,
     }
     fclose(f);
     f = NULL;
-    snprintf(vol->format, sizeof vol->format, "den");
-    sc_volume_update_range(vol);
-    if ((rc = sc_volume_validate(ctx, vol)) != SC_OK) {
-        sc_error_prefix(ctx, path);
+    if ((rc = sc_volume_finish(ctx, vol, path, "den")) != SC_OK)
         goto fail;
-    }
     *out = vol;
     return SC_OK;
 

@@ -72,13 +72,6 @@ static int load_demo(sc_context *ctx, const char *spec, size_t max_bytes,
     rc = sc_phantom_create(ctx, name, n, max_bytes, out);
     if (rc != SC_OK)
         return sc_error_prefix(ctx, spec);
-    sc_volume_update_range(*out);
-    if ((rc = sc_volume_validate(ctx, *out)) != SC_OK) {
-        sc_volume_destroy(out);
-        return sc_error_prefix(ctx, spec);
-    }
-    if ((*out)->format[0] == '\0')
-        snprintf((*out)->format, sizeof (*out)->format, "demo");
     return SC_OK;
 }
 
@@ -112,13 +105,5 @@ int sc_volume_load(sc_context *ctx, const char *path,
                         ".nrrd, .nhdr or .den; use --raw "
                         "NXxNYxNZ:TYPE[:ENDIAN] for raw data, or demo[:NAME])",
                         path);
-    if (rc != SC_OK)
-        return rc;
-    /* The readers already computed the range and validated; this guards
-     * against a reader forgetting, at the cost of a few comparisons. */
-    if ((rc = sc_volume_validate(ctx, *out)) != SC_OK) {
-        sc_volume_destroy(out);
-        return sc_error_prefix(ctx, path);
-    }
-    return SC_OK;
+    return rc;   /* every reader ends with sc_volume_finish */
 }

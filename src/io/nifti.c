@@ -470,11 +470,8 @@ int sc_load_nifti(sc_context *ctx, const char *path,
     nifti_image_free(nim);
     nim = NULL;
 
-    sc_volume_update_range(vol);
-    if ((rc = sc_volume_validate(ctx, vol)) != SC_OK) {
-        sc_error_prefix(ctx, path);
+    if ((rc = sc_volume_finish(ctx, vol, path, NULL)) != SC_OK)
         goto fail;
-    }
     *out = vol;
     return SC_OK;
 

@@ -465,12 +465,8 @@ int sc_load_nrrd(sc_context *ctx, const char *path,
     n = NULL;
 
 done:
-    snprintf(vol->format, sizeof vol->format, "nrrd");
-    sc_volume_update_range(vol);
-    if ((rc = sc_volume_validate(ctx, vol)) != SC_OK) {
-        sc_error_prefix(ctx, path);
+    if ((rc = sc_volume_finish(ctx, vol, path, "nrrd")) != SC_OK)
         goto fail;
-    }
     *out = vol;
     return SC_OK;
 

@@ -174,13 +174,9 @@ int sc_load_raw(sc_context *ctx, const char *path,
     f = NULL;
     if (big != host_is_big_endian())
         swap_bytes(vol->data, nvox, esize);
-    snprintf(vol->format, sizeof vol->format, "raw");
 
-    sc_volume_update_range(vol);
-    if ((rc = sc_volume_validate(ctx, vol)) != SC_OK) {
-        sc_error_prefix(ctx, path);
+    if ((rc = sc_volume_finish(ctx, vol, path, "raw")) != SC_OK)
         goto fail;
-    }
     *out = vol;
     return SC_OK;
 

@@ -215,8 +215,10 @@ int sc_phantom_create(sc_context *ctx, const char *name, int64_t n,
             return rc;
         }
     }
-    strcpy(vol->format, "demo");
-    sc_volume_update_range(vol);
+    if ((rc = sc_volume_finish(ctx, vol, name, "demo")) != SC_OK) {
+        sc_volume_destroy(&vol);
+        return rc;
+    }
     *out = vol;
     return SC_OK;
 }
