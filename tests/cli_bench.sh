@@ -94,7 +94,7 @@ for e in errs:
 sys.exit(1 if errs else 0)
 EOF
 else
-  echo "note: no python3, bench.json not parsed"
+  [ -n "$PY" ] || echo "note: no python3, bench.json not parsed"
 fi
 
 # 2. --cases: only the matching cases, none of the sweep.

@@ -1,5 +1,6 @@
 /* Volumes in memory: creation, typed access, range, validation. */
 #include <shearcast/volume.h>
+#include "core/internal.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -113,24 +114,10 @@ size_t sc_volume_bytes(const sc_volume *vol)
     return (size_t)sc_volume_voxels(vol) * sc_dtype_size(vol->type);
 }
 
-static double stored_at(const sc_volume *vol, int64_t idx)
-{
-    switch (vol->type) {
-    case SC_U8: return ((const uint8_t *)vol->data)[idx];
-    case SC_I8: return ((const int8_t *)vol->data)[idx];
-    case SC_U16: return ((const uint16_t *)vol->data)[idx];
-    case SC_I16: return ((const int16_t *)vol->data)[idx];
-    case SC_I32: return ((const int32_t *)vol->data)[idx];
-    case SC_F32: return ((const float *)vol->data)[idx];
-    case SC_F64: return ((const double *)vol->data)[idx];
-    default: return 0.0;
-    }
-}
-
 double sc_volume_value(const sc_volume *vol, int64_t i, int64_t j, int64_t k)
 {
     int64_t idx = i + vol->dim[0] * (j + vol->dim[1] * k);
-    return stored_at(vol, idx) * vol->slope + vol->inter;
+    return sc_stored(vol, idx) * vol->slope + vol->inter;
 }
 
 void sc_volume_update_range(sc_volume *vol)
@@ -138,7 +125,7 @@ void sc_volume_update_range(sc_volume *vol)
     int64_t n = sc_volume_voxels(vol);
     double lo = INFINITY, hi = -INFINITY;
     for (int64_t i = 0; i < n; i++) {
-        double s = stored_at(vol, i);
+        double s = sc_stored(vol, i);
         if (isfinite(s)) {
             if (s < lo) lo = s;
             if (s > hi) hi = s;

@@ -6,6 +6,7 @@
  * image (header only) and finally for the one 3-D volume that is rendered,
  * read straight into the sc_volume's buffer.
  */
+#include "io/io_internal.h"
 #include <shearcast/io.h>
 
 #include <nifti2_io.h>
@@ -228,19 +229,6 @@ static void set_orientation(const nifti_image *nim, char out[4])
     out[3] = '\0';
 }
 
-static void swap_data(void *data, size_t n, size_t esize)
-{
-    unsigned char *p = data;
-    if (esize < 2)
-        return;
-    for (size_t i = 0; i < n; i++, p += esize)
-        for (size_t a = 0, b = esize - 1; a < b; a++, b--) {
-            unsigned char t = p[a];
-            p[a] = p[b];
-            p[b] = t;
-        }
-}
-
 /* Reads volume `index` (bytes of vol each) of the image data into vol. */
 static int read_volume(sc_context *ctx, const char *path,
                        const nifti_image *nim, int swapped, int index,
@@ -276,7 +264,7 @@ static int read_volume(sc_context *ctx, const char *path,
                         "truncated or corrupt file", path, index, done,
                         bytes);
     if (swapped)
-        swap_data(vol->data, (size_t)sc_volume_voxels(vol),
+        sc_swap_bytes(vol->data, (size_t)sc_volume_voxels(vol),
                   sc_dtype_size(vol->type));
     return SC_OK;
 }

@@ -7,6 +7,7 @@
  * the buffer teem allocated is handed over to the sc_volume instead of
  * being copied (which would double the peak memory of a large volume).
  */
+#include "io/io_internal.h"
 #include <shearcast/io.h>
 
 #include <teem/biff.h>
@@ -143,19 +144,6 @@ static int host_endian(void)
     return b ? airEndianLittle : airEndianBig;
 }
 
-static void swap_data(void *data, size_t n, size_t esize)
-{
-    unsigned char *p = data;
-    if (esize < 2)
-        return;
-    for (size_t i = 0; i < n; i++, p += esize)
-        for (size_t a = 0, b = esize - 1; a < b; a++, b--) {
-            unsigned char t = p[a];
-            p[a] = p[b];
-            p[b] = t;
-        }
-}
-
 #define IN_CHUNK ((size_t)1 << 16)
 
 /* Inflates gzip (or zlib) data from f, concatenated members included,
@@ -256,7 +244,7 @@ static int read_data(sc_context *ctx, const char *path, NrrdIoState *nio,
     }
     if (esize > 1 && nio->endian != airEndianUnknown &&
         nio->endian != host_endian())
-        swap_data(vol->data, (size_t)sc_volume_voxels(vol), esize);
+        sc_swap_bytes(vol->data, (size_t)sc_volume_voxels(vol), esize);
     return SC_OK;
 }
 

@@ -1,4 +1,5 @@
 /* Raw voxel files: the layout comes from --raw "NXxNYxNZ:TYPE[:ENDIAN]". */
+#include "io/io_internal.h"
 #include <shearcast/io.h>
 
 #include <errno.h>
@@ -10,27 +11,6 @@
 #include <sys/stat.h>
 
 #define RAW_FORM "expected NXxNYxNZ:TYPE[:ENDIAN]"
-
-static int host_is_big_endian(void)
-{
-    const uint16_t one = 1;
-    unsigned char b;
-    memcpy(&b, &one, 1);
-    return b == 0;
-}
-
-static void swap_bytes(void *data, size_t n, size_t esize)
-{
-    unsigned char *p = data;
-    if (esize < 2)
-        return;
-    for (size_t i = 0; i < n; i++, p += esize)
-        for (size_t a = 0, b = esize - 1; a < b; a++, b--) {
-            unsigned char t = p[a];
-            p[a] = p[b];
-            p[b] = t;
-        }
-}
 
 /* Parses the spec into dims, type and byte order (1 = big endian).  The
  * message names the spec; the caller adds the file name. */
@@ -172,8 +152,8 @@ int sc_load_raw(sc_context *ctx, const char *path,
     }
     fclose(f);
     f = NULL;
-    if (big != host_is_big_endian())
-        swap_bytes(vol->data, nvox, esize);
+    if (big != sc_host_is_big_endian())
+        sc_swap_bytes(vol->data, nvox, esize);
 
     if ((rc = sc_volume_finish(ctx, vol, path, "raw")) != SC_OK)
         goto fail;
