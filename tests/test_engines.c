@@ -9,6 +9,7 @@
 #include <string.h>
 #include "testutil.h"
 #include "engine/kernel.h"
+#include "kernel_check.h"
 
 static int same_bits(const sc_image *a, const sc_image *b)
 {
@@ -186,77 +187,6 @@ static void tf_change(const sc_volume *vol)
     sc_pipeline_destroy(&q);
 }
 
-/* SIMD kernels against the scalar kernel on random spans. */
-static void kernel_spans(void)
-{
-    enum { NX = 203, NY = 7, NZ = 3 };
-    static uint8_t d8[NX * NY * NZ];
-    static uint16_t d16[NX * NY * NZ];
-    static int16_t di16[NX * NY * NZ];
-    static float df[NX * NY * NZ];
-    static float tables[8 * SC_TF_TABLE];
-    const void *data[SC_KT_COUNT] = {d8, d16, di16, df};
-    unsigned seed = 12345;
-    int compared = 0;
-    for (int i = 0; i < NX * NY * NZ; i++) {
-        seed = seed * 1103515245u + 12345u;
-        d8[i] = (uint8_t)(seed >> 24);
-        d16[i] = (uint16_t)(seed >> 16);
-        di16[i] = (int16_t)(seed >> 16);
-        df[i] = (float)((seed >> 8) & 0xffff) / 300.0f - 50.0f;
-    }
-    for (int i = 0; i < 8 * SC_TF_TABLE; i += 4) {
-        float a = (float)(i % 97) / 200.0f;
-        tables[i] = a * 0.3f; tables[i + 1] = a * 0.6f; tables[i + 2] = a; tables[i + 3] = a;
-    }
-    for (int isa = SC_ISA_SSE2; isa < SC_ISA_COUNT; isa++)
-        for (int type = 0; type < SC_KT_COUNT; type++)
-            for (int res = 0; res < SC_KR_COUNT; res++)
-                for (int mode = 0; mode < SC_KM_COUNT; mode++) {
-                    sc_span_fn ref = sc_kernel_get(SC_ISA_SCALAR, type, res, mode);
-                    sc_span_fn fn = sc_kernel_get((sc_isa)isa, type, res, mode);
-                    if (!fn)
-                        continue;     /* not on this CPU */
-                    TU_CHECK(ref != NULL, "no scalar kernel %d/%d/%d", type, res, mode);
-                    for (int trial = 0; trial < 40 && ref; trial++) {
-                        sc_kernel_frame kf = {0};
-                        float acc_a[4 * NX], acc_b[4 * NX];
-                        sc_span sp;
-                        seed = seed * 1103515245u + 12345u;
-                        kf.data = data[type];
-                        kf.n0 = NX;
-                        kf.n1 = NY;
-                        kf.slope = type == SC_KT_F32 ? 1.0f : (trial % 3 ? 0.5f : -1.0f);
-                        kf.inter = (float)(trial % 5) - 2.0f;
-                        kf.win.flo = type == SC_KT_U8 ? 20.0f : -100.0f;
-                        kf.win.scale = type == SC_KT_U8 ? 1.0f / 180 : 1.0f / 30000;
-                        kf.win.step = trial % 7 == 0;
-                        kf.stop = trial % 2 ? 0.95f : 2.0f;
-                        kf.full_length = 1.0f;
-                        kf.table[0] = tables;
-                        kf.table[1] = tables + 4 * SC_TF_TABLE;
-                        sp.z = (int64_t)(seed % NZ);
-                        sp.yi = (int64_t)((seed >> 4) % (NY + 1)) - 1;
-                        sp.xi = (int64_t)((seed >> 8) % 40) - 1;   /* edges too */
-                        sp.n = 1 + (int)((seed >> 12) % (NX - 40));
-                        if (sp.xi + sp.n > NX) sp.n = NX - (int)sp.xi;
-                        sp.wx = (float)((seed >> 3) % 1000) / 1000.0f;
-                        sp.wy = (float)((seed >> 13) % 1000) / 1000.0f;
-                        for (int i = 0; i < 4 * NX; i++)
-                            acc_a[i] = acc_b[i] = (float)((i * 7) % 13) / 26.0f;
-                        ref(&kf, &sp, trial % 4 ? 1.0f : 0.5f, acc_a);
-                        fn(&kf, &sp, trial % 4 ? 1.0f : 0.5f, acc_b);
-                        compared++;
-                        TU_CHECK(!memcmp(acc_a, acc_b, sizeof acc_a),
-                                 "%s kernel type %d res %d mode %d differs from scalar "
-                                 "(n %d xi %lld)", sc_isa_name((sc_isa)isa), type, res,
-                                 mode, sp.n, (long long)sp.xi);
-                    }
-                }
-    printf("kernels: %d random spans compared with the scalar kernel (best ISA here: %s)\n",
-           compared, sc_isa_name(sc_isa_best()));
-}
-
 int main(void)
 {
     const int64_t odd[3] = {37, 29, 23}, slab[3] = {31, 27, 1};
@@ -269,7 +199,12 @@ int main(void)
         {SC_U8, slab, 1.0, "uint8 single slice"},
     };
     int quick = tu_quick();
-    kernel_spans();
+    {
+        int compared = 0, bad = sc_check_kernels(40, &compared, stderr);
+        printf("kernels: %d random spans compared with the scalar kernel (best ISA here: %s)\n",
+               compared, sc_isa_name(sc_isa_best()));
+        TU_CHECK(bad == 0, "%d SIMD kernel results differ from the scalar kernel", bad);
+    }
     for (size_t i = 0; i < sizeof vols / sizeof vols[0]; i++) {
         if (quick && i > 0 && i < 4)
             continue;

@@ -31,13 +31,13 @@ typedef float K_CAT(vf, KTN, KRES, KMODE) __attribute__((vector_size(VW * 4)));
 /* widen VW voxels to floats: integers through int32 */
 static inline K_CAT(vf, KTN, KRES, KMODE) K_GEN_(const KT *ptr)
 {
-    typedef int32_t vi_ __attribute__((vector_size(VW * 4)));
     typedef KT kv_ __attribute__((vector_size(VW * sizeof(KT))));
     kv_ k;
     memcpy(&k, ptr, sizeof k);
 #if KFLOAT
     return (K_CAT(vf, KTN, KRES, KMODE))k;
 #else
+    typedef int32_t vi_ __attribute__((vector_size(VW * 4)));
     return __builtin_convertvector(__builtin_convertvector(k, vi_), K_CAT(vf, KTN, KRES, KMODE));
 #endif
 }
