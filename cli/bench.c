@@ -225,6 +225,7 @@ typedef struct bench {
     /* headline numbers for the summary (NaN when not measured) */
     double head_ms[2][2][3];   /* [view][ea?][serial, 1 thread, N threads] */
     double head_tf[2][3];      /* ea TF change [view][serial, 1, N] */
+    double head_min[2][2];     /* fastest frame at N threads [view][ea?] */
     double head_t1_ms[2];      /* frontal ea termination=1 [1 thread, N] */
     double head_t1_ert[2];     /* the same case at 0.99 */
     double ratio_vp[2], ratio_vtk[2][2], ratio_tf_vp[2]; /* [view][mode] */
@@ -795,6 +796,8 @@ static int run_cases(bench *b, const bvol *v)
                             for (int k = 0; k < 2; k++)
                                 if (slots[k] >= 0) {
                                     b->head_ms[iv][ea][slots[k]] = r->ms.med;
+                                    if (slots[k] == 2)
+                                        b->head_min[iv][ea] = r->ms.min;
                                     if (ea)
                                         b->head_tf[iv][slots[k]] = r->tf.med;
                                 }
@@ -1059,6 +1062,7 @@ static int run_anchors(bench *b, const bvol *v)
                     v->name, b->width, b->height, ROUNDS, v->frames);
                 say(b, "  %-16s %-22s %-9s %9s %9s %9s %9s\n", "case", "renderer", "status",
                     "round 1", "round 2", "round 3", "classify");
+                say(b, "  %-16s %-22s %-9s %9s %9s %9s %9s\n", "", "", "", "", "", "", "(median)");
                 header = 1;
             }
             if ((rc = make_pipeline(&b->ctx, bm, "bilinear", &p)))
@@ -1210,8 +1214,11 @@ static int run_anchors(bench *b, const bvol *v)
                     else
                         say(b, " %9s", "-");
                 }
-                if (k == 0 && a->n > 0)
-                    say(b, " %9.1f", a->classify[0]);
+                if (k == 0 && a->n > 0) {
+                    double cl[ROUNDS];
+                    memcpy(cl, a->classify, sizeof cl);
+                    say(b, " %9.1f", median_of(cl, a->n));
+                }
                 if (a->n == 0 && a->why[0])
                     say(b, "  %s", a->why);
                 say(b, "\n");
@@ -1379,14 +1386,14 @@ static int parse_engines(bench *b, const char *list)
     return 0;
 }
 
-/* serial, then every other engine but the reference ray caster (and an
- * MPI engine, which needs mpirun). */
+/* serial, then every other engine but the reference ray caster and the
+ * MPI engines (mpi*: they need mpirun and sc_mpi_init). */
 static void default_engines(bench *b)
 {
     b->neng = 0;
     for (int e = 0; e < SC_ENGINE_COUNT && b->neng < MAX_ENGINES; e++) {
         const char *name = sc_engine_name((sc_engine)e);
-        if (!strcmp(name, "raycast") || !strcmp(name, "mpi"))
+        if (!strcmp(name, "raycast") || !strncmp(name, "mpi", 3))
             continue;
         b->eng[b->neng].id = (sc_engine)e;
         b->eng[b->neng].name = name;
@@ -1475,19 +1482,22 @@ static void summary(bench *b, const char *vname)
     const bengine *e = first_threaded(b);
     json_t *goals = json_array();
     int N = b->threads_max;
-    char name[128], c[4][32];
+    char name[128], c[5][32];
     say(b, "\n== headline: %s, %dx%d, bilinear (ms per frame, median) ==\n", vname,
         b->width, b->height);
-    say(b, "  %-14s %9s %9s %9s %9s\n", "case", "serial", "1 thread", "N thread", "TF->frm");
+    say(b, "  %-14s %9s %9s %9s %9s %9s\n", "case", "serial", "1 thread", "N thread",
+        "N min", "TF->frm");
     for (int iv = 0; iv < 2; iv++)
         for (int ea = 1; ea >= 0; ea--) {
             snprintf(name, sizeof name, "%s/%s", bviews[iv].name, ea ? "ea" : "mip");
             for (int k = 0; k < 3; k++)
                 fmt_ms(c[k], sizeof c[k], b->head_ms[iv][ea][k]);
             fmt_ms(c[3], sizeof c[3], ea ? b->head_tf[iv][2] : NAN);
-            say(b, "  %-14s %9s %9s %9s %9s\n", name, c[0], c[1], c[2], c[3]);
+            fmt_ms(c[4], sizeof c[4], b->head_min[iv][ea]);
+            say(b, "  %-14s %9s %9s %9s %9s %9s\n", name, c[0], c[1], c[2], c[4], c[3]);
         }
-    say(b, "  (N = %d threads, %s engine; TF->frm = transfer-function change to the next "
+    say(b, "  (N = %d threads, %s engine; N min = fastest frame at N threads, the least\n"
+           "  disturbed by other work; TF->frm = transfer-function change to the next "
            "finished frame)\n",
         N, e ? e->name : "-");
     if (isfinite(b->head_t1_ms[1]))
@@ -1611,6 +1621,7 @@ int cli_bench(int argc, char **argv)
             b->head_ms[iv][0][k] = b->head_ms[iv][1][k] = NAN;
             b->head_tf[iv][k] = NAN;
         }
+        b->head_min[iv][0] = b->head_min[iv][1] = NAN;
     }
     default_engines(b);
     int size_given = 0;

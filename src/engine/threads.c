@@ -27,14 +27,21 @@ struct job {
 };
 
 /* Early ray termination (Lacroute's dynamic screen): skip[u] == u for a
- * pixel still open, else a link towards the next open pixel, compressed as
- * it is followed.  skip[W] == W ends every row. */
-static int next_open(int *skip, int u)
+ * pixel not known to be opaque, else a link towards the next such pixel,
+ * compressed as it is followed; a pixel found opaque (alpha >= stop) on
+ * the way is linked past then.  skip[W] == W ends every row. */
+static int next_open(int *skip, const float *arow, float stop, int W, int u)
 {
     int r = u;
-    while (skip[r] != r)
-        r = skip[r];
-    while (skip[u] != u) {
+    for (;;) {
+        while (skip[r] != r)
+            r = skip[r];
+        if (r == W || arow[4 * (size_t)r + 3] < stop)
+            break;
+        skip[r] = r + 1;     /* became opaque since we last looked */
+        r++;
+    }
+    while (skip[u] != u && skip[u] != r) {
         int nx = skip[u];
         skip[u] = r;
         u = nx;
@@ -54,24 +61,24 @@ static void run(const sc_fast_frame *ff, sc_worker *w, const sc_span *row, int a
         sc_spanner_run(&ff->spanner, w, &sp, length, arow + 4 * (size_t)(a + m));
         return;
     }
+    const int W = ff->f.inter_w;
+    const float stop = ff->stop;
     for (int u = a + m, uend = a + m1; u < uend;) {
-        u = next_open(skip, u);
+        u = next_open(skip, arow, stop, W, u);
         if (u >= uend)
             break;
         int e = u + 1;
         for (;;) {
-            while (e < uend && skip[e] == e)
+            while (e < uend && skip[e] == e && arow[4 * (size_t)e + 3] < stop)
                 e++;
             /* bridge short opaque gaps: one longer span costs less than
              * several calls (the integrator skips opaque pixels anyway) */
-            int u2 = e < uend ? next_open(skip, e) : uend;
+            int u2 = e < uend ? next_open(skip, arow, stop, W, e) : uend;
             if (u2 >= uend || u2 - e > 16)
                 break;
             e = u2 + 1;
         }
         run(ff, w, row, a, u - a, e - a, length, arow, NULL);
-        for (int q = u; q < e; q++)   /* branch-free: cmov */
-            skip[q] = arow[4 * (size_t)q + 3] >= ff->stop ? q + 1 : skip[q];
         u = e;
     }
 }
@@ -104,7 +111,7 @@ static void band_worker(void *arg, int wi, int nw)
                 int r = iv - v0, a = sl.u0, e = sl.u1;
                 float *arow = ff->acc + 4 * (size_t)iv * W;
                 int *skip = term ? wskip + r * (W + 1) : NULL;
-                if (skip && next_open(skip, a) > e)
+                if (skip && next_open(skip, arow, ff->stop, W, a) > e)
                     continue;   /* the whole row is opaque here */
                 sc_span row = sc_slice_span(&sl, a, iv, e - a + 1);
                 /* sample m reads voxels xi+m and xi+m+1 of rows yi, yi+1:
