@@ -61,6 +61,18 @@ target_link_libraries(shearcast
   PUBLIC PNG::PNG ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY} ZLIB::ZLIB PkgConfig::JANSSON
          ${TEEM_LIBRARY} Threads::Threads m)
 
+# MPI (optional): the mpi-columns engine.  Without it src/engine/mpi.c and
+# comm_mpi.c compile to "not built" errors; -DCMAKE_DISABLE_FIND_PACKAGE_MPI=ON
+# builds without it on a machine that has it.
+find_package(MPI COMPONENTS C)
+if(MPI_C_FOUND)
+  target_compile_definitions(shearcast PUBLIC SC_HAVE_MPI=1)
+  target_link_libraries(shearcast PUBLIC MPI::MPI_C)
+  message(STATUS "shearcast: MPI found (${MPI_C_VERSION}): engine mpi-columns built")
+else()
+  message(STATUS "shearcast: no MPI: engine mpi-columns not built")
+endif()
+
 file(GLOB SC_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cli/*.c)
 add_executable(shearcast-cli ${SC_CLI_SOURCES})
 set_target_properties(shearcast-cli PROPERTIES OUTPUT_NAME shearcast)

@@ -2,6 +2,7 @@
  * subcommand. */
 #include <stdio.h>
 #include <string.h>
+#include <shearcast/mpi.h>
 #include "cli.h"
 
 
@@ -26,7 +27,7 @@ static void usage(FILE *out)
     fprintf(out, "\nshearcast %s — shear-warp volume rendering\n", SC_VERSION);
 }
 
-int main(int argc, char **argv)
+static int dispatch(int argc, char **argv)
 {
     if (argc < 2) {
         usage(stderr);
@@ -46,4 +47,27 @@ int main(int argc, char **argv)
             return commands[i].run(argc - 1, argv + 1);
     return cli_usage_error("unknown command '%s' (valid: render, info, "
                            "handlers, demo; see shearcast --help)", argv[1]);
+}
+
+/* Under mpirun (or with an MPI engine named on the command line) every
+ * rank runs the same command; only rank 0 prints and writes files, and
+ * errors that happen on other ranks reach rank 0 through the engine's
+ * agreement (sc_mpi_agree), so they are printed once. */
+int main(int argc, char **argv)
+{
+    int force = 0, status;
+    for (int i = 2; i < argc; i++)
+        if (!strcmp(argv[i - 1], "--engine") && !strncmp(argv[i], "mpi-", 4))
+            force = 1;
+    if (sc_mpi_init(&argc, &argv, force)) {
+        fprintf(stderr, "shearcast: MPI_Init failed\n");
+        return CLI_FAIL;
+    }
+    if (sc_mpi_rank() > 0) {
+        if (!freopen("/dev/null", "w", stdout) || !freopen("/dev/null", "w", stderr))
+            return CLI_FAIL;
+    }
+    status = dispatch(argc, argv);
+    sc_mpi_finalize();
+    return status;
 }

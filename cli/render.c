@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <shearcast/mpi.h>
 #include "cli.h"
 
 static const char render_help[] =
@@ -161,7 +162,7 @@ int cli_render(int argc, char **argv)
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             printf("%s\nengines:\n", render_help);
             for (int e = 0; e < SC_ENGINE_COUNT; e++)
-                printf("  %-9s %s\n", sc_engine_name((sc_engine)e),
+                printf("  %-11s %s\n", sc_engine_name((sc_engine)e),
                        sc_engine_help((sc_engine)e));
             printf("\nvolume options:\n%s", cli_load_help);
             status = CLI_OK;
@@ -308,7 +309,9 @@ int cli_render(int argc, char **argv)
     if (sc_pipeline_commit(&ctx, p))
         goto report;
 
-    if (sc_volume_load(&ctx, in, &lopt, &vol))
+    /* mpi-columns: rank 0 reads (raw: every rank its own columns) */
+    if (ro.engine == SC_ENGINE_MPI_COLUMNS ? sc_mpi_volume_load(&ctx, in, &lopt, &vol)
+                                           : sc_volume_load(&ctx, in, &lopt, &vol))
         goto report;
 
     frame_ms = calloc((size_t)repeat, sizeof *frame_ms);
@@ -342,7 +345,7 @@ int cli_render(int argc, char **argv)
             ntimed++;
         }
     }
-    if (sc_png_write(&ctx, outpath, img))
+    if (sc_mpi_rank() == 0 && sc_png_write(&ctx, outpath, img))
         goto report;
 
     if (timings) {

@@ -20,10 +20,12 @@ typedef enum sc_engine {
     SC_ENGINE_GRID,        /* the paper's worker grid: volume tiles that
                               never move, intermediate strips handed to the
                               8 neighbours on a torus */
+    SC_ENGINE_MPI_COLUMNS, /* the worker grid with one MPI rank per tile
+                              (mpirun -n N; needs a build with MPI) */
     SC_ENGINE_COUNT
 } sc_engine;
 
-/* "serial", "raycast", "threads", "grid". */
+/* "serial", "raycast", "threads", "grid", "mpi-columns". */
 const char *sc_engine_name(sc_engine e);
 const char *sc_engine_help(sc_engine e);
 int sc_engine_parse(sc_context *ctx, const char *name, sc_engine *out);
@@ -103,6 +105,12 @@ int sc_engine_threads(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
 int sc_engine_grid(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
                    const sc_render_options *opt, sc_image *out,
                    sc_frame_stats *stats);
+/* Collective over MPI_COMM_WORLD (see shearcast/mpi.h): vol is what
+ * sc_mpi_volume_load gave this rank; the image lands on rank 0 (the
+ * others' out stays black). */
+int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
+                          const sc_render_options *opt, sc_image *out,
+                          sc_frame_stats *stats);
 
 /* Monotonic clock in nanoseconds. */
 uint64_t sc_now_ns(void);

@@ -7,6 +7,7 @@
 #define SC_COMM_H
 
 #include "core/internal.h"
+#include "engine/engine.h"
 
 /* Directions d = (dx+1) + 3·(dy+1), dx, dy in {−1, 0, 1}; 4 is "here". */
 #define SC_DIRS 9
@@ -48,5 +49,59 @@ static inline int sc_comm_neighbour(const sc_comm *c, int w, int dx, int dy)
 /* Shared memory: px·py worker threads; strips of at most max_pixels. */
 int sc_comm_shm_create(sc_context *ctx, int px, int py, int max_pixels,
                        sc_comm **out);
+
+/* MPI (built with SC_HAVE_MPI): this rank is worker `rank` of a px × py
+ * periodic Cartesian communicator made from the MPI communicator *mpi_comm
+ * (an MPI_Comm passed by address, so this header needs no mpi.h); ranks at
+ * or past px·py get no communicator (*out = NULL, SC_OK).  Strips of at
+ * most max_pixels. */
+int sc_comm_mpi_create(sc_context *ctx, const void *mpi_comm, int px, int py,
+                       int max_pixels, sc_comm **out);
+
+/* The per-worker half of the grid engine, shared by the threaded grid
+ * (src/engine/grid.c, one tile per thread) and the MPI columns engine
+ * (src/engine/mpi.c, one tile per rank). */
+typedef struct sc_grid_tile {
+    int64_t x0, x1, y0, y1;     /* permuted voxel columns owned (x0, y0 may
+                                   be −1: the first tile takes the rounding
+                                   sample below 0) */
+    int tw, th;                 /* window size = tile size */
+    int64_t lx, ly;             /* subtracted from a span's voxel x and y
+                                   before it runs: 0 when the frame sees
+                                   the whole layout, the origin of the
+                                   rank's local copy under MPI */
+    float *win;                 /* th × tw × 4 */
+    float *send;                /* SC_DIRS strips of up to maxp pixels */
+    sc_worker wk;
+} sc_grid_tile;
+
+typedef struct sc_grid {
+    const sc_factor *f;          /* the global factorization */
+    const sc_spanner *spanner;   /* runs a span (local indices) */
+    const uint8_t *visible;      /* brick visibility in global permuted
+                                    bricks, NULL: no skipping */
+    int64_t nb[3];
+    const float *init;           /* the integrator's acc_init */
+    float *acc;                  /* inter_w × inter_h × 4: retired rays */
+    sc_comm *comm;
+    int px, py, maxp;
+} sc_grid;
+
+/* px × py = workers (or fewer when the volume is thinner than that), the
+ * longer side of the slice split more often. */
+void sc_grid_shape(int workers, int64_t n0, int64_t n1, int *px, int *py);
+/* The columns of worker w (lx = ly = 0, no buffers). */
+void sc_grid_tile_bounds(const sc_factor *f, int px, int py, int w,
+                         sc_grid_tile *t);
+/* The largest strip any worker of the grid can send (pixels). */
+int sc_grid_max_strip(const sc_factor *f, int px, int py);
+int sc_grid_tile_alloc(sc_context *ctx, sc_grid_tile *t, int maxp);
+void sc_grid_tile_free(sc_grid_tile *t);
+/* All slices of one worker's tile: composites, exchanges at every shift
+ * (a collective: every worker of the grid must call it), writes retired
+ * and final rays into g->acc.  Returns SC_OK, SC_EINTERNAL when a
+ * hand-over did not match (a bug) or the comm's error; on an error it
+ * still takes part in every exchange, so the others never wait. */
+int sc_grid_tile_run(const sc_grid *g, sc_grid_tile *t, int w);
 
 #endif

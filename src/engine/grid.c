@@ -25,19 +25,11 @@
 #include "engine/comm.h"
 #include "engine/engine.h"
 
-typedef struct tile {
-    int64_t x0, x1, y0, y1;     /* voxel columns owned (x0 may be −1) */
-    int tw, th;                 /* window size = tile size */
-    float *win;                 /* th × tw × 4 */
-    float *send;                /* SC_DIRS strips of up to maxp pixels */
-    sc_worker wk;
-} tile;
+typedef sc_grid_tile tile;
 
 struct grid_job {
-    sc_fast_frame *ff;
-    sc_comm *comm;
+    sc_grid g;
     tile *tiles;
-    int px, py, maxp;
     int failed;
 };
 
@@ -54,10 +46,10 @@ static float *slot(const tile *t, int64_t u, int64_t v)
 
 /* A finished ray: into the intermediate accumulators (if it is one of
  * their pixels). */
-static void retire(const sc_fast_frame *ff, int64_t u, int64_t v, const float *p)
+static void retire(const sc_grid *g, int64_t u, int64_t v, const float *p)
 {
-    if (u >= 0 && v >= 0 && u < ff->f.inter_w && v < ff->f.inter_h)
-        memcpy(ff->acc + 4 * ((size_t)v * ff->f.inter_w + (size_t)u), p, 4 * sizeof(float));
+    if (u >= 0 && v >= 0 && u < g->f->inter_w && v < g->f->inter_h)
+        memcpy(g->acc + 4 * ((size_t)v * g->f->inter_w + (size_t)u), p, 4 * sizeof(float));
 }
 
 static int sgn(int64_t a)
@@ -68,9 +60,9 @@ static int sgn(int64_t a)
 /* One slice through this worker's window: each row's pixels inside both
  * the window and the slice's footprint, split where the toroidal buffer
  * wraps and where bricks are empty. */
-static void slice_tile(const sc_fast_frame *ff, tile *t, const sc_slice *sl)
+static void slice_tile(const sc_grid *g, tile *t, const sc_slice *sl)
 {
-    const sc_factor *f = &ff->f;
+    const sc_factor *f = g->f;
     int64_t ou = t->x0 - sl->bx, ov = t->y0 - sl->by;
     int64_t ua = ou > sl->u0 ? ou : sl->u0, ub = ou + t->tw - 1 < sl->u1 ? ou + t->tw - 1 : sl->u1;
     int64_t va = ov > sl->v0 ? ov : sl->v0, vb = ov + t->th - 1 < sl->v1 ? ov + t->th - 1 : sl->v1;
@@ -84,16 +76,17 @@ static void slice_tile(const sc_fast_frame *ff, tile *t, const sc_slice *sl)
             sc_span row = sc_slice_span(sl, (int)a, (int)v, (int)(e - a + 1));
             float *acc = slot(t, a, v);
             int64_t by = sc_clamp_i64(row.yi, 0, f->n[1] - 1) / SC_BRICK;
-            const uint8_t *vrow = ff->visible
-                ? ff->visible + (size_t)(ff->nb[0] * (by + ff->nb[1] * bz)) : NULL;
+            const uint8_t *vrow = g->visible
+                ? g->visible + (size_t)(g->nb[0] * (by + g->nb[1] * bz)) : NULL;
             for (int m = 0, m1; m < row.n; m = m1) {
                 m1 = row.n;
                 if (vrow && !sc_brick_run(vrow, row.xi, m, row.n, f->n[0], &m1))
                     continue;
                 sc_span sp = row;
                 sp.n = m1 - m;
-                sp.xi += m;
-                sc_spanner_run(&ff->spanner, &t->wk, &sp, sl->length, acc + 4 * (size_t)m);
+                sp.xi += m - t->lx;     /* into the worker's copy */
+                sp.yi -= t->ly;
+                sc_spanner_run(g->spanner, &t->wk, &sp, sl->length, acc + 4 * (size_t)m);
             }
             a = e + 1;
         }
@@ -101,19 +94,17 @@ static void slice_tile(const sc_fast_frame *ff, tile *t, const sc_slice *sl)
 
 /* The window moves from origin (ou, ov) by (−dx, −dy): hand the leaving
  * pixels to their new owners and take the arriving ones. */
-static int shift(struct grid_job *job, int w, int64_t ou, int64_t ov, int64_t dx, int64_t dy)
+static int shift(const sc_grid *g, tile *t, int w, int64_t ou, int64_t ov, int64_t dx,
+                 int64_t dy)
 {
-    const sc_fast_frame *ff = job->ff;
-    tile *t = &job->tiles[w];
-    const int i = w % job->px, j = w / job->px;
+    const int i = w % g->px, j = w / g->px;
     const int64_t nu = ou - dx, nv = ov - dy;     /* the new origin */
     sc_strip send[SC_DIRS], recv[SC_DIRS];
-    int taken[SC_DIRS] = {0};
-    const float *init = ff->h[SC_INTEGRATE]->cls->acc_init;
+    int taken[SC_DIRS] = {0}, rc;
 
     for (int d = 0; d < SC_DIRS; d++) {
         send[d].count = 0;
-        send[d].px = t->send + (size_t)d * job->maxp * 4;
+        send[d].px = t->send + (size_t)d * g->maxp * 4;
     }
     /* leaving: old window minus new, in v-major, u order */
     for (int64_t v = ov; v < ov + t->th; v++)
@@ -123,15 +114,15 @@ static int shift(struct grid_job *job, int w, int64_t ou, int64_t ov, int64_t dx
             if (!hx && !hy)
                 continue;
             const float *p = slot(t, u, v);
-            if (i + hx < 0 || i + hx >= job->px || j + hy < 0 || j + hy >= job->py) {
-                retire(ff, u, v, p);      /* it leaves the grid: finished */
+            if (i + hx < 0 || i + hx >= g->px || j + hy < 0 || j + hy >= g->py) {
+                retire(g, u, v, p);      /* it leaves the grid: finished */
             } else {
                 sc_strip *s = &send[sc_dir(hx, hy)];
                 memcpy(s->px + 4 * (size_t)s->count++, p, 4 * sizeof(float));
             }
         }
-    if (job->comm->ops->exchange(job->comm, w, send, recv))
-        return SC_EINTERNAL;
+    if ((rc = g->comm->ops->exchange(g->comm, w, send, recv)))
+        return rc;
     /* arriving: new window minus old, in the same order as the senders */
     for (int64_t v = nv; v < nv + t->th; v++)
         for (int64_t u = nu; u < nu + t->tw; u++) {
@@ -140,8 +131,8 @@ static int shift(struct grid_job *job, int w, int64_t ou, int64_t ov, int64_t dx
             if (!fx && !fy)
                 continue;
             float *p = slot(t, u, v);
-            if (i + fx < 0 || i + fx >= job->px || j + fy < 0 || j + fy >= job->py) {
-                memcpy(p, init, 4 * sizeof(float));   /* a ray entering the grid */
+            if (i + fx < 0 || i + fx >= g->px || j + fy < 0 || j + fy >= g->py) {
+                memcpy(p, g->init, 4 * sizeof(float));   /* a ray entering the grid */
             } else {
                 int d = sc_dir(fx, fy);
                 if (taken[d] >= recv[d].count)
@@ -155,42 +146,47 @@ static int shift(struct grid_job *job, int w, int64_t ou, int64_t ov, int64_t dx
     return SC_OK;
 }
 
-static void grid_worker(void *arg, int w, int nw)
+int sc_grid_tile_run(const sc_grid *g, sc_grid_tile *t, int w)
 {
-    struct grid_job *job = arg;
-    const sc_fast_frame *ff = job->ff;
-    const sc_factor *f = &ff->f;
-    (void)nw;
-    if (w >= job->px * job->py)
-        return;   /* more threads than tiles */
-    tile *t = &job->tiles[w];
-    const float *init = ff->h[SC_INTEGRATE]->cls->acc_init;
+    const sc_factor *f = g->f;
+    int rc = SC_OK;
     for (size_t q = 0; q < (size_t)t->tw * t->th; q++)
-        memcpy(t->win + 4 * q, init, 4 * sizeof(float));
+        memcpy(t->win + 4 * q, g->init, 4 * sizeof(float));
     sc_slice sl, next;
     sc_slice_setup(f, 0, &sl);
     for (int64_t k = 0; k < f->n[2]; k++) {
         if (sl.u0 <= sl.u1 && sl.v0 <= sl.v1)
-            slice_tile(ff, t, &sl);
+            slice_tile(g, t, &sl);
         if (k + 1 == f->n[2])
             break;
         sc_slice_setup(f, k + 1, &next);
         /* every worker sees the same b, so all exchange at the same slices */
         if (next.bx != sl.bx || next.by != sl.by) {
-            if (shift(job, w, t->x0 - sl.bx, t->y0 - sl.by, next.bx - sl.bx,
-                      next.by - sl.by))
-                job->failed = 1;
+            int r = shift(g, t, w, t->x0 - sl.bx, t->y0 - sl.by, next.bx - sl.bx,
+                          next.by - sl.by);
+            if (r && !rc)
+                rc = r;
         }
         sl = next;
     }
     /* the rays still in the window are finished too */
     for (int64_t v = t->y0 - sl.by; v < t->y0 - sl.by + t->th; v++)
         for (int64_t u = t->x0 - sl.bx; u < t->x0 - sl.bx + t->tw; u++)
-            retire(ff, u, v, slot(t, u, v));
+            retire(g, u, v, slot(t, u, v));
+    return rc;
 }
 
-/* px × py = workers, the longer side of the slice split more often. */
-static void grid_shape(int workers, int64_t n0, int64_t n1, int *px, int *py)
+static void grid_worker(void *arg, int w, int nw)
+{
+    struct grid_job *job = arg;
+    (void)nw;
+    if (w >= job->g.px * job->g.py)
+        return;   /* more threads than tiles */
+    if (sc_grid_tile_run(&job->g, &job->tiles[w], w))
+        job->failed = 1;
+}
+
+void sc_grid_shape(int workers, int64_t n0, int64_t n1, int *px, int *py)
 {
     int best = 1;
     for (int d = 1; d * d <= workers; d++)
@@ -202,6 +198,52 @@ static void grid_shape(int workers, int64_t n0, int64_t n1, int *px, int *py)
     while (*py > n1) (*py)--;
     if (*px < 1) *px = 1;
     if (*py < 1) *py = 1;
+}
+
+void sc_grid_tile_bounds(const sc_factor *f, int px, int py, int w, sc_grid_tile *t)
+{
+    int i = w % px, j = w / px;
+    memset(t, 0, sizeof *t);
+    t->x0 = f->n[0] * i / px;
+    t->x1 = f->n[0] * (i + 1) / px;
+    t->y0 = f->n[1] * j / py;
+    t->y1 = f->n[1] * (j + 1) / py;
+    /* a sample a rounding error below 0 (or inside a slab's lower half)
+     * reads voxel −1 clamped to 0: the first tile takes it */
+    if (i == 0) t->x0 = -1;
+    if (j == 0) t->y0 = -1;
+    t->tw = (int)(t->x1 - t->x0);
+    t->th = (int)(t->y1 - t->y0);
+}
+
+int sc_grid_max_strip(const sc_factor *f, int px, int py)
+{
+    int maxp = 1;
+    for (int w = 0; w < px * py; w++) {
+        sc_grid_tile t;
+        sc_grid_tile_bounds(f, px, py, w, &t);
+        int m = t.tw > t.th ? t.tw : t.th;
+        if (m + 1 > maxp)
+            maxp = m + 1;
+    }
+    return maxp;
+}
+
+int sc_grid_tile_alloc(sc_context *ctx, sc_grid_tile *t, int maxp)
+{
+    t->win = malloc(sizeof(float) * 4 * (size_t)t->tw * t->th);
+    t->send = malloc(sizeof(float) * 4 * SC_DIRS * (size_t)maxp);
+    if (!t->win || !t->send)
+        return sc_error(ctx, SC_ENOMEM, "out of memory for a worker's window");
+    return sc_worker_init(ctx, &t->wk, t->tw);
+}
+
+void sc_grid_tile_free(sc_grid_tile *t)
+{
+    free(t->win);
+    free(t->send);
+    t->win = t->send = NULL;
+    sc_worker_release(&t->wk);
 }
 
 int sc_engine_grid(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
@@ -217,43 +259,26 @@ int sc_engine_grid(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     if ((rc = sc_fast_frame_setup(ctx, p, vol, opt, &ff)))
         goto done;
     nw = sc_pool_size(ff.accel->pool);
-    job.ff = &ff;
-    grid_shape(nw, ff.f.n[0], ff.f.n[1], &job.px, &job.py);
-    ntiles = job.px * job.py;
-    job.tiles = calloc((size_t)ntiles, sizeof *job.tiles);
+    job.g.f = &ff.f;
+    job.g.spanner = &ff.spanner;
+    job.g.visible = ff.visible;
+    memcpy(job.g.nb, ff.nb, sizeof job.g.nb);
+    job.g.init = ff.h[SC_INTEGRATE]->cls->acc_init;
+    job.g.acc = ff.acc;
+    sc_grid_shape(nw, ff.f.n[0], ff.f.n[1], &job.g.px, &job.g.py);
+    ntiles = job.g.px * job.g.py;
+    job.g.maxp = sc_grid_max_strip(&ff.f, job.g.px, job.g.py);
+    job.tiles = ntiles > 0 ? calloc((size_t)ntiles, sizeof *job.tiles) : NULL;
     if (!job.tiles) {
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for the worker grid");
         goto done;
     }
-    for (int w = 0; w < ntiles; w++) {
-        tile *t = &job.tiles[w];
-        int i = w % job.px, j = w / job.px;
-        t->x0 = ff.f.n[0] * i / job.px;
-        t->x1 = ff.f.n[0] * (i + 1) / job.px;
-        t->y0 = ff.f.n[1] * j / job.py;
-        t->y1 = ff.f.n[1] * (j + 1) / job.py;
-        /* a sample a rounding error below 0 (or inside a slab's lower half)
-         * reads voxel −1 clamped to 0: the first tile takes it */
-        if (i == 0) t->x0 = -1;
-        if (j == 0) t->y0 = -1;
-        t->tw = (int)(t->x1 - t->x0);
-        t->th = (int)(t->y1 - t->y0);
-        int m = t->tw > t->th ? t->tw : t->th;
-        if (m + 1 > job.maxp)
-            job.maxp = m + 1;
-    }
-    for (int w = 0; w < ntiles; w++) {
-        tile *t = &job.tiles[w];
-        t->win = malloc(sizeof(float) * 4 * (size_t)t->tw * t->th);
-        t->send = malloc(sizeof(float) * 4 * SC_DIRS * (size_t)job.maxp);
-        if (!t->win || !t->send) {
-            rc = sc_error(ctx, SC_ENOMEM, "out of memory for a worker's window");
+    for (int w = 0; w < ntiles; w++)
+        sc_grid_tile_bounds(&ff.f, job.g.px, job.g.py, w, &job.tiles[w]);
+    for (int w = 0; w < ntiles; w++)
+        if ((rc = sc_grid_tile_alloc(ctx, &job.tiles[w], job.g.maxp)))
             goto done;
-        }
-        if ((rc = sc_worker_init(ctx, &t->wk, t->tw)))
-            goto done;
-    }
-    if ((rc = sc_comm_shm_create(ctx, job.px, job.py, job.maxp, &job.comm)))
+    if ((rc = sc_comm_shm_create(ctx, job.g.px, job.g.py, job.g.maxp, &job.g.comm)))
         goto done;
     stats->setup_ms = (double)(sc_now_ns() - t_setup) * 1e-6;
 
@@ -270,14 +295,11 @@ int sc_engine_grid(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     rc = sc_engine_finish(ctx, ff.accel->pool, &ff.fr, ff.h, ff.spanner.need_rgba,
                           ff.acc, ff.inter, out, stats, opt->timings);
 done:
-    for (int w = 0; job.tiles && w < ntiles; w++) {
-        free(job.tiles[w].win);
-        free(job.tiles[w].send);
-        sc_worker_release(&job.tiles[w].wk);
-    }
+    for (int w = 0; job.tiles && w < ntiles; w++)
+        sc_grid_tile_free(&job.tiles[w]);
     free(job.tiles);
-    if (job.comm)
-        job.comm->ops->destroy(job.comm);
+    if (job.g.comm)
+        job.g.comm->ops->destroy(job.g.comm);
     sc_fast_frame_release(&ff);
     return rc;
 }

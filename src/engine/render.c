@@ -23,6 +23,8 @@ static const struct {
                                       "SIMD kernels, empty-space skipping (default)"},
     [SC_ENGINE_GRID] = {"grid", "the paper's worker grid: fixed volume tiles, "
                                 "intermediate strips handed to 8 neighbours"},
+    [SC_ENGINE_MPI_COLUMNS] = {"mpi-columns", "the worker grid on MPI ranks (mpirun -n N): "
+                                              "each rank holds only its volume columns"},
 };
 
 const char *sc_engine_name(sc_engine e)
@@ -43,7 +45,7 @@ int sc_engine_parse(sc_context *ctx, const char *name, sc_engine *out)
             return SC_OK;
         }
     return sc_error(ctx, SC_EINVAL, "unknown engine '%s' (valid: serial, raycast, "
-                    "threads, grid)", name);
+                    "threads, grid, mpi-columns)", name);
 }
 
 int sc_render(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
@@ -58,7 +60,9 @@ int sc_render(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     if (!stats)
         stats = &local;
     memset(stats, 0, sizeof *stats);
-    if ((rc = sc_volume_validate(ctx, vol)))
+    /* under MPI only rank 0 may hold data (or none does: raw files are
+     * read per tile): the engine checks and agrees */
+    if (opt->engine != SC_ENGINE_MPI_COLUMNS && (rc = sc_volume_validate(ctx, vol)))
         return rc;
     if (!isfinite(opt->zoom))
         return sc_error(ctx, SC_EINVAL, "--zoom %g: expected a finite number",
@@ -86,6 +90,9 @@ int sc_render(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
         break;
     case SC_ENGINE_GRID:
         rc = sc_engine_grid(ctx, vol, p, opt, *out, stats);
+        break;
+    case SC_ENGINE_MPI_COLUMNS:
+        rc = sc_engine_mpi_columns(ctx, vol, p, opt, *out, stats);
         break;
     default:
         rc = sc_error(ctx, SC_EINVAL, "invalid engine %d", (int)opt->engine);

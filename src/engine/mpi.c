@@ -1,0 +1,833 @@
+/* The MPI columns engine: the paper's worker grid (src/engine/grid.c) with
+ * one MPI rank per worker, on a periodic Cartesian communicator
+ * (src/engine/comm_mpi.c).  See docs/distributed.md.
+ *
+ * Ranks form the px × py grid of sc_grid_shape over the permuted (x, y)
+ * plane of the frame's principal axis.  Rank w owns the voxel columns of
+ * its tile [x0, x1) × [y0, y1) through all slices and holds only them plus
+ * the edges that bilinear samples and central differences read: a local
+ * copy of [x0−1, x1+2) × [y0−1, y1+2) × all z clamped to the volume, in
+ * the permuted layout, with its own dims.  Spans are translated to local
+ * indices; inside the copy every read is one the serial engine makes, and
+ * the copy ends exactly where the volume does only at the volume's edge,
+ * so clamping there is the serial engine's and the image is bit for bit
+ * the same.
+ *
+ * Loading (sc_mpi_volume_load):
+ *   - raw files: every rank reads its own tile by file offset (pread per
+ *     voxel row of the tile); no rank ever holds the whole volume; the
+ *     value range is an MPI_Allreduce of the tiles' ranges;
+ *   - every other format: rank 0 reads the whole file (for .nii.gz that is
+ *     the one decompression) and keeps it; each frame whose principal axis
+ *     or grid differs from the last, rank 0 cuts and sends every rank its
+ *     tile (point-to-point, one message per rank).
+ * Retired rays go into a rank-local intermediate accumulator image (each
+ * intermediate pixel is retired by exactly one rank), reduced to rank 0
+ * with an operation that keeps the value that is not the integrator's
+ * initial one; rank 0 finishes, warps and clips (sc_engine_finish).
+ * Errors on any rank are agreed (sc_mpi_agree) so that every rank returns
+ * the same status and rank 0 has the failing rank's message. */
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <unistd.h>
+#include <shearcast/mpi.h>
+#include "engine/accel.h"
+#include "engine/comm.h"
+#include "engine/engine.h"
+
+#ifdef SC_HAVE_MPI
+#include <mpi.h>
+
+extern unsigned long long sc_comm_mpi_bytes_sent, sc_comm_mpi_exchanges;
+
+static int g_inited_here, g_rank, g_size = 1;
+
+int sc_mpi_built(void)
+{
+    return 1;
+}
+
+int sc_mpi_active(void)
+{
+    int a = 0, f = 0;
+    MPI_Initialized(&a);
+    if (a)
+        MPI_Finalized(&f);
+    return a && !f;
+}
+
+int sc_mpi_init(int *argc, char ***argv, int force)
+{
+    int already = 0;
+    MPI_Initialized(&already);
+    if (!already) {
+        if (!force && !getenv("OMPI_COMM_WORLD_SIZE") && !getenv("PMI_SIZE") &&
+            !getenv("PMIX_RANK"))
+            return SC_OK;
+        if (MPI_Init(argc, argv) != MPI_SUCCESS)
+            return SC_EINTERNAL;
+        g_inited_here = 1;
+    }
+    MPI_Comm_rank(MPI_COMM_WORLD, &g_rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &g_size);
+    return SC_OK;
+}
+
+static void cache_release(void);
+
+void sc_mpi_finalize(void)
+{
+    cache_release();
+    if (g_inited_here && sc_mpi_active())
+        MPI_Finalize();
+    g_inited_here = 0;
+}
+
+int sc_mpi_rank(void)
+{
+    if (!sc_mpi_active())
+        return 0;
+    MPI_Comm_rank(MPI_COMM_WORLD, &g_rank);
+    return g_rank;
+}
+
+int sc_mpi_size(void)
+{
+    if (!sc_mpi_active())
+        return 1;
+    MPI_Comm_size(MPI_COMM_WORLD, &g_size);
+    return g_size;
+}
+
+int sc_mpi_agree(sc_context *ctx, int rc)
+{
+    if (!sc_mpi_active())
+        return rc;
+    int rank = sc_mpi_rank(), size = sc_mpi_size();
+    int mine = rc ? rank : size, first = size;
+    MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+    if (first == size)
+        return SC_OK;
+    struct {
+        int code;
+        char msg[SC_MSG_MAX];
+    } m;
+    memset(&m, 0, sizeof m);
+    if (rank == first) {
+        m.code = rc;
+        if (size > 1)
+            snprintf(m.msg, sizeof m.msg, "rank %d: %s", rank,
+                     ctx && ctx->code ? ctx->msg : sc_strerror(rc));
+        else
+            snprintf(m.msg, sizeof m.msg, "%s", ctx && ctx->code ? ctx->msg : sc_strerror(rc));
+    }
+    MPI_Bcast(&m, (int)sizeof m, MPI_BYTE, first, MPI_COMM_WORLD);
+    if (ctx) {
+        ctx->code = m.code;
+        snprintf(ctx->msg, sizeof ctx->msg, "%s", m.msg);
+    }
+    return m.code;
+}
+
+/* ---- the volume: header on every rank, data where it lives ---------- */
+
+typedef struct header {
+    int64_t dim[3];
+    int type;
+    double spacing[3], slope, inter, vmin, vmax;
+    char orientation[4], format[16];
+} header;
+
+static void header_of(const sc_volume *v, header *h)
+{
+    memset(h, 0, sizeof *h);
+    memcpy(h->dim, v->dim, sizeof h->dim);
+    h->type = (int)v->type;
+    memcpy(h->spacing, v->spacing, sizeof h->spacing);
+    h->slope = v->slope;
+    h->inter = v->inter;
+    h->vmin = v->vmin;
+    h->vmax = v->vmax;
+    memcpy(h->orientation, v->orientation, sizeof h->orientation);
+    memcpy(h->format, v->format, sizeof h->format);
+}
+
+static void header_to(const header *h, sc_volume *v)
+{
+    memcpy(v->dim, h->dim, sizeof v->dim);
+    v->type = (sc_dtype)h->type;
+    memcpy(v->spacing, h->spacing, sizeof v->spacing);
+    v->slope = h->slope;
+    v->inter = h->inter;
+    v->vmin = h->vmin;
+    v->vmax = h->vmax;
+    memcpy(v->orientation, h->orientation, sizeof v->orientation);
+    memcpy(v->format, h->format, sizeof v->format);
+    v->orientation[sizeof v->orientation - 1] = '\0';
+    v->format[sizeof v->format - 1] = '\0';
+}
+
+/* A raw file each rank reads its tile of (the header-only volume it was
+ * loaded as: one at a time). */
+static struct raw_source {
+    const sc_volume *vol;
+    char *path;
+    int64_t offset;
+    int big;
+    size_t max_bytes;
+} g_raw;
+
+static int host_big_endian(void)
+{
+    const uint16_t one = 1;
+    unsigned char b;
+    memcpy(&b, &one, 1);
+    return b == 0;
+}
+
+/* "NXxNYxNZ:TYPE[:ENDIAN]"; 0 when it does not parse (sc_load_raw then
+ * reports the problem in its own words). */
+static int parse_raw(const char *spec, int64_t dim[3], sc_dtype *type, int *big)
+{
+    long long a, b, c;
+    char tname[32] = "", ename[16] = "";
+    int n = sscanf(spec, "%lld%*[xX]%lld%*[xX]%lld:%31[^:]:%15s", &a, &b, &c, tname, ename);
+    if (n < 4 || a < 1 || b < 1 || c < 1 || a > SC_MAX_DIM || b > SC_MAX_DIM || c > SC_MAX_DIM)
+        return 0;
+    if (sc_dtype_parse(NULL, tname, type))
+        return 0;
+    *big = 0;
+    if (n == 5) {
+        if (!strcasecmp(ename, "be") || !strcasecmp(ename, "big"))
+            *big = 1;
+        else if (strcasecmp(ename, "le") && strcasecmp(ename, "little"))
+            return 0;
+    }
+    dim[0] = a;
+    dim[1] = b;
+    dim[2] = c;
+    return 1;
+}
+
+int sc_mpi_volume_load(sc_context *ctx, const char *path,
+                       const sc_load_options *opts, sc_volume **out)
+{
+    *out = NULL;
+    if (!sc_mpi_active() || sc_mpi_size() == 1)
+        return sc_volume_load(ctx, path, opts, out);
+    int rank = sc_mpi_rank(), rc = SC_OK;
+    int64_t dim[3];
+    sc_dtype type;
+    int big;
+    if (opts && opts->raw && opts->raw_offset >= 0 && parse_raw(opts->raw, dim, &type, &big)) {
+        /* every rank: the header from the spec; the data is read per tile */
+        sc_volume *v = calloc(1, sizeof *v);
+        char *p = strdup(path);
+        if (!v || !p) {
+            free(v);
+            free(p);
+            rc = sc_error(ctx, SC_ENOMEM, "out of memory");
+        } else {
+            int fd = open(path, O_RDONLY);
+            if (fd < 0) {
+                rc = sc_error(ctx, SC_EIO, "%s: cannot open: %s", path, strerror(errno));
+            } else {
+                close(fd);
+            }
+            memcpy(v->dim, dim, sizeof v->dim);
+            v->type = type;
+            v->spacing[0] = v->spacing[1] = v->spacing[2] = 1.0;
+            v->slope = 1.0;
+            v->inter = 0.0;
+            snprintf(v->format, sizeof v->format, "raw");
+            free(g_raw.path);
+            g_raw.vol = v;
+            g_raw.path = p;
+            g_raw.offset = opts->raw_offset;
+            g_raw.big = big;
+            g_raw.max_bytes = opts->max_bytes ? opts->max_bytes : sc_default_max_bytes();
+        }
+        if ((rc = sc_mpi_agree(ctx, rc))) {
+            if (v && g_raw.vol == v) {
+                g_raw.vol = NULL;
+                free(g_raw.path);
+                g_raw.path = NULL;
+            }
+            free(v);
+            return rc;
+        }
+        *out = v;
+        return SC_OK;
+    }
+    /* rank 0 reads; the others get the header */
+    sc_volume *v = NULL;
+    header h;
+    if (rank == 0)
+        rc = sc_volume_load(ctx, path, opts, &v);
+    if ((rc = sc_mpi_agree(ctx, rc))) {
+        sc_volume_destroy(&v);
+        return rc;
+    }
+    if (rank == 0)
+        header_of(v, &h);
+    MPI_Bcast(&h, (int)sizeof h, MPI_BYTE, 0, MPI_COMM_WORLD);
+    if (rank != 0) {
+        v = calloc(1, sizeof *v);
+        if (v)
+            header_to(&h, v);
+        else
+            rc = sc_error(ctx, SC_ENOMEM, "out of memory");
+    }
+    if ((rc = sc_mpi_agree(ctx, rc))) {
+        sc_volume_destroy(&v);
+        return rc;
+    }
+    *out = v;
+    return SC_OK;
+}
+
+/* ---- this rank's tile, kept across frames --------------------------- */
+
+typedef struct tile_cache {
+    int valid;
+    uint64_t key[6];             /* rank 0's volume identity, perm, grid */
+    int64_t lx0, ly0, ln[3];     /* the local copy: origin and dims */
+    void *data;
+    double vmin, vmax;           /* the volume's range (raw: allreduced) */
+    double fetch_ms;             /* what making it cost */
+    unsigned long long bytes;    /* voxel bytes this rank received or read */
+} tile_cache;
+
+static tile_cache g_tile;
+
+static void cache_release(void)
+{
+    free(g_tile.data);
+    memset(&g_tile, 0, sizeof g_tile);
+    free(g_raw.path);
+    memset(&g_raw, 0, sizeof g_raw);
+}
+
+/* The permuted box [x0,x1) × [y0,y1) × [0,n2) of vol's (object-order)
+ * data into dst (x fastest). */
+static void pack_box(const sc_volume *vol, const sc_factor *f, int64_t x0, int64_t x1,
+                     int64_t y0, int64_t y1, void *dst)
+{
+    const size_t es = sc_dtype_size(vol->type);
+    const int64_t so[3] = {1, vol->dim[0], vol->dim[0] * vol->dim[1]};
+    const int64_t s0 = so[f->perm[0]], s1 = so[f->perm[1]], s2 = so[f->perm[2]];
+    const unsigned char *src = vol->data;
+    unsigned char *d = dst;
+    for (int64_t z = 0; z < f->n[2]; z++)
+        for (int64_t y = y0; y < y1; y++) {
+            const unsigned char *row = src + (size_t)(y * s1 + z * s2) * es;
+            if (s0 == 1) {
+                memcpy(d, row + (size_t)x0 * es, (size_t)(x1 - x0) * es);
+                d += (size_t)(x1 - x0) * es;
+            } else {
+                for (int64_t x = x0; x < x1; x++, d += es)
+                    memcpy(d, row + (size_t)(x * s0) * es, es);
+            }
+        }
+}
+
+/* Reads the permuted box from the raw file: one pread per run of
+ * consecutive file bytes (an object row inside the box). */
+static int read_box(sc_context *ctx, const sc_factor *f, const int64_t dim[3], sc_dtype type,
+                    int64_t x0, int64_t x1, int64_t y0, int64_t y1, void *dst)
+{
+    const size_t es = sc_dtype_size(type);
+    int64_t lo[3], hi[3];          /* the box in object coordinates */
+    const int64_t plo[3] = {x0, y0, 0}, phi[3] = {x1, y1, f->n[2]};
+    for (int q = 0; q < 3; q++) {
+        lo[f->perm[q]] = plo[q];
+        hi[f->perm[q]] = phi[q];
+    }
+    const int64_t bn[3] = {hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]};
+    unsigned char *box = malloc((size_t)(bn[0] * bn[1] * bn[2]) * es);
+    int fd = open(g_raw.path, O_RDONLY), rc = SC_OK;
+    if (!box || fd < 0) {
+        rc = !box ? sc_error(ctx, SC_ENOMEM, "out of memory for a tile")
+                  : sc_error(ctx, SC_EIO, "%s: cannot open: %s", g_raw.path, strerror(errno));
+        goto done;
+    }
+    for (int64_t k = lo[2]; k < hi[2]; k++)
+        for (int64_t j = lo[1]; j < hi[1]; j++) {
+            size_t want = (size_t)bn[0] * es, got = 0;
+            off_t at = (off_t)(g_raw.offset +
+                               (int64_t)(((k * dim[1] + j) * dim[0] + lo[0]) * (int64_t)es));
+            unsigned char *to = box + (size_t)(((k - lo[2]) * bn[1] + (j - lo[1])) * bn[0]) * es;
+            while (got < want) {
+                ssize_t r = pread(fd, to + got, want - got, at + (off_t)got);
+                if (r < 0 && errno == EINTR)
+                    continue;
+                if (r < 0) {
+                    rc = sc_error(ctx, SC_EIO, "%s: read error at byte %lld: %s", g_raw.path,
+                                  (long long)(at + (off_t)got), strerror(errno));
+                    goto done;
+                }
+                if (r == 0) {
+                    rc = sc_error(ctx, SC_EFORMAT, "%s: file ended at byte %lld, before "
+                                  "voxel (%lld,%lld,%lld) of this rank's columns "
+                                  "(truncated; expected %lld bytes)", g_raw.path,
+                                  (long long)(at + (off_t)got), (long long)lo[0],
+                                  (long long)j, (long long)k,
+                                  (long long)(g_raw.offset +
+                                              dim[0] * dim[1] * dim[2] * (int64_t)es));
+                    goto done;
+                }
+                got += (size_t)r;
+            }
+        }
+    if (g_raw.big != host_big_endian() && es > 1) {
+        unsigned char *p = box;
+        for (size_t i = 0, n = (size_t)(bn[0] * bn[1] * bn[2]); i < n; i++, p += es)
+            for (size_t a = 0, b = es - 1; a < b; a++, b--) {
+                unsigned char t = p[a];
+                p[a] = p[b];
+                p[b] = t;
+            }
+    }
+    /* object-order box -> permuted local layout */
+    {
+        sc_volume bv;
+        sc_factor bf = *f;
+        memset(&bv, 0, sizeof bv);
+        bv.dim[0] = bn[0];
+        bv.dim[1] = bn[1];
+        bv.dim[2] = bn[2];
+        bv.type = type;
+        bv.data = box;
+        for (int q = 0; q < 3; q++)
+            bf.n[q] = bn[f->perm[q]];
+        pack_box(&bv, &bf, 0, x1 - x0, 0, y1 - y0, dst);
+    }
+done:
+    if (fd >= 0)
+        close(fd);
+    free(box);
+    return rc;
+}
+
+/* Stored min and max over the finite voxels of n elements (lo > hi: none). */
+static void stored_range(const void *data, sc_dtype type, int64_t n, double *lo, double *hi)
+{
+    sc_volume v;
+    memset(&v, 0, sizeof v);
+    v.type = type;
+    v.data = (void *)data;
+    *lo = INFINITY;
+    *hi = -INFINITY;
+    for (int64_t i = 0; i < n; i++) {
+        double s = sc_stored(&v, i);
+        if (isfinite(s)) {
+            if (s < *lo) *lo = s;
+            if (s > *hi) *hi = s;
+        }
+    }
+}
+
+/* Makes g_tile hold this rank's copy for the grid (collective). */
+static int fetch_tile(sc_context *ctx, const sc_volume *vol, const header *h, int raw,
+                      const uint64_t key[6], const sc_factor *f, int px, int py)
+{
+    const int rank = sc_mpi_rank(), ntiles = px * py;
+    const size_t es = sc_dtype_size((sc_dtype)h->type);
+    uint64_t t0 = sc_now_ns();
+    int rc = SC_OK;
+
+    free(g_tile.data);
+    memset(&g_tile, 0, sizeof g_tile);
+    if (rank < ntiles) {
+        sc_grid_tile t;
+        sc_grid_tile_bounds(f, px, py, rank, &t);
+        g_tile.lx0 = t.x0 - 1 > 0 ? t.x0 - 1 : 0;
+        g_tile.ly0 = t.y0 - 1 > 0 ? t.y0 - 1 : 0;
+        int64_t lx1 = t.x1 + 2 < f->n[0] ? t.x1 + 2 : f->n[0];
+        int64_t ly1 = t.y1 + 2 < f->n[1] ? t.y1 + 2 : f->n[1];
+        g_tile.ln[0] = lx1 - g_tile.lx0;
+        g_tile.ln[1] = ly1 - g_tile.ly0;
+        g_tile.ln[2] = f->n[2];
+        size_t bytes = (size_t)(g_tile.ln[0] * g_tile.ln[1] * g_tile.ln[2]) * es;
+        if (raw && g_raw.max_bytes && bytes > g_raw.max_bytes)
+            rc = sc_error(ctx, SC_ENOMEM, "%s: this rank's columns take %zu bytes, more "
+                          "than --max-memory %zu", g_raw.path, bytes, g_raw.max_bytes);
+        else if (bytes / es > (size_t)INT32_MAX)
+            rc = sc_error(ctx, SC_EINVAL, "a tile of %zu voxels is too large for one "
+                          "MPI message: use more ranks", bytes / es);
+        else if (!(g_tile.data = malloc(bytes)))
+            rc = sc_error(ctx, SC_ENOMEM, "out of memory for this rank's %zu bytes of "
+                          "volume columns", bytes);
+        else if (raw)
+            rc = read_box(ctx, f, h->dim, (sc_dtype)h->type, g_tile.lx0, lx1, g_tile.ly0, ly1,
+                          g_tile.data);
+        g_tile.bytes = bytes;
+    }
+    if ((rc = sc_mpi_agree(ctx, rc)))
+        goto fail;
+    if (raw) {
+        double r[2] = {INFINITY, INFINITY}, all[2];   /* min, −max */
+        if (rank < ntiles) {
+            double lo, hi;
+            stored_range(g_tile.data, (sc_dtype)h->type,
+                         g_tile.ln[0] * g_tile.ln[1] * g_tile.ln[2], &lo, &hi);
+            r[0] = lo;
+            r[1] = -hi;
+        }
+        MPI_Allreduce(r, all, 2, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
+        double lo = all[0], hi = -all[1];
+        if (lo > hi)
+            lo = hi = 0.0;
+        lo = lo * h->slope + h->inter;
+        hi = hi * h->slope + h->inter;
+        g_tile.vmin = lo < hi ? lo : hi;
+        g_tile.vmax = lo < hi ? hi : lo;
+    } else {
+        g_tile.vmin = h->vmin;
+        g_tile.vmax = h->vmax;
+        MPI_Datatype el;
+        MPI_Type_contiguous((int)es, MPI_BYTE, &el);
+        MPI_Type_commit(&el);
+        if (rank == 0) {
+            /* cut and send each rank's columns, one rank at a time */
+            void *buf = NULL;
+            size_t cap = 0;
+            for (int r = 0; r < ntiles && !rc; r++) {
+                sc_grid_tile t;
+                sc_grid_tile_bounds(f, px, py, r, &t);
+                int64_t ax = t.x0 - 1 > 0 ? t.x0 - 1 : 0, ay = t.y0 - 1 > 0 ? t.y0 - 1 : 0;
+                int64_t bx = t.x1 + 2 < f->n[0] ? t.x1 + 2 : f->n[0];
+                int64_t by = t.y1 + 2 < f->n[1] ? t.y1 + 2 : f->n[1];
+                size_t n = (size_t)((bx - ax) * (by - ay) * f->n[2]);
+                if (r == 0) {
+                    pack_box(vol, f, ax, bx, ay, by, g_tile.data);
+                    continue;
+                }
+                if (n * es > cap) {
+                    free(buf);
+                    cap = n * es;
+                    if (!(buf = malloc(cap))) {
+                        /* the others wait in MPI_Recv: end the job */
+                        fprintf(stderr, "shearcast: rank 0: out of memory cutting rank "
+                                "%d's columns\n", r);
+                        MPI_Abort(MPI_COMM_WORLD, 2);
+                    }
+                }
+                pack_box(vol, f, ax, bx, ay, by, buf);
+                MPI_Send(buf, (int)n, el, r, 100, MPI_COMM_WORLD);
+            }
+            free(buf);
+        } else if (rank < ntiles) {
+            MPI_Recv(g_tile.data, (int)(g_tile.bytes / es), el, 0, 100, MPI_COMM_WORLD,
+                     MPI_STATUS_IGNORE);
+        }
+        MPI_Type_free(&el);
+    }
+    memcpy(g_tile.key, key, sizeof g_tile.key);
+    g_tile.valid = 1;
+    g_tile.fetch_ms = (double)(sc_now_ns() - t0) * 1e-6;
+    return SC_OK;
+fail:
+    free(g_tile.data);
+    memset(&g_tile, 0, sizeof g_tile);
+    return rc;
+}
+
+/* ---- the reduction of the intermediate accumulators ----------------- */
+
+static float g_init[4];
+
+/* Keeps, per pixel, the value that is not the initial one (at most one
+ * rank retired each pixel; equal bits either way otherwise). */
+static void keep_retired(void *in, void *inout, int *len, MPI_Datatype *dt)
+{
+    const float *a = in;
+    float *b = inout;
+    (void)dt;
+    for (int i = 0; i < *len; i++)
+        if (memcmp(a + 4 * (size_t)i, g_init, sizeof g_init))
+            memcpy(b + 4 * (size_t)i, a + 4 * (size_t)i, sizeof g_init);
+}
+
+static int reduce_acc(float *acc, int64_t npix, int rank)
+{
+    MPI_Datatype px4;
+    MPI_Op op;
+    MPI_Type_contiguous(4, MPI_FLOAT, &px4);
+    MPI_Type_commit(&px4);
+    MPI_Op_create(keep_retired, 1, &op);
+    /* in chunks: counts are int */
+    const int64_t chunk = 1 << 24;
+    for (int64_t a = 0; a < npix; a += chunk) {
+        int n = (int)(npix - a < chunk ? npix - a : chunk);
+        float *p = acc + 4 * (size_t)a;
+        if (rank == 0)
+            MPI_Reduce(MPI_IN_PLACE, p, n, px4, op, 0, MPI_COMM_WORLD);
+        else
+            MPI_Reduce(p, NULL, n, px4, op, 0, MPI_COMM_WORLD);
+    }
+    MPI_Op_free(&op);
+    MPI_Type_free(&px4);
+    return SC_OK;
+}
+
+/* ---- the engine ------------------------------------------------------ */
+
+int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
+                          const sc_render_options *opt, sc_image *out,
+                          sc_frame_stats *stats)
+{
+    uint64_t t_setup = sc_now_ns();
+    MPI_Comm world = MPI_COMM_WORLD;
+    sc_factor f;
+    sc_frame fr;
+    sc_handler *h[SC_STAGE_COUNT];
+    sc_spanner sp;
+    sc_kernel kernel;
+    sc_grid g;
+    sc_grid_tile tile;
+    sc_volume lv;
+    sc_image *inter = NULL;
+    float *acc = NULL;
+    header hd;
+    int rc = SC_OK, px = 1, py = 1, raw = 0;
+    uint64_t key[6];
+
+    memset(&kernel, 0, sizeof kernel);
+    memset(&g, 0, sizeof g);
+    memset(&tile, 0, sizeof tile);
+    if (!sc_mpi_active())
+        return sc_error(ctx, SC_EINVAL, "engine mpi-columns: MPI is not initialised (run "
+                        "under mpirun; a program using the library calls sc_mpi_init)");
+    const int rank = sc_mpi_rank();
+
+    /* 1. rank 0's volume: header, identity, where the data comes from */
+    if (rank == 0) {
+        raw = vol && g_raw.vol == vol && !vol->data;
+        if (!vol || (!raw && !vol->data))
+            rc = sc_error(ctx, SC_EINVAL, "engine mpi-columns: rank 0 has no volume data");
+        else
+            header_of(vol, &hd);
+        key[0] = (uint64_t)(uintptr_t)vol;
+        key[1] = (uint64_t)(uintptr_t)(vol ? vol->data : NULL);
+        key[2] = (uint64_t)raw;
+    }
+    if ((rc = sc_mpi_agree(ctx, rc)))
+        return rc;
+    MPI_Bcast(&hd, (int)sizeof hd, MPI_BYTE, 0, world);
+    MPI_Bcast(key, 3, MPI_UINT64_T, 0, world);
+    MPI_Bcast(&raw, 1, MPI_INT, 0, world);
+    if (raw && g_raw.vol != vol)
+        rc = sc_error(ctx, SC_EINVAL, "engine mpi-columns: this rank did not load the raw "
+                      "file (sc_mpi_volume_load on every rank)");
+    if ((rc = sc_mpi_agree(ctx, rc)))
+        return rc;
+
+    /* 2. the same factorization and grid on every rank */
+    rc = sc_factorize(ctx, hd.dim, hd.spacing, &opt->view, opt->width, opt->height, opt->zoom,
+                      &f);
+    if ((rc = sc_mpi_agree(ctx, rc)))
+        return rc;
+    sc_grid_shape(sc_mpi_size(), f.n[0], f.n[1], &px, &py);
+    key[3] = (uint64_t)(f.perm[0] | f.perm[1] << 2 | f.perm[2] << 4);
+    key[4] = (uint64_t)px;
+    key[5] = (uint64_t)py;
+
+    /* 3. this rank's columns: kept until the axis or the grid changes */
+    double fetch_ms = 0.0;
+    int fetched = 0;
+    if (!g_tile.valid || memcmp(g_tile.key, key, sizeof key)) {
+        if ((rc = fetch_tile(ctx, vol, &hd, raw, key, &f, px, py)))
+            return rc;
+        fetch_ms = g_tile.fetch_ms;
+        fetched = 1;
+    }
+
+    /* 4. the frame over the local copy */
+    const int ntiles = px * py, worker = rank < ntiles;
+    memset(&lv, 0, sizeof lv);
+    header_to(&hd, &lv);
+    lv.vmin = g_tile.vmin;
+    lv.vmax = g_tile.vmax;
+    if (worker) {
+        lv.data = g_tile.data;
+        memcpy(lv.dim, g_tile.ln, sizeof lv.dim);
+    } else {
+        static const unsigned char none[8];   /* an idle rank reads nothing */
+        lv.data = (void *)none;
+        lv.dim[0] = lv.dim[1] = lv.dim[2] = 1;
+    }
+    rc = sc_engine_prepare(ctx, p, &lv, &f, &fr, h);
+    if (!rc) {
+        fr.n[0] = lv.dim[0];
+        fr.n[1] = lv.dim[1];
+        fr.n[2] = lv.dim[2];
+        fr.stride[0] = 1;
+        fr.stride[1] = lv.dim[0];
+        fr.stride[2] = lv.dim[0] * lv.dim[1];
+        memset(&sp, 0, sizeof sp);
+        sp.fr = &fr;
+        sp.h = h;
+        sp.need_rgba = (h[SC_INTEGRATE]->cls->flags & SC_HANDLER_NEEDS_RGBA) != 0;
+        sp.need_grad = sp.need_rgba && h[SC_SHADE]->cls->shade &&
+                       (h[SC_SHADE]->cls->flags & SC_HANDLER_NEEDS_GRADIENT);
+        sp.timing = opt->timings;
+        float stop = 2.0f;
+        if (h[SC_INTEGRATE]->cls->mode == SC_MODE_EA) {
+            double term = sc_param_get_float(h[SC_INTEGRATE]->cls->params,
+                                             h[SC_INTEGRATE]->priv, "termination", 1.0);
+            if (term < 1.0)
+                stop = (float)term;
+        }
+        if (!opt->generic) {
+            int k = sc_kernel_setup(&kernel, sc_isa_best(), &fr, h, sp.need_grad, stop);
+            if (k < 0)
+                rc = sc_error(ctx, SC_ENOMEM, "out of memory for the transfer-function table");
+            else if (k > 0) {
+                sp.kernel = kernel.span;
+                sp.kernel_frame = &kernel.kf;
+            }
+        }
+    }
+    int64_t npix = (int64_t)f.inter_w * f.inter_h;
+    if (!rc && !(acc = malloc(sizeof(float) * 4 * (size_t)npix)))
+        rc = sc_error(ctx, SC_ENOMEM, "out of memory for a %dx%d intermediate image",
+                      f.inter_w, f.inter_h);
+    if (!rc && rank == 0)
+        rc = sc_image_create(ctx, f.inter_w, f.inter_h, &inter);
+    if (!rc) {
+        memcpy(g_init, h[SC_INTEGRATE]->cls->acc_init, sizeof g_init);
+        sc_acc_clear(NULL, acc, npix, g_init);
+        g.f = &f;
+        g.spanner = &sp;
+        g.visible = NULL;     /* no empty-space skipping yet: it changes no bit */
+        g.init = h[SC_INTEGRATE]->cls->acc_init;
+        g.acc = acc;
+        g.px = px;
+        g.py = py;
+        g.maxp = sc_grid_max_strip(&f, px, py);
+        if (worker) {
+            sc_grid_tile_bounds(&f, px, py, rank, &tile);
+            tile.lx = g_tile.lx0;
+            tile.ly = g_tile.ly0;
+            rc = sc_grid_tile_alloc(ctx, &tile, g.maxp);
+        }
+    }
+    if ((rc = sc_mpi_agree(ctx, rc)))
+        goto done;
+    /* collective over world; idle ranks get no communicator */
+    rc = sc_comm_mpi_create(ctx, &world, px, py, g.maxp, &g.comm);
+    if ((rc = sc_mpi_agree(ctx, rc)))
+        goto done;
+    stats->setup_ms = (double)(sc_now_ns() - t_setup) * 1e-6;
+
+    /* 5. composite this rank's columns, handing strips to the neighbours */
+    uint64_t t_run = sc_now_ns();
+    unsigned long long sent0 = sc_comm_mpi_bytes_sent, ex0 = sc_comm_mpi_exchanges;
+    if (worker && (rc = sc_grid_tile_run(&g, &tile, rank)) == SC_EINTERNAL)
+        sc_error(ctx, rc, "engine mpi-columns: a hand-over between ranks did not match "
+                 "(a bug)");
+    if ((rc = sc_mpi_agree(ctx, rc)))
+        goto done;
+    double run_ms = (double)(sc_now_ns() - t_run) * 1e-6;
+
+    /* 6. the retired rays to rank 0 */
+    uint64_t t_red = sc_now_ns();
+    reduce_acc(acc, npix, rank);
+    double red_ms = (double)(sc_now_ns() - t_red) * 1e-6;
+    if (worker)
+        sc_workers_stats(&tile.wk, 1, stats);
+    unsigned long long mine[3] = {sc_comm_mpi_bytes_sent - sent0, stats->samples,
+                                  worker ? g_tile.bytes : 0}, sum[3];
+    MPI_Reduce(mine, sum, 3, MPI_UNSIGNED_LONG_LONG, MPI_SUM, 0, world);
+
+    /* 7. rank 0 finishes, warps and clips */
+    if (rank == 0) {
+        stats->samples = sum[1];
+        rc = sc_engine_finish(ctx, NULL, &fr, h, sp.need_rgba, acc, inter, out, stats,
+                              opt->timings);
+        if (getenv("SC_MPI_STATS"))
+            fprintf(stderr, "mpi-columns: %d ranks, grid %dx%d, axis %d, %llu exchanges, "
+                    "strips %llu bytes, reduce %lld bytes/rank, tiles %llu bytes%s "
+                    "(%.3f ms), composite %.3f ms, reduce %.3f ms\n",
+                    sc_mpi_size(), px, py, f.perm[2], sc_comm_mpi_exchanges - ex0, sum[0],
+                    (long long)(npix * 16), sum[2],
+                    fetched ? (raw ? ", read by offset" : ", scattered from rank 0")
+                            : " (kept)",
+                    fetch_ms, run_ms, red_ms);
+    }
+    rc = sc_mpi_agree(ctx, rc);
+done:
+    if (g.comm)
+        g.comm->ops->destroy(g.comm);
+    sc_grid_tile_free(&tile);
+    sc_kernel_release(&kernel);
+    free(acc);
+    sc_image_destroy(&inter);
+    return rc;
+}
+
+#else /* !SC_HAVE_MPI */
+
+int sc_mpi_built(void)
+{
+    return 0;
+}
+
+int sc_mpi_init(int *argc, char ***argv, int force)
+{
+    (void)argc;
+    (void)argv;
+    (void)force;
+    return SC_OK;
+}
+
+void sc_mpi_finalize(void)
+{
+}
+
+int sc_mpi_active(void)
+{
+    return 0;
+}
+
+int sc_mpi_rank(void)
+{
+    return 0;
+}
+
+int sc_mpi_size(void)
+{
+    return 1;
+}
+
+int sc_mpi_agree(sc_context *ctx, int rc)
+{
+    (void)ctx;
+    return rc;
+}
+
+int sc_mpi_volume_load(sc_context *ctx, const char *path,
+                       const sc_load_options *opts, sc_volume **out)
+{
+    return sc_volume_load(ctx, path, opts, out);
+}
+
+int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
+                          const sc_render_options *opt, sc_image *out,
+                          sc_frame_stats *stats)
+{
+    (void)vol;
+    (void)p;
+    (void)opt;
+    (void)out;
+    (void)stats;
+    return sc_error(ctx, SC_EINVAL, "engine mpi-columns: not built (shearcast was built "
+                    "without MPI: install libopenmpi-dev and rebuild)");
+}
+
+#endif

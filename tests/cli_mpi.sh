@@ -1,0 +1,115 @@
+#!/usr/bin/env bash
+# The MPI columns engine against the serial engine, byte for byte (cmp of
+# the PNGs): mpirun --oversubscribe with 1, 2, 3, 4, 6 and 9 ranks, an odd
+# image (97x83), an odd phantom (marschner-lobb:37: rank 0 reads and
+# scatters) and an odd big-endian raw file the test writes (29x23x17
+# uint16 after a 7-byte header: every rank reads its own columns by
+# offset), the three principal axes (views 0,0,0; 89,0,0; 20,70,0), modes
+# mip, xray, ea and ea with termination 0.99.  Tolerance: none — the
+# fused ea kernel runs the same float operations on a rank's copy as on
+# the whole volume, so the fused ea images are compared with cmp too, and
+# the handler path (--generic) is compared as well.  Then the failure
+# path: a truncated raw file makes rank 0 print one line naming the rank
+# and the cause, and the job exits 2, within a time limit.
+# Skips (77) when mpirun is missing or shearcast was built without MPI,
+# unless $CI is set (then that is a failure).
+#   tests/cli_mpi.sh path/to/shearcast
+set -u
+SC=${1:?usage: cli_mpi.sh path/to/shearcast}
+TMP=${SC_TEST_TMP:-$(mktemp -d)}
+mkdir -p "$TMP"
+cd "$TMP" || exit 1
+
+skip() {
+  if [ -n "${CI:-}" ]; then echo "FAIL (CI): $*"; exit 1; fi
+  echo "skip: $*"; exit 77
+}
+command -v mpirun >/dev/null 2>&1 || skip "mpirun missing (apt-get install openmpi-bin libopenmpi-dev)"
+# OpenMPI refuses root without these; 9 ranks on 2 cores need --oversubscribe.
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+MPIRUN="timeout 60 mpirun --oversubscribe"
+if ! out=$($MPIRUN -n 1 "$SC" render demo:marschner-lobb:9 -o probe.png --engine mpi-columns 2>&1); then
+  case "$out" in
+    *"not built"*) skip "shearcast built without MPI" ;;
+    *) echo "FAIL: mpirun -n 1 mpi-columns: $out"; exit 1 ;;
+  esac
+fi
+
+fail=0 pass=0
+bad() { echo "FAIL: $*"; fail=1; }
+
+python3 - <<'EOF' || { echo "FAIL: cannot write the raw volume"; exit 1; }
+import math, struct
+nx, ny, nz = 29, 23, 17
+d = bytearray(b"SCHDR7!")
+for k in range(nz):
+    for j in range(ny):
+        for i in range(nx):
+            d += struct.pack(">H", int(2000 + 1500 * math.sin(i * 0.4) * math.cos(j * 0.3) + 40 * k))
+open("v.raw", "wb").write(d)
+EOF
+RAW=(--raw 29x23x17:uint16:be --raw-offset 7)
+
+# one comparison: NAME RANKS -- render arguments
+check() {
+  local name=$1 n=$2; shift 3
+  "$SC" render "$@" -o "ref.png" --engine serial 2>err.txt || { bad "$name: serial: $(cat err.txt)"; return; }
+  if ! $MPIRUN -n "$n" "$SC" render "$@" -o "mpi.png" --engine mpi-columns >out.txt 2>err.txt; then
+    bad "$name -n $n: $(head -3 err.txt)"; return
+  fi
+  if cmp -s ref.png mpi.png; then pass=$((pass + 1)); else bad "$name -n $n: image differs from serial"; fi
+}
+
+SIZE=(--size 97x83)
+for n in 1 2 3 4 6 9; do
+  for view in 0,0,0 89,0,0 20,70,0; do
+    check "ml37 $view mip" $n -- demo:marschner-lobb:37 "${SIZE[@]}" --view $view --mode mip
+    check "ml37 $view xray" $n -- demo:marschner-lobb:37 "${SIZE[@]}" --view $view --mode xray
+    check "ml37 $view ea" $n -- demo:marschner-lobb:37 "${SIZE[@]}" --view $view --mode ea
+    check "ml37 $view ea term .99 generic" $n -- demo:marschner-lobb:37 "${SIZE[@]}" --view $view \
+      --mode ea --set ea.termination=0.99 --generic
+  done
+done
+for n in 2 3 6 9; do
+  for view in 0,0,0 89,0,0 20,70,0; do
+    check "raw $view mip" $n -- v.raw "${RAW[@]}" "${SIZE[@]}" --view $view --mode mip
+    check "raw $view ea term .99" $n -- v.raw "${RAW[@]}" "${SIZE[@]}" --view $view --mode ea \
+      --set ea.termination=0.99
+  done
+done
+echo "ok: $pass images equal the serial engine's"
+
+# Failure: a truncated raw file.  With the principal axis x (view 89,0,0)
+# the ranks split the file's k range, so only the ranks past the end fail;
+# rank 0 prints one line naming the first of them, everyone exits 2.
+head -c 15000 v.raw > t.raw
+rm -f t.png
+$MPIRUN -n 4 "$SC" render t.raw "${RAW[@]}" "${SIZE[@]}" --view 89,0,0 --engine mpi-columns \
+  -o t.png >out.txt 2>err.txt
+rc=$?
+lines=$(grep -c '^shearcast:' err.txt)
+if [ $rc -eq 124 ]; then bad "truncated raw: the job hung (timeout)"
+elif [ $rc -ne 2 ]; then bad "truncated raw: exit $rc, expected 2"
+elif [ "$lines" -ne 1 ]; then bad "truncated raw: $lines shearcast lines, expected 1: $(cat err.txt)"
+elif ! grep -q '^shearcast: rank [1-9]: t.raw: file ended at byte 15000.*truncated' err.txt; then
+  bad "truncated raw: message: $(grep '^shearcast:' err.txt)"
+else
+  echo "ok: truncated raw: $(grep '^shearcast:' err.txt)"
+fi
+[ -e t.png ] && bad "truncated raw: an image was written"
+# a missing file: rank 0's message, once
+$MPIRUN -n 3 "$SC" render missing.nii "${SIZE[@]}" --engine mpi-columns -o m.png >out.txt 2>err.txt
+rc=$?
+lines=$(grep -c '^shearcast:' err.txt)
+if [ $rc -ne 2 ] || [ "$lines" -ne 1 ] || ! grep -q '^shearcast: rank 0: missing.nii: cannot open' err.txt; then
+  bad "missing file: exit $rc, $(grep '^shearcast:' err.txt)"
+else
+  echo "ok: missing file: $(grep '^shearcast:' err.txt)"
+fi
+# only rank 0 prints: --timings gives one table
+$MPIRUN -n 3 "$SC" render demo:marschner-lobb:37 "${SIZE[@]}" --engine mpi-columns --timings \
+  -o timed.png >out.txt 2>err.txt || bad "timings run failed: $(head -3 err.txt)"
+[ "$(grep -c '^frame ' out.txt)" -eq 1 ] || bad "--timings printed $(grep -c '^frame ' out.txt) tables"
+
+[ $fail = 0 ] && echo "cli_mpi: all passed"
+exit $fail
