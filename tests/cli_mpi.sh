@@ -27,6 +27,12 @@ skip() {
 command -v mpirun >/dev/null 2>&1 || skip "mpirun missing (apt-get install openmpi-bin libopenmpi-dev)"
 # OpenMPI refuses root without these; 9 ranks on 2 cores need --oversubscribe.
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+# Under the ASan build: OpenMPI keeps allocations of its own (and of the
+# plugins it unloads, which LeakSanitizer cannot even name) until exit, so
+# leak checking is off for the ranks; AddressSanitizer's other checks and
+# UBSan stay on.  Our code's leaks are checked by the tests that run the
+# same engine code without MPI (test_engines' grid engine).
+export ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0"
 MPIRUN="timeout 60 mpirun --oversubscribe"
 if ! out=$($MPIRUN -n 1 "$SC" render demo:marschner-lobb:9 -o probe.png --engine mpi-columns 2>&1); then
   case "$out" in
