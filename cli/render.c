@@ -141,7 +141,8 @@ int cli_render(int argc, char **argv)
     const char *select[SC_STAGE_COUNT] = {0};
     const char **sets = NULL;
     int nsets = 0, repeat = 1, status = CLI_BAD;
-    uint64_t last_samples = 0;
+    uint64_t last_samples = 0, last_comm_bytes = 0;
+    double last_comm_ms = 0.0;
     int nframes = 0, ntimed = 0;
     double *frame_ms = NULL, *tframe_ms = NULL, *stage_ms[SC_STAGE_COUNT] = {0}, *setup_ms = NULL,
            *over_ms = NULL;
@@ -334,6 +335,8 @@ int cli_render(int argc, char **argv)
         if (sc_render(&ctx, vol, p, &ro, &img, &st))
             goto report;
         last_samples = st.samples;
+        last_comm_bytes = st.comm_bytes;
+        last_comm_ms = st.comm_ms;
         if (!ro.timings || repeat == 1)
             frame_ms[nframes++] = st.frame_ms;
         if (ro.timings) {
@@ -365,9 +368,11 @@ int cli_render(int argc, char **argv)
                        sc_stage_name((sc_stage)s),
                        sc_pipeline_active(p, (sc_stage)s)->cls->name,
                        median(stage_ms[s], ntimed));
-            printf("}, \"setup_ms\": %.4f, \"overhead_ms\": %.4f, \"samples\": %llu}\n",
+            printf("}, \"setup_ms\": %.4f, \"overhead_ms\": %.4f, \"samples\": %llu, "
+                   "\"comm_bytes\": %llu, \"comm_ms\": %.4f}\n",
                    median(setup_ms, ntimed), median(over_ms, ntimed),
-                   (unsigned long long)last_samples);
+                   (unsigned long long)last_samples, (unsigned long long)last_comm_bytes,
+                   last_comm_ms);
         } else {
             double tmed = median(tframe_ms, ntimed);
             printf("%-24s %10s %7s\n", "handler", "ms", "%");

@@ -69,6 +69,9 @@ typedef struct sc_frame_stats {
     double setup_ms;       /* factorization, buffers, begin_frame */
     double overhead_ms;    /* frame_ms minus everything above */
     uint64_t samples;      /* samples taken (resample outputs) */
+    uint64_t comm_bytes;   /* MPI engines: bytes sent between ranks (strips
+                              and the reduction to rank 0) */
+    double comm_ms;        /* MPI engines: reduction (and tile fetch) time */
 } sc_frame_stats;
 
 typedef struct sc_render_options {

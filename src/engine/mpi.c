@@ -492,11 +492,32 @@ static int fetch_tile(sc_context *ctx, const sc_volume *vol, const header *h, in
         MPI_Datatype el;
         MPI_Type_contiguous((int)es, MPI_BYTE, &el);
         MPI_Type_commit(&el);
+        /* rank 0's buffer for the largest tile, agreed before any send so
+         * that running out of memory ends the frame on every rank */
+        void *buf = NULL;
+        size_t cap = 0;
+        if (rank == 0) {
+            for (int r = 1; r < ntiles; r++) {
+                sc_grid_tile t;
+                sc_grid_tile_bounds(f, px, py, r, &t);
+                int64_t ax = t.x0 - 1 > 0 ? t.x0 - 1 : 0, ay = t.y0 - 1 > 0 ? t.y0 - 1 : 0;
+                int64_t bx = t.x1 + 2 < f->n[0] ? t.x1 + 2 : f->n[0];
+                int64_t by = t.y1 + 2 < f->n[1] ? t.y1 + 2 : f->n[1];
+                size_t n = (size_t)((bx - ax) * (by - ay) * f->n[2]) * es;
+                if (n > cap)
+                    cap = n;
+            }
+            if (cap && !(buf = malloc(cap)))
+                rc = sc_error(ctx, SC_ENOMEM, "out of memory (%zu bytes) cutting the "
+                              "ranks' volume columns", cap);
+        }
+        if ((rc = sc_mpi_agree(ctx, rc))) {
+            MPI_Type_free(&el);
+            goto fail;
+        }
         if (rank == 0) {
             /* cut and send each rank's columns, one rank at a time */
-            void *buf = NULL;
-            size_t cap = 0;
-            for (int r = 0; r < ntiles && !rc; r++) {
+            for (int r = 0; r < ntiles; r++) {
                 sc_grid_tile t;
                 sc_grid_tile_bounds(f, px, py, r, &t);
                 int64_t ax = t.x0 - 1 > 0 ? t.x0 - 1 : 0, ay = t.y0 - 1 > 0 ? t.y0 - 1 : 0;
@@ -506,16 +527,6 @@ static int fetch_tile(sc_context *ctx, const sc_volume *vol, const header *h, in
                 if (r == 0) {
                     pack_box(vol, f, ax, bx, ay, by, g_tile.data);
                     continue;
-                }
-                if (n * es > cap) {
-                    free(buf);
-                    cap = n * es;
-                    if (!(buf = malloc(cap))) {
-                        /* the others wait in MPI_Recv: end the job */
-                        fprintf(stderr, "shearcast: rank 0: out of memory cutting rank "
-                                "%d's columns\n", r);
-                        MPI_Abort(MPI_COMM_WORLD, 2);
-                    }
                 }
                 pack_box(vol, f, ax, bx, ay, by, buf);
                 MPI_Send(buf, (int)n, el, r, 100, MPI_COMM_WORLD);
@@ -726,14 +737,12 @@ int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     stats->setup_ms = (double)(sc_now_ns() - t_setup) * 1e-6;
 
     /* 5. composite this rank's columns, handing strips to the neighbours */
-    uint64_t t_run = sc_now_ns();
-    unsigned long long sent0 = sc_comm_mpi_bytes_sent, ex0 = sc_comm_mpi_exchanges;
+    unsigned long long sent0 = sc_comm_mpi_bytes_sent;
     if (worker && (rc = sc_grid_tile_run(&g, &tile, rank)) == SC_EINTERNAL)
         sc_error(ctx, rc, "engine mpi-columns: a hand-over between ranks did not match "
                  "(a bug)");
     if ((rc = sc_mpi_agree(ctx, rc)))
         goto done;
-    double run_ms = (double)(sc_now_ns() - t_run) * 1e-6;
 
     /* 6. the retired rays to rank 0 */
     uint64_t t_red = sc_now_ns();
@@ -750,15 +759,9 @@ int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
         stats->samples = sum[1];
         rc = sc_engine_finish(ctx, NULL, &fr, h, sp.need_rgba, acc, inter, out, stats,
                               opt->timings);
-        if (getenv("SC_MPI_STATS"))
-            fprintf(stderr, "mpi-columns: %d ranks, grid %dx%d, axis %d, %llu exchanges, "
-                    "strips %llu bytes, reduce %lld bytes/rank, tiles %llu bytes%s "
-                    "(%.3f ms), composite %.3f ms, reduce %.3f ms\n",
-                    sc_mpi_size(), px, py, f.perm[2], sc_comm_mpi_exchanges - ex0, sum[0],
-                    (long long)(npix * 16), sum[2],
-                    fetched ? (raw ? ", read by offset" : ", scattered from rank 0")
-                            : " (kept)",
-                    fetch_ms, run_ms, red_ms);
+        /* what the frame sent: strips between ranks and the reduction */
+        stats->comm_bytes = sum[0] + (uint64_t)(npix * 16) * (uint64_t)(sc_mpi_size() - 1);
+        stats->comm_ms = red_ms + (fetched ? fetch_ms : 0.0);
     }
     rc = sc_mpi_agree(ctx, rc);
 done:
