@@ -3,6 +3,7 @@
 #include <shearcast/colormap.h>
 
 #include <errno.h>
+#include "testutil.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -35,21 +36,6 @@ static int rgba_near(const float got[4], double r, double g, double b,
 {
     return near(got[0], r, tol) && near(got[1], g, tol) &&
            near(got[2], b, tol) && near(got[3], a, tol);
-}
-
-/* mkdir -p */
-static int make_dirs(const char *path)
-{
-    char buf[1024];
-    snprintf(buf, sizeof buf, "%s", path);
-    for (char *p = buf + 1; *p; p++)
-        if (*p == '/') {
-            *p = '\0';
-            if (mkdir(buf, 0777) != 0 && errno != EEXIST)
-                return -1;
-            *p = '/';
-        }
-    return mkdir(buf, 0777) != 0 && errno != EEXIST ? -1 : 0;
 }
 
 static void data_path(char *out, size_t size, const char *name)
@@ -413,7 +399,7 @@ int main(void)
     }
     snprintf(tmpdir, sizeof tmpdir, "%s/colormap",
              tmp && *tmp ? tmp : "/tmp/shearcast-test");
-    if (make_dirs(tmpdir) != 0) {
+    if (tu_mkdir_p(tmpdir) != 0) {
         fprintf(stderr, "test_colormap: cannot create %s: %s\n", tmpdir,
                 strerror(errno));
         return 1;

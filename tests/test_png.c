@@ -5,6 +5,7 @@
 #include <png.h>
 
 #include <errno.h>
+#include "testutil.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -24,21 +25,6 @@ static int failures;
     } while (0)
 
 static char tmpdir[900];
-
-/* mkdir -p */
-static int make_dirs(const char *path)
-{
-    char buf[1024];
-    snprintf(buf, sizeof buf, "%s", path);
-    for (char *p = buf + 1; *p; p++)
-        if (*p == '/') {
-            *p = '\0';
-            if (mkdir(buf, 0777) != 0 && errno != EEXIST)
-                return -1;
-            *p = '/';
-        }
-    return mkdir(buf, 0777) != 0 && errno != EEXIST ? -1 : 0;
-}
 
 static void tmp_path(char *out, size_t size, const char *name)
 {
@@ -398,7 +384,7 @@ int main(void)
 {
     const char *env = getenv("SC_TEST_TMP");
     snprintf(tmpdir, sizeof tmpdir, "%s/png", env && *env ? env : "/tmp/shearcast-test");
-    if (make_dirs(tmpdir) != 0) {
+    if (tu_mkdir_p(tmpdir) != 0) {
         fprintf(stderr, "test_png: cannot create %s: %s\n", tmpdir,
                 strerror(errno));
         return 1;
