@@ -51,7 +51,7 @@ static void K_FN(const sc_kernel_frame *kf, const sc_span *sp, float length,
     const int64_t nx = kf->n0, ny = kf->n1;
     const float slope = kf->slope, inter = kf->inter;
     const sc_window win = kf->win;
-    float tb[K_CHUNK];
+    float tb[K_CHUNK + 16];   /* room for a last vector past the span */
 #if KRES == 1
     const int64_t y0 = sc_clamp_i64(sp->yi, 0, ny - 1);
     const int64_t y1 = sc_clamp_i64(sp->yi + 1, 0, ny - 1);
@@ -97,7 +97,9 @@ static void K_FN(const sc_kernel_frame *kf, const sc_span *sp, float length,
             /* vectors only where no index needs clamping (a first voxel
              * below 0 comes from rounding at the edge: scalar code) */
             if (xb >= 0) {
-                for (; m + VW <= cn && xb + m + VW - 1 <= last; m += VW) {
+                /* the last vector may run past the span (not past the
+                 * row): its extra lanes are computed and never used */
+                for (; m < cn && xb + m + VW - 1 <= last; m += VW) {
                     vf a = K_LOAD(r0 + xb + m);
 #if KRES == 1
                     vf b = K_LOAD(r0 + xb + m + 1);
