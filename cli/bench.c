@@ -31,6 +31,7 @@
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
+#include <shearcast/mpi.h>
 #include "cli.h"
 
 extern char **environ;
@@ -80,6 +81,8 @@ static const char bench_help[] =
     "  --anchor-timeout S    seconds before an anchor run counts as missing\n"
     "                        (default 300)\n"
     "  --no-plot             do not run bench/plot.py\n"
+    "  --mpi                 the MPI table instead (mpirun -n N shearcast bench\n"
+    "                        --mpi; see shearcast bench --mpi --help)\n"
     "  -h, --help            this text\n"
     "\n"
     "The anchors are found next to the binary: DIR_OF_BINARY/bench/volpack_anchor\n"
@@ -1592,6 +1595,466 @@ static void run_plot(bench *b, const char *json_path)
     json_object_set_new(b->root, "plots", pl);
 }
 
+/* ------------------------------------------------------------------ */
+/* bench --mpi: the paper's table 1 (every rank runs it; rank 0 reports) */
+
+static const char bench_mpi_help[] =
+    "usage: mpirun -n N shearcast bench --mpi [options]\n"
+    "\n"
+    "The paper's table 1 for this machine: the MPI engines (default every\n"
+    "mpi-* engine) at the N ranks it runs with, on the brain ch2 resized to\n"
+    "256^3 and 128^3 (spacing 1; with --full also a 512^3 Shepp-Logan\n"
+    "phantom), 512x512, frontal 0,0,0 and diagonal 45,30,0, mip and ea,\n"
+    "bilinear.  Rank 0 makes each volume and writes it as a raw file; every\n"
+    "rank then reads only its own columns by file offset.  Per case: ms per\n"
+    "frame (median, min over F frames after a warm-up), bytes sent per frame,\n"
+    "strip exchanges, and per rank the voxel bytes held and the peak RSS\n"
+    "(VmHWM since the volume was loaded; getrusage's lifetime peak too); per\n"
+    "volume the cost of re-tiling when the principal axis changes.  Rank 0\n"
+    "prints the table and writes DIR/bench-mpi-N.json.  Run it for N = 1, 2, 4\n"
+    "and compare the files.  With more ranks than cores (mpirun\n"
+    "--oversubscribe) the times are communication and oversubscription cost,\n"
+    "not speed-ups.\n"
+    "\n"
+    "  --out DIR        output folder (default out/bench)\n"
+    "  --frames N       timed frames per case (default 5)\n"
+    "  --threads N      threads per rank (default 1)\n"
+    "  --size WxH       image size (default 512x512)\n"
+    "  --engines LIST   MPI engines (default: every mpi-* engine)\n"
+    "  --full           add the 512^3 phantom\n"
+    "  --tiny           only a 48^3 phantom, 128x128, 2 frames (tests)\n";
+
+typedef struct mvol {
+    const char *name, *what;
+    int64_t n;
+} mvol;
+
+/* Writes (rank 0) or reads (all) one volume and runs its cases. */
+static int mpi_volume(bench *b, const mvol *mv, int threads, json_t *jvols, json_t *jcases,
+                      FILE *txt)
+{
+    sc_context *ctx = &b->ctx;
+    const int rank = sc_mpi_rank(), nranks = sc_mpi_size();
+    char path[PATH_MAX + 64], spec[96];
+    sc_volume *vol = NULL;
+    int rc = SC_OK;
+    double make_ms = 0.0;
+
+    snprintf(path, sizeof path, "%s/mpi-%s.raw", b->outdir, mv->name);
+    snprintf(spec, sizeof spec, "%lldx%lldx%lld:uint8", (long long)mv->n, (long long)mv->n,
+             (long long)mv->n);
+    /* rank 0 makes the volume and writes it; nobody keeps it */
+    if (rank == 0) {
+        uint64_t t0 = sc_now_ns();
+        sc_volume *src = NULL, *v = NULL;
+        if (!strncmp(mv->name, "ch2", 3)) {
+            sc_load_options lo = {0};
+            const int64_t dim[3] = {mv->n, mv->n, mv->n};
+            rc = sc_volume_load(ctx, CH2_PATH, &lo, &src);
+            if (!rc)
+                rc = sc_volume_resize(ctx, src, dim, 0, &v);
+        } else {
+            rc = sc_phantom_create(ctx, "shepp-logan", mv->n, 0, &v);
+        }
+        if (!rc && v->type != SC_U8)
+            rc = sc_error(ctx, SC_EINTERNAL, "bench: %s is %s, not uint8", mv->name,
+                          sc_dtype_name(v->type));
+        if (!rc)
+            rc = write_raw(b, v, path);
+        sc_volume_destroy(&src);
+        sc_volume_destroy(&v);
+        make_ms = (double)(sc_now_ns() - t0) * 1e-6;
+    }
+    if ((rc = sc_mpi_agree(ctx, rc)))
+        return rc;
+    sc_load_options lo = {0};
+    lo.raw = spec;
+    lo.raw_offset = 0;
+    if (rank == 0) {
+        json_array_append_new(jvols, json_pack("{s:s, s:s, s:s, s:s, s:I, s:f}", "name",
+                                               mv->name, "what", mv->what, "file", path,
+                                               "raw", spec, "bytes",
+                                               (json_int_t)(mv->n * mv->n * mv->n),
+                                               "make_ms", make_ms));
+        say(b, "\n%s: %s, %s\n", mv->name, mv->what, spec);
+        say(b, "%-12s %-9s %-4s %5s %9s %9s %6s %12s %12s %10s %10s\n", "engine", "view",
+            "mode", "grid", "ms med", "ms min", "exch", "strip B", "comm B/frame",
+            "tile MiB", "peak MiB");
+    }
+    sc_mpi_rank_report *rr = calloc((size_t)nranks, sizeof *rr);
+    if (!rr) {
+        sc_volume_destroy(&vol);
+        return sc_error(ctx, SC_ENOMEM, "bench: out of memory");
+    }
+    const bmode *modes[2] = {&bmodes[0], &bmodes[2]};   /* mip, ea */
+    int frames = b->frames;
+    for (int ie = 0; ie < b->neng && !rc; ie++) {
+        const bengine *e = &b->eng[ie];
+        const int columns = e->id == SC_ENGINE_MPI_COLUMNS;
+        int engine_failed = 0;
+        /* every engine loads the volume its own way (every rank reads its
+         * own part of the raw file); the peaks are from here on */
+        sc_volume_destroy(&vol);
+        sc_mpi_reset_peak();
+        rc = e->id == SC_ENGINE_MPI_BRICKS ? sc_mpi_bricks_volume_load(ctx, path, &lo, &vol)
+                                           : sc_mpi_volume_load(ctx, path, &lo, &vol);
+        if (rc)
+            break;
+        for (int iv = 0; iv < 2 && !rc && !engine_failed; iv++)
+            for (int im = 0; im < 2 && !rc && !engine_failed; im++) {
+                sc_pipeline *p = NULL;
+                sc_render_options ro = {0};
+                sc_frame_stats st;
+                sc_mpi_frame_report fr;
+                double *ms = calloc((size_t)frames, sizeof *ms), first_ms = 0.0;
+                if (!ms) {
+                    rc = sc_error(ctx, SC_ENOMEM, "bench: out of memory");
+                    break;
+                }
+                rc = sc_mpi_agree(ctx, make_pipeline(ctx, modes[im], "bilinear", &p));
+                ro.engine = e->id;
+                ro.width = b->width;
+                ro.height = b->height;
+                ro.view = bviews[iv].view;
+                ro.threads = threads;
+                /* warm-up: the first frame of this axis fetches the tiles */
+                for (int k = -1; k < frames && !rc; k++) {
+                    double t = 0.0;
+                    sc_mpi_barrier();
+                    memset(&st, 0, sizeof st);
+                    int r = render_one(b, vol, p, &ro, &st, &t);
+                    if (r) {
+                        /* agreed inside the engine: the same on every rank */
+                        if (rank == 0) {
+                            say(b, "%-12s %-9s %-4s  error: %s\n", e->name, bviews[iv].name,
+                                modes[im]->name, ctx->msg);
+                            json_array_append_new(
+                                jcases, json_pack("{s:s, s:s, s:s, s:s, s:s}", "volume",
+                                                  mv->name, "engine", e->name, "view",
+                                                  bviews[iv].name, "mode", modes[im]->name,
+                                                  "error", ctx->msg));
+                        }
+                        memset(ctx, 0, sizeof *ctx);
+                        engine_failed = 1;
+                        break;
+                    }
+                    if (k < 0)
+                        first_ms = t;
+                    else
+                        ms[k] = t;
+                }
+                if (!rc && !engine_failed) {
+                    /* collective: every rank's memory, for any engine */
+                    sc_mpi_rank_report *mem = calloc((size_t)nranks, sizeof *mem);
+                    int nm = mem ? sc_mpi_memory_report(mem, nranks) : 0;
+                    memset(&fr, 0, sizeof fr);
+                    int n = columns ? sc_mpi_last_frame_report(&fr, rr, nranks) : 0;
+                    if (!columns) {
+                        memset(rr, 0, sizeof *rr * (size_t)nranks);
+                        for (int r = 0; r < nranks; r++)
+                            rr[r].rank = r;
+                        n = rank == 0 ? nranks : 0;
+                    }
+                    for (int r = 0; r < nm && r < n; r++) {
+                        rr[r].peak_rss_kib = mem[r].peak_rss_kib;
+                        rr[r].hwm_kib = mem[r].hwm_kib;
+                        rr[r].rss_kib = mem[r].rss_kib;
+                    }
+                    free(mem);
+                    if (rank != 0)
+                        goto next_case;
+                    bstats s = stats_of(ms, frames);
+                    uint64_t tile_max = 0, whole = 0;
+                    long peak = 0, life = 0;
+                    json_t *jr = json_array();
+                    for (int r = 0; r < n; r++) {
+                        if (rr[r].tile_bytes > tile_max)
+                            tile_max = rr[r].tile_bytes;
+                        if (rr[r].whole_bytes > whole)
+                            whole = rr[r].whole_bytes;
+                        if (rr[r].hwm_kib > peak)
+                            peak = rr[r].hwm_kib;
+                        if (rr[r].peak_rss_kib > life)
+                            life = rr[r].peak_rss_kib;
+                        json_array_append_new(
+                            jr, json_pack("{s:i, s:b, s:i, s:[I,I,I,I], s:I, s:I, s:I, s:f, "
+                                          "s:I, s:I, s:I}",
+                                          "rank", rr[r].rank, "worker", rr[r].worker,
+                                          "threads", rr[r].threads, "tile",
+                                          (json_int_t)rr[r].tile[0], (json_int_t)rr[r].tile[1],
+                                          (json_int_t)rr[r].tile[2], (json_int_t)rr[r].tile[3],
+                                          "tile_bytes", (json_int_t)rr[r].tile_bytes,
+                                          "whole_volume_bytes", (json_int_t)rr[r].whole_bytes,
+                                          "strip_bytes_sent", (json_int_t)rr[r].sent_bytes,
+                                          "composite_ms", rr[r].composite_ms, "peak_rss_kib",
+                                          (json_int_t)rr[r].hwm_kib, "lifetime_peak_rss_kib",
+                                          (json_int_t)rr[r].peak_rss_kib, "rss_kib",
+                                          (json_int_t)rr[r].rss_kib));
+                    }
+                    char grid[16];
+                    snprintf(grid, sizeof grid, "%dx%d", fr.px, fr.py);
+                    say(b, "%-12s %-9s %-4s %5s %9.1f %9.1f %6llu %12llu %12llu %10.2f %10.1f\n",
+                        e->name, bviews[iv].name, modes[im]->name, columns ? grid : "-", s.med,
+                        s.min, (unsigned long long)fr.exchanges,
+                        (unsigned long long)fr.strip_bytes,
+                        (unsigned long long)st.comm_bytes, tile_max / 1048576.0,
+                        peak / 1024.0);
+                    json_array_append_new(
+                        jcases,
+                        json_pack("{s:s, s:s, s:s, s:o, s:s, s:i, s:i, s:i, s:i, s:o, s:f, "
+                                  "s:I, s:I, s:I, s:I, s:f, s:I, s:I, s:I, s:o}",
+                                  "volume", mv->name, "engine", e->name, "view",
+                                  bviews[iv].name, "view_angles", jview(&bviews[iv].view),
+                                  "mode", modes[im]->name, "ranks", nranks, "threads_per_rank",
+                                  threads, "grid_x", fr.px, "grid_y", fr.py, "ms", jstats(&s),
+                                  "first_frame_ms", first_ms, "exchanges",
+                                  (json_int_t)fr.exchanges, "strip_bytes",
+                                  (json_int_t)fr.strip_bytes, "reduce_bytes_per_rank",
+                                  (json_int_t)fr.reduce_bytes, "comm_bytes",
+                                  (json_int_t)st.comm_bytes, "reduce_ms", fr.reduce_ms,
+                                  "max_tile_bytes", (json_int_t)tile_max,
+                                  "max_peak_rss_kib", (json_int_t)peak,
+                                  "whole_volume_bytes_held", (json_int_t)whole, "per_rank",
+                                  jr));
+                }
+            next_case:
+                sc_pipeline_destroy(&p);
+                free(ms);
+            }
+        if (rc || engine_failed || !columns)
+            continue;   /* re-tiling: the columns scheme only (bricks do not move) */
+        /* re-tiling: alternate the three principal axes, every frame fetches */
+        static const sc_view axes[3] = {{89, 0, 0}, {0, 89, 0}, {0, 0, 0}};
+        sc_pipeline *p = NULL;
+        sc_render_options ro = {0};
+        double fetch[3][2] = {{NAN, NAN}, {NAN, NAN}, {NAN, NAN}};
+        int nrep = 2;
+        rc = sc_mpi_agree(ctx, make_pipeline(ctx, &bmodes[0], "bilinear", &p));
+        ro.engine = e->id;
+        ro.width = b->width;
+        ro.height = b->height;
+        ro.threads = threads;
+        for (int k = 0; k < nrep && !rc; k++)
+            for (int a = 0; a < 3 && !rc; a++) {
+                sc_frame_stats st;
+                double t = 0.0;
+                ro.view = axes[a];
+                sc_mpi_barrier();
+                if ((rc = render_one(b, vol, p, &ro, &st, &t)))
+                    break;
+                fetch[a][k] = 0.0;
+                if (rank == 0) {
+                    sc_mpi_frame_report fr;
+                    int n = sc_mpi_last_frame_report(&fr, rr, nranks);
+                    for (int r = 0; r < n; r++)
+                        if (rr[r].fetch_ms > fetch[a][k])
+                            fetch[a][k] = rr[r].fetch_ms;
+                    if (!fr.retiled)
+                        fetch[a][k] = NAN;
+                }
+            }
+        sc_pipeline_destroy(&p);
+        if (!rc && rank == 0) {
+            double m[3];
+            for (int a = 0; a < 3; a++)
+                m[a] = fetch[a][0] < fetch[a][1] ? fetch[a][0] : fetch[a][1];
+            say(b, "%-12s re-tiling on an axis change (slowest rank, best of %d): x %.1f ms, "
+                "y %.1f ms, z %.1f ms\n", e->name, nrep, m[0], m[1], m[2]);
+            json_array_append_new(jcases, json_pack("{s:s, s:s, s:s, s:i, s:{s:o, s:o, s:o}}",
+                                                    "volume", mv->name, "engine", e->name,
+                                                    "what", "retile", "ranks", nranks,
+                                                    "retile_ms", "x", jnum(m[0]), "y",
+                                                    jnum(m[1]), "z", jnum(m[2])));
+        }
+    }
+    (void)txt;
+    free(rr);
+    sc_volume_destroy(&vol);
+    if (rank == 0)
+        remove(path);
+    return rc;
+}
+
+static int bench_mpi(int argc, char **argv)
+{
+    bench B, *b = &B;
+    int threads = 1, full = 0, status = CLI_BAD, rc = SC_OK, size_given = 0;
+    const char *engines = NULL;
+    char path[PATH_MAX + 64];
+    uint64_t t_start = sc_now_ns();
+
+    memset(b, 0, sizeof *b);
+    b->outdir = "out/bench";
+    b->frames = 5;
+    b->width = b->height = 512;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (!strcmp(a, "--mpi"))
+            continue;
+        if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
+            printf("%s", bench_mpi_help);
+            return CLI_OK;
+        } else if (!strcmp(a, "--full"))
+            full = 1;
+        else if (!strcmp(a, "--tiny"))
+            b->tiny = 1;
+        else if (!strcmp(a, "--out") || !strcmp(a, "--frames") || !strcmp(a, "--threads") ||
+                 !strcmp(a, "--size") || !strcmp(a, "--engines")) {
+            if (i + 1 >= argc)
+                return cli_usage_error("bench: option %s needs a value", a);
+            const char *v = argv[++i];
+            if (!strcmp(a, "--out")) {
+                if (!*v)
+                    return cli_usage_error("bench: --out: empty folder name");
+                b->outdir = v;
+            } else if (!strcmp(a, "--frames")) {
+                if (parse_int_opt(a, v, 1, 100000, &b->frames))
+                    return CLI_BAD;
+            } else if (!strcmp(a, "--threads")) {
+                if (parse_int_opt(a, v, 1, 1024, &threads))
+                    return CLI_BAD;
+            } else if (!strcmp(a, "--engines")) {
+                engines = v;
+            } else {
+                char *end;
+                long w = strtol(v, &end, 10), h = 0;
+                if (end != v && (*end == 'x' || *end == 'X')) {
+                    const char *s = end + 1;
+                    h = strtol(s, &end, 10);
+                    if (end == s || *end)
+                        h = 0;
+                }
+                if (w < 1 || h < 1 || w > SC_MAX_IMAGE || h > SC_MAX_IMAGE)
+                    return cli_usage_error("bench: --size '%s': expected WxH, each 1..%d", v,
+                                           SC_MAX_IMAGE);
+                b->width = (int)w;
+                b->height = (int)h;
+                size_given = 1;
+            }
+        } else
+            return cli_usage_error("bench --mpi: unknown option '%s' (see shearcast bench "
+                                   "--mpi --help)", a);
+    }
+    if (b->tiny) {
+        if (!size_given)
+            b->width = b->height = 128;
+        if (b->frames > 2)
+            b->frames = 2;
+    }
+    if (engines) {
+        if (parse_engines(b, engines))
+            return CLI_BAD;
+    } else {
+        b->neng = 0;
+        for (int e = 0; e < SC_ENGINE_COUNT && b->neng < MAX_ENGINES; e++) {
+            const char *name = sc_engine_name((sc_engine)e);
+            if (strncmp(name, "mpi-", 4))
+                continue;
+            b->eng[b->neng].id = (sc_engine)e;
+            b->eng[b->neng].name = name;
+            b->eng[b->neng].threaded = 1;
+            b->neng++;
+        }
+    }
+    if (!sc_mpi_built()) {
+        fprintf(stderr, "shearcast: bench --mpi: not built (shearcast was built without MPI: "
+                "install libopenmpi-dev and rebuild)\n");
+        return CLI_BAD;
+    }
+    if (!sc_mpi_active() && sc_mpi_init(NULL, NULL, 1)) {
+        fprintf(stderr, "shearcast: bench --mpi: MPI_Init failed\n");
+        return CLI_FAIL;
+    }
+    const int rank = sc_mpi_rank(), nranks = sc_mpi_size();
+    /* rank 0 makes the folder; everyone agrees on the outcome */
+    if (rank == 0 && mkdir_p(b->outdir))
+        rc = sc_error(&b->ctx, SC_EIO, "bench: --out %s: cannot create the folder: %s",
+                      b->outdir, strerror(errno));
+    if ((rc = sc_mpi_agree(&b->ctx, rc)))
+        return cli_report(&b->ctx);
+
+    json_t *jvols = json_array(), *jcases = json_array();
+    if (rank == 0) {
+        char *cmd = join_argv(argv);
+        char when[64];
+        time_t now = time(NULL);
+        struct tm tmv;
+        long cores = sysconf(_SC_NPROCESSORS_ONLN);
+        strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", gmtime_r(&now, &tmv));
+        b->root = json_object();
+        json_object_set_new(b->root, "schema", json_string("shearcast-bench-mpi/1"));
+        json_object_set_new(b->root, "version", json_string(SC_VERSION));
+        json_object_set_new(b->root, "command",
+                            cmd ? json_sprintf("mpirun -n %d shearcast %s", nranks, cmd)
+                                : json_null());
+        free(cmd);
+        json_object_set_new(b->root, "date", json_string(when));
+        json_object_set_new(b->root, "host", jhost());
+        json_object_set_new(b->root, "ranks", json_integer(nranks));
+        json_object_set_new(b->root, "threads_per_rank", json_integer(threads));
+        json_object_set_new(b->root, "oversubscribed",
+                            json_boolean((long)nranks * threads > cores));
+        json_object_set_new(b->root, "settings",
+                            json_pack("{s:i, s:[i,i], s:s, s:s, s:f, s:b, s:b}", "frames",
+                                      b->frames, "image", b->width, b->height, "resample",
+                                      "bilinear", "tf", TF_SPEC, "termination", ERT, "full",
+                                      full, "tiny", b->tiny));
+        json_object_set_new(b->root, "volumes", jvols);
+        json_object_set_new(b->root, "cases", jcases);
+        say(b, "shearcast bench --mpi %s: %d ranks x %d threads on %ld cores; %d frames per "
+            "case after 1 warm-up; %dx%d; engines", SC_VERSION, nranks, threads, cores,
+            b->frames, b->width, b->height);
+        for (int i = 0; i < b->neng; i++)
+            say(b, " %s", b->eng[i].name);
+        say(b, "\n");
+        if ((long)nranks * threads > cores)
+            say(b, "note: %d ranks x %d threads share %ld cores (oversubscribed): the times "
+                "below measure communication and oversubscription cost, not speed-up\n",
+                nranks, threads, cores);
+    }
+    mvol vols[3];
+    int nv = 0;
+    if (b->tiny) {
+        vols[nv++] = (mvol){"phantom-48", "Shepp-Logan phantom 48^3 (test mode)", 48};
+    } else {
+        if (access(CH2_PATH, R_OK) == 0) {
+            vols[nv++] = (mvol){"ch2-128", "ch2 resized to 128^3, spacing 1", 128};
+            vols[nv++] = (mvol){"ch2-256", "ch2 resized to 256^3, spacing 1", 256};
+        } else if (rank == 0) {
+            say(b, "skip: %s missing (Debian mricron-data): no brain cases\n", CH2_PATH);
+        }
+        if (full)
+            vols[nv++] = (mvol){"phantom-512", "Shepp-Logan phantom 512^3", 512};
+    }
+    for (int i = 0; i < nv && !rc; i++)
+        rc = mpi_volume(b, &vols[i], threads, jvols, jcases, NULL);
+    if (rc) {
+        status = cli_report(&b->ctx);
+        goto out;
+    }
+    if (rank == 0) {
+        double total = (double)(sc_now_ns() - t_start) * 1e-9;
+        json_object_set_new(b->root, "total_s", json_real(total));
+        snprintf(path, sizeof path, "%s/bench-mpi-%d.json", b->outdir, nranks);
+        status = write_json(b, path);
+        say(b, "\ncomm B/frame: strips between ranks plus the reduction of the intermediate "
+            "image to rank 0; tile MiB: the largest rank's voxel copy (its columns and the "
+            "edges); peak MiB: the largest rank's VmHWM since its volume was loaded\n");
+        say(b, "%.2f s in all; results: %s\n", total, path);
+    } else {
+        status = CLI_OK;
+    }
+out:
+    if (rank == 0)
+        json_decref(b->root);
+    else {
+        json_decref(jvols);
+        json_decref(jcases);
+    }
+    sc_image_destroy(&b->img);
+    return status;
+}
+
 int cli_bench(int argc, char **argv)
 {
     bench B, *b = &B;
@@ -1625,6 +2088,9 @@ int cli_bench(int argc, char **argv)
     }
     default_engines(b);
     int size_given = 0;
+    for (int i = 1; i < argc; i++)
+        if (!strcmp(argv[i], "--mpi"))
+            return bench_mpi(argc, argv);
 
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];

@@ -83,6 +83,20 @@ for n in 2 3 6 9; do
       --set ea.termination=0.99
   done
 done
+# Hybrid ranks x threads: each rank's tile in bands of rows over --threads
+# threads (thread 0 exchanges between pool barriers); the same bits.
+for n in 2 3; do
+  for view in 0,0,0 89,0,0 20,70,0; do
+    check "hybrid ml37 $view mip threads 2" $n -- demo:marschner-lobb:37 "${SIZE[@]}" --view $view \
+      --mode mip --threads 2
+    check "hybrid ml37 $view ea threads 2" $n -- demo:marschner-lobb:37 "${SIZE[@]}" --view $view \
+      --mode ea --threads 2
+  done
+  check "hybrid raw 20,70,0 ea term .99 threads 2" $n -- v.raw "${RAW[@]}" "${SIZE[@]}" \
+    --view 20,70,0 --mode ea --set ea.termination=0.99 --threads 2
+done
+check "hybrid ml37 20,70,0 xray generic threads 3" 2 -- demo:marschner-lobb:37 "${SIZE[@]}" \
+  --view 20,70,0 --mode xray --generic --threads 3
 echo "ok: $pass images equal the serial engine's"
 
 # Failure: a truncated raw file.  With the principal axis x (view 89,0,0)
@@ -116,6 +130,25 @@ fi
 $MPIRUN -n 3 "$SC" render demo:marschner-lobb:37 "${SIZE[@]}" --engine mpi-columns --timings \
   -o timed.png >out.txt 2>err.txt || bad "timings run failed: $(head -3 err.txt)"
 [ "$(grep -c '^frame ' out.txt)" -eq 1 ] || bad "--timings printed $(grep -c '^frame ' out.txt) tables"
+
+# bench --mpi in test mode: runs on 2 ranks and writes valid JSON with
+# every rank's memory
+if $MPIRUN -n 2 "$SC" bench --mpi --tiny --engines mpi-columns --out bm >out.txt 2>err.txt; then
+  python3 - bm/bench-mpi-2.json <<'EOF' || bad "bench --mpi: bad JSON: $(head -3 err.txt)"
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d["ranks"] == 2, d["ranks"]
+cases = [c for c in d["cases"] if "ms" in c]
+assert len(cases) == 4, len(cases)
+for c in cases:
+    assert len(c["per_rank"]) == 2 and all(r["peak_rss_kib"] > 0 for r in c["per_rank"])
+    assert c["max_tile_bytes"] > 0 and c["comm_bytes"] > 0
+assert any(c.get("what") == "retile" for c in d["cases"])
+EOF
+  grep -q '^mpi-columns  diagonal' out.txt || bad "bench --mpi: no table: $(head -5 out.txt)"
+else
+  bad "bench --mpi --tiny: $(head -3 err.txt)"
+fi
 
 [ $fail = 0 ] && echo "cli_mpi: all passed"
 exit $fail

@@ -48,6 +48,61 @@ int sc_mpi_agree(sc_context *ctx, int rc);
 int sc_mpi_volume_load(sc_context *ctx, const char *path,
                        const sc_load_options *opts, sc_volume **out);
 
+/* Collective: MPI_Barrier on MPI_COMM_WORLD (nothing without MPI). */
+void sc_mpi_barrier(void);
+
+/* What the last mpi-columns frame cost, per rank, gathered to rank 0 inside
+ * the engine at the end of every frame (an MPI_Gather of a few dozen bytes
+ * per rank).  Memory: tile_bytes is the voxel copy a rank renders from (its
+ * columns plus the duplicated edges: about volume/N), whole_bytes a whole
+ * volume it holds besides (rank 0, for the formats it reads and scatters;
+ * 0 for raw files read by offset). */
+typedef struct sc_mpi_rank_report {
+    int rank;
+    int worker;                /* 1: held a tile this frame (0: an idle rank) */
+    int threads;               /* threads that composited its tile */
+    int64_t tile[4];           /* owned permuted columns x0, x1, y0, y1 */
+    uint64_t tile_bytes;       /* voxel bytes of its local copy */
+    uint64_t whole_bytes;      /* voxel bytes of a whole volume it also holds */
+    uint64_t sent_bytes;       /* strip bytes it sent in the frame */
+    double composite_ms;       /* its slices and exchanges */
+    double fetch_ms;           /* re-tiling in this frame (0: copy kept) */
+    long peak_rss_kib;         /* getrusage ru_maxrss: the process' peak */
+    long hwm_kib;              /* VmHWM: peak since the last
+                                  sc_mpi_reset_peak (−1: unknown) */
+    long rss_kib;              /* VmRSS after the frame (−1: unknown) */
+} sc_mpi_rank_report;
+
+typedef struct sc_mpi_frame_report {
+    int ranks, px, py, threads;
+    int axis;                  /* object axis the slices are taken along */
+    int retiled;               /* 1: the ranks (re)made their copies */
+    uint64_t exchanges;        /* strip exchanges (the same on every rank) */
+    uint64_t strip_bytes;      /* strip bytes sent, summed over the ranks */
+    uint64_t reduce_bytes;     /* one rank's part of the reduction */
+    double reduce_ms;
+    uint64_t volume_bytes;     /* the whole volume's voxel bytes */
+} sc_mpi_frame_report;
+
+/* On rank 0 after an mpi-columns frame: fills *frame (if non-NULL) and up
+ * to max_ranks entries of ranks (if non-NULL); returns the number of ranks
+ * of that frame, 0 when there was none (or on other ranks, or without
+ * MPI). */
+int sc_mpi_last_frame_report(sc_mpi_frame_report *frame, sc_mpi_rank_report *ranks,
+                             int max_ranks);
+
+/* Collective over MPI_COMM_WORLD: every rank's memory (rank, peak_rss_kib,
+ * hwm_kib, rss_kib; the other fields 0) gathered to rank 0, for any
+ * engine.  Returns the number of ranks on rank 0 (entries past max_ranks
+ * dropped), 0 elsewhere; without MPI, this process as rank 0 of 1. */
+int sc_mpi_memory_report(sc_mpi_rank_report *ranks, int max_ranks);
+
+/* Resets this process' VmHWM (Linux: "5" into /proc/self/clear_refs), so
+ * that hwm_kib measures the peak from now on.  0 on success, −1 where the
+ * kernel does not allow it (then hwm_kib is the lifetime peak).  Works
+ * without MPI too. */
+int sc_mpi_reset_peak(void);
+
 #ifdef __cplusplus
 }
 #endif

@@ -22,10 +22,12 @@ typedef enum sc_engine {
                               8 neighbours on a torus */
     SC_ENGINE_MPI_COLUMNS, /* the worker grid with one MPI rank per tile
                               (mpirun -n N; needs a build with MPI) */
+    SC_ENGINE_MPI_BRICKS,  /* sort-last: one volume brick per MPI rank,
+                              partial images composited in depth order */
     SC_ENGINE_COUNT
 } sc_engine;
 
-/* "serial", "raycast", "threads", "grid", "mpi-columns". */
+/* "serial", "raycast", "threads", "grid", "mpi-columns", "mpi-bricks". */
 const char *sc_engine_name(sc_engine e);
 const char *sc_engine_help(sc_engine e);
 int sc_engine_parse(sc_context *ctx, const char *name, sc_engine *out);
@@ -114,6 +116,15 @@ int sc_engine_grid(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
 int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
                           const sc_render_options *opt, sc_image *out,
                           sc_frame_stats *stats);
+/* The same contract, sort-last (src/engine/mpi_bricks.c).  Load its volume
+ * with sc_mpi_bricks_volume_load: as sc_mpi_volume_load, except that raw
+ * files are read per brick (every rank its own, by file offset). */
+int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
+                         const sc_render_options *opt, sc_image *out,
+                         sc_frame_stats *stats);
+struct sc_load_options;
+int sc_mpi_bricks_volume_load(sc_context *ctx, const char *path,
+                              const struct sc_load_options *opts, sc_volume **out);
 
 /* Monotonic clock in nanoseconds. */
 uint64_t sc_now_ns(void);

@@ -103,5 +103,14 @@ void sc_grid_tile_free(sc_grid_tile *t);
  * hand-over did not match (a bug) or the comm's error; on an error it
  * still takes part in every exchange, so the others never wait. */
 int sc_grid_tile_run(const sc_grid *g, sc_grid_tile *t, int w);
+/* The same with the worker's tile split over the threads of pool (the
+ * hybrid ranks × threads of the MPI engine): thread q composites band q of
+ * the window's rows with scratch wks[q] (sc_pool_size(pool) workers, each
+ * of width t->tw); thread 0 — the caller of sc_pool_run, so MPI sees one
+ * thread (MPI_THREAD_FUNNELED) — does every exchange, between two pool
+ * barriers.  Bit for bit sc_grid_tile_run.  pool NULL or of one worker:
+ * sc_grid_tile_run with wks[0] (or t->wk when wks is NULL). */
+int sc_grid_tile_run_team(const sc_grid *g, sc_grid_tile *t, int w, sc_pool *pool,
+                          sc_worker *wks);
 
 #endif

@@ -60,12 +60,15 @@ static int sgn(int64_t a)
 /* One slice through this worker's window: each row's pixels inside both
  * the window and the slice's footprint, split where the toroidal buffer
  * wraps and where bricks are empty. */
-static void slice_tile(const sc_grid *g, tile *t, const sc_slice *sl)
+static void slice_tile(const sc_grid *g, tile *t, const sc_slice *sl, sc_worker *wk, int r0,
+                       int r1)
 {
     const sc_factor *f = g->f;
     int64_t ou = t->x0 - sl->bx, ov = t->y0 - sl->by;
     int64_t ua = ou > sl->u0 ? ou : sl->u0, ub = ou + t->tw - 1 < sl->u1 ? ou + t->tw - 1 : sl->u1;
-    int64_t va = ov > sl->v0 ? ov : sl->v0, vb = ov + t->th - 1 < sl->v1 ? ov + t->th - 1 : sl->v1;
+    /* the window's rows r0 .. r1−1 (one band of a rank's threads) */
+    int64_t va = ov + r0 > sl->v0 ? ov + r0 : sl->v0;
+    int64_t vb = ov + r1 - 1 < sl->v1 ? ov + r1 - 1 : sl->v1;
     int64_t bz = sl->z / SC_BRICK;
     for (int64_t v = va; v <= vb; v++)
         for (int64_t a = ua; a <= ub;) {
@@ -86,7 +89,7 @@ static void slice_tile(const sc_grid *g, tile *t, const sc_slice *sl)
                 sp.n = m1 - m;
                 sp.xi += m - t->lx;     /* into the worker's copy */
                 sp.yi -= t->ly;
-                sc_spanner_run(g->spanner, &t->wk, &sp, sl->length, acc + 4 * (size_t)m);
+                sc_spanner_run(g->spanner, wk, &sp, sl->length, acc + 4 * (size_t)m);
             }
             a = e + 1;
         }
@@ -146,34 +149,82 @@ static int shift(const sc_grid *g, tile *t, int w, int64_t ou, int64_t ov, int64
     return SC_OK;
 }
 
-int sc_grid_tile_run(const sc_grid *g, sc_grid_tile *t, int w)
+/* Thread q of n of the worker's team (n = 1: the worker alone) composites
+ * the window's rows [th·q/n, th·(q+1)/n) with scratch wk; thread 0 does
+ * every exchange, between two barriers of the pool (pool NULL when n = 1).
+ * Between exchanges the window does not move, so the bands stay each
+ * thread's own, and every pixel sees the same operations in the same order
+ * as with one thread. */
+static int tile_part(const sc_grid *g, tile *t, int w, sc_worker *wk, int q, int n,
+                     sc_pool *pool)
 {
     const sc_factor *f = g->f;
+    const int r0 = (int)((int64_t)t->th * q / n), r1 = (int)((int64_t)t->th * (q + 1) / n);
     int rc = SC_OK;
-    for (size_t q = 0; q < (size_t)t->tw * t->th; q++)
-        memcpy(t->win + 4 * q, g->init, 4 * sizeof(float));
+    if (q == 0)
+        for (size_t i = 0; i < (size_t)t->tw * t->th; i++)
+            memcpy(t->win + 4 * i, g->init, 4 * sizeof(float));
+    if (pool)
+        sc_pool_barrier(pool);
     sc_slice sl, next;
     sc_slice_setup(f, 0, &sl);
     for (int64_t k = 0; k < f->n[2]; k++) {
-        if (sl.u0 <= sl.u1 && sl.v0 <= sl.v1)
-            slice_tile(g, t, &sl);
+        if (sl.u0 <= sl.u1 && sl.v0 <= sl.v1 && r0 < r1)
+            slice_tile(g, t, &sl, wk, r0, r1);
         if (k + 1 == f->n[2])
             break;
         sc_slice_setup(f, k + 1, &next);
         /* every worker sees the same b, so all exchange at the same slices */
         if (next.bx != sl.bx || next.by != sl.by) {
-            int r = shift(g, t, w, t->x0 - sl.bx, t->y0 - sl.by, next.bx - sl.bx,
-                          next.by - sl.by);
-            if (r && !rc)
-                rc = r;
+            if (pool)
+                sc_pool_barrier(pool);
+            if (q == 0) {
+                int r = shift(g, t, w, t->x0 - sl.bx, t->y0 - sl.by, next.bx - sl.bx,
+                              next.by - sl.by);
+                if (r && !rc)
+                    rc = r;
+            }
+            if (pool)
+                sc_pool_barrier(pool);
         }
         sl = next;
     }
-    /* the rays still in the window are finished too */
-    for (int64_t v = t->y0 - sl.by; v < t->y0 - sl.by + t->th; v++)
+    /* the rays still in the window are finished too (each band its own) */
+    for (int64_t v = t->y0 - sl.by + r0; v < t->y0 - sl.by + r1; v++)
         for (int64_t u = t->x0 - sl.bx; u < t->x0 - sl.bx + t->tw; u++)
             retire(g, u, v, slot(t, u, v));
     return rc;
+}
+
+int sc_grid_tile_run(const sc_grid *g, sc_grid_tile *t, int w)
+{
+    return tile_part(g, t, w, &t->wk, 0, 1, NULL);
+}
+
+struct team_job {
+    const sc_grid *g;
+    sc_grid_tile *t;
+    int w, rc;
+    sc_worker *wks;
+    sc_pool *pool;
+};
+
+static void team_worker(void *arg, int q, int n)
+{
+    struct team_job *job = arg;
+    int rc = tile_part(job->g, job->t, job->w, &job->wks[q], q, n, job->pool);
+    if (q == 0)
+        job->rc = rc;   /* only thread 0 exchanges, so only it can fail */
+}
+
+int sc_grid_tile_run_team(const sc_grid *g, sc_grid_tile *t, int w, sc_pool *pool,
+                          sc_worker *wks)
+{
+    if (!pool || sc_pool_size(pool) == 1)
+        return tile_part(g, t, w, wks ? &wks[0] : &t->wk, 0, 1, NULL);
+    struct team_job job = {g, t, w, SC_OK, wks, pool};
+    sc_pool_run(pool, team_worker, &job);
+    return job.rc;
 }
 
 static void grid_worker(void *arg, int w, int nw)

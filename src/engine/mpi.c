@@ -33,11 +33,51 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/resource.h>
 #include <unistd.h>
 #include <shearcast/mpi.h>
 #include "engine/accel.h"
 #include "engine/comm.h"
 #include "engine/engine.h"
+
+/* ---- memory of this process (also without MPI) ---------------------- */
+
+int sc_mpi_reset_peak(void)
+{
+    FILE *f = fopen("/proc/self/clear_refs", "w");
+    if (!f)
+        return -1;
+    int ok = fputs("5", f) >= 0;
+    ok = fclose(f) == 0 && ok;
+    return ok ? 0 : -1;
+}
+
+#ifdef SC_HAVE_MPI
+/* VmHWM and VmRSS from /proc/self/status (−1 where missing). */
+static void proc_rss(long *hwm, long *rss)
+{
+    char line[256];
+    FILE *f = fopen("/proc/self/status", "r");
+    *hwm = *rss = -1;
+    if (!f)
+        return;
+    while (fgets(line, sizeof line, f)) {
+        if (!strncmp(line, "VmHWM:", 6))
+            *hwm = strtol(line + 6, NULL, 10);
+        else if (!strncmp(line, "VmRSS:", 6))
+            *rss = strtol(line + 6, NULL, 10);
+    }
+    fclose(f);
+}
+
+static long peak_rss(void)
+{
+    struct rusage ru;
+    if (getrusage(RUSAGE_SELF, &ru))
+        return -1;
+    return ru.ru_maxrss;
+}
+#endif
 
 #ifdef SC_HAVE_MPI
 #include <mpi.h>
@@ -68,7 +108,10 @@ int sc_mpi_init(int *argc, char ***argv, int force)
         if (!force && !getenv("OMPI_COMM_WORLD_SIZE") && !getenv("PMI_SIZE") &&
             !getenv("PMIX_RANK"))
             return SC_OK;
-        if (MPI_Init(argc, argv) != MPI_SUCCESS)
+        /* a rank's threads composite; only the thread that called
+         * sc_mpi_init (the pool's worker 0) calls MPI */
+        int provided = MPI_THREAD_SINGLE;
+        if (MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided) != MPI_SUCCESS)
             return SC_EINTERNAL;
         g_inited_here = 1;
     }
@@ -78,6 +121,56 @@ int sc_mpi_init(int *argc, char ***argv, int force)
 }
 
 static void cache_release(void);
+
+void sc_mpi_barrier(void)
+{
+    if (sc_mpi_active())
+        MPI_Barrier(MPI_COMM_WORLD);
+}
+
+/* The last frame's report (rank 0: every rank's entry). */
+static sc_mpi_frame_report g_frame;
+static sc_mpi_rank_report *g_ranks;
+static int g_nranks;
+
+int sc_mpi_last_frame_report(sc_mpi_frame_report *frame, sc_mpi_rank_report *ranks,
+                             int max_ranks)
+{
+    if (!g_nranks)
+        return 0;
+    if (frame)
+        *frame = g_frame;
+    for (int r = 0; ranks && r < g_nranks && r < max_ranks; r++)
+        ranks[r] = g_ranks[r];
+    return g_nranks;
+}
+
+int sc_mpi_memory_report(sc_mpi_rank_report *ranks, int max_ranks)
+{
+    sc_mpi_rank_report me, *all = NULL;
+    int rank = sc_mpi_rank(), n = sc_mpi_size();
+    memset(&me, 0, sizeof me);
+    me.rank = rank;
+    me.peak_rss_kib = peak_rss();
+    proc_rss(&me.hwm_kib, &me.rss_kib);
+    if (!sc_mpi_active()) {
+        if (ranks && max_ranks > 0)
+            ranks[0] = me;
+        return 1;
+    }
+    if (rank == 0 && !(all = calloc((size_t)n, sizeof *all)))
+        n = 0;     /* MPI_Gather still runs; the report is lost */
+    MPI_Gather(&me, (int)sizeof me, MPI_BYTE, all, (int)sizeof me, MPI_BYTE, 0, MPI_COMM_WORLD);
+    if (rank != 0)
+        return 0;
+    for (int r = 0; all && ranks && r < n && r < max_ranks; r++)
+        ranks[r] = all[r];
+    free(all);
+    return n;
+}
+
+/* Threads of this rank (kept across frames; --threads per rank). */
+static sc_pool *g_pool;
 
 void sc_mpi_finalize(void)
 {
@@ -306,6 +399,10 @@ static tile_cache g_tile;
 
 static void cache_release(void)
 {
+    sc_pool_destroy(&g_pool);
+    free(g_ranks);
+    g_ranks = NULL;
+    g_nranks = 0;
     free(g_tile.data);
     memset(&g_tile, 0, sizeof g_tile);
     free(g_raw.path);
@@ -604,6 +701,9 @@ int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     sc_volume lv;
     sc_image *inter = NULL;
     float *acc = NULL;
+    sc_worker *wks = NULL;
+    sc_pool *pool = NULL;      /* this rank's threads, NULL: one */
+    int nthreads = opt->threads > 0 ? opt->threads : 1;
     header hd;
     int rc = SC_OK, px = 1, py = 1, raw = 0;
     uint64_t key[6];
@@ -611,6 +711,7 @@ int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     memset(&kernel, 0, sizeof kernel);
     memset(&g, 0, sizeof g);
     memset(&tile, 0, sizeof tile);
+    memset(&hd, 0, sizeof hd);
     if (!sc_mpi_active())
         return sc_error(ctx, SC_EINVAL, "engine mpi-columns: MPI is not initialised (run "
                         "under mpirun; a program using the library calls sc_mpi_init)");
@@ -710,9 +811,24 @@ int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
                       f.inter_w, f.inter_h);
     if (!rc && rank == 0)
         rc = sc_image_create(ctx, f.inter_w, f.inter_h, &inter);
+    if (!rc && rank == 0 && g_nranks != sc_mpi_size()) {
+        /* room for the report (before the agreement, so that a failure
+         * ends the frame on every rank) */
+        free(g_ranks);
+        g_nranks = 0;
+        if (!(g_ranks = calloc((size_t)sc_mpi_size(), sizeof *g_ranks)))
+            rc = sc_error(ctx, SC_ENOMEM, "out of memory for the ranks' report");
+    }
+    if (!rc && nthreads > 1) {
+        if (!g_pool || sc_pool_size(g_pool) != nthreads) {
+            sc_pool_destroy(&g_pool);
+            rc = sc_pool_create(ctx, nthreads, &g_pool);
+        }
+        pool = g_pool;
+    }
     if (!rc) {
         memcpy(g_init, h[SC_INTEGRATE]->cls->acc_init, sizeof g_init);
-        sc_acc_clear(NULL, acc, npix, g_init);
+        sc_acc_clear(pool, acc, npix, g_init);
         g.f = &f;
         g.spanner = &sp;
         g.visible = NULL;     /* no empty-space skipping yet: it changes no bit */
@@ -726,6 +842,12 @@ int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
             tile.lx = g_tile.lx0;
             tile.ly = g_tile.ly0;
             rc = sc_grid_tile_alloc(ctx, &tile, g.maxp);
+            if (!rc && pool) {
+                if (!(wks = calloc((size_t)nthreads, sizeof *wks)))
+                    rc = sc_error(ctx, SC_ENOMEM, "out of memory for this rank's threads");
+                for (int q = 0; !rc && q < nthreads; q++)
+                    rc = sc_worker_init(ctx, &wks[q], tile.tw);
+            }
         }
     }
     if ((rc = sc_mpi_agree(ctx, rc)))
@@ -737,10 +859,13 @@ int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     stats->setup_ms = (double)(sc_now_ns() - t_setup) * 1e-6;
 
     /* 5. composite this rank's columns, handing strips to the neighbours */
-    unsigned long long sent0 = sc_comm_mpi_bytes_sent;
-    if (worker && (rc = sc_grid_tile_run(&g, &tile, rank)) == SC_EINTERNAL)
+    unsigned long long sent0 = sc_comm_mpi_bytes_sent, exch0 = sc_comm_mpi_exchanges;
+    uint64_t t_comp = sc_now_ns();
+    if (worker && (rc = pool ? sc_grid_tile_run_team(&g, &tile, rank, pool, wks)
+                             : sc_grid_tile_run(&g, &tile, rank)) == SC_EINTERNAL)
         sc_error(ctx, rc, "engine mpi-columns: a hand-over between ranks did not match "
                  "(a bug)");
+    double comp_ms = (double)(sc_now_ns() - t_comp) * 1e-6;
     if ((rc = sc_mpi_agree(ctx, rc)))
         goto done;
 
@@ -749,15 +874,55 @@ int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     reduce_acc(acc, npix, rank);
     double red_ms = (double)(sc_now_ns() - t_red) * 1e-6;
     if (worker)
-        sc_workers_stats(&tile.wk, 1, stats);
+        sc_workers_stats(pool ? wks : &tile.wk, pool ? nthreads : 1, stats);
     unsigned long long mine[3] = {sc_comm_mpi_bytes_sent - sent0, stats->samples,
                                   worker ? g_tile.bytes : 0}, sum[3];
     MPI_Reduce(mine, sum, 3, MPI_UNSIGNED_LONG_LONG, MPI_SUM, 0, world);
 
+    /* what each rank holds and spent, to rank 0 (sc_mpi_last_frame_report) */
+    {
+        const int nr = sc_mpi_size();
+        const size_t es = sc_dtype_size((sc_dtype)hd.type);
+        const uint64_t whole = (uint64_t)(hd.dim[0] * hd.dim[1] * hd.dim[2]) * es;
+        sc_mpi_rank_report me;
+        memset(&me, 0, sizeof me);
+        me.rank = rank;
+        me.worker = worker;
+        me.threads = pool ? nthreads : 1;
+        me.tile[0] = tile.x0 < 0 ? 0 : tile.x0;
+        me.tile[1] = tile.x1;
+        me.tile[2] = tile.y0 < 0 ? 0 : tile.y0;
+        me.tile[3] = tile.y1;
+        me.tile_bytes = worker ? g_tile.bytes : 0;
+        me.whole_bytes = rank == 0 && !raw && vol && vol->data ? whole : 0;
+        me.sent_bytes = sc_comm_mpi_bytes_sent - sent0;
+        me.composite_ms = comp_ms;
+        me.fetch_ms = fetched ? fetch_ms : 0.0;
+        me.peak_rss_kib = peak_rss();
+        proc_rss(&me.hwm_kib, &me.rss_kib);
+        MPI_Gather(&me, (int)sizeof me, MPI_BYTE, rank == 0 ? (void *)g_ranks : NULL,
+                   (int)sizeof me, MPI_BYTE, 0, world);
+        if (rank == 0) {
+            g_nranks = nr;
+            memset(&g_frame, 0, sizeof g_frame);
+            g_frame.ranks = nr;
+            g_frame.px = px;
+            g_frame.py = py;
+            g_frame.threads = me.threads;
+            g_frame.axis = f.perm[2];
+            g_frame.retiled = fetched;
+            g_frame.exchanges = sc_comm_mpi_exchanges - exch0;
+            g_frame.strip_bytes = sum[0];
+            g_frame.reduce_bytes = (uint64_t)npix * 16;
+            g_frame.reduce_ms = red_ms;
+            g_frame.volume_bytes = whole;
+        }
+    }
+
     /* 7. rank 0 finishes, warps and clips */
     if (rank == 0) {
         stats->samples = sum[1];
-        rc = sc_engine_finish(ctx, NULL, &fr, h, sp.need_rgba, acc, inter, out, stats,
+        rc = sc_engine_finish(ctx, pool, &fr, h, sp.need_rgba, acc, inter, out, stats,
                               opt->timings);
         /* what the frame sent: strips between ranks and the reduction */
         stats->comm_bytes = sum[0] + (uint64_t)(npix * 16) * (uint64_t)(sc_mpi_size() - 1);
@@ -768,6 +933,9 @@ done:
     if (g.comm)
         g.comm->ops->destroy(g.comm);
     sc_grid_tile_free(&tile);
+    for (int q = 0; wks && q < nthreads; q++)
+        sc_worker_release(&wks[q]);
+    free(wks);
     sc_kernel_release(&kernel);
     free(acc);
     sc_image_destroy(&inter);
@@ -818,6 +986,30 @@ int sc_mpi_volume_load(sc_context *ctx, const char *path,
                        const sc_load_options *opts, sc_volume **out)
 {
     return sc_volume_load(ctx, path, opts, out);
+}
+
+void sc_mpi_barrier(void)
+{
+}
+
+int sc_mpi_memory_report(sc_mpi_rank_report *ranks, int max_ranks)
+{
+    if (ranks && max_ranks > 0) {
+        struct rusage ru;
+        memset(ranks, 0, sizeof *ranks);
+        ranks[0].peak_rss_kib = getrusage(RUSAGE_SELF, &ru) ? -1 : ru.ru_maxrss;
+        ranks[0].hwm_kib = ranks[0].rss_kib = -1;
+    }
+    return 1;
+}
+
+int sc_mpi_last_frame_report(sc_mpi_frame_report *frame, sc_mpi_rank_report *ranks,
+                             int max_ranks)
+{
+    (void)frame;
+    (void)ranks;
+    (void)max_ranks;
+    return 0;
 }
 
 int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,

@@ -25,6 +25,8 @@ static const struct {
                                 "intermediate strips handed to 8 neighbours"},
     [SC_ENGINE_MPI_COLUMNS] = {"mpi-columns", "the worker grid on MPI ranks (mpirun -n N): "
                                               "each rank holds only its volume columns"},
+    [SC_ENGINE_MPI_BRICKS] = {"mpi-bricks", "sort-last on MPI ranks (mpirun -n N): volume "
+                                            "bricks, partial images composited in depth order"},
 };
 
 const char *sc_engine_name(sc_engine e)
@@ -45,7 +47,7 @@ int sc_engine_parse(sc_context *ctx, const char *name, sc_engine *out)
             return SC_OK;
         }
     return sc_error(ctx, SC_EINVAL, "unknown engine '%s' (valid: serial, raycast, "
-                    "threads, grid, mpi-columns)", name);
+                    "threads, grid, mpi-columns, mpi-bricks)", name);
 }
 
 int sc_render(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
@@ -62,7 +64,8 @@ int sc_render(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     memset(stats, 0, sizeof *stats);
     /* under MPI only rank 0 may hold data (or none does: raw files are
      * read per tile): the engine checks and agrees */
-    if (opt->engine != SC_ENGINE_MPI_COLUMNS && (rc = sc_volume_validate(ctx, vol)))
+    if (opt->engine != SC_ENGINE_MPI_COLUMNS && opt->engine != SC_ENGINE_MPI_BRICKS &&
+        (rc = sc_volume_validate(ctx, vol)))
         return rc;
     if (!isfinite(opt->zoom))
         return sc_error(ctx, SC_EINVAL, "--zoom %g: expected a finite number",
@@ -93,6 +96,9 @@ int sc_render(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
         break;
     case SC_ENGINE_MPI_COLUMNS:
         rc = sc_engine_mpi_columns(ctx, vol, p, opt, *out, stats);
+        break;
+    case SC_ENGINE_MPI_BRICKS:
+        rc = sc_engine_mpi_bricks(ctx, vol, p, opt, *out, stats);
         break;
     default:
         rc = sc_error(ctx, SC_EINVAL, "invalid engine %d", (int)opt->engine);

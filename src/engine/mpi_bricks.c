@@ -1,0 +1,823 @@
+/* The MPI bricks engine: sort-last shear-warp (issue 4, item 2).  See
+ * docs/distributed.md, "Sort-last: mpi-bricks".
+ *
+ * The object index space (i, j, k) is split into a p0 × p1 × p2 grid of
+ * bricks, one per rank, the shape chosen so that the bricks are near cubic
+ * (least brick surface; ranks past the largest product that fits the
+ * volume stay idle).  Bricks never move: they do not depend on the view, so
+ * a change of principal axis costs no communication, only a local
+ * re-layout of the rank's own brick (the fused kernels read x
+ * contiguously).  Each rank holds its brick plus the voxels the resampler
+ * and central differences read past it: [lo−1, hi+2) on every axis,
+ * clamped to the volume.
+ *
+ * Every rank factorizes the WHOLE volume (the same sc_factor on every
+ * rank) and runs the ordinary shear-warp of its brick only: for each slice
+ * z of the brick (front to back), each intermediate row whose voxel row
+ * y = v + b_y falls in the brick, the pixels whose voxel x = u + b_x falls
+ * in the brick (ownership by the floor of the sample position, as the
+ * worker grid's tiles: the first brick on an axis also takes index −1, the
+ * last one everything past its end), through the same spanner (fused
+ * kernel or handlers) as mpi-columns.  So every sample of the serial
+ * engine is taken by exactly one rank, with the same bits, into that
+ * rank's full-size intermediate accumulator image (initialised to the
+ * integrator's acc_init).
+ *
+ * Compositing (direct-send to rank 0): every rank sends the bounding
+ * rectangle of the pixels it touched; rank 0 receives them one brick at a
+ * time in depth order and folds them into one accumulator image: `over`
+ * (premultiplied, front to back) for ea, max for mip, min (and the
+ * "ray met the volume" flag: max) for minip, sum for xray and average
+ * (both channels).  Depth order: along one ray the slice index moves
+ * monotonically, and with it the sample's x and y (x = u − o_x(z)), so the
+ * brick coordinates (c_x, c_y, c_z) of the samples along any ray are
+ * monotone with fixed directions d_q (d_z = z_step, d_x = −sign(o_x(z_back)
+ * − o_x(z_front)), likewise d_y; 0 when the ray never moves on that axis).
+ * Brick B follows brick A on some ray only if d_q·(c_B − c_A) ≥ 0 on every
+ * axis with one strict, hence key = Σ d_q·c_q is strictly larger for B:
+ * sorting by key is a depth order consistent with every ray.  Bricks a ray
+ * misses contribute acc_init, which every fold leaves unchanged exactly.
+ *
+ * Loading (sc_mpi_bricks_volume_load): raw files are read per brick by
+ * every rank (pread per object row, no rank holds the whole volume; the
+ * value range is an MPI_Allreduce); every other format is read by rank 0
+ * (sc_mpi_volume_load), which keeps the whole volume and sends each rank
+ * its brick once (cached while the volume and rank count stay).
+ * Errors on any rank are agreed (sc_mpi_agree). */
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <unistd.h>
+#include <shearcast/mpi.h>
+#include "engine/engine.h"
+
+#ifdef SC_HAVE_MPI
+#include <mpi.h>
+
+/* ---- the header every rank knows ------------------------------------ */
+
+typedef struct header {
+    int64_t dim[3];
+    int type;
+    double spacing[3], slope, inter, vmin, vmax;
+    char orientation[4], format[16];
+} header;
+
+static void header_of(const sc_volume *v, header *h)
+{
+    memset(h, 0, sizeof *h);
+    memcpy(h->dim, v->dim, sizeof h->dim);
+    h->type = (int)v->type;
+    memcpy(h->spacing, v->spacing, sizeof h->spacing);
+    h->slope = v->slope;
+    h->inter = v->inter;
+    h->vmin = v->vmin;
+    h->vmax = v->vmax;
+    memcpy(h->orientation, v->orientation, sizeof h->orientation);
+    memcpy(h->format, v->format, sizeof h->format);
+}
+
+static void header_to(const header *h, sc_volume *v)
+{
+    memcpy(v->dim, h->dim, sizeof v->dim);
+    v->type = (sc_dtype)h->type;
+    memcpy(v->spacing, h->spacing, sizeof v->spacing);
+    v->slope = h->slope;
+    v->inter = h->inter;
+    v->vmin = h->vmin;
+    v->vmax = h->vmax;
+    memcpy(v->orientation, h->orientation, sizeof v->orientation);
+    memcpy(v->format, h->format, sizeof v->format);
+    v->orientation[sizeof v->orientation - 1] = '\0';
+    v->format[sizeof v->format - 1] = '\0';
+}
+
+/* ---- raw files: every rank reads its own brick ---------------------- */
+
+static struct raw_source {
+    const sc_volume *vol;
+    char *path;
+    int64_t offset;
+    int big;
+    size_t max_bytes;
+} g_src;
+
+static int host_big_endian(void)
+{
+    const uint16_t one = 1;
+    unsigned char b;
+    memcpy(&b, &one, 1);
+    return b == 0;
+}
+
+/* "NXxNYxNZ:TYPE[:ENDIAN]"; 0 when it does not parse (sc_load_raw then
+ * reports the problem in its own words). */
+static int parse_raw(const char *spec, int64_t dim[3], sc_dtype *type, int *big)
+{
+    long long a, b, c;
+    char tname[32] = "", ename[16] = "";
+    int n = sscanf(spec, "%lld%*[xX]%lld%*[xX]%lld:%31[^:]:%15s", &a, &b, &c, tname, ename);
+    if (n < 4 || a < 1 || b < 1 || c < 1 || a > SC_MAX_DIM || b > SC_MAX_DIM || c > SC_MAX_DIM)
+        return 0;
+    if (sc_dtype_parse(NULL, tname, type))
+        return 0;
+    *big = 0;
+    if (n == 5) {
+        if (!strcasecmp(ename, "be") || !strcasecmp(ename, "big"))
+            *big = 1;
+        else if (strcasecmp(ename, "le") && strcasecmp(ename, "little"))
+            return 0;
+    }
+    dim[0] = a;
+    dim[1] = b;
+    dim[2] = c;
+    return 1;
+}
+
+int sc_mpi_bricks_volume_load(sc_context *ctx, const char *path,
+                              const struct sc_load_options *opts, sc_volume **out)
+{
+    int64_t dim[3];
+    sc_dtype type;
+    int big, rc = SC_OK;
+    *out = NULL;
+    if (!sc_mpi_active() || sc_mpi_size() == 1 || !opts || !opts->raw ||
+        opts->raw_offset < 0 || !parse_raw(opts->raw, dim, &type, &big))
+        return sc_mpi_volume_load(ctx, path, opts, out);
+    sc_volume *v = calloc(1, sizeof *v);
+    char *p = strdup(path);
+    if (!v || !p) {
+        rc = sc_error(ctx, SC_ENOMEM, "out of memory");
+    } else {
+        int fd = open(path, O_RDONLY);
+        if (fd < 0)
+            rc = sc_error(ctx, SC_EIO, "%s: cannot open: %s", path, strerror(errno));
+        else
+            close(fd);
+        memcpy(v->dim, dim, sizeof v->dim);
+        v->type = type;
+        v->spacing[0] = v->spacing[1] = v->spacing[2] = 1.0;
+        v->slope = 1.0;
+        snprintf(v->format, sizeof v->format, "raw");
+    }
+    if ((rc = sc_mpi_agree(ctx, rc))) {
+        free(v);
+        free(p);
+        return rc;
+    }
+    free(g_src.path);
+    g_src.vol = v;
+    g_src.path = p;
+    g_src.offset = opts->raw_offset;
+    g_src.big = big;
+    g_src.max_bytes = opts->max_bytes ? opts->max_bytes : sc_default_max_bytes();
+    *out = v;
+    return SC_OK;
+}
+
+/* ---- the brick grid -------------------------------------------------- */
+
+/* p[0] × p[1] × p[2] bricks (each p[q] <= dim[q]) for at most `ranks`:
+ * the largest count that fits, the least total brick surface. */
+static void brick_shape(int ranks, const int64_t dim[3], int p[3])
+{
+    p[0] = p[1] = p[2] = 1;
+    for (int b = ranks; b >= 1; b--) {
+        double best = -1.0;
+        for (int a = 1; a <= b; a++) {
+            if (b % a || a > dim[0])
+                continue;
+            for (int c = 1; c <= b / a; c++) {
+                if ((b / a) % c || c > dim[1])
+                    continue;
+                int e = b / a / c;
+                if (e > dim[2])
+                    continue;
+                double s0 = (double)dim[0] / a, s1 = (double)dim[1] / c, s2 = (double)dim[2] / e;
+                double cost = s0 * s1 + s1 * s2 + s0 * s2;
+                if (best < 0 || cost < best - 1e-9) {
+                    best = cost;
+                    p[0] = a;
+                    p[1] = c;
+                    p[2] = e;
+                }
+            }
+        }
+        if (best >= 0)
+            return;
+    }
+}
+
+typedef struct brick {
+    int c[3];                 /* brick coordinates in object axes */
+    int64_t lo[3], hi[3];     /* owned voxels (object axes) */
+    int64_t hlo[3], hn[3];    /* the held copy: origin and dims */
+} brick;
+
+static void brick_bounds(const int64_t dim[3], const int p[3], int b, brick *k)
+{
+    k->c[0] = b % p[0];
+    k->c[1] = (b / p[0]) % p[1];
+    k->c[2] = b / (p[0] * p[1]);
+    for (int q = 0; q < 3; q++) {
+        k->lo[q] = dim[q] * k->c[q] / p[q];
+        k->hi[q] = dim[q] * (k->c[q] + 1) / p[q];
+        k->hlo[q] = k->lo[q] - 1 > 0 ? k->lo[q] - 1 : 0;
+        int64_t h1 = k->hi[q] + 2 < dim[q] ? k->hi[q] + 2 : dim[q];
+        k->hn[q] = h1 - k->hlo[q];
+    }
+}
+
+/* ---- this rank's brick, kept across frames -------------------------- */
+
+typedef struct brick_cache {
+    int valid;
+    uint64_t key[6];          /* rank 0's volume identity, the grid */
+    brick b;
+    void *data;               /* object order (i fastest), b.hn */
+    void *pdata;              /* permuted layout of pkey (may be data) */
+    int pkey;                 /* perm of pdata, −1: none */
+    double vmin, vmax;
+    double fetch_ms;
+    unsigned long long bytes;
+} brick_cache;
+
+static brick_cache g_brick = {.pkey = -1};
+
+static void brick_cache_clear(void)
+{
+    if (g_brick.pdata != g_brick.data)
+        free(g_brick.pdata);
+    free(g_brick.data);
+    memset(&g_brick, 0, sizeof g_brick);
+    g_brick.pkey = -1;
+}
+
+/* The object box hlo + [0, hn) of a whole volume (object order) into dst. */
+static void pack_obj_box(const sc_volume *vol, const brick *k, void *dst)
+{
+    const size_t es = sc_dtype_size(vol->type);
+    const unsigned char *src = vol->data;
+    unsigned char *d = dst;
+    for (int64_t z = 0; z < k->hn[2]; z++)
+        for (int64_t y = 0; y < k->hn[1]; y++) {
+            size_t at = (size_t)(((k->hlo[2] + z) * vol->dim[1] + k->hlo[1] + y) * vol->dim[0] +
+                                 k->hlo[0]) * es;
+            memcpy(d, src + at, (size_t)k->hn[0] * es);
+            d += (size_t)k->hn[0] * es;
+        }
+}
+
+/* Reads the brick's held box from the raw file, one pread per object row. */
+static int read_brick(sc_context *ctx, const int64_t dim[3], sc_dtype type, const brick *k,
+                      void *dst)
+{
+    const size_t es = sc_dtype_size(type);
+    int rc = SC_OK, fd = open(g_src.path, O_RDONLY);
+    if (fd < 0)
+        return sc_error(ctx, SC_EIO, "%s: cannot open: %s", g_src.path, strerror(errno));
+    unsigned char *to = dst;
+    for (int64_t z = k->hlo[2]; z < k->hlo[2] + k->hn[2]; z++)
+        for (int64_t y = k->hlo[1]; y < k->hlo[1] + k->hn[1]; y++) {
+            size_t want = (size_t)k->hn[0] * es, got = 0;
+            off_t at = (off_t)(g_src.offset + ((z * dim[1] + y) * dim[0] + k->hlo[0]) *
+                                                  (int64_t)es);
+            while (got < want) {
+                ssize_t r = pread(fd, to + got, want - got, at + (off_t)got);
+                if (r < 0 && errno == EINTR)
+                    continue;
+                if (r < 0) {
+                    rc = sc_error(ctx, SC_EIO, "%s: read error at byte %lld: %s", g_src.path,
+                                  (long long)(at + (off_t)got), strerror(errno));
+                    goto done;
+                }
+                if (r == 0) {
+                    rc = sc_error(ctx, SC_EFORMAT, "%s: file ended at byte %lld, before "
+                                  "voxel (%lld,%lld,%lld) of this rank's brick "
+                                  "(truncated; expected %lld bytes)", g_src.path,
+                                  (long long)(at + (off_t)got), (long long)k->hlo[0],
+                                  (long long)y, (long long)z,
+                                  (long long)(g_src.offset +
+                                              dim[0] * dim[1] * dim[2] * (int64_t)es));
+                    goto done;
+                }
+                got += (size_t)r;
+            }
+            to += want;
+        }
+    if (g_src.big != host_big_endian() && es > 1) {
+        unsigned char *p = dst;
+        for (size_t i = 0, n = (size_t)(k->hn[0] * k->hn[1] * k->hn[2]); i < n; i++, p += es)
+            for (size_t a = 0, b = es - 1; a < b; a++, b--) {
+                unsigned char t = p[a];
+                p[a] = p[b];
+                p[b] = t;
+            }
+    }
+done:
+    close(fd);
+    return rc;
+}
+
+static void stored_range(const void *data, sc_dtype type, int64_t n, double *lo, double *hi)
+{
+    sc_volume v;
+    memset(&v, 0, sizeof v);
+    v.type = type;
+    v.data = (void *)data;
+    *lo = INFINITY;
+    *hi = -INFINITY;
+    for (int64_t i = 0; i < n; i++) {
+        double s = sc_stored(&v, i);
+        if (isfinite(s)) {
+            if (s < *lo) *lo = s;
+            if (s > *hi) *hi = s;
+        }
+    }
+}
+
+/* Makes g_brick hold this rank's brick (collective). */
+static int fetch_brick(sc_context *ctx, const sc_volume *vol, const header *h, int raw,
+                       const uint64_t key[6], const int p[3])
+{
+    const int rank = sc_mpi_rank(), nb = p[0] * p[1] * p[2];
+    const size_t es = sc_dtype_size((sc_dtype)h->type);
+    uint64_t t0 = sc_now_ns();
+    int rc = SC_OK;
+
+    brick_cache_clear();
+    if (rank < nb) {
+        brick_bounds(h->dim, p, rank, &g_brick.b);
+        const int64_t *hn = g_brick.b.hn;
+        size_t bytes = (size_t)(hn[0] * hn[1] * hn[2]) * es;
+        if (raw && g_src.max_bytes && bytes > g_src.max_bytes)
+            rc = sc_error(ctx, SC_ENOMEM, "%s: this rank's brick takes %zu bytes, more "
+                          "than --max-memory %zu", g_src.path, bytes, g_src.max_bytes);
+        else if (bytes / es > (size_t)INT32_MAX)
+            rc = sc_error(ctx, SC_EINVAL, "a brick of %zu voxels is too large for one "
+                          "MPI message: use more ranks", bytes / es);
+        else if (!(g_brick.data = malloc(bytes)))
+            rc = sc_error(ctx, SC_ENOMEM, "out of memory for this rank's %zu bytes of "
+                          "volume brick", bytes);
+        else if (raw)
+            rc = read_brick(ctx, h->dim, (sc_dtype)h->type, &g_brick.b, g_brick.data);
+        g_brick.bytes = bytes;
+    }
+    if ((rc = sc_mpi_agree(ctx, rc)))
+        goto fail;
+    if (raw) {
+        double r[2] = {INFINITY, INFINITY}, all[2];   /* min, −max */
+        if (rank < nb) {
+            double lo, hi;
+            const int64_t *hn = g_brick.b.hn;
+            stored_range(g_brick.data, (sc_dtype)h->type, hn[0] * hn[1] * hn[2], &lo, &hi);
+            r[0] = lo;
+            r[1] = -hi;
+        }
+        MPI_Allreduce(r, all, 2, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
+        double lo = all[0], hi = -all[1];
+        if (lo > hi)
+            lo = hi = 0.0;
+        lo = lo * h->slope + h->inter;
+        hi = hi * h->slope + h->inter;
+        g_brick.vmin = lo < hi ? lo : hi;
+        g_brick.vmax = lo < hi ? hi : lo;
+    } else {
+        g_brick.vmin = h->vmin;
+        g_brick.vmax = h->vmax;
+        MPI_Datatype el;
+        MPI_Type_contiguous((int)es, MPI_BYTE, &el);
+        MPI_Type_commit(&el);
+        void *buf = NULL;
+        size_t cap = 0;
+        if (rank == 0) {
+            for (int r = 1; r < nb; r++) {
+                brick k;
+                brick_bounds(h->dim, p, r, &k);
+                size_t n = (size_t)(k.hn[0] * k.hn[1] * k.hn[2]) * es;
+                if (n > cap)
+                    cap = n;
+            }
+            if (cap && !(buf = malloc(cap)))
+                rc = sc_error(ctx, SC_ENOMEM, "out of memory (%zu bytes) cutting the "
+                              "ranks' bricks", cap);
+        }
+        if ((rc = sc_mpi_agree(ctx, rc))) {
+            MPI_Type_free(&el);
+            goto fail;
+        }
+        if (rank == 0) {
+            for (int r = 0; r < nb; r++) {
+                brick k;
+                brick_bounds(h->dim, p, r, &k);
+                if (r == 0) {
+                    pack_obj_box(vol, &k, g_brick.data);
+                    continue;
+                }
+                pack_obj_box(vol, &k, buf);
+                MPI_Send(buf, (int)(k.hn[0] * k.hn[1] * k.hn[2]), el, r, 200, MPI_COMM_WORLD);
+            }
+            free(buf);
+        } else if (rank < nb) {
+            MPI_Recv(g_brick.data, (int)(g_brick.bytes / es), el, 0, 200, MPI_COMM_WORLD,
+                     MPI_STATUS_IGNORE);
+        }
+        MPI_Type_free(&el);
+    }
+    memcpy(g_brick.key, key, sizeof g_brick.key);
+    g_brick.valid = 1;
+    g_brick.fetch_ms = (double)(sc_now_ns() - t0) * 1e-6;
+    return SC_OK;
+fail:
+    brick_cache_clear();
+    return rc;
+}
+
+/* The held brick in the permuted layout of f (x contiguous, as the fused
+ * kernels read it): a local re-layout, no communication. */
+static int brick_layout(sc_context *ctx, const sc_factor *f, sc_dtype type)
+{
+    const int pk = f->perm[0] | f->perm[1] << 2 | f->perm[2] << 4;
+    if (g_brick.pkey == pk)
+        return SC_OK;
+    if (g_brick.pdata != g_brick.data)
+        free(g_brick.pdata);
+    g_brick.pdata = NULL;
+    g_brick.pkey = -1;
+    if (f->perm[0] == 0 && f->perm[1] == 1 && f->perm[2] == 2) {
+        g_brick.pdata = g_brick.data;
+    } else {
+        const size_t es = sc_dtype_size(type);
+        const int64_t *hn = g_brick.b.hn;
+        const int64_t so[3] = {1, hn[0], hn[0] * hn[1]};
+        const int64_t n0 = hn[f->perm[0]], n1 = hn[f->perm[1]], n2 = hn[f->perm[2]];
+        const int64_t s0 = so[f->perm[0]], s1 = so[f->perm[1]], s2 = so[f->perm[2]];
+        unsigned char *d = malloc((size_t)(n0 * n1 * n2) * es);
+        const unsigned char *src = g_brick.data;
+        if (!d)
+            return sc_error(ctx, SC_ENOMEM, "out of memory re-laying this rank's brick");
+        g_brick.pdata = d;
+        for (int64_t z = 0; z < n2; z++)
+            for (int64_t y = 0; y < n1; y++)
+                for (int64_t x = 0; x < n0; x++, d += es)
+                    memcpy(d, src + (size_t)(x * s0 + y * s1 + z * s2) * es, es);
+    }
+    g_brick.pkey = pk;
+    return SC_OK;
+}
+
+/* ---- compositing ------------------------------------------------------ */
+
+/* Folds the partial p (back) into r (front) for n pixels. */
+static void fold(sc_mode mode, float stop, int64_t n, float *r, const float *p)
+{
+    for (int64_t i = 0; i < n; i++, r += 4, p += 4) {
+        switch (mode) {
+        case SC_MODE_EA: {
+            if (r[3] >= stop)
+                break;               /* the serial ray terminated here */
+            float t = 1.0f - r[3];
+            r[0] += t * p[0];
+            r[1] += t * p[1];
+            r[2] += t * p[2];
+            r[3] += t * p[3];
+            break;
+        }
+        case SC_MODE_MIP:
+            if (p[0] > r[0])
+                r[0] = p[0];
+            break;
+        case SC_MODE_MINIP:
+            if (p[0] < r[0])
+                r[0] = p[0];
+            if (p[1] > r[1])
+                r[1] = p[1];
+            break;
+        default:                     /* xray, average: sums */
+            r[0] += p[0];
+            r[1] += p[1];
+            r[2] += p[2];
+            r[3] += p[3];
+        }
+    }
+}
+
+static int sgn_d(double a)
+{
+    return a > 1e-12 ? 1 : a < -1e-12 ? -1 : 0;
+}
+
+struct order_item {
+    int key, b;
+};
+
+static int cmp_order(const void *a, const void *b)
+{
+    const struct order_item *x = a, *y = b;
+    if (x->key != y->key)
+        return x->key < y->key ? -1 : 1;
+    return x->b < y->b ? -1 : x->b > y->b;
+}
+
+#define ROWS_PER_MSG(w) ((int)((1 << 26) / ((int64_t)(w) * 4) > 0 ? (1 << 26) / ((int64_t)(w) * 4) : 1))
+
+/* ---- the engine ------------------------------------------------------ */
+
+int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
+                         const sc_render_options *opt, sc_image *out,
+                         sc_frame_stats *stats)
+{
+    uint64_t t_setup = sc_now_ns();
+    MPI_Comm world = MPI_COMM_WORLD;
+    sc_factor f;
+    sc_frame fr;
+    sc_handler *h[SC_STAGE_COUNT];
+    sc_spanner sp;
+    sc_kernel kernel;
+    sc_worker wk;
+    sc_volume lv;
+    sc_image *inter = NULL;
+    float *acc = NULL, *res = NULL, *tmp = NULL;
+    header hd;
+    int rc = SC_OK, raw = 0, pg[3] = {1, 1, 1};
+    uint64_t key[6] = {0};
+    struct order_item *order = NULL;
+
+    memset(&kernel, 0, sizeof kernel);
+    memset(&wk, 0, sizeof wk);
+    memset(&hd, 0, sizeof hd);
+    if (!sc_mpi_active())
+        return sc_error(ctx, SC_EINVAL, "engine mpi-bricks: MPI is not initialised (run "
+                        "under mpirun; a program using the library calls sc_mpi_init)");
+    const int rank = sc_mpi_rank(), size = sc_mpi_size();
+
+    /* 1. rank 0's volume: header, identity, where the data comes from */
+    if (rank == 0) {
+        raw = vol && g_src.vol == vol && !vol->data;
+        if (!vol || (!raw && !vol->data))
+            rc = sc_error(ctx, SC_EINVAL, "engine mpi-bricks: rank 0 has no volume data "
+                          "(raw files: load with sc_mpi_bricks_volume_load)");
+        else
+            header_of(vol, &hd);
+        key[0] = (uint64_t)(uintptr_t)vol;
+        key[1] = (uint64_t)(uintptr_t)(vol ? vol->data : NULL);
+        key[2] = (uint64_t)raw;
+    }
+    if ((rc = sc_mpi_agree(ctx, rc)))
+        return rc;
+    MPI_Bcast(&hd, (int)sizeof hd, MPI_BYTE, 0, world);
+    MPI_Bcast(key, 3, MPI_UINT64_T, 0, world);
+    MPI_Bcast(&raw, 1, MPI_INT, 0, world);
+    if (raw && g_src.vol != vol)
+        rc = sc_error(ctx, SC_EINVAL, "engine mpi-bricks: this rank did not load the raw "
+                      "file (sc_mpi_bricks_volume_load on every rank)");
+    if ((rc = sc_mpi_agree(ctx, rc)))
+        return rc;
+
+    /* 2. the global factorization, the same on every rank */
+    rc = sc_factorize(ctx, hd.dim, hd.spacing, &opt->view, opt->width, opt->height, opt->zoom,
+                      &f);
+    if ((rc = sc_mpi_agree(ctx, rc)))
+        return rc;
+
+    /* 3. this rank's brick: fixed while the volume and the rank count stay */
+    brick_shape(size, hd.dim, pg);
+    key[3] = (uint64_t)pg[0];
+    key[4] = (uint64_t)pg[1];
+    key[5] = (uint64_t)pg[2];
+    const int nb = pg[0] * pg[1] * pg[2], worker = rank < nb;
+    double fetch_ms = 0.0;
+    int fetched = 0;
+    if (!g_brick.valid || memcmp(g_brick.key, key, sizeof key)) {
+        if ((rc = fetch_brick(ctx, vol, &hd, raw, key, pg)))
+            return rc;
+        fetch_ms = g_brick.fetch_ms;
+        fetched = 1;
+    }
+    if (worker)
+        rc = brick_layout(ctx, &f, (sc_dtype)hd.type);
+    if ((rc = sc_mpi_agree(ctx, rc)))
+        return rc;
+
+    /* 4. the frame over the local copy, in the permuted layout */
+    const brick *bk = &g_brick.b;
+    int64_t lo[3] = {0}, hi[3] = {0}, lorg[3] = {0};
+    memset(&lv, 0, sizeof lv);
+    header_to(&hd, &lv);
+    lv.vmin = g_brick.vmin;
+    lv.vmax = g_brick.vmax;
+    if (worker) {
+        lv.data = g_brick.pdata;
+        for (int q = 0; q < 3; q++) {
+            int a = f.perm[q];
+            lv.dim[q] = bk->hn[a];
+            lorg[q] = bk->hlo[a];
+            /* owned by the floor of the sample position; the edge bricks
+             * take everything past the volume's edge */
+            lo[q] = bk->c[a] == 0 && q < 2 ? INT64_MIN / 4 : bk->lo[a];
+            hi[q] = bk->c[a] == pg[a] - 1 && q < 2 ? INT64_MAX / 4 : bk->hi[a];
+        }
+    } else {
+        static const unsigned char none[8];
+        lv.data = (void *)none;
+        lv.dim[0] = lv.dim[1] = lv.dim[2] = 1;
+    }
+    rc = sc_engine_prepare(ctx, p, &lv, &f, &fr, h);
+    float stop = 2.0f;
+    if (!rc) {
+        fr.n[0] = lv.dim[0];
+        fr.n[1] = lv.dim[1];
+        fr.n[2] = lv.dim[2];
+        fr.stride[0] = 1;
+        fr.stride[1] = lv.dim[0];
+        fr.stride[2] = lv.dim[0] * lv.dim[1];
+        memset(&sp, 0, sizeof sp);
+        sp.fr = &fr;
+        sp.h = h;
+        sp.need_rgba = (h[SC_INTEGRATE]->cls->flags & SC_HANDLER_NEEDS_RGBA) != 0;
+        sp.need_grad = sp.need_rgba && h[SC_SHADE]->cls->shade &&
+                       (h[SC_SHADE]->cls->flags & SC_HANDLER_NEEDS_GRADIENT);
+        sp.timing = opt->timings;
+        if (h[SC_INTEGRATE]->cls->mode == SC_MODE_EA) {
+            double term = sc_param_get_float(h[SC_INTEGRATE]->cls->params,
+                                             h[SC_INTEGRATE]->priv, "termination", 1.0);
+            if (term < 1.0)
+                stop = (float)term;
+        }
+        if (h[SC_INTEGRATE]->cls->mode == SC_MODE_OTHER)
+            rc = sc_error(ctx, SC_EINVAL, "engine mpi-bricks: integrator '%s' has no "
+                          "compositing rule (ea, mip, minip, xray, average)",
+                          h[SC_INTEGRATE]->cls->name);
+        if (!rc && !opt->generic) {
+            int k = sc_kernel_setup(&kernel, sc_isa_best(), &fr, h, sp.need_grad, stop);
+            if (k < 0)
+                rc = sc_error(ctx, SC_ENOMEM, "out of memory for the transfer-function table");
+            else if (k > 0) {
+                sp.kernel = kernel.span;
+                sp.kernel_frame = &kernel.kf;
+            }
+        }
+    }
+    const int64_t npix = (int64_t)f.inter_w * f.inter_h;
+    if (!rc && !(acc = malloc(sizeof(float) * 4 * (size_t)npix)))
+        rc = sc_error(ctx, SC_ENOMEM, "out of memory for a %dx%d intermediate image",
+                      f.inter_w, f.inter_h);
+    if (!rc && rank == 0) {
+        rc = sc_image_create(ctx, f.inter_w, f.inter_h, &inter);
+        if (!rc && (!(res = malloc(sizeof(float) * 4 * (size_t)npix)) ||
+                    !(tmp = malloc(sizeof(float) * 4 * (size_t)npix)) ||
+                    !(order = calloc((size_t)nb, sizeof *order))))
+            rc = sc_error(ctx, SC_ENOMEM, "out of memory compositing a %dx%d intermediate "
+                          "image", f.inter_w, f.inter_h);
+    }
+    if (!rc && worker)
+        rc = sc_worker_init(ctx, &wk, f.inter_w);
+    if ((rc = sc_mpi_agree(ctx, rc)))
+        goto done;
+    const float *init = h[SC_INTEGRATE]->cls->acc_init;
+    const sc_mode mode = h[SC_INTEGRATE]->cls->mode;
+    sc_acc_clear(NULL, acc, npix, init);
+    stats->setup_ms = (double)(sc_now_ns() - t_setup) * 1e-6;
+
+    /* 5. the brick's samples, slice by slice front to back */
+    int bu0 = f.inter_w, bu1 = -1, bv0 = f.inter_h, bv1 = -1;   /* touched */
+    if (worker) {
+        for (int64_t k = 0; k < f.n[2]; k++) {
+            sc_slice sl;
+            if (!sc_slice_setup(&f, k, &sl) || sl.z < lo[2] || sl.z >= hi[2])
+                continue;
+            int64_t ua = lo[0] - sl.bx > sl.u0 ? lo[0] - sl.bx : sl.u0;
+            int64_t ub = hi[0] - 1 - sl.bx < sl.u1 ? hi[0] - 1 - sl.bx : sl.u1;
+            int64_t va = lo[1] - sl.by > sl.v0 ? lo[1] - sl.by : sl.v0;
+            int64_t vb = hi[1] - 1 - sl.by < sl.v1 ? hi[1] - 1 - sl.by : sl.v1;
+            if (ua > ub || va > vb)
+                continue;
+            if (ua < bu0) bu0 = (int)ua;
+            if (ub > bu1) bu1 = (int)ub;
+            if (va < bv0) bv0 = (int)va;
+            if (vb > bv1) bv1 = (int)vb;
+            for (int64_t v = va; v <= vb; v++) {
+                sc_span s = sc_slice_span(&sl, (int)ua, (int)v, (int)(ub - ua + 1));
+                s.xi -= lorg[0];      /* into this rank's copy */
+                s.yi -= lorg[1];
+                s.z -= lorg[2];
+                sc_spanner_run(&sp, &wk, &s, sl.length,
+                               acc + 4 * ((size_t)v * f.inter_w + (size_t)ua));
+            }
+        }
+    }
+
+    /* 6. direct-send: each brick's touched rectangle to rank 0, folded
+     * there in depth order */
+    uint64_t t_comp = sc_now_ns();
+    unsigned long long sent = 0;
+    int rect[4] = {bu0, bv0, bu1 >= bu0 ? bu1 - bu0 + 1 : 0, bv1 >= bv0 ? bv1 - bv0 + 1 : 0};
+    if (rank != 0 && worker) {
+        MPI_Send(rect, 4, MPI_INT, 0, 201, world);
+        const int w = rect[2], hgt = rect[3];
+        if (w > 0 && hgt > 0) {
+            const int per = ROWS_PER_MSG(w);
+            for (int r0 = 0; r0 < hgt; r0 += per) {
+                int nr = hgt - r0 < per ? hgt - r0 : per;
+                for (int r = 0; r < nr; r++)
+                    memmove(acc + 4 * (size_t)r * w,
+                            acc + 4 * ((size_t)(bv0 + r0 + r) * f.inter_w + (size_t)bu0),
+                            sizeof(float) * 4 * (size_t)w);
+                MPI_Send(acc, nr * w * 4, MPI_FLOAT, 0, 202, world);
+                sent += (unsigned long long)nr * w * 16;
+            }
+        }
+    } else if (rank == 0) {
+        /* the depth order of the bricks (see the top of this file) */
+        int d[3];
+        const int64_t zb = f.z_first + (f.n[2] - 1) * f.z_step;
+        d[0] = -sgn_d(sc_factor_offset_x(&f, zb) - sc_factor_offset_x(&f, f.z_first));
+        d[1] = -sgn_d(sc_factor_offset_y(&f, zb) - sc_factor_offset_y(&f, f.z_first));
+        d[2] = f.z_step;
+        for (int b = 0; b < nb; b++) {
+            brick k;
+            brick_bounds(hd.dim, pg, b, &k);
+            order[b].b = b;
+            order[b].key = 0;
+            for (int q = 0; q < 3; q++)
+                order[b].key += d[q] * k.c[f.perm[q]];
+        }
+        qsort(order, (size_t)nb, sizeof *order, cmp_order);
+        sc_acc_clear(NULL, res, npix, init);
+        for (int i = 0; i < nb; i++) {
+            const int b = order[i].b;
+            int rr[4];
+            if (b == 0) {
+                memcpy(rr, rect, sizeof rr);
+                for (int r = 0; r < rr[3]; r++) {
+                    size_t at = 4 * ((size_t)(rr[1] + r) * f.inter_w + (size_t)rr[0]);
+                    fold(mode, stop, rr[2], res + at, acc + at);
+                }
+                continue;
+            }
+            MPI_Recv(rr, 4, MPI_INT, b, 201, world, MPI_STATUS_IGNORE);
+            const int w = rr[2], hgt = rr[3];
+            if (w <= 0 || hgt <= 0)
+                continue;
+            const int per = ROWS_PER_MSG(w);
+            for (int r0 = 0; r0 < hgt; r0 += per) {
+                int nr = hgt - r0 < per ? hgt - r0 : per;
+                MPI_Recv(tmp, nr * w * 4, MPI_FLOAT, b, 202, world, MPI_STATUS_IGNORE);
+                for (int r = 0; r < nr; r++)
+                    fold(mode, stop, w,
+                         res + 4 * ((size_t)(rr[1] + r0 + r) * f.inter_w + (size_t)rr[0]),
+                         tmp + 4 * (size_t)r * w);
+            }
+        }
+    }
+    double comp_ms = (double)(sc_now_ns() - t_comp) * 1e-6;
+    if (worker)
+        sc_workers_stats(&wk, 1, stats);
+    unsigned long long mine[3] = {sent, stats->samples, worker ? g_brick.bytes : 0}, sum[3];
+    MPI_Reduce(mine, sum, 3, MPI_UNSIGNED_LONG_LONG, MPI_SUM, 0, world);
+
+    /* 7. rank 0 finishes, warps and clips */
+    if (rank == 0) {
+        stats->samples = sum[1];
+        rc = sc_engine_finish(ctx, NULL, &fr, h, sp.need_rgba, res, inter, out, stats,
+                              opt->timings);
+        stats->comm_bytes = sum[0] + (fetched && !raw ? sum[2] - g_brick.bytes : 0);
+        stats->comm_ms = comp_ms + (fetched ? fetch_ms : 0.0);
+    }
+    rc = sc_mpi_agree(ctx, rc);
+done:
+    sc_worker_release(&wk);
+    sc_kernel_release(&kernel);
+    free(acc);
+    free(res);
+    free(tmp);
+    free(order);
+    sc_image_destroy(&inter);
+    return rc;
+}
+
+#else /* !SC_HAVE_MPI */
+
+int sc_mpi_bricks_volume_load(sc_context *ctx, const char *path,
+                              const struct sc_load_options *opts, sc_volume **out)
+{
+    return sc_volume_load(ctx, path, opts, out);
+}
+
+int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
+                         const sc_render_options *opt, sc_image *out,
+                         sc_frame_stats *stats)
+{
+    (void)vol;
+    (void)p;
+    (void)opt;
+    (void)out;
+    (void)stats;
+    return sc_error(ctx, SC_EINVAL, "engine mpi-bricks: not built (shearcast was built "
+                    "without MPI: install libopenmpi-dev and rebuild)");
+}
+
+#endif

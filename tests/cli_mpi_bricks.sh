@@ -1,0 +1,140 @@
+#!/usr/bin/env bash
+# The MPI bricks engine (sort-last) against the serial engine: mpirun
+# --oversubscribe with 1, 2, 3, 4, 6 and 8 ranks (brick grids 1x1x1 ...
+# 2x2x2), an odd image (97x83), an odd phantom (marschner-lobb:37: rank 0
+# reads and sends the bricks) and an odd big-endian raw file the test writes
+# (29x23x17 uint16 after a 7-byte header: every rank reads its own brick by
+# offset), the three principal axes and an oblique view (0,0,0; 89,0,0;
+# 20,70,0; 30,20,40), modes mip, xray, ea and minip.
+# Tolerance: mip and minip must be byte-identical (cmp: max and min are
+# exact in any order); xray and ea must have 0 pixels differing by more
+# than 0.5% (ImageMagick compare -metric AE -fuzz 0.5%, about one 8-bit
+# level): the partial sums and the `over` of partial images round in a
+# different order than the serial engine's one running sum.  Then the
+# failure path: a truncated raw file makes rank 0 print one line naming a
+# rank and the cause, and the job exits 2, within a time limit.
+# Skips (77) when mpirun or ImageMagick's compare is missing or shearcast
+# was built without MPI, unless $CI is set (then that is a failure).
+#   tests/cli_mpi_bricks.sh path/to/shearcast
+set -u
+SC=${1:?usage: cli_mpi_bricks.sh path/to/shearcast}
+# a fresh folder per run: two runs of the same build (two sessions running
+# ctest at once) must not share b.png and the references
+mkdir -p "${SC_TEST_TMP:-/tmp}"
+TMP=$(mktemp -d "${SC_TEST_TMP:-/tmp}/run.XXXXXX") || exit 1
+trap 'rm -rf "$TMP"' EXIT
+cd "$TMP" || exit 1
+
+skip() {
+  if [ -n "${CI:-}" ]; then echo "FAIL (CI): $*"; exit 1; fi
+  echo "skip: $*"; exit 77
+}
+command -v mpirun >/dev/null 2>&1 || skip "mpirun missing (apt-get install openmpi-bin libopenmpi-dev)"
+command -v compare >/dev/null 2>&1 || skip "ImageMagick compare missing (apt-get install imagemagick)"
+# OpenMPI refuses root without these; 8 ranks on 2 cores need --oversubscribe.
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+# Under ASan: OpenMPI's own allocations live until exit (see cli_mpi.sh).
+export ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0"
+MPIRUN="timeout 60 mpirun --oversubscribe"
+if ! out=$($MPIRUN -n 1 "$SC" render demo:marschner-lobb:9 -o probe.png --engine mpi-bricks 2>&1); then
+  case "$out" in
+    *"not built"*) skip "shearcast built without MPI" ;;
+    *) echo "FAIL: mpirun -n 1 mpi-bricks: $out"; exit 1 ;;
+  esac
+fi
+
+fail=0 pass=0
+bad() { echo "FAIL: $*"; fail=1; }
+
+python3 - <<'PY' || { echo "FAIL: cannot write the raw volume"; exit 1; }
+import math, struct
+nx, ny, nz = 29, 23, 17
+d = bytearray(b"SCHDR7!")
+for k in range(nz):
+    for j in range(ny):
+        for i in range(nx):
+            d += struct.pack(">H", int(2000 + 1500 * math.sin(i * 0.4) * math.cos(j * 0.3) + 40 * k))
+open("v.raw", "wb").write(d)
+PY
+RAW=(--raw 29x23x17:uint16:be --raw-offset 7)
+SIZE=(--size 97x83)
+
+# one comparison: NAME RANKS VIEW MODE -- input arguments
+check() {
+  local name=$1 n=$2 view=$3 mode=$4; shift 5
+  local ref="ref-${name%% *}-$view-$mode.png"
+  if [ ! -e "$ref" ]; then
+    "$SC" render "$@" "${SIZE[@]}" --view "$view" --mode "$mode" -o "$ref" --engine serial \
+      2>err.txt || { bad "$name: serial: $(cat err.txt)"; rm -f "$ref"; return; }
+  fi
+  if ! $MPIRUN -n "$n" "$SC" render "$@" "${SIZE[@]}" --view "$view" --mode "$mode" \
+       -o b.png --engine mpi-bricks >out.txt 2>err.txt; then
+    bad "$name $view $mode -n $n: $(head -3 err.txt)"; return
+  fi
+  case $mode in
+    mip|minip)
+      cmp -s "$ref" b.png || { bad "$name $view $mode -n $n: not byte-identical to serial"; return; } ;;
+    *)
+      local ae
+      ae=$(compare -metric AE -fuzz 0.5% "$ref" b.png null: 2>&1)
+      [ "$ae" = 0 ] || { bad "$name $view $mode -n $n: $ae pixels differ by more than 0.5%"; return; } ;;
+  esac
+  pass=$((pass + 1))
+}
+
+ML=(demo:marschner-lobb:37)
+VIEWS=(0,0,0 89,0,0 20,70,0 30,20,40)
+ALL="mip xray ea minip"
+# what runs where (about 70 mpiruns, under a minute on 2 cores): every
+# mode and view on the 3-D grid (8 ranks: 2x2x2); on the odd grids (3, 6)
+# mip and ea on every view, xray and minip on two; on 1, 2 and 4 ranks
+# every mode on the oblique view and mip, ea on the y axis.
+modes_for() {
+  local n=$1 view=$2
+  case $n in
+    8) echo $ALL ;;
+    3|6) case $view in 89,0,0|30,20,40) echo $ALL ;; *) echo mip ea ;; esac ;;
+    *) case $view in 30,20,40) echo $ALL ;; 20,70,0) [ $n != 1 ] && echo mip ea ;; esac ;;
+  esac
+}
+for n in 1 2 3 4 6 8; do
+  for view in "${VIEWS[@]}"; do
+    for mode in $(modes_for $n $view); do
+      check "ml37" $n $view $mode -- "${ML[@]}"
+    done
+  done
+done
+# the raw file, read per brick by offset: ea everywhere on 3 and 6 ranks,
+# every mode on 8 on the two sheared views
+for n in 3 6 8; do
+  for view in "${VIEWS[@]}"; do
+    modes=ea
+    [ $n = 8 ] && case $view in 20,70,0|30,20,40) modes=$ALL ;; *) modes="mip ea" ;; esac
+    for mode in $modes; do
+      check "raw" $n $view $mode -- v.raw "${RAW[@]}"
+    done
+  done
+done
+echo "ok: $pass images match the serial engine's"
+
+# Failure: a truncated raw file.  On 8 ranks (2x2x2 bricks) the file ends
+# inside the far half of k: only the ranks of those bricks (4..7) fail to
+# read; rank 0 prints one line naming the first of them, every rank exits 2.
+head -c 15000 v.raw > t.raw
+rm -f t.png
+$MPIRUN -n 8 "$SC" render t.raw "${RAW[@]}" "${SIZE[@]}" --engine mpi-bricks \
+  -o t.png >out.txt 2>err.txt
+rc=$?
+lines=$(grep -c '^shearcast:' err.txt)
+if [ $rc -eq 124 ]; then bad "truncated raw: the job hung (timeout)"
+elif [ $rc -ne 2 ]; then bad "truncated raw: exit $rc, expected 2"
+elif [ "$lines" -ne 1 ]; then bad "truncated raw: $lines shearcast lines, expected 1: $(cat err.txt)"
+elif ! grep -q "^shearcast: rank 4: t.raw: file ended at byte 15000.*this rank's brick.*truncated" err.txt; then
+  bad "truncated raw: message: $(grep '^shearcast:' err.txt)"
+else
+  echo "ok: truncated raw: $(grep '^shearcast:' err.txt)"
+fi
+[ -e t.png ] && bad "truncated raw: an image was written"
+
+[ $fail = 0 ] && echo "cli_mpi_bricks: all passed"
+exit $fail
