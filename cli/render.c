@@ -32,7 +32,8 @@ static const char render_help[] =
     "  --engine E            rendering engine (default threads; see below)\n"
     "  --ray-step S          raycast engine: step in object units\n"
     "                        (default 0.25 x smallest spacing)\n"
-    "  --threads N           threads/grid engines: worker threads (default: all cores)\n"
+    "  --threads N           worker threads (threads/grid: default all cores;\n"
+    "                        MPI engines: per rank, default 1)\n"
     "  --generic             threads/grid engines: run the handlers, no fused kernels\n"
     "  --repeat N            render the frame N times (for timing)\n"
     "  --timings [table|json] print per-handler times (median over --repeat)\n";

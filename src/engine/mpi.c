@@ -39,6 +39,7 @@
 #include "engine/accel.h"
 #include "engine/comm.h"
 #include "engine/engine.h"
+#include "engine/mpi_internal.h"
 
 /* ---- memory of this process (also without MPI) ---------------------- */
 
@@ -228,14 +229,7 @@ int sc_mpi_agree(sc_context *ctx, int rc)
 
 /* ---- the volume: header on every rank, data where it lives ---------- */
 
-typedef struct header {
-    int64_t dim[3];
-    int type;
-    double spacing[3], slope, inter, vmin, vmax;
-    char orientation[4], format[16];
-} header;
-
-static void header_of(const sc_volume *v, header *h)
+void sc_mpi_header_of(const sc_volume *v, sc_mpi_header *h)
 {
     memset(h, 0, sizeof *h);
     memcpy(h->dim, v->dim, sizeof h->dim);
@@ -249,7 +243,7 @@ static void header_of(const sc_volume *v, header *h)
     memcpy(h->format, v->format, sizeof h->format);
 }
 
-static void header_to(const header *h, sc_volume *v)
+void sc_mpi_header_to(const sc_mpi_header *h, sc_volume *v)
 {
     memcpy(v->dim, h->dim, sizeof v->dim);
     v->type = (sc_dtype)h->type;
@@ -274,17 +268,9 @@ static struct raw_source {
     size_t max_bytes;
 } g_raw;
 
-static int host_big_endian(void)
-{
-    const uint16_t one = 1;
-    unsigned char b;
-    memcpy(&b, &one, 1);
-    return b == 0;
-}
-
 /* "NXxNYxNZ:TYPE[:ENDIAN]"; 0 when it does not parse (sc_load_raw then
  * reports the problem in its own words). */
-static int parse_raw(const char *spec, int64_t dim[3], sc_dtype *type, int *big)
+int sc_mpi_parse_raw(const char *spec, int64_t dim[3], sc_dtype *type, int *big)
 {
     long long a, b, c;
     char tname[32] = "", ename[16] = "";
@@ -316,7 +302,7 @@ int sc_mpi_volume_load(sc_context *ctx, const char *path,
     int64_t dim[3];
     sc_dtype type;
     int big;
-    if (opts && opts->raw && opts->raw_offset >= 0 && parse_raw(opts->raw, dim, &type, &big)) {
+    if (opts && opts->raw && opts->raw_offset >= 0 && sc_mpi_parse_raw(opts->raw, dim, &type, &big)) {
         /* every rank: the header from the spec; the data is read per tile */
         sc_volume *v = calloc(1, sizeof *v);
         char *p = strdup(path);
@@ -358,7 +344,7 @@ int sc_mpi_volume_load(sc_context *ctx, const char *path,
     }
     /* rank 0 reads; the others get the header */
     sc_volume *v = NULL;
-    header h;
+    sc_mpi_header h;
     if (rank == 0)
         rc = sc_volume_load(ctx, path, opts, &v);
     if ((rc = sc_mpi_agree(ctx, rc))) {
@@ -366,12 +352,12 @@ int sc_mpi_volume_load(sc_context *ctx, const char *path,
         return rc;
     }
     if (rank == 0)
-        header_of(v, &h);
+        sc_mpi_header_of(v, &h);
     MPI_Bcast(&h, (int)sizeof h, MPI_BYTE, 0, MPI_COMM_WORLD);
     if (rank != 0) {
         v = calloc(1, sizeof *v);
         if (v)
-            header_to(&h, v);
+            sc_mpi_header_to(&h, v);
         else
             rc = sc_error(ctx, SC_ENOMEM, "out of memory");
     }
@@ -480,7 +466,7 @@ static int read_box(sc_context *ctx, const sc_factor *f, const int64_t dim[3], s
                 got += (size_t)r;
             }
         }
-    if (g_raw.big != host_big_endian() && es > 1) {
+    if (g_raw.big != sc_host_is_big_endian() && es > 1) {
         unsigned char *p = box;
         for (size_t i = 0, n = (size_t)(bn[0] * bn[1] * bn[2]); i < n; i++, p += es)
             for (size_t a = 0, b = es - 1; a < b; a++, b--) {
@@ -511,7 +497,7 @@ done:
 }
 
 /* Stored min and max over the finite voxels of n elements (lo > hi: none). */
-static void stored_range(const void *data, sc_dtype type, int64_t n, double *lo, double *hi)
+void sc_mpi_stored_range(const void *data, sc_dtype type, int64_t n, double *lo, double *hi)
 {
     sc_volume v;
     memset(&v, 0, sizeof v);
@@ -529,7 +515,7 @@ static void stored_range(const void *data, sc_dtype type, int64_t n, double *lo,
 }
 
 /* Makes g_tile hold this rank's copy for the grid (collective). */
-static int fetch_tile(sc_context *ctx, const sc_volume *vol, const header *h, int raw,
+static int fetch_tile(sc_context *ctx, const sc_volume *vol, const sc_mpi_header *h, int raw,
                       const uint64_t key[6], const sc_factor *f, int px, int py)
 {
     const int rank = sc_mpi_rank(), ntiles = px * py;
@@ -570,7 +556,7 @@ static int fetch_tile(sc_context *ctx, const sc_volume *vol, const header *h, in
         double r[2] = {INFINITY, INFINITY}, all[2];   /* min, −max */
         if (rank < ntiles) {
             double lo, hi;
-            stored_range(g_tile.data, (sc_dtype)h->type,
+            sc_mpi_stored_range(g_tile.data, (sc_dtype)h->type,
                          g_tile.ln[0] * g_tile.ln[1] * g_tile.ln[2], &lo, &hi);
             r[0] = lo;
             r[1] = -hi;
@@ -704,7 +690,7 @@ int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     sc_worker *wks = NULL;
     sc_pool *pool = NULL;      /* this rank's threads, NULL: one */
     int nthreads = opt->threads > 0 ? opt->threads : 1;
-    header hd;
+    sc_mpi_header hd;
     int rc = SC_OK, px = 1, py = 1, raw = 0;
     uint64_t key[6];
 
@@ -723,7 +709,7 @@ int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
         if (!vol || (!raw && !vol->data))
             rc = sc_error(ctx, SC_EINVAL, "engine mpi-columns: rank 0 has no volume data");
         else
-            header_of(vol, &hd);
+            sc_mpi_header_of(vol, &hd);
         key[0] = (uint64_t)(uintptr_t)vol;
         key[1] = (uint64_t)(uintptr_t)(vol ? vol->data : NULL);
         key[2] = (uint64_t)raw;
@@ -762,7 +748,7 @@ int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     /* 4. the frame over the local copy */
     const int ntiles = px * py, worker = rank < ntiles;
     memset(&lv, 0, sizeof lv);
-    header_to(&hd, &lv);
+    sc_mpi_header_to(&hd, &lv);
     lv.vmin = g_tile.vmin;
     lv.vmax = g_tile.vmax;
     if (worker) {

@@ -53,47 +53,12 @@
 #include <unistd.h>
 #include <shearcast/mpi.h>
 #include "engine/engine.h"
+#include "engine/mpi_internal.h"
 
 #ifdef SC_HAVE_MPI
 #include <mpi.h>
 
 /* ---- the header every rank knows ------------------------------------ */
-
-typedef struct header {
-    int64_t dim[3];
-    int type;
-    double spacing[3], slope, inter, vmin, vmax;
-    char orientation[4], format[16];
-} header;
-
-static void header_of(const sc_volume *v, header *h)
-{
-    memset(h, 0, sizeof *h);
-    memcpy(h->dim, v->dim, sizeof h->dim);
-    h->type = (int)v->type;
-    memcpy(h->spacing, v->spacing, sizeof h->spacing);
-    h->slope = v->slope;
-    h->inter = v->inter;
-    h->vmin = v->vmin;
-    h->vmax = v->vmax;
-    memcpy(h->orientation, v->orientation, sizeof h->orientation);
-    memcpy(h->format, v->format, sizeof h->format);
-}
-
-static void header_to(const header *h, sc_volume *v)
-{
-    memcpy(v->dim, h->dim, sizeof v->dim);
-    v->type = (sc_dtype)h->type;
-    memcpy(v->spacing, h->spacing, sizeof v->spacing);
-    v->slope = h->slope;
-    v->inter = h->inter;
-    v->vmin = h->vmin;
-    v->vmax = h->vmax;
-    memcpy(v->orientation, h->orientation, sizeof v->orientation);
-    memcpy(v->format, h->format, sizeof v->format);
-    v->orientation[sizeof v->orientation - 1] = '\0';
-    v->format[sizeof v->format - 1] = '\0';
-}
 
 /* ---- raw files: every rank reads its own brick ---------------------- */
 
@@ -105,38 +70,8 @@ static struct raw_source {
     size_t max_bytes;
 } g_src;
 
-static int host_big_endian(void)
-{
-    const uint16_t one = 1;
-    unsigned char b;
-    memcpy(&b, &one, 1);
-    return b == 0;
-}
-
 /* "NXxNYxNZ:TYPE[:ENDIAN]"; 0 when it does not parse (sc_load_raw then
  * reports the problem in its own words). */
-static int parse_raw(const char *spec, int64_t dim[3], sc_dtype *type, int *big)
-{
-    long long a, b, c;
-    char tname[32] = "", ename[16] = "";
-    int n = sscanf(spec, "%lld%*[xX]%lld%*[xX]%lld:%31[^:]:%15s", &a, &b, &c, tname, ename);
-    if (n < 4 || a < 1 || b < 1 || c < 1 || a > SC_MAX_DIM || b > SC_MAX_DIM || c > SC_MAX_DIM)
-        return 0;
-    if (sc_dtype_parse(NULL, tname, type))
-        return 0;
-    *big = 0;
-    if (n == 5) {
-        if (!strcasecmp(ename, "be") || !strcasecmp(ename, "big"))
-            *big = 1;
-        else if (strcasecmp(ename, "le") && strcasecmp(ename, "little"))
-            return 0;
-    }
-    dim[0] = a;
-    dim[1] = b;
-    dim[2] = c;
-    return 1;
-}
-
 int sc_mpi_bricks_volume_load(sc_context *ctx, const char *path,
                               const struct sc_load_options *opts, sc_volume **out)
 {
@@ -145,7 +80,7 @@ int sc_mpi_bricks_volume_load(sc_context *ctx, const char *path,
     int big, rc = SC_OK;
     *out = NULL;
     if (!sc_mpi_active() || sc_mpi_size() == 1 || !opts || !opts->raw ||
-        opts->raw_offset < 0 || !parse_raw(opts->raw, dim, &type, &big))
+        opts->raw_offset < 0 || !sc_mpi_parse_raw(opts->raw, dim, &type, &big))
         return sc_mpi_volume_load(ctx, path, opts, out);
     sc_volume *v = calloc(1, sizeof *v);
     char *p = strdup(path);
@@ -308,7 +243,7 @@ static int read_brick(sc_context *ctx, const int64_t dim[3], sc_dtype type, cons
             }
             to += want;
         }
-    if (g_src.big != host_big_endian() && es > 1) {
+    if (g_src.big != sc_host_is_big_endian() && es > 1) {
         unsigned char *p = dst;
         for (size_t i = 0, n = (size_t)(k->hn[0] * k->hn[1] * k->hn[2]); i < n; i++, p += es)
             for (size_t a = 0, b = es - 1; a < b; a++, b--) {
@@ -322,25 +257,8 @@ done:
     return rc;
 }
 
-static void stored_range(const void *data, sc_dtype type, int64_t n, double *lo, double *hi)
-{
-    sc_volume v;
-    memset(&v, 0, sizeof v);
-    v.type = type;
-    v.data = (void *)data;
-    *lo = INFINITY;
-    *hi = -INFINITY;
-    for (int64_t i = 0; i < n; i++) {
-        double s = sc_stored(&v, i);
-        if (isfinite(s)) {
-            if (s < *lo) *lo = s;
-            if (s > *hi) *hi = s;
-        }
-    }
-}
-
 /* Makes g_brick hold this rank's brick (collective). */
-static int fetch_brick(sc_context *ctx, const sc_volume *vol, const header *h, int raw,
+static int fetch_brick(sc_context *ctx, const sc_volume *vol, const sc_mpi_header *h, int raw,
                        const uint64_t key[6], const int p[3])
 {
     const int rank = sc_mpi_rank(), nb = p[0] * p[1] * p[2];
@@ -373,7 +291,7 @@ static int fetch_brick(sc_context *ctx, const sc_volume *vol, const header *h, i
         if (rank < nb) {
             double lo, hi;
             const int64_t *hn = g_brick.b.hn;
-            stored_range(g_brick.data, (sc_dtype)h->type, hn[0] * hn[1] * hn[2], &lo, &hi);
+            sc_mpi_stored_range(g_brick.data, (sc_dtype)h->type, hn[0] * hn[1] * hn[2], &lo, &hi);
             r[0] = lo;
             r[1] = -hi;
         }
@@ -541,7 +459,7 @@ int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     sc_volume lv;
     sc_image *inter = NULL;
     float *acc = NULL, *res = NULL, *tmp = NULL;
-    header hd;
+    sc_mpi_header hd;
     int rc = SC_OK, raw = 0, pg[3] = {1, 1, 1};
     uint64_t key[6] = {0};
     struct order_item *order = NULL;
@@ -561,7 +479,7 @@ int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
             rc = sc_error(ctx, SC_EINVAL, "engine mpi-bricks: rank 0 has no volume data "
                           "(raw files: load with sc_mpi_bricks_volume_load)");
         else
-            header_of(vol, &hd);
+            sc_mpi_header_of(vol, &hd);
         key[0] = (uint64_t)(uintptr_t)vol;
         key[1] = (uint64_t)(uintptr_t)(vol ? vol->data : NULL);
         key[2] = (uint64_t)raw;
@@ -606,7 +524,7 @@ int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     const brick *bk = &g_brick.b;
     int64_t lo[3] = {0}, hi[3] = {0}, lorg[3] = {0};
     memset(&lv, 0, sizeof lv);
-    header_to(&hd, &lv);
+    sc_mpi_header_to(&hd, &lv);
     lv.vmin = g_brick.vmin;
     lv.vmax = g_brick.vmax;
     if (worker) {
