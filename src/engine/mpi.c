@@ -496,22 +496,34 @@ done:
     return rc;
 }
 
-/* Stored min and max over the finite voxels of n elements (lo > hi: none). */
-void sc_mpi_stored_range(const void *data, sc_dtype type, int64_t n, double *lo, double *hi)
+void sc_mpi_data_range(const void *data, sc_dtype type, int64_t n, double slope,
+                       double inter, double *vmin, double *vmax)
 {
-    sc_volume v;
-    memset(&v, 0, sizeof v);
-    v.type = type;
-    v.data = (void *)data;
-    *lo = INFINITY;
-    *hi = -INFINITY;
-    for (int64_t i = 0; i < n; i++) {
-        double s = sc_stored(&v, i);
-        if (isfinite(s)) {
-            if (s < *lo) *lo = s;
-            if (s > *hi) *hi = s;
+    double lo = INFINITY, hi = -INFINITY, r[2], all[2];
+    if (data) {
+        sc_volume v;
+        memset(&v, 0, sizeof v);
+        v.type = type;
+        v.data = (void *)data;
+        for (int64_t i = 0; i < n; i++) {
+            double x = sc_stored(&v, i);
+            if (isfinite(x)) {
+                if (x < lo) lo = x;
+                if (x > hi) hi = x;
+            }
         }
     }
+    r[0] = lo;     /* min and −max in one reduction */
+    r[1] = -hi;
+    MPI_Allreduce(r, all, 2, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
+    lo = all[0];
+    hi = -all[1];
+    if (lo > hi)
+        lo = hi = 0.0;   /* no finite voxel anywhere */
+    lo = lo * slope + inter;
+    hi = hi * slope + inter;
+    *vmin = lo < hi ? lo : hi;   /* a negative slope swaps them */
+    *vmax = lo < hi ? hi : lo;
 }
 
 /* Makes g_tile hold this rank's copy for the grid (collective). */
@@ -553,22 +565,9 @@ static int fetch_tile(sc_context *ctx, const sc_volume *vol, const sc_mpi_header
     if ((rc = sc_mpi_agree(ctx, rc)))
         goto fail;
     if (raw) {
-        double r[2] = {INFINITY, INFINITY}, all[2];   /* min, −max */
-        if (rank < ntiles) {
-            double lo, hi;
-            sc_mpi_stored_range(g_tile.data, (sc_dtype)h->type,
-                         g_tile.ln[0] * g_tile.ln[1] * g_tile.ln[2], &lo, &hi);
-            r[0] = lo;
-            r[1] = -hi;
-        }
-        MPI_Allreduce(r, all, 2, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
-        double lo = all[0], hi = -all[1];
-        if (lo > hi)
-            lo = hi = 0.0;
-        lo = lo * h->slope + h->inter;
-        hi = hi * h->slope + h->inter;
-        g_tile.vmin = lo < hi ? lo : hi;
-        g_tile.vmax = lo < hi ? hi : lo;
+        sc_mpi_data_range(rank < ntiles ? g_tile.data : NULL, (sc_dtype)h->type,
+                          g_tile.ln[0] * g_tile.ln[1] * g_tile.ln[2], h->slope, h->inter,
+                          &g_tile.vmin, &g_tile.vmax);
     } else {
         g_tile.vmin = h->vmin;
         g_tile.vmax = h->vmax;

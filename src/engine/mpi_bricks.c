@@ -287,22 +287,10 @@ static int fetch_brick(sc_context *ctx, const sc_volume *vol, const sc_mpi_heade
     if ((rc = sc_mpi_agree(ctx, rc)))
         goto fail;
     if (raw) {
-        double r[2] = {INFINITY, INFINITY}, all[2];   /* min, −max */
-        if (rank < nb) {
-            double lo, hi;
-            const int64_t *hn = g_brick.b.hn;
-            sc_mpi_stored_range(g_brick.data, (sc_dtype)h->type, hn[0] * hn[1] * hn[2], &lo, &hi);
-            r[0] = lo;
-            r[1] = -hi;
-        }
-        MPI_Allreduce(r, all, 2, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
-        double lo = all[0], hi = -all[1];
-        if (lo > hi)
-            lo = hi = 0.0;
-        lo = lo * h->slope + h->inter;
-        hi = hi * h->slope + h->inter;
-        g_brick.vmin = lo < hi ? lo : hi;
-        g_brick.vmax = lo < hi ? hi : lo;
+        const int64_t *hn = g_brick.b.hn;
+        sc_mpi_data_range(rank < nb ? g_brick.data : NULL, (sc_dtype)h->type,
+                          hn[0] * hn[1] * hn[2], h->slope, h->inter, &g_brick.vmin,
+                          &g_brick.vmax);
     } else {
         g_brick.vmin = h->vmin;
         g_brick.vmax = h->vmax;

@@ -18,8 +18,10 @@ void sc_mpi_header_to(const sc_mpi_header *h, sc_volume *v);
 /* "NXxNYxNZ:TYPE[:ENDIAN]"; 0 when it does not parse (sc_load_raw then
  * reports the problem in its own words). */
 int sc_mpi_parse_raw(const char *spec, int64_t dim[3], sc_dtype *type, int *big);
-/* Stored min and max over the finite voxels of n elements (lo > hi: none). */
-void sc_mpi_stored_range(const void *data, sc_dtype type, int64_t n, double *lo,
-                         double *hi);
+/* Collective: the data-value range (stored × slope + inter over the finite
+ * voxels) of the whole volume from every rank's n elements of data (NULL:
+ * a rank that holds none). */
+void sc_mpi_data_range(const void *data, sc_dtype type, int64_t n, double slope,
+                       double inter, double *vmin, double *vmax);
 
 #endif
