@@ -25,38 +25,9 @@ TMP=$(mktemp -d "${SC_TEST_TMP:-/tmp}/run.XXXXXX") || exit 1
 trap 'rm -rf "$TMP"' EXIT
 cd "$TMP" || exit 1
 
-skip() {
-  if [ -n "${CI:-}" ]; then echo "FAIL (CI): $*"; exit 1; fi
-  echo "skip: $*"; exit 77
-}
-command -v mpirun >/dev/null 2>&1 || skip "mpirun missing (apt-get install openmpi-bin libopenmpi-dev)"
+ENGINE=mpi-bricks
+. "$(dirname "${BASH_SOURCE[0]}")/mpi_setup.bash"
 command -v compare >/dev/null 2>&1 || skip "ImageMagick compare missing (apt-get install imagemagick)"
-# OpenMPI refuses root without these; 8 ranks on 2 cores need --oversubscribe.
-export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-# Under ASan: OpenMPI's own allocations live until exit (see cli_mpi.sh).
-export ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0"
-MPIRUN="timeout 60 mpirun --oversubscribe"
-if ! out=$($MPIRUN -n 1 "$SC" render demo:marschner-lobb:9 -o probe.png --engine mpi-bricks 2>&1); then
-  case "$out" in
-    *"not built"*) skip "shearcast built without MPI" ;;
-    *) echo "FAIL: mpirun -n 1 mpi-bricks: $out"; exit 1 ;;
-  esac
-fi
-
-fail=0 pass=0
-bad() { echo "FAIL: $*"; fail=1; }
-
-python3 - <<'PY' || { echo "FAIL: cannot write the raw volume"; exit 1; }
-import math, struct
-nx, ny, nz = 29, 23, 17
-d = bytearray(b"SCHDR7!")
-for k in range(nz):
-    for j in range(ny):
-        for i in range(nx):
-            d += struct.pack(">H", int(2000 + 1500 * math.sin(i * 0.4) * math.cos(j * 0.3) + 40 * k))
-open("v.raw", "wb").write(d)
-PY
-RAW=(--raw 29x23x17:uint16:be --raw-offset 7)
 SIZE=(--size 97x83)
 
 # one comparison: NAME RANKS VIEW MODE -- input arguments
