@@ -1916,19 +1916,9 @@ static int bench_mpi(int argc, char **argv)
             } else if (!strcmp(a, "--engines")) {
                 engines = v;
             } else {
-                char *end;
-                long w = strtol(v, &end, 10), h = 0;
-                if (end != v && (*end == 'x' || *end == 'X')) {
-                    const char *s = end + 1;
-                    h = strtol(s, &end, 10);
-                    if (end == s || *end)
-                        h = 0;
-                }
-                if (w < 1 || h < 1 || w > SC_MAX_IMAGE || h > SC_MAX_IMAGE)
+                if (cli_parse_wxh(v, &b->width, &b->height))
                     return cli_usage_error("bench: --size '%s': expected WxH, each 1..%d", v,
                                            SC_MAX_IMAGE);
-                b->width = (int)w;
-                b->height = (int)h;
                 size_given = 1;
             }
         } else
@@ -2129,19 +2119,9 @@ int cli_bench(int argc, char **argv)
                 if (parse_engines(b, v))
                     return CLI_BAD;
             } else if (!strcmp(a, "--size")) {
-                char *end;
-                long w = strtol(v, &end, 10), h = 0;
-                if (end != v && (*end == 'x' || *end == 'X')) {
-                    const char *s = end + 1;
-                    h = strtol(s, &end, 10);
-                    if (end == s || *end)
-                        h = 0;
-                }
-                if (w < 1 || h < 1 || w > SC_MAX_IMAGE || h > SC_MAX_IMAGE)
+                if (cli_parse_wxh(v, &b->width, &b->height))
                     return cli_usage_error("bench: --size '%s': expected WxH, each 1..%d", v,
                                            SC_MAX_IMAGE);
-                b->width = (int)w;
-                b->height = (int)h;
                 size_given = 1;
             } else {
                 char *end;

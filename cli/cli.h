@@ -36,6 +36,9 @@ int cli_load_option(int argc, char **argv, int *i, sc_load_options *opts);
 /* Help text lines for the options above. */
 extern const char cli_load_help[];
 
+/* Parses an image size "WxH" (each 1..SC_MAX_IMAGE): 0 on success. */
+int cli_parse_wxh(const char *text, int *w, int *h);
+
 /* Parses a memory size ("512M", "2G", "1048576"): SC_EINVAL on bad text. */
 int cli_parse_size(sc_context *ctx, const char *text, size_t *out);
 

@@ -171,3 +171,21 @@ int cli_load_option(int argc, char **argv, int *i, sc_load_options *opts)
     }
     return 0;
 }
+
+int cli_parse_wxh(const char *text, int *w, int *h)
+{
+    char *end;
+    long a = strtol(text, &end, 10), b;
+    if (end == text || (*end != 'x' && *end != 'X'))
+        return -1;
+    text = end + 1;
+    b = strtol(text, &end, 10);
+    if (end == text || *end)
+        return -1;
+    if (a < 1 || b < 1 || a > SC_MAX_IMAGE || b > SC_MAX_IMAGE)
+        return -1;
+    *w = (int)a;
+    *h = (int)b;
+    return 0;
+}
+

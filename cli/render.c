@@ -38,23 +38,6 @@ static const char render_help[] =
     "  --repeat N            render the frame N times (for timing)\n"
     "  --timings [table|json] print per-handler times (median over --repeat)\n";
 
-static int parse_size(const char *text, int *w, int *h)
-{
-    char *end;
-    long a = strtol(text, &end, 10), b;
-    if (end == text || (*end != 'x' && *end != 'X'))
-        return -1;
-    text = end + 1;
-    b = strtol(text, &end, 10);
-    if (end == text || *end)
-        return -1;
-    if (a < 1 || b < 1 || a > SC_MAX_IMAGE || b > SC_MAX_IMAGE)
-        return -1;
-    *w = (int)a;
-    *h = (int)b;
-    return 0;
-}
-
 static int parse_doubles(const char *text, double *out, int n)
 {
     const char *s = text;
@@ -197,7 +180,7 @@ int cli_render(int argc, char **argv)
         if (!strcmp(a, "-o") || !strcmp(a, "--output"))
             outpath = v;
         else if (!strcmp(a, "--size")) {
-            if (parse_size(v, &ro.width, &ro.height)) {
+            if (cli_parse_wxh(v, &ro.width, &ro.height)) {
                 cli_usage_error("--size '%s': expected WxH, each 1..%d", v,
                                 SC_MAX_IMAGE);
                 goto out;
