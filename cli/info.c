@@ -1,6 +1,5 @@
 /* shearcast info FILE [load options] [--json]: what the loader made of a
  * volume file. */
-#include <jansson.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -24,28 +23,10 @@ static void usage(FILE *out)
 
 static int print_json(const char *path, const sc_volume *v)
 {
-    size_t bytes = sc_volume_bytes(v);
-    json_t *o = json_pack(
-        "{s:s, s:s, s:[I,I,I], s:s, s:[f,f,f], s:{s:f, s:f}, "
-        "s:{s:f, s:f}, s:I, s:f, s:s}",
-        "file", path, "format", v->format, "dims", (json_int_t)v->dim[0],
-        (json_int_t)v->dim[1], (json_int_t)v->dim[2], "type",
-        sc_dtype_name(v->type), "spacing", v->spacing[0], v->spacing[1],
-        v->spacing[2], "range", "min", v->vmin, "max", v->vmax, "scaling",
-        "slope", v->slope, "inter", v->inter, "bytes", (json_int_t)bytes,
-        "mib", (double)bytes / 1048576.0, "orientation", v->orientation);
+    sc_context ctx = {0};
     char *text;
-    if (!o) {
-        fprintf(stderr, "shearcast: info: cannot build the JSON object\n");
-        return CLI_FAIL;
-    }
-    text = json_dumps(o, JSON_INDENT(2) | JSON_PRESERVE_ORDER |
-                             JSON_REAL_PRECISION(10));
-    json_decref(o);
-    if (!text) {
-        fprintf(stderr, "shearcast: info: out of memory\n");
-        return CLI_FAIL;
-    }
+    if (sc_volume_info_json(&ctx, v, path, &text))
+        return cli_report(&ctx);
     printf("%s\n", text);
     free(text);
     return CLI_OK;

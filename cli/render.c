@@ -68,50 +68,6 @@ static double median(double *v, int n)
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-/* Sets lo/hi on every classifier, so a switch of classifier keeps them. */
-static int set_window(sc_context *ctx, sc_pipeline *p, const char *lo,
-                      const char *hi)
-{
-    char key[128];
-    for (const sc_handler_class *const *c = sc_handler_classes(); *c; c++) {
-        if ((*c)->stage != SC_CLASSIFY || !sc_param_find((*c)->params, "lo"))
-            continue;
-        snprintf(key, sizeof key, "classify.%s.lo", (*c)->name);
-        if (sc_pipeline_set(ctx, p, key, lo))
-            return ctx->code;
-        snprintf(key, sizeof key, "classify.%s.hi", (*c)->name);
-        if (sc_pipeline_set(ctx, p, key, hi))
-            return ctx->code;
-    }
-    return SC_OK;
-}
-
-static int apply_tf(sc_context *ctx, sc_pipeline *p, const char *spec)
-{
-    if (!strncmp(spec, "ramp:", 5)) {
-        double v[3];
-        char buf[3][64];
-        if (parse_doubles(spec + 5, v, 3))
-            return sc_error(ctx, SC_EINVAL,
-                            "--tf '%s': expected ramp:T0,T1,AMAX (numbers)", spec);
-        for (int i = 0; i < 3; i++)
-            snprintf(buf[i], sizeof buf[i], "%.17g", v[i]);
-        if (sc_pipeline_select(ctx, p, SC_CLASSIFY, "ramp") ||
-            sc_pipeline_set(ctx, p, "ramp.t0", buf[0]) ||
-            sc_pipeline_set(ctx, p, "ramp.t1", buf[1]))
-            return sc_error_prefix(ctx, "--tf");
-        /* the contract clamps AMAX to [0,1] */
-        snprintf(buf[2], sizeof buf[2], "%.17g", v[2] < 0 ? 0 : v[2] > 1 ? 1 : v[2]);
-        if (sc_pipeline_set(ctx, p, "ramp.max_opacity", buf[2]))
-            return sc_error_prefix(ctx, "--tf");
-        return SC_OK;
-    }
-    if (sc_pipeline_select(ctx, p, SC_CLASSIFY, "lut") ||
-        sc_pipeline_set(ctx, p, "lut.colormap", spec))
-        return sc_error_prefix(ctx, "--tf");
-    return SC_OK;
-}
-
 int cli_render(int argc, char **argv)
 {
     sc_context ctx = {0};
@@ -266,18 +222,17 @@ int cli_render(int argc, char **argv)
     for (int s = 0; s < SC_STAGE_COUNT; s++)
         if (select[s] && sc_pipeline_select(&ctx, p, (sc_stage)s, select[s]))
             goto report;
-    if (tf && apply_tf(&ctx, p, tf))
+    if (tf && sc_pipeline_apply_tf(&ctx, p, tf)) {
+        sc_error_prefix(&ctx, "--tf");
         goto report;
+    }
     if (window) {
         double w[2];
-        char lo[64], hi[64];
         if (parse_doubles(window, w, 2)) {
             cli_usage_error("--window '%s': expected LO,HI (numbers)", window);
             goto out;
         }
-        snprintf(lo, sizeof lo, "%.17g", w[0]);
-        snprintf(hi, sizeof hi, "%.17g", w[1]);
-        if (set_window(&ctx, p, lo, hi)) {
+        if (sc_pipeline_set_window(&ctx, p, w[0], w[1])) {
             sc_error_prefix(&ctx, "--window");
             goto report;
         }

@@ -51,6 +51,17 @@ const char *const *sc_phantom_names(void);
 /* Writes an 8-bit RGB PNG (libpng), value round(255*clamp(x,0,1)) with
  * halves rounded up. */
 int sc_png_write(sc_context *ctx, const char *path, const sc_image *img);
+/* The same PNG bytes, in memory: *out is malloc'ed (free it). */
+int sc_png_encode(sc_context *ctx, const sc_image *img, uint8_t **out,
+                  size_t *len);
+/* A baseline JPEG (libturbojpeg, 4:2:0 below quality 90, 4:4:4 from 90),
+ * quality 1..100, the same 8-bit values as the PNG; *out is malloc'ed. */
+int sc_jpeg_encode(sc_context *ctx, const sc_image *img, int quality,
+                   uint8_t **out, size_t *len);
+/* Decodes a JPEG or PNG held in memory into an image (tests, the client);
+ * *out owned by the caller. */
+int sc_image_decode(sc_context *ctx, const uint8_t *data, size_t len,
+                    sc_image **out);
 /* Reads an 8-bit grey/RGB/RGBA PNG into an image (values v/255); used by
  * tests and tools.  *out owned by caller. */
 int sc_png_read(sc_context *ctx, const char *path, sc_image **out);

@@ -29,13 +29,19 @@ enum {
                                     re-initialising the handler */
     SC_PARAM_AUTO = 1u << 1,     /* FLOAT: NaN (written "auto") means "derive
                                     from the data", e.g. the window */
-    SC_PARAM_ADVANCED = 1u << 2  /* hidden from short listings */
+    SC_PARAM_ADVANCED = 1u << 2, /* hidden from short listings */
+    SC_PARAM_FILE = 1u << 3      /* STRING: a value ending in ".json" names a
+                                    file the handler reads (the server refuses
+                                    those; inline JSON text is fine) */
 };
 
 typedef struct sc_enum_item {
     const char *name;      /* NULL terminates the list */
     const char *help;
 } sc_enum_item;
+
+/* Longest STRING value (an inline colour-map preset fits). */
+#define SC_PARAM_STRING_MAX 65536
 
 typedef struct sc_param {
     const char *name;      /* stable key: [a-z0-9_]; NULL ends the table */

@@ -56,6 +56,25 @@ int sc_pipeline_set_arg(sc_context *ctx, sc_pipeline *p, const char *arg);
  * whose non-runtime parameters changed). */
 int sc_pipeline_commit(sc_context *ctx, sc_pipeline *p);
 
+/* With on, parameters flagged SC_PARAM_FILE refuse values that name a file
+ * (the server: clients must not make it read its files). */
+void sc_pipeline_forbid_files(sc_pipeline *p, int on);
+/* Drops every staged (uncommitted) selection and parameter. */
+void sc_pipeline_discard(sc_pipeline *p);
+/* Frees the engines' per-volume state (acceleration copies, thread pool);
+ * call before rendering a different volume whose data may reuse the old
+ * one's address.  Handlers and their parameters stay. */
+void sc_pipeline_drop_cache(sc_pipeline *p);
+
+/* The render command's shorthands, staged like sc_pipeline_set:
+ * the window LO,HI on every classifier that has one (so switching the
+ * classifier keeps it), and a transfer function "ramp:T0,T1,AMAX" (selects
+ * ramp; AMAX clamped to [0,1]) or anything else as lut.colormap (selects
+ * lut). */
+int sc_pipeline_set_window(sc_context *ctx, sc_pipeline *p, double lo,
+                           double hi);
+int sc_pipeline_apply_tf(sc_context *ctx, sc_pipeline *p, const char *spec);
+
 /* The active (committed) handler of a stage. */
 sc_handler *sc_pipeline_active(sc_pipeline *p, sc_stage stage);
 /* The instance of a handler by stage and name (committed state); NULL if

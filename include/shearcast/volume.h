@@ -86,6 +86,20 @@ int sc_volume_finish(sc_context *ctx, sc_volume *vol, const char *source,
 int sc_volume_resize(sc_context *ctx, const sc_volume *vol,
                      const int64_t dim[3], size_t max_bytes, sc_volume **out);
 
+/* The JSON object of `shearcast info --json` for a volume read from name:
+ * file, format, dims, type, spacing, range, scaling, bytes, mib,
+ * orientation.  *out is malloc'ed (free it). */
+int sc_volume_info_json(sc_context *ctx, const sc_volume *vol,
+                        const char *name, char **out);
+
+/* Histogram of the finite data values over [vmin, vmax] in bins equal
+ * bins: bin b holds floor((v - vmin) / (vmax - vmin) * bins) = b, vmax in
+ * the last bin, everything in bin 0 for a constant volume.  counts has
+ * room for bins entries (1..SC_HISTOGRAM_MAX_BINS). */
+#define SC_HISTOGRAM_MAX_BINS 4096
+int sc_volume_histogram(sc_context *ctx, const sc_volume *vol, int bins,
+                        uint64_t *counts);
+
 #ifdef __cplusplus
 }
 #endif

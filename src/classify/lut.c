@@ -7,7 +7,8 @@
 
 struct lut_priv {
     sc_window win;
-    char *colormap;        /* preset name or path of a .json file */
+    char *colormap;        /* preset name, path of a .json file, or the
+                              preset's JSON text itself */
     char *entry;           /* preset name inside the JSON file ("" first) */
     double max_opacity;
     sc_colormap *cm;       /* loaded by init */
@@ -16,9 +17,10 @@ struct lut_priv {
 static const sc_param lut_params[] = {
     SC_WINDOW_PARAMS(struct lut_priv),
     {"colormap", "a built-in preset (grey, hot, viridis, bone, cool-warm, ct-bone, "
-                 "ct-soft-tissue, ct-muscle, mr-default, mr-angio) or a ParaView "
-                 "preset .json file",
-     SC_PARAM_STRING, offsetof(struct lut_priv, colormap), {.s = "grey"}, 0, 0, 0, NULL},
+                 "ct-soft-tissue, ct-muscle, mr-default, mr-angio), a ParaView "
+                 "preset .json file, or a ParaView preset's JSON text",
+     SC_PARAM_STRING, offsetof(struct lut_priv, colormap), {.s = "grey"}, 0, 0,
+     SC_PARAM_FILE, NULL},
     {"entry", "which preset of a ParaView JSON file, by Name (empty: the first)",
      SC_PARAM_STRING, offsetof(struct lut_priv, entry), {.s = ""}, 0, 0, 0, NULL},
     {"max_opacity", "scales the opacity curve: opacity per unit length where the "
@@ -41,7 +43,10 @@ static int lut_init(sc_handler *h, sc_context *ctx)
     p->cm = malloc(sizeof *p->cm);
     if (!p->cm)
         return sc_error(ctx, SC_ENOMEM, "lut: out of memory");
-    if (ends_with(p->colormap, ".json"))
+    if (p->colormap[0] == '{' || p->colormap[0] == '[')
+        rc = sc_colormap_parse_paraview(ctx, p->colormap, "inline preset",
+                                        p->entry[0] ? p->entry : NULL, p->cm);
+    else if (ends_with(p->colormap, ".json"))
         rc = sc_colormap_load_paraview(ctx, p->colormap,
                                        p->entry[0] ? p->entry : NULL, p->cm);
     else

@@ -49,6 +49,7 @@ static json_t *param_json(const sc_param *p)
     json_object_set_new(o, "runtime", json_boolean(p->flags & SC_PARAM_RUNTIME));
     json_object_set_new(o, "auto", json_boolean(p->flags & SC_PARAM_AUTO));
     json_object_set_new(o, "advanced", json_boolean(p->flags & SC_PARAM_ADVANCED));
+    json_object_set_new(o, "file", json_boolean(p->flags & SC_PARAM_FILE));
     return o;
 }
 

@@ -196,9 +196,9 @@ int sc_param_parse(sc_context *ctx, const char *owner, const sc_param *p,
                         owner, p->name, text, names);
     }
     case SC_PARAM_STRING:
-        if (strlen(text) > 4096)
-            return sc_error(ctx, SC_EINVAL, "%s.%s: value longer than 4096 bytes",
-                            owner, p->name);
+        if (strlen(text) > SC_PARAM_STRING_MAX)
+            return sc_error(ctx, SC_EINVAL, "%s.%s: value longer than %d bytes",
+                            owner, p->name, SC_PARAM_STRING_MAX);
         return store_string(ctx, p, priv, text);
     }
     return sc_error(ctx, SC_EINTERNAL, "%s.%s: invalid parameter type", owner,

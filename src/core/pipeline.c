@@ -1,6 +1,7 @@
 /* The pipeline: one instance of every registered handler, the active one
  * per stage, and staged changes applied together at commit (the frame
  * boundary), like OSPRay's set-then-commit. */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -20,6 +21,7 @@ struct sc_pipeline {
     int staged[SC_STAGE_COUNT];   /* selected, applied at commit */
     void *cache;                  /* the engines' per-pipeline state */
     void (*cache_free)(void *cache);
+    int no_files;                 /* refuse parameters that read files */
 };
 
 void **sc_pipeline_cache(sc_pipeline *p, void (*free_fn)(void *))
@@ -264,6 +266,13 @@ int sc_pipeline_set(sc_context *ctx, sc_pipeline *p, const char *key,
                         "%s has no parameter '%s' (valid: %s)", owner,
                         parts[1], names);
     }
+    if (p->no_files && (param->flags & SC_PARAM_FILE) && text[0] != '{' &&
+        text[0] != '[' && strlen(text) >= 5 &&
+        strcmp(text + strlen(text) - 5, ".json") == 0)
+        return sc_error(ctx, SC_EINVAL,
+                        "%s.%s: '%s' names a file, and this renderer reads "
+                        "no files named by parameters (send the preset's "
+                        "JSON text instead)", owner, param->name, text);
     if (!in->pending) {
         int rc;
         in->pending = calloc(1, in->h.cls->priv_size);
@@ -329,6 +338,89 @@ int sc_pipeline_commit(sc_context *ctx, sc_pipeline *p)
         }
     }
     memcpy(p->active, p->staged, sizeof p->active);
+    return SC_OK;
+}
+
+void sc_pipeline_forbid_files(sc_pipeline *p, int on)
+{
+    p->no_files = on != 0;
+}
+
+void sc_pipeline_discard(sc_pipeline *p)
+{
+    for (int i = 0; i < p->count; i++)
+        drop_pending(&p->inst[i]);
+    memcpy(p->staged, p->active, sizeof p->staged);
+}
+
+void sc_pipeline_drop_cache(sc_pipeline *p)
+{
+    if (p->cache && p->cache_free)
+        p->cache_free(p->cache);
+    p->cache = NULL;
+}
+
+/* Sets lo/hi on every classifier, so a switch of classifier keeps them. */
+int sc_pipeline_set_window(sc_context *ctx, sc_pipeline *p, double lo, double hi)
+{
+    char key[128], vlo[64], vhi[64];
+    if (!isfinite(lo) || !isfinite(hi))
+        return sc_error(ctx, SC_EINVAL, "window: expected finite numbers LO,HI");
+    snprintf(vlo, sizeof vlo, "%.17g", lo);
+    snprintf(vhi, sizeof vhi, "%.17g", hi);
+    for (const sc_handler_class *const *c = sc_handler_classes(); *c; c++) {
+        if ((*c)->stage != SC_CLASSIFY || !sc_param_find((*c)->params, "lo"))
+            continue;
+        snprintf(key, sizeof key, "classify.%s.lo", (*c)->name);
+        if (sc_pipeline_set(ctx, p, key, vlo))
+            return ctx ? ctx->code : SC_EINVAL;
+        snprintf(key, sizeof key, "classify.%s.hi", (*c)->name);
+        if (sc_pipeline_set(ctx, p, key, vhi))
+            return ctx ? ctx->code : SC_EINVAL;
+    }
+    return SC_OK;
+}
+
+static int parse_numbers(const char *text, double *out, int n)
+{
+    const char *s = text;
+    for (int i = 0; i < n; i++) {
+        char *end;
+        out[i] = strtod(s, &end);
+        if (end == s || !isfinite(out[i]))
+            return -1;
+        s = end;
+        if (i < n - 1) {
+            if (*s != ',')
+                return -1;
+            s++;
+        }
+    }
+    return *s ? -1 : 0;
+}
+
+int sc_pipeline_apply_tf(sc_context *ctx, sc_pipeline *p, const char *spec)
+{
+    if (!strncmp(spec, "ramp:", 5)) {
+        double v[3];
+        char buf[3][64];
+        if (parse_numbers(spec + 5, v, 3))
+            return sc_error(ctx, SC_EINVAL,
+                            "'%s': expected ramp:T0,T1,AMAX (numbers)", spec);
+        /* the contract clamps AMAX to [0,1] */
+        v[2] = v[2] < 0 ? 0 : v[2] > 1 ? 1 : v[2];
+        for (int i = 0; i < 3; i++)
+            snprintf(buf[i], sizeof buf[i], "%.17g", v[i]);
+        if (sc_pipeline_select(ctx, p, SC_CLASSIFY, "ramp") ||
+            sc_pipeline_set(ctx, p, "ramp.t0", buf[0]) ||
+            sc_pipeline_set(ctx, p, "ramp.t1", buf[1]) ||
+            sc_pipeline_set(ctx, p, "ramp.max_opacity", buf[2]))
+            return ctx ? ctx->code : SC_EINVAL;
+        return SC_OK;
+    }
+    if (sc_pipeline_select(ctx, p, SC_CLASSIFY, "lut") ||
+        sc_pipeline_set(ctx, p, "lut.colormap", spec))
+        return ctx ? ctx->code : SC_EINVAL;
     return SC_OK;
 }
 

@@ -37,48 +37,76 @@ static void on_warning(png_structp png, png_const_charp msg)
                  msg ? msg : "unknown warning");
 }
 
-int sc_png_write(sc_context *ctx, const char *path, const sc_image *img)
+/* A growing buffer for encoding into memory. */
+typedef struct membuf {
+    uint8_t *data;
+    size_t len, cap;
+    int failed;
+} membuf;
+
+static void mem_write(png_structp png, png_bytep data, png_size_t n)
+{
+    membuf *mb = png_get_io_ptr(png);
+    if (mb->failed)
+        return;
+    if (mb->len + n > mb->cap) {
+        size_t cap = mb->cap ? mb->cap : 65536;
+        while (cap < mb->len + n)
+            cap *= 2;
+        uint8_t *d = realloc(mb->data, cap);
+        if (!d) {
+            mb->failed = 1;
+            return;
+        }
+        mb->data = d;
+        mb->cap = cap;
+    }
+    memcpy(mb->data + mb->len, data, n);
+    mb->len += n;
+}
+
+static void mem_flush(png_structp png)
+{
+    (void)png;
+}
+
+/* Encodes img into fp or, when fp is NULL, into mb.  what names the
+ * destination in messages. */
+static int encode(sc_context *ctx, const char *what, const sc_image *img,
+                  FILE *fp, membuf *mb)
 {
     png_state st = {{0}, {0}};
     png_structp png = NULL;
     png_infop info = NULL;
-    FILE *fp;
     uint8_t *row;
-    int failed, werr;
+    int failed;
 
-    if (!path || !img || !img->px || img->width < 1 || img->height < 1)
-        return sc_error(ctx, SC_EINVAL, "%s: no image to write",
-                        path ? path : "(null)");
+    if (!img || !img->px || img->width < 1 || img->height < 1)
+        return sc_error(ctx, SC_EINVAL, "%s: no image to write", what);
     /* One row at a time: a full 8-bit copy of a 16k x 16k image would be
      * 768 MiB for nothing. */
     row = malloc((size_t)img->width * 3);
     if (!row)
         return sc_error(ctx, SC_ENOMEM, "%s: out of memory for a PNG row",
-                        path);
-    fp = fopen(path, "wb");
-    if (!fp) {
-        int err = errno;
-        free(row);
-        return sc_error(ctx, SC_EIO, "%s: cannot open for writing: %s", path,
-                        strerror(err));
-    }
+                        what);
     png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &st, on_error,
                                   on_warning);
     if (png)
         info = png_create_info_struct(png);
     if (!png || !info) {
         png_destroy_write_struct(&png, &info);
-        fclose(fp);
-        remove(path);
         free(row);
-        return sc_error(ctx, SC_ENOMEM, "%s: out of memory in libpng", path);
+        return sc_error(ctx, SC_ENOMEM, "%s: out of memory in libpng", what);
     }
-    /* png, info, fp and row are not modified after setjmp, so they need
+    /* png, info, fp, mb and row are not modified after setjmp, so they need
      * not be volatile. */
     if (setjmp(png_jmpbuf(png))) {
         failed = 1;
     } else {
-        png_init_io(png, fp);
+        if (fp)
+            png_init_io(png, fp);
+        else
+            png_set_write_fn(png, mb, mem_write, mem_flush);
         png_set_IHDR(png, info, (png_uint_32)img->width,
                      (png_uint_32)img->height, 8, PNG_COLOR_TYPE_RGB,
                      PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
@@ -95,12 +123,47 @@ int sc_png_write(sc_context *ctx, const char *path, const sc_image *img)
     }
     png_destroy_write_struct(&png, &info);
     free(row);
-    if (failed) {
+    if (failed)
+        return sc_error(ctx, SC_EIO, "%s: cannot write PNG: %s", what, st.msg);
+    if (mb && mb->failed)
+        return sc_error(ctx, SC_ENOMEM, "%s: out of memory for the PNG", what);
+    return SC_OK;
+}
+
+int sc_png_encode(sc_context *ctx, const sc_image *img, uint8_t **out,
+                  size_t *len)
+{
+    membuf mb = {0};
+    *out = NULL;
+    *len = 0;
+    if (encode(ctx, "(PNG in memory)", img, NULL, &mb)) {
+        free(mb.data);
+        return ctx ? ctx->code : SC_EIO;
+    }
+    *out = mb.data;
+    *len = mb.len;
+    return SC_OK;
+}
+
+int sc_png_write(sc_context *ctx, const char *path, const sc_image *img)
+{
+    FILE *fp;
+    int werr;
+
+    if (!path || !img || !img->px || img->width < 1 || img->height < 1)
+        return sc_error(ctx, SC_EINVAL, "%s: no image to write",
+                        path ? path : "(null)");
+    fp = fopen(path, "wb");
+    if (!fp) {
+        int err = errno;
+        return sc_error(ctx, SC_EIO, "%s: cannot open for writing: %s", path,
+                        strerror(err));
+    }
+    if (encode(ctx, path, img, fp, NULL)) {
         fclose(fp);
         /* A half-written PNG would look like a result; remove it. */
         remove(path);
-        return sc_error(ctx, SC_EIO, "%s: cannot write PNG: %s", path,
-                        st.msg);
+        return ctx ? ctx->code : SC_EIO;
     }
     /* Buffered data reaches the disk only at fclose: a full disk shows up
      * here, not in libpng. */

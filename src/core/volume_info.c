@@ -1,0 +1,60 @@
+/* What a volume is, for people and programs: the JSON object of
+ * `shearcast info --json` (also the server's `volume` message), and the
+ * histogram of its data values (the transfer-function editor's backdrop). */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <jansson.h>
+#include <shearcast/volume.h>
+#include "core/internal.h"
+
+int sc_volume_info_json(sc_context *ctx, const sc_volume *v, const char *name,
+                        char **out)
+{
+    size_t bytes = sc_volume_bytes(v);
+    json_t *o;
+    *out = NULL;
+    o = json_pack("{s:s, s:s, s:[I,I,I], s:s, s:[f,f,f], s:{s:f, s:f}, "
+                  "s:{s:f, s:f}, s:I, s:f, s:s}",
+                  "file", name ? name : "", "format", v->format, "dims",
+                  (json_int_t)v->dim[0], (json_int_t)v->dim[1],
+                  (json_int_t)v->dim[2], "type", sc_dtype_name(v->type),
+                  "spacing", v->spacing[0], v->spacing[1], v->spacing[2],
+                  "range", "min", v->vmin, "max", v->vmax, "scaling", "slope",
+                  v->slope, "inter", v->inter, "bytes", (json_int_t)bytes,
+                  "mib", (double)bytes / 1048576.0, "orientation",
+                  v->orientation);
+    if (!o)
+        return sc_error(ctx, SC_ENOMEM, "volume info: cannot build the JSON "
+                        "object (the name is not UTF-8, or out of memory)");
+    *out = json_dumps(o, JSON_INDENT(2) | JSON_PRESERVE_ORDER |
+                             JSON_REAL_PRECISION(10));
+    json_decref(o);
+    if (!*out)
+        return sc_error(ctx, SC_ENOMEM, "volume info: out of memory");
+    return SC_OK;
+}
+
+int sc_volume_histogram(sc_context *ctx, const sc_volume *v, int bins,
+                        uint64_t *counts)
+{
+    const double lo = v->vmin, hi = v->vmax;
+    const double scale = hi > lo ? (double)bins / (hi - lo) : 0.0;
+    const int64_t n = sc_volume_voxels(v);
+    if (bins < 1 || bins > SC_HISTOGRAM_MAX_BINS)
+        return sc_error(ctx, SC_EINVAL, "histogram: bins %d outside 1..%d",
+                        bins, SC_HISTOGRAM_MAX_BINS);
+    memset(counts, 0, (size_t)bins * sizeof *counts);
+    SC_FOR_EACH_TYPE(v->type, T, {
+        const T *d = (const T *)v->data;
+        for (int64_t i = 0; i < n; i++) {
+            double x = (double)d[i] * v->slope + v->inter;
+            if (!isfinite(x))
+                continue;
+            double b = (x - lo) * scale;
+            int k = b <= 0 ? 0 : b >= bins ? bins - 1 : (int)b;
+            counts[k]++;
+        }
+    })
+    return SC_OK;
+}
