@@ -40,8 +40,13 @@ find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
 find_library(TEEM_LIBRARY teem REQUIRED)
 set(Teem_INCLUDE_DIRS ${TEEM_INCLUDE_DIR})
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
+pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
+pkg_check_modules(LWS REQUIRED IMPORTED_TARGET libwebsockets)
 
+# The rendering library: everything under src/ except the server and the
+# client library, which add libwebsockets.
 file(GLOB_RECURSE SC_LIB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.c)
+list(FILTER SC_LIB_SOURCES EXCLUDE REGEX "/src/(server|client)/")
 add_library(shearcast STATIC ${SC_LIB_SOURCES})
 target_include_directories(shearcast
   PUBLIC ${PROJECT_SOURCE_DIR}/include
@@ -59,7 +64,7 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
 endif()
 target_link_libraries(shearcast
   PUBLIC PNG::PNG ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY} ZLIB::ZLIB PkgConfig::JANSSON
-         ${TEEM_LIBRARY} Threads::Threads m)
+         ${TEEM_LIBRARY} PkgConfig::TURBOJPEG Threads::Threads m)
 
 # MPI (optional): the mpi-columns engine.  Without it src/engine/mpi.c and
 # comm_mpi.c compile to "not built" errors; -DCMAKE_DISABLE_FIND_PACKAGE_MPI=ON
@@ -73,11 +78,27 @@ else()
   message(STATUS "shearcast: no MPI: engine mpi-columns not built")
 endif()
 
+# The render server (shearcast serve) and the client library it is driven
+# with (shearcast client, the tests): WebSocket through libwebsockets.
+file(GLOB SC_SERVER_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/server/*.c)
+add_library(shearcast_server STATIC ${SC_SERVER_SOURCES})
+target_include_directories(shearcast_server PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_compile_options(shearcast_server PRIVATE ${SC_WARNINGS})
+target_compile_definitions(shearcast_server PRIVATE
+  SC_WEB_DIR="${PROJECT_SOURCE_DIR}/web")
+target_link_libraries(shearcast_server PUBLIC shearcast PkgConfig::LWS)
+
+file(GLOB SC_CLIENT_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/client/*.c)
+add_library(shearcast_client STATIC ${SC_CLIENT_SOURCES})
+target_include_directories(shearcast_client PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_compile_options(shearcast_client PRIVATE ${SC_WARNINGS})
+target_link_libraries(shearcast_client PUBLIC shearcast PkgConfig::LWS)
+
 file(GLOB SC_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cli/*.c)
 add_executable(shearcast-cli ${SC_CLI_SOURCES})
 set_target_properties(shearcast-cli PROPERTIES OUTPUT_NAME shearcast)
 target_compile_options(shearcast-cli PRIVATE ${SC_WARNINGS})
-target_link_libraries(shearcast-cli PRIVATE shearcast)
+target_link_libraries(shearcast-cli PRIVATE shearcast_server shearcast_client shearcast)
 
 # Benchmark anchors (VolPack, VTK) and tools: built only when their
 # packages are present.

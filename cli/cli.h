@@ -14,6 +14,8 @@ int cli_info(int argc, char **argv);
 int cli_handlers(int argc, char **argv);
 int cli_demo(int argc, char **argv);
 int cli_bench(int argc, char **argv);
+int cli_serve(int argc, char **argv);
+int cli_client(int argc, char **argv);
 
 /* Prints "shearcast: <msg>" for the recorded error and returns the exit
  * status for its code (CLI_FAIL for SC_EINTERNAL/SC_ENOMEM, else CLI_BAD). */

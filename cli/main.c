@@ -15,6 +15,8 @@ static const struct {
     {"info", cli_info, "print a volume file's header and value range"},
     {"handlers", cli_handlers, "list the handlers and their parameters"},
     {"demo", cli_demo, "render the built-in phantom in every integration mode"},
+    {"serve", cli_serve, "the render server: browser client and WebSocket protocol"},
+    {"client", cli_client, "drive a render server from a script (PNG frames, timings)"},
     {"bench", cli_bench, "run the benchmark suite (tables, JSON, plots, anchors)"},
 };
 
@@ -46,7 +48,8 @@ static int dispatch(int argc, char **argv)
         if (!strcmp(argv[1], commands[i].name))
             return commands[i].run(argc - 1, argv + 1);
     return cli_usage_error("unknown command '%s' (valid: render, info, "
-                           "handlers, demo; see shearcast --help)", argv[1]);
+                           "handlers, demo, serve, client, bench; see "
+                           "shearcast --help)", argv[1]);
 }
 
 /* Under mpirun (or with an MPI engine named on the command line) every

@@ -1,0 +1,485 @@
+/* shearcast client: the paper's RaycastMaspar module from a script.  It
+ * connects to a render server (or launches one and reads the URL it
+ * prints), opens or uploads a volume, sets the same options as shearcast
+ * render, and saves the server's still frames as PNG files (the bytes the
+ * server sent, unchanged).  --latency measures interaction latency. */
+#define _DEFAULT_SOURCE
+#include <jansson.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <shearcast/client.h>
+#include "cli.h"
+
+static const char client_help[] =
+    "usage: shearcast client URL|--launch COMMAND [options] -o OUT.png\n"
+    "\n"
+    "URL is what shearcast serve printed (http://HOST:PORT/?token=T).\n"
+    "  --launch COMMAND      start the server with sh -c COMMAND (e.g. through\n"
+    "                        ssh or mpirun), read the URL from its first line,\n"
+    "                        stop it (SIGTERM) at the end\n"
+    "  --open NAME           a volume of the server's data directory, or\n"
+    "                        demo[:NAME[:N]]\n"
+    "  --upload FILE         send a local volume file (.nii .nii.gz .nrrd .den,\n"
+    "                        or raw with --raw)\n"
+    "  --raw SPEC            NXxNYxNZ:TYPE[:ENDIAN] of a raw volume\n"
+    "  -o, --output FILE     the still frame as PNG; with several --view,\n"
+    "                        FILE-0.png, FILE-1.png, ...\n"
+    "  --view AZ,EL,ROLL     (repeatable) --size WxH  --zoom Z  --mode M\n"
+    "  --tf SPEC  --window LO,HI  --gain G  --resample R  --warp W  --shade S\n"
+    "  --classify C  --set H.P=V (repeatable)  --engine E: as shearcast render\n"
+    "  --timings             print each frame's timings (JSON, one line each)\n"
+    "  --latency N           instead of saving: N camera changes, each timed\n"
+    "                        from sending to the decoded frame, for JPEG\n"
+    "                        (interactive) and PNG (still) frames; prints the\n"
+    "                        median and the 95th percentile\n"
+    "  --timeout S           seconds to wait for any answer (default 60)\n";
+
+typedef struct client_run {
+    sc_client *c;
+    int timeout_ms;
+    int next_id;
+} client_run;
+
+static int send_json(sc_context *ctx, client_run *r, json_t *o)
+{
+    char *t = json_dumps(o, JSON_COMPACT);
+    int rc;
+    json_decref(o);
+    if (!t)
+        return sc_error(ctx, SC_ENOMEM, "client: out of memory");
+    rc = sc_client_send(ctx, r->c, t, strlen(t), 0);
+    free(t);
+    return rc;
+}
+
+/* Waits for the message that answers request id: a frame whose header has
+ * that id (and, if want_still, quality "still"), or a text message of type
+ * want_type with that id.  An error message with that id (or none) fails. */
+static int wait_for(sc_context *ctx, client_run *r, int id, const char *want_type,
+                    int want_still, sc_client_msg *out, json_t **hdr_out)
+{
+    for (;;) {
+        sc_client_msg m;
+        json_t *o, *mid;
+        if (sc_client_recv(ctx, r->c, r->timeout_ms, &m))
+            return ctx->code;
+        if (m.binary) {
+            const char *h;
+            size_t hl, il;
+            const unsigned char *img;
+            if (sc_client_frame(ctx, &m, &h, &hl, &img, &il)) {
+                sc_client_msg_free(&m);
+                return ctx->code;
+            }
+            o = json_loadb(h, hl, 0, NULL);
+            mid = o ? json_object_get(o, "id") : NULL;
+            if (!want_type && o && json_integer_value(mid) == id &&
+                (!want_still || !strcmp(json_string_value(json_object_get(o, "quality")), "still"))) {
+                *out = m;
+                *hdr_out = o;
+                return SC_OK;
+            }
+            json_decref(o);
+            sc_client_msg_free(&m);
+            continue;
+        }
+        o = json_loadb((const char *)m.data, m.len, 0, NULL);
+        sc_client_msg_free(&m);
+        if (!o)
+            return sc_error(ctx, SC_EFORMAT, "client: the server sent invalid JSON");
+        mid = json_object_get(o, "id");
+        const char *type = json_string_value(json_object_get(o, "type"));
+        if (type && !strcmp(type, "error") && (!mid || json_integer_value(mid) == id)) {
+            sc_error(ctx, SC_EINVAL, "server: %s: %s",
+                     json_string_value(json_object_get(o, "code")),
+                     json_string_value(json_object_get(o, "message")));
+            json_decref(o);
+            return SC_EINVAL;
+        }
+        if (want_type && type && !strcmp(type, want_type) &&
+            (!mid || json_integer_value(mid) == id)) {
+            *hdr_out = o;
+            return SC_OK;
+        }
+        json_decref(o);
+    }
+}
+
+static int upload(sc_context *ctx, client_run *r, const char *path, const char *raw)
+{
+    FILE *f = fopen(path, "rb");
+    struct stat st;
+    json_t *o, *reply = NULL;
+    sc_client_msg none;
+    unsigned char *buf;
+    size_t chunk;
+    int id = ++r->next_id, rc;
+    const char *base = strrchr(path, '/');
+    if (!f || fstat(fileno(f), &st) || st.st_size < 1) {
+        if (f)
+            fclose(f);
+        return sc_error(ctx, SC_EIO, "%s: cannot read (or empty)", path);
+    }
+    o = json_pack("{s:s, s:i, s:s, s:I}", "type", "upload", "id", id, "name",
+                  base ? base + 1 : path, "bytes", (json_int_t)st.st_size);
+    if (raw)
+        json_object_set_new(o, "raw", json_string(raw));
+    if ((rc = send_json(ctx, r, o)) ||
+        (rc = wait_for(ctx, r, id, "upload_ready", 0, &none, &reply))) {
+        fclose(f);
+        return rc;
+    }
+    chunk = (size_t)json_integer_value(json_object_get(reply, "chunk"));
+    json_decref(reply);
+    if (chunk < 1 || chunk > ((size_t)64 << 20))
+        chunk = (size_t)1 << 20;
+    buf = malloc(chunk);
+    if (!buf) {
+        fclose(f);
+        return sc_error(ctx, SC_ENOMEM, "client: out of memory");
+    }
+    for (;;) {
+        size_t n = fread(buf, 1, chunk, f);
+        if (!n)
+            break;
+        if ((rc = sc_client_send(ctx, r->c, buf, n, 1)))
+            break;
+    }
+    free(buf);
+    fclose(f);
+    return rc;
+}
+
+static int launch(sc_context *ctx, const char *cmd, pid_t *pid, char *url, size_t size)
+{
+    int fd[2];
+    FILE *in;
+    if (pipe(fd))
+        return sc_error(ctx, SC_EIO, "--launch: pipe failed");
+    *pid = fork();
+    if (*pid < 0)
+        return sc_error(ctx, SC_EIO, "--launch: fork failed");
+    if (*pid == 0) {
+        setpgid(0, 0);
+        dup2(fd[1], 1);
+        close(fd[0]);
+        close(fd[1]);
+        execl("/bin/sh", "sh", "-c", cmd, (char *)NULL);
+        _exit(127);
+    }
+    close(fd[1]);
+    in = fdopen(fd[0], "r");
+    if (!in || !fgets(url, (int)size, in)) {
+        if (in)
+            fclose(in);
+        return sc_error(ctx, SC_EIO, "--launch '%s': the command printed no URL "
+                        "(did it start shearcast serve?)", cmd);
+    }
+    fclose(in);   /* the server's later output goes nowhere */
+    url[strcspn(url, "\r\n")] = '\0';
+    return SC_OK;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* One set per sample, timed from send to the decoded frame. */
+static int latency(sc_context *ctx, client_run *r, int n, json_t *base)
+{
+    double *ms[2];
+    const char *label[2] = {"jpeg", "png"};
+    ms[0] = calloc((size_t)n, sizeof(double));
+    ms[1] = calloc((size_t)n, sizeof(double));
+    if (!ms[0] || !ms[1]) {
+        free(ms[0]);
+        free(ms[1]);
+        return sc_error(ctx, SC_ENOMEM, "client: out of memory");
+    }
+    printf("{\"latency\": {");
+    for (int k = 0; k < 2; k++) {
+        for (int i = 0; i < n + 2; i++) {   /* 2 warm-up frames */
+            json_t *o = json_deep_copy(base), *hdr = NULL;
+            sc_client_msg m;
+            sc_image *img = NULL;
+            const char *h;
+            size_t hl, il;
+            const unsigned char *data;
+            int id = ++r->next_id, rc;
+            json_object_set_new(o, "type", json_string("set"));
+            json_object_set_new(o, "id", json_integer(id));
+            json_object_set_new(o, "interactive", json_boolean(k == 0));
+            json_object_set_new(o, "view", json_pack("[f,f,f]", 7.0 * i, 20.0, 0.0));
+            uint64_t t0 = sc_now_ns();
+            if ((rc = send_json(ctx, r, o)) ||
+                (rc = wait_for(ctx, r, id, NULL, k == 1, &m, &hdr)))
+                goto fail;
+            rc = sc_client_frame(ctx, &m, &h, &hl, &data, &il) ||
+                 sc_image_decode(ctx, data, il, &img);
+            double t = (double)(sc_now_ns() - t0) / 1e6;
+            sc_image_destroy(&img);
+            sc_client_msg_free(&m);
+            json_decref(hdr);
+            if (rc)
+                goto fail;
+            if (i >= 2)
+                ms[k][i - 2] = t;
+            continue;
+        fail:
+            free(ms[0]);
+            free(ms[1]);
+            printf("}}\n");
+            return ctx->code;
+        }
+        qsort(ms[k], (size_t)n, sizeof(double), cmp_double);
+        int p95 = (int)ceil(0.95 * n) - 1;
+        printf("%s\"%s\": {\"n\": %d, \"median_ms\": %.3f, \"p95_ms\": %.3f, "
+               "\"min_ms\": %.3f, \"max_ms\": %.3f}", k ? ", " : "", label[k], n,
+               n % 2 ? ms[k][n / 2] : 0.5 * (ms[k][n / 2 - 1] + ms[k][n / 2]),
+               ms[k][p95 < 0 ? 0 : p95], ms[k][0], ms[k][n - 1]);
+    }
+    printf("}}\n");
+    free(ms[0]);
+    free(ms[1]);
+    return SC_OK;
+}
+
+static int parse_numbers(const char *text, double *v, int n)
+{
+    const char *s = text;
+    for (int i = 0; i < n; i++) {
+        char *end;
+        v[i] = strtod(s, &end);
+        if (end == s || !isfinite(v[i]))
+            return -1;
+        s = end;
+        if (!*s)
+            return i + 1;
+        if (*s++ != ',')
+            return -1;
+    }
+    return *s ? -1 : n;
+}
+
+int cli_client(int argc, char **argv)
+{
+    sc_context ctx = {0};
+    client_run r = {NULL, 60000, 0};
+    const char *url = NULL, *cmd = NULL, *open = NULL, *up = NULL, *raw = NULL;
+    const char *out = NULL;
+    json_t *set = json_object(), *params = json_object(), *handlers = json_object();
+    json_t *views = json_array();
+    char launched_url[1024];
+    pid_t pid = -1;
+    int status = CLI_BAD, timings = 0, lat = 0;
+
+    if (!set || !params || !handlers || !views)
+        return CLI_FAIL;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i], *v;
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            fputs(client_help, stdout);
+            status = CLI_OK;
+            goto out;
+        }
+        if (!strcmp(a, "--timings")) {
+            timings = 1;
+            continue;
+        }
+        if (a[0] != '-') {
+            if (url) {
+                cli_usage_error("client: more than one URL ('%s' and '%s')", url, a);
+                goto out;
+            }
+            url = a;
+            continue;
+        }
+        if (i + 1 >= argc) {
+            cli_usage_error("client: %s needs a value (see shearcast client --help)", a);
+            goto out;
+        }
+        v = argv[++i];
+        if (!strcmp(a, "--launch")) cmd = v;
+        else if (!strcmp(a, "--open")) open = v;
+        else if (!strcmp(a, "--upload")) up = v;
+        else if (!strcmp(a, "--raw")) raw = v;
+        else if (!strcmp(a, "-o") || !strcmp(a, "--output")) out = v;
+        else if (!strcmp(a, "--view")) {
+            double d[3] = {0, 0, 0};
+            if (parse_numbers(v, d, 3) < 1) {
+                cli_usage_error("--view '%s': expected AZ[,EL[,ROLL]] in degrees", v);
+                goto out;
+            }
+            json_array_append_new(views, json_pack("[f,f,f]", d[0], d[1], d[2]));
+        } else if (!strcmp(a, "--size")) {
+            int w, h;
+            if (cli_parse_wxh(v, &w, &h)) {
+                cli_usage_error("--size '%s': expected WxH", v);
+                goto out;
+            }
+            json_object_set_new(set, "size", json_pack("[i,i]", w, h));
+        } else if (!strcmp(a, "--zoom") || !strcmp(a, "--gain")) {
+            double d;
+            if (parse_numbers(v, &d, 1) != 1) {
+                cli_usage_error("%s '%s': expected a number", a, v);
+                goto out;
+            }
+            json_object_set_new(set, a + 2, json_real(d));
+        } else if (!strcmp(a, "--window")) {
+            double d[2];
+            if (parse_numbers(v, d, 2) != 2) {
+                cli_usage_error("--window '%s': expected LO,HI (numbers)", v);
+                goto out;
+            }
+            json_object_set_new(set, "window", json_pack("[f,f]", d[0], d[1]));
+        } else if (!strcmp(a, "--mode") || !strcmp(a, "--tf") || !strcmp(a, "--engine")) {
+            json_object_set_new(set, a + 2, json_string(v));
+        } else if (!strcmp(a, "--resample") || !strcmp(a, "--warp") ||
+                   !strcmp(a, "--shade") || !strcmp(a, "--classify")) {
+            json_object_set_new(handlers, a + 2, json_string(v));
+        } else if (!strcmp(a, "--set")) {
+            const char *eq = strchr(v, '=');
+            if (!eq || eq == v) {
+                cli_usage_error("--set '%s': expected HANDLER.PARAM=VALUE", v);
+                goto out;
+            }
+            char key[256];
+            snprintf(key, sizeof key, "%.*s", (int)(eq - v), v);
+            json_object_set_new(params, key, json_string(eq + 1));
+        } else if (!strcmp(a, "--latency") || !strcmp(a, "--timeout")) {
+            char *end;
+            long n = strtol(v, &end, 10);
+            if (end == v || *end || n < 1 || n > 100000) {
+                cli_usage_error("%s '%s': expected 1..100000", a, v);
+                goto out;
+            }
+            if (a[2] == 'l')
+                lat = (int)n;
+            else
+                r.timeout_ms = (int)n * 1000;
+        } else {
+            cli_usage_error("client: unknown option '%s' (see shearcast client --help)", a);
+            goto out;
+        }
+    }
+    if (!url == !cmd) {
+        cli_usage_error("client: give the server's URL or --launch COMMAND (one of them)");
+        goto out;
+    }
+    if (!open == !up) {
+        cli_usage_error("client: give --open NAME or --upload FILE (one of them)");
+        goto out;
+    }
+    if (!out && !lat) {
+        cli_usage_error("client: no output: give -o OUT.png (or --latency N)");
+        goto out;
+    }
+    if (cmd) {
+        if (launch(&ctx, cmd, &pid, launched_url, sizeof launched_url))
+            goto report;
+        url = launched_url;
+    }
+    if (sc_client_connect(&ctx, url, r.timeout_ms, &r.c))
+        goto report;
+    {
+        sc_client_msg none;
+        json_t *hello = NULL;
+        /* the hello (id-less) comes first */
+        if (wait_for(&ctx, &r, 0, "hello", 0, &none, &hello))
+            goto report;
+        json_decref(hello);
+    }
+    if (up) {
+        if (upload(&ctx, &r, up, raw))
+            goto report;
+    } else {
+        json_t *o = json_pack("{s:s, s:i, s:s}", "type", "open", "id", ++r.next_id,
+                              "name", open);
+        if (raw)
+            json_object_set_new(o, "raw", json_string(raw));
+        if (send_json(&ctx, &r, o))
+            goto report;
+    }
+    {
+        sc_client_msg none;
+        json_t *vol = NULL;
+        if (wait_for(&ctx, &r, up ? 0 : r.next_id, "volume", 0, &none, &vol))
+            goto report;
+        json_decref(vol);
+    }
+    if (json_object_size(handlers))
+        json_object_set(set, "handlers", handlers);
+    if (json_object_size(params))
+        json_object_set(set, "params", params);
+    if (lat) {
+        if (latency(&ctx, &r, lat, set))
+            goto report;
+        status = CLI_OK;
+        goto out;
+    }
+    if (!json_array_size(views))
+        json_array_append_new(views, json_pack("[f,f,f]", 0.0, 0.0, 0.0));
+    for (size_t k = 0; k < json_array_size(views); k++) {
+        json_t *o = json_deep_copy(set), *hdr = NULL;
+        sc_client_msg m;
+        const char *h;
+        size_t hl, il;
+        const unsigned char *img;
+        char path[4096];
+        int id = ++r.next_id;
+        json_object_set_new(o, "type", json_string("set"));
+        json_object_set_new(o, "id", json_integer(id));
+        json_object_set_new(o, "interactive", json_false());
+        json_object_set(o, "view", json_array_get(views, k));
+        if (send_json(&ctx, &r, o) || wait_for(&ctx, &r, id, NULL, 1, &m, &hdr))
+            goto report;
+        sc_client_frame(&ctx, &m, &h, &hl, &img, &il);
+        if (json_array_size(views) == 1) {
+            snprintf(path, sizeof path, "%s", out);
+        } else {
+            size_t n = strlen(out);
+            int cut = n > 4 && !strcmp(out + n - 4, ".png") ? (int)n - 4 : (int)n;
+            snprintf(path, sizeof path, "%.*s-%zu.png", cut, out, k);
+        }
+        FILE *f = fopen(path, "wb");
+        int ok = f && fwrite(img, 1, il, f) == il;
+        if (f && fclose(f))
+            ok = 0;
+        if (!ok) {
+            sc_error(&ctx, SC_EIO, "%s: cannot write", path);
+            sc_client_msg_free(&m);
+            json_decref(hdr);
+            goto report;
+        }
+        if (timings) {
+            char *t = json_dumps(json_object_get(hdr, "timings"), JSON_COMPACT);
+            printf("%s\n", t ? t : "{}");
+            free(t);
+        }
+        sc_client_msg_free(&m);
+        json_decref(hdr);
+    }
+    status = CLI_OK;
+    goto out;
+report:
+    status = cli_report(&ctx);
+out:
+    sc_client_destroy(&r.c);
+    if (pid > 0) {
+        kill(-pid, SIGTERM);
+        waitpid(pid, NULL, 0);
+    }
+    json_decref(set);
+    json_decref(params);
+    json_decref(handlers);
+    json_decref(views);
+    return status;
+}

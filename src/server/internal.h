@@ -1,0 +1,145 @@
+/* The render server's internals (see docs/protocol.md and server.c). */
+#ifndef SC_SERVER_INTERNAL_H
+#define SC_SERVER_INTERNAL_H
+
+#include <pthread.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <jansson.h>
+#include <libwebsockets.h>
+#include <shearcast/shearcast.h>
+#include <shearcast/server.h>
+
+#define SC_PROTOCOL_VERSION 1
+#define SC_PROTOCOL_NAME "shearcast.v1"
+#define SC_UPLOAD_CHUNK ((size_t)1 << 20)
+#define SC_MAX_OUT_MESSAGES 4096   /* control messages queued per session */
+#define SC_NAME_MAX 1024           /* longest volume name in a message */
+
+/* An outgoing WebSocket message, with libwebsockets' LWS_PRE headroom. */
+typedef struct sc_msg {
+    struct sc_msg *next;
+    size_t len;
+    int binary;
+    unsigned char buf[];   /* LWS_PRE bytes, then len bytes of payload */
+} sc_msg;
+
+typedef enum job_kind {
+    JOB_SET, JOB_OPEN, JOB_UPLOADED, JOB_RENDER, JOB_HISTOGRAM, JOB_GET
+} job_kind;
+
+/* Work for a session's render worker, in arrival order. */
+typedef struct job {
+    struct job *next;
+    job_kind kind;
+    json_t *msg;           /* the client's message (a reference) */
+    char *path;            /* OPEN/UPLOADED: file to read (or demo:...) */
+    char *name;            /* the name the client knows it by */
+    char *raw;             /* raw spec or NULL */
+    int quality;           /* RENDER: FRAME_INTERACTIVE or FRAME_STILL */
+    int bins;              /* HISTOGRAM */
+    uint64_t t;            /* arrival (sc_now_ns) */
+} job;
+
+enum { FRAME_NONE = 0, FRAME_INTERACTIVE = 1, FRAME_STILL = 2 };
+
+/* A volume shared by the sessions that opened the same file. */
+typedef struct vol_ref {
+    struct vol_ref *next;
+    char *key;             /* path + size + mtime + raw spec; NULL: private */
+    sc_volume *vol;
+    int refs;
+} vol_ref;
+
+typedef struct session session;
+
+struct sc_server {
+    sc_server_options opt;
+    struct lws_context *lws;
+    int port;
+    char url[512];
+    char token[129];
+    char data_real[4096];  /* realpath of --data, "" for none */
+    char web_real[4096];
+    char tmpdir[4096];     /* private upload directory */
+    char *handlers_json;   /* `shearcast handlers --json` */
+    pthread_mutex_t lock;  /* everything shared below */
+    pthread_cond_t wake;   /* workers: work or a deadline */
+    session *all;          /* every live session */
+    session *ready, **ready_tail;
+    int nsessions;
+    int next_id;
+    uint64_t upload_seq;
+    vol_ref *vols;
+    pthread_t *workers;
+    int nworkers;
+    int stopping;          /* workers: finish and leave */
+    volatile int stop;     /* sc_server_stop was called */
+};
+
+struct session {
+    sc_server *srv;
+    int id;
+    int refs;              /* the connection, plus the ready queue/worker */
+    struct lws *wsi;       /* NULL once the connection is gone */
+    int reject;            /* over the session limit: close after sending */
+    int closing;           /* shutdown: close after the queue drains */
+    /* under srv->lock */
+    job *jobs, **jobs_tail;
+    sc_msg *out, **out_tail;
+    int nout;
+    sc_msg *frame;         /* newest unsent frame */
+    int queued;            /* in the ready queue or with a worker */
+    uint64_t still_at;     /* ns: render the still frame then; 0: none */
+    session *next_ready, *next_all;
+    /* service thread only */
+    unsigned char *rx;
+    size_t rx_len, rx_cap;
+    int rx_overflow, rx_binary;
+    FILE *up_fp;
+    char *up_path, *up_name, *up_raw;
+    uint64_t up_bytes, up_received;
+    /* the session's worker only (one at a time) */
+    sc_pipeline *pipe;
+    vol_ref *vol;
+    char *vol_name;
+    sc_render_options ro;
+    int interactive, still_ms, jpeg_quality;
+    uint64_t seq, state_seq;
+    json_t *last_id;
+    sc_image *img;
+};
+
+/* server.c */
+void sc_srv_queue_msg(session *s, sc_msg *m);      /* takes m */
+void sc_srv_queue_frame(session *s, sc_msg *m);    /* takes m */
+sc_msg *sc_srv_msg_new(const void *data, size_t len, int binary);
+void sc_srv_send_json(session *s, json_t *o);      /* steals o */
+void sc_srv_send_error(session *s, const char *code, json_t *id,
+                       const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
+void sc_srv_session_unref(session *s);             /* under srv->lock */
+void sc_srv_add_job(session *s, job *j);
+void job_free(job *j);
+session *sc_srv_next_ready(sc_server *srv);        /* workers; NULL: stop */
+void sc_srv_done(session *s);                      /* worker finished s */
+
+/* session.c: the protocol */
+int sc_session_init(session *s);                   /* pipeline, defaults */
+void sc_session_fini(session *s);
+json_t *sc_session_hello(session *s);
+void sc_session_text(session *s, const char *text, size_t len);
+void sc_session_binary(session *s, const unsigned char *data, size_t len);
+void sc_session_cancel_upload(session *s);
+void *sc_worker_main(void *arg);
+
+/* jail.c: the data directory */
+int sc_jail_resolve(sc_context *ctx, const char *root, const char *name,
+                    char *out, size_t size);
+json_t *sc_jail_list(const char *root);
+int sc_jail_nrrd_detached(const char *path);
+
+#endif

@@ -1,0 +1,1010 @@
+/* The protocol of docs/protocol.md: a session's messages, checked in the
+ * service thread (shape and types) and carried out by a render worker
+ * (pipeline changes, volumes, frames). */
+#define _DEFAULT_SOURCE
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include "server/internal.h"
+
+#define SC_SERVER_MAX_IMAGE 4096
+#define MAX_PENDING_JOBS 1024
+
+static const char *const set_members[] = {
+    "type", "id", "view", "zoom", "size", "engine", "interactive", "still_ms",
+    "jpeg_quality", "mode", "tf", "window", "gain", "handlers", "params", NULL};
+
+/* ---- session state ------------------------------------------------------ */
+
+int sc_session_init(session *s)
+{
+    sc_context ctx = {0};
+    if (sc_pipeline_create(&ctx, &s->pipe))
+        return -1;
+    sc_pipeline_forbid_files(s->pipe, 1);
+    s->ro.engine = s->srv->opt.engine;
+    s->ro.width = s->ro.height = 512;
+    s->ro.threads = s->srv->opt.threads;
+    s->interactive = 1;
+    s->still_ms = s->srv->opt.still_ms;
+    s->jpeg_quality = 85;
+    return 0;
+}
+
+/* Under srv->lock. */
+static void vol_release(sc_server *srv, vol_ref *v)
+{
+    if (!v || --v->refs > 0)
+        return;
+    for (vol_ref **p = &srv->vols; *p; p = &(*p)->next)
+        if (*p == v) {
+            *p = v->next;
+            break;
+        }
+    sc_volume_destroy(&v->vol);
+    free(v->key);
+    free(v);
+}
+
+/* Under srv->lock (from sc_srv_session_unref). */
+void sc_session_fini(session *s)
+{
+    sc_pipeline_destroy(&s->pipe);
+    vol_release(s->srv, s->vol);
+    s->vol = NULL;
+    free(s->vol_name);
+    json_decref(s->last_id);
+    sc_image_destroy(&s->img);
+    free(s->up_path);
+    free(s->up_name);
+    free(s->up_raw);
+    free(s->rx);
+}
+
+static json_t *state_json(session *s)
+{
+    json_t *handlers = json_object(), *params = json_object();
+    char buf[256];
+    for (int st = 0; st < SC_STAGE_COUNT; st++) {
+        sc_handler *h = sc_pipeline_active(s->pipe, (sc_stage)st);
+        json_object_set_new(handlers, sc_stage_name((sc_stage)st),
+                            json_string(h ? h->cls->name : ""));
+    }
+    for (const sc_handler_class *const *c = sc_handler_classes(); *c; c++) {
+        sc_handler *h = sc_pipeline_handler(s->pipe, (*c)->stage, (*c)->name);
+        for (const sc_param *p = (*c)->params; h && p && p->name; p++) {
+            char key[160];
+            json_t *v;
+            snprintf(key, sizeof key, "%s.%s", (*c)->name, p->name);
+            switch (p->type) {
+            case SC_PARAM_BOOL:
+                v = json_boolean(*(const int *)((const char *)h->priv + p->offset));
+                break;
+            case SC_PARAM_INT:
+                v = json_integer(*(const int *)((const char *)h->priv + p->offset));
+                break;
+            case SC_PARAM_FLOAT: {
+                double d = *(const double *)((const char *)h->priv + p->offset);
+                v = isnan(d) ? json_null() : json_real(d);
+                break;
+            }
+            default: {
+                /* enums by name; strings as they are (they can be long) */
+                if (p->type == SC_PARAM_STRING) {
+                    const char *t = *(char *const *)((const char *)h->priv + p->offset);
+                    v = json_string(t ? t : "");
+                } else {
+                    sc_param_format(p, h->priv, buf, sizeof buf);
+                    v = json_string(buf);
+                }
+            }
+            }
+            json_object_set_new(params, key, v ? v : json_null());
+        }
+    }
+    return json_pack("{s:s, s:o?, s:[f,f,f], s:o, s:[i,i], s:s, s:o, s:o, "
+                     "s:b, s:i, s:i}",
+                     "type", "state",
+                     "volume", s->vol_name ? json_string(s->vol_name) : json_null(),
+                     "view", s->ro.view.az, s->ro.view.el, s->ro.view.roll,
+                     "zoom", s->ro.zoom > 0 ? json_real(s->ro.zoom) : json_null(),
+                     "size", s->ro.width, s->ro.height,
+                     "engine", sc_engine_name(s->ro.engine),
+                     "handlers", handlers, "params", params,
+                     "interactive", s->interactive, "still_ms", s->still_ms,
+                     "jpeg_quality", s->jpeg_quality);
+}
+
+static int engine_allowed(sc_engine e)
+{
+    return e == SC_ENGINE_THREADS || e == SC_ENGINE_SERIAL ||
+           e == SC_ENGINE_GRID || e == SC_ENGINE_RAYCAST;
+}
+
+json_t *sc_session_hello(session *s)
+{
+    sc_server *srv = s->srv;
+    json_t *engines = json_array(), *presets = json_array(), *demos = json_array();
+    json_t *handlers = json_loads(srv->handlers_json, 0, NULL), *state, *o;
+    for (int e = 0; e < SC_ENGINE_COUNT; e++)
+        if (engine_allowed((sc_engine)e))
+            json_array_append_new(engines, json_string(sc_engine_name((sc_engine)e)));
+    for (const char *const *p = sc_colormap_presets(); *p; p++)
+        json_array_append_new(presets, json_string(*p));
+    for (const char *const *p = sc_phantom_names(); *p; p++) {
+        char d[128];
+        snprintf(d, sizeof d, "demo:%s", *p);
+        json_array_append_new(demos, json_string(d));
+    }
+    state = state_json(s);
+    json_object_del(state, "type");
+    o = json_pack("{s:s, s:i, s:s, s:i, s:o, s:s, s:o, s:o, s:o, s:o, "
+                  "s:{s:I, s:I, s:I, s:I, s:i, s:i}, s:o}",
+                  "type", "hello", "protocol", SC_PROTOCOL_VERSION,
+                  "server", "shearcast " SC_VERSION, "session", s->id,
+                  "engines", engines, "engine", sc_engine_name(s->ro.engine),
+                  "handlers", handlers ? handlers : json_null(),
+                  "presets", presets,
+                  "volumes", sc_jail_list(srv->data_real), "demos", demos,
+                  "limits", "max_message", (json_int_t)srv->opt.max_message,
+                  "chunk", (json_int_t)SC_UPLOAD_CHUNK,
+                  "max_upload", (json_int_t)srv->opt.max_upload,
+                  "max_volume", (json_int_t)srv->opt.max_volume,
+                  "max_image", SC_SERVER_MAX_IMAGE, "still_ms", srv->opt.still_ms,
+                  "state", state);
+    return o;
+}
+
+/* ---- the service thread: checking messages ----------------------------- */
+
+static job *job_new(job_kind k, json_t *msg)
+{
+    job *j = calloc(1, sizeof *j);
+    if (!j)
+        return NULL;
+    j->kind = k;
+    j->msg = json_incref(msg);
+    return j;
+}
+
+static int pending_jobs(session *s)
+{
+    int n = 0;
+    pthread_mutex_lock(&s->srv->lock);
+    for (job *j = s->jobs; j; j = j->next)
+        n++;
+    pthread_mutex_unlock(&s->srv->lock);
+    return n;
+}
+
+static int ends_with(const char *s, const char *suffix)
+{
+    size_t n = strlen(s), m = strlen(suffix);
+    return n >= m && strcmp(s + n - m, suffix) == 0;
+}
+
+static const char *volume_ext(const char *name, const char *raw)
+{
+    static const char *const ext[] = {".nii.gz", ".nii", ".nrrd", ".den",
+                                      ".raw", NULL};
+    for (int i = 0; ext[i]; i++)
+        if (ends_with(name, ext[i]))
+            return ext[i];
+    return raw ? ".raw" : NULL;
+}
+
+/* Optional string member: 0 ok (*out may be NULL), -1 after an error. */
+static int opt_string(session *s, json_t *msg, json_t *id, const char *key,
+                      const char **out)
+{
+    json_t *v = json_object_get(msg, key);
+    *out = NULL;
+    if (!v)
+        return 0;
+    if (!json_is_string(v)) {
+        sc_srv_send_error(s, "bad_field", id, "%s: '%s' must be a string",
+                          json_string_value(json_object_get(msg, "type")), key);
+        return -1;
+    }
+    *out = json_string_value(v);
+    return 0;
+}
+
+void sc_session_cancel_upload(session *s)
+{
+    if (s->up_fp)
+        fclose(s->up_fp);
+    if (s->up_path)
+        unlink(s->up_path);
+    s->up_fp = NULL;
+    free(s->up_path);
+    free(s->up_name);
+    free(s->up_raw);
+    s->up_path = s->up_name = s->up_raw = NULL;
+    s->up_bytes = s->up_received = 0;
+}
+
+static void on_open(session *s, json_t *msg, json_t *id)
+{
+    sc_context ctx = {0};
+    char path[4096];
+    const char *name, *raw;
+    job *j;
+    if (opt_string(s, msg, id, "name", &name) || opt_string(s, msg, id, "raw", &raw))
+        return;
+    if (!name) {
+        sc_srv_send_error(s, "bad_field", id, "open: 'name' is required");
+        return;
+    }
+    if (!strcmp(name, "demo") || !strncmp(name, "demo:", 5)) {
+        snprintf(path, sizeof path, "%s", name);
+    } else if (sc_jail_resolve(&ctx, s->srv->data_real, name, path, sizeof path)) {
+        sc_srv_send_error(s, ctx.code == SC_EINVAL ? "forbidden" : "not_found",
+                          id, "%s", ctx.msg);
+        return;
+    } else if (sc_jail_nrrd_detached(path)) {
+        sc_srv_send_error(s, "forbidden", id, "'%s': a NRRD with detached data "
+                          "(the header names another file): not served", name);
+        return;
+    }
+    if (!(j = job_new(JOB_OPEN, msg)) || !(j->path = strdup(path)) ||
+        !(j->name = strdup(name)) || (raw && !(j->raw = strdup(raw)))) {
+        job_free(j);
+        sc_srv_send_error(s, "internal", id, "out of memory");
+        return;
+    }
+    sc_srv_add_job(s, j);
+}
+
+static void on_upload(session *s, json_t *msg, json_t *id)
+{
+    sc_server *srv = s->srv;
+    const char *name, *raw, *ext;
+    json_t *bytes = json_object_get(msg, "bytes");
+    char path[4200];
+    int fd;
+    if (opt_string(s, msg, id, "name", &name) || opt_string(s, msg, id, "raw", &raw))
+        return;
+    if (s->up_fp) {
+        sc_srv_send_error(s, "upload", id, "an upload is already in progress "
+                          "(send cancel first)");
+        return;
+    }
+    if (!name || strlen(name) > SC_NAME_MAX) {
+        sc_srv_send_error(s, "bad_field", id, "upload: 'name' (1..%d characters) "
+                          "is required", SC_NAME_MAX);
+        return;
+    }
+    if (!json_is_integer(bytes) || json_integer_value(bytes) < 1) {
+        sc_srv_send_error(s, "bad_field", id, "upload: 'bytes' must be an "
+                          "integer >= 1");
+        return;
+    }
+    if ((uint64_t)json_integer_value(bytes) > srv->opt.max_upload) {
+        sc_srv_send_error(s, "too_large", id, "upload of %lld bytes: over the "
+                          "limit of %zu bytes", (long long)json_integer_value(bytes),
+                          srv->opt.max_upload);
+        return;
+    }
+    if (!(ext = volume_ext(name, raw))) {
+        sc_srv_send_error(s, "bad_field", id, "upload '%s': unknown format: name "
+                          "it .nii, .nii.gz, .nrrd, .den or .raw (with 'raw')",
+                          name);
+        return;
+    }
+    pthread_mutex_lock(&srv->lock);
+    unsigned long long seq = ++srv->upload_seq;
+    pthread_mutex_unlock(&srv->lock);
+    snprintf(path, sizeof path, "%s/upload-%d-%llu%s", srv->tmpdir, s->id, seq, ext);
+    fd = open(path, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+    if (fd < 0 || !(s->up_fp = fdopen(fd, "wb"))) {
+        if (fd >= 0)
+            close(fd);
+        sc_srv_send_error(s, "upload", id, "cannot store the upload: %s",
+                          strerror(errno));
+        return;
+    }
+    s->up_path = strdup(path);
+    s->up_name = strdup(name);
+    s->up_raw = raw ? strdup(raw) : NULL;
+    s->up_bytes = (uint64_t)json_integer_value(bytes);
+    s->up_received = 0;
+    if (!s->up_path || !s->up_name || (raw && !s->up_raw)) {
+        sc_session_cancel_upload(s);
+        sc_srv_send_error(s, "internal", id, "out of memory");
+        return;
+    }
+    sc_srv_send_json(s, json_pack("{s:s, s:I, s:O?}", "type", "upload_ready",
+                                  "chunk", (json_int_t)SC_UPLOAD_CHUNK, "id", id));
+}
+
+void sc_session_binary(session *s, const unsigned char *data, size_t len)
+{
+    job *j;
+    if (!s->up_fp) {
+        sc_srv_send_error(s, "upload", NULL, "binary message of %zu bytes "
+                          "without an upload in progress", len);
+        return;
+    }
+    if (s->up_received + len > s->up_bytes) {
+        sc_srv_send_error(s, "upload", NULL, "more bytes than announced "
+                          "(%llu + %zu > %llu): the upload is cancelled",
+                          (unsigned long long)s->up_received, len,
+                          (unsigned long long)s->up_bytes);
+        sc_session_cancel_upload(s);
+        return;
+    }
+    if (fwrite(data, 1, len, s->up_fp) != len) {
+        sc_srv_send_error(s, "upload", NULL, "cannot store the upload: %s",
+                          strerror(errno));
+        sc_session_cancel_upload(s);
+        return;
+    }
+    s->up_received += len;
+    sc_srv_send_json(s, json_pack("{s:s, s:I, s:I}", "type", "progress",
+                                  "received", (json_int_t)s->up_received,
+                                  "bytes", (json_int_t)s->up_bytes));
+    if (s->up_received < s->up_bytes)
+        return;
+    if (fclose(s->up_fp) != 0) {
+        s->up_fp = NULL;
+        sc_srv_send_error(s, "upload", NULL, "cannot store the upload: %s",
+                          strerror(errno));
+        sc_session_cancel_upload(s);
+        return;
+    }
+    s->up_fp = NULL;
+    if (sc_jail_nrrd_detached(s->up_path)) {
+        sc_srv_send_error(s, "forbidden", NULL, "'%s': a NRRD with detached "
+                          "data (the header names another file): not read",
+                          s->up_name);
+        sc_session_cancel_upload(s);
+        return;
+    }
+    if (!(j = job_new(JOB_UPLOADED, NULL))) {
+        sc_session_cancel_upload(s);
+        return;
+    }
+    j->path = s->up_path;
+    j->name = s->up_name;
+    j->raw = s->up_raw;
+    s->up_path = s->up_name = s->up_raw = NULL;
+    s->up_bytes = s->up_received = 0;
+    sc_srv_add_job(s, j);
+}
+
+/* The shape of a set: members known, of the right JSON types.  Values are
+ * checked by the worker (the pipeline's own checks). */
+static int check_set(session *s, json_t *msg, json_t *id)
+{
+    const char *key;
+    json_t *v;
+    json_object_foreach(msg, key, v) {
+        int known = 0;
+        for (int i = 0; set_members[i]; i++)
+            known |= !strcmp(key, set_members[i]);
+        if (!known) {
+            sc_srv_send_error(s, "bad_field", id, "set: unknown member '%s' "
+                              "(valid: view, zoom, size, engine, interactive, "
+                              "still_ms, jpeg_quality, mode, tf, window, gain, "
+                              "handlers, params)", key);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+void sc_session_text(session *s, const char *text, size_t len)
+{
+    json_error_t err;
+    json_t *msg = json_loadb(text, len, JSON_REJECT_DUPLICATES, &err), *id, *t;
+    const char *type;
+    job *j;
+
+    if (!msg) {
+        sc_srv_send_error(s, "bad_json", NULL, "line %d, column %d: %s",
+                          err.line, err.column, err.text);
+        return;
+    }
+    if (!json_is_object(msg)) {
+        sc_srv_send_error(s, "bad_message", NULL, "expected a JSON object with "
+                          "a \"type\"");
+        goto out;
+    }
+    id = json_object_get(msg, "id");
+    if (id && !json_is_string(id) && !json_is_number(id)) {
+        sc_srv_send_error(s, "bad_field", NULL, "'id' must be a number or a string");
+        goto out;
+    }
+    t = json_object_get(msg, "type");
+    if (!json_is_string(t)) {
+        sc_srv_send_error(s, "bad_message", id, "expected a string member \"type\"");
+        goto out;
+    }
+    type = json_string_value(t);
+    if (pending_jobs(s) >= MAX_PENDING_JOBS) {
+        sc_srv_send_error(s, "too_large", id, "more than %d requests pending: "
+                          "%s dropped", MAX_PENDING_JOBS, type);
+        goto out;
+    }
+    if (!strcmp(type, "ping")) {
+        sc_srv_send_json(s, json_pack("{s:s, s:O?}", "type", "pong", "id", id));
+    } else if (!strcmp(type, "list")) {
+        sc_srv_send_json(s, json_pack("{s:s, s:o, s:O?}", "type", "volumes",
+                                      "volumes", sc_jail_list(s->srv->data_real),
+                                      "id", id));
+    } else if (!strcmp(type, "open")) {
+        on_open(s, msg, id);
+    } else if (!strcmp(type, "upload")) {
+        on_upload(s, msg, id);
+    } else if (!strcmp(type, "cancel")) {
+        int had = s->up_fp != NULL;
+        sc_session_cancel_upload(s);
+        if (!had)
+            sc_srv_send_error(s, "upload", id, "cancel: no upload in progress");
+    } else if (!strcmp(type, "set")) {
+        if (!check_set(s, msg, id) && (j = job_new(JOB_SET, msg)))
+            sc_srv_add_job(s, j);
+    } else if (!strcmp(type, "render")) {
+        const char *q;
+        if (opt_string(s, msg, id, "quality", &q))
+            goto out;
+        if (q && strcmp(q, "still") && strcmp(q, "interactive")) {
+            sc_srv_send_error(s, "bad_field", id, "render: 'quality' must be "
+                              "\"still\" or \"interactive\"");
+            goto out;
+        }
+        if ((j = job_new(JOB_RENDER, msg))) {
+            j->quality = q && !strcmp(q, "interactive") ? FRAME_INTERACTIVE
+                                                         : FRAME_STILL;
+            sc_srv_add_job(s, j);
+        }
+    } else if (!strcmp(type, "histogram")) {
+        json_t *b = json_object_get(msg, "bins");
+        long long bins = b ? (json_is_integer(b) ? json_integer_value(b) : -1) : 256;
+        if (bins < 1 || bins > SC_HISTOGRAM_MAX_BINS) {
+            sc_srv_send_error(s, "bad_field", id, "histogram: 'bins' must be an "
+                              "integer 1..%d", SC_HISTOGRAM_MAX_BINS);
+            goto out;
+        }
+        if ((j = job_new(JOB_HISTOGRAM, msg))) {
+            j->bins = (int)bins;
+            sc_srv_add_job(s, j);
+        }
+    } else if (!strcmp(type, "get")) {
+        if ((j = job_new(JOB_GET, msg)))
+            sc_srv_add_job(s, j);
+    } else {
+        sc_srv_send_error(s, "unknown_type", id, "unknown message type '%.64s' "
+                          "(valid: open, upload, cancel, set, render, "
+                          "histogram, list, get, ping)", type);
+    }
+out:
+    json_decref(msg);
+}
+
+/* ---- the worker: carrying messages out --------------------------------- */
+
+/* A JSON scalar as the text sc_pipeline_set parses. */
+static int param_text(json_t *v, char *buf, size_t size, const char **out)
+{
+    if (json_is_string(v)) {
+        *out = json_string_value(v);
+    } else if (json_is_integer(v)) {
+        snprintf(buf, size, "%lld", (long long)json_integer_value(v));
+        *out = buf;
+    } else if (json_is_real(v)) {
+        snprintf(buf, size, "%.17g", json_real_value(v));
+        *out = buf;
+    } else if (json_is_boolean(v)) {
+        *out = json_is_true(v) ? "true" : "false";
+    } else if (json_is_null(v)) {
+        *out = "auto";
+    } else {
+        return -1;
+    }
+    return 0;
+}
+
+static int number_array(json_t *a, double *out, int min, int max)
+{
+    size_t n;
+    if (!json_is_array(a) || (n = json_array_size(a)) < (size_t)min ||
+        n > (size_t)max)
+        return -1;
+    for (size_t i = 0; i < n; i++) {
+        json_t *x = json_array_get(a, i);
+        if (!json_is_number(x) || !isfinite(json_number_value(x)))
+            return -1;
+        out[i] = json_number_value(x);
+    }
+    return 0;
+}
+
+/* Applies a set atomically: returns 1 when applied, 0 after an error. */
+static int apply_set(session *s, json_t *msg)
+{
+    sc_context ctx = {0};
+    json_t *id = json_object_get(msg, "id"), *v;
+    sc_render_options ro = s->ro;
+    int interactive = s->interactive, still_ms = s->still_ms, jq = s->jpeg_quality;
+    double d[3];
+
+    if ((v = json_object_get(msg, "view"))) {
+        d[0] = d[1] = d[2] = 0;
+        if (number_array(v, d, 1, 3)) {
+            sc_srv_send_error(s, "bad_field", id, "set: 'view' must be [az, el, "
+                              "roll] in degrees (finite numbers)");
+            return 0;
+        }
+        ro.view.az = d[0];
+        ro.view.el = d[1];
+        ro.view.roll = d[2];
+    }
+    if ((v = json_object_get(msg, "zoom"))) {
+        if (json_is_null(v)) {
+            ro.zoom = 0;
+        } else if (!json_is_number(v) || !isfinite(json_number_value(v)) ||
+                   json_number_value(v) < 0 || json_number_value(v) > 1e6) {
+            sc_srv_send_error(s, "bad_field", id, "set: 'zoom' must be null (fit) "
+                              "or a number 0..1e6 (pixels per object unit)");
+            return 0;
+        } else {
+            ro.zoom = json_number_value(v);
+        }
+    }
+    if ((v = json_object_get(msg, "size"))) {
+        if (number_array(v, d, 2, 2) || d[0] != floor(d[0]) || d[1] != floor(d[1]) ||
+            d[0] < 1 || d[1] < 1) {
+            sc_srv_send_error(s, "bad_field", id, "set: 'size' must be [w, h], "
+                              "integers >= 1");
+            return 0;
+        }
+        if (d[0] > SC_SERVER_MAX_IMAGE || d[1] > SC_SERVER_MAX_IMAGE) {
+            sc_srv_send_error(s, "too_large", id, "set: size %gx%g: over the "
+                              "limit of %d per side", d[0], d[1],
+                              SC_SERVER_MAX_IMAGE);
+            return 0;
+        }
+        ro.width = (int)d[0];
+        ro.height = (int)d[1];
+    }
+    if ((v = json_object_get(msg, "engine"))) {
+        if (!json_is_string(v) || sc_engine_parse(&ctx, json_string_value(v),
+                                                  &ro.engine)) {
+            sc_srv_send_error(s, "bad_field", id, "set: 'engine': %s",
+                              json_is_string(v) ? ctx.msg : "must be a string");
+            return 0;
+        }
+        if (!engine_allowed(ro.engine)) {
+            sc_srv_send_error(s, "bad_field", id, "set: engine %s is not "
+                              "available in this server (valid: threads, "
+                              "serial, grid, raycast)", sc_engine_name(ro.engine));
+            return 0;
+        }
+    }
+    if ((v = json_object_get(msg, "interactive"))) {
+        if (!json_is_boolean(v)) {
+            sc_srv_send_error(s, "bad_field", id, "set: 'interactive' must be "
+                              "true or false");
+            return 0;
+        }
+        interactive = json_is_true(v);
+    }
+    if ((v = json_object_get(msg, "still_ms"))) {
+        if (!json_is_integer(v) || json_integer_value(v) < 1 ||
+            json_integer_value(v) > 60000) {
+            sc_srv_send_error(s, "bad_field", id, "set: 'still_ms' must be an "
+                              "integer 1..60000");
+            return 0;
+        }
+        still_ms = (int)json_integer_value(v);
+    }
+    if ((v = json_object_get(msg, "jpeg_quality"))) {
+        if (!json_is_integer(v) || json_integer_value(v) < 1 ||
+            json_integer_value(v) > 100) {
+            sc_srv_send_error(s, "bad_field", id, "set: 'jpeg_quality' must be "
+                              "an integer 1..100");
+            return 0;
+        }
+        jq = (int)json_integer_value(v);
+    }
+
+    /* the pipeline: the render command's order, then handlers, then params */
+    if ((v = json_object_get(msg, "mode"))) {
+        if (!json_is_string(v)) {
+            sc_srv_send_error(s, "bad_field", id, "set: 'mode' must be a string");
+            goto discard_quiet;
+        }
+        if (sc_pipeline_select(&ctx, s->pipe, SC_INTEGRATE, json_string_value(v)))
+            goto discard;
+    }
+    if ((v = json_object_get(msg, "tf"))) {
+        if (!json_is_string(v)) {
+            sc_srv_send_error(s, "bad_field", id, "set: 'tf' must be a string");
+            goto discard_quiet;
+        }
+        if (sc_pipeline_apply_tf(&ctx, s->pipe, json_string_value(v))) {
+            sc_error_prefix(&ctx, "tf");
+            goto discard;
+        }
+    }
+    if ((v = json_object_get(msg, "window"))) {
+        if (number_array(v, d, 2, 2)) {
+            sc_srv_send_error(s, "bad_field", id, "set: 'window' must be [lo, hi] "
+                              "(finite numbers)");
+            goto discard_quiet;
+        }
+        if (sc_pipeline_set_window(&ctx, s->pipe, d[0], d[1]))
+            goto discard;
+    }
+    if ((v = json_object_get(msg, "gain"))) {
+        char buf[64];
+        const char *t;
+        if (!json_is_number(v) || param_text(v, buf, sizeof buf, &t)) {
+            sc_srv_send_error(s, "bad_field", id, "set: 'gain' must be a number");
+            goto discard_quiet;
+        }
+        if (sc_pipeline_set(&ctx, s->pipe, "xray.gain", t))
+            goto discard;
+    }
+    if ((v = json_object_get(msg, "handlers"))) {
+        const char *key;
+        json_t *h;
+        if (!json_is_object(v)) {
+            sc_srv_send_error(s, "bad_field", id, "set: 'handlers' must be an "
+                              "object {stage: handler}");
+            goto discard_quiet;
+        }
+        json_object_foreach(v, key, h) {
+            int st = -1;
+            for (int i = 0; i < SC_STAGE_COUNT; i++)
+                if (!strcmp(key, sc_stage_name((sc_stage)i)))
+                    st = i;
+            if (st < 0) {
+                sc_srv_send_error(s, "bad_field", id, "set: handlers: unknown "
+                                  "stage '%s' (valid: resample, classify, "
+                                  "shade, integrate, warp)", key);
+                goto discard_quiet;
+            }
+            if (!json_is_string(h)) {
+                sc_srv_send_error(s, "bad_field", id, "set: handlers.%s must be "
+                                  "a string", key);
+                goto discard_quiet;
+            }
+            if (sc_pipeline_select(&ctx, s->pipe, (sc_stage)st, json_string_value(h)))
+                goto discard;
+        }
+    }
+    if ((v = json_object_get(msg, "params"))) {
+        const char *key;
+        json_t *p;
+        if (!json_is_object(v)) {
+            sc_srv_send_error(s, "bad_field", id, "set: 'params' must be an "
+                              "object {\"HANDLER.PARAM\": value}");
+            goto discard_quiet;
+        }
+        json_object_foreach(v, key, p) {
+            char buf[64];
+            const char *t;
+            if (param_text(p, buf, sizeof buf, &t)) {
+                sc_srv_send_error(s, "bad_field", id, "set: params.%s must be a "
+                                  "number, boolean, string or null", key);
+                goto discard_quiet;
+            }
+            if (sc_pipeline_set(&ctx, s->pipe, key, t))
+                goto discard;
+        }
+    }
+    if (sc_pipeline_commit(&ctx, s->pipe))
+        goto discard;
+
+    s->ro = ro;
+    s->interactive = interactive;
+    s->still_ms = still_ms;
+    s->jpeg_quality = jq;
+    return 1;
+discard:
+    sc_srv_send_error(s, "bad_param", id, "%s", ctx.msg);
+discard_quiet:
+    sc_pipeline_discard(s->pipe);
+    return 0;
+}
+
+static void send_histogram(session *s, json_t *id, int bins)
+{
+    sc_context ctx = {0};
+    const sc_volume *vol = s->vol ? s->vol->vol : NULL;
+    uint64_t *counts, total = 0;
+    json_t *arr;
+    if (!vol) {
+        sc_srv_send_error(s, "no_volume", id, "histogram: no volume is open");
+        return;
+    }
+    counts = malloc((size_t)bins * sizeof *counts);
+    arr = json_array();
+    if (!counts || !arr || sc_volume_histogram(&ctx, vol, bins, counts)) {
+        free(counts);
+        json_decref(arr);
+        sc_srv_send_error(s, "internal", id, "histogram: %s",
+                          ctx.code ? ctx.msg : "out of memory");
+        return;
+    }
+    for (int i = 0; i < bins; i++) {
+        json_array_append_new(arr, json_integer((json_int_t)counts[i]));
+        total += counts[i];
+    }
+    free(counts);
+    sc_srv_send_json(s, json_pack("{s:s, s:i, s:f, s:f, s:o, s:I, s:O?}",
+                                  "type", "histogram", "bins", bins,
+                                  "min", vol->vmin, "max", vol->vmax,
+                                  "counts", arr, "total", (json_int_t)total,
+                                  "id", id));
+}
+
+/* Opens (or shares) the volume of an OPEN or UPLOADED job. */
+static int open_volume(session *s, job *j)
+{
+    sc_server *srv = s->srv;
+    sc_context ctx = {0};
+    sc_load_options lo = {0};
+    json_t *id = j->msg ? json_object_get(j->msg, "id") : NULL, *info;
+    char key[4400], *text;
+    vol_ref *v = NULL;
+    struct stat st;
+    int shared = j->kind == JOB_OPEN;
+
+    key[0] = '\0';
+    if (shared) {
+        if (!strncmp(j->path, "demo", 4) || stat(j->path, &st) != 0)
+            snprintf(key, sizeof key, "%s", j->path);
+        else
+            snprintf(key, sizeof key, "%s|%lld|%lld|%s", j->path,
+                     (long long)st.st_size, (long long)st.st_mtime,
+                     j->raw ? j->raw : "");
+        pthread_mutex_lock(&srv->lock);
+        for (v = srv->vols; v; v = v->next)
+            if (v->key && !strcmp(v->key, key))
+                break;
+        if (v)
+            v->refs++;
+        pthread_mutex_unlock(&srv->lock);
+    }
+    if (!v) {
+        sc_volume *vol = NULL;
+        lo.max_bytes = srv->opt.max_volume;
+        lo.raw = j->raw;
+        int rc = sc_volume_load(&ctx, j->path, &lo, &vol);
+        if (j->kind == JOB_UPLOADED)
+            unlink(j->path);   /* read: the upload is not kept */
+        if (rc) {
+            /* the message names the server's file; show the client's name */
+            const char *m = ctx.msg;
+            size_t n = strlen(j->path);
+            if (!strncmp(m, j->path, n))
+                m += n;
+            sc_srv_send_error(s, ctx.code == SC_ELIMIT ? "too_large" : "bad_volume",
+                              id, "%s%s", j->name, m);
+            return 0;
+        }
+        v = calloc(1, sizeof *v);
+        if (!v || (shared && !(v->key = strdup(key)))) {
+            free(v);
+            sc_volume_destroy(&vol);
+            sc_srv_send_error(s, "internal", id, "out of memory");
+            return 0;
+        }
+        v->vol = vol;
+        v->refs = 1;
+        pthread_mutex_lock(&srv->lock);
+        v->next = srv->vols;
+        srv->vols = v;
+        pthread_mutex_unlock(&srv->lock);
+    }
+    pthread_mutex_lock(&srv->lock);
+    vol_release(srv, s->vol);
+    pthread_mutex_unlock(&srv->lock);
+    s->vol = v;
+    sc_pipeline_drop_cache(s->pipe);   /* the old volume's copies */
+    free(s->vol_name);
+    s->vol_name = strdup(j->name);
+    if (sc_volume_info_json(&ctx, v->vol, j->name, &text) ||
+        !(info = json_loads(text, 0, NULL))) {
+        if (!ctx.code)
+            free(text);
+        info = json_null();
+    } else {
+        free(text);
+    }
+    sc_srv_send_json(s, json_pack("{s:s, s:s, s:o, s:O?}", "type", "volume",
+                                  "name", j->name, "info", info, "id", id));
+    send_histogram(s, NULL, 256);
+    return 1;
+}
+
+static void put_u32le(unsigned char *p, uint32_t v)
+{
+    p[0] = (unsigned char)v;
+    p[1] = (unsigned char)(v >> 8);
+    p[2] = (unsigned char)(v >> 16);
+    p[3] = (unsigned char)(v >> 24);
+}
+
+static void render_frame(session *s, int quality, double wait_ms)
+{
+    sc_context ctx = {0};
+    sc_render_options ro = s->ro;
+    sc_frame_stats st;
+    const char *keep[SC_STAGE_COUNT] = {0};
+    uint8_t *img = NULL;
+    size_t len = 0;
+    uint64_t t0;
+    json_t *hdr, *handlers = json_object(), *times = json_object();
+    char *htext;
+    int rc;
+
+    ro.timings = 1;
+    if (quality == FRAME_INTERACTIVE) {
+        /* the paper's section 6: nearest while interacting */
+        keep[SC_RESAMPLE] = sc_pipeline_active(s->pipe, SC_RESAMPLE)->cls->name;
+        keep[SC_WARP] = sc_pipeline_active(s->pipe, SC_WARP)->cls->name;
+        sc_pipeline_select(NULL, s->pipe, SC_RESAMPLE, "nearest");
+        sc_pipeline_select(NULL, s->pipe, SC_WARP, "nearest");
+        sc_pipeline_commit(NULL, s->pipe);
+    }
+    for (int i = 0; i < SC_STAGE_COUNT; i++) {
+        sc_handler *h = sc_pipeline_active(s->pipe, (sc_stage)i);
+        json_object_set_new(handlers, sc_stage_name((sc_stage)i),
+                            json_string(h->cls->name));
+    }
+    rc = sc_render(&ctx, s->vol->vol, s->pipe, &ro, &s->img, &st);
+    if (quality == FRAME_INTERACTIVE) {
+        sc_pipeline_select(NULL, s->pipe, SC_RESAMPLE, keep[SC_RESAMPLE]);
+        sc_pipeline_select(NULL, s->pipe, SC_WARP, keep[SC_WARP]);
+        sc_pipeline_commit(NULL, s->pipe);
+    }
+    if (rc) {
+        json_decref(handlers);
+        json_decref(times);
+        sc_srv_send_error(s, "render", s->last_id, "%s", ctx.msg);
+        return;
+    }
+    t0 = sc_now_ns();
+    rc = quality == FRAME_STILL ? sc_png_encode(&ctx, s->img, &img, &len)
+                                : sc_jpeg_encode(&ctx, s->img, s->jpeg_quality, &img, &len);
+    if (rc) {
+        json_decref(handlers);
+        json_decref(times);
+        sc_srv_send_error(s, "render", s->last_id, "%s", ctx.msg);
+        return;
+    }
+    for (int i = 0; i < SC_STAGE_COUNT; i++) {
+        char k[96];
+        snprintf(k, sizeof k, "%s.%s", sc_stage_name((sc_stage)i),
+                 json_string_value(json_object_get(handlers, sc_stage_name((sc_stage)i))));
+        json_object_set_new(times, k, json_real(st.stage_ms[i]));
+    }
+    s->seq++;
+    hdr = json_pack("{s:s, s:I, s:s, s:s, s:i, s:i, s:O?, s:I, s:[f,f,f], "
+                    "s:f, s:f, s:s, s:o, s:{s:f, s:f, s:f, s:o, s:f, s:f, s:I}}",
+                    "type", "frame", "seq", (json_int_t)s->seq,
+                    "format", quality == FRAME_STILL ? "png" : "jpeg",
+                    "quality", quality == FRAME_STILL ? "still" : "interactive",
+                    "width", ro.width, "height", ro.height, "id", s->last_id,
+                    "state", (json_int_t)s->state_seq,
+                    "view", ro.view.az, ro.view.el, ro.view.roll,
+                    "zoom", ro.zoom > 0 ? ro.zoom
+                                        : sc_fit_zoom(s->vol->vol->dim, s->vol->vol->spacing,
+                                                      ro.width, ro.height),
+                    "fit_zoom", sc_fit_zoom(s->vol->vol->dim, s->vol->vol->spacing,
+                                            ro.width, ro.height),
+                    "engine", sc_engine_name(ro.engine), "handlers", handlers,
+                    "timings", "frame_ms", st.frame_ms, "setup_ms", st.setup_ms,
+                    "overhead_ms", st.overhead_ms, "handlers", times,
+                    "encode_ms", (double)(sc_now_ns() - t0) / 1e6,
+                    "wait_ms", wait_ms, "bytes", (json_int_t)len);
+    htext = hdr ? json_dumps(hdr, JSON_COMPACT | JSON_REAL_PRECISION(8)) : NULL;
+    json_decref(hdr);
+    if (htext) {
+        size_t hl = strlen(htext);
+        sc_msg *m = sc_srv_msg_new(NULL, 8 + hl + len, 1);
+        if (m) {
+            unsigned char *p = m->buf + LWS_PRE;
+            memcpy(p, "SCF1", 4);
+            put_u32le(p + 4, (uint32_t)hl);
+            memcpy(p + 8, htext, hl);
+            memcpy(p + 8 + hl, img, len);
+            sc_srv_queue_frame(s, m);
+        }
+    }
+    free(htext);
+    free(img);
+}
+
+static void process(session *s)
+{
+    sc_server *srv = s->srv;
+    job *jobs, *j;
+    uint64_t now = sc_now_ns(), first = 0;
+    int still_due, need = FRAME_NONE, explicit_render = 0;
+
+    pthread_mutex_lock(&srv->lock);
+    jobs = s->jobs;
+    s->jobs = NULL;
+    s->jobs_tail = &s->jobs;
+    still_due = s->still_at && s->still_at <= now;
+    pthread_mutex_unlock(&srv->lock);
+
+    while ((j = jobs)) {
+        json_t *id = j->msg ? json_object_get(j->msg, "id") : NULL;
+        jobs = j->next;
+        if (!first || j->t < first)
+            first = j->t;
+        switch (j->kind) {
+        case JOB_SET:
+            if (apply_set(s, j->msg)) {
+                int q = s->interactive ? FRAME_INTERACTIVE : FRAME_STILL;
+                need = q > need ? q : need;
+                s->state_seq++;
+                json_decref(s->last_id);
+                s->last_id = json_incref(id);
+            }
+            break;
+        case JOB_OPEN:
+        case JOB_UPLOADED:
+            if (open_volume(s, j)) {
+                need = FRAME_STILL;
+                json_decref(s->last_id);
+                s->last_id = json_incref(id);
+            }
+            break;
+        case JOB_RENDER:
+            need = j->quality > need ? j->quality : need;
+            explicit_render = 1;
+            json_decref(s->last_id);
+            s->last_id = json_incref(id);
+            break;
+        case JOB_HISTOGRAM:
+            send_histogram(s, id, j->bins);
+            break;
+        case JOB_GET: {
+            json_t *o = state_json(s);
+            if (o && id)
+                json_object_set(o, "id", id);
+            sc_srv_send_json(s, o);
+            break;
+        }
+        }
+        job_free(j);
+    }
+    if (need == FRAME_NONE && still_due)
+        need = FRAME_STILL;
+    if (need == FRAME_NONE)
+        return;
+    if (!s->vol) {
+        if (explicit_render)
+            sc_srv_send_error(s, "no_volume", s->last_id, "render: no volume is "
+                              "open (send open or upload first)");
+        return;
+    }
+    render_frame(s, need, first ? (double)(sc_now_ns() - first) / 1e6 : 0.0);
+    pthread_mutex_lock(&srv->lock);
+    s->still_at = need == FRAME_INTERACTIVE
+                      ? sc_now_ns() + (uint64_t)s->still_ms * 1000000u : 0;
+    pthread_mutex_unlock(&srv->lock);
+}
+
+void *sc_worker_main(void *arg)
+{
+    sc_server *srv = arg;
+    session *s;
+    while ((s = sc_srv_next_ready(srv))) {
+        process(s);
+        sc_srv_done(s);
+    }
+    return NULL;
+}
