@@ -378,7 +378,7 @@ static session *session_new(sc_server *srv, struct lws *wsi)
     return s;
 }
 
-static void on_writable(struct lws *wsi, session *s)
+static int on_writable(struct lws *wsi, session *s)
 {
     sc_server *srv = s->srv;
     sc_msg *m;
@@ -399,11 +399,11 @@ static void on_writable(struct lws *wsi, session *s)
                           m->binary ? LWS_WRITE_BINARY : LWS_WRITE_TEXT);
         free(m);
         if (n < 0)
-            return;
+            return -1;
     }
     if (more) {
         lws_callback_on_writable(wsi);
-        return;
+        return 0;
     }
     if (s->reject || s->closing) {
         static const char why_busy[] = "server busy";
@@ -414,8 +414,9 @@ static void on_writable(struct lws *wsi, session *s)
         else
             lws_close_reason(wsi, LWS_CLOSE_STATUS_GOINGAWAY,
                              (unsigned char *)why_down, sizeof why_down - 1);
-        lws_set_timeout(wsi, PENDING_TIMEOUT_CLOSE_SEND, 1);
+        return -1;   /* lws sends the close frame with that reason */
     }
+    return 0;
 }
 
 static void on_receive(session *s, struct lws *wsi, const void *in, size_t len)
@@ -525,7 +526,7 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason,
         break;
     case LWS_CALLBACK_SERVER_WRITEABLE:
         if (ps && ps->s)
-            on_writable(wsi, ps->s);
+            return on_writable(wsi, ps->s);
         break;
     case LWS_CALLBACK_CLOSED:
         if (ps && ps->s) {

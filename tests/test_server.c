@@ -1,0 +1,763 @@
+/* The render server, message by message (docs/protocol.md): a real
+ * server on a loopback port in this process, driven by the real WebSocket
+ * client library and by raw HTTP requests.
+ *
+ * - hello: protocol, engines, the handler list (exactly `handlers --json`),
+ *   the data directory's volumes;
+ * - open (data file, demo), the volume message, the histogram (sums to the
+ *   voxel count), and the still frame: PNG bytes equal to rendering the same
+ *   state with the library (what shearcast render writes; cli_serve.sh checks
+ *   the command itself);
+ * - set: interactive JPEG then still PNG, ids and state numbers, atomicity
+ *   (a bad member changes nothing), coalescing under a burst;
+ * - every error code: bad_json, bad_message, unknown_type, bad_field,
+ *   bad_param, too_large, not_found, forbidden (.., absolute, symlink out,
+ *   a parameter naming a file), no_volume, upload, busy; the session answers
+ *   a ping after each;
+ * - upload in chunks with progress; oversize and overlong uploads refused;
+ * - the token: missing or wrong is refused before any work (HTTP 403, no
+ *   upgrade); the page loads with it and sets the cookie;
+ * - 16 clients rendering at once, each its own volume and view, bounded
+ *   time, no errors (and no leaks under the ASan build's LeakSanitizer);
+ * - shutdown: clients get a close frame (1001), the upload directory is
+ *   removed. */
+#define _DEFAULT_SOURCE
+#include <arpa/inet.h>
+#include <dirent.h>
+#include <jansson.h>
+#include <netinet/in.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <shearcast/client.h>
+#include <shearcast/server.h>
+#include "testutil.h"
+
+#define TIMEOUT 30000
+
+typedef struct running {
+    sc_server *srv;
+    pthread_t thread;
+    char url[512];
+    char ws_bad[512];
+} running;
+
+static void *serve_thread(void *arg)
+{
+    sc_context ctx = {0};
+    sc_server_run(&ctx, arg);
+    return NULL;
+}
+
+static int start(running *r, sc_server_options *o)
+{
+    sc_context ctx = {0};
+    char web[4096];
+    snprintf(web, sizeof web, "%s/web", getenv("SC_SOURCE_DIR") ? getenv("SC_SOURCE_DIR") : ".");
+    o->port = 0;
+    o->engine = SC_ENGINE_THREADS;
+    o->threads = 2;
+    if (!o->web_dir)
+        o->web_dir = web;
+    if (sc_server_create(&ctx, o, &r->srv)) {
+        fprintf(stderr, "server: %s\n", ctx.msg);
+        return -1;
+    }
+    snprintf(r->url, sizeof r->url, "%s", sc_server_url(r->srv));
+    snprintf(r->ws_bad, sizeof r->ws_bad, "ws://127.0.0.1:%d/ws?token=wrong",
+             sc_server_port(r->srv));
+    pthread_create(&r->thread, NULL, serve_thread, r->srv);
+    return 0;
+}
+
+static void stop(running *r)
+{
+    sc_server_stop(r->srv);
+    pthread_join(r->thread, NULL);
+    sc_server_destroy(&r->srv);
+}
+
+/* ---- a thin layer over the client for the checks ------------------------ */
+
+static int send_text(sc_client *c, const char *text)
+{
+    sc_context ctx = {0};
+    TU_OK(&ctx, sc_client_send(&ctx, c, text, strlen(text), 0));
+    return ctx.code;
+}
+
+/* Next text message (frames are returned through *frame if non-NULL,
+ * else skipped).  NULL on timeout. */
+static json_t *next_msg(sc_client *c, sc_client_msg *frame)
+{
+    for (;;) {
+        sc_context ctx = {0};
+        sc_client_msg m;
+        if (sc_client_recv(&ctx, c, TIMEOUT, &m)) {
+            fprintf(stderr, "recv: %s\n", ctx.msg);
+            return NULL;
+        }
+        if (m.binary) {
+            if (frame) {
+                *frame = m;
+                return json_pack("{s:s}", "type", "binary");
+            }
+            sc_client_msg_free(&m);
+            continue;
+        }
+        json_t *o = json_loadb((const char *)m.data, m.len, 0, NULL);
+        sc_client_msg_free(&m);
+        return o;
+    }
+}
+
+static const char *type_of(json_t *o)
+{
+    const char *t = o ? json_string_value(json_object_get(o, "type")) : NULL;
+    return t ? t : "(none)";
+}
+
+/* Waits for a message of the given type (skipping others); NULL on timeout
+ * or on an error message when the wanted type is not "error". */
+static json_t *expect(sc_client *c, const char *type)
+{
+    for (;;) {
+        json_t *o = next_msg(c, NULL);
+        if (!o)
+            return NULL;
+        if (!strcmp(type_of(o), type))
+            return o;
+        if (!strcmp(type_of(o), "error")) {
+            fprintf(stderr, "unexpected error: %s: %s\n",
+                    json_string_value(json_object_get(o, "code")),
+                    json_string_value(json_object_get(o, "message")));
+            json_decref(o);
+            return NULL;
+        }
+        json_decref(o);
+    }
+}
+
+/* The error answering a message: checks its code and that the message
+ * contains `part`. */
+static void expect_error(sc_client *c, const char *label, const char *text,
+                         const char *code, const char *part)
+{
+    json_t *o;
+    if (text)
+        send_text(c, text);
+    o = next_msg(c, NULL);
+    TU_CHECK(o && !strcmp(type_of(o), "error"), "%s: expected an error, got %s",
+             label, type_of(o));
+    if (o && !strcmp(type_of(o), "error")) {
+        const char *got = json_string_value(json_object_get(o, "code"));
+        const char *msg = json_string_value(json_object_get(o, "message"));
+        TU_CHECK(got && !strcmp(got, code), "%s: code %s, expected %s (%s)", label,
+                 got, code, msg);
+        TU_CHECK(msg && strstr(msg, part), "%s: message '%s' lacks '%s'", label,
+                 msg, part);
+    }
+    json_decref(o);
+    /* and the session still answers */
+    send_text(c, "{\"type\":\"ping\",\"id\":\"p\"}");
+    o = expect(c, "pong");
+    TU_CHECK(o && !strcmp(json_string_value(json_object_get(o, "id")), "p"),
+             "%s: no pong after the error", label);
+    json_decref(o);
+}
+
+/* A frame: its header (owned) and image bytes (in *m). */
+static json_t *frame_header(sc_client_msg *m, const unsigned char **img, size_t *len)
+{
+    sc_context ctx = {0};
+    const char *h;
+    size_t hl;
+    if (sc_client_frame(&ctx, m, &h, &hl, img, len))
+        return NULL;
+    return json_loadb(h, hl, 0, NULL);
+}
+
+/* Waits for a frame with id (and quality, if not NULL). */
+static json_t *expect_frame(sc_client *c, json_int_t id, const char *quality,
+                            sc_client_msg *m, const unsigned char **img, size_t *len)
+{
+    for (;;) {
+        json_t *o = next_msg(c, m), *h;
+        if (!o)
+            return NULL;
+        if (!strcmp(type_of(o), "error")) {
+            fprintf(stderr, "error while waiting for a frame: %s\n",
+                    json_string_value(json_object_get(o, "message")));
+            json_decref(o);
+            return NULL;
+        }
+        if (strcmp(type_of(o), "binary")) {
+            json_decref(o);
+            continue;
+        }
+        json_decref(o);
+        h = frame_header(m, img, len);
+        if (h && json_integer_value(json_object_get(h, "id")) == id &&
+            (!quality || !strcmp(json_string_value(json_object_get(h, "quality")), quality)))
+            return h;
+        json_decref(h);
+        sc_client_msg_free(m);
+    }
+}
+
+static sc_client *connect_ok(const char *url)
+{
+    sc_context ctx = {0};
+    sc_client *c = NULL;
+    TU_OK(&ctx, sc_client_connect(&ctx, url, TIMEOUT, &c));
+    return c;
+}
+
+/* ---- raw HTTP ---------------------------------------------------------- */
+
+static int http_get(int port, const char *path, const char *cookie, char *resp,
+                    size_t size)
+{
+    struct sockaddr_in a;
+    char req[1024];
+    size_t got = 0;
+    int fd = socket(AF_INET, SOCK_STREAM, 0);
+    memset(&a, 0, sizeof a);
+    a.sin_family = AF_INET;
+    a.sin_port = htons((uint16_t)port);
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    if (fd < 0 || connect(fd, (struct sockaddr *)&a, sizeof a)) {
+        if (fd >= 0)
+            close(fd);
+        return -1;
+    }
+    snprintf(req, sizeof req, "GET %s HTTP/1.1\r\nHost: 127.0.0.1\r\n%s%s%s"
+             "Connection: close\r\n\r\n", path, cookie ? "Cookie: " : "",
+             cookie ? cookie : "", cookie ? "\r\n" : "");
+    if (write(fd, req, strlen(req)) < 0) {
+        close(fd);
+        return -1;
+    }
+    for (;;) {
+        ssize_t n = read(fd, resp + got, size - 1 - got);
+        if (n <= 0)
+            break;
+        got += (size_t)n;
+        if (got >= size - 1)
+            break;
+    }
+    resp[got] = '\0';
+    close(fd);
+    return atoi(resp + 9);   /* "HTTP/1.1 200" */
+}
+
+/* ---- the data directory ------------------------------------------------ */
+
+static char g_data[4096], g_raw[4200];
+
+static void make_data(void)
+{
+    char p[4400];
+    FILE *f;
+    tu_tmp_path(g_data, sizeof g_data, "server_data");
+    tu_mkdir_p(g_data);
+    snprintf(p, sizeof p, "%s/sub", g_data);
+    tu_mkdir_p(p);
+    /* a 20x18x16 uint8 ramp volume */
+    snprintf(g_raw, sizeof g_raw, "%s/sub/ramp.raw", g_data);
+    f = fopen(g_raw, "wb");
+    for (int k = 0; k < 16; k++)
+        for (int j = 0; j < 18; j++)
+            for (int i = 0; i < 20; i++)
+                fputc((i * 7 + j * 5 + k * 11) & 255, f);
+    fclose(f);
+    snprintf(p, sizeof p, "%s/escape.raw", g_data);
+    unlink(p);
+    TU_CHECK(symlink("/etc/passwd", p) == 0, "symlink");
+    snprintf(p, sizeof p, "%s/detached.nrrd", g_data);
+    f = fopen(p, "wb");
+    fputs("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n"
+          "data file: /etc/passwd\n\n", f);
+    fclose(f);
+}
+
+/* ---- the checks -------------------------------------------------------- */
+
+static void check_hello(running *r)
+{
+    sc_context ctx = {0};
+    sc_client *c = connect_ok(r->url);
+    json_t *h, *mine, *vols;
+    char *text;
+    if (!c)
+        return;
+    h = expect(c, "hello");
+    TU_CHECK(h != NULL, "no hello");
+    if (h) {
+        TU_CHECK(json_integer_value(json_object_get(h, "protocol")) == 1, "protocol");
+        TU_OK(&ctx, sc_handlers_json(&ctx, &text));
+        mine = json_loads(text, 0, NULL);
+        free(text);
+        TU_CHECK(json_equal(mine, json_object_get(h, "handlers")),
+                 "hello.handlers differs from shearcast handlers --json");
+        json_decref(mine);
+        vols = json_object_get(h, "volumes");
+        int found = 0, escaped = 0;
+        for (size_t i = 0; i < json_array_size(vols); i++) {
+            const char *n = json_string_value(json_object_get(json_array_get(vols, i), "name"));
+            found |= n && !strcmp(n, "sub/ramp.raw");
+            escaped |= n && !strcmp(n, "escape.raw");
+        }
+        TU_CHECK(found, "volumes lacks sub/ramp.raw");
+        TU_CHECK(!escaped, "volumes lists a symlink out of the directory");
+        TU_CHECK(json_array_size(json_object_get(h, "engines")) >= 2, "engines");
+        TU_CHECK(json_is_object(json_object_get(h, "state")), "state");
+        TU_CHECK(json_integer_value(json_object_get(json_object_get(h, "limits"),
+                                                    "max_image")) == 4096, "limits");
+    }
+    json_decref(h);
+    sc_client_destroy(&c);
+}
+
+/* Opens a volume and the still frame that follows; returns the frame's
+ * PNG (malloc'ed). */
+static void check_open_and_frame(running *r)
+{
+    sc_context ctx = {0};
+    sc_client *c = connect_ok(r->url);
+    json_t *v, *hist, *h;
+    sc_client_msg m;
+    const unsigned char *img;
+    size_t len;
+    if (!c)
+        return;
+    json_decref(expect(c, "hello"));
+    send_text(c, "{\"type\":\"open\",\"id\":1,\"name\":\"sub/ramp.raw\","
+                 "\"raw\":\"20x18x16:uint8\"}");
+    v = expect(c, "volume");
+    TU_CHECK(v && json_integer_value(json_object_get(v, "id")) == 1, "volume id");
+    TU_CHECK(v && json_integer_value(json_array_get(json_object_get(
+                      json_object_get(v, "info"), "dims"), 1)) == 18, "dims");
+    json_decref(v);
+    hist = expect(c, "histogram");
+    if (hist) {
+        json_int_t total = 0;
+        json_t *counts = json_object_get(hist, "counts");
+        for (size_t i = 0; i < json_array_size(counts); i++)
+            total += json_integer_value(json_array_get(counts, i));
+        TU_CHECK(json_array_size(counts) == 256 && total == 20 * 18 * 16,
+                 "histogram: %zu bins, total %lld", json_array_size(counts),
+                 (long long)total);
+    }
+    json_decref(hist);
+    h = expect_frame(c, 1, "still", &m, &img, &len);
+    TU_CHECK(h != NULL, "no still frame after open");
+    json_decref(h);
+    if (h)
+        sc_client_msg_free(&m);
+
+    /* a set with every kind of member: the still PNG equals the library's */
+    send_text(c, "{\"type\":\"set\",\"id\":2,\"view\":[30,20,5],\"size\":[97,64],"
+                 "\"mode\":\"ea\",\"tf\":\"ramp:0.2,0.9,0.4\",\"window\":[10,240],"
+                 "\"handlers\":{\"shade\":\"phong\"},\"params\":{\"ea.termination\":0.995},"
+                 "\"interactive\":true,\"still_ms\":50}");
+    h = expect_frame(c, 2, NULL, &m, &img, &len);
+    TU_CHECK(h && !strcmp(json_string_value(json_object_get(h, "quality")), "interactive") &&
+             !strcmp(json_string_value(json_object_get(h, "format")), "jpeg") &&
+             len > 3 && img[0] == 0xff && img[1] == 0xd8,
+             "the first frame after a set is an interactive JPEG");
+    TU_CHECK(h && !strcmp(json_string_value(json_object_get(json_object_get(h, "handlers"),
+                                                            "resample")), "nearest"),
+             "interactive frames resample with nearest");
+    TU_CHECK(h && json_is_object(json_object_get(json_object_get(h, "timings"), "handlers")),
+             "frame timings");
+    json_decref(h);
+    if (h)
+        sc_client_msg_free(&m);
+    h = expect_frame(c, 2, "still", &m, &img, &len);
+    TU_CHECK(h && !strcmp(json_string_value(json_object_get(h, "format")), "png") &&
+             json_integer_value(json_object_get(h, "width")) == 97,
+             "then a still PNG of 97 pixels' width");
+    if (h) {
+        sc_volume *vol = NULL;
+        sc_load_options lo = {0};
+        sc_image *ref = NULL;
+        sc_pipeline *p = NULL;
+        sc_render_options ro = {0};
+        uint8_t *png = NULL;
+        size_t plen = 0;
+        lo.raw = "20x18x16:uint8";
+        TU_OK(&ctx, sc_volume_load(&ctx, g_raw, &lo, &vol));
+        TU_OK(&ctx, sc_pipeline_create(&ctx, &p));
+        TU_OK(&ctx, sc_pipeline_select(&ctx, p, SC_INTEGRATE, "ea"));
+        TU_OK(&ctx, sc_pipeline_apply_tf(&ctx, p, "ramp:0.2,0.9,0.4"));
+        TU_OK(&ctx, sc_pipeline_set_window(&ctx, p, 10, 240));
+        TU_OK(&ctx, sc_pipeline_select(&ctx, p, SC_SHADE, "phong"));
+        TU_OK(&ctx, sc_pipeline_set(&ctx, p, "ea.termination", "0.995"));
+        TU_OK(&ctx, sc_pipeline_commit(&ctx, p));
+        ro.engine = SC_ENGINE_THREADS;
+        ro.width = 97;
+        ro.height = 64;
+        ro.view = (sc_view){30, 20, 5};
+        if (vol && p) {
+            TU_OK(&ctx, sc_render(&ctx, vol, p, &ro, &ref, NULL));
+            TU_OK(&ctx, sc_png_encode(&ctx, ref, &png, &plen));
+            TU_CHECK(plen == len && png && !memcmp(png, img, len),
+                     "the still frame's PNG (%zu bytes) differs from the "
+                     "library's render (%zu bytes)", len, plen);
+        }
+        free(png);
+        sc_image_destroy(&ref);
+        sc_pipeline_destroy(&p);
+        sc_volume_destroy(&vol);
+        sc_client_msg_free(&m);
+    }
+    json_decref(h);
+
+    /* atomic: a good view with a bad parameter changes nothing */
+    expect_error(c, "atomic set", "{\"type\":\"set\",\"id\":3,\"view\":[90,0,0],"
+                 "\"params\":{\"ea.termination\":2}}", "bad_param", "out of range");
+    send_text(c, "{\"type\":\"get\",\"id\":4}");
+    h = expect(c, "state");
+    TU_CHECK(h && json_real_value(json_array_get(json_object_get(h, "view"), 0)) == 30.0,
+             "view changed by a refused set");
+    TU_CHECK(h && json_real_value(json_object_get(json_object_get(h, "params"),
+                                                  "ea.termination")) == 0.995,
+             "ea.termination changed by a refused set");
+    TU_CHECK(h && !strcmp(json_string_value(json_object_get(json_object_get(h, "handlers"),
+                                                            "resample")), "bilinear"),
+             "the session's resampler is back to bilinear after interactive frames");
+    json_decref(h);
+
+    /* coalescing: a burst of 30 interactive sets gives fewer frames, the
+     * last of which includes the last set */
+    for (int i = 0; i < 30; i++) {
+        char t[160];
+        snprintf(t, sizeof t, "{\"type\":\"set\",\"id\":%d,\"view\":[%d,10,0],"
+                 "\"still_ms\":5000}", 100 + i, i * 3);
+        send_text(c, t);
+    }
+    {
+        int frames = 0;
+        json_int_t last = 0;
+        while (last != 129) {
+            json_t *o = next_msg(c, &m);
+            if (!o)
+                break;
+            if (!strcmp(type_of(o), "binary")) {
+                json_t *fh = frame_header(&m, &img, &len);
+                frames++;
+                last = json_integer_value(json_object_get(fh, "id"));
+                json_decref(fh);
+                sc_client_msg_free(&m);
+            }
+            json_decref(o);
+        }
+        TU_CHECK(last == 129, "the burst's last set never reached a frame");
+        TU_CHECK(frames < 30, "30 sets gave %d frames: no coalescing", frames);
+        printf("coalescing: 30 sets -> %d frames\n", frames);
+    }
+    sc_client_destroy(&c);
+}
+
+static void check_errors(running *r)
+{
+    sc_client *c = connect_ok(r->url);
+    char big[9000];
+    if (!c)
+        return;
+    json_decref(expect(c, "hello"));
+    expect_error(c, "bad json", "{\"type\":", "bad_json", "line 1");
+    expect_error(c, "not an object", "[1,2]", "bad_message", "object");
+    expect_error(c, "type not a string", "{\"type\":5}", "bad_message", "type");
+    expect_error(c, "duplicate member", "{\"type\":\"ping\",\"type\":\"ping\"}",
+                 "bad_json", "duplicate");
+    expect_error(c, "unknown type", "{\"type\":\"explode\"}", "unknown_type", "explode");
+    expect_error(c, "bad id", "{\"type\":\"ping\",\"id\":[1]}", "bad_field", "id");
+    expect_error(c, "render without volume", "{\"type\":\"render\"}", "no_volume", "no volume");
+    expect_error(c, "histogram without volume", "{\"type\":\"histogram\"}", "no_volume",
+                 "no volume");
+    expect_error(c, "bad bins", "{\"type\":\"histogram\",\"bins\":0}", "bad_field", "bins");
+    expect_error(c, "unknown set member", "{\"type\":\"set\",\"colour\":1}", "bad_field",
+                 "colour");
+    expect_error(c, "view type", "{\"type\":\"set\",\"view\":\"left\"}", "bad_field", "view");
+    expect_error(c, "size", "{\"type\":\"set\",\"size\":[100000,10]}", "too_large", "4096");
+    expect_error(c, "size type", "{\"type\":\"set\",\"size\":[1.5,10]}", "bad_field", "size");
+    expect_error(c, "engine", "{\"type\":\"set\",\"engine\":\"warp-drive\"}", "bad_field",
+                 "warp-drive");
+    expect_error(c, "mpi engine", "{\"type\":\"set\",\"engine\":\"mpi-columns\"}",
+                 "bad_field", "not available");
+    expect_error(c, "mode", "{\"type\":\"set\",\"mode\":\"glow\"}", "bad_param", "glow");
+    expect_error(c, "param type", "{\"type\":\"set\",\"params\":{\"ea.termination\":[1]}}",
+                 "bad_field", "ea.termination");
+    expect_error(c, "unknown param", "{\"type\":\"set\",\"params\":{\"ea.glow\":1}}",
+                 "bad_param", "glow");
+    expect_error(c, "param names a file",
+                 "{\"type\":\"set\",\"params\":{\"lut.colormap\":\"/etc/x.json\"}}",
+                 "bad_param", "names a file");
+    expect_error(c, "bad inline colour map",
+                 "{\"type\":\"set\",\"handlers\":{\"classify\":\"lut\"},"
+                 "\"params\":{\"lut.colormap\":\"{\\\"RGBPoints\\\": 3}\"}}",
+                 "bad_param", "RGBPoints");
+    expect_error(c, "dot dot", "{\"type\":\"open\",\"name\":\"../etc/passwd\"}",
+                 "forbidden", "..");
+    expect_error(c, "absolute", "{\"type\":\"open\",\"name\":\"/etc/passwd\"}",
+                 "forbidden", "relative");
+    expect_error(c, "symlink out", "{\"type\":\"open\",\"name\":\"escape.raw\","
+                 "\"raw\":\"2x2x2:uint8\"}", "forbidden", "out of the data");
+    expect_error(c, "detached nrrd", "{\"type\":\"open\",\"name\":\"detached.nrrd\"}",
+                 "forbidden", "detached");
+    expect_error(c, "missing", "{\"type\":\"open\",\"name\":\"nosuch.nii\"}",
+                 "not_found", "no such volume");
+    expect_error(c, "bad volume", "{\"type\":\"open\",\"name\":\"sub/ramp.raw\","
+                 "\"raw\":\"64x64x64:uint8\"}", "bad_volume", "sub/ramp.raw");
+    expect_error(c, "open name type", "{\"type\":\"open\",\"name\":7}", "bad_field", "name");
+    /* binary without an upload */
+    {
+        sc_context ctx = {0};
+        TU_OK(&ctx, sc_client_send(&ctx, c, "abc", 3, 1));
+        expect_error(c, "stray binary", NULL, "upload", "without an upload");
+    }
+    /* a text message over the server's 8 KiB limit */
+    memset(big, ' ', sizeof big - 1);
+    big[0] = '{';
+    big[sizeof big - 2] = '}';
+    big[sizeof big - 1] = '\0';
+    expect_error(c, "oversize", big, "too_large", "limit");
+    /* uploads: over the limit, more than announced, then a good one */
+    expect_error(c, "upload too large", "{\"type\":\"upload\",\"name\":\"a.raw\","
+                 "\"raw\":\"2x2x2:uint8\",\"bytes\":999999999}", "too_large", "limit");
+    expect_error(c, "upload format", "{\"type\":\"upload\",\"name\":\"a.exe\","
+                 "\"bytes\":10}", "bad_field", "format");
+    send_text(c, "{\"type\":\"upload\",\"id\":9,\"name\":\"a.raw\",\"raw\":\"2x2x2:uint8\","
+                 "\"bytes\":8}");
+    json_decref(expect(c, "upload_ready"));
+    {
+        sc_context ctx = {0};
+        TU_OK(&ctx, sc_client_send(&ctx, c, "0123456789", 10, 1));
+        expect_error(c, "upload overflow", NULL, "upload", "more bytes than announced");
+    }
+    sc_client_destroy(&c);
+}
+
+static void check_upload(running *r)
+{
+    sc_context ctx = {0};
+    sc_client *c = connect_ok(r->url);
+    unsigned char vol[20 * 18 * 16];
+    json_t *o;
+    int progress = 0;
+    FILE *f;
+    if (!c)
+        return;
+    json_decref(expect(c, "hello"));
+    f = fopen(g_raw, "rb");
+    TU_CHECK(f && fread(vol, 1, sizeof vol, f) == sizeof vol, "read ramp");
+    if (f)
+        fclose(f);
+    send_text(c, "{\"type\":\"upload\",\"id\":5,\"name\":\"mine.raw\","
+                 "\"raw\":\"20x18x16:uint8\",\"bytes\":5760}");
+    o = expect(c, "upload_ready");
+    TU_CHECK(o && json_integer_value(json_object_get(o, "chunk")) >= 1024, "chunk");
+    json_decref(o);
+    for (int i = 0; i < 3; i++)
+        TU_OK(&ctx, sc_client_send(&ctx, c, vol + i * 1920, 1920, 1));
+    for (;;) {
+        o = next_msg(c, NULL);
+        if (!o || strcmp(type_of(o), "progress")) {
+            break;
+        }
+        progress++;
+        json_decref(o);
+    }
+    TU_CHECK(progress == 3, "%d progress messages for 3 chunks", progress);
+    TU_CHECK(o && !strcmp(type_of(o), "volume") &&
+             !strcmp(json_string_value(json_object_get(o, "name")), "mine.raw"),
+             "upload -> volume, got %s", type_of(o));
+    json_decref(o);
+    sc_client_destroy(&c);
+}
+
+static void check_token(running *r)
+{
+    sc_context ctx = {0};
+    sc_client *c = NULL;
+    char resp[65536], path[600], cookie[300];
+    int port = sc_server_port(r->srv);
+    const char *tok = strstr(r->url, "token=") + 6;
+
+    TU_CHECK(sc_client_connect(&ctx, r->ws_bad, 5000, &c) != SC_OK && !c,
+             "a WebSocket with a wrong token was accepted");
+    sc_client_destroy(&c);
+    {
+        char nourl[512];
+        snprintf(nourl, sizeof nourl, "ws://127.0.0.1:%d/ws", port);
+        TU_CHECK(sc_client_connect(&ctx, nourl, 5000, &c) != SC_OK && !c,
+                 "a WebSocket without a token was accepted");
+        sc_client_destroy(&c);
+    }
+    TU_CHECK(http_get(port, "/", NULL, resp, sizeof resp) == 403, "GET / without token: %.40s", resp);
+    TU_CHECK(http_get(port, "/?token=nope", NULL, resp, sizeof resp) == 403, "wrong token");
+    TU_CHECK(http_get(port, "/app.js", "shearcast_token=nope", resp, sizeof resp) == 403,
+             "wrong cookie");
+    snprintf(path, sizeof path, "/?token=%s", tok);
+    TU_CHECK(http_get(port, path, NULL, resp, sizeof resp) == 200, "GET / with token: %.60s", resp);
+    TU_CHECK(strstr(resp, "shearcast_token=") && strstr(resp, "HttpOnly"),
+             "no token cookie set");
+    snprintf(cookie, sizeof cookie, "shearcast_token=%s", tok);
+    TU_CHECK(http_get(port, "/index.html", cookie, resp, sizeof resp) == 200,
+             "GET with the cookie");
+    TU_CHECK(http_get(port, "/../CMakeLists.txt", cookie, resp, sizeof resp) >= 400,
+             "path traversal over HTTP");
+    TU_CHECK(http_get(port, "/nosuch.js", cookie, resp, sizeof resp) == 404, "404");
+}
+
+typedef struct worker_arg {
+    const char *url;
+    int index;
+    int failures;
+    int frames;
+} worker_arg;
+
+static void *client_worker(void *p)
+{
+    worker_arg *w = p;
+    sc_context ctx = {0};
+    sc_client *c = NULL;
+    char t[256];
+    if (sc_client_connect(&ctx, w->url, TIMEOUT, &c)) {
+        w->failures++;
+        return NULL;
+    }
+    json_decref(expect(c, "hello"));
+    snprintf(t, sizeof t, "{\"type\":\"open\",\"id\":1,\"name\":\"demo:shepp-logan:%d\"}",
+             24 + 4 * (w->index % 4));
+    send_text(c, t);
+    for (int k = 0; k < 5; k++) {
+        sc_client_msg m;
+        const unsigned char *img;
+        size_t len;
+        snprintf(t, sizeof t, "{\"type\":\"set\",\"id\":%d,\"view\":[%d,%d,0],"
+                 "\"size\":[64,48],\"mode\":\"%s\",\"interactive\":%s}", 10 + k,
+                 w->index * 17 + k * 29, k * 11, k % 2 ? "mip" : "ea",
+                 k % 2 ? "true" : "false");
+        if (send_text(c, t)) {
+            w->failures++;
+            break;
+        }
+        json_t *h = expect_frame(c, 10 + k, NULL, &m, &img, &len);
+        if (!h) {
+            w->failures++;
+            break;
+        }
+        w->frames++;
+        json_decref(h);
+        sc_client_msg_free(&m);
+    }
+    sc_client_destroy(&c);
+    return NULL;
+}
+
+static void check_many(running *r)
+{
+    enum { N = 16 };
+    pthread_t th[N];
+    worker_arg w[N];
+    double t0 = tu_ms();
+    int frames = 0, failures = 0;
+    for (int i = 0; i < N; i++) {
+        w[i] = (worker_arg){r->url, i, 0, 0};
+        pthread_create(&th[i], NULL, client_worker, &w[i]);
+    }
+    for (int i = 0; i < N; i++) {
+        pthread_join(th[i], NULL);
+        frames += w[i].frames;
+        failures += w[i].failures;
+    }
+    printf("16 clients: %d frames in %.0f ms, %d failures\n", frames, tu_ms() - t0,
+           failures);
+    TU_CHECK(failures == 0 && frames == N * 5, "16 clients: %d failures, %d frames",
+             failures, frames);
+    TU_CHECK(tu_ms() - t0 < 120000, "16 clients took %.0f ms", tu_ms() - t0);
+}
+
+static void check_busy_and_shutdown(void)
+{
+    running r;
+    sc_server_options o = {0};
+    sc_client *a, *b, *c;
+    char tmp[4096], env[4200];
+    json_t *e;
+    o.max_sessions = 2;
+    o.data_dir = g_data;
+    tu_tmp_path(tmp, sizeof tmp, "server_tmp");
+    tu_mkdir_p(tmp);
+    snprintf(env, sizeof env, "%s", tmp);
+    setenv("TMPDIR", env, 1);
+    if (start(&r, &o))
+        return;
+    unsetenv("TMPDIR");
+    a = connect_ok(r.url);
+    b = connect_ok(r.url);
+    c = connect_ok(r.url);
+    if (c) {
+        e = next_msg(c, NULL);
+        TU_CHECK(e && !strcmp(type_of(e), "error") &&
+                 !strcmp(json_string_value(json_object_get(e, "code")), "busy"),
+                 "third session: expected busy, got %s", type_of(e));
+        json_decref(e);
+        sc_client_msg m;
+        sc_context ctx = {0};
+        TU_CHECK(sc_client_recv(&ctx, c, 5000, &m) != SC_OK, "busy: not closed");
+        sc_client_destroy(&c);
+    }
+    if (a)
+        json_decref(expect(a, "hello"));
+    stop(&r);
+    if (a) {
+        sc_context ctx = {0};
+        sc_client_msg m;
+        int rc;
+        while ((rc = sc_client_recv(&ctx, a, 5000, &m)) == SC_OK)
+            sc_client_msg_free(&m);
+        TU_CHECK(strstr(ctx.msg, "1001") != NULL, "shutdown close: %s", ctx.msg);
+    }
+    sc_client_destroy(&a);
+    sc_client_destroy(&b);
+    {
+        DIR *d = opendir(tmp);
+        struct dirent *de;
+        int left = 0;
+        while (d && (de = readdir(d)))
+            left += de->d_name[0] != '.';
+        if (d)
+            closedir(d);
+        TU_CHECK(left == 0, "%d entries left in the server's TMPDIR", left);
+    }
+}
+
+int main(void)
+{
+    running r;
+    sc_server_options o = {0};
+    make_data();
+    o.data_dir = g_data;
+    o.max_message = 8192;
+    o.max_upload = 1 << 20;
+    o.still_ms = 100;
+    if (start(&r, &o))
+        return 1;
+    check_hello(&r);
+    check_open_and_frame(&r);
+    check_errors(&r);
+    check_upload(&r);
+    check_token(&r);
+    check_many(&r);
+    stop(&r);
+    check_busy_and_shutdown();
+    return tu_exit_status();
+}
