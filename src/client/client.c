@@ -245,9 +245,13 @@ int sc_client_connect(sc_context *ctx, const char *url, int timeout_ms,
     }
     if (service_until(c, sc_now_ns() + (uint64_t)timeout_ms * 1000000u, connected) ||
         c->state != C_OPEN) {
-        int rc = sc_error(ctx, SC_EIO, "%s:%d: %s", host, port,
-                          c->state == C_CONNECTING ? "no answer in time"
-                          : c->why[0] ? c->why : "connection refused");
+        int rc = c->state == C_CONNECTING
+                     ? sc_error(ctx, SC_EIO, "%s:%d: cannot connect: no answer "
+                                "within %d ms", host, port, timeout_ms)
+                     : sc_error(ctx, SC_EIO, "%s:%d: cannot open the WebSocket: "
+                                "%s (nothing listening there, or the server "
+                                "refused the token)", host, port,
+                                c->why[0] ? c->why : "connection refused");
         sc_client_destroy(&c);
         return rc;
     }

@@ -489,10 +489,22 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason,
         return serve_http(wsi, srv, in);
     case LWS_CALLBACK_HTTP_FILE_COMPLETION:
         return http_done(wsi);
-    case LWS_CALLBACK_FILTER_PROTOCOL_CONNECTION:
-        if (srv->stop)
+    case LWS_CALLBACK_HTTP_CONFIRM_UPGRADE:
+        /* refused before any work: a 403 answer, no WebSocket */
+        if (srv->stop) {
+            lws_return_http_status(wsi, HTTP_STATUS_SERVICE_UNAVAILABLE,
+                                   "shutting down");
             return 1;
-        return token_ok(wsi, srv, &from_query) ? 0 : 1;
+        }
+        if (!token_ok(wsi, srv, &from_query)) {
+            lws_return_http_status(wsi, HTTP_STATUS_FORBIDDEN,
+                                   "shearcast: a valid token is required");
+            return 1;
+        }
+        return 0;
+    case LWS_CALLBACK_FILTER_PROTOCOL_CONNECTION:
+        /* the same check again, should an upgrade bypass the one above */
+        return srv->stop || !token_ok(wsi, srv, &from_query);
     case LWS_CALLBACK_ESTABLISHED:
         ps->s = session_new(srv, wsi);
         if (!ps->s)
