@@ -50,6 +50,15 @@ for n in 2 3 6 9; do
       --set ea.termination=0.99
   done
 done
+# Uncompressed NIfTI (mpi_setup.bash): rank 0 parses the header, every rank
+# reads its own columns by offset, swapping and scaling as the serial reader.
+for n in 1 2 3 4; do
+  for view in 0,0,0 89,0,0 20,70,0; do
+    check "nii $view ea" $n -- v.nii "${SIZE[@]}" --view $view --mode ea
+  done
+  check "nii volume 1 20,70,0 mip" $n -- v.nii --volume 1 "${SIZE[@]}" --view 20,70,0 --mode mip
+done
+nii_memory_check
 # Hybrid ranks x threads: each rank's tile in bands of rows over --threads
 # threads (thread 0 exchanges between pool barriers); the same bits.
 for n in 2 3; do

@@ -86,6 +86,14 @@ for n in 3 6 8; do
     done
   done
 done
+# uncompressed NIfTI, read per brick by offset after rank 0 parses the header
+for n in 1 2 3 4; do
+  for view in 0,0,0 89,0,0 20,70,0; do
+    check "nii" $n $view ea -- v.nii
+  done
+  check "nii-vol1" $n 30,20,40 mip -- v.nii --volume 1
+done
+nii_memory_check
 echo "ok: $pass images match the serial engine's"
 
 # Failure: a truncated raw file.  On 8 ranks (2x2x2 bricks) the file ends

@@ -38,3 +38,62 @@ for k in range(nz):
 open("v.raw", "wb").write(d)
 PY
 RAW=(--raw 29x23x17:uint16:be --raw-offset 7)
+
+# An uncompressed NIfTI-1 file, read by offset after rank 0 parses the
+# header: 4-D (two volumes; --volume 1 reads the second, at offset 352 +
+# one volume), big-endian int16, scl_slope 0.5 and scl_inter 10,
+# anisotropic spacing 1.2 x 0.9 x 1.5, odd dims 29x23x17.
+python3 - <<'PY' || { echo "FAIL: cannot write the NIfTI volume"; exit 1; }
+import math, struct
+nx, ny, nz, nt = 29, 23, 17, 2
+h = bytearray(348)
+struct.pack_into(">i", h, 0, 348)
+struct.pack_into(">8h", h, 40, 4, nx, ny, nz, nt, 1, 1, 1)
+struct.pack_into(">hh", h, 70, 4, 16)                       # datatype int16, bitpix
+struct.pack_into(">8f", h, 76, 1, 1.2, 0.9, 1.5, 1, 1, 1, 1)  # pixdim
+struct.pack_into(">fff", h, 108, 352.0, 0.5, 10.0)          # vox_offset, slope, inter
+h[344:348] = b"n+1\0"
+d = bytearray(h) + bytes(4)
+for t in range(nt):
+    for k in range(nz):
+        for j in range(ny):
+            for i in range(nx):
+                d += struct.pack(">h", int(-3000 + 1500 * math.sin(i * 0.4 + t) * math.cos(j * 0.3) + 90 * k))
+open("v.nii", "wb").write(d)
+PY
+
+# Per-rank memory with an uncompressed NIfTI file read by offset: the real
+# brain (ch2, 181x217x181 uint8, 6.8 MiB) under --max-memory 4M, which the
+# serial engine refuses for the whole volume; on 2 and 4 ranks every rank's
+# part fits, so no rank held the whole volume (mip: byte-identical for both
+# engines).  On 2 ranks --max-memory 2M is too small for either part: rank
+# 0 (the lowest failing rank) says so, exit 2.
+nii_memory_check() {
+  local ch2=/usr/share/mricron/templates/ch2.nii.gz
+  if [ ! -r "$ch2" ]; then
+    if [ -n "${CI:-}" ]; then bad "nii memory: $ch2 missing (mricron-data)"; else echo "skip: nii memory: $ch2 missing"; fi
+    return
+  fi
+  gzip -dc "$ch2" > ch2.nii || { bad "nii memory: cannot gunzip $ch2"; return; }
+  local args=(ch2.nii --size 97x83 --view 20,70,0 --mode mip)
+  "$SC" render "${args[@]}" -o ch2-ref.png --engine serial 2>err.txt || { bad "nii memory: serial: $(cat err.txt)"; return; }
+  if "$SC" render "${args[@]}" --max-memory 4M -o ch2-s.png --engine serial 2>err.txt; then
+    bad "nii memory: serial under --max-memory 4M loaded the whole volume"
+  fi
+  for n in 2 4; do
+    if ! $MPIRUN -n $n "$SC" render "${args[@]}" --max-memory 4M -o ch2-m.png --engine "$ENGINE" >out.txt 2>err.txt; then
+      bad "nii memory -n $n: --max-memory 4M: $(grep '^shearcast' err.txt)"
+    elif ! cmp -s ch2-ref.png ch2-m.png; then
+      bad "nii memory -n $n: image differs from serial"
+    else
+      pass=$((pass + 1))
+    fi
+  done
+  $MPIRUN -n 2 "$SC" render "${args[@]}" --max-memory 2M -o ch2-m.png --engine "$ENGINE" >out.txt 2>err.txt
+  local rc=$?
+  if [ $rc -ne 2 ] || ! grep -q "^shearcast: rank 0: ch2.nii: this rank's .* bytes, more than --max-memory" err.txt; then
+    bad "nii memory -n 2 --max-memory 2M: exit $rc: $(grep '^shearcast' err.txt)"
+  else
+    echo "ok: nii memory: $(grep '^shearcast' err.txt)"
+  fi
+}

@@ -41,7 +41,8 @@ int sc_mpi_agree(sc_context *ctx, int rc);
 /* Collective: the volume the MPI engine renders.  Rank 0 reads the file
  * (sc_volume_load); the other ranks get its header (size, type, spacing,
  * scaling, value range) with data NULL — they receive only their tiles at
- * render time.  Raw files (opts->raw) are not read here at all: every rank
+ * render time.  Raw files (opts->raw) and uncompressed NIfTI files are not
+ * read here at all (for NIfTI rank 0 reads only the header): every rank
  * gets the header and reads its own tile by file offset when it renders.
  * A failure on any rank is agreed (sc_mpi_agree).  Without MPI, or on one
  * rank, the same as sc_volume_load. */

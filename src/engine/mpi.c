@@ -14,9 +14,11 @@
  * the same.
  *
  * Loading (sc_mpi_volume_load):
- *   - raw files: every rank reads its own tile by file offset (pread per
- *     voxel row of the tile); no rank ever holds the whole volume; the
- *     value range is an MPI_Allreduce of the tiles' ranges;
+ *   - raw files and uncompressed NIfTI (rank 0 reads the header and
+ *     broadcasts it with the voxels' offset: sc_mpi_offset_load): every
+ *     rank reads its own tile by file offset (pread per voxel row of the
+ *     tile); no rank ever holds the whole volume; the value range is an
+ *     MPI_Allreduce of the tiles' ranges;
  *   - every other format: rank 0 reads the whole file (for .nii.gz that is
  *     the one decompression) and keeps it; each frame whose principal axis
  *     or grid differs from the last, rank 0 cuts and sends every rank its
@@ -258,15 +260,9 @@ void sc_mpi_header_to(const sc_mpi_header *h, sc_volume *v)
     v->format[sizeof v->format - 1] = '\0';
 }
 
-/* A raw file each rank reads its tile of (the header-only volume it was
- * loaded as: one at a time). */
-static struct raw_source {
-    const sc_volume *vol;
-    char *path;
-    int64_t offset;
-    int big;
-    size_t max_bytes;
-} g_raw;
+/* The file each rank reads its tile of by offset (the header-only volume
+ * it was loaded as: one at a time). */
+static sc_mpi_source g_raw;
 
 /* "NXxNYxNZ:TYPE[:ENDIAN]"; 0 when it does not parse (sc_load_raw then
  * reports the problem in its own words). */
@@ -292,56 +288,115 @@ int sc_mpi_parse_raw(const char *spec, int64_t dim[3], sc_dtype *type, int *big)
     return 1;
 }
 
+void sc_mpi_source_clear(sc_mpi_source *src)
+{
+    free(src->path);
+    memset(src, 0, sizeof *src);
+}
+
+static int ends_with(const char *s, const char *suffix)
+{
+    size_t n = strlen(s), m = strlen(suffix);
+    return n >= m && strcasecmp(s + n - m, suffix) == 0;
+}
+
+int sc_mpi_offset_load(sc_context *ctx, const char *path, const sc_load_options *opts,
+                       sc_mpi_source *src, sc_volume **out, int *gz, uint64_t *vol_bytes)
+{
+    int64_t dim[3];
+    sc_dtype type;
+    int big = 0, rc = SC_OK, rank = sc_mpi_rank();
+    int64_t offset = 0;
+    sc_mpi_header h;
+    sc_volume *v = NULL;
+    char *p = NULL;
+
+    *out = NULL;
+    *gz = 0;
+    *vol_bytes = 0;
+    memset(&h, 0, sizeof h);
+    if (opts && opts->raw) {
+        if (opts->raw_offset < 0 || !sc_mpi_parse_raw(opts->raw, dim, &type, &big))
+            return SC_OK;    /* sc_load_raw on rank 0 says what is wrong */
+        memcpy(h.dim, dim, sizeof h.dim);
+        offset = opts->raw_offset;
+        h.type = (int)type;
+        h.spacing[0] = h.spacing[1] = h.spacing[2] = 1.0;
+        h.slope = 1.0;
+        snprintf(h.format, sizeof h.format, "raw");
+    } else if (path && (ends_with(path, ".nii") || ends_with(path, ".nii.gz"))) {
+        /* rank 0 reads the header (the serial reader's checks and
+         * messages); the others get it with the voxels' offset */
+        struct {
+            sc_mpi_header h;
+            int64_t offset;
+            int big, gz;
+        } m;
+        memset(&m, 0, sizeof m);
+        if (rank == 0) {
+            sc_volume hv;
+            sc_nifti_layout lay;
+            rc = sc_nifti_probe(ctx, path, opts, &hv, &lay);
+            if (!rc) {
+                sc_mpi_header_of(&hv, &m.h);
+                m.offset = lay.offset;
+                m.big = lay.swapped ? !sc_host_is_big_endian() : sc_host_is_big_endian();
+                m.gz = lay.gzip;
+            }
+        }
+        if ((rc = sc_mpi_agree(ctx, rc)))
+            return rc;
+        MPI_Bcast(&m, (int)sizeof m, MPI_BYTE, 0, MPI_COMM_WORLD);
+        if (m.gz) {
+            *gz = 1;
+            *vol_bytes = (uint64_t)(m.h.dim[0] * m.h.dim[1] * m.h.dim[2]) *
+                         sc_dtype_size((sc_dtype)m.h.type);
+            return SC_OK;
+        }
+        h = m.h;
+        big = m.big;
+        offset = m.offset;
+    } else {
+        return SC_OK;
+    }
+    v = calloc(1, sizeof *v);
+    p = strdup(path);
+    if (!v || !p) {
+        rc = sc_error(ctx, SC_ENOMEM, "out of memory");
+    } else {
+        int fd = open(path, O_RDONLY);
+        if (fd < 0)
+            rc = sc_error(ctx, SC_EIO, "%s: cannot open: %s", path, strerror(errno));
+        else
+            close(fd);
+        sc_mpi_header_to(&h, v);
+    }
+    if ((rc = sc_mpi_agree(ctx, rc))) {
+        free(v);
+        free(p);
+        return rc;
+    }
+    sc_mpi_source_clear(src);
+    src->vol = v;
+    src->path = p;
+    src->offset = offset;
+    src->big = big;
+    src->max_bytes = opts && opts->max_bytes ? opts->max_bytes : sc_default_max_bytes();
+    *out = v;
+    return SC_OK;
+}
+
 int sc_mpi_volume_load(sc_context *ctx, const char *path,
                        const sc_load_options *opts, sc_volume **out)
 {
     *out = NULL;
     if (!sc_mpi_active() || sc_mpi_size() == 1)
         return sc_volume_load(ctx, path, opts, out);
-    int rank = sc_mpi_rank(), rc = SC_OK;
-    int64_t dim[3];
-    sc_dtype type;
-    int big;
-    if (opts && opts->raw && opts->raw_offset >= 0 && sc_mpi_parse_raw(opts->raw, dim, &type, &big)) {
-        /* every rank: the header from the spec; the data is read per tile */
-        sc_volume *v = calloc(1, sizeof *v);
-        char *p = strdup(path);
-        if (!v || !p) {
-            free(v);
-            free(p);
-            rc = sc_error(ctx, SC_ENOMEM, "out of memory");
-        } else {
-            int fd = open(path, O_RDONLY);
-            if (fd < 0) {
-                rc = sc_error(ctx, SC_EIO, "%s: cannot open: %s", path, strerror(errno));
-            } else {
-                close(fd);
-            }
-            memcpy(v->dim, dim, sizeof v->dim);
-            v->type = type;
-            v->spacing[0] = v->spacing[1] = v->spacing[2] = 1.0;
-            v->slope = 1.0;
-            v->inter = 0.0;
-            snprintf(v->format, sizeof v->format, "raw");
-            free(g_raw.path);
-            g_raw.vol = v;
-            g_raw.path = p;
-            g_raw.offset = opts->raw_offset;
-            g_raw.big = big;
-            g_raw.max_bytes = opts->max_bytes ? opts->max_bytes : sc_default_max_bytes();
-        }
-        if ((rc = sc_mpi_agree(ctx, rc))) {
-            if (v && g_raw.vol == v) {
-                g_raw.vol = NULL;
-                free(g_raw.path);
-                g_raw.path = NULL;
-            }
-            free(v);
-            return rc;
-        }
-        *out = v;
-        return SC_OK;
-    }
+    int rank = sc_mpi_rank(), rc = SC_OK, gz = 0;
+    uint64_t gz_bytes = 0;
+    /* raw and uncompressed NIfTI: every rank reads its own tile later */
+    if ((rc = sc_mpi_offset_load(ctx, path, opts, &g_raw, out, &gz, &gz_bytes)) || *out)
+        return rc;
     /* rank 0 reads; the others get the header */
     sc_volume *v = NULL;
     sc_mpi_header h;
@@ -391,8 +446,7 @@ static void cache_release(void)
     g_nranks = 0;
     free(g_tile.data);
     memset(&g_tile, 0, sizeof g_tile);
-    free(g_raw.path);
-    memset(&g_raw, 0, sizeof g_raw);
+    sc_mpi_source_clear(&g_raw);
 }
 
 /* The permuted box [x0,x1) × [y0,y1) × [0,n2) of vol's (object-order)
@@ -549,7 +603,7 @@ static int fetch_tile(sc_context *ctx, const sc_volume *vol, const sc_mpi_header
         g_tile.ln[2] = f->n[2];
         size_t bytes = (size_t)(g_tile.ln[0] * g_tile.ln[1] * g_tile.ln[2]) * es;
         if (raw && g_raw.max_bytes && bytes > g_raw.max_bytes)
-            rc = sc_error(ctx, SC_ENOMEM, "%s: this rank's columns take %zu bytes, more "
+            rc = sc_error(ctx, SC_ELIMIT, "%s: this rank's columns take %zu bytes, more "
                           "than --max-memory %zu", g_raw.path, bytes, g_raw.max_bytes);
         else if (bytes / es > (size_t)INT32_MAX)
             rc = sc_error(ctx, SC_EINVAL, "a tile of %zu voxels is too large for one "

@@ -62,55 +62,21 @@
 
 /* ---- raw files: every rank reads its own brick ---------------------- */
 
-static struct raw_source {
-    const sc_volume *vol;
-    char *path;
-    int64_t offset;
-    int big;
-    size_t max_bytes;
-} g_src;
+static sc_mpi_source g_src;
 
-/* "NXxNYxNZ:TYPE[:ENDIAN]"; 0 when it does not parse (sc_load_raw then
- * reports the problem in its own words). */
+/* Raw and uncompressed NIfTI files: every rank reads its own brick by
+ * offset (sc_mpi_offset_load); every other format: sc_mpi_volume_load. */
 int sc_mpi_bricks_volume_load(sc_context *ctx, const char *path,
                               const struct sc_load_options *opts, sc_volume **out)
 {
-    int64_t dim[3];
-    sc_dtype type;
-    int big, rc = SC_OK;
+    int gz = 0, rc;
+    uint64_t gz_bytes = 0;
     *out = NULL;
-    if (!sc_mpi_active() || sc_mpi_size() == 1 || !opts || !opts->raw ||
-        opts->raw_offset < 0 || !sc_mpi_parse_raw(opts->raw, dim, &type, &big))
+    if (!sc_mpi_active() || sc_mpi_size() == 1)
         return sc_mpi_volume_load(ctx, path, opts, out);
-    sc_volume *v = calloc(1, sizeof *v);
-    char *p = strdup(path);
-    if (!v || !p) {
-        rc = sc_error(ctx, SC_ENOMEM, "out of memory");
-    } else {
-        int fd = open(path, O_RDONLY);
-        if (fd < 0)
-            rc = sc_error(ctx, SC_EIO, "%s: cannot open: %s", path, strerror(errno));
-        else
-            close(fd);
-        memcpy(v->dim, dim, sizeof v->dim);
-        v->type = type;
-        v->spacing[0] = v->spacing[1] = v->spacing[2] = 1.0;
-        v->slope = 1.0;
-        snprintf(v->format, sizeof v->format, "raw");
-    }
-    if ((rc = sc_mpi_agree(ctx, rc))) {
-        free(v);
-        free(p);
+    if ((rc = sc_mpi_offset_load(ctx, path, opts, &g_src, out, &gz, &gz_bytes)) || *out)
         return rc;
-    }
-    free(g_src.path);
-    g_src.vol = v;
-    g_src.path = p;
-    g_src.offset = opts->raw_offset;
-    g_src.big = big;
-    g_src.max_bytes = opts->max_bytes ? opts->max_bytes : sc_default_max_bytes();
-    *out = v;
-    return SC_OK;
+    return sc_mpi_volume_load(ctx, path, opts, out);
 }
 
 /* ---- the brick grid -------------------------------------------------- */
@@ -272,7 +238,7 @@ static int fetch_brick(sc_context *ctx, const sc_volume *vol, const sc_mpi_heade
         const int64_t *hn = g_brick.b.hn;
         size_t bytes = (size_t)(hn[0] * hn[1] * hn[2]) * es;
         if (raw && g_src.max_bytes && bytes > g_src.max_bytes)
-            rc = sc_error(ctx, SC_ENOMEM, "%s: this rank's brick takes %zu bytes, more "
+            rc = sc_error(ctx, SC_ELIMIT, "%s: this rank's brick takes %zu bytes, more "
                           "than --max-memory %zu", g_src.path, bytes, g_src.max_bytes);
         else if (bytes / es > (size_t)INT32_MAX)
             rc = sc_error(ctx, SC_EINVAL, "a brick of %zu voxels is too large for one "

@@ -24,4 +24,26 @@ int sc_mpi_parse_raw(const char *spec, int64_t dim[3], sc_dtype *type, int *big)
 void sc_mpi_data_range(const void *data, sc_dtype type, int64_t n, double slope,
                        double inter, double *vmin, double *vmax);
 
+/* A file every rank reads its own part of by offset: a raw file (--raw)
+ * or an uncompressed NIfTI file after its header.  vol is the header-only
+ * volume (data NULL) the loader returned; the engine recognises it. */
+typedef struct sc_mpi_source {
+    const sc_volume *vol;
+    char *path;
+    int64_t offset;        /* byte offset of voxel (0,0,0) */
+    int big;               /* the file's voxels are big-endian */
+    size_t max_bytes;      /* --max-memory, for one rank's part */
+} sc_mpi_source;
+
+/* Collective.  When path is a raw file (opts->raw, a spec that parses) or
+ * an uncompressed NIfTI file (rank 0 reads and checks the header with
+ * sc_nifti_probe and broadcasts it), makes *out a header-only volume,
+ * fills *src (its previous path freed) and returns SC_OK; every rank checks
+ * that it can open the file.  Returns SC_OK with *out NULL when the file is
+ * neither (then rank 0 must read it whole), *gz set to 1 for a gzip'd
+ * NIfTI file (*vol_bytes: its decompressed size).  Failures are agreed. */
+int sc_mpi_offset_load(sc_context *ctx, const char *path, const sc_load_options *opts,
+                       sc_mpi_source *src, sc_volume **out, int *gz, uint64_t *vol_bytes);
+void sc_mpi_source_clear(sc_mpi_source *src);
+
 #endif

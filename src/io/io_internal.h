@@ -5,6 +5,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <string.h>
+#include <shearcast/io.h>
 
 static inline int sc_host_is_big_endian(void)
 {
@@ -27,5 +28,21 @@ static inline void sc_swap_bytes(void *data, size_t n, size_t esize)
             p[b] = t;
         }
 }
+
+/* Where a NIfTI file's chosen volume lies (sc_nifti_probe). */
+typedef struct sc_nifti_layout {
+    int64_t offset;        /* byte offset of its first voxel in the file */
+    int swapped;           /* the file's byte order is not the host's */
+    int gzip;              /* compressed: no reading by offset */
+} sc_nifti_layout;
+
+/* Reads and checks a .nii/.nii.gz header exactly as sc_load_nifti does
+ * (same checks, same messages, including the size of an uncompressed
+ * file; not the memory limit: nothing is allocated) and fills *vol with
+ * the header only (dims, type, spacing, scaling, orientation, format;
+ * data NULL, range 0) and *lay with where the voxels are. */
+int sc_nifti_probe(sc_context *ctx, const char *path,
+                   const sc_load_options *opts, sc_volume *vol,
+                   sc_nifti_layout *lay);
 
 #endif

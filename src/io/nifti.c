@@ -359,6 +359,130 @@ overflow:
     }
 }
 
+/* Everything sc_load_nifti checks before it reads a voxel: the name, the
+ * header fields, and (after sc_volume_create, in sc_load_nifti) niftilib's
+ * reading of the header and, for uncompressed files, the file size.  Split
+ * so that sc_nifti_probe makes the same checks with the same messages. */
+static int check_file(sc_context *ctx, const char *path,
+                      const sc_load_options *opts, hdr *h, sc_dtype *type,
+                      int64_t *nvol, int64_t dims[3])
+{
+    int rc;
+    /* niftilib prints its own diagnostics at the default level 1; the
+     * library must stay silent, so quiet it before any niftilib call. */
+    nifti_set_debug_level(0);
+    if ((rc = check_extension(ctx, path)) != SC_OK)
+        return rc;
+    if ((rc = check_readable(ctx, path)) != SC_OK)
+        return rc;
+    memset(h, 0, sizeof *h);
+    if ((rc = read_header(ctx, path, h)) != SC_OK)
+        return rc;
+    if ((rc = check_header(ctx, path, h, opts->volume_index, type,
+                           nvol)) != SC_OK)
+        return rc;
+    for (int a = 0; a < 3; a++)
+        dims[a] = a + 1 <= h->dim[0] ? h->dim[a + 1] : 1;
+    return SC_OK;
+}
+
+static int open_image(sc_context *ctx, const char *path, sc_dtype type,
+                      const int64_t dims[3], int64_t nvol, nifti_image **out,
+                      int *gz)
+{
+    const size_t bytes = (size_t)(dims[0] * dims[1] * dims[2]) *
+                         sc_dtype_size(type);
+    nifti_image *nim = nifti_image_read(path, 0);
+    *out = NULL;
+    if (!nim)
+        return sc_error(ctx, SC_EFORMAT,
+                        "%s: niftilib rejected the header (inconsistent "
+                        "NIfTI fields)", path);
+    if (nim->nbyper != (int)sc_dtype_size(type) || nim->nx != dims[0] ||
+        nim->ny != dims[1] || nim->nz != dims[2]) {
+        int rc = sc_error(ctx, SC_EFORMAT,
+                          "%s: niftilib reads the header differently (dims "
+                          "%lldx%lldx%lld, %d bytes per voxel)", path,
+                          (long long)nim->nx, (long long)nim->ny,
+                          (long long)nim->nz, nim->nbyper);
+        nifti_image_free(nim);
+        return rc;
+    }
+    /* Uncompressed: the file must hold all the data the header promises
+     * (gzip'ed files are only known to be short when reading fails). */
+    *gz = is_gzip(nim->iname);
+    if (!*gz) {
+        int64_t have = nifti_get_filesize(nim->iname);
+        /* bytes * nvol <= the whole data size, checked in check_header */
+        int64_t data_bytes = (int64_t)bytes * nvol;
+        int64_t need = nim->iname_offset > INT64_MAX - data_bytes
+                           ? INT64_MAX : nim->iname_offset + data_bytes;
+        if (have < need) {
+            int rc = sc_error(ctx, SC_EFORMAT,
+                              "%s: file has %lld bytes, expected %lld (header "
+                              "at offset %lld + %lld bytes of voxel data): "
+                              "truncated", path, (long long)have,
+                              (long long)need, (long long)nim->iname_offset,
+                              (long long)data_bytes);
+            nifti_image_free(nim);
+            return rc;
+        }
+    }
+    *out = nim;
+    return SC_OK;
+}
+
+/* Spacing, scaling, orientation and format from the header. */
+static void fill_header(const hdr *h, const nifti_image *nim, sc_volume *vol)
+{
+    for (int a = 0; a < 3; a++) {
+        double s = a + 1 <= h->dim[0] ? fabs(h->pixdim[a + 1]) : 1.0;
+        /* Contract: absolute value, 1 when 0 (or absent). */
+        vol->spacing[a] = (s > 0.0 && isfinite(s)) ? s : 1.0;
+    }
+    if (h->scl_slope != 0.0 && !isnan(h->scl_slope)) {
+        vol->slope = h->scl_slope;
+        vol->inter = h->scl_inter;
+    } else {
+        vol->slope = 1.0;
+        vol->inter = 0.0;
+    }
+    set_orientation(nim, vol->orientation);
+    snprintf(vol->format, sizeof vol->format, "nifti%d", h->version);
+}
+
+int sc_nifti_probe(sc_context *ctx, const char *path,
+                   const sc_load_options *opts, sc_volume *vol,
+                   sc_nifti_layout *lay)
+{
+    sc_load_options def = {0};
+    hdr h;
+    sc_dtype type = SC_U8;
+    int64_t nvol = 1, dims[3];
+    nifti_image *nim = NULL;
+    int rc, gz = 0;
+
+    memset(vol, 0, sizeof *vol);
+    memset(lay, 0, sizeof *lay);
+    if (!opts)
+        opts = &def;
+    if ((rc = check_file(ctx, path, opts, &h, &type, &nvol, dims)) != SC_OK)
+        return rc;
+    if ((rc = open_image(ctx, path, type, dims, nvol, &nim, &gz)) != SC_OK)
+        return rc;
+    memcpy(vol->dim, dims, sizeof vol->dim);
+    vol->type = type;
+    fill_header(&h, nim, vol);
+    lay->gzip = gz;
+    lay->swapped = h.swapped;
+    lay->offset = nim->iname_offset +
+                  (int64_t)opts->volume_index *
+                      (int64_t)(dims[0] * dims[1] * dims[2] *
+                                (int64_t)sc_dtype_size(type));
+    nifti_image_free(nim);
+    return SC_OK;
+}
+
 int sc_load_nifti(sc_context *ctx, const char *path,
                   const sc_load_options *opts, sc_volume **out)
 {
@@ -368,71 +492,21 @@ int sc_load_nifti(sc_context *ctx, const char *path,
     int64_t nvol = 1, dims[3];
     nifti_image *nim = NULL;
     sc_volume *vol = NULL;
-    size_t max_bytes, bytes;
-    int rc;
+    size_t max_bytes;
+    int rc, gz = 0;
 
     *out = NULL;
     if (!opts)
         opts = &def;
     max_bytes = opts->max_bytes ? opts->max_bytes : sc_default_max_bytes();
-    /* niftilib prints its own diagnostics at the default level 1; the
-     * library must stay silent, so quiet it before any niftilib call. */
-    nifti_set_debug_level(0);
-
-    if ((rc = check_extension(ctx, path)) != SC_OK)
+    if ((rc = check_file(ctx, path, opts, &h, &type, &nvol, dims)) != SC_OK)
         return rc;
-    if ((rc = check_readable(ctx, path)) != SC_OK)
-        return rc;
-    memset(&h, 0, sizeof h);
-    if ((rc = read_header(ctx, path, &h)) != SC_OK)
-        return rc;
-    if ((rc = check_header(ctx, path, &h, opts->volume_index, &type,
-                           &nvol)) != SC_OK)
-        return rc;
-
-    for (int a = 0; a < 3; a++)
-        dims[a] = a + 1 <= h.dim[0] ? h.dim[a + 1] : 1;
     /* Allocating first also checks the memory limit before any voxel is
      * read. */
     if ((rc = sc_volume_create(ctx, dims, type, max_bytes, &vol)) != SC_OK)
         return sc_error_prefix(ctx, path);
-    bytes = sc_volume_bytes(vol);
-
-    nim = nifti_image_read(path, 0);
-    if (!nim) {
-        rc = sc_error(ctx, SC_EFORMAT,
-                      "%s: niftilib rejected the header (inconsistent "
-                      "NIfTI fields)", path);
+    if ((rc = open_image(ctx, path, type, dims, nvol, &nim, &gz)) != SC_OK)
         goto fail;
-    }
-    if (nim->nbyper != (int)sc_dtype_size(type) || nim->nx != dims[0] ||
-        nim->ny != dims[1] || nim->nz != dims[2]) {
-        rc = sc_error(ctx, SC_EFORMAT,
-                      "%s: niftilib reads the header differently (dims "
-                      "%lldx%lldx%lld, %d bytes per voxel)", path,
-                      (long long)nim->nx, (long long)nim->ny,
-                      (long long)nim->nz, nim->nbyper);
-        goto fail;
-    }
-
-    /* Uncompressed: the file must hold all the data the header promises
-     * (gzip'ed files are only known to be short when reading fails). */
-    if (!is_gzip(nim->iname)) {
-        int64_t have = nifti_get_filesize(nim->iname);
-        /* bytes * nvol <= the whole data size, checked in check_header */
-        int64_t data_bytes = (int64_t)bytes * nvol;
-        int64_t need = nim->iname_offset > INT64_MAX - data_bytes
-                           ? INT64_MAX : nim->iname_offset + data_bytes;
-        if (have < need) {
-            rc = sc_error(ctx, SC_EFORMAT,
-                          "%s: file has %lld bytes, expected %lld (header "
-                          "at offset %lld + %lld bytes of voxel data): "
-                          "truncated", path, (long long)have,
-                          (long long)need, (long long)nim->iname_offset,
-                          (long long)data_bytes);
-            goto fail;
-        }
-    }
 
     /* Only the chosen volume, read here through znzlib rather than with
      * nifti_read_collapsed_image: that one prints on short reads whatever
@@ -440,21 +514,7 @@ int sc_load_nifti(sc_context *ctx, const char *path,
     if ((rc = read_volume(ctx, path, nim, h.swapped, opts->volume_index,
                           vol)) != SC_OK)
         goto fail;
-
-    for (int a = 0; a < 3; a++) {
-        double s = a + 1 <= h.dim[0] ? fabs(h.pixdim[a + 1]) : 1.0;
-        /* Contract: absolute value, 1 when 0 (or absent). */
-        vol->spacing[a] = (s > 0.0 && isfinite(s)) ? s : 1.0;
-    }
-    if (h.scl_slope != 0.0 && !isnan(h.scl_slope)) {
-        vol->slope = h.scl_slope;
-        vol->inter = h.scl_inter;
-    } else {
-        vol->slope = 1.0;
-        vol->inter = 0.0;
-    }
-    set_orientation(nim, vol->orientation);
-    snprintf(vol->format, sizeof vol->format, "nifti%d", h.version);
+    fill_header(&h, nim, vol);
     nifti_image_free(nim);
     nim = NULL;
 
