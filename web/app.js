@@ -1,0 +1,553 @@
+// shearcast browser client: the paper's integrated environment (reader,
+// colour-map editor, options built from the handler list, image display)
+// as one page over the WebSocket protocol of docs/protocol.md.
+
+import { Connection, socketUrl } from './js/connection.js';
+import { Viewer } from './js/viewer.js';
+import { AXIS_VIEWS, fitZoom } from './js/rotation.js';
+import { TFEditor } from './js/tfeditor.js';
+import { fromPreset } from './js/colormaps.js';
+import { OptionsPanel } from './js/options.js';
+import { TimingsPanel } from './js/timings.js';
+import { ReaderPanel } from './js/reader.js';
+import { $, el, fmt, toast, banner, initTheme, isTextField, download } from './js/ui.js';
+
+// ---- the session as this client wants it ---------------------------------
+// Survives reconnects: a new session gets it re-sent.
+const model = {
+  volume: null,          // {name, raw} of the data directory or a phantom
+  info: null,            // volume.info
+  view: [0, 0, 0],
+  zoomFactor: 1,         // relative to the fit zoom; 1 sends null (fit)
+  pan: [0, 0],           // eye-space centre, object units (if the server has pan)
+  size: [0, 0],
+  handlers: {},          // stage -> handler (the session's, from state + edits)
+  params: {},            // HANDLER.PARAM -> value (the session's)
+  dirty: new Set(),      // keys of handlers/params the user changed
+  engine: null,
+  window: null,          // [lo, hi] last sent with `window`
+};
+let hello = null;
+let volumeOpen = false;
+let uploadName = null;
+
+const conn = new Connection({ url: socketUrl() });
+const debug = {
+  conn, model, frames: 0, stills: 0, interactive: 0, lastHeader: null, lastStill: null, lastStillHeader: null,
+  errors: [], messages: 0, hello: null,
+  get lastSetId() { return lastSetId; },
+  get volumeOpen() { return volumeOpen; },
+};
+window.shearcast = debug;
+
+// ---- sending `set`, coalesced per animation frame ------------------------
+let pending = null;
+let flushScheduled = false;
+let lastSetId = 0;
+const sentAt = new Map();
+
+function merge(into, part) {
+  for (const [k, v] of Object.entries(part)) {
+    if ((k === 'handlers' || k === 'params') && v && typeof v === 'object') into[k] = { ...(into[k] || {}), ...v };
+    else into[k] = v;
+  }
+  return into;
+}
+
+function queueSet(part, final = false) {
+  pending = merge(pending || {}, part);
+  if (final) { flush(); return; }
+  if (!flushScheduled) {
+    flushScheduled = true;
+    requestAnimationFrame(() => { flushScheduled = false; flush(); });
+  }
+}
+
+function flush() {
+  if (!pending || !conn.connected || !hello) return;
+  const msg = { type: 'set', ...pending };
+  pending = null;
+  const id = conn.send(msg);
+  if (id !== null) {
+    lastSetId = id;
+    sentAt.set(id, performance.now());
+    if (sentAt.size > 200) sentAt.delete(sentAt.keys().next().value);
+    if (volumeOpen) $('#viewer-busy').hidden = false;
+  }
+}
+
+function zoomValue() {
+  if (model.zoomFactor === 1 || !model.info?.dims) return null;
+  const [w, h] = model.size;
+  return fitZoom(model.info.dims, model.info.spacing, w, h) * model.zoomFactor;
+}
+
+function readout() {
+  const [a, e, r] = model.view;
+  const z = model.zoomFactor === 1 ? 'fit' : `×${fmt(model.zoomFactor, 3)}`;
+  $('#view-readout').value = `view ${a.toFixed(1)}, ${e.toFixed(1)}, ${r.toFixed(1)} · zoom ${z}`;
+}
+
+// ---- panels ----------------------------------------------------------------
+const viewer = new Viewer($('#viewer'), $('#viewer-canvas'), {
+  onResize(w, h) {
+    model.size = [w, h];
+    const part = { size: [w, h] };
+    if (model.zoomFactor !== 1) part.zoom = zoomValue();
+    queueSet(part);
+  },
+  onView(view, final) {
+    model.view = view.slice();
+    readout();
+    queueSet({ view: model.view }, final);
+  },
+  onZoom(f, final) {
+    model.zoomFactor = f;
+    readout();
+    queueSet({ zoom: zoomValue() }, final);
+  },
+  onPan(dx, dy, final) {
+    if (!hasPan()) return;
+    const zoom = zoomValue() || (model.info ? fitZoom(model.info.dims, model.info.spacing, ...model.size) : 1);
+    model.pan = [model.pan[0] - dx / zoom, model.pan[1] + dy / zoom];
+    queueSet({ pan: model.pan }, final);
+  },
+  onReset() { resetView(); },
+});
+
+function hasPan() { return !!hello && hello.state && 'pan' in hello.state; }
+
+function resetView() {
+  model.view = [0, 0, 0];
+  model.zoomFactor = 1;
+  viewer.view = [0, 0, 0];
+  viewer.zoom = 1;
+  const part = { view: [0, 0, 0], zoom: null };
+  if (hasPan()) { model.pan = [0, 0]; part.pan = [0, 0]; }
+  readout();
+  queueSet(part, true);
+}
+
+function axisView(key) {
+  viewer.setView(AXIS_VIEWS[key], true);
+}
+
+const tf = new TFEditor({
+  canvas: $('#tf-canvas'), colorbar: $('#tf-colorbar'), log: $('#hist-log'),
+  ptX: $('#tf-pt-x'), ptY: $('#tf-pt-y'), ptColor: $('#tf-pt-color'), ptDelete: $('#tf-pt-delete'),
+}, {
+  onChange(t, final) {
+    setTFName(t.name);
+    sendColormap(tf.serverJSON(), final);
+  },
+  onWindow(w, final) {
+    showWindow(w);
+    model.window = w ? w.slice() : null;
+    for (const k of classifierWindowKeys()) model.params[k] = w ? (k.endsWith('.lo') ? w[0] : w[1]) : null;
+    classifierWindowKeys().forEach((k) => model.dirty.add(k));
+    queueSet({ window: w }, final);
+  },
+});
+
+function sendColormap(value, final) {
+  const part = { params: { 'lut.colormap': value } };
+  model.params['lut.colormap'] = value;
+  model.dirty.add('lut.colormap');
+  if (model.handlers.classify !== 'lut' && stageHas('classify', 'lut')) {
+    model.handlers.classify = 'lut';
+    model.dirty.add('handler:classify');
+    part.handlers = { classify: 'lut' };
+    options.update({ handlers: { classify: 'lut' } });
+  }
+  queueSet(part, final);
+}
+
+function stageHas(stage, handler) {
+  const s = hello?.handlers?.stages?.find((x) => x.name === stage);
+  return !!s?.handlers.some((h) => h.name === handler);
+}
+
+// Every classifier's lo/hi parameter (the `window` shorthand sets them all).
+function classifierWindowKeys() {
+  const s = hello?.handlers?.stages?.find((x) => x.name === 'classify');
+  if (!s) return [];
+  const key = OptionsPanel.keys(hello.handlers);
+  const keys = [];
+  for (const h of s.handlers) {
+    const names = h.params.map((p) => p.name);
+    if (names.includes('lo') && names.includes('hi')) keys.push(key('classify', h.name, 'lo'), key('classify', h.name, 'hi'));
+  }
+  return keys;
+}
+
+function activeWindow() {
+  const h = model.handlers.classify;
+  const lo = model.params[`${h}.lo`], hi = model.params[`${h}.hi`];
+  if (Number.isFinite(lo) && Number.isFinite(hi)) return [lo, hi];
+  const r = model.info?.range;
+  if (r && (Number.isFinite(lo) || Number.isFinite(hi))) return [Number.isFinite(lo) ? lo : r.min, Number.isFinite(hi) ? hi : r.max];
+  return null;
+}
+
+function showWindow(w) {
+  const r = model.info?.range;
+  const eff = w || (r ? [r.min, r.max] : null);
+  $('#win-lo').value = eff ? fmt(eff[0], 6) : '';
+  $('#win-hi').value = eff ? fmt(eff[1], 6) : '';
+}
+
+function setTFName(name) {
+  $('#tf-name').textContent = name ? `(${name})` : '';
+  const sel = $('#tf-preset');
+  if ([...sel.options].some((o) => o.value === name)) sel.value = name;
+  else sel.value = '';
+}
+
+$('#tf-preset').addEventListener('change', () => {
+  const name = $('#tf-preset').value;
+  if (!name) return;
+  tf.setTF(fromPreset(name, hello?.presets || []));
+  setTFName(name);
+  sendColormap(name, true);
+});
+for (const id of ['#win-lo', '#win-hi']) {
+  $(id).addEventListener('change', () => {
+    const lo = Number($('#win-lo').value), hi = Number($('#win-hi').value);
+    if (!Number.isFinite(lo) || !Number.isFinite(hi)) return;
+    tf.setWindow([lo, hi]);
+    tf.cb.onWindow([lo, hi], true);
+  });
+}
+$('#win-auto').addEventListener('click', () => {
+  tf.setWindow(null);
+  const params = {};
+  for (const k of classifierWindowKeys()) { params[k] = null; model.params[k] = null; model.dirty.add(k); }
+  model.window = null;
+  showWindow(null);
+  queueSet({ params }, true);
+});
+$('#tf-import').addEventListener('click', () => $('#tf-file').click());
+$('#tf-file').addEventListener('change', async () => {
+  const f = $('#tf-file').files[0];
+  $('#tf-file').value = '';
+  if (!f) return;
+  try {
+    const { tf: t, names } = tf.importJSON(await f.text());
+    setTFName(t.name);
+    sendColormap(tf.serverJSON(), true);
+    toast(`imported ${t.name} from ${f.name}${names.length > 1 ? ` (the first of ${names.length} entries)` : ''}`, { kind: 'info' });
+  } catch (e) {
+    toast(`${f.name}: ${e.message}`);
+  }
+});
+$('#tf-export').addEventListener('click', () => {
+  const name = (tf.tf.name || 'shearcast').replace(/[^\w.-]+/g, '_');
+  download(new Blob([tf.exportJSON()], { type: 'application/json' }), `${name}.json`);
+});
+
+const options = new OptionsPanel($('#options'), {
+  onHandler(stage, handler) {
+    model.handlers[stage] = handler;
+    model.dirty.add(`handler:${stage}`);
+    queueSet({ handlers: { [stage]: handler } }, true);
+    if (stage === 'classify') syncTFFromModel();
+  },
+  onParam(key, value, final) {
+    model.params[key] = value;
+    model.dirty.add(key);
+    queueSet({ params: { [key]: value } }, final);
+    if (/^(classify\.)?\w+\.(lo|hi|colormap)$/.test(key)) syncTFFromModel();
+  },
+  onEngine(name) {
+    model.engine = name;
+    model.dirty.add('engine');
+    queueSet({ engine: name }, true);
+  },
+});
+
+const timings = new TimingsPanel($('#timings-chart'), $('#timings-table tbody'));
+const reader = new ReaderPanel(conn, {
+  onOpen(name, raw) { openVolume(name, raw); },
+});
+
+// Shows the active classifier's window and colour map in the editor.
+function syncTFFromModel() {
+  const w = activeWindow();
+  tf.setWindow(w);
+  showWindow(w);
+  const cm = model.params['lut.colormap'];
+  if (typeof cm === 'string' && cm && !/^\s*[[{]/.test(cm) && cm !== tf.tf.name) {
+    tf.setTF(fromPreset(cm, hello?.presets || []));
+    setTFName(cm);
+  }
+}
+
+function openVolume(name, raw) {
+  model.volume = { name, raw };
+  const msg = { type: 'open', name };
+  if (raw) msg.raw = raw;
+  // Camera and handlers are kept across `open`: send the size first.
+  flushAll();
+  conn.send(msg);
+  $('#viewer-busy').hidden = false;
+}
+
+function flushAll() {
+  if (model.size[0] > 0) queueSet({ size: model.size });
+  flush();
+}
+
+// ---- connection events ---------------------------------------------------
+const status = $('#conn-status');
+conn.on('open', () => {
+  status.textContent = 'connected';
+  status.className = 'conn ok';
+  banner(null);
+});
+
+conn.on('close', (info) => {
+  hello = null;
+  volumeOpen = false;
+  status.textContent = info.refused ? 'refused' : 'disconnected';
+  status.className = 'conn bad';
+  const secs = Math.round(info.delay / 100) / 10;
+  const text = info.refused
+    ? `Not connected: ${info.reason}.`
+    : `Lost the connection to the server (${info.reason}). Reconnecting in ${secs} s…`;
+  banner(text, { retry: () => conn.connect() });
+  $('#viewer-busy').hidden = true;
+  if (reader.upload) reader.fail('the connection was lost');
+});
+
+conn.on('message', (msg) => {
+  debug.messages++;
+  switch (msg.type) {
+    case 'hello': onHello(msg); break;
+    case 'volume': onVolume(msg); break;
+    case 'histogram': tf.setHistogram(msg); break;
+    case 'state': onState(msg); break;
+    case 'volumes': reader.setVolumes(msg.volumes, hello?.demos || [], model.volume?.name); break;
+    case 'upload_ready': reader.ready(msg); break;
+    case 'progress': reader.onProgress(msg); break;
+    case 'error': onError(msg); break;
+    case 'pong': break;
+    default: break; // newer servers may say more
+  }
+});
+
+function onHello(msg) {
+  hello = msg;
+  debug.hello = msg;
+  if (msg.protocol !== 1) toast(`the server speaks protocol ${msg.protocol}; this page was written for 1`, { kind: 'info' });
+  status.textContent = `connected · ${msg.server || 'shearcast'}`;
+  status.title = `session ${msg.session ?? '?'}`;
+  viewer.setMaxSize(msg.limits?.max_image || 4096);
+  viewer.panEnabled = hasPan();
+  reader.limits = msg.limits || {};
+  reader.setVolumes(msg.volumes || [], msg.demos || [], model.volume?.name);
+
+  // Presets: names (or ParaView objects with a name).
+  const names = (msg.presets || []).map((p) => (typeof p === 'string' ? p : p?.name ?? p?.Name)).filter(Boolean);
+  $('#tf-preset').replaceChildren(el('option', { value: '' }, '(custom)'), ...names.map((n) => el('option', { value: n }, n)));
+
+  const st = msg.state || {};
+  options.build(msg.handlers || { stages: [] }, { engines: msg.engines || [], engine: st.engine || msg.engine });
+
+  // The new session's own state, then this client's edits on top.
+  const mine = { handlers: {}, params: {} };
+  for (const k of model.dirty) {
+    if (k.startsWith('handler:')) mine.handlers[k.slice(8)] = model.handlers[k.slice(8)];
+    else if (k === 'engine') mine.engine = model.engine;
+    else if (k in model.params) mine.params[k] = model.params[k];
+  }
+  model.handlers = { ...(st.handlers || {}), ...mine.handlers };
+  model.params = { ...(st.params || {}), ...mine.params };
+  model.engine = mine.engine || st.engine || msg.engine;
+  options.update({ handlers: model.handlers, params: model.params, engine: model.engine });
+  syncTFFromModel();
+
+  const part = { size: model.size, view: model.view, interactive: true };
+  if (model.zoomFactor !== 1) part.zoom = zoomValue();
+  if (hasPan()) part.pan = model.pan;
+  if (Object.keys(mine.handlers).length) part.handlers = mine.handlers;
+  if (Object.keys(mine.params).length) part.params = mine.params;
+  if (mine.engine) part.engine = mine.engine;
+  if (model.size[0] > 0) queueSet(part);
+
+  const name = model.volume?.name || st.volume;
+  if (name && !(uploadName && name === uploadName)) {
+    openVolume(name, model.volume?.raw);
+  } else if (uploadName) {
+    toast(`the uploaded volume ${uploadName} was lost with the connection: upload it again`, { kind: 'info' });
+    model.volume = null;
+    uploadName = null;
+  } else {
+    flush();
+  }
+}
+
+function onVolume(msg) {
+  volumeOpen = true;
+  model.info = msg.info || null;
+  if (reader.upload) {
+    uploadName = msg.name;
+    reader.finished();
+    model.volume = null; // an upload cannot be re-opened by name
+  } else if (!model.volume || model.volume.name !== msg.name) {
+    model.volume = { name: msg.name };
+  }
+  if (model.volume) uploadName = null;
+  reader.showInfo(msg);
+  $('#viewer-empty').hidden = true;
+  $('#volume-title').textContent = `${msg.name}${model.info?.dims ? ` · ${model.info.dims.join('×')} ${model.info.type || ''}` : ''}`;
+  document.title = `${msg.name} · shearcast`;
+  const r = model.info?.range;
+  if (r) {
+    tf.setRange(r.min, r.max);
+    options.setDataRange([r.min, r.max]);
+  }
+  syncTFFromModel();
+  options.update({ params: model.params });
+  if (model.zoomFactor !== 1) queueSet({ zoom: zoomValue() });
+}
+
+function onState(msg) {
+  if (msg.handlers) model.handlers = { ...msg.handlers };
+  if (msg.params) model.params = { ...msg.params };
+  if (msg.engine) model.engine = msg.engine;
+  if (Array.isArray(msg.view)) { model.view = msg.view.slice(); viewer.view = model.view.slice(); readout(); }
+  const force = resyncIds.delete(msg.id);
+  options.update(msg, { force });
+  syncTFFromModel();
+}
+
+const resyncIds = new Set();
+const RESYNC = new Set(['bad_param', 'bad_field', 'too_large', 'forbidden']);
+function onError(msg) {
+  debug.errors.push(msg);
+  if (msg.code === 'no_volume' && !volumeOpen) return; // a set before the first open
+  if (msg.code === 'upload' || (msg.code === 'bad_volume' && reader.upload) || (msg.code === 'too_large' && reader.upload)) {
+    reader.fail(msg.message || msg.code);
+    return;
+  }
+  if (msg.code === 'busy') {
+    banner(`The server is busy (at its session limit): ${msg.message || ''}`, { retry: () => conn.connect() });
+    return;
+  }
+  if (msg.code === 'not_found' || msg.code === 'bad_volume') {
+    if (!volumeOpen) $('#viewer-busy').hidden = true;
+    model.volume = volumeOpen ? model.volume : null;
+  }
+  toast(msg.message ? `${msg.message}` : `error: ${msg.code}`);
+  // The server kept its last good state; bring the controls back to it.
+  if (RESYNC.has(msg.code)) resyncIds.add(conn.send({ type: 'get' }));
+  if (msg.code === 'render') $('#viewer-busy').hidden = true;
+}
+
+// ---- frames ----------------------------------------------------------------
+let shownSeq = -1;
+let saveWaiter = null;
+
+conn.on('frame', async ({ header, image }) => {
+  debug.frames++;
+  const type = header.format === 'jpeg' ? 'image/jpeg' : 'image/png';
+  const seq = Number.isFinite(header.seq) ? header.seq : shownSeq + 1;
+  if (header.quality === 'still' || type === 'image/png') {
+    debug.lastStill = image.slice();
+    debug.lastStillHeader = header;
+  }
+  if (saveWaiter && header.id === saveWaiter.id && header.quality === 'still') {
+    saveWaiter.resolve({ header, image: image.slice() });
+    saveWaiter = null;
+  }
+  let bitmap;
+  try {
+    bitmap = await createImageBitmap(new Blob([image], { type }), { colorSpaceConversion: 'none', premultiplyAlpha: 'none' });
+  } catch (e) {
+    toast(`a frame could not be decoded (${type}, ${image.length} bytes)`);
+    return;
+  }
+  if (seq < shownSeq) { bitmap.close(); return; }
+  shownSeq = seq;
+  viewer.show(bitmap);
+  debug.lastHeader = header;
+  if (header.quality === 'still') debug.stills++;
+  else debug.interactive++;
+  timings.add(header);
+  const upToDate = !Number.isFinite(header.id) || header.id >= lastSetId;
+  if (upToDate && header.quality === 'still') $('#viewer-busy').hidden = true;
+  const t0 = sentAt.get(header.id);
+  const ms = header.timings?.frame_ms;
+  $('#frame-time').value = `${Number.isFinite(ms) ? `${ms.toFixed(1)} ms render` : '–'}${t0 ? ` · ${(performance.now() - t0).toFixed(0)} ms round trip` : ''}`;
+  $('#frame-quality').value = `${header.quality || ''} ${header.width}×${header.height} ${header.format || ''}`;
+});
+
+setInterval(() => { $('#fps').value = `${viewer.fps()} fps`; }, 500);
+
+async function savePNG() {
+  if (!volumeOpen) { toast('open a volume first', { kind: 'info' }); return; }
+  const id = conn.send({ type: 'render', quality: 'still' });
+  if (id === null) { toast('not connected'); return; }
+  const got = await new Promise((resolve) => {
+    saveWaiter = { id, resolve };
+    setTimeout(() => { if (saveWaiter?.id === id) { saveWaiter = null; resolve(null); } }, 30000);
+  });
+  if (!got) { toast('the server sent no still frame for the save'); return; }
+  const base = (model.volume?.name || 'shearcast').replace(/\.(nii\.gz|nii|nrrd|den|raw)$/i, '').replace(/[^\w.-]+/g, '_');
+  const v = model.view.map((x) => Math.round(x)).join('_');
+  download(new Blob([got.image], { type: 'image/png' }), `${base}-${got.header.handlers?.integrate || 'frame'}-${v}.png`);
+}
+
+// ---- controls and keyboard -------------------------------------------------
+document.querySelectorAll('[data-axis]').forEach((b) => b.addEventListener('click', () => axisView(b.dataset.axis)));
+$('#reset-view').addEventListener('click', resetView);
+$('#save-png').addEventListener('click', savePNG);
+const theme = initTheme($('#theme-toggle'));
+const help = $('#help');
+$('#help-button').addEventListener('click', () => help.showModal());
+
+function nextMode() {
+  const s = hello?.handlers?.stages?.find((x) => x.name === 'integrate');
+  if (!s) return;
+  const names = s.handlers.map((h) => h.name);
+  const next = names[(names.indexOf(model.handlers.integrate) + 1) % names.length];
+  options.update({ handlers: { integrate: next } });
+  options.cb.onHandler('integrate', next);
+  toast(`mode: ${next}`, { kind: 'info', timeout: 1500 });
+}
+
+document.addEventListener('keydown', (e) => {
+  if (e.ctrlKey || e.metaKey || e.altKey) return;
+  if (help.open) return; // the dialog handles Esc itself
+  const t = e.target;
+  if (isTextField(t)) return;
+  const onView = t === document.body || t === viewer.canvas || t.closest?.('.toolbar');
+  const step = e.shiftKey ? 15 : 5;
+  const keys = {
+    ArrowLeft: () => onView && viewer.rotateEye(1, -step),
+    ArrowRight: () => onView && viewer.rotateEye(1, step),
+    ArrowUp: () => onView && viewer.rotateEye(0, -step),
+    ArrowDown: () => onView && viewer.rotateEye(0, step),
+    ',': () => viewer.rotateEye(2, step),
+    '.': () => viewer.rotateEye(2, -step),
+    '+': () => viewer.setZoom(viewer.zoom * 1.25),
+    '=': () => viewer.setZoom(viewer.zoom * 1.25),
+    '-': () => viewer.setZoom(viewer.zoom / 1.25),
+    0: resetView,
+    1: () => axisView('+x'), 2: () => axisView('-x'), 3: () => axisView('+y'),
+    4: () => axisView('-y'), 5: () => axisView('+z'), 6: () => axisView('-z'),
+    m: nextMode,
+    s: savePNG,
+    t: () => theme.cycle(),
+    '?': () => help.showModal(),
+    h: () => help.showModal(),
+  };
+  const fn = keys[e.key];
+  if (!fn) return;
+  if (e.key.startsWith('Arrow') && !onView) return;
+  e.preventDefault();
+  fn();
+});
+
+readout();
+conn.connect();
