@@ -1,0 +1,554 @@
+// End-to-end tests of the browser client (web/) in a real browser against a
+// real `shearcast serve` on loopback: Debian's chromium driven headless by
+// playwright-core (no browser download).
+//
+//   node tests/browser/client.test.mjs [path/to/shearcast]
+//
+// Exit 77 (skipped) when chromium, node_modules or the brain (mricron-data)
+// is missing, except under CI=true, where a missing dependency fails.
+// Screenshots go to SC_BROWSER_ARTIFACTS (default: the shearcast binary's
+// folder + /browser-artifacts), never into the source tree.
+
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { spawn, execFileSync } from 'node:child_process';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { createRequire } from 'node:module';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const root = path.resolve(here, '../..');
+const bin = path.resolve(process.argv[2] || process.env.SHEARCAST || path.join(root, 'build/shearcast'));
+const chromiumPath = process.env.CHROMIUM || '/usr/bin/chromium';
+const brain = process.env.SC_BRAIN || '/usr/share/mricron/templates/ch2.nii.gz';
+const artifacts = process.env.SC_BROWSER_ARTIFACTS || path.join(path.dirname(bin), 'browser-artifacts');
+const CI = process.env.CI === 'true';
+
+function skip(why) {
+  if (CI) {
+    console.error(`browser tests: ${why} (CI=true: a missing dependency fails)`);
+    process.exit(1);
+  }
+  console.log(`browser tests: skipped: ${why}`);
+  process.exit(77);
+}
+
+let chromium;
+try {
+  ({ chromium } = createRequire(import.meta.url)('playwright-core'));
+} catch {
+  skip('playwright-core is not installed (run scripts/setup, or npm ci in tests/browser)');
+}
+if (!fs.existsSync(chromiumPath)) skip(`no chromium at ${chromiumPath} (apt-get install chromium)`);
+if (!fs.existsSync(brain)) skip(`no ${brain} (apt-get install mricron-data)`);
+if (!fs.existsSync(bin)) {
+  console.error(`browser tests: no shearcast binary at ${bin}`);
+  process.exit(1);
+}
+fs.mkdirSync(artifacts, { recursive: true });
+
+// ---- the server -----------------------------------------------------------
+const tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'sc-browser-'));
+const dataDir = path.join(tmp, 'data');
+fs.mkdirSync(dataDir);
+// A copy, not a link: the server refuses links that leave the data folder.
+fs.copyFileSync(brain, path.join(dataDir, 'ch2.nii.gz'));
+
+let server, serverLog = '', serverExit = null, url, origin, token;
+
+function startServer() {
+  return new Promise((resolve, reject) => {
+    server = spawn(bin, ['serve', '--port', '0', '--data', dataDir], { stdio: ['ignore', 'pipe', 'pipe'] });
+    let out = '';
+    const timer = setTimeout(() => reject(new Error(`shearcast serve printed no URL in 20 s:\n${serverLog}`)), 20000);
+    server.stdout.on('data', (d) => {
+      serverLog += d;
+      out += d;
+      const nl = out.indexOf('\n');
+      if (nl >= 0 && !url) {
+        url = out.slice(0, nl).trim();
+        clearTimeout(timer);
+        resolve(url);
+      }
+    });
+    server.stderr.on('data', (d) => { serverLog += d; });
+    server.on('exit', (code, sig) => {
+      serverExit = { code, sig };
+      if (!url) { clearTimeout(timer); reject(new Error(`shearcast serve exited (${code ?? sig}) before printing its URL:\n${serverLog}`)); }
+    });
+  });
+}
+
+function stopServer() {
+  return new Promise((resolve) => {
+    if (!server || serverExit) { resolve(serverExit); return; }
+    const t = setTimeout(() => server.kill('SIGKILL'), 10000);
+    server.once('exit', (code, sig) => { clearTimeout(t); resolve({ code, sig }); });
+    server.kill('SIGTERM');
+  });
+}
+
+// ---- the browser ----------------------------------------------------------
+let browser, context, page;
+const pageErrors = [];
+
+async function newPage(ctx) {
+  const p = await ctx.newPage();
+  p.on('pageerror', (e) => pageErrors.push(e.message));
+  p.on('console', (m) => { if (m.type() === 'error') pageErrors.push(`console: ${m.text()}`); });
+  return p;
+}
+
+async function shot(p, name) {
+  await p.screenshot({ path: path.join(artifacts, `${name}.png`) });
+}
+
+// The state the client knows it asked for has arrived as a still frame.
+async function settled(p, { since = 0, timeout = 30000 } = {}) {
+  await p.waitForFunction((since) => {
+    const s = window.shearcast, h = s.lastHeader;
+    return h && h.quality === 'still' && s.frames > since && (h.id ?? 0) >= s.lastSetId;
+  }, since, { timeout, polling: 50 });
+  await p.waitForTimeout(50); // let the canvas present the decoded bitmap
+}
+
+async function frameCount(p) { return p.evaluate(() => window.shearcast.frames); }
+
+// The viewer canvas as RGBA bytes (its backing store, device pixels).
+async function canvasPixels(p) {
+  const r = await p.evaluate(() => {
+    const c = document.getElementById('viewer-canvas');
+    const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let s = '';
+    for (let i = 0; i < d.length; i += 0x8000) s += String.fromCharCode(...d.subarray(i, i + 0x8000));
+    return { w: c.width, h: c.height, b64: btoa(s) };
+  });
+  return { w: r.w, h: r.h, data: Buffer.from(r.b64, 'base64') };
+}
+
+// A PNG decoded by the same browser (the same decoder as the viewer's).
+async function decodePNG(p, bytes) {
+  const r = await p.evaluate(async (b64) => {
+    const bin = atob(b64);
+    const u = new Uint8Array(bin.length);
+    for (let i = 0; i < bin.length; i++) u[i] = bin.charCodeAt(i);
+    const bmp = await createImageBitmap(new Blob([u], { type: 'image/png' }), { colorSpaceConversion: 'none', premultiplyAlpha: 'none' });
+    const c = new OffscreenCanvas(bmp.width, bmp.height);
+    const x = c.getContext('2d');
+    x.drawImage(bmp, 0, 0);
+    const d = x.getImageData(0, 0, bmp.width, bmp.height).data;
+    let s = '';
+    for (let i = 0; i < d.length; i += 0x8000) s += String.fromCharCode(...d.subarray(i, i + 0x8000));
+    return { w: bmp.width, h: bmp.height, b64: btoa(s) };
+  }, Buffer.from(bytes).toString('base64'));
+  return { w: r.w, h: r.h, data: Buffer.from(r.b64, 'base64') };
+}
+
+// Per-pixel RGB difference of two images of the same size.
+function diff(a, b) {
+  assert.equal(a.w, b.w, 'image widths');
+  assert.equal(a.h, b.h, 'image heights');
+  let max = 0, sum = 0, differing = 0;
+  for (let i = 0; i < a.data.length; i += 4) {
+    let px = 0;
+    for (let c = 0; c < 3; c++) {
+      const d = Math.abs(a.data[i + c] - b.data[i + c]);
+      sum += d;
+      if (d > px) px = d;
+    }
+    if (px > max) max = px;
+    if (px > 0) differing++;
+  }
+  const n = a.w * a.h;
+  return { max, mean: sum / (3 * n), differing, fraction: differing / n };
+}
+
+function litFraction(img) {
+  let lit = 0;
+  for (let i = 0; i < img.data.length; i += 4) if (img.data[i] + img.data[i + 1] + img.data[i + 2] > 30) lit++;
+  return lit / (img.w * img.h);
+}
+
+async function stillPNG(p) {
+  const b64 = await p.evaluate(() => {
+    const u = window.shearcast.lastStill;
+    let s = '';
+    for (let i = 0; i < u.length; i += 0x8000) s += String.fromCharCode(...u.subarray(i, i + 0x8000));
+    return btoa(s);
+  });
+  return Buffer.from(b64, 'base64');
+}
+
+async function serverState(p) {
+  return p.evaluate(() => new Promise((resolve, reject) => {
+    const s = window.shearcast;
+    const ws = s.conn.ws;
+    const id = `test-get-${Date.now()}`;
+    const onmsg = (ev) => {
+      if (typeof ev.data !== 'string') return;
+      const m = JSON.parse(ev.data);
+      if (m.type === 'state' && m.id === id) { ws.removeEventListener('message', onmsg); resolve(m); }
+    };
+    ws.addEventListener('message', onmsg);
+    ws.send(JSON.stringify({ type: 'get', id }));
+    setTimeout(() => reject(new Error('no state reply')), 10000);
+  }));
+}
+
+// `shearcast render` arguments for a session state (docs/protocol.md's
+// `state`): the handlers by their options, every parameter of an active
+// handler that differs from its default by --set, the colour map by --tf.
+function renderArgs(state, handlers, out) {
+  const args = ['render', path.join(dataDir, state.volume), '-o', out,
+    '--size', `${state.size[0]}x${state.size[1]}`, '--view', state.view.join(','),
+    '--mode', state.handlers.integrate, '--resample', state.handlers.resample,
+    '--warp', state.handlers.warp, '--shade', state.handlers.shade];
+  if (state.zoom) args.push('--zoom', String(state.zoom));
+  if (state.engine) args.push('--engine', state.engine);
+  const active = new Set(Object.entries(state.handlers).map(([s, h]) => `${s}.${h}`));
+  for (const stage of handlers.stages) {
+    for (const h of stage.handlers) {
+      if (!active.has(`${stage.name}.${h.name}`)) continue;
+      for (const p of h.params) {
+        const key = `${h.name}.${p.name}`;
+        const v = state.params[key] ?? state.params[`${stage.name}.${key}`];
+        if (v === null || v === undefined || v === p.default) continue;
+        if (key === 'lut.colormap') {
+          let spec = v;
+          if (/^\s*[[{]/.test(v)) { spec = path.join(tmp, 'colormap.json'); fs.writeFileSync(spec, v); }
+          args.push('--tf', spec);
+          continue;
+        }
+        args.push('--set', `${key}=${v}`);
+      }
+    }
+  }
+  if (state.handlers.classify === 'lut' && !args.includes('--tf')) args.push('--tf', state.params['lut.colormap'] ?? 'grey');
+  return args;
+}
+
+before(async () => {
+  await startServer();
+  const u = new URL(url);
+  origin = u.origin;
+  token = u.searchParams.get('token');
+  browser = await chromium.launch({
+    executablePath: chromiumPath,
+    args: ['--headless', '--no-sandbox', '--disable-background-networking', '--disable-component-update',
+      '--no-first-run', '--disable-default-apps', '--disable-sync', '--metrics-recording-only',
+      '--disable-gpu', '--force-color-profile=srgb'],
+  });
+  context = await browser.newContext({ viewport: { width: 1280, height: 800 }, deviceScaleFactor: 1, acceptDownloads: true });
+  page = await newPage(context);
+});
+
+after(async () => {
+  await browser?.close();
+  const exit = await stopServer();
+  if (process.env.SC_BROWSER_LOG || (exit && exit.code)) console.log(`server exit ${JSON.stringify(exit)}; its output:\n${serverLog}`);
+  fs.rmSync(tmp, { recursive: true, force: true });
+});
+
+test('the page opens with the token and says hello', async () => {
+  assert.match(url, /^http:\/\/127\.0\.0\.1:\d+\/\?token=./, 'the first line is the URL with its token');
+  const resp = await page.goto(url);
+  assert.equal(resp.status(), 200);
+  await page.waitForFunction(() => window.shearcast?.hello, null, { timeout: 10000 });
+  assert.match(await page.textContent('#conn-status'), /connected/);
+  const names = await page.$$eval('#volume-select option', (o) => o.map((x) => x.value));
+  assert.ok(names.includes('ch2.nii.gz'), `the volume list has ch2.nii.gz: ${names}`);
+});
+
+test('the options panel lists every handler and parameter that hello reports', async () => {
+  const hello = await page.evaluate(() => window.shearcast.hello.handlers);
+  const cli = JSON.parse(execFileSync(bin, ['handlers', '--json']).toString());
+  assert.deepEqual(hello.stages.map((s) => s.name), cli.stages.map((s) => s.name), 'hello.handlers is `shearcast handlers --json`');
+  const counts = new Map();
+  for (const s of hello.stages) for (const h of s.handlers) counts.set(h.name, (counts.get(h.name) || 0) + 1);
+  let nparams = 0;
+  for (const stage of hello.stages) {
+    const opts = await page.$$eval(`select[data-stage="${stage.name}"] option`, (o) => o.map((x) => x.value));
+    assert.deepEqual(opts, stage.handlers.map((h) => h.name), `the ${stage.name} dropdown`);
+    for (const h of stage.handlers) {
+      for (const p of h.params) {
+        const key = counts.get(h.name) > 1 ? `${stage.name}.${h.name}.${p.name}` : `${h.name}.${p.name}`;
+        const row = await page.$(`.param[data-param="${key}"]`);
+        assert.ok(row, `a control for ${key}`);
+        const info = await row.evaluate((r) => ({
+          label: r.querySelector('label')?.textContent,
+          title: r.title,
+          kinds: [...r.querySelectorAll('input, select')].map((i) => (i.tagName === 'SELECT' ? 'select' : i.type)),
+          labelled: [...r.querySelectorAll('input, select')].every((i) => i.labels?.length || i.getAttribute('aria-label')),
+        }));
+        assert.equal(info.label, p.name, `${key} is labelled`);
+        assert.ok(info.title.includes(p.help), `${key} has its help as a tooltip`);
+        assert.ok(info.labelled, `every input of ${key} has a label`);
+        const want = { bool: 'checkbox', enum: 'select', int: 'number', float: 'number', string: 'text' }[p.type];
+        if (want) assert.ok(info.kinds.includes(want) || (p.type === 'string' && info.kinds.includes('color')), `${key} (${p.type}) has a ${want} control: ${info.kinds}`);
+        if (p.auto) assert.ok(info.kinds.filter((k) => k === 'checkbox').length >= 1, `${key} has an auto checkbox`);
+        nparams++;
+      }
+    }
+    // The stage's default handler's parameters are the ones shown.
+    const shown = await page.$$eval(`.handler-params[data-stage="${stage.name}"]:not([hidden])`, (b) => b.map((x) => x.dataset.handler));
+    assert.deepEqual(shown, [stage.default]);
+  }
+  assert.ok(nparams > 10, `hello reports ${nparams} parameters`);
+});
+
+let brainFrame;
+test('loads the real brain', async () => {
+  const since = await frameCount(page);
+  await page.selectOption('#volume-select', 'ch2.nii.gz');
+  await page.click('#volume-open');
+  await page.waitForFunction(() => window.shearcast.volumeOpen, null, { timeout: 20000 });
+  await settled(page, { since });
+  const info = await page.textContent('#volume-info');
+  assert.match(info, /181 × 217 × 181/);
+  assert.match(info, /uint8/);
+  const img = await canvasPixels(page);
+  const size = await page.evaluate(() => window.shearcast.model.size);
+  assert.deepEqual([img.w, img.h], size, 'the canvas is the size the client asked for');
+  const header = await page.evaluate(() => window.shearcast.lastHeader);
+  assert.deepEqual([header.width, header.height], size, 'the frame is the canvas size');
+  assert.ok(litFraction(img) > 0.05, `the brain is visible (${litFraction(img)})`);
+  const hist = await page.evaluate(() => document.getElementById('tf-canvas').width);
+  assert.ok(hist > 0);
+  brainFrame = img;
+  await shot(page, 'brain-mip');
+});
+
+async function setMode(p, mode) {
+  const since = await frameCount(p);
+  await p.selectOption('select[data-stage="integrate"]', mode);
+  await settled(p, { since });
+  const h = await p.evaluate(() => window.shearcast.lastHeader);
+  assert.equal(h.handlers?.integrate ?? mode, mode);
+  return canvasPixels(p);
+}
+
+test('switching mip → xray → ea changes the image', async () => {
+  const mip = await setMode(page, 'mip');
+  const xray = await setMode(page, 'xray');
+  await shot(page, 'brain-xray');
+  const ea = await setMode(page, 'ea');
+  await shot(page, 'brain-ea');
+  for (const [a, b, what] of [[mip, xray, 'mip → xray'], [xray, ea, 'xray → ea']]) {
+    const d = diff(a, b);
+    assert.ok(d.fraction > 0.05 && d.mean > 1, `${what} changes the image (${JSON.stringify(d)})`);
+  }
+});
+
+test('editing the transfer function changes the image', async () => {
+  const before = await canvasPixels(page);
+  const since = await frameCount(page);
+  // Add an opacity point high in the middle of the curve, then drag it.
+  const box = await page.locator('#tf-canvas').boundingBox();
+  await page.mouse.move(box.x + box.width * 0.45, box.y + box.height * 0.25);
+  await page.mouse.down();
+  await page.mouse.move(box.x + box.width * 0.40, box.y + box.height * 0.2, { steps: 4 });
+  await page.mouse.up();
+  await settled(page, { since });
+  const after = await canvasPixels(page);
+  const d = diff(before, after);
+  assert.ok(d.fraction > 0.05, `the image changed (${JSON.stringify(d)})`);
+  const st = await serverState(page);
+  assert.equal(st.handlers.classify, 'lut', 'the edited TF uses the lut classifier');
+  const cm = JSON.parse(st.params['lut.colormap']);
+  assert.ok(Array.isArray(cm) && cm[0].RGBPoints && cm[0].Points.length >= 12, 'lut.colormap is ParaView preset JSON with the new point');
+  // A colour stop: click on the colour bar, then pick a preset, too.
+  const since2 = await frameCount(page);
+  await page.selectOption('#tf-preset', 'hot');
+  await settled(page, { since: since2 });
+  const hot = await canvasPixels(page);
+  let red = 0;
+  for (let i = 0; i < hot.data.length; i += 4) if (hot.data[i] > hot.data[i + 2] + 40) red++;
+  assert.ok(red > 0.01 * hot.w * hot.h, `the hot preset colours the image (${red} red pixels)`);
+  await shot(page, 'brain-ea-hot');
+});
+
+test('window/level by dragging the window band changes the image', async () => {
+  const before = await canvasPixels(page);
+  const since = await frameCount(page);
+  const box = await page.locator('#tf-canvas').boundingBox();
+  // Shift-drag: right moves the level up.
+  await page.keyboard.down('Shift');
+  await page.mouse.move(box.x + box.width * 0.5, box.y + box.height * 0.6);
+  await page.mouse.down();
+  await page.mouse.move(box.x + box.width * 0.6, box.y + box.height * 0.6, { steps: 5 });
+  await page.mouse.up();
+  await page.keyboard.up('Shift');
+  await settled(page, { since });
+  const st = await serverState(page);
+  assert.ok(Number.isFinite(st.params['lut.lo']) && st.params['lut.lo'] > 0, `the window moved: lut.lo = ${st.params['lut.lo']}`);
+  const d = diff(before, await canvasPixels(page));
+  assert.ok(d.fraction > 0.02, `the image changed (${JSON.stringify(d)})`);
+});
+
+test('dragging rotates (interactive frames while dragging, a still after)', async () => {
+  const before = await canvasPixels(page);
+  const inter0 = await page.evaluate(() => window.shearcast.interactive);
+  const since = await frameCount(page);
+  const box = await page.locator('#viewer-canvas').boundingBox();
+  const cx = box.x + box.width / 2, cy = box.y + box.height / 2;
+  await page.mouse.move(cx, cy);
+  await page.mouse.down();
+  for (let i = 1; i <= 12; i++) {
+    await page.mouse.move(cx + i * 12, cy - i * 6);
+    await page.waitForTimeout(40);
+  }
+  await page.mouse.up();
+  await settled(page, { since });
+  const view = await page.evaluate(() => window.shearcast.model.view);
+  assert.ok(Math.abs(view[0]) > 10 && Math.abs(view[1]) > 3, `the view turned: ${view}`);
+  const st = await serverState(page);
+  st.view.forEach((v, i) => assert.ok(Math.abs(v - view[i]) < 1e-6, `the server has the view ${view}: ${st.view}`));
+  const inter = await page.evaluate(() => window.shearcast.interactive);
+  assert.ok(inter > inter0, 'interactive frames arrived while dragging');
+  const d = diff(before, await canvasPixels(page));
+  assert.ok(d.fraction > 0.05, `the image changed (${JSON.stringify(d)})`);
+  await shot(page, 'brain-rotated');
+});
+
+test('the canvas shows the pixels of `shearcast render` for the same state', async () => {
+  const st = await serverState(page);
+  const hello = await page.evaluate(() => window.shearcast.hello.handlers);
+  const out = path.join(tmp, 'reference.png');
+  const args = renderArgs(st, hello, out);
+  execFileSync(bin, args, { stdio: ['ignore', 'ignore', 'pipe'] });
+  const ref = fs.readFileSync(out);
+  const still = await stillPNG(page);
+  // docs/protocol.md: a still PNG is byte for byte the file `shearcast
+  // render` writes for the same volume and options.
+  assert.ok(Buffer.compare(still, ref) === 0, `the still frame's PNG is the file \`shearcast ${args.join(' ')}\` writes (${still.length} vs ${ref.length} bytes)`);
+  // And the canvas shows exactly those pixels (tolerance: 2 levels for a
+  // colour-managed canvas; 0 expected).
+  const canvas = await canvasPixels(page);
+  const d = diff(canvas, await decodePNG(page, ref));
+  assert.ok(d.max <= 2, `canvas vs reference: ${JSON.stringify(d)}`);
+  fs.copyFileSync(out, path.join(artifacts, 'reference-render.png'));
+});
+
+test('save PNG downloads the full-quality frame', async () => {
+  const [dl] = await Promise.all([page.waitForEvent('download', { timeout: 30000 }), page.click('#save-png')]);
+  const file = path.join(artifacts, 'saved.png');
+  await dl.saveAs(file);
+  const bytes = fs.readFileSync(file);
+  assert.deepEqual([...bytes.subarray(0, 8)], [0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a], 'a PNG');
+  const png = await decodePNG(page, bytes);
+  const canvas = await canvasPixels(page);
+  assert.ok(diff(png, canvas).max <= 2, 'the saved PNG is what the canvas shows');
+  assert.match(dl.suggestedFilename(), /\.png$/);
+});
+
+test('axis views, keyboard and double-click reset', async () => {
+  await page.click('button[data-axis="+x"]');
+  let since = await frameCount(page);
+  await settled(page, { since: since - 1 });
+  assert.deepEqual(await page.evaluate(() => window.shearcast.model.view), [-90, 0, 0]);
+  await page.focus('#viewer-canvas');
+  since = await frameCount(page);
+  await page.keyboard.press('ArrowRight');
+  await settled(page, { since });
+  assert.deepEqual(await page.evaluate(() => window.shearcast.model.view.map((v) => Math.round(v))), [-85, 0, 0]);
+  await page.keyboard.press('?');
+  assert.ok(await page.evaluate(() => document.getElementById('help').open), '? opens the help');
+  await page.keyboard.press('Escape');
+  assert.ok(!(await page.evaluate(() => document.getElementById('help').open)), 'Esc closes it');
+  since = await frameCount(page);
+  await page.dblclick('#viewer-canvas');
+  await settled(page, { since });
+  const st = await serverState(page);
+  assert.deepEqual(st.view, [0, 0, 0]);
+  assert.ok(st.zoom === null || st.zoom === 0, 'reset fits the zoom');
+});
+
+test('a server error shows as a message in the page', async () => {
+  const earlier = await page.evaluate(() => window.shearcast.errors.filter((e) => e.code !== 'no_volume'));
+  assert.deepEqual(earlier, [], 'no server errors before this test');
+  const errors0 = await page.evaluate(() => window.shearcast.errors.length);
+  // Out of range for the server (ea.termination >= 0.99): typed into the
+  // generated number field.
+  await page.selectOption('select[data-stage="integrate"]', 'ea');
+  const input = page.locator('.param[data-param="ea.termination"] input[type="number"]');
+  await input.fill('0.5');
+  await input.press('Enter');
+  await page.waitForFunction((n) => window.shearcast.errors.length > n, errors0, { timeout: 10000 });
+  const err = await page.evaluate(() => window.shearcast.errors.at(-1));
+  assert.equal(err.code, 'bad_param');
+  const toast = page.locator('.toast', { hasText: err.message });
+  await toast.last().waitFor({ timeout: 5000 });
+  assert.match(err.message, /termination/, `the message names the parameter: ${err.message}`);
+  // The control is put back to the server's value.
+  await page.waitForFunction(() => Number(document.querySelector('.param[data-param="ea.termination"] input[type="number"]').value) >= 0.99, null, { timeout: 10000 });
+  await shot(page, 'error-toast');
+});
+
+test('light and dark themes; 1280×800 and phone width', async () => {
+  const bg = () => page.evaluate(() => getComputedStyle(document.body).backgroundColor);
+  await page.emulateMedia({ colorScheme: 'light' });
+  const light = await bg();
+  await page.emulateMedia({ colorScheme: 'dark' });
+  const dark = await bg();
+  assert.notEqual(light, dark, 'prefers-color-scheme switches the theme');
+  await shot(page, 'desktop-dark');
+  await page.click('#theme-toggle'); // auto -> light (the system is dark)
+  assert.equal(await bg(), light, 'the toggle overrides the system');
+  await page.click('#theme-toggle');
+  await page.emulateMedia({ colorScheme: 'light' });
+  // No horizontal overflow at 1280×800, nor on a phone.
+  for (const [w, h] of [[1280, 800], [390, 844]]) {
+    await page.setViewportSize({ width: w, height: h });
+    await page.waitForTimeout(300);
+    const m = await page.evaluate(() => ({ sw: document.documentElement.scrollWidth, iw: window.innerWidth, cw: document.getElementById('viewer-canvas').getBoundingClientRect().width }));
+    assert.ok(m.sw <= m.iw + 1, `no horizontal scrolling at ${w}×${h}: ${JSON.stringify(m)}`);
+    assert.ok(m.cw > w * 0.4, `the image is wide enough at ${w}×${h}`);
+    // Frames follow the panel size.
+    await page.waitForFunction(() => {
+      const h = window.shearcast.lastHeader, c = document.getElementById('viewer-canvas');
+      return h.quality === 'still' && h.width === c.width && h.height === c.height;
+    }, null, { timeout: 30000 });
+    await shot(page, `layout-${w}x${h}`);
+  }
+  await page.setViewportSize({ width: 1280, height: 800 });
+});
+
+test('a wrong token is refused with an error', async () => {
+  const ctx = await browser.newContext();
+  const p = await newPage(ctx);
+  const resp = await p.goto(`${origin}/?token=not-the-token`);
+  assert.equal(resp.status(), 403, 'the page is refused');
+  await shot(p, 'wrong-token-page');
+  // A page that is open when its token stops working (a restarted server,
+  // a stale cookie) says so in its banner.
+  await p.goto(url);
+  await p.waitForFunction(() => window.shearcast?.hello, null, { timeout: 10000 });
+  await ctx.clearCookies();
+  await p.evaluate(() => {
+    history.replaceState(null, '', '/?token=not-the-token');
+    const c = window.shearcast.conn;
+    c.url = c.url.replace(/token=[^&]*/, 'token=not-the-token');
+    c.ws.close();
+  });
+  await p.waitForFunction(() => /token/.test(document.getElementById('banner-text').textContent) && !document.getElementById('banner').hidden, null, { timeout: 15000 });
+  assert.match(await p.textContent('#conn-status'), /refused/);
+  await shot(p, 'wrong-token-banner');
+  await ctx.close();
+});
+
+test('a lost connection says so', async () => {
+  const exit = await stopServer();
+  await page.waitForFunction(() => !document.getElementById('banner').hidden, null, { timeout: 15000 });
+  assert.match(await page.textContent('#banner-text'), /connection|reach/i);
+  await shot(page, 'connection-lost');
+  assert.deepEqual(exit, { code: 0, sig: null }, 'shearcast serve exits 0 on SIGTERM');
+});
+
+test('no script errors in the page, no unexpected server errors', async () => {
+  // Refused connections are expected console errors in the token and
+  // lost-connection tests; anything else is a bug.
+  const real = pageErrors.filter((e) => !/WebSocket|403|Forbidden|ERR_CONNECTION_REFUSED|Failed to load resource/.test(e));
+  assert.deepEqual(real, []);
+});
