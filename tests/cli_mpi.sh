@@ -59,6 +59,7 @@ for n in 1 2 3 4; do
   check "nii volume 1 20,70,0 mip" $n -- v.nii --volume 1 "${SIZE[@]}" --view 20,70,0 --mode mip
 done
 nii_memory_check
+gz_limit_check
 # Hybrid ranks x threads: each rank's tile in bands of rows over --threads
 # threads (thread 0 exchanges between pool barriers); the same bits.
 for n in 2 3; do

@@ -94,6 +94,7 @@ for n in 1 2 3 4; do
   check "nii-vol1" $n 30,20,40 mip -- v.nii --volume 1
 done
 nii_memory_check
+gz_limit_check
 echo "ok: $pass images match the serial engine's"
 
 # Failure: a truncated raw file.  On 8 ranks (2x2x2 bricks) the file ends

@@ -97,3 +97,37 @@ nii_memory_check() {
     echo "ok: nii memory: $(grep '^shearcast' err.txt)"
   fi
 }
+
+# gzip'd input: rank 0 decompresses it once and sends the parts.  Refused,
+# exit 2 and one line from rank 0, before decompressing when the volume
+# alone exceeds --max-memory (4M < 6.8 MiB), and before sending when the
+# volume plus rank 0's part and its send buffer do (8M < 13.7 MiB on 2
+# ranks); 16M renders, byte-identical to serial (mip).
+gz_limit_check() {
+  local gz=/usr/share/mricron/templates/ch2.nii.gz
+  [ -r "$gz" ] || { [ -n "${CI:-}" ] && bad "gz limit: $gz missing"; return; }
+  local args=("$gz" --size 97x83 --view 20,70,0 --mode mip) lim want rc lines
+  for lim in 4M 8M; do
+    case $lim in
+      4M) want="^shearcast: rank 0: $gz: gzip'd, so rank 0 would decompress and hold the whole volume: 7109137 bytes, more than --max-memory 4194304" ;;
+      8M) want="^shearcast: rank 0: $gz: rank 0 holds the whole volume (7109137 bytes) to send the ranks their .*more than --max-memory 8388608" ;;
+    esac
+    rm -f gz.png
+    $MPIRUN -n 2 "$SC" render "${args[@]}" --max-memory $lim -o gz.png --engine "$ENGINE" >out.txt 2>err.txt
+    rc=$?
+    lines=$(grep -c '^shearcast:' err.txt)
+    if [ $rc -ne 2 ] || [ "$lines" -ne 1 ] || ! grep -q "$want" err.txt || [ -e gz.png ]; then
+      bad "gz limit $lim: exit $rc, $lines lines: $(grep '^shearcast' err.txt)"
+    else
+      echo "ok: gz limit $lim: $(grep '^shearcast' err.txt)"
+    fi
+  done
+  "$SC" render "${args[@]}" -o gz-ref.png --engine serial 2>err.txt || { bad "gz: serial: $(cat err.txt)"; return; }
+  if ! $MPIRUN -n 2 "$SC" render "${args[@]}" --max-memory 16M -o gz.png --engine "$ENGINE" >out.txt 2>err.txt; then
+    bad "gz limit 16M: $(grep '^shearcast' err.txt)"
+  elif ! cmp -s gz-ref.png gz.png; then
+    bad "gz limit 16M: image differs from serial"
+  else
+    pass=$((pass + 1))
+  fi
+}

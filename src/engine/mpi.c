@@ -386,20 +386,47 @@ int sc_mpi_offset_load(sc_context *ctx, const char *path, const sc_load_options 
     return SC_OK;
 }
 
-int sc_mpi_volume_load(sc_context *ctx, const char *path,
-                       const sc_load_options *opts, sc_volume **out)
+/* What rank 0 may hold for the formats it reads whole (--max-memory). */
+static struct {
+    char path[256];
+    size_t max_bytes;
+} g_whole;
+
+int sc_mpi_whole_fits(sc_context *ctx, uint64_t whole, uint64_t own, uint64_t buf,
+                      const char *part)
 {
-    *out = NULL;
-    if (!sc_mpi_active() || sc_mpi_size() == 1)
-        return sc_volume_load(ctx, path, opts, out);
-    int rank = sc_mpi_rank(), rc = SC_OK, gz = 0;
-    uint64_t gz_bytes = 0;
-    /* raw and uncompressed NIfTI: every rank reads its own tile later */
-    if ((rc = sc_mpi_offset_load(ctx, path, opts, &g_raw, out, &gz, &gz_bytes)) || *out)
-        return rc;
-    /* rank 0 reads; the others get the header */
+    if (!g_whole.max_bytes || whole + own + buf <= g_whole.max_bytes)
+        return SC_OK;
+    return sc_error(ctx, SC_ELIMIT, "%s: rank 0 holds the whole volume (%llu bytes) to send "
+                    "the ranks their %s, plus its own (%llu) and a send buffer (%llu): "
+                    "%llu bytes, more than --max-memory %zu (raw or uncompressed .nii files "
+                    "are read by every rank by offset instead)", g_whole.path,
+                    (unsigned long long)whole, part, (unsigned long long)own,
+                    (unsigned long long)buf, (unsigned long long)(whole + own + buf),
+                    g_whole.max_bytes);
+}
+
+int sc_mpi_rank0_load(sc_context *ctx, const char *path, const sc_load_options *opts,
+                      int gz, uint64_t gz_bytes, sc_volume **out)
+{
+    int rank = sc_mpi_rank(), rc = SC_OK;
     sc_volume *v = NULL;
     sc_mpi_header h;
+
+    *out = NULL;
+    snprintf(g_whole.path, sizeof g_whole.path, "%s", path ? path : "");
+    g_whole.max_bytes = opts && opts->max_bytes ? opts->max_bytes : sc_default_max_bytes();
+    /* a gzip'd NIfTI file cannot be read by offset: rank 0 decompresses it
+     * once and holds it; refused before decompressing when it cannot fit */
+    if (gz && gz_bytes > g_whole.max_bytes) {
+        if (rank == 0)
+            rc = sc_error(ctx, SC_ELIMIT, "%s: gzip'd, so rank 0 would decompress and hold "
+                          "the whole volume: %llu bytes, more than --max-memory %zu "
+                          "(gunzip it: every rank then reads only its own part by offset)",
+                          path, (unsigned long long)gz_bytes, g_whole.max_bytes);
+        return sc_mpi_agree(ctx, rc);
+    }
+    /* rank 0 reads; the others get the header */
     if (rank == 0)
         rc = sc_volume_load(ctx, path, opts, &v);
     if ((rc = sc_mpi_agree(ctx, rc))) {
@@ -422,6 +449,20 @@ int sc_mpi_volume_load(sc_context *ctx, const char *path,
     }
     *out = v;
     return SC_OK;
+}
+
+int sc_mpi_volume_load(sc_context *ctx, const char *path,
+                       const sc_load_options *opts, sc_volume **out)
+{
+    *out = NULL;
+    if (!sc_mpi_active() || sc_mpi_size() == 1)
+        return sc_volume_load(ctx, path, opts, out);
+    int rc, gz = 0;
+    uint64_t gz_bytes = 0;
+    /* raw and uncompressed NIfTI: every rank reads its own tile later */
+    if ((rc = sc_mpi_offset_load(ctx, path, opts, &g_raw, out, &gz, &gz_bytes)) || *out)
+        return rc;
+    return sc_mpi_rank0_load(ctx, path, opts, gz, gz_bytes, out);
 }
 
 /* ---- this rank's tile, kept across frames --------------------------- */
@@ -643,7 +684,9 @@ static int fetch_tile(sc_context *ctx, const sc_volume *vol, const sc_mpi_header
                 if (n > cap)
                     cap = n;
             }
-            if (cap && !(buf = malloc(cap)))
+            rc = sc_mpi_whole_fits(ctx, (uint64_t)(h->dim[0] * h->dim[1] * h->dim[2]) * es,
+                                   g_tile.bytes, cap, "columns");
+            if (!rc && cap && !(buf = malloc(cap)))
                 rc = sc_error(ctx, SC_ENOMEM, "out of memory (%zu bytes) cutting the "
                               "ranks' volume columns", cap);
         }

@@ -76,7 +76,7 @@ int sc_mpi_bricks_volume_load(sc_context *ctx, const char *path,
         return sc_mpi_volume_load(ctx, path, opts, out);
     if ((rc = sc_mpi_offset_load(ctx, path, opts, &g_src, out, &gz, &gz_bytes)) || *out)
         return rc;
-    return sc_mpi_volume_load(ctx, path, opts, out);
+    return sc_mpi_rank0_load(ctx, path, opts, gz, gz_bytes, out);
 }
 
 /* ---- the brick grid -------------------------------------------------- */
@@ -273,7 +273,9 @@ static int fetch_brick(sc_context *ctx, const sc_volume *vol, const sc_mpi_heade
                 if (n > cap)
                     cap = n;
             }
-            if (cap && !(buf = malloc(cap)))
+            rc = sc_mpi_whole_fits(ctx, (uint64_t)(h->dim[0] * h->dim[1] * h->dim[2]) * es,
+                                   g_brick.bytes, cap, "bricks");
+            if (!rc && cap && !(buf = malloc(cap)))
                 rc = sc_error(ctx, SC_ENOMEM, "out of memory (%zu bytes) cutting the "
                               "ranks' bricks", cap);
         }

@@ -45,5 +45,17 @@ typedef struct sc_mpi_source {
 int sc_mpi_offset_load(sc_context *ctx, const char *path, const sc_load_options *opts,
                        sc_mpi_source *src, sc_volume **out, int *gz, uint64_t *vol_bytes);
 void sc_mpi_source_clear(sc_mpi_source *src);
+/* Collective: rank 0 reads the whole file (sc_volume_load) and keeps it,
+ * the other ranks get its header.  gz, gz_bytes from sc_mpi_offset_load: a
+ * gzip'd NIfTI file whose decompressed size exceeds --max-memory is
+ * refused before it is decompressed.  Remembers path and --max-memory for
+ * sc_mpi_whole_fits. */
+int sc_mpi_rank0_load(sc_context *ctx, const char *path, const sc_load_options *opts,
+                      int gz, uint64_t gz_bytes, sc_volume **out);
+/* On rank 0, before it sends the parts: SC_ELIMIT with a message when the
+ * whole volume, rank 0's own part and the send buffer exceed the
+ * --max-memory of the last sc_mpi_rank0_load (part: "columns", "bricks"). */
+int sc_mpi_whole_fits(sc_context *ctx, uint64_t whole, uint64_t own, uint64_t buf,
+                      const char *part);
 
 #endif
