@@ -39,6 +39,8 @@ const debug = {
   get volumeOpen() { return volumeOpen; },
 };
 window.shearcast = debug;
+// For scripts and tests: set the view as the trackball would.
+debug.setView = (view) => viewer.setView(view, true);
 
 // ---- sending `set`, coalesced per animation frame ------------------------
 let pending = null;
@@ -153,6 +155,7 @@ function sendColormap(value, final) {
   const part = { params: { 'lut.colormap': value } };
   model.params['lut.colormap'] = value;
   model.dirty.add('lut.colormap');
+  options.update({ params: { 'lut.colormap': value } }, { force: true });
   if (model.handlers.classify !== 'lut' && stageHas('classify', 'lut')) {
     model.handlers.classify = 'lut';
     model.dirty.add('handler:classify');
