@@ -109,7 +109,8 @@ async function shot(p, name) {
 async function settled(p, { since = 0, timeout = 30000 } = {}) {
   await p.waitForFunction((since) => {
     const s = window.shearcast, h = s.lastHeader;
-    return h && h.quality === 'still' && s.frames > since && (h.id ?? 0) >= s.lastSetId;
+    // A frame answering no set (after an upload) has the id null.
+    return h && h.quality === 'still' && s.frames > since && (h.id === null || h.id >= s.lastSetId);
   }, since, { timeout, polling: 50 });
   await p.waitForTimeout(50); // let the canvas present the decoded bitmap
 }
@@ -513,6 +514,51 @@ test('light and dark themes; 1280×800 and phone width', async () => {
     await shot(page, `layout-${w}x${h}`);
   }
   await page.setViewportSize({ width: 1280, height: 800 });
+});
+
+test('uploads a NIfTI file with progress, and a raw file with its dimensions', async () => {
+  // A NIfTI file through the file chooser (what a drop does too).
+  const progress = [];
+  await page.exposeFunction('scProgress', (v, m) => progress.push([v, m]));
+  await page.evaluate(() => {
+    const p = document.getElementById('upload-progress');
+    new MutationObserver(() => window.scProgress(p.value, p.max)).observe(p, { attributes: true, childList: true });
+  });
+  const since = await frameCount(page);
+  await page.setInputFiles('#file-input', brain);
+  await page.waitForFunction(() => /ch2/.test(document.getElementById('volume-info').textContent) && window.shearcast.volumeOpen, null, { timeout: 30000 });
+  await settled(page, { since });
+  const size = fs.statSync(brain).size;
+  assert.ok(progress.some(([v, m]) => m === size && v === size), `the progress bar reached ${size}: ${JSON.stringify(progress.slice(-3))}`);
+  // A raw file: the form asks for the dimensions.
+  const [nx, ny, nz] = [40, 30, 20];
+  const raw = Buffer.alloc(nx * ny * nz * 2);
+  let vmax = 0;
+  for (let k = 0; k < nz; k++) for (let j = 0; j < ny; j++) for (let i = 0; i < nx; i++) {
+    const r = Math.hypot(i - nx / 2, j - ny / 2, (k - nz / 2) * 1.5);
+    const v = r < 9 ? 1000 + 40 * i : 0;
+    vmax = Math.max(vmax, v);
+    raw.writeUInt16BE(v, 2 * (i + nx * (j + ny * k)));
+  }
+  const rawPath = path.join(tmp, 'sphere.raw');
+  fs.writeFileSync(rawPath, raw);
+  await page.setInputFiles('#file-input', rawPath);
+  await page.locator('#raw-form').waitFor({ state: 'visible' });
+  await page.fill('#raw-nx', String(nx));
+  await page.fill('#raw-ny', String(ny));
+  await page.fill('#raw-nz', String(nz));
+  await page.selectOption('#raw-type', 'uint16');
+  await page.selectOption('#raw-endian', 'be');
+  assert.match(await page.textContent('#raw-check'), /matches/);
+  const since2 = await frameCount(page);
+  await page.click('#raw-form button[type="submit"]');
+  await page.waitForFunction(() => /40 × 30 × 20/.test(document.getElementById('volume-info').textContent), null, { timeout: 30000 });
+  await settled(page, { since: since2 });
+  const info = await page.textContent('#volume-info');
+  assert.match(info, /uint16/);
+  assert.ok(info.includes(`0 … ${vmax}`), `the value range is the sphere's, read big-endian: ${info}`);
+  assert.ok(litFraction(await canvasPixels(page)) > 0.01, 'the sphere is visible');
+  await shot(page, 'uploaded-raw');
 });
 
 test('a wrong token is refused with an error', async () => {
