@@ -1,9 +1,11 @@
 /* shearcast serve: the render server (docs/protocol.md).  The first line
  * on standard output is the URL to open, token included. */
+#include <pthread.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <shearcast/mpi.h>
 #include <shearcast/server.h>
 #include "cli.h"
 
@@ -28,7 +30,9 @@ static const char serve_help[] =
     "                        tree's web/)\n"
     "  --cert FILE --key FILE  TLS (https, wss) with this PEM certificate\n"
     "  --engine E            default engine of a session (threads, serial,\n"
-    "                        grid, raycast; default threads)\n"
+    "                        grid, raycast; default threads).  Under mpirun\n"
+    "                        rank 0 serves and every rank renders: mpi-columns\n"
+    "                        (default) or mpi-bricks\n"
     "  --threads N           engine threads per frame (default all cores)\n"
     "  --workers N           frames rendered at once (default 1)\n"
     "  --max-sessions N      connections at once (default 32)\n"
@@ -43,6 +47,47 @@ static void on_signal(int sig)
 {
     (void)sig;
     sc_server_stop(g_server);
+}
+
+static void *service(void *arg)
+{
+    sc_context ctx = {0};
+    sc_server_run(&ctx, arg);
+    return NULL;
+}
+
+/* mpirun -n N shearcast serve: rank 0 serves, every rank renders. */
+static int serve_mpi(sc_server_options *o, int engine_given)
+{
+    sc_context ctx = {0};
+    pthread_t th;
+    int rc = SC_OK;
+    if (!engine_given)
+        o->engine = SC_ENGINE_MPI_COLUMNS;
+    o->mpi = 1;
+    if (sc_mpi_rank() == 0)
+        rc = sc_server_create(&ctx, o, &g_server);
+    else if (o->engine != SC_ENGINE_MPI_COLUMNS && o->engine != SC_ENGINE_MPI_BRICKS)
+        rc = SC_EINVAL;   /* rank 0 says why */
+    if (sc_mpi_agree(&ctx, rc))
+        return cli_report(&ctx);
+    if (sc_mpi_rank() != 0) {
+        if (sc_server_follow(&ctx, o->engine, o->max_volume))
+            return cli_report(&ctx);
+        return CLI_OK;
+    }
+    printf("%s\n", sc_server_url(g_server));
+    fflush(stdout);
+    fprintf(stderr, "shearcast: serving on port %d with %d MPI ranks (%s); Ctrl-C "
+            "stops\n", sc_server_port(g_server), sc_mpi_size(), sc_engine_name(o->engine));
+    pthread_create(&th, NULL, service, g_server);
+    rc = sc_server_work(&ctx, g_server);   /* MPI from this thread only */
+    pthread_join(th, NULL);
+    sc_server_destroy(&g_server);
+    if (rc)
+        return cli_report(&ctx);
+    fprintf(stderr, "shearcast: stopped\n");
+    return CLI_OK;
 }
 
 static int parse_int(const char *opt, const char *v, long lo, long hi, int *out)
@@ -63,6 +108,7 @@ int cli_serve(int argc, char **argv)
     struct sigaction sa;
     int rc;
 
+    int engine_given = 0;
     o.port = 8080;
     o.engine = SC_ENGINE_THREADS;
     for (int i = 1; i < argc; i++) {
@@ -97,6 +143,7 @@ int cli_serve(int argc, char **argv)
         } else if (!strcmp(a, "--engine")) {
             if (sc_engine_parse(&ctx, v, &o.engine))
                 return cli_report(&ctx);
+            engine_given = 1;
         } else if (!strcmp(a, "--threads")) {
             if (parse_int(a, v, 1, 1024, &o.threads))
                 return CLI_BAD;
@@ -127,6 +174,21 @@ int cli_serve(int argc, char **argv)
                                    "serve --help)", a);
         }
     }
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    if (sc_mpi_size() > 1) {
+        /* mpirun delivers SIGINT/SIGTERM to every rank: only rank 0 acts */
+        if (sc_mpi_rank() == 0) {
+            sigaction(SIGINT, &sa, NULL);
+            sigaction(SIGTERM, &sa, NULL);
+        } else {
+            signal(SIGINT, SIG_IGN);
+            signal(SIGTERM, SIG_IGN);
+        }
+        signal(SIGPIPE, SIG_IGN);
+        return serve_mpi(&o, engine_given);
+    }
     if (o.engine != SC_ENGINE_THREADS && o.engine != SC_ENGINE_SERIAL &&
         o.engine != SC_ENGINE_GRID && o.engine != SC_ENGINE_RAYCAST)
         return cli_usage_error("serve: --engine %s: the server runs threads, "
@@ -135,9 +197,6 @@ int cli_serve(int argc, char **argv)
         return cli_report(&ctx);
     printf("%s\n", sc_server_url(g_server));
     fflush(stdout);
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal;
-    sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
     signal(SIGPIPE, SIG_IGN);

@@ -31,6 +31,11 @@ typedef struct sc_server_options {
     sc_engine engine;      /* default engine of a session (SERIAL, THREADS,
                               GRID, RAYCAST) */
     int still_ms;          /* still frame after this much quiet; 0: 250 */
+    int mpi;               /* render with every MPI rank (engine must be
+                              MPI_COLUMNS or MPI_BRICKS): no worker threads
+                              are started; the thread that initialised MPI
+                              calls sc_server_work, the other ranks
+                              sc_server_follow */
 } sc_server_options;
 
 typedef struct sc_server sc_server;
@@ -45,6 +50,14 @@ int sc_server_run(sc_context *ctx, sc_server *s);
 /* Asks sc_server_run to return.  Safe from another thread and from a
  * signal handler. */
 void sc_server_stop(sc_server *s);
+/* With opt.mpi: the render worker, in the calling thread (the one that
+ * initialised MPI), until the server stops; then tells the other ranks to
+ * leave sc_server_follow. */
+int sc_server_work(sc_context *ctx, sc_server *s);
+/* With opt.mpi, on every rank but 0: take part in rank 0's collective loads
+ * and frames until it stops.  engine and max_volume as rank 0's. */
+int sc_server_follow(sc_context *ctx, sc_engine engine, size_t max_volume);
+
 /* Frees everything, removes the temporary directory. */
 void sc_server_destroy(sc_server **s);
 

@@ -49,6 +49,8 @@ typedef struct vol_ref {
     char *key;             /* path + size + mtime + raw spec; NULL: private */
     sc_volume *vol;
     int refs;
+    char *path, *raw;      /* where it came from (MPI: reloaded from there) */
+    int upload;            /* path is an upload to remove with the volume */
 } vol_ref;
 
 typedef struct session session;
@@ -75,6 +77,11 @@ struct sc_server {
     int nworkers;
     int stopping;          /* workers: finish and leave */
     volatile int stop;     /* sc_server_stop was called */
+    sc_volume *mpi_current;/* MPI: the volume the ranks hold now */
+    sc_volume *mpi_retired;/* MPI: the current one after its sessions left,
+                              freed only after the next load, so that no
+                              new volume gets its address (the MPI engines
+                              key their tiles by rank 0's volume address) */
 };
 
 struct session {
@@ -135,6 +142,13 @@ void sc_session_text(session *s, const char *text, size_t len);
 void sc_session_binary(session *s, const unsigned char *data, size_t len);
 void sc_session_cancel_upload(session *s);
 void *sc_worker_main(void *arg);
+
+/* mpi_serve.c: rank 0's side of rendering with the other ranks */
+int sc_srv_mpi_load(sc_context *ctx, sc_server *srv, const char *path,
+                    const char *raw, sc_volume **out);
+int sc_srv_mpi_render(sc_context *ctx, session *s, const sc_render_options *ro,
+                      sc_frame_stats *st);
+void sc_srv_mpi_quit(void);
 
 /* jail.c: the data directory */
 int sc_jail_resolve(sc_context *ctx, const char *root, const char *name,

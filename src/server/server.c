@@ -753,6 +753,17 @@ int sc_server_create(sc_context *ctx, const sc_server_options *opt,
         rc = sc_error(ctx, SC_ENOMEM, "server: out of memory");
         goto fail;
     }
+    if (srv->opt.mpi) {
+        if (srv->opt.engine != SC_ENGINE_MPI_COLUMNS &&
+            srv->opt.engine != SC_ENGINE_MPI_BRICKS) {
+            rc = sc_error(ctx, SC_EINVAL, "serve under MPI: the engine must be "
+                          "mpi-columns or mpi-bricks (not %s)",
+                          sc_engine_name(srv->opt.engine));
+            goto fail;
+        }
+        srv->opt.workers = 1;   /* sc_server_work is the one */
+        return SC_OK;
+    }
     for (int i = 0; i < srv->opt.workers; i++) {
         if (pthread_create(&srv->workers[i], NULL, sc_worker_main, srv)) {
             rc = sc_error(ctx, SC_EINTERNAL, "server: cannot start a render worker");
@@ -865,9 +876,14 @@ void sc_server_destroy(sc_server **sp)
         vol_ref *v = srv->vols;
         srv->vols = v->next;
         sc_volume_destroy(&v->vol);
+        if (v->upload && v->path)
+            unlink(v->path);
         free(v->key);
+        free(v->path);
+        free(v->raw);
         free(v);
     }
+    sc_volume_destroy(&srv->mpi_retired);
     pthread_mutex_unlock(&srv->lock);
     if (srv->tmpdir[0])
         remove_tmpdir(srv->tmpdir);

@@ -45,8 +45,17 @@ static void vol_release(sc_server *srv, vol_ref *v)
             *p = v->next;
             break;
         }
+    if (v->vol && srv->mpi_current == v->vol) {
+        sc_volume_destroy(&srv->mpi_retired);
+        srv->mpi_retired = v->vol;
+        v->vol = NULL;
+    }
     sc_volume_destroy(&v->vol);
+    if (v->upload && v->path)
+        unlink(v->path);
     free(v->key);
+    free(v->path);
+    free(v->raw);
     free(v);
 }
 
@@ -119,8 +128,10 @@ static json_t *state_json(session *s)
                      "jpeg_quality", s->jpeg_quality);
 }
 
-static int engine_allowed(sc_engine e)
+static int engine_allowed(const sc_server *srv, sc_engine e)
 {
+    if (srv->opt.mpi)   /* the ranks load volumes for this one engine */
+        return e == srv->opt.engine;
     return e == SC_ENGINE_THREADS || e == SC_ENGINE_SERIAL ||
            e == SC_ENGINE_GRID || e == SC_ENGINE_RAYCAST;
 }
@@ -131,7 +142,7 @@ json_t *sc_session_hello(session *s)
     json_t *engines = json_array(), *presets = json_array(), *demos = json_array();
     json_t *handlers = json_loads(srv->handlers_json, 0, NULL), *state, *o;
     for (int e = 0; e < SC_ENGINE_COUNT; e++)
-        if (engine_allowed((sc_engine)e))
+        if (engine_allowed(srv, (sc_engine)e))
             json_array_append_new(engines, json_string(sc_engine_name((sc_engine)e)));
     for (const char *const *p = sc_colormap_presets(); *p; p++)
         json_array_append_new(presets, json_string(*p));
@@ -580,10 +591,12 @@ static int apply_set(session *s, json_t *msg)
                               json_is_string(v) ? ctx.msg : "must be a string");
             return 0;
         }
-        if (!engine_allowed(ro.engine)) {
+        if (!engine_allowed(s->srv, ro.engine)) {
             sc_srv_send_error(s, "bad_field", id, "set: engine %s is not "
-                              "available in this server (valid: threads, "
-                              "serial, grid, raycast)", sc_engine_name(ro.engine));
+                              "available in this server (valid: %s)",
+                              sc_engine_name(ro.engine),
+                              s->srv->opt.mpi ? sc_engine_name(s->srv->opt.engine)
+                                              : "threads, serial, grid, raycast");
             return 0;
         }
     }
@@ -725,6 +738,14 @@ static void send_histogram(session *s, json_t *id, int bins)
         sc_srv_send_error(s, "no_volume", id, "histogram: no volume is open");
         return;
     }
+    if (!vol->data) {
+        /* MPI: raw and uncompressed NIfTI files are read by offset, tile by
+         * tile, and no rank holds the whole volume */
+        sc_srv_send_error(s, "unavailable", id, "histogram: not available for "
+                          "%s: under MPI no rank holds this volume's voxels",
+                          s->vol_name ? s->vol_name : "this volume");
+        return;
+    }
     counts = malloc((size_t)bins * sizeof *counts);
     arr = json_array();
     if (!counts || !arr || sc_volume_histogram(&ctx, vol, bins, counts)) {
@@ -778,9 +799,12 @@ static int open_volume(session *s, job *j)
         sc_volume *vol = NULL;
         lo.max_bytes = srv->opt.max_volume;
         lo.raw = j->raw;
-        int rc = sc_volume_load(&ctx, j->path, &lo, &vol);
-        if (j->kind == JOB_UPLOADED)
-            unlink(j->path);   /* read: the upload is not kept */
+        int rc = srv->opt.mpi ? sc_srv_mpi_load(&ctx, srv, j->path, j->raw, &vol)
+                              : sc_volume_load(&ctx, j->path, &lo, &vol);
+        /* read: the upload is not kept (MPI: kept while the volume lives,
+         * the ranks read it by offset or reload it) */
+        if (j->kind == JOB_UPLOADED && (rc || !srv->opt.mpi))
+            unlink(j->path);
         if (rc) {
             /* the message names the server's file; show the client's name */
             const char *m = ctx.msg;
@@ -800,6 +824,9 @@ static int open_volume(session *s, job *j)
         }
         v->vol = vol;
         v->refs = 1;
+        v->path = strdup(j->path);
+        v->raw = j->raw ? strdup(j->raw) : NULL;
+        v->upload = j->kind == JOB_UPLOADED && srv->opt.mpi;
         pthread_mutex_lock(&srv->lock);
         v->next = srv->vols;
         srv->vols = v;
@@ -822,7 +849,8 @@ static int open_volume(session *s, job *j)
     }
     sc_srv_send_json(s, json_pack("{s:s, s:s, s:o, s:O?}", "type", "volume",
                                   "name", j->name, "info", info, "id", id));
-    send_histogram(s, NULL, 256);
+    if (v->vol->data)   /* MPI, read by offset: only when asked (an error) */
+        send_histogram(s, NULL, 256);
     return 1;
 }
 
@@ -861,7 +889,8 @@ static void render_frame(session *s, int quality, double wait_ms)
         json_object_set_new(handlers, sc_stage_name((sc_stage)i),
                             json_string(h->cls->name));
     }
-    rc = sc_render(&ctx, s->vol->vol, s->pipe, &ro, &s->img, &st);
+    rc = s->srv->opt.mpi ? sc_srv_mpi_render(&ctx, s, &ro, &st)
+                         : sc_render(&ctx, s->vol->vol, s->pipe, &ro, &s->img, &st);
     if (quality == FRAME_INTERACTIVE) {
         sc_pipeline_select(NULL, s->pipe, SC_RESAMPLE, keep[SC_RESAMPLE]);
         sc_pipeline_select(NULL, s->pipe, SC_WARP, keep[SC_WARP]);
@@ -996,6 +1025,20 @@ static void process(session *s)
     s->still_at = need == FRAME_INTERACTIVE
                       ? sc_now_ns() + (uint64_t)s->still_ms * 1000000u : 0;
     pthread_mutex_unlock(&srv->lock);
+}
+
+int sc_server_work(sc_context *ctx, sc_server *srv)
+{
+    session *s;
+    if (!srv->opt.mpi)
+        return sc_error(ctx, SC_EINVAL, "sc_server_work: only for a server "
+                        "with opt.mpi (the others have their workers)");
+    while ((s = sc_srv_next_ready(srv))) {
+        process(s);
+        sc_srv_done(s);
+    }
+    sc_srv_mpi_quit();
+    return SC_OK;
 }
 
 void *sc_worker_main(void *arg)

@@ -1,0 +1,241 @@
+/* The server under MPI (`mpirun -n N shearcast serve`): rank 0 serves and
+ * renders with the other ranks.  Its render worker runs in the thread that
+ * initialised MPI (sc_server_work) and, before every collective step, tells
+ * the other ranks what comes (sc_server_follow's loop): one MPI_Bcast of a
+ * length and one of a JSON command.
+ *
+ *   {"op": "load", "path": P, "raw": R}     every rank: sc_mpi_volume_load
+ *                                           (or the bricks loader), which
+ *                                           replaces the rank's volume
+ *   {"op": "render", "state": {...}}        every rank: the pipeline's full
+ *                                           state (every handler's every
+ *                                           parameter, as exact text), then
+ *                                           sc_render with the MPI engine
+ *   {"op": "quit"}
+ *
+ * The MPI engines keep one volume's tiles per process, so the ranks hold
+ * one volume at a time: a frame of a session whose volume is not the
+ * current one reloads it first (a header for raw and uncompressed NIfTI,
+ * rank 0's file read for the others). */
+#include <stdlib.h>
+#include <string.h>
+#include "server/internal.h"
+#include <shearcast/mpi.h>
+#ifdef SC_HAVE_MPI
+#include <mpi.h>
+#endif
+
+#ifdef SC_HAVE_MPI
+static int bcast_json(json_t **o)
+{
+    char *text = NULL;
+    long long n = 0;
+    if (sc_mpi_rank() == 0) {
+        text = json_dumps(*o, JSON_COMPACT);
+        n = text ? (long long)strlen(text) : 0;
+    }
+    MPI_Bcast(&n, 1, MPI_LONG_LONG, 0, MPI_COMM_WORLD);
+    if (sc_mpi_rank() != 0) {
+        text = malloc((size_t)n + 1);
+        if (!text)
+            return -1;   /* the collective below would hang: abort instead */
+    }
+    MPI_Bcast(text, (int)n, MPI_CHAR, 0, MPI_COMM_WORLD);
+    if (sc_mpi_rank() != 0) {
+        text[n] = '\0';
+        *o = json_loads(text, 0, NULL);
+    }
+    free(text);
+    return 0;
+}
+#endif
+
+static int load(sc_context *ctx, sc_engine engine, const char *path,
+                const char *raw, size_t max_bytes, sc_volume **out)
+{
+    sc_load_options lo = {0};
+    lo.raw = raw;
+    lo.max_bytes = max_bytes;
+    return engine == SC_ENGINE_MPI_BRICKS ? sc_mpi_bricks_volume_load(ctx, path, &lo, out)
+                                          : sc_mpi_volume_load(ctx, path, &lo, out);
+}
+
+/* The full state of p as {"select": {stage: name}, "params": {key: text}}. */
+static json_t *full_state(sc_pipeline *p, const sc_render_options *ro)
+{
+    json_t *sel = json_object(), *par = json_object();
+    char buf[128];
+    for (int s = 0; s < SC_STAGE_COUNT; s++)
+        json_object_set_new(sel, sc_stage_name((sc_stage)s),
+                            json_string(sc_pipeline_active(p, (sc_stage)s)->cls->name));
+    for (const sc_handler_class *const *c = sc_handler_classes(); *c; c++) {
+        sc_handler *h = sc_pipeline_handler(p, (*c)->stage, (*c)->name);
+        for (const sc_param *q = (*c)->params; h && q && q->name; q++) {
+            char key[200];
+            snprintf(key, sizeof key, "%s.%s.%s", sc_stage_name((*c)->stage),
+                     (*c)->name, q->name);
+            if (q->type == SC_PARAM_STRING) {
+                const char *t = *(char *const *)((const char *)h->priv + q->offset);
+                json_object_set_new(par, key, json_string(t ? t : ""));
+            } else {
+                sc_param_format(q, h->priv, buf, sizeof buf);
+                json_object_set_new(par, key, json_string(buf));
+            }
+        }
+    }
+    return json_pack("{s:o, s:o, s:{s:i, s:i, s:i, s:f, s:f, s:f, s:f, s:i}}",
+                     "select", sel, "params", par, "ro", "engine", (int)ro->engine,
+                     "width", ro->width, "height", ro->height, "zoom", ro->zoom,
+                     "az", ro->view.az, "el", ro->view.el, "roll", ro->view.roll,
+                     "threads", ro->threads);
+}
+
+static int apply_state(sc_context *ctx, sc_pipeline *p, json_t *st,
+                       sc_render_options *ro)
+{
+    const char *k;
+    json_t *v, *r = json_object_get(st, "ro");
+    json_object_foreach(json_object_get(st, "select"), k, v) {
+        for (int s = 0; s < SC_STAGE_COUNT; s++)
+            if (!strcmp(k, sc_stage_name((sc_stage)s)) &&
+                sc_pipeline_select(ctx, p, (sc_stage)s, json_string_value(v)))
+                return ctx->code;
+    }
+    json_object_foreach(json_object_get(st, "params"), k, v)
+        if (sc_pipeline_set(ctx, p, k, json_string_value(v)))
+            return ctx->code;
+    if (sc_pipeline_commit(ctx, p))
+        return ctx->code;
+    memset(ro, 0, sizeof *ro);
+    ro->engine = (sc_engine)json_integer_value(json_object_get(r, "engine"));
+    ro->width = (int)json_integer_value(json_object_get(r, "width"));
+    ro->height = (int)json_integer_value(json_object_get(r, "height"));
+    ro->zoom = json_real_value(json_object_get(r, "zoom"));
+    ro->view.az = json_real_value(json_object_get(r, "az"));
+    ro->view.el = json_real_value(json_object_get(r, "el"));
+    ro->view.roll = json_real_value(json_object_get(r, "roll"));
+    ro->threads = (int)json_integer_value(json_object_get(r, "threads"));
+    return SC_OK;
+}
+
+/* Rank 0: the collective load of vol_ref v's file (all ranks). */
+int sc_srv_mpi_load(sc_context *ctx, sc_server *srv, const char *path,
+                    const char *raw, sc_volume **out)
+{
+#ifdef SC_HAVE_MPI
+    json_t *cmd = json_pack("{s:s, s:s, s:s?}", "op", "load", "path", path, "raw", raw);
+    int rc;
+    bcast_json(&cmd);
+    json_decref(cmd);
+    rc = load(ctx, srv->opt.engine, path, raw, srv->opt.max_volume, out);
+    if (!rc) {
+        srv->mpi_current = *out;
+        pthread_mutex_lock(&srv->lock);
+        sc_volume_destroy(&srv->mpi_retired);   /* now its address may recur */
+        pthread_mutex_unlock(&srv->lock);
+    }
+    return rc;
+#else
+    (void)srv;
+    (void)path;
+    (void)raw;
+    (void)out;
+    return sc_error(ctx, SC_EUNSUPPORTED, "built without MPI");
+#endif
+}
+
+/* Rank 0: a collective frame of session s's state. */
+int sc_srv_mpi_render(sc_context *ctx, session *s, const sc_render_options *ro,
+                      sc_frame_stats *st)
+{
+#ifdef SC_HAVE_MPI
+    sc_server *srv = s->srv;
+    vol_ref *v = s->vol;
+    json_t *cmd;
+    if (srv->mpi_current != v->vol) {
+        /* another session's volume is the ranks' current one: reload */
+        sc_volume *nv = NULL;
+        int rc = sc_srv_mpi_load(ctx, srv, v->path, v->raw, &nv);
+        if (rc)
+            return rc;
+        sc_volume_destroy(&v->vol);   /* not current: its address is no key */
+        v->vol = nv;
+        sc_pipeline_drop_cache(s->pipe);
+    }
+    cmd = json_pack("{s:s, s:o}", "op", "render", "state", full_state(s->pipe, ro));
+    bcast_json(&cmd);
+    json_decref(cmd);
+    return sc_render(ctx, v->vol, s->pipe, ro, &s->img, st);
+#else
+    (void)s;
+    (void)ro;
+    (void)st;
+    return sc_error(ctx, SC_EUNSUPPORTED, "built without MPI");
+#endif
+}
+
+void sc_srv_mpi_quit(void)
+{
+#ifdef SC_HAVE_MPI
+    json_t *cmd = json_pack("{s:s}", "op", "quit");
+    bcast_json(&cmd);
+    json_decref(cmd);
+#endif
+}
+
+int sc_server_follow(sc_context *ctx, sc_engine engine, size_t max_volume)
+{
+#ifdef SC_HAVE_MPI
+    sc_volume *vol = NULL;
+    sc_pipeline *p = NULL;
+    sc_image *img = NULL;
+    int rc = sc_pipeline_create(ctx, &p);
+    if (rc)
+        return rc;
+    for (;;) {
+        json_t *cmd = NULL;
+        const char *op;
+        if (bcast_json(&cmd) || !cmd) {
+            rc = sc_error(ctx, SC_ENOMEM, "rank %d: cannot receive a command",
+                          sc_mpi_rank());
+            MPI_Abort(MPI_COMM_WORLD, 1);
+            break;
+        }
+        op = json_string_value(json_object_get(cmd, "op"));
+        if (!op || !strcmp(op, "quit")) {
+            json_decref(cmd);
+            break;
+        }
+        if (!strcmp(op, "load")) {
+            sc_context lc = {0};
+            sc_volume *nv = NULL;
+            sc_pipeline_drop_cache(p);
+            /* collective; a failure is agreed with rank 0, which reports it.
+             * The new volume is made before the old one goes. */
+            load(&lc, engine,
+                 json_string_value(json_object_get(cmd, "path")),
+                 json_string_value(json_object_get(cmd, "raw")), max_volume, &nv);
+            sc_volume_destroy(&vol);
+            vol = nv;
+        } else if (!strcmp(op, "render")) {
+            sc_context lc = {0};
+            sc_render_options ro;
+            int arc = apply_state(&lc, p, json_object_get(cmd, "state"), &ro);
+            if (arc) {
+                /* cannot happen with rank 0's own state; never hang it */
+                MPI_Abort(MPI_COMM_WORLD, 1);
+            }
+            sc_render(&lc, vol, p, &ro, &img, NULL);
+        }
+        json_decref(cmd);
+    }
+    sc_image_destroy(&img);
+    sc_volume_destroy(&vol);
+    sc_pipeline_destroy(&p);
+    return rc;
+#else
+    (void)engine;
+    (void)max_volume;
+    return sc_error(ctx, SC_EUNSUPPORTED, "built without MPI");
+#endif
+}
