@@ -93,6 +93,26 @@ for n in 1 2 3 4; do
   done
   check "nii-vol1" $n 30,20,40 mip -- v.nii --volume 1
 done
+# Hybrid ranks x threads: a rank's rows interleaved over --threads threads,
+# each pixel's samples in the same order: byte-identical to the same ranks
+# with one thread (cmp), and within the tolerance above of serial.
+hybrid() {
+  local n=$1 t=$2 view=$3 mode=$4; shift 4
+  rm -f b.png
+  check "hybrid-$2" $n $view $mode "$@" --threads $t
+  [ -e b.png ] || return
+  $MPIRUN -n $n "$SC" render "${@:2}" "${SIZE[@]}" --view $view --mode $mode -o h1.png \
+    --engine mpi-bricks >out.txt 2>err.txt || { bad "hybrid -n $n: one thread: $(head -3 err.txt)"; return; }
+  cmp -s h1.png b.png || bad "hybrid -n $n --threads $t $view $mode $*: differs from one thread per rank"
+}
+for n in 2 3; do
+  for view in 0,0,0 89,0,0 20,70,0; do
+    hybrid $n 2 $view mip -- "${ML[@]}"
+    hybrid $n 2 $view ea -- "${ML[@]}"
+  done
+  hybrid $n 2 30,20,40 ea -- v.raw "${RAW[@]}" --set ea.termination=0.99
+done
+hybrid 2 3 30,20,40 xray -- "${ML[@]}" --generic
 nii_memory_check
 gz_limit_check
 echo "ok: $pass images match the serial engine's"

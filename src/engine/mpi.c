@@ -175,6 +175,21 @@ int sc_mpi_memory_report(sc_mpi_rank_report *ranks, int max_ranks)
 /* Threads of this rank (kept across frames; --threads per rank). */
 static sc_pool *g_pool;
 
+int sc_mpi_pool(sc_context *ctx, int nthreads, sc_pool **out)
+{
+    *out = NULL;
+    if (nthreads <= 1)
+        return SC_OK;
+    if (!g_pool || sc_pool_size(g_pool) != nthreads) {
+        sc_pool_destroy(&g_pool);
+        int rc = sc_pool_create(ctx, nthreads, &g_pool);
+        if (rc)
+            return rc;
+    }
+    *out = g_pool;
+    return SC_OK;
+}
+
 void sc_mpi_finalize(void)
 {
     cache_release();
@@ -901,13 +916,8 @@ int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
         if (!(g_ranks = calloc((size_t)sc_mpi_size(), sizeof *g_ranks)))
             rc = sc_error(ctx, SC_ENOMEM, "out of memory for the ranks' report");
     }
-    if (!rc && nthreads > 1) {
-        if (!g_pool || sc_pool_size(g_pool) != nthreads) {
-            sc_pool_destroy(&g_pool);
-            rc = sc_pool_create(ctx, nthreads, &g_pool);
-        }
-        pool = g_pool;
-    }
+    if (!rc)
+        rc = sc_mpi_pool(ctx, nthreads, &pool);
     if (!rc) {
         memcpy(g_init, h[SC_INTEGRATE]->cls->acc_init, sizeof g_init);
         sc_acc_clear(pool, acc, npix, g_init);

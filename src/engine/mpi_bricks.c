@@ -396,6 +396,49 @@ static int cmp_order(const void *a, const void *b)
     return x->b < y->b ? -1 : x->b > y->b;
 }
 
+/* One rank's brick over its threads: every thread runs every slice of the
+ * brick but only the intermediate rows v with v mod T = q, so each pixel
+ * sees the same samples in the same order as with one thread and no
+ * thread waits for another. */
+struct brick_job {
+    const sc_factor *f;
+    sc_spanner *sp;
+    sc_worker *wks;
+    float *acc;
+    const int64_t *lo, *hi, *lorg;
+};
+
+static void brick_rows(const struct brick_job *j, int q, int nq)
+{
+    const sc_factor *f = j->f;
+    sc_worker *wk = &j->wks[q];
+    for (int64_t k = 0; k < f->n[2]; k++) {
+        sc_slice sl;
+        if (!sc_slice_setup(f, k, &sl) || sl.z < j->lo[2] || sl.z >= j->hi[2])
+            continue;
+        int64_t ua = j->lo[0] - sl.bx > sl.u0 ? j->lo[0] - sl.bx : sl.u0;
+        int64_t ub = j->hi[0] - 1 - sl.bx < sl.u1 ? j->hi[0] - 1 - sl.bx : sl.u1;
+        int64_t va = j->lo[1] - sl.by > sl.v0 ? j->lo[1] - sl.by : sl.v0;
+        int64_t vb = j->hi[1] - 1 - sl.by < sl.v1 ? j->hi[1] - 1 - sl.by : sl.v1;
+        if (ua > ub || va > vb)
+            continue;
+        int64_t v0 = va + ((q - va % nq) % nq + nq) % nq;    /* first v ≡ q */
+        for (int64_t v = v0; v <= vb; v += nq) {
+            sc_span s = sc_slice_span(&sl, (int)ua, (int)v, (int)(ub - ua + 1));
+            s.xi -= j->lorg[0];      /* into this rank's copy */
+            s.yi -= j->lorg[1];
+            s.z -= j->lorg[2];
+            sc_spanner_run(j->sp, wk, &s, sl.length,
+                           j->acc + 4 * ((size_t)v * f->inter_w + (size_t)ua));
+        }
+    }
+}
+
+static void brick_worker(void *arg, int q, int n)
+{
+    brick_rows(arg, q, n);
+}
+
 #define ROWS_PER_MSG(w) ((int)((1 << 26) / ((int64_t)(w) * 4) > 0 ? (1 << 26) / ((int64_t)(w) * 4) : 1))
 
 /* ---- the engine ------------------------------------------------------ */
@@ -411,7 +454,9 @@ int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     sc_handler *h[SC_STAGE_COUNT];
     sc_spanner sp;
     sc_kernel kernel;
-    sc_worker wk;
+    sc_worker wk1, *wks = &wk1;
+    sc_pool *pool = NULL;      /* this rank's threads, NULL: one */
+    int nthreads = opt->threads > 0 ? opt->threads : 1;
     sc_volume lv;
     sc_image *inter = NULL;
     float *acc = NULL, *res = NULL, *tmp = NULL;
@@ -421,7 +466,7 @@ int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     struct order_item *order = NULL;
 
     memset(&kernel, 0, sizeof kernel);
-    memset(&wk, 0, sizeof wk);
+    memset(&wk1, 0, sizeof wk1);
     memset(&hd, 0, sizeof hd);
     if (!sc_mpi_active())
         return sc_error(ctx, SC_EINVAL, "engine mpi-bricks: MPI is not initialised (run "
@@ -547,13 +592,22 @@ int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
             rc = sc_error(ctx, SC_ENOMEM, "out of memory compositing a %dx%d intermediate "
                           "image", f.inter_w, f.inter_h);
     }
-    if (!rc && worker)
-        rc = sc_worker_init(ctx, &wk, f.inter_w);
+    if (!rc)
+        rc = sc_mpi_pool(ctx, nthreads, &pool);
+    if (!rc && !pool)
+        nthreads = 1;
+    if (!rc && pool && !(wks = calloc((size_t)nthreads, sizeof *wks))) {
+        wks = &wk1;
+        nthreads = 1;
+        rc = sc_error(ctx, SC_ENOMEM, "out of memory for this rank's threads");
+    }
+    for (int q = 0; !rc && worker && q < nthreads; q++)
+        rc = sc_worker_init(ctx, &wks[q], f.inter_w);
     if ((rc = sc_mpi_agree(ctx, rc)))
         goto done;
     const float *init = h[SC_INTEGRATE]->cls->acc_init;
     const sc_mode mode = h[SC_INTEGRATE]->cls->mode;
-    sc_acc_clear(NULL, acc, npix, init);
+    sc_acc_clear(pool, acc, npix, init);
     stats->setup_ms = (double)(sc_now_ns() - t_setup) * 1e-6;
 
     /* 5. the brick's samples, slice by slice front to back */
@@ -573,15 +627,12 @@ int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
             if (ub > bu1) bu1 = (int)ub;
             if (va < bv0) bv0 = (int)va;
             if (vb > bv1) bv1 = (int)vb;
-            for (int64_t v = va; v <= vb; v++) {
-                sc_span s = sc_slice_span(&sl, (int)ua, (int)v, (int)(ub - ua + 1));
-                s.xi -= lorg[0];      /* into this rank's copy */
-                s.yi -= lorg[1];
-                s.z -= lorg[2];
-                sc_spanner_run(&sp, &wk, &s, sl.length,
-                               acc + 4 * ((size_t)v * f.inter_w + (size_t)ua));
-            }
         }
+        struct brick_job job = {&f, &sp, wks, acc, lo, hi, lorg};
+        if (pool)
+            sc_pool_run(pool, brick_worker, &job);
+        else
+            brick_rows(&job, 0, 1);
     }
 
     /* 6. direct-send: each brick's touched rectangle to rank 0, folded
@@ -649,21 +700,24 @@ int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     }
     double comp_ms = (double)(sc_now_ns() - t_comp) * 1e-6;
     if (worker)
-        sc_workers_stats(&wk, 1, stats);
+        sc_workers_stats(wks, nthreads, stats);
     unsigned long long mine[3] = {sent, stats->samples, worker ? g_brick.bytes : 0}, sum[3];
     MPI_Reduce(mine, sum, 3, MPI_UNSIGNED_LONG_LONG, MPI_SUM, 0, world);
 
     /* 7. rank 0 finishes, warps and clips */
     if (rank == 0) {
         stats->samples = sum[1];
-        rc = sc_engine_finish(ctx, NULL, &fr, h, sp.need_rgba, res, inter, out, stats,
+        rc = sc_engine_finish(ctx, pool, &fr, h, sp.need_rgba, res, inter, out, stats,
                               opt->timings);
         stats->comm_bytes = sum[0] + (fetched && !raw ? sum[2] - g_brick.bytes : 0);
         stats->comm_ms = comp_ms + (fetched ? fetch_ms : 0.0);
     }
     rc = sc_mpi_agree(ctx, rc);
 done:
-    sc_worker_release(&wk);
+    for (int q = 0; q < nthreads; q++)
+        sc_worker_release(&wks[q]);
+    if (wks != &wk1)
+        free(wks);
     sc_kernel_release(&kernel);
     free(acc);
     free(res);

@@ -4,6 +4,7 @@
 
 #include "core/internal.h"
 #include "io/io_internal.h"
+#include "engine/pool.h"
 
 /* A volume's header, sent to every rank while the data stays where it is. */
 typedef struct sc_mpi_header {
@@ -55,6 +56,9 @@ int sc_mpi_rank0_load(sc_context *ctx, const char *path, const sc_load_options *
 /* On rank 0, before it sends the parts: SC_ELIMIT with a message when the
  * whole volume, rank 0's own part and the send buffer exceed the
  * --max-memory of the last sc_mpi_rank0_load (part: "columns", "bricks"). */
+/* This rank's thread pool for --threads N (kept across frames, freed by
+ * sc_mpi_finalize); *out NULL for one thread. */
+int sc_mpi_pool(sc_context *ctx, int nthreads, sc_pool **out);
 int sc_mpi_whole_fits(sc_context *ctx, uint64_t whole, uint64_t own, uint64_t buf,
                       const char *part);
 
