@@ -101,5 +101,26 @@ fi
 sleep 0.3
 pgrep -f "serve --port 0 --data $tmp/data" >/dev/null && fail "--launch left its server running" || pass "--launch stopped its server"
 
+# TLS with --cert/--key: https:// in the URL, wss:// for the client
+if command -v openssl >/dev/null; then
+  openssl req -x509 -newkey rsa:2048 -nodes -keyout "$tmp/k.pem" -out "$tmp/c.pem" -days 1 \
+    -subj /CN=127.0.0.1 >/dev/null 2>&1
+  "$bin" serve --port 0 --data "$tmp/data" --cert "$tmp/c.pem" --key "$tmp/k.pem" >"$tmp/tout" 2>/dev/null &
+  tpid=$!
+  for _ in $(seq 100); do [ -s "$tmp/tout" ] && break; sleep 0.1; done
+  turl=$(head -1 "$tmp/tout")
+  case "$turl" in https://*) pass "TLS URL $turl" ;; *) fail "TLS URL '$turl'" ;; esac
+  if "$bin" client "$turl" --open ch2.nii.gz --size 64x64 -o "$tmp/tls.png" 2>"$tmp/cerr" &&
+     cmp -s "$tmp/tls.png" "$tmp/lr.png"; then pass "TLS frame == render"; else fail "TLS ($(cat "$tmp/cerr"))"; fi
+  plain=$(printf '%s' "$turl" | sed 's|^https|http|')
+  expect_error "plain WebSocket to a TLS server" "cannot" "$bin" client "$plain" --open ch2.nii.gz -o "$tmp/x.png" --timeout 5
+  expect_error "TLS cert without key" "both --cert and --key" "$bin" serve --port 0 --cert "$tmp/c.pem"
+  kill $tpid; wait $tpid 2>/dev/null
+elif [ -n "${CI:-}" ]; then
+  fail "openssl missing under CI (scripts/setup installs it)"
+else
+  echo "skip: TLS (no openssl)"
+fi
+
 echo "$fails failure(s)"
 [ $fails -eq 0 ]
