@@ -34,3 +34,8 @@ foreach(script ${SC_CLI_TESTS})
   set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77
     ENVIRONMENT "SC_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp/${name};SC_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endforeach()
+
+# The browser client's end-to-end tests (tests/browser): chromium against a
+# real shearcast serve; screenshots under the build folder's browser-artifacts/.
+add_test(NAME browser_client COMMAND node ${CMAKE_CURRENT_SOURCE_DIR}/browser/client.test.mjs $<TARGET_FILE:shearcast-cli>)
+set_tests_properties(browser_client PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
