@@ -685,6 +685,35 @@ static void check_many(running *r)
     TU_CHECK(tu_ms() - t0 < 120000, "16 clients took %.0f ms", tu_ms() - t0);
 }
 
+/* A client that asks for big frames and never reads does not stall
+ * another one: the server keeps one unsent frame per session. */
+static void check_slow_client(running *r)
+{
+    sc_client *slow = connect_ok(r->url), *fast;
+    worker_arg w = {r->url, 3, 0, 0};
+    double t0;
+    if (!slow)
+        return;
+    send_text(slow, "{\"type\":\"open\",\"name\":\"demo:shepp-logan:64\"}");
+    for (int i = 0; i < 60; i++) {
+        char t[200];
+        snprintf(t, sizeof t, "{\"type\":\"set\",\"view\":[%d,30,0],\"size\":[1024,1024],"
+                 "\"interactive\":false}", i * 5);
+        send_text(slow, t);   /* and never a recv */
+    }
+    t0 = tu_ms();
+    client_worker(&w);
+    printf("slow client: the other one got %d frames in %.0f ms\n", w.frames, tu_ms() - t0);
+    TU_CHECK(w.failures == 0 && w.frames == 5, "a client beside a slow one: %d "
+             "failures, %d frames", w.failures, w.frames);
+    TU_CHECK(tu_ms() - t0 < 60000, "a client beside a slow one took %.0f ms", tu_ms() - t0);
+    fast = connect_ok(r->url);   /* and the server still takes new clients */
+    if (fast)
+        json_decref(expect(fast, "hello"));
+    sc_client_destroy(&fast);
+    sc_client_destroy(&slow);
+}
+
 static void check_busy_and_shutdown(void)
 {
     running r;
@@ -757,6 +786,7 @@ int main(void)
     check_upload(&r);
     check_token(&r);
     check_many(&r);
+    check_slow_client(&r);
     stop(&r);
     check_busy_and_shutdown();
     return tu_exit_status();
