@@ -254,6 +254,7 @@ const options = new OptionsPanel($('#options'), {
     model.dirty.add(`handler:${stage}`);
     queueSet({ handlers: { [stage]: handler } }, true);
     if (stage === 'classify') syncTFFromModel();
+    if (stage === 'integrate') modeNote();
   },
   onParam(key, value, final) {
     model.params[key] = value;
@@ -340,12 +341,14 @@ conn.on('message', (msg) => {
 
 function onHello(msg) {
   hello = msg;
+  shownSeq = -1; // a new session counts its frames from the start
   debug.hello = msg;
   if (msg.protocol !== 1) toast(`the server speaks protocol ${msg.protocol}; this page was written for 1`, { kind: 'info' });
   status.textContent = `connected · ${msg.server || 'shearcast'}`;
   status.title = `session ${msg.session ?? '?'}`;
   viewer.setMaxSize(msg.limits?.max_image || 4096);
   viewer.panEnabled = hasPan();
+  $('#help-pan').textContent = hasPan() ? 'pan' : 'pan (not offered by this server: rotates instead)';
   reader.limits = msg.limits || {};
   reader.setVolumes(msg.volumes || [], msg.demos || [], model.volume?.name);
 
@@ -368,6 +371,7 @@ function onHello(msg) {
   model.engine = mine.engine || st.engine || msg.engine;
   options.update({ handlers: model.handlers, params: model.params, engine: model.engine });
   syncTFFromModel();
+  modeNote();
 
   const part = { size: model.size, view: model.view, interactive: true };
   if (model.zoomFactor !== 1) part.zoom = zoomValue();
@@ -377,9 +381,14 @@ function onHello(msg) {
   if (mine.engine) part.engine = mine.engine;
   if (model.size[0] > 0) queueSet(part);
 
-  const name = model.volume?.name || st.volume;
-  if (name && !(uploadName && name === uploadName)) {
-    openVolume(name, model.volume?.raw);
+  if (model.volume) {
+    openVolume(model.volume.name, model.volume.raw);
+  } else if (st.volume) {
+    // A session that starts with a volume (serve --open) is sent its
+    // volume and histogram after hello; ask only if they do not come.
+    flush();
+    const session = msg;
+    setTimeout(() => { if (hello === session && !volumeOpen && !model.volume) openVolume(st.volume); }, 2000);
   } else if (uploadName) {
     toast(`the uploaded volume ${uploadName} was lost with the connection: upload it again`, { kind: 'info' });
     model.volume = null;
@@ -387,6 +396,12 @@ function onHello(msg) {
   } else {
     flush();
   }
+}
+
+// The opacity curve matters to emission–absorption only.
+function modeNote() {
+  const m = model.handlers.integrate;
+  $('#tf-mode-note').textContent = m && m !== 'ea' ? `${m}: only the colours apply (the opacity curve is for ea)` : '';
 }
 
 function onVolume(msg) {
@@ -422,6 +437,7 @@ function onState(msg) {
   const force = resyncIds.delete(msg.id);
   options.update(msg, { force });
   syncTFFromModel();
+  modeNote();
 }
 
 const resyncIds = new Set();

@@ -58,9 +58,11 @@ fs.copyFileSync(brain, path.join(dataDir, 'ch2.nii.gz'));
 
 let server, serverLog = '', serverExit = null, url, origin, token;
 
-function startServer() {
+function startServer(args = ['--port', '0']) {
+  url = undefined;
+  serverExit = null;
   return new Promise((resolve, reject) => {
-    server = spawn(bin, ['serve', '--port', '0', '--data', dataDir], { stdio: ['ignore', 'pipe', 'pipe'] });
+    server = spawn(bin, ['serve', ...args, '--data', dataDir], { stdio: ['ignore', 'pipe', 'pipe'] });
     let out = '';
     const timer = setTimeout(() => reject(new Error(`shearcast serve printed no URL in 20 s:\n${serverLog}`)), 20000);
     server.stdout.on('data', (d) => {
@@ -584,12 +586,31 @@ test('a wrong token is refused with an error', async () => {
   await ctx.close();
 });
 
-test('a lost connection says so', async () => {
+test('a lost connection says so, and the page reconnects with its state', async () => {
+  let since = await frameCount(page);
+  await page.selectOption('#volume-select', 'ch2.nii.gz');
+  await page.click('#volume-open');
+  await settled(page, { since });
+  since = await frameCount(page);
+  await page.evaluate(() => window.shearcast.setView([30, 20, 10]));
+  await settled(page, { since });
+  const before = await serverState(page);
   const exit = await stopServer();
   await page.waitForFunction(() => !document.getElementById('banner').hidden, null, { timeout: 15000 });
   assert.match(await page.textContent('#banner-text'), /connection|reach/i);
+  assert.match(await page.textContent('#conn-status'), /disconnected/);
   await shot(page, 'connection-lost');
   assert.deepEqual(exit, { code: 0, sig: null }, 'shearcast serve exits 0 on SIGTERM');
+  // The same server again (same port and token): the page reconnects by
+  // itself and restores its volume, camera and handlers in the new session.
+  since = await frameCount(page);
+  await startServer(['--port', new URL(origin).port, '--token', token]);
+  await page.waitForFunction(() => document.getElementById('banner').hidden && window.shearcast.volumeOpen, null, { timeout: 30000 });
+  await settled(page, { since });
+  const after = await serverState(page);
+  for (const k of ['volume', 'view', 'size', 'handlers']) assert.deepEqual(after[k], before[k], `${k} restored`);
+  assert.equal(after.params['lut.colormap'], before.params['lut.colormap'], 'the transfer function restored');
+  assert.deepEqual([after.params['lut.lo'], after.params['lut.hi']], [before.params['lut.lo'], before.params['lut.hi']], 'the window restored');
 });
 
 test('no script errors in the page, no unexpected server errors', async () => {
