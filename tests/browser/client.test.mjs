@@ -372,6 +372,54 @@ test('editing the transfer function changes the image', async () => {
   await shot(page, 'brain-ea-hot');
 });
 
+test('ParaView preset import and export; colour stops and keyboard editing', async () => {
+  // Import: a file in data units (ParaView's), normalized to the window.
+  const preset = [{ Name: 'test-ramp', ColorSpace: 'RGB',
+    RGBPoints: [-1, 0, 0, 1, 0, 0, 1, 0, 1, 1, 0, 0],
+    Points: [-1, 0, 0.5, 0, 0, 0.1, 0.5, 0, 1, 0.9, 0.5, 0] }];
+  const file = path.join(tmp, 'test-ramp.json');
+  fs.writeFileSync(file, JSON.stringify(preset));
+  let since = await frameCount(page);
+  const before = await canvasPixels(page);
+  await page.setInputFiles('#tf-file', file);
+  await settled(page, { since });
+  let st = await serverState(page);
+  const sent = JSON.parse(st.params['lut.colormap'])[0];
+  assert.deepEqual(sent.RGBPoints, [0, 0, 0, 1, 0.5, 0, 1, 0, 1, 1, 0, 0], 'colour points normalized to t in [0, 1]');
+  assert.deepEqual(sent.Points.filter((_, i) => i % 4 < 2), [0, 0, 0.5, 0.1, 1, 0.9], 'opacity points too');
+  assert.ok(diff(before, await canvasPixels(page)).fraction > 0.05, 'the imported map changes the image');
+  // A colour stop: a click on the bar adds one, Delete removes it again.
+  const bar = await page.locator('#tf-colorbar').boundingBox();
+  since = await frameCount(page);
+  await page.mouse.click(bar.x + bar.width * 0.25, bar.y + bar.height / 2);
+  await settled(page, { since });
+  st = await serverState(page);
+  assert.equal(JSON.parse(st.params['lut.colormap'])[0].RGBPoints.length, 16, 'a fourth colour stop');
+  since = await frameCount(page);
+  await page.keyboard.press('Delete');
+  await settled(page, { since });
+  st = await serverState(page);
+  assert.equal(JSON.parse(st.params['lut.colormap'])[0].RGBPoints.length, 12, 'Delete removed it');
+  // Keyboard: select the opacity curve's second point and raise it.
+  await page.focus('#tf-canvas');
+  await page.keyboard.press(']');
+  await page.keyboard.press(']');
+  since = await frameCount(page);
+  await page.keyboard.press('Shift+ArrowUp');
+  await settled(page, { since });
+  st = await serverState(page);
+  assert.ok(Math.abs(JSON.parse(st.params['lut.colormap'])[0].Points[5] - 0.2) < 1e-9, 'the point rose by 0.1');
+  // Export: ParaView's form, x in data units over the window.
+  const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#tf-export')]);
+  const out = path.join(artifacts, 'exported-colormap.json');
+  await dl.saveAs(out);
+  const exported = JSON.parse(fs.readFileSync(out, 'utf8'));
+  const [lo, hi] = [st.params['lut.lo'] ?? 0, st.params['lut.hi'] ?? 254];
+  assert.equal(exported[0].RGBPoints[0], lo);
+  assert.equal(exported[0].RGBPoints.at(-4), hi);
+  assert.equal(exported[0].Points.length, 12);
+});
+
 test('window/level by dragging the window band changes the image', async () => {
   const before = await canvasPixels(page);
   const since = await frameCount(page);
@@ -460,6 +508,16 @@ test('axis views, keyboard and double-click reset', async () => {
   assert.ok(await page.evaluate(() => document.getElementById('help').open), '? opens the help');
   await page.keyboard.press('Escape');
   assert.ok(!(await page.evaluate(() => document.getElementById('help').open)), 'Esc closes it');
+  // The wheel zooms: the zoom sent is the fit zoom times the factor.
+  since = await frameCount(page);
+  const vb = await page.locator('#viewer-canvas').boundingBox();
+  await page.mouse.move(vb.x + vb.width / 2, vb.y + vb.height / 2);
+  await page.mouse.wheel(0, -300);
+  await page.waitForTimeout(300);
+  await settled(page, { since });
+  const zs = await serverState(page);
+  const last = await page.evaluate(() => window.shearcast.lastHeader);
+  assert.ok(zs.zoom > 0 && Math.abs(zs.zoom / last.fit_zoom - Math.exp(0.45)) < 0.01, `zoom ${zs.zoom} is the fit zoom ${last.fit_zoom} × e^0.45`);
   since = await frameCount(page);
   await page.dblclick('#viewer-canvas');
   await settled(page, { since });
