@@ -6,7 +6,7 @@ import { Connection, socketUrl } from './js/connection.js';
 import { Viewer } from './js/viewer.js';
 import { AXIS_VIEWS, fitZoom } from './js/rotation.js';
 import { TFEditor } from './js/tfeditor.js';
-import { fromPreset } from './js/colormaps.js';
+import { fromPreset, fromParaView } from './js/colormaps.js';
 import { OptionsPanel } from './js/options.js';
 import { TimingsPanel } from './js/timings.js';
 import { ReaderPanel } from './js/reader.js';
@@ -280,11 +280,18 @@ function syncTFFromModel() {
   tf.setWindow(w);
   showWindow(w);
   const cm = model.params['lut.colormap'];
-  if (typeof cm === 'string' && cm && !/^\s*[[{]/.test(cm) && cm !== tf.tf.name) {
-    tf.setTF(fromPreset(cm, hello?.presets || []));
+  if (typeof cm !== 'string' || !cm || cm === lastColormap) return;
+  lastColormap = cm;
+  if (!/^\s*[[{]/.test(cm)) {
+    if (cm !== tf.tf.name) tf.setTF(fromPreset(cm, hello?.presets || []));
     setTFName(cm);
+  } else if (cm !== tf.serverJSON()) {
+    // A colour map as JSON that this editor did not make (another tab's
+    // state after a reconnect, the options panel's text field).
+    try { const { tf: t } = fromParaView(JSON.parse(cm)); tf.setTF(t); setTFName(t.name); } catch { /* the server said it is fine */ }
   }
 }
+let lastColormap = null;
 
 function openVolume(name, raw) {
   model.volume = { name, raw };
