@@ -254,6 +254,31 @@ after(async () => {
   fs.rmSync(tmp, { recursive: true, force: true });
 });
 
+test('trackball angles: R = Rz(roll)·Rx(el)·Ry(az) decomposes back to the same rotation', async () => {
+  const r = await import(path.join(root, 'web/js/rotation.js'));
+  let worst = 0;
+  for (let i = 0; i < 2000; i++) {
+    const v = [(i * 37.3) % 360 - 180, (i * 11.7) % 180 - 90, (i * 23.9) % 360 - 180];
+    const R = r.fromView(v), back = r.fromView(r.toView(R));
+    for (let k = 0; k < 9; k++) worst = Math.max(worst, Math.abs(R[k] - back[k]));
+  }
+  assert.ok(worst < 1e-7, `round trip error ${worst}`);
+  assert.deepEqual(r.toView(r.fromView([30, 90, 20])), [50, 90, 0], 'at el = 90° az and roll turn about one axis: roll 0, az + roll');
+  // The six axis views face the viewer with the named object axis.
+  const facing = { '+x': [1, 0, 0], '-x': [-1, 0, 0], '+y': [0, 1, 0], '-y': [0, -1, 0], '+z': [0, 0, 1], '-z': [0, 0, -1] };
+  for (const [k, v] of Object.entries(r.AXIS_VIEWS)) {
+    const R = r.fromView(v);
+    assert.deepEqual(R.slice(6).map((x) => Math.round(x) || 0), facing[k], k);
+  }
+  // Dragging right turns the front of the object to the right (+e.x).
+  const T = r.trackball(0, 0, 0.2, 0);
+  assert.ok(T[2] > 0.19 && Math.abs(T[5]) < 1e-12, 'drag right');
+  const U = r.trackball(0, 0, 0, 0.2);
+  assert.ok(U[5] > 0.19, 'drag up turns the front up');
+  // sc_fit_zoom for ch2 at 628×688.
+  assert.ok(Math.abs(r.fitZoom([181, 217, 181], [1, 1, 1], 628, 688) - 628 / Math.sqrt(180 ** 2 + 216 ** 2 + 180 ** 2)) < 1e-12);
+});
+
 test('the page opens with the token and says hello', async () => {
   assert.match(url, /^http:\/\/127\.0\.0\.1:\d+\/\?token=./, 'the first line is the URL with its token');
   const resp = await page.goto(url);

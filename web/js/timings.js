@@ -75,14 +75,19 @@ export class TimingsPanel {
     ctx.clearRect(0, 0, w, h);
     if (!this.frames.length) return;
     const totals = this.frames.map((f) => f.parts.reduce((s, [, ms]) => s + ms, 0));
-    const max = Math.max(1e-3, ...totals);
+    // One slow frame (the first, a big still) should not flatten the rest:
+    // the scale stops at three times the median, taller bars are clipped.
+    const sorted = totals.slice().sort((a, b) => a - b);
+    const median = sorted[sorted.length >> 1];
+    const max = Math.max(1e-3, Math.min(sorted[sorted.length - 1], 3 * median || Infinity));
     const bw = w / KEEP;
     const x0 = w - this.frames.length * bw;
     this.frames.forEach((f, i) => {
       let y = h - 12;
       const scale = (h - 14) / max;
       for (const [name, ms] of f.parts) {
-        const bh = ms * scale;
+        const bh = Math.min(ms * scale, y - 2);
+        if (bh <= 0) continue;
         ctx.fillStyle = this.color(name);
         ctx.fillRect(x0 + i * bw + 0.5, y - bh, Math.max(1, bw - 1), bh);
         y -= bh;
