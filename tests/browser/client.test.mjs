@@ -601,6 +601,23 @@ test('light and dark themes; 1280×800 and phone width', async () => {
   await page.setViewportSize({ width: 1280, height: 800 });
 });
 
+test('on a device pixel ratio of 2 the frames have the canvas device pixels', async () => {
+  const ctx = await browser.newContext({ viewport: { width: 900, height: 700 }, deviceScaleFactor: 2 });
+  const p = await newPage(ctx);
+  await p.goto(url);
+  await p.waitForFunction(() => window.shearcast?.hello, null, { timeout: 10000 });
+  await p.selectOption('#volume-select', 'ch2.nii.gz');
+  await p.click('#volume-open');
+  await settled(p);
+  const m = await p.evaluate(() => {
+    const c = document.getElementById('viewer-canvas'), r = c.getBoundingClientRect(), h = window.shearcast.lastHeader;
+    return { css: [r.width, r.height], px: [c.width, c.height], frame: [h.width, h.height] };
+  });
+  assert.deepEqual(m.px, m.css.map((v) => Math.round(v * 2)), `canvas = CSS size × 2: ${JSON.stringify(m)}`);
+  assert.deepEqual(m.frame, m.px, 'the frame is the canvas size');
+  await ctx.close();
+});
+
 test('uploads a NIfTI file with progress, and a raw file with its dimensions', async () => {
   // A NIfTI file through the file chooser (what a drop does too).
   const progress = [];
@@ -651,6 +668,7 @@ test('a wrong token is refused with an error', async () => {
   const p = await newPage(ctx);
   const resp = await p.goto(`${origin}/?token=not-the-token`);
   assert.equal(resp.status(), 403, 'the page is refused');
+  assert.match(await p.textContent('body'), /token/, 'with a readable reason');
   await shot(p, 'wrong-token-page');
   // A page that is open when its token stops working (a restarted server,
   // a stale cookie) says so in its banner.
