@@ -472,6 +472,19 @@ static void check_errors(running *r)
         return;
     json_decref(expect(c, "hello"));
     expect_error(c, "bad json", "{\"type\":", "bad_json", "line 1");
+    expect_error(c, "not UTF-8", "{\"type\":\"ping\",\"id\":\"\xff\xfe\"}", "bad_json",
+                 "decode byte");
+    expect_error(c, "empty", "", "bad_json", "line");
+    {
+        /* balanced, 3000 deep: over jansson's depth limit, not a stack overflow */
+        static char deep[6001];
+        for (int i = 0; i < 3000; i++) {
+            deep[i] = '[';
+            deep[5999 - i] = ']';
+        }
+        deep[6000] = '\0';
+        expect_error(c, "nested deep", deep, "bad_json", "depth");
+    }
     expect_error(c, "not an object", "[1,2]", "bad_message", "object");
     expect_error(c, "type not a string", "{\"type\":5}", "bad_message", "type");
     expect_error(c, "duplicate member", "{\"type\":\"ping\",\"type\":\"ping\"}",

@@ -718,8 +718,9 @@ int sc_server_create(sc_context *ctx, const sc_server_options *opt,
     info.iface = srv->opt.listen;
     info.protocols = protocols;
     info.user = srv;
-    info.options = LWS_SERVER_OPTION_VALIDATE_UTF8 |
-                   LWS_SERVER_OPTION_DISABLE_IPV6;
+    /* no LWS_SERVER_OPTION_VALIDATE_UTF8: lws would close the connection;
+     * jansson rejects bad UTF-8 as bad_json and the session goes on */
+    info.options = LWS_SERVER_OPTION_DISABLE_IPV6;
     info.retry_and_idle_policy = &retry;
     info.timeout_secs = 20;
     info.max_http_header_pool = 64;
