@@ -557,6 +557,60 @@ static void check_errors(running *r)
     sc_client_destroy(&c);
 }
 
+/* Hostile input: 400 mutations of valid messages (bytes flipped, cut,
+ * duplicated), then a ping: the session answers, nothing crashes (the ASan
+ * build runs this too). */
+static void check_mutations(running *r)
+{
+    static const char *const valid[] = {
+        "{\"type\":\"set\",\"id\":1,\"view\":[30,20,0],\"size\":[40,30],\"mode\":\"ea\","
+        "\"params\":{\"ea.termination\":0.99},\"handlers\":{\"warp\":\"nearest\"}}",
+        "{\"type\":\"open\",\"id\":2,\"name\":\"demo:shepp-logan:20\"}",
+        "{\"type\":\"histogram\",\"bins\":16}",
+        "{\"type\":\"upload\",\"name\":\"x.raw\",\"raw\":\"2x2x2:uint8\",\"bytes\":8}",
+        "{\"type\":\"render\",\"quality\":\"interactive\"}",
+        "{\"type\":\"set\",\"tf\":\"ramp:0.1,0.5,0.2\",\"window\":[0,100],\"zoom\":null}",
+    };
+    sc_client *c = connect_ok(r->url);
+    unsigned seed = 12345;
+    char buf[1024];
+    json_t *o;
+    if (!c)
+        return;
+    json_decref(expect(c, "hello"));
+    for (int i = 0; i < 400; i++) {
+        const char *v = valid[i % 6];
+        size_t n = strlen(v);
+        memcpy(buf, v, n + 1);
+        for (int k = 0; k < 1 + i % 4 && n > 1; k++) {
+            seed = seed * 1103515245u + 12345u;
+            size_t at = (seed >> 8) % n;
+            switch ((seed >> 4) % 4) {
+            case 0: buf[at] = (char)(seed >> 16); break;       /* any byte */
+            case 1: buf[at] = "{}[]\",:0-9e.tn\\"[(seed >> 16) % 15]; break;
+            case 2: n = at; buf[n] = '\0'; break;                  /* cut */
+            default: buf[at] = buf[(at + 1) % n]; break;
+            }
+        }
+        sc_context ctx = {0};
+        if (sc_client_send(&ctx, c, buf, strlen(buf), (i % 7) == 3)) {
+            TU_CHECK(0, "mutation %d: send failed: %s", i, ctx.msg);
+            break;
+        }
+    }
+    send_text(c, "{\"type\":\"ping\",\"id\":\"alive\"}");
+    for (;;) {
+        o = next_msg(c, NULL);
+        if (!o || (!strcmp(type_of(o), "pong") &&
+                   !strcmp(json_string_value(json_object_get(o, "id")), "alive")))
+            break;
+        json_decref(o);
+    }
+    TU_CHECK(o != NULL, "no pong after 400 hostile messages");
+    json_decref(o);
+    sc_client_destroy(&c);
+}
+
 static void check_upload(running *r)
 {
     sc_context ctx = {0};
@@ -797,6 +851,7 @@ int main(void)
     check_open_and_frame(&r);
     check_errors(&r);
     check_upload(&r);
+    check_mutations(&r);
     check_token(&r);
     check_many(&r);
     check_slow_client(&r);
