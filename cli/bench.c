@@ -1823,49 +1823,58 @@ static int mpi_volume(bench *b, const mvol *mv, int threads, json_t *jvols, json
             }
         if (rc || engine_failed || !columns)
             continue;   /* re-tiling: the columns scheme only (bricks do not move) */
-        /* re-tiling: alternate the three principal axes, every frame fetches */
+        /* re-tiling: alternate the three principal axes, every frame
+         * re-tiles, first by the MPI_Alltoallv transposition of the ranks'
+         * columns, then by fetching them again (re-read or scatter) */
         static const sc_view axes[3] = {{89, 0, 0}, {0, 89, 0}, {0, 0, 0}};
-        sc_pipeline *p = NULL;
-        sc_render_options ro = {0};
-        double fetch[3][2] = {{NAN, NAN}, {NAN, NAN}, {NAN, NAN}};
-        int nrep = 2;
-        rc = sc_mpi_agree(ctx, make_pipeline(ctx, &bmodes[0], "bilinear", &p));
-        ro.engine = e->id;
-        ro.width = b->width;
-        ro.height = b->height;
-        ro.threads = threads;
-        for (int k = 0; k < nrep && !rc; k++)
-            for (int a = 0; a < 3 && !rc; a++) {
-                sc_frame_stats st;
-                double t = 0.0;
-                ro.view = axes[a];
-                sc_mpi_barrier();
-                if ((rc = render_one(b, vol, p, &ro, &st, &t)))
-                    break;
-                fetch[a][k] = 0.0;
-                if (rank == 0) {
-                    sc_mpi_frame_report fr;
-                    int n = sc_mpi_last_frame_report(&fr, rr, nranks);
-                    for (int r = 0; r < n; r++)
-                        if (rr[r].fetch_ms > fetch[a][k])
-                            fetch[a][k] = rr[r].fetch_ms;
-                    if (!fr.retiled)
-                        fetch[a][k] = NAN;
+        static const char *const how_name[2] = {"transpose", "refetch"};
+        for (int how = 0; how < 2 && !rc; how++) {
+            sc_pipeline *p = NULL;
+            sc_render_options ro = {0};
+            double fetch[3][2] = {{NAN, NAN}, {NAN, NAN}, {NAN, NAN}};
+            int nrep = 2;
+            sc_mpi_set_retile(how ? SC_MPI_RETILE_REFETCH : SC_MPI_RETILE_TRANSPOSE);
+            rc = sc_mpi_agree(ctx, make_pipeline(ctx, &bmodes[0], "bilinear", &p));
+            ro.engine = e->id;
+            ro.width = b->width;
+            ro.height = b->height;
+            ro.threads = threads;
+            for (int k = 0; k < nrep && !rc; k++)
+                for (int a = 0; a < 3 && !rc; a++) {
+                    sc_frame_stats st;
+                    double t = 0.0;
+                    ro.view = axes[a];
+                    sc_mpi_barrier();
+                    if ((rc = render_one(b, vol, p, &ro, &st, &t)))
+                        break;
+                    fetch[a][k] = 0.0;
+                    if (rank == 0) {
+                        sc_mpi_frame_report fr;
+                        int n = sc_mpi_last_frame_report(&fr, rr, nranks);
+                        for (int r = 0; r < n; r++)
+                            if (rr[r].fetch_ms > fetch[a][k])
+                                fetch[a][k] = rr[r].fetch_ms;
+                        if (!fr.retiled || fr.transposed != !how)
+                            fetch[a][k] = NAN;
+                    }
                 }
+            sc_pipeline_destroy(&p);
+            if (!rc && rank == 0) {
+                double m[3];
+                for (int a = 0; a < 3; a++)
+                    m[a] = fetch[a][0] < fetch[a][1] ? fetch[a][0] : fetch[a][1];
+                say(b, "%-12s re-tiling on an axis change, %-9s (slowest rank, best of %d): "
+                    "x %.1f ms, y %.1f ms, z %.1f ms\n", e->name, how_name[how], nrep, m[0],
+                    m[1], m[2]);
+                json_array_append_new(jcases,
+                                      json_pack("{s:s, s:s, s:s, s:s, s:i, s:{s:o, s:o, s:o}}",
+                                                "volume", mv->name, "engine", e->name, "what",
+                                                "retile", "how", how_name[how], "ranks",
+                                                nranks, "retile_ms", "x", jnum(m[0]), "y",
+                                                jnum(m[1]), "z", jnum(m[2])));
             }
-        sc_pipeline_destroy(&p);
-        if (!rc && rank == 0) {
-            double m[3];
-            for (int a = 0; a < 3; a++)
-                m[a] = fetch[a][0] < fetch[a][1] ? fetch[a][0] : fetch[a][1];
-            say(b, "%-12s re-tiling on an axis change (slowest rank, best of %d): x %.1f ms, "
-                "y %.1f ms, z %.1f ms\n", e->name, nrep, m[0], m[1], m[2]);
-            json_array_append_new(jcases, json_pack("{s:s, s:s, s:s, s:i, s:{s:o, s:o, s:o}}",
-                                                    "volume", mv->name, "engine", e->name,
-                                                    "what", "retile", "ranks", nranks,
-                                                    "retile_ms", "x", jnum(m[0]), "y",
-                                                    jnum(m[1]), "z", jnum(m[2])));
         }
+        sc_mpi_set_retile(SC_MPI_RETILE_TRANSPOSE);
     }
     (void)txt;
     free(rr);

@@ -39,3 +39,9 @@ endforeach()
 # real shearcast serve; screenshots under the build folder's browser-artifacts/.
 add_test(NAME browser_client COMMAND node ${CMAKE_CURRENT_SOURCE_DIR}/browser/client.test.mjs $<TARGET_FILE:shearcast-cli>)
 set_tests_properties(browser_client PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+
+# tests/mpi_views.c: several views in one MPI job (the mpi-columns engine's
+# re-tiling between frames); cli_mpi.sh runs it under mpirun.
+add_executable(mpi_views mpi_views.c)
+target_compile_options(mpi_views PRIVATE ${SC_WARNINGS})
+target_link_libraries(mpi_views PRIVATE shearcast)

@@ -76,6 +76,51 @@ check "hybrid ml37 20,70,0 xray generic threads 3" 2 -- demo:marschner-lobb:37 "
   --view 20,70,0 --mode xray --generic --threads 3
 echo "ok: $pass images equal the serial engine's"
 
+# Several views in one job (tests/mpi_views.c, built next to shearcast):
+# every change of principal axis re-tiles the ranks' columns, by default
+# with the MPI_Alltoallv transposition (--refetch: by reading or scattering
+# them again); every frame must equal the serial image, and the frames'
+# report must say which way they were re-tiled.
+MV=${SC_MPI_VIEWS:-$(dirname "$SC")/tests/mpi_views}
+SEQ=(0,0,0 89,0,0 20,70,0 30,20,0 0,0,0 20,70,0 89,0,0)
+#    axes z    x      y      z      z(kept) y      x
+views_check() {   # NAME RANKS MODE [mpi_views options] -- INPUT [load options]
+  local name=$1 n=$2 mode=$3 opts=() in=() i want; shift 3
+  while [ "$1" != -- ]; do opts+=("$1"); shift; done; shift
+  in=("$@")
+  for i in "${!SEQ[@]}"; do
+    [ -e "vref-$name-$mode-$i.png" ] || "$SC" render "${in[@]}" "${SIZE[@]}" --view "${SEQ[$i]}" \
+      --mode $mode -o "vref-$name-$mode-$i.png" --engine serial 2>err.txt ||
+      { bad "views $name: serial: $(cat err.txt)"; return; }
+  done
+  # INPUT first for mpi_views: its load options go before it
+  local load=("${in[@]:1}")
+  if ! $MPIRUN -n $n "$MV" "${opts[@]}" "${load[@]}" --mode $mode --size 97x83 "${in[0]}" vout \
+       "${SEQ[@]}" >vlog.txt 2>err.txt; then
+    bad "views $name -n $n ${opts[*]}: $(head -3 err.txt)"; return
+  fi
+  for i in "${!SEQ[@]}"; do
+    cmp -s "vref-$name-$mode-$i.png" "vout-$i.png" ||
+      { bad "views $name -n $n ${opts[*]}: frame $i (${SEQ[$i]}) differs from serial"; return; }
+  done
+  # frame 0 fetches, 4 keeps its columns, the others re-tile
+  case " ${opts[*]} " in *" --refetch "*) want="0 0 0 0 0 0 0" ;; *) want="0 1 1 1 0 1 1" ;; esac
+  local got
+  got=$(echo $(awk '{print $8}' vlog.txt))
+  [ "$got" = "$want" ] || { bad "views $name -n $n ${opts[*]}: transposed flags $got, expected $want"; return; }
+  pass=$((pass + 1))
+}
+if [ -x "$MV" ]; then
+  for n in 1 2 4 9; do views_check ml37 $n ea -- demo:marschner-lobb:37; done
+  for n in 3 4; do views_check raw $n mip -- v.raw "${RAW[@]}"; done
+  views_check raw 4 mip --refetch -- v.raw "${RAW[@]}"
+  views_check nii 4 ea -- v.nii
+  views_check nii 6 ea --refetch -- v.nii
+  views_check ml37 3 ea --threads 2 -- demo:marschner-lobb:37
+else
+  bad "views: $MV not built"
+fi
+
 # Failure: a truncated raw file.  With the principal axis x (view 89,0,0)
 # the ranks split the file's k range, so only the ranks past the end fail;
 # rank 0 prints one line naming the first of them, everyone exits 2.
@@ -120,7 +165,7 @@ assert len(cases) == 4, len(cases)
 for c in cases:
     assert len(c["per_rank"]) == 2 and all(r["peak_rss_kib"] > 0 for r in c["per_rank"])
     assert c["max_tile_bytes"] > 0 and c["comm_bytes"] > 0
-assert any(c.get("what") == "retile" for c in d["cases"])
+assert {c.get("how") for c in d["cases"] if c.get("what") == "retile"} == {"transpose", "refetch"}
 EOF
   grep -q '^mpi-columns  diagonal' out.txt || bad "bench --mpi: no table: $(head -5 out.txt)"
 else

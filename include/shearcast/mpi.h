@@ -52,6 +52,20 @@ int sc_mpi_volume_load(sc_context *ctx, const char *path,
 /* Collective: MPI_Barrier on MPI_COMM_WORLD (nothing without MPI). */
 void sc_mpi_barrier(void);
 
+/* How mpi-columns re-tiles when the principal axis changes between frames
+ * of the same volume.  TRANSPOSE (the default): one MPI_Alltoallv in which
+ * each rank sends every other rank the voxels of its current columns that
+ * the new tiling gives it; no file is read again.  REFETCH: every rank
+ * reads its new columns from the file again (raw, uncompressed NIfTI), or
+ * rank 0 cuts and sends them from its whole copy (other formats) — the
+ * first frame always does this.  Every rank must set the same; for
+ * measuring one against the other (shearcast bench --mpi). */
+typedef enum sc_mpi_retile {
+    SC_MPI_RETILE_TRANSPOSE = 0,
+    SC_MPI_RETILE_REFETCH = 1
+} sc_mpi_retile;
+void sc_mpi_set_retile(sc_mpi_retile how);
+
 /* What the last mpi-columns frame cost, per rank, gathered to rank 0 inside
  * the engine at the end of every frame (an MPI_Gather of a few dozen bytes
  * per rank).  Memory: tile_bytes is the voxel copy a rank renders from (its
@@ -83,6 +97,8 @@ typedef struct sc_mpi_frame_report {
     uint64_t reduce_bytes;     /* one rank's part of the reduction */
     double reduce_ms;
     uint64_t volume_bytes;     /* the whole volume's voxel bytes */
+    int transposed;            /* 1: retiled by the MPI_Alltoallv
+                                  transposition of the ranks' copies */
 } sc_mpi_frame_report;
 
 /* On rank 0 after an mpi-columns frame: fills *frame (if non-NULL) and up

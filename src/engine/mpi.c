@@ -485,6 +485,10 @@ int sc_mpi_volume_load(sc_context *ctx, const char *path,
 typedef struct tile_cache {
     int valid;
     uint64_t key[6];             /* rank 0's volume identity, perm, grid */
+    int perm[3];                 /* the frame's permutation, */
+    int64_t n[3];                /* its permuted volume dims */
+    int px, py;                  /* and grid */
+    int transposed;              /* 1: made by the MPI_Alltoallv transposition */
     int64_t lx0, ly0, ln[3];     /* the local copy: origin and dims */
     void *data;
     double vmin, vmax;           /* the volume's range (raw: allreduced) */
@@ -636,6 +640,193 @@ void sc_mpi_data_range(const void *data, sc_dtype type, int64_t n, double slope,
     *vmax = lo < hi ? hi : lo;
 }
 
+/* ---- re-tiling on an axis change: MPI_Alltoallv ---------------------- */
+
+static sc_mpi_retile g_retile = SC_MPI_RETILE_TRANSPOSE;
+
+void sc_mpi_set_retile(sc_mpi_retile how)
+{
+    g_retile = how;
+}
+
+/* A box of voxels in object axes, [lo, hi). */
+typedef struct obox {
+    int64_t lo[3], hi[3];
+} obox;
+
+/* Rank r's columns under the tiling (n, perm, px, py): the owned ones
+ * (held = 0: they partition the volume) or the held copy with its edges. */
+static int tile_box(const int64_t n[3], const int perm[3], int px, int py, int r, int held,
+                    obox *o)
+{
+    sc_factor tf;
+    sc_grid_tile t;
+    if (r >= px * py)
+        return 0;
+    memset(&tf, 0, sizeof tf);
+    memcpy(tf.n, n, sizeof tf.n);
+    sc_grid_tile_bounds(&tf, px, py, r, &t);
+    int64_t a[3] = {t.x0 < 0 ? 0 : t.x0, t.y0 < 0 ? 0 : t.y0, 0}, b[3] = {t.x1, t.y1, n[2]};
+    if (held) {
+        a[0] = t.x0 - 1 > 0 ? t.x0 - 1 : 0;
+        a[1] = t.y0 - 1 > 0 ? t.y0 - 1 : 0;
+        b[0] = t.x1 + 2 < n[0] ? t.x1 + 2 : n[0];
+        b[1] = t.y1 + 2 < n[1] ? t.y1 + 2 : n[1];
+    }
+    for (int q = 0; q < 3; q++) {
+        o->lo[perm[q]] = a[q];
+        o->hi[perm[q]] = b[q];
+    }
+    return 1;
+}
+
+/* Voxels in a ∩ b (into *o); 0 when empty. */
+static int64_t box_meet(const obox *a, const obox *b, obox *o)
+{
+    int64_t n = 1;
+    for (int q = 0; q < 3; q++) {
+        o->lo[q] = a->lo[q] > b->lo[q] ? a->lo[q] : b->lo[q];
+        o->hi[q] = a->hi[q] < b->hi[q] ? a->hi[q] : b->hi[q];
+        if (o->hi[q] <= o->lo[q])
+            return 0;
+        n *= o->hi[q] - o->lo[q];
+    }
+    return n;
+}
+
+/* Copies the box m out of the old copy t (its layout: t->perm, origin
+ * lx0, ly0, dims ln) in the order of the permutation pn (x fastest), as the
+ * receiver lays it out: row (y, z) of the box to dst + (y·dy + z·dz)·es,
+ * relative to the box's corner (dy = 0: rows one after the other, for a
+ * send buffer). */
+static void pack_meet(const tile_cache *t, const int pn[3], const obox *m, size_t es,
+                      unsigned char *dst, int64_t dy, int64_t dz)
+{
+    unsigned char *const base = dst;
+    const int64_t so[3] = {1, t->ln[0], t->ln[0] * t->ln[1]}, oo[3] = {t->lx0, t->ly0, 0};
+    int64_t st[3], org[3];          /* per object axis */
+    for (int q = 0; q < 3; q++) {
+        st[t->perm[q]] = so[q];
+        org[t->perm[q]] = oo[q];
+    }
+    const int a0 = pn[0], a1 = pn[1], a2 = pn[2];
+    const int64_t nx = m->hi[a0] - m->lo[a0], sx = st[a0];
+    const unsigned char *src = t->data;
+    for (int64_t z = m->lo[a2]; z < m->hi[a2]; z++)
+        for (int64_t y = m->lo[a1]; y < m->hi[a1]; y++) {
+            if (dy)
+                dst = base + (size_t)((y - m->lo[a1]) * dy + (z - m->lo[a2]) * dz) * es;
+            const unsigned char *row = src + (size_t)((z - org[a2]) * st[a2] +
+                                                      (y - org[a1]) * st[a1] +
+                                                      (m->lo[a0] - org[a0]) * sx) * es;
+            if (sx == 1) {
+                memcpy(dst, row, (size_t)nx * es);
+                dst += (size_t)nx * es;
+                continue;
+            }
+#define GATHER(T)                                                                 \
+    for (int64_t x = 0; x < nx; x++, dst += sizeof(T))                            \
+        memcpy(dst, row + (size_t)(x * sx) * sizeof(T), sizeof(T))
+            switch (es) {
+            case 1: GATHER(uint8_t); break;
+            case 2: GATHER(uint16_t); break;
+            case 4: GATHER(uint32_t); break;
+            default: GATHER(uint64_t); break;
+            }
+#undef GATHER
+        }
+}
+
+/* The new copy g_tile (geometry and data buffer set, layout f->perm) made
+ * from the old copies of every rank by one MPI_Alltoallv: rank r sends
+ * rank r' the voxels it OWNED under the old tiling (the owned columns
+ * partition the volume, so each voxel comes from exactly one rank) that
+ * r' HOLDS under the new one, edges included, already in r''s order.
+ * Frees old->data.  Collective; failures are agreed by the caller. */
+static int transpose_tile(sc_context *ctx, tile_cache *old, const sc_factor *f, int px,
+                          int py, size_t es)
+{
+    const int rank = sc_mpi_rank(), size = sc_mpi_size();
+    int *cnt = calloc((size_t)size * 4, sizeof *cnt), rc = SC_OK;
+    unsigned char *sbuf = NULL, *rbuf = NULL;
+    obox mine_old, mine_new, b, m;
+    const int was = tile_box(old->n, old->perm, old->px, old->py, rank, 0, &mine_old);
+    const int is = tile_box(f->n, f->perm, px, py, rank, 1, &mine_new);
+    int64_t ns = 0, nr = 0;
+    MPI_Datatype el;
+
+    if (!cnt)
+        rc = sc_error(ctx, SC_ENOMEM, "out of memory for the transposition's counts");
+    int *scount = cnt, *sdisp = cnt + size, *rcount = cnt + 2 * size, *rdisp = cnt + 3 * size;
+    int64_t nself = 0;   /* what stays on this rank: copied, not sent */
+    for (int r = 0; !rc && r < size; r++) {
+        int64_t k = was && tile_box(f->n, f->perm, px, py, r, 1, &b) ? box_meet(&mine_old, &b, &m)
+                                                                      : 0;
+        if (r == rank) {
+            nself = k;
+            k = 0;
+        }
+        sdisp[r] = (int)ns;
+        scount[r] = (int)k;
+        ns += k;
+        k = is && r != rank && tile_box(old->n, old->perm, old->px, old->py, r, 0, &b)
+                ? box_meet(&b, &mine_new, &m) : 0;
+        rdisp[r] = (int)nr;
+        rcount[r] = (int)k;
+        nr += k;
+    }
+    if (!rc && is && nr + nself != g_tile.ln[0] * g_tile.ln[1] * g_tile.ln[2])
+        rc = sc_error(ctx, SC_EINTERNAL, "engine mpi-columns: the transposition covers %lld "
+                      "of this rank's %lld voxels (a bug)", (long long)(nr + nself),
+                      (long long)(g_tile.ln[0] * g_tile.ln[1] * g_tile.ln[2]));
+    if (!rc && ((ns && !(sbuf = malloc((size_t)ns * es))) ||
+                (nr && !(rbuf = malloc((size_t)nr * es)))))
+        rc = sc_error(ctx, SC_ENOMEM, "out of memory (%lld + %lld bytes) transposing this "
+                      "rank's volume columns", (long long)(ns * (int64_t)es),
+                      (long long)(nr * (int64_t)es));
+    const int64_t ln0 = g_tile.ln[0], ln01 = g_tile.ln[0] * g_tile.ln[1];
+    const int64_t org[3] = {g_tile.lx0, g_tile.ly0, 0};
+    const int a0 = f->perm[0], a1 = f->perm[1], a2 = f->perm[2];
+    for (int r = 0; !rc && was && r < size; r++) {
+        if ((r != rank && !scount[r]) || (r == rank && !nself) ||
+            !tile_box(f->n, f->perm, px, py, r, 1, &b) || !box_meet(&mine_old, &b, &m))
+            continue;
+        if (r != rank)
+            pack_meet(old, f->perm, &m, es, sbuf + (size_t)sdisp[r] * es, 0, 0);
+        else     /* straight into the new copy */
+            pack_meet(old, f->perm, &m, es,
+                      (unsigned char *)g_tile.data +
+                          (size_t)((m.lo[a2] - org[2]) * ln01 + (m.lo[a1] - org[1]) * ln0 +
+                                   (m.lo[a0] - org[0])) * es, ln0, ln01);
+    }
+    free(old->data);
+    old->data = NULL;
+    if ((rc = sc_mpi_agree(ctx, rc)))
+        goto done;
+    MPI_Type_contiguous((int)es, MPI_BYTE, &el);
+    MPI_Type_commit(&el);
+    MPI_Alltoallv(sbuf, scount, sdisp, el, rbuf, rcount, rdisp, el, MPI_COMM_WORLD);
+    MPI_Type_free(&el);
+    /* each block is a box of the new copy in its own order: rows along x */
+    for (int r = 0; is && r < size; r++) {
+        if (!rcount[r] || !tile_box(old->n, old->perm, old->px, old->py, r, 0, &b) ||
+            !box_meet(&b, &mine_new, &m))
+            continue;
+        const size_t row = (size_t)(m.hi[a0] - m.lo[a0]) * es;
+        const unsigned char *src = rbuf + (size_t)rdisp[r] * es;
+        unsigned char *dst = g_tile.data;
+        for (int64_t z = m.lo[a2]; z < m.hi[a2]; z++)
+            for (int64_t y = m.lo[a1]; y < m.hi[a1]; y++, src += row)
+                memcpy(dst + (size_t)((z - org[2]) * ln01 + (y - org[1]) * ln0 +
+                                      (m.lo[a0] - org[0])) * es, src, row);
+    }
+done:
+    free(sbuf);
+    free(rbuf);
+    free(cnt);
+    return rc;
+}
+
 /* Makes g_tile hold this rank's copy for the grid (collective). */
 static int fetch_tile(sc_context *ctx, const sc_volume *vol, const sc_mpi_header *h, int raw,
                       const uint64_t key[6], const sc_factor *f, int px, int py)
@@ -645,7 +836,17 @@ static int fetch_tile(sc_context *ctx, const sc_volume *vol, const sc_mpi_header
     uint64_t t0 = sc_now_ns();
     int rc = SC_OK;
 
-    free(g_tile.data);
+    /* the same volume with another axis or grid: transpose the copies the
+     * ranks hold (every rank decides alike; agreed to be sure) */
+    tile_cache old = g_tile;
+    int tr = g_retile == SC_MPI_RETILE_TRANSPOSE && old.valid &&
+             !memcmp(old.key, key, 3 * sizeof key[0]), all = 0;
+    MPI_Allreduce(&tr, &all, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+    tr = all;
+    if (!tr) {
+        free(old.data);
+        old.data = NULL;
+    }
     memset(&g_tile, 0, sizeof g_tile);
     if (rank < ntiles) {
         sc_grid_tile t;
@@ -667,14 +868,22 @@ static int fetch_tile(sc_context *ctx, const sc_volume *vol, const sc_mpi_header
         else if (!(g_tile.data = malloc(bytes)))
             rc = sc_error(ctx, SC_ENOMEM, "out of memory for this rank's %zu bytes of "
                           "volume columns", bytes);
-        else if (raw)
+        else if (raw && !tr)
             rc = read_box(ctx, f, h->dim, (sc_dtype)h->type, g_tile.lx0, lx1, g_tile.ly0, ly1,
                           g_tile.data);
         g_tile.bytes = bytes;
     }
-    if ((rc = sc_mpi_agree(ctx, rc)))
+    if ((rc = sc_mpi_agree(ctx, rc))) {
+        free(old.data);
         goto fail;
-    if (raw) {
+    }
+    if (tr) {
+        g_tile.vmin = old.vmin;
+        g_tile.vmax = old.vmax;
+        g_tile.transposed = 1;
+        if ((rc = transpose_tile(ctx, &old, f, px, py, es)))
+            goto fail;
+    } else if (raw) {
         sc_mpi_data_range(rank < ntiles ? g_tile.data : NULL, (sc_dtype)h->type,
                           g_tile.ln[0] * g_tile.ln[1] * g_tile.ln[2], h->slope, h->inter,
                           &g_tile.vmin, &g_tile.vmax);
@@ -733,6 +942,10 @@ static int fetch_tile(sc_context *ctx, const sc_volume *vol, const sc_mpi_header
         MPI_Type_free(&el);
     }
     memcpy(g_tile.key, key, sizeof g_tile.key);
+    memcpy(g_tile.perm, f->perm, sizeof g_tile.perm);
+    memcpy(g_tile.n, f->n, sizeof g_tile.n);
+    g_tile.px = px;
+    g_tile.py = py;
     g_tile.valid = 1;
     g_tile.fetch_ms = (double)(sc_now_ns() - t0) * 1e-6;
     return SC_OK;
@@ -1003,6 +1216,7 @@ int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
             g_frame.threads = me.threads;
             g_frame.axis = f.perm[2];
             g_frame.retiled = fetched;
+            g_frame.transposed = fetched && g_tile.transposed;
             g_frame.exchanges = sc_comm_mpi_exchanges - exch0;
             g_frame.strip_bytes = sum[0];
             g_frame.reduce_bytes = (uint64_t)npix * 16;
@@ -1039,6 +1253,11 @@ done:
 int sc_mpi_built(void)
 {
     return 0;
+}
+
+void sc_mpi_set_retile(sc_mpi_retile how)
+{
+    (void)how;
 }
 
 int sc_mpi_init(int *argc, char ***argv, int force)
