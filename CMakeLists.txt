@@ -21,7 +21,8 @@ set(CMAKE_SHARED_LINKER_FLAGS_ASAN "-fsanitize=address,undefined" CACHE STRING "
 set(CMAKE_C_FLAGS_RELEASE "-O2 -g" CACHE STRING "" FORCE)
 
 set(SC_WARNINGS -Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes
-    -Wno-unused-parameter -Wvla -Wno-format-truncation)
+    -Wno-unused-parameter -Wvla -Wno-format-truncation
+    -Wno-missing-field-initializers)  # {az, el, roll} leaves sc_view.pan at 0
 if(SC_WERROR)
   list(APPEND SC_WARNINGS -Werror)
 endif()

@@ -30,7 +30,7 @@ static const char client_help[] =
     "  --raw SPEC            NXxNYxNZ:TYPE[:ENDIAN] of a raw volume\n"
     "  -o, --output FILE     the still frame as PNG; with several --view,\n"
     "                        FILE-0.png, FILE-1.png, ...\n"
-    "  --view AZ,EL,ROLL     (repeatable) --size WxH  --zoom Z  --mode M\n"
+    "  --view AZ,EL,ROLL     (repeatable) --pan X,Y  --size WxH  --zoom Z  --mode M\n"
     "  --tf SPEC  --window LO,HI  --gain G  --resample R  --warp W  --shade S\n"
     "  --classify C  --set H.P=V (repeatable)  --engine E: as shearcast render\n"
     "  --timings             print each frame's timings (JSON, one line each)\n"
@@ -333,6 +333,13 @@ int cli_client(int argc, char **argv)
                 goto out;
             }
             json_object_set_new(set, a + 2, json_real(d));
+        } else if (!strcmp(a, "--pan")) {
+            double d[2];
+            if (parse_numbers(v, d, 2) != 2) {
+                cli_usage_error("--pan '%s': expected X,Y (numbers, object units)", v);
+                goto out;
+            }
+            json_object_set_new(set, "pan", json_pack("[f,f]", d[0], d[1]));
         } else if (!strcmp(a, "--window")) {
             double d[2];
             if (parse_numbers(v, d, 2) != 2) {
@@ -411,7 +418,7 @@ int cli_client(int argc, char **argv)
     {
         sc_client_msg none;
         json_t *vol = NULL;
-        if (wait_for(&ctx, &r, up ? 0 : r.next_id, "volume", 0, &none, &vol))
+        if (wait_for(&ctx, &r, r.next_id, "volume", 0, &none, &vol))
             goto report;
         json_decref(vol);
     }

@@ -19,6 +19,8 @@ static const char render_help[] =
     "  --zoom Z              pixels per object unit (default: fit the volume's\n"
     "                        bounding sphere, the same for every view)\n"
     "  --view AZ,EL,ROLL     degrees (default 0,0,0: +i right, +j up)\n"
+    "  --pan X,Y             the eye-space point (object units) at the image\n"
+    "                        centre (default 0,0: the volume's centre)\n"
     "  --mode M              integration: mip (default), xray, ea, minip, average\n"
     "  --window LO,HI        data values mapped to t = 0 and 1 (default: data range)\n"
     "  --gain G              xray attenuation per object unit (default 0.02)\n"
@@ -152,6 +154,11 @@ int cli_render(int argc, char **argv)
         } else if (!strcmp(a, "--view")) {
             if (sc_view_parse(&ctx, v, &ro.view)) {
                 status = cli_report(&ctx);
+                goto out;
+            }
+        } else if (!strcmp(a, "--pan")) {
+            if (parse_doubles(v, ro.view.pan, 2)) {
+                cli_usage_error("--pan '%s': expected X,Y (numbers, object units)", v);
                 goto out;
             }
         } else if (!strcmp(a, "--mode"))

@@ -64,6 +64,8 @@ expect_error "bad mode" "valid: mip, xray, ea, minip, average" "$bin" render $d 
 expect_error "bad resample" "valid: bilinear, nearest" "$bin" render $d -o "$tmp/x.png" --resample cubic
 expect_error "bad engine" "valid: serial, raycast" "$bin" render $d -o "$tmp/x.png" --engine gpu
 expect_error "bad window" "--window" "$bin" render $d -o "$tmp/x.png" --window 1
+expect_error "bad pan" "--pan" "$bin" render $d -o "$tmp/x.png" --pan 1
+expect_error "huge pan" "pan" "$bin" render $d -o "$tmp/x.png" --pan 1e300,0
 expect_error "bad tf ramp" "ramp:T0,T1,AMAX" "$bin" render $d -o "$tmp/x.png" --tf ramp:1,2
 expect_error "bad tf preset" "lut.colormap" "$bin" render $d -o "$tmp/x.png" --mode ea --tf nosuchmap
 expect_error "bad gain" "xray.gain: -1 is out of range [0, 1e+06]" "$bin" render $d -o "$tmp/x.png" --gain -1

@@ -66,6 +66,32 @@ static const expect_end ends[] = {
 };
 #define NENDS (sizeof ends / sizeof ends[0])
 
+/* Every preset exported as ParaView JSON (what the server sends the
+ * browser's editor) reads back into the very same table. */
+static void test_preset_export(void)
+{
+    static sc_colormap a, b;
+    for (const char *const *n = sc_colormap_presets(); *n; n++) {
+        sc_context ctx = {0};
+        char *json = NULL;
+        CHECK(sc_colormap_preset_paraview(&ctx, *n, &json) == SC_OK, "%s: %s", *n, ctx.msg);
+        if (!json)
+            continue;
+        CHECK(sc_colormap_preset(&ctx, *n, &a) == SC_OK, "%s", ctx.msg);
+        CHECK(sc_colormap_parse_paraview(&ctx, json, "export", NULL, &b) == SC_OK,
+              "%s: %s", *n, ctx.msg);
+        CHECK(memcmp(a.rgba, b.rgba, sizeof a.rgba) == 0, "%s: exported preset "
+              "reads back differently", *n);
+        free(json);
+    }
+    {
+        sc_context ctx = {0};
+        char *json = NULL;
+        CHECK(sc_colormap_preset_paraview(&ctx, "nope", &json) == SC_EINVAL && !json &&
+              strstr(ctx.msg, "unknown colour map"), "unknown preset: %s", ctx.msg);
+    }
+}
+
 static void test_presets(void)
 {
     const char *const *names = sc_colormap_presets();
@@ -405,6 +431,7 @@ int main(void)
         return 1;
     }
     test_presets();
+    test_preset_export();
     test_paraview_good();
     test_paraview_bad();
     if (failures) {

@@ -198,6 +198,53 @@ done:
     sc_volume_destroy(&vj);
 }
 
+/* --pan (sc_view.pan): the image centre looks at eye point (px, py), so
+ * the picture moves by (−zoom·px, +zoom·py) pixels, in every engine. */
+static void pan_tests(sc_context *ctx)
+{
+    const int64_t dim[3] = {33, 29, 25}, c[3] = {18, 12, 14};
+    const double sp[3] = {1.0, 1.5, 2.0}, zoom = 2.5;
+    static const sc_view views[] = {{0, 0, 0}, {30, 20, 40}, {100, -30, 0}};
+    const double pan[2] = {4.2, -3.1};
+    const sc_engine engines[] = {SC_ENGINE_RAYCAST, SC_ENGINE_SERIAL, SC_ENGINE_THREADS};
+    sc_volume *vol = NULL;
+    TU_OK(ctx, make_block_volume(ctx, dim, sp, c, 2, &vol));
+    if (!vol)
+        return;
+    for (size_t v = 0; v < sizeof views / sizeof views[0]; v++)
+        for (int e = 0; e < 3; e++) {
+            sc_view moved = views[v];
+            double x0, y0, x1, y1, tol = e ? TOL_SERIAL : TOL_RAYCAST;
+            moved.pan[0] = pan[0];
+            moved.pan[1] = pan[1];
+            sc_image *a = render(ctx, vol, engines[e], "mip", &views[v], zoom, NULL);
+            sc_image *b = render(ctx, vol, engines[e], "mip", &moved, zoom, NULL);
+            if (a && b && tu_centroid(a, &x0, &y0) > 0 && tu_centroid(b, &x1, &y1) > 0) {
+                double dx = x1 - x0 + zoom * pan[0], dy = y1 - y0 - zoom * pan[1];
+                printf("pan %s view %g,%g,%g: moved by %+.3f,%+.3f px (error %.3f,%.3f)\n",
+                       sc_engine_name(engines[e]), views[v].az, views[v].el,
+                       views[v].roll, x1 - x0, y1 - y0, dx, dy);
+                TU_CHECK(fabs(dx) < tol && fabs(dy) < tol, "%s: pan moved the "
+                         "picture by %.3f,%.3f px, expected %.3f,%.3f",
+                         sc_engine_name(engines[e]), x1 - x0, y1 - y0,
+                         -zoom * pan[0], zoom * pan[1]);
+            } else {
+                TU_CHECK(0, "pan: %s image black or missing", sc_engine_name(engines[e]));
+            }
+            sc_image_destroy(&a);
+            sc_image_destroy(&b);
+        }
+    {
+        sc_factor f;
+        sc_view bad = {0, 0, 0};
+        bad.pan[0] = NAN;
+        TU_CHECK(sc_factorize(ctx, dim, sp, &bad, W, H, zoom, &f) == SC_EINVAL &&
+                 strstr(ctx->msg, "pan"), "a NaN pan: %s", ctx->msg);
+        sc_error_clear(ctx);
+    }
+    sc_volume_destroy(&vol);
+}
+
 static void slab_tests(sc_context *ctx)
 {
     const int64_t dim[3] = {33, 29, 1}, c[3] = {16, 14, 0};
@@ -294,6 +341,7 @@ int main(void)
     double t0 = tu_ms();
     centroid_tests(&ctx);
     orientation_tests(&ctx);
+    pan_tests(&ctx);
     slab_tests(&ctx);
     printf("time: %.2f s\n", (tu_ms() - t0) * 1e-3);
     return tu_exit_status();

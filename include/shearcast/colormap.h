@@ -29,6 +29,11 @@ const char *const *sc_colormap_presets(void);
 /* Fills *out from a built-in preset.  SC_EINVAL listing the names. */
 int sc_colormap_preset(sc_context *ctx, const char *name, sc_colormap *out);
 
+/* A built-in preset as ParaView colour-map preset JSON (one object with
+ * Name, ColorSpace, RGBPoints and Points), which sc_colormap_parse_paraview
+ * reads back into the same table.  *out is malloc'ed. */
+int sc_colormap_preset_paraview(sc_context *ctx, const char *name, char **out);
+
 /* Reads a ParaView colour-map preset JSON file: an array of objects (or one
  * object) with "RGBPoints" [x,r,g,b,...] and optional opacity "Points"
  * [x,a,mid,sharp,...].  `name` selects an entry by "Name" (NULL: first).

@@ -68,7 +68,7 @@ void sc_pipeline_drop_cache(sc_pipeline *p);
 
 /* The render command's shorthands, staged like sc_pipeline_set:
  * the window LO,HI on every classifier that has one (so switching the
- * classifier keeps it), and a transfer function "ramp:T0,T1,AMAX" (selects
+ * classifier keeps it; both NaN: auto, the data range), and a transfer function "ramp:T0,T1,AMAX" (selects
  * ramp; AMAX clamped to [0,1]) or anything else as lut.colormap (selects
  * lut). */
 int sc_pipeline_set_window(sc_context *ctx, sc_pipeline *p, double lo,

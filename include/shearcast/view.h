@@ -17,6 +17,11 @@ extern "C" {
 
 typedef struct sc_view {
     double az, el, roll;   /* degrees */
+    double pan[2];         /* the eye-space point (object units) the image
+                              centre looks at: final pixel (u,v) is the ray
+                              e.x = (u+0.5-W/2)/zoom + pan[0],
+                              e.y = (H/2-v-0.5)/zoom + pan[1].  0,0 (the
+                              default) is the contract's camera. */
 } sc_view;
 
 /* R = Rz(roll)·Rx(el)·Ry(az), row-major 3x3. */

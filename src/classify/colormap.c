@@ -267,6 +267,39 @@ int sc_colormap_preset(sc_context *ctx, const char *name, sc_colormap *out)
     return SC_OK;
 }
 
+int sc_colormap_preset_paraview(sc_context *ctx, const char *name, char **out)
+{
+    const preset *p = NULL;
+    json_t *o, *rgb, *op;
+    *out = NULL;
+    for (int i = 0; name && i < PRESET_COUNT; i++)
+        if (strcmp(name, presets[i].name) == 0)
+            p = &presets[i];
+    if (!p) {
+        sc_colormap dummy;
+        return sc_colormap_preset(ctx, name, &dummy);   /* its message */
+    }
+    rgb = json_array();
+    op = json_array();
+    for (int k = 0; k < p->nc; k++)
+        for (int c = 0; c < 4; c++)
+            json_array_append_new(rgb, json_real(p->rgb[k][c]));
+    for (int k = 0; k < (p->na ? p->na : 2); k++) {
+        /* x, opacity, midpoint 0.5, sharpness 0: linear between points */
+        json_array_append_new(op, json_real(p->na ? p->op[k][0] : (double)k));
+        json_array_append_new(op, json_real(p->na ? p->op[k][1] : (double)k));
+        json_array_append_new(op, json_real(0.5));
+        json_array_append_new(op, json_real(0.0));
+    }
+    o = json_pack("{s:s, s:s, s:o, s:o}", "Name", p->name, "ColorSpace", "RGB",
+                  "RGBPoints", rgb, "Points", op);
+    *out = o ? json_dumps(o, JSON_COMPACT | JSON_PRESERVE_ORDER) : NULL;
+    json_decref(o);
+    if (!*out)
+        return sc_error(ctx, SC_ENOMEM, "colour map %s: out of memory", name);
+    return SC_OK;
+}
+
 /* ---- ParaView preset JSON --------------------------------------------- */
 
 /* Message context "SOURCE: entry I ("NAME")" for errors about one entry. */

@@ -364,10 +364,15 @@ void sc_pipeline_drop_cache(sc_pipeline *p)
 int sc_pipeline_set_window(sc_context *ctx, sc_pipeline *p, double lo, double hi)
 {
     char key[128], vlo[64], vhi[64];
-    if (!isfinite(lo) || !isfinite(hi))
+    if (isnan(lo) && isnan(hi)) {
+        snprintf(vlo, sizeof vlo, "auto");
+        snprintf(vhi, sizeof vhi, "auto");
+    } else if (!isfinite(lo) || !isfinite(hi)) {
         return sc_error(ctx, SC_EINVAL, "window: expected finite numbers LO,HI");
-    snprintf(vlo, sizeof vlo, "%.17g", lo);
-    snprintf(vhi, sizeof vhi, "%.17g", hi);
+    } else {
+        snprintf(vlo, sizeof vlo, "%.17g", lo);
+        snprintf(vhi, sizeof vhi, "%.17g", hi);
+    }
     for (const sc_handler_class *const *c = sc_handler_classes(); *c; c++) {
         if ((*c)->stage != SC_CLASSIFY || !sc_param_find((*c)->params, "lo"))
             continue;

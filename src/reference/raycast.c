@@ -299,8 +299,8 @@ int sc_engine_raycast(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
 
     for (int v = 0; v < H; v++) {
         for (int u = 0; u < W; u++) {
-            double ex = ((double)u + 0.5 - 0.5 * (double)W) / zoom;
-            double ey = (0.5 * (double)H - (double)v - 0.5) / zoom;
+            double ex = ((double)u + 0.5 - 0.5 * (double)W) / zoom + opt->view.pan[0];
+            double ey = (0.5 * (double)H - (double)v - 0.5) / zoom + opt->view.pan[1];
             double q0[3], s0, s1, len, delta;
             float *px = out->px + 3 * ((size_t)v * (size_t)W + (size_t)u);
             int64_t N;

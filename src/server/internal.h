@@ -105,6 +105,7 @@ struct session {
     int rx_overflow, rx_binary;
     FILE *up_fp;
     char *up_path, *up_name, *up_raw;
+    json_t *up_msg;        /* the upload message (its id) */
     uint64_t up_bytes, up_received;
     /* the session's worker only (one at a time) */
     sc_pipeline *pipe;

@@ -83,10 +83,12 @@ static json_t *full_state(sc_pipeline *p, const sc_render_options *ro)
             }
         }
     }
-    return json_pack("{s:o, s:o, s:{s:i, s:i, s:i, s:f, s:f, s:f, s:f, s:i}}",
+    /* doubles go as JSON reals, which jansson prints exactly (%.17g) */
+    return json_pack("{s:o, s:o, s:{s:i, s:i, s:i, s:f, s:f, s:f, s:f, s:f, s:f, s:i}}",
                      "select", sel, "params", par, "ro", "engine", (int)ro->engine,
                      "width", ro->width, "height", ro->height, "zoom", ro->zoom,
                      "az", ro->view.az, "el", ro->view.el, "roll", ro->view.roll,
+                     "pan_x", ro->view.pan[0], "pan_y", ro->view.pan[1],
                      "threads", ro->threads);
 }
 
@@ -114,6 +116,8 @@ static int apply_state(sc_context *ctx, sc_pipeline *p, json_t *st,
     ro->view.az = json_real_value(json_object_get(r, "az"));
     ro->view.el = json_real_value(json_object_get(r, "el"));
     ro->view.roll = json_real_value(json_object_get(r, "roll"));
+    ro->view.pan[0] = json_real_value(json_object_get(r, "pan_x"));
+    ro->view.pan[1] = json_real_value(json_object_get(r, "pan_y"));
     ro->threads = (int)json_integer_value(json_object_get(r, "threads"));
     return SC_OK;
 }

@@ -85,7 +85,7 @@ void sc_srv_send_json(session *s, json_t *o)
     char *text;
     if (!o)
         return;
-    text = json_dumps(o, JSON_COMPACT | JSON_REAL_PRECISION(10));
+    text = json_dumps(o, JSON_COMPACT);   /* reals exact (%.17g) */
     json_decref(o);
     if (!text)
         return;

@@ -15,7 +15,7 @@
 #define MAX_PENDING_JOBS 1024
 
 static const char *const set_members[] = {
-    "type", "id", "view", "zoom", "size", "engine", "interactive", "still_ms",
+    "type", "id", "view", "pan", "zoom", "size", "engine", "interactive", "still_ms",
     "jpeg_quality", "mode", "tf", "window", "gain", "handlers", "params", NULL};
 
 /* ---- session state ------------------------------------------------------ */
@@ -71,6 +71,7 @@ void sc_session_fini(session *s)
     free(s->up_path);
     free(s->up_name);
     free(s->up_raw);
+    json_decref(s->up_msg);
     free(s->rx);
 }
 
@@ -115,11 +116,12 @@ static json_t *state_json(session *s)
             json_object_set_new(params, key, v ? v : json_null());
         }
     }
-    return json_pack("{s:s, s:o?, s:[f,f,f], s:o, s:[i,i], s:s, s:o, s:o, "
+    return json_pack("{s:s, s:o?, s:[f,f,f], s:[f,f], s:o, s:[i,i], s:s, s:o, s:o, "
                      "s:b, s:i, s:i}",
                      "type", "state",
                      "volume", s->vol_name ? json_string(s->vol_name) : json_null(),
                      "view", s->ro.view.az, s->ro.view.el, s->ro.view.roll,
+                     "pan", s->ro.view.pan[0], s->ro.view.pan[1],
                      "zoom", s->ro.zoom > 0 ? json_real(s->ro.zoom) : json_null(),
                      "size", s->ro.width, s->ro.height,
                      "engine", sc_engine_name(s->ro.engine),
@@ -144,8 +146,14 @@ json_t *sc_session_hello(session *s)
     for (int e = 0; e < SC_ENGINE_COUNT; e++)
         if (engine_allowed(srv, (sc_engine)e))
             json_array_append_new(engines, json_string(sc_engine_name((sc_engine)e)));
-    for (const char *const *p = sc_colormap_presets(); *p; p++)
-        json_array_append_new(presets, json_string(*p));
+    for (const char *const *p = sc_colormap_presets(); *p; p++) {
+        char *t = NULL;
+        json_t *pv = NULL;
+        if (!sc_colormap_preset_paraview(NULL, *p, &t))
+            pv = json_loads(t, 0, NULL);
+        free(t);
+        json_array_append_new(presets, pv ? pv : json_string(*p));
+    }
     for (const char *const *p = sc_phantom_names(); *p; p++) {
         char d[128];
         snprintf(d, sizeof d, "demo:%s", *p);
@@ -237,6 +245,8 @@ void sc_session_cancel_upload(session *s)
     free(s->up_raw);
     s->up_path = s->up_name = s->up_raw = NULL;
     s->up_bytes = s->up_received = 0;
+    json_decref(s->up_msg);
+    s->up_msg = NULL;
 }
 
 static void on_open(session *s, json_t *msg, json_t *id)
@@ -321,6 +331,8 @@ static void on_upload(session *s, json_t *msg, json_t *id)
     }
     s->up_path = strdup(path);
     s->up_name = strdup(name);
+    json_decref(s->up_msg);
+    s->up_msg = json_incref(msg);   /* its id answers the upload */
     s->up_raw = raw ? strdup(raw) : NULL;
     s->up_bytes = (uint64_t)json_integer_value(bytes);
     s->up_received = 0;
@@ -376,7 +388,7 @@ void sc_session_binary(session *s, const unsigned char *data, size_t len)
         sc_session_cancel_upload(s);
         return;
     }
-    if (!(j = job_new(JOB_UPLOADED, NULL))) {
+    if (!(j = job_new(JOB_UPLOADED, s->up_msg))) {
         sc_session_cancel_upload(s);
         return;
     }
@@ -385,6 +397,8 @@ void sc_session_binary(session *s, const unsigned char *data, size_t len)
     j->raw = s->up_raw;
     s->up_path = s->up_name = s->up_raw = NULL;
     s->up_bytes = s->up_received = 0;
+    json_decref(s->up_msg);
+    s->up_msg = NULL;
     sc_srv_add_job(s, j);
 }
 
@@ -400,7 +414,7 @@ static int check_set(session *s, json_t *msg, json_t *id)
             known |= !strcmp(key, set_members[i]);
         if (!known) {
             sc_srv_send_error(s, "bad_field", id, "set: unknown member '%s' "
-                              "(valid: view, zoom, size, engine, interactive, "
+                              "(valid: view, pan, zoom, size, engine, interactive, "
                               "still_ms, jpeg_quality, mode, tf, window, gain, "
                               "handlers, params)", key);
             return -1;
@@ -556,6 +570,15 @@ static int apply_set(session *s, json_t *msg)
         ro.view.el = d[1];
         ro.view.roll = d[2];
     }
+    if ((v = json_object_get(msg, "pan"))) {
+        if (number_array(v, d, 2, 2) || fabs(d[0]) > 1e9 || fabs(d[1]) > 1e9) {
+            sc_srv_send_error(s, "bad_field", id, "set: 'pan' must be [x, y], "
+                              "object units (finite numbers within +-1e9)");
+            return 0;
+        }
+        ro.view.pan[0] = d[0];
+        ro.view.pan[1] = d[1];
+    }
     if ((v = json_object_get(msg, "zoom"))) {
         if (json_is_null(v)) {
             ro.zoom = 0;
@@ -647,9 +670,11 @@ static int apply_set(session *s, json_t *msg)
         }
     }
     if ((v = json_object_get(msg, "window"))) {
-        if (number_array(v, d, 2, 2)) {
+        if (json_is_null(v)) {
+            d[0] = d[1] = NAN;   /* auto: the data range */
+        } else if (number_array(v, d, 2, 2)) {
             sc_srv_send_error(s, "bad_field", id, "set: 'window' must be [lo, hi] "
-                              "(finite numbers)");
+                              "(finite numbers) or null (the data range)");
             goto discard_quiet;
         }
         if (sc_pipeline_set_window(&ctx, s->pipe, d[0], d[1]))
@@ -918,7 +943,7 @@ static void render_frame(session *s, int quality, double wait_ms)
         json_object_set_new(times, k, json_real(st.stage_ms[i]));
     }
     s->seq++;
-    hdr = json_pack("{s:s, s:I, s:s, s:s, s:i, s:i, s:O?, s:I, s:[f,f,f], "
+    hdr = json_pack("{s:s, s:I, s:s, s:s, s:i, s:i, s:O?, s:I, s:[f,f,f], s:[f,f], "
                     "s:f, s:f, s:s, s:o, s:{s:f, s:f, s:f, s:o, s:f, s:f, s:I}}",
                     "type", "frame", "seq", (json_int_t)s->seq,
                     "format", quality == FRAME_STILL ? "png" : "jpeg",
@@ -926,6 +951,7 @@ static void render_frame(session *s, int quality, double wait_ms)
                     "width", ro.width, "height", ro.height, "id", s->last_id,
                     "state", (json_int_t)s->state_seq,
                     "view", ro.view.az, ro.view.el, ro.view.roll,
+                    "pan", ro.view.pan[0], ro.view.pan[1],
                     "zoom", ro.zoom > 0 ? ro.zoom
                                         : sc_fit_zoom(s->vol->vol->dim, s->vol->vol->spacing,
                                                       ro.width, ro.height),
@@ -936,7 +962,7 @@ static void render_frame(session *s, int quality, double wait_ms)
                     "overhead_ms", st.overhead_ms, "handlers", times,
                     "encode_ms", (double)(sc_now_ns() - t0) / 1e6,
                     "wait_ms", wait_ms, "bytes", (json_int_t)len);
-    htext = hdr ? json_dumps(hdr, JSON_COMPACT | JSON_REAL_PRECISION(8)) : NULL;
+    htext = hdr ? json_dumps(hdr, JSON_COMPACT) : NULL;
     json_decref(hdr);
     if (htext) {
         size_t hl = strlen(htext);

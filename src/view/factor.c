@@ -95,6 +95,10 @@ int sc_factorize(sc_context *ctx, const int64_t dim[3],
         zoom = sc_fit_zoom(dim, spacing, width, height);
     if (!isfinite(zoom))
         return sc_error(ctx, SC_EINVAL, "zoom %g must be finite", zoom);
+    if (!isfinite(view->pan[0]) || !isfinite(view->pan[1]) ||
+        fabs(view->pan[0]) > 1e9 || fabs(view->pan[1]) > 1e9)
+        return sc_error(ctx, SC_EINVAL, "pan %g,%g: expected finite numbers "
+                        "within +-1e9", view->pan[0], view->pan[1]);
 
     /* 1. Transform the axes: voxel index offsets to eye space, M = R·S. */
     sc_view_rotation(view, R);
@@ -188,8 +192,8 @@ int sc_factorize(sc_context *ctx, const int64_t dim[3],
         double w0x = -(A0 * tx + A1 * ty) - M[2] * c[2];
         double w0y = -(A2 * tx + A3 * ty) - M[5] * c[2];
         /* e(px,py) = (ex0 + px/zoom, ey0 − py/zoom) */
-        double ex0 = (0.5 - 0.5 * width) / zoom - w0x;
-        double ey0 = (0.5 * height - 0.5) / zoom - w0y;
+        double ex0 = (0.5 - 0.5 * width) / zoom + view->pan[0] - w0x;
+        double ey0 = (0.5 * height - 0.5) / zoom + view->pan[1] - w0y;
         f->warp[0] = I0 * ex0 + I1 * ey0;
         f->warp[1] = I0 / zoom;
         f->warp[2] = -I1 / zoom;
