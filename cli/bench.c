@@ -417,26 +417,6 @@ static char *join_argv(char *const argv[])
 /* ------------------------------------------------------------------ */
 /* Pipelines and runs                                                  */
 
-/* Sets lo/hi on every classifier (so each mode's classifier sees the
- * same window). */
-static int set_window(sc_context *ctx, sc_pipeline *p, double lo, double hi)
-{
-    char key[128], vlo[64], vhi[64];
-    snprintf(vlo, sizeof vlo, "%.17g", lo);
-    snprintf(vhi, sizeof vhi, "%.17g", hi);
-    for (const sc_handler_class *const *c = sc_handler_classes(); *c; c++) {
-        if ((*c)->stage != SC_CLASSIFY || !sc_param_find((*c)->params, "lo"))
-            continue;
-        snprintf(key, sizeof key, "classify.%s.lo", (*c)->name);
-        if (sc_pipeline_set(ctx, p, key, vlo))
-            return ctx->code;
-        snprintf(key, sizeof key, "classify.%s.hi", (*c)->name);
-        if (sc_pipeline_set(ctx, p, key, vhi))
-            return ctx->code;
-    }
-    return SC_OK;
-}
-
 static int set_double(sc_context *ctx, sc_pipeline *p, const char *key, double v)
 {
     char text[64];
@@ -454,7 +434,7 @@ static int make_pipeline(sc_context *ctx, const bmode *m, const char *resample,
         sc_pipeline_select(ctx, p, SC_INTEGRATE, m->integrate) ||
         sc_pipeline_select(ctx, p, SC_RESAMPLE, resample) ||
         sc_pipeline_select(ctx, p, SC_WARP, resample) ||
-        set_window(ctx, p, 0, 255))
+        sc_pipeline_set_window(ctx, p, 0, 255))
         goto fail;
     if (m->ea && (sc_pipeline_select(ctx, p, SC_CLASSIFY, "ramp") ||
                   set_double(ctx, p, "ramp.t0", TF_T0) ||

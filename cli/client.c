@@ -252,23 +252,6 @@ static int latency(sc_context *ctx, client_run *r, int n, json_t *base)
     return SC_OK;
 }
 
-static int parse_numbers(const char *text, double *v, int n)
-{
-    const char *s = text;
-    for (int i = 0; i < n; i++) {
-        char *end;
-        v[i] = strtod(s, &end);
-        if (end == s || !isfinite(v[i]))
-            return -1;
-        s = end;
-        if (!*s)
-            return i + 1;
-        if (*s++ != ',')
-            return -1;
-    }
-    return *s ? -1 : n;
-}
-
 int cli_client(int argc, char **argv)
 {
     sc_context ctx = {0};
@@ -314,7 +297,7 @@ int cli_client(int argc, char **argv)
         else if (!strcmp(a, "-o") || !strcmp(a, "--output")) out = v;
         else if (!strcmp(a, "--view")) {
             double d[3] = {0, 0, 0};
-            if (parse_numbers(v, d, 3) < 1) {
+            if (sc_parse_numbers(v, d, 3) < 1) {
                 cli_usage_error("--view '%s': expected AZ[,EL[,ROLL]] in degrees", v);
                 goto out;
             }
@@ -328,21 +311,21 @@ int cli_client(int argc, char **argv)
             json_object_set_new(set, "size", json_pack("[i,i]", w, h));
         } else if (!strcmp(a, "--zoom") || !strcmp(a, "--gain")) {
             double d;
-            if (parse_numbers(v, &d, 1) != 1) {
+            if (sc_parse_numbers(v, &d, 1) != 1) {
                 cli_usage_error("%s '%s': expected a number", a, v);
                 goto out;
             }
             json_object_set_new(set, a + 2, json_real(d));
         } else if (!strcmp(a, "--pan")) {
             double d[2];
-            if (parse_numbers(v, d, 2) != 2) {
+            if (sc_parse_numbers(v, d, 2) != 2) {
                 cli_usage_error("--pan '%s': expected X,Y (numbers, object units)", v);
                 goto out;
             }
             json_object_set_new(set, "pan", json_pack("[f,f]", d[0], d[1]));
         } else if (!strcmp(a, "--window")) {
             double d[2];
-            if (parse_numbers(v, d, 2) != 2) {
+            if (sc_parse_numbers(v, d, 2) != 2) {
                 cli_usage_error("--window '%s': expected LO,HI (numbers)", v);
                 goto out;
             }

@@ -40,24 +40,6 @@ static const char render_help[] =
     "  --repeat N            render the frame N times (for timing)\n"
     "  --timings [table|json] print per-handler times (median over --repeat)\n";
 
-static int parse_doubles(const char *text, double *out, int n)
-{
-    const char *s = text;
-    for (int i = 0; i < n; i++) {
-        char *end;
-        out[i] = strtod(s, &end);
-        if (end == s || !isfinite(out[i]))
-            return -1;
-        s = end;
-        if (i < n - 1) {
-            if (*s != ',')
-                return -1;
-            s++;
-        }
-    }
-    return *s ? -1 : 0;
-}
-
 static int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
@@ -157,7 +139,7 @@ int cli_render(int argc, char **argv)
                 goto out;
             }
         } else if (!strcmp(a, "--pan")) {
-            if (parse_doubles(v, ro.view.pan, 2)) {
+            if (sc_parse_numbers(v, ro.view.pan, 2) != 2) {
                 cli_usage_error("--pan '%s': expected X,Y (numbers, object units)", v);
                 goto out;
             }
@@ -235,7 +217,7 @@ int cli_render(int argc, char **argv)
     }
     if (window) {
         double w[2];
-        if (parse_doubles(window, w, 2)) {
+        if (sc_parse_numbers(window, w, 2) != 2) {
             cli_usage_error("--window '%s': expected LO,HI (numbers)", window);
             goto out;
         }

@@ -81,6 +81,10 @@ int sc_param_format_default(const sc_param *p, char *buf, size_t size);
 /* "bool", "int", "float", "enum", "string". */
 const char *sc_param_type_name(sc_param_type t);
 
+/* Parses "A,B,C": 1..max comma-separated finite numbers into out; returns
+ * how many, or -1 for anything else (empty, junk, more than max). */
+int sc_parse_numbers(const char *text, double *out, int max);
+
 /* Typed access for handlers and engines (no checks beyond the type). */
 double sc_param_get_float(const sc_param *table, const void *priv,
                           const char *name, double fallback);

@@ -272,3 +272,20 @@ double sc_param_get_float(const sc_param *table, const void *priv,
     default: return fallback;
     }
 }
+
+int sc_parse_numbers(const char *text, double *out, int max)
+{
+    const char *s = text;
+    for (int i = 0; i < max; i++) {
+        char *end;
+        out[i] = strtod(s, &end);
+        if (end == s || !isfinite(out[i]))
+            return -1;
+        s = end;
+        if (!*s)
+            return i + 1;
+        if (*s++ != ',')
+            return -1;
+    }
+    return -1;   /* more than max */
+}

@@ -386,30 +386,12 @@ int sc_pipeline_set_window(sc_context *ctx, sc_pipeline *p, double lo, double hi
     return SC_OK;
 }
 
-static int parse_numbers(const char *text, double *out, int n)
-{
-    const char *s = text;
-    for (int i = 0; i < n; i++) {
-        char *end;
-        out[i] = strtod(s, &end);
-        if (end == s || !isfinite(out[i]))
-            return -1;
-        s = end;
-        if (i < n - 1) {
-            if (*s != ',')
-                return -1;
-            s++;
-        }
-    }
-    return *s ? -1 : 0;
-}
-
 int sc_pipeline_apply_tf(sc_context *ctx, sc_pipeline *p, const char *spec)
 {
     if (!strncmp(spec, "ramp:", 5)) {
         double v[3];
         char buf[3][64];
-        if (parse_numbers(spec + 5, v, 3))
+        if (sc_parse_numbers(spec + 5, v, 3) != 3)
             return sc_error(ctx, SC_EINVAL,
                             "'%s': expected ramp:T0,T1,AMAX (numbers)", spec);
         /* the contract clamps AMAX to [0,1] */

@@ -138,6 +138,7 @@ void sc_srv_done(session *s);                      /* worker finished s */
 /* session.c: the protocol */
 int sc_session_init(session *s);                   /* pipeline, defaults */
 void sc_session_fini(session *s);
+void sc_srv_vol_free(vol_ref *v);                  /* the volume, its upload */
 json_t *sc_session_hello(session *s);
 void sc_session_text(session *s, const char *text, size_t len);
 void sc_session_binary(session *s, const unsigned char *data, size_t len);

@@ -876,13 +876,7 @@ void sc_server_destroy(sc_server **sp)
     while (srv->vols) {
         vol_ref *v = srv->vols;
         srv->vols = v->next;
-        sc_volume_destroy(&v->vol);
-        if (v->upload && v->path)
-            unlink(v->path);
-        free(v->key);
-        free(v->path);
-        free(v->raw);
-        free(v);
+        sc_srv_vol_free(v);
     }
     sc_volume_destroy(&srv->mpi_retired);
     pthread_mutex_unlock(&srv->lock);

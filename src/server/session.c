@@ -50,6 +50,11 @@ static void vol_release(sc_server *srv, vol_ref *v)
         srv->mpi_retired = v->vol;
         v->vol = NULL;
     }
+    sc_srv_vol_free(v);
+}
+
+void sc_srv_vol_free(vol_ref *v)
+{
     sc_volume_destroy(&v->vol);
     if (v->upload && v->path)
         unlink(v->path);
