@@ -139,6 +139,48 @@ else
   echo "ok: truncated raw: $(grep '^shearcast:' err.txt)"
 fi
 [ -e t.png ] && bad "truncated raw: an image was written"
+# A rank that cannot allocate: rank 1 under a 400 MB address-space limit
+# (ulimit -v, the rank's own) cannot hold a 6000x6000 image; rank 0 names
+# it and the cause, exit 1 (out of memory), no image, no hang.  (This hung
+# before sc_render agreed on the output image's allocation.)  Skipped
+# under ASan, whose shadow memory needs far more address space.
+if ldd "$SC" 2>/dev/null | grep -q libasan; then
+  echo "skip: allocation failure under ASan"
+else
+  rm -f oom.png
+  $MPIRUN -n 3 sh -c '[ "$OMPI_COMM_WORLD_RANK" = 1 ] && ulimit -v 400000; exec "$@"' sh \
+    "$SC" render demo:marschner-lobb:37 --size 6000x6000 --engine mpi-columns -o oom.png >out.txt 2>err.txt
+  rc=$?
+  if [ $rc -ne 1 ] || [ "$(grep -c '^shearcast:' err.txt)" -ne 1 ] ||
+     ! grep -q '^shearcast: rank 1: out of memory for a 6000x6000 image' err.txt || [ -e oom.png ]; then
+    bad "rank out of memory: exit $rc: $(grep '^shearcast' err.txt)"
+  else
+    echo "ok: rank out of memory: $(grep '^shearcast:' err.txt)"
+  fi
+fi
+# A rank that dies mid-frame (SIGKILL from the test): OpenMPI's mpirun
+# ends the job and names the rank and the signal; it must do so within
+# 10 s of the kill, not hang.
+rm -f pid.*
+$MPIRUN -n 3 sh -c 'echo $$ > pid.$OMPI_COMM_WORLD_RANK; exec "$@"' sh "$SC" render \
+  demo:marschner-lobb:96 --size 1500x1500 --view 20,70,0 --repeat 500 --engine mpi-columns \
+  -o killed.png >out.txt 2>err.txt &
+job=$!
+for _ in $(seq 100); do [ -s pid.2 ] && break; sleep 0.1; done
+sleep 2
+kill -9 "$(cat pid.2)" 2>/dev/null
+t0=$(date +%s)
+wait $job
+rc=$?
+dt=$(( $(date +%s) - t0 ))
+if [ $rc -eq 0 ] || [ $rc -eq 124 ] || [ $dt -gt 10 ]; then
+  bad "rank killed: exit $rc after ${dt}s"
+elif ! grep -q 'rank 2 .*signal 9' err.txt; then
+  bad "rank killed: no message naming rank 2 and the signal: $(head -5 err.txt)"
+else
+  echo "ok: rank killed: exit $rc after ${dt}s: $(grep 'rank 2' err.txt)"
+fi
+
 # a missing file: rank 0's message, once
 $MPIRUN -n 3 "$SC" render missing.nii "${SIZE[@]}" --engine mpi-columns -o m.png >out.txt 2>err.txt
 rc=$?

@@ -2,6 +2,7 @@
  * account the frame's time (the paper's table 2). */
 #include <math.h>
 #include <string.h>
+#include <shearcast/mpi.h>
 #include <time.h>
 #include "core/internal.h"
 
@@ -75,7 +76,12 @@ int sc_render(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     if (*out && ((*out)->width != opt->width || (*out)->height != opt->height))
         sc_image_destroy(out);
     if (!*out) {
-        if ((rc = sc_image_create(ctx, opt->width, opt->height, out)))
+        rc = sc_image_create(ctx, opt->width, opt->height, out);
+        /* MPI engines: a rank that cannot allocate must tell the others,
+         * or they wait in the engine's first collective for ever */
+        if (opt->engine == SC_ENGINE_MPI_COLUMNS || opt->engine == SC_ENGINE_MPI_BRICKS)
+            rc = sc_mpi_agree(ctx, rc);
+        if (rc)
             return rc;
     } else {
         memset((*out)->px, 0,
