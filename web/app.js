@@ -359,9 +359,13 @@ function onHello(msg) {
   reader.limits = msg.limits || {};
   reader.setVolumes(msg.volumes || [], msg.demos || [], model.volume?.name);
 
-  // Presets: names (or ParaView objects with a name).
-  const names = (msg.presets || []).map((p) => (typeof p === 'string' ? p : p?.name ?? p?.Name)).filter(Boolean);
+  // Presets: ParaView preset objects (the editor's only source of their
+  // points); a bare name (an older server) is still selectable.
+  const names = (msg.presets || []).map((p) => (typeof p === 'string' ? p : p?.Name ?? p?.name)).filter(Boolean);
   $('#tf-preset').replaceChildren(el('option', { value: '' }, '(custom)'), ...names.map((n) => el('option', { value: n }, n)));
+  // The editor may show a preset from before this hello (its stand-in grey
+  // ramp at start-up): take the server's points for it.
+  if (names.includes(tf.tf.name)) tf.setTF(fromPreset(tf.tf.name, msg.presets));
 
   const st = msg.state || {};
   options.build(msg.handlers || { stages: [] }, { engines: msg.engines || [], engine: st.engine || msg.engine });

@@ -4,60 +4,12 @@
 // src/classify/colormap.c samples them).  The server takes them as
 // ParaView colour-map preset JSON in `lut.colormap`.
 
-// The control points of the server's built-in presets, so that the editor
-// can show (and start editing from) a preset that hello.presets names.  A
-// copy of the tables in src/classify/colormap.c; a preset the server has
-// and this table lacks is still selectable (sent by name) and shown as a
-// grey ramp until edited.  hello.presets entries that are objects with
-// RGBPoints (ParaView form) take precedence over this table.
-const H = (v) => v / 255;
+// The server's built-in presets come in hello.presets as ParaView preset
+// objects (the one copy of their control points is src/classify/colormap.c);
+// until then, and for a name the server did not describe, the editor shows
+// this grey ramp.
 const RAMP = [[0, 0], [1, 1]];
-export const BUILTIN = {
-  grey: { colors: [[0, 0, 0, 0], [1, 1, 1, 1]], opacity: RAMP },
-  hot: { colors: [[0, 0, 0, 0], [0.365079, 1, 0, 0], [0.746032, 1, 1, 0], [1, 1, 1, 1]], opacity: RAMP },
-  viridis: {
-    colors: [
-      [0x44, 0x01, 0x54], [0x48, 0x1A, 0x6C], [0x47, 0x2F, 0x7D], [0x41, 0x44, 0x87],
-      [0x39, 0x56, 0x8C], [0x31, 0x68, 0x8E], [0x2A, 0x78, 0x8E], [0x23, 0x88, 0x8E],
-      [0x1F, 0x98, 0x8B], [0x22, 0xA8, 0x84], [0x35, 0xB7, 0x79], [0x54, 0xC5, 0x68],
-      [0x7A, 0xD1, 0x51], [0xA5, 0xDB, 0x36], [0xD2, 0xE2, 0x1B], [0xFD, 0xE7, 0x25],
-    ].map(([r, g, b], k) => [k / 15, H(r), H(g), H(b)]),
-    opacity: RAMP,
-  },
-  bone: {
-    colors: [[0, 0, 0, 0], [0.365079, 0.319444, 0.319444, 0.444444],
-      [0.746032, 0.652778, 0.777778, 0.777778], [1, 1, 1, 1]],
-    opacity: RAMP,
-  },
-  'cool-warm': {
-    colors: [[0, 59, 76, 192], [0.125, 98, 130, 234], [0.25, 141, 176, 254], [0.375, 184, 208, 249],
-      [0.5, 221, 221, 221], [0.625, 245, 196, 173], [0.75, 244, 154, 123], [0.875, 222, 96, 77],
-      [1, 180, 4, 38]].map(([t, r, g, b]) => [t, H(r), H(g), H(b)]),
-    opacity: [[0, 1], [0.5, 0], [1, 1]],
-  },
-  'ct-bone': {
-    colors: [[0, 0, 0, 0], [0.38, 0.55, 0.25, 0.15], [0.433, 0.9, 0.82, 0.68], [0.667, 1, 1, 0.9], [1, 1, 1, 1]],
-    opacity: [[0, 0], [0.38, 0], [0.433, 0.35], [0.667, 0.8], [1, 1]],
-  },
-  'ct-soft-tissue': {
-    colors: [[0, 0, 0, 0], [0.15, 0.55, 0.45, 0.2], [0.35, 0.6, 0.3, 0.2], [0.5, 0.8, 0.35, 0.3],
-      [0.7, 0.95, 0.6, 0.5], [1, 1, 0.95, 0.9]],
-    opacity: [[0, 0], [0.15, 0], [0.35, 0.05], [0.5, 0.25], [0.7, 0.5], [1, 0.9]],
-  },
-  'ct-muscle': {
-    colors: [[0, 0, 0, 0], [0.25, 0.5, 0.2, 0.15], [0.4, 0.75, 0.25, 0.2], [0.5, 0.9, 0.4, 0.3],
-      [0.75, 0.95, 0.85, 0.75], [1, 1, 1, 1]],
-    opacity: [[0, 0], [0.25, 0], [0.4, 0.4], [0.5, 0.6], [0.75, 0.8], [1, 1]],
-  },
-  'mr-default': {
-    colors: [[0, 0, 0, 0], [0.1, 0.1, 0.1, 0.1], [0.4, 0.55, 0.5, 0.45], [0.7, 0.85, 0.8, 0.75], [1, 1, 1, 1]],
-    opacity: [[0, 0], [0.1, 0], [0.4, 0.3], [0.7, 0.6], [1, 0.8]],
-  },
-  'mr-angio': {
-    colors: [[0, 0, 0, 0], [0.35, 0.3, 0, 0], [0.55, 0.85, 0.15, 0.05], [0.8, 1, 0.7, 0.3], [1, 1, 1, 0.9]],
-    opacity: [[0, 0], [0.35, 0], [0.55, 0.3], [0.8, 0.8], [1, 1]],
-  },
-};
+const GREY = { colors: [[0, 0, 0, 0], [1, 1, 1, 1]], opacity: RAMP };
 
 export function clone(tf) {
   return { name: tf.name, colors: tf.colors.map((p) => p.slice()), opacity: tf.opacity.map((p) => p.slice()) };
@@ -88,12 +40,15 @@ export function opacityAt(tf, t) {
   return evalAt(tf.opacity, t, 1);
 }
 
+// The editor's form of the preset `name` of hello.presets (ParaView objects;
+// a bare name, as older servers sent, has no points).  `unknown`: the server
+// described no such preset; the grey ramp stands in until edited.
 export function fromPreset(name, serverPresets = []) {
-  const fromServer = serverPresets.find((p) => typeof p === 'object' && p && (p.name ?? p.Name) === name);
-  if (fromServer && Array.isArray(fromServer.RGBPoints)) return { ...fromParaView(fromServer).tf, name };
-  const b = BUILTIN[name];
-  if (!b) return { name, colors: BUILTIN.grey.colors.map((p) => p.slice()), opacity: RAMP.map((p) => p.slice()), unknown: true };
-  return { name, colors: b.colors.map((p) => p.slice()), opacity: b.opacity.map((p) => p.slice()) };
+  const p = serverPresets.find((x) => x && typeof x === 'object' && (x.Name ?? x.name) === name);
+  if (p && Array.isArray(p.RGBPoints)) {
+    try { return { ...fromParaView(p).tf, name }; } catch { /* fall through: shown as grey */ }
+  }
+  return { ...clone(GREY), name, unknown: true };
 }
 
 const r6 = (x) => Math.round(x * 1e6) / 1e6;
