@@ -145,9 +145,14 @@ const tf = new TFEditor({
   onWindow(w, final) {
     showWindow(w);
     model.window = w ? w.slice() : null;
-    for (const k of classifierWindowKeys()) model.params[k] = w ? (k.endsWith('.lo') ? w[0] : w[1]) : null;
-    classifierWindowKeys().forEach((k) => model.dirty.add(k));
-    queueSet({ window: w }, final);
+    // `window` ([lo, hi], or null: the data range) sets every classifier's
+    // lo/hi; an earlier lo/hi still queued would override it.
+    for (const k of classifierWindowKeys()) {
+      model.params[k] = w ? (k.endsWith('.lo') ? w[0] : w[1]) : null;
+      model.dirty.add(k);
+      if (pending?.params) delete pending.params[k];
+    }
+    queueSet({ window: w ? w.slice() : null }, final);
   },
 });
 
@@ -223,11 +228,7 @@ for (const id of ['#win-lo', '#win-hi']) {
 }
 $('#win-auto').addEventListener('click', () => {
   tf.setWindow(null);
-  const params = {};
-  for (const k of classifierWindowKeys()) { params[k] = null; model.params[k] = null; model.dirty.add(k); }
-  model.window = null;
-  showWindow(null);
-  queueSet({ params }, true);
+  tf.cb.onWindow(null, true);
 });
 $('#tf-import').addEventListener('click', () => $('#tf-file').click());
 $('#tf-file').addEventListener('change', async () => {
