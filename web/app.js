@@ -41,6 +41,9 @@ const debug = {
 window.shearcast = debug;
 // For scripts and tests: set the view as the trackball would.
 debug.setView = (view) => viewer.setView(view, true);
+// True when nothing this client wants is still unsent: no queued `set`, no
+// drag, no wheel zoom waiting for its final value.
+Object.defineProperty(debug, 'quiet', { get: () => !pending && !flushScheduled && !viewer.dragging && !viewer.wheeling });
 
 // ---- sending `set`, coalesced per animation frame ------------------------
 let pending = null;
@@ -87,7 +90,12 @@ function zoomValue() {
 function readout() {
   const [a, e, r] = model.view;
   const z = model.zoomFactor === 1 ? 'fit' : `×${fmt(model.zoomFactor, 3)}`;
-  $('#view-readout').value = `view ${a.toFixed(1)}, ${e.toFixed(1)}, ${r.toFixed(1)} · zoom ${z}`;
+  const [px, py] = model.pan;
+  const pan = px || py ? ` · pan ${px.toFixed(1)}, ${py.toFixed(1)}` : '';
+  const text = `view ${a.toFixed(1)}, ${e.toFixed(1)}, ${r.toFixed(1)} · zoom ${z}${pan}`;
+  const out = $('#view-readout');
+  out.value = text;
+  out.title = `${text} (view az, el, roll in degrees; zoom; pan in object units)`; // the whole text where it is cut short
 }
 
 // ---- panels ----------------------------------------------------------------
@@ -111,8 +119,10 @@ const viewer = new Viewer($('#viewer'), $('#viewer-canvas'), {
   onPan(dx, dy, final) {
     if (!hasPan()) return;
     const zoom = zoomValue() || (model.info ? fitZoom(model.info.dims, model.info.spacing, ...model.size) : 1);
+    // The picture follows the pointer: the centre looks dx/zoom further left.
     model.pan = [model.pan[0] - dx / zoom, model.pan[1] + dy / zoom];
-    queueSet({ pan: model.pan }, final);
+    readout();
+    queueSet({ pan: model.pan.slice() }, final);
   },
   onReset() { resetView(); },
 });
@@ -152,9 +162,12 @@ const tf = new TFEditor({
       model.dirty.add(k);
       if (pending?.params) delete pending.params[k];
     }
+    if (pending?.params && !Object.keys(pending.params).length) delete pending.params;
     queueSet({ window: w ? w.slice() : null }, final);
   },
 });
+
+debug.tf = tf; // for tests: the editor's transfer function
 
 function sendColormap(value, final) {
   const part = { params: { 'lut.colormap': value } };
@@ -445,7 +458,12 @@ function onState(msg) {
   if (msg.handlers) model.handlers = { ...msg.handlers };
   if (msg.params) model.params = { ...msg.params };
   if (msg.engine) model.engine = msg.engine;
-  if (Array.isArray(msg.view)) { model.view = msg.view.slice(); viewer.view = model.view.slice(); readout(); }
+  // The camera from the server, unless a drag is changing it right now.
+  if (!viewer.dragging) {
+    if (Array.isArray(msg.pan)) model.pan = msg.pan.slice();
+    if (Array.isArray(msg.view)) { model.view = msg.view.slice(); viewer.view = model.view.slice(); }
+    readout();
+  }
   const force = resyncIds.delete(msg.id);
   options.update(msg, { force });
   syncTFFromModel();

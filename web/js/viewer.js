@@ -176,8 +176,11 @@ export class Viewer {
     const dy = Math.max(-400, Math.min(400, e.deltaY * unit));
     this.setZoom(this.zoom * Math.exp(-dy * 0.0015), false);
     clearTimeout(this.wheelTimer);
-    this.wheelTimer = setTimeout(() => this.cb.onZoom?.(this.zoom, true), 200);
+    this.wheelTimer = setTimeout(() => { this.wheelTimer = null; this.cb.onZoom?.(this.zoom, true); }, 200);
   }
+
+  // A wheel zoom whose final value is not sent yet.
+  get wheeling() { return !!this.wheelTimer; }
 
   setZoom(f, final = true) {
     f = Math.max(0.05, Math.min(64, f));
