@@ -107,14 +107,17 @@ async function shot(p, name) {
   await p.screenshot({ path: path.join(artifacts, `${name}.png`) });
 }
 
-// The state the client knows it asked for has arrived as a still frame.
-async function settled(p, { since = 0, timeout = 30000 } = {}) {
+// The state the client knows it asked for has arrived as a still frame and
+// is on the canvas: nothing left to send (window.shearcast.quiet), a frame
+// since `since`, and the one shown is a still that includes the last `set`
+// (a frame after an upload has the upload's id, larger; one that answers
+// no message has the id null).  The viewer draws a frame synchronously when
+// it sets lastHeader, so the canvas holds its pixels by then.
+async function settled(p, { since = 0, timeout = 60000 } = {}) {
   await p.waitForFunction((since) => {
     const s = window.shearcast, h = s.lastHeader;
-    // A frame answering no set (after an upload) has the id null.
-    return h && h.quality === 'still' && s.frames > since && (h.id === null || h.id >= s.lastSetId);
+    return s.quiet && h && h.quality === 'still' && s.frames > since && (h.id === null || h.id >= s.lastSetId);
   }, since, { timeout, polling: 50 });
-  await p.waitForTimeout(50); // let the canvas present the decoded bitmap
 }
 
 async function frameCount(p) { return p.evaluate(() => window.shearcast.frames); }
@@ -196,7 +199,7 @@ async function serverState(p) {
     };
     ws.addEventListener('message', onmsg);
     ws.send(JSON.stringify({ type: 'get', id }));
-    setTimeout(() => reject(new Error('no state reply')), 10000);
+    setTimeout(() => reject(new Error('no state reply')), 30000);
   }));
 }
 
@@ -209,6 +212,8 @@ function renderArgs(state, handlers, out) {
     '--mode', state.handlers.integrate, '--resample', state.handlers.resample,
     '--warp', state.handlers.warp, '--shade', state.handlers.shade];
   if (state.zoom) args.push('--zoom', String(state.zoom));
+  // 17 significant digits in the state, so String() gives the same double.
+  if (state.pan && (state.pan[0] || state.pan[1])) args.push('--pan', state.pan.map(String).join(','));
   if (state.engine) args.push('--engine', state.engine);
   const active = new Set(Object.entries(state.handlers).map(([s, h]) => `${s}.${h}`));
   for (const stage of handlers.stages) {
@@ -250,8 +255,10 @@ before(async () => {
 after(async () => {
   await browser?.close();
   const exit = await stopServer();
-  if (process.env.SC_BROWSER_LOG || (exit && exit.code)) console.log(`server exit ${JSON.stringify(exit)}; its output:\n${serverLog}`);
+  if (process.env.SC_BROWSER_LOG || (exit && (exit.code || exit.sig))) console.log(`server exit ${JSON.stringify(exit)}; its output:\n${serverLog}`);
   fs.rmSync(tmp, { recursive: true, force: true });
+  // A clean exit on SIGTERM (under ASan: no sanitizer report either).
+  if (exit) assert.deepEqual(exit, { code: 0, sig: null }, 'shearcast serve exits 0 on SIGTERM');
 });
 
 test('trackball angles: R = Rz(roll)·Rx(el)·Ry(az) decomposes back to the same rotation', async () => {
@@ -283,7 +290,7 @@ test('the page opens with the token and says hello', async () => {
   assert.match(url, /^http:\/\/127\.0\.0\.1:\d+\/\?token=./, 'the first line is the URL with its token');
   const resp = await page.goto(url);
   assert.equal(resp.status(), 200);
-  await page.waitForFunction(() => window.shearcast?.hello, null, { timeout: 10000 });
+  await page.waitForFunction(() => window.shearcast?.hello, null, { timeout: 30000 });
   assert.match(await page.textContent('#conn-status'), /connected/);
   const names = await page.$$eval('#volume-select option', (o) => o.map((x) => x.value));
   assert.ok(names.includes('ch2.nii.gz'), `the volume list has ch2.nii.gz: ${names}`);
@@ -394,6 +401,16 @@ test('editing the transfer function changes the image', async () => {
   let red = 0;
   for (let i = 0; i < hot.data.length; i += 4) if (hot.data[i] > hot.data[i + 2] + 40) red++;
   assert.ok(red > 0.01 * hot.w * hot.h, `the hot preset colours the image (${red} red pixels)`);
+  // The editor shows the server's points for it (hello.presets, ParaView
+  // objects: the page carries no copy of them).
+  const { mine, theirs } = await page.evaluate(() => ({
+    mine: window.shearcast.tf.tf,
+    theirs: window.shearcast.hello.presets.find((p) => p.Name === 'hot'),
+  }));
+  assert.equal(mine.name, 'hot');
+  assert.deepEqual(mine.colors.flat(), theirs.RGBPoints, 'the editor\'s colour stops are hello.presets\' hot');
+  assert.deepEqual(mine.opacity.flat(), theirs.Points.filter((_, i) => i % 4 < 2), 'and its opacity points');
+  assert.equal((await serverState(page)).params['lut.colormap'], 'hot', 'a preset is sent by name');
   await shot(page, 'brain-ea-hot');
 });
 
@@ -461,6 +478,23 @@ test('window/level by dragging the window band changes the image', async () => {
   assert.ok(Number.isFinite(st.params['lut.lo']) && st.params['lut.lo'] > 0, `the window moved: lut.lo = ${st.params['lut.lo']}`);
   const d = diff(before, await canvasPixels(page));
   assert.ok(d.fraction > 0.02, `the image changed (${JSON.stringify(d)})`);
+  // Auto: `window: null`, every classifier's lo and hi back to the data range.
+  const sent = [];
+  await page.exposeFunction('scSent', (m) => sent.push(JSON.parse(m)));
+  await page.evaluate(() => {
+    const ws = window.shearcast.conn.ws, send = ws.send.bind(ws);
+    ws.send = (m) => { if (typeof m === 'string') window.scSent(m); return send(m); };
+  });
+  const since2 = await frameCount(page);
+  await page.click('#win-auto');
+  await settled(page, { since: since2 });
+  const auto = await serverState(page);
+  const keys = Object.keys(auto.params).filter((k) => /\.(lo|hi)$/.test(k));
+  assert.ok(keys.length >= 6, `classifier windows: ${keys}`);
+  for (const k of keys) assert.equal(auto.params[k], null, `${k} is auto`);
+  const set = sent.find((m) => m.type === 'set');
+  assert.ok(set && 'window' in set && set.window === null && !set.params, `Auto sends window: null: ${JSON.stringify(set)}`);
+  assert.ok(diff(await canvasPixels(page), before).fraction < d.fraction, 'the image is back towards the auto window');
 });
 
 test('dragging rotates (interactive frames while dragging, a still after)', async () => {
@@ -471,40 +505,41 @@ test('dragging rotates (interactive frames while dragging, a still after)', asyn
   const cx = box.x + box.width / 2, cy = box.y + box.height / 2;
   await page.mouse.move(cx, cy);
   await page.mouse.down();
-  for (let i = 1; i <= 12; i++) {
-    await page.mouse.move(cx + i * 12, cy - i * 6);
-    await page.waitForTimeout(40);
-  }
+  await page.mouse.move(cx + 144, cy - 72, { steps: 12 });
+  // Still holding the button: the fast frames come while dragging.
+  await page.waitForFunction((n) => window.shearcast.interactive > n, inter0, { timeout: 30000, polling: 20 });
   await page.mouse.up();
   await settled(page, { since });
   const view = await page.evaluate(() => window.shearcast.model.view);
   assert.ok(Math.abs(view[0]) > 10 && Math.abs(view[1]) > 3, `the view turned: ${view}`);
   const st = await serverState(page);
-  st.view.forEach((v, i) => assert.ok(Math.abs(v - view[i]) < 1e-6, `the server has the view ${view}: ${st.view}`));
-  const inter = await page.evaluate(() => window.shearcast.interactive);
-  assert.ok(inter > inter0, 'interactive frames arrived while dragging');
+  assert.deepEqual(st.view, view, 'the server has the view the client sent (numbers echo exactly)');
   const d = diff(before, await canvasPixels(page));
   assert.ok(d.fraction > 0.05, `the image changed (${JSON.stringify(d)})`);
   await shot(page, 'brain-rotated');
 });
 
-test('the canvas shows the pixels of `shearcast render` for the same state', async () => {
-  const st = await serverState(page);
-  const hello = await page.evaluate(() => window.shearcast.hello.handlers);
-  const out = path.join(tmp, 'reference.png');
+// The last still frame is byte for byte the PNG `shearcast render` writes
+// for the session's state (docs/protocol.md), and the canvas shows exactly
+// its pixels (tolerance: 2 levels for a colour-managed canvas; 0 expected).
+async function assertStillIsRender(p, name) {
+  const st = await serverState(p);
+  const hello = await p.evaluate(() => window.shearcast.hello.handlers);
+  const out = path.join(tmp, `${name}.png`);
   const args = renderArgs(st, hello, out);
   execFileSync(bin, args, { stdio: ['ignore', 'ignore', 'pipe'] });
   const ref = fs.readFileSync(out);
-  const still = await stillPNG(page);
-  // docs/protocol.md: a still PNG is byte for byte the file `shearcast
-  // render` writes for the same volume and options.
+  const still = await stillPNG(p);
   assert.ok(Buffer.compare(still, ref) === 0, `the still frame's PNG is the file \`shearcast ${args.join(' ')}\` writes (${still.length} vs ${ref.length} bytes)`);
-  // And the canvas shows exactly those pixels (tolerance: 2 levels for a
-  // colour-managed canvas; 0 expected).
-  const canvas = await canvasPixels(page);
-  const d = diff(canvas, await decodePNG(page, ref));
+  const canvas = await canvasPixels(p);
+  const d = diff(canvas, await decodePNG(p, ref));
   assert.ok(d.max <= 2, `canvas vs reference: ${JSON.stringify(d)}`);
-  fs.copyFileSync(out, path.join(artifacts, 'reference-render.png'));
+  fs.copyFileSync(out, path.join(artifacts, `${name}.png`));
+  return st;
+}
+
+test('the canvas shows the pixels of `shearcast render` for the same state', async () => {
+  await assertStillIsRender(page, 'reference-render');
 });
 
 test('save PNG downloads the full-quality frame', async () => {
@@ -519,10 +554,69 @@ test('save PNG downloads the full-quality frame', async () => {
   assert.match(dl.suggestedFilename(), /\.png$/);
 });
 
-test('axis views, keyboard and double-click reset', async () => {
-  await page.click('button[data-axis="+x"]');
+// The mean RGB difference of b against a moved by (dx, dy) pixels, over
+// the part of the image that both cover.
+function shiftedMean(a, b, dx, dy) {
+  let sum = 0, n = 0;
+  for (let y = Math.max(0, dy); y < Math.min(a.h, a.h + dy); y++) {
+    for (let x = Math.max(0, dx); x < Math.min(a.w, a.w + dx); x++) {
+      const i = 4 * (y * a.w + x), j = 4 * ((y - dy) * a.w + (x - dx));
+      for (let c = 0; c < 3; c++) sum += Math.abs(b.data[i + c] - a.data[j + c]);
+      n += 3;
+    }
+  }
+  return sum / n;
+}
+
+test('shift-drag pans (the server\'s pan, the image moves with the pointer); double-click resets it', async () => {
+  const before = await canvasPixels(page);
+  const st0 = await serverState(page);
+  assert.deepEqual(st0.pan, [0, 0], 'no pan yet');
+  const inter0 = await page.evaluate(() => window.shearcast.interactive);
   let since = await frameCount(page);
-  await settled(page, { since: since - 1 });
+  const box = await page.locator('#viewer-canvas').boundingBox();
+  const cx = Math.round(box.x + box.width / 2), cy = Math.round(box.y + box.height / 2);
+  const [dx, dy] = [60, 40]; // CSS pixels = device pixels here
+  await page.mouse.move(cx, cy);
+  await page.keyboard.down('Shift');
+  await page.mouse.down();
+  await page.mouse.move(cx + dx, cy + dy, { steps: 8 });
+  await page.waitForFunction((n) => {
+    const s = window.shearcast, h = s.lastHeader;
+    return s.interactive > n && (h.pan[0] !== 0 || h.pan[1] !== 0);
+  }, inter0, { timeout: 30000, polling: 20 });
+  await page.mouse.up();
+  await page.keyboard.up('Shift');
+  await settled(page, { since });
+  const st = await serverState(page);
+  const header = await page.evaluate(() => window.shearcast.lastHeader);
+  assert.deepEqual(st.view, st0.view, 'shift-drag does not rotate');
+  assert.deepEqual(st.pan, await page.evaluate(() => window.shearcast.model.pan), 'the server has the client\'s pan (exactly)');
+  assert.deepEqual(header.pan, st.pan, 'the still frame\'s header has the pan');
+  // The picture follows the pointer: the centre looks (dx, dy) pixels back.
+  const fz = header.fit_zoom;
+  assert.ok(Math.abs(st.pan[0] + dx / fz) < 1e-9 && Math.abs(st.pan[1] - dy / fz) < 1e-9, `pan ${st.pan} is (-${dx}, ${dy}) / the zoom ${fz}`);
+  const after = await canvasPixels(page);
+  const d = diff(before, after);
+  assert.ok(d.fraction > 0.05, `the image changed (${JSON.stringify(d)})`);
+  const moved = shiftedMean(before, after, dx, dy);
+  assert.ok(moved < 0.5 && moved < d.mean / 10, `the image moved by (${dx}, ${dy}) pixels: mean difference ${moved} against ${d.mean} unmoved`);
+  await shot(page, 'brain-panned');
+  await assertStillIsRender(page, 'reference-render-panned');
+  // Double-click: the contract's camera again.
+  since = await frameCount(page);
+  await page.dblclick('#viewer-canvas');
+  await settled(page, { since });
+  const reset = await serverState(page);
+  assert.deepEqual(reset.pan, [0, 0], 'reset brings the pan back to 0, 0');
+  assert.deepEqual(reset.view, [0, 0, 0]);
+  assert.deepEqual((await page.evaluate(() => window.shearcast.lastHeader)).pan, [0, 0]);
+});
+
+test('axis views, keyboard and double-click reset', async () => {
+  let since = await frameCount(page);
+  await page.click('button[data-axis="+x"]');
+  await settled(page, { since });
   assert.deepEqual(await page.evaluate(() => window.shearcast.model.view), [-90, 0, 0]);
   await page.focus('#viewer-canvas');
   since = await frameCount(page);
@@ -538,7 +632,7 @@ test('axis views, keyboard and double-click reset', async () => {
   const vb = await page.locator('#viewer-canvas').boundingBox();
   await page.mouse.move(vb.x + vb.width / 2, vb.y + vb.height / 2);
   await page.mouse.wheel(0, -300);
-  await page.waitForTimeout(300);
+  await page.waitForFunction(() => window.shearcast.model.zoomFactor !== 1, null, { timeout: 30000 });
   await settled(page, { since });
   const zs = await serverState(page);
   const last = await page.evaluate(() => window.shearcast.lastHeader);
@@ -561,14 +655,14 @@ test('a server error shows as a message in the page', async () => {
   const input = page.locator('.param[data-param="ea.termination"] input[type="number"]');
   await input.fill('0.5');
   await input.press('Enter');
-  await page.waitForFunction((n) => window.shearcast.errors.length > n, errors0, { timeout: 10000 });
+  await page.waitForFunction((n) => window.shearcast.errors.length > n, errors0, { timeout: 30000 });
   const err = await page.evaluate(() => window.shearcast.errors.at(-1));
   assert.equal(err.code, 'bad_param');
   const toast = page.locator('.toast', { hasText: err.message });
   await toast.last().waitFor({ timeout: 5000 });
   assert.match(err.message, /termination/, `the message names the parameter: ${err.message}`);
   // The control is put back to the server's value.
-  await page.waitForFunction(() => Number(document.querySelector('.param[data-param="ea.termination"] input[type="number"]').value) >= 0.99, null, { timeout: 10000 });
+  await page.waitForFunction(() => Number(document.querySelector('.param[data-param="ea.termination"] input[type="number"]').value) >= 0.99, null, { timeout: 30000 });
   await shot(page, 'error-toast');
 });
 
@@ -587,15 +681,17 @@ test('light and dark themes; 1280×800 and phone width', async () => {
   // No horizontal overflow at 1280×800, nor on a phone.
   for (const [w, h] of [[1280, 800], [390, 844]]) {
     await page.setViewportSize({ width: w, height: h });
-    await page.waitForTimeout(300);
+    // The viewer has measured its new panel (the canvas is the panel's
+    // size) and the frames follow it.
+    await page.waitForFunction((w) => {
+      const s = window.shearcast, h = s.lastHeader, c = document.getElementById('viewer-canvas');
+      const r = document.getElementById('viewer').getBoundingClientRect();
+      return window.innerWidth === w && c.width === Math.max(1, Math.round(r.width)) && c.height === Math.max(1, Math.round(r.height)) &&
+        s.quiet && h.quality === 'still' && h.width === c.width && h.height === c.height;
+    }, w, { timeout: 60000, polling: 50 });
     const m = await page.evaluate(() => ({ sw: document.documentElement.scrollWidth, iw: window.innerWidth, cw: document.getElementById('viewer-canvas').getBoundingClientRect().width }));
     assert.ok(m.sw <= m.iw + 1, `no horizontal scrolling at ${w}×${h}: ${JSON.stringify(m)}`);
     assert.ok(m.cw > w * 0.4, `the image is wide enough at ${w}×${h}`);
-    // Frames follow the panel size.
-    await page.waitForFunction(() => {
-      const h = window.shearcast.lastHeader, c = document.getElementById('viewer-canvas');
-      return h.quality === 'still' && h.width === c.width && h.height === c.height;
-    }, null, { timeout: 30000 });
     await shot(page, `layout-${w}x${h}`);
   }
   await page.setViewportSize({ width: 1280, height: 800 });
@@ -605,7 +701,7 @@ test('on a device pixel ratio of 2 the frames have the canvas device pixels', as
   const ctx = await browser.newContext({ viewport: { width: 900, height: 700 }, deviceScaleFactor: 2 });
   const p = await newPage(ctx);
   await p.goto(url);
-  await p.waitForFunction(() => window.shearcast?.hello, null, { timeout: 10000 });
+  await p.waitForFunction(() => window.shearcast?.hello, null, { timeout: 30000 });
   await p.selectOption('#volume-select', 'ch2.nii.gz');
   await p.click('#volume-open');
   await settled(p);
@@ -673,7 +769,7 @@ test('a wrong token is refused with an error', async () => {
   // A page that is open when its token stops working (a restarted server,
   // a stale cookie) says so in its banner.
   await p.goto(url);
-  await p.waitForFunction(() => window.shearcast?.hello, null, { timeout: 10000 });
+  await p.waitForFunction(() => window.shearcast?.hello, null, { timeout: 30000 });
   await ctx.clearCookies();
   await p.evaluate(() => {
     history.replaceState(null, '', '/?token=not-the-token');
@@ -681,7 +777,7 @@ test('a wrong token is refused with an error', async () => {
     c.url = c.url.replace(/token=[^&]*/, 'token=not-the-token');
     c.ws.close();
   });
-  await p.waitForFunction(() => /token/.test(document.getElementById('banner-text').textContent) && !document.getElementById('banner').hidden, null, { timeout: 15000 });
+  await p.waitForFunction(() => /token/.test(document.getElementById('banner-text').textContent) && !document.getElementById('banner').hidden, null, { timeout: 30000 });
   assert.match(await p.textContent('#conn-status'), /refused/);
   await shot(p, 'wrong-token-banner');
   await ctx.close();
@@ -697,7 +793,7 @@ test('a lost connection says so, and the page reconnects with its state', async 
   await settled(page, { since });
   const before = await serverState(page);
   const exit = await stopServer();
-  await page.waitForFunction(() => !document.getElementById('banner').hidden, null, { timeout: 15000 });
+  await page.waitForFunction(() => !document.getElementById('banner').hidden, null, { timeout: 30000 });
   assert.match(await page.textContent('#banner-text'), /connection|reach/i);
   assert.match(await page.textContent('#conn-status'), /disconnected/);
   await shot(page, 'connection-lost');
@@ -706,7 +802,7 @@ test('a lost connection says so, and the page reconnects with its state', async 
   // itself and restores its volume, camera and handlers in the new session.
   since = await frameCount(page);
   await startServer(['--port', new URL(origin).port, '--token', token]);
-  await page.waitForFunction(() => document.getElementById('banner').hidden && window.shearcast.volumeOpen, null, { timeout: 30000 });
+  await page.waitForFunction(() => document.getElementById('banner').hidden && window.shearcast.volumeOpen, null, { timeout: 60000 });
   await settled(page, { since });
   const after = await serverState(page);
   for (const k of ['volume', 'view', 'size', 'handlers']) assert.deepEqual(after[k], before[k], `${k} restored`);
