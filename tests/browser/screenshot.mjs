@@ -45,7 +45,7 @@ try {
   await page.evaluate(() => window.shearcast.setView([90, -30, 90]));
   await page.waitForFunction(() => {
     const s = window.shearcast, h = s.lastHeader;
-    return h && h.quality === 'still' && h.id >= s.lastSetId;
+    return s.quiet && h && h.quality === 'still' && h.id >= s.lastSetId;
   }, null, { timeout: 30000 });
   await page.waitForTimeout(300);
   await page.screenshot({ path: out });
