@@ -197,6 +197,61 @@ static void test_den(void)
     sc_volume_destroy(&vol);
 }
 
+/* One pipeline, a volume destroyed and another made (malloc often gives
+ * the new voxels the old address): the engine's caches (brick min/max,
+ * layouts) must notice, so the frame equals a fresh pipeline's. */
+static void test_volume_reuse(void)
+{
+    const int64_t dim[3] = {40, 36, 32};
+    sc_context ctx = {0};
+    sc_pipeline *p = NULL, *fresh = NULL;
+    sc_render_options ro = {0};
+    sc_image *a = NULL, *b = NULL;
+    int same_address = 0;
+    ro.engine = SC_ENGINE_THREADS;
+    ro.width = 64;
+    ro.height = 64;
+    ro.view = (sc_view){30, 20, 0};
+    TU_OK(&ctx, sc_pipeline_create(&ctx, &p));
+    for (int round = 0; round < 4 && p; round++) {
+        sc_volume *v = NULL;
+        const void *old = NULL;
+        TU_OK(&ctx, sc_volume_create(&ctx, dim, SC_U8, 0, &v));
+        if (!v)
+            break;
+        /* round 0: one bright block; then a block elsewhere */
+        for (int64_t k = 8; k < 16; k++)
+            for (int64_t j = 8; j < 16; j++)
+                for (int64_t i = 0; i < 10; i++) {
+                    int64_t x = round % 2 ? 29 + i : i + 2;
+                    ((uint8_t *)v->data)[(k * dim[1] + j) * dim[0] + x] = 200;
+                }
+        sc_volume_update_range(v);
+        old = v->data;
+        TU_OK(&ctx, sc_render(&ctx, v, p, &ro, &a, NULL));
+        TU_OK(&ctx, sc_pipeline_create(&ctx, &fresh));
+        TU_OK(&ctx, sc_render(&ctx, v, fresh, &ro, &b, NULL));
+        sc_pipeline_destroy(&fresh);
+        if (a && b) {
+            tu_diff d = tu_image_diff(a, b, 0, NULL);
+            TU_CHECK(d.max_diff == 0, "round %d: a reused pipeline renders a new "
+                     "volume differently (max diff %d)", round, d.max_diff);
+        }
+        sc_volume_destroy(&v);
+        {
+            sc_volume *probe = NULL;
+            TU_OK(&ctx, sc_volume_create(&ctx, dim, SC_U8, 0, &probe));
+            same_address += probe && probe->data == old;
+            sc_volume_destroy(&probe);
+        }
+    }
+    printf("volume reuse: the voxels got the old address again %d of 4 times\n",
+           same_address);
+    sc_image_destroy(&a);
+    sc_image_destroy(&b);
+    sc_pipeline_destroy(&p);
+}
+
 int main(void)
 {
     sc_context ctx = {0};
@@ -208,6 +263,7 @@ int main(void)
         test_timings(vol);
     }
     test_den();
+    test_volume_reuse();
     sc_volume_destroy(&vol);
     printf("%d failure(s)\n", tu_failures);
     return tu_exit_status();

@@ -41,6 +41,11 @@ typedef struct sc_volume {
     void *data;            /* owned: dim[0]*dim[1]*dim[2] elements of type */
     char orientation[4];   /* e.g. "RAS" from sform/qform; "" when unknown */
     char format[16];       /* "nifti1", "nifti2", "nrrd", "den", "raw", "demo" */
+    uint64_t serial;       /* unique per volume made in this process
+                              (sc_volume_create, the MPI loaders; 0 for a
+                              struct filled by hand): engines key their
+                              caches by it, never only by an address that a
+                              later volume may get again */
 } sc_volume;
 
 /* Size in bytes of one element of type t; 0 for an invalid type. */

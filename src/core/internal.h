@@ -6,6 +6,9 @@
 #include <stdint.h>
 #include <shearcast/shearcast.h>
 
+/* A fresh sc_volume.serial (thread-safe, never 0). */
+uint64_t sc_volume_new_serial(void);
+
 /* Runs BODY with T typedef'ed to the C type of vol->type: one template
  * body instantiated per voxel type. */
 #define SC_FOR_EACH_TYPE(type, T, ...)                                      \

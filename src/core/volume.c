@@ -4,6 +4,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
@@ -88,11 +89,18 @@ int sc_volume_create(sc_context *ctx, const int64_t dim[3], sc_dtype type,
     }
     memcpy(v->dim, dim, sizeof v->dim);
     v->type = type;
+    v->serial = sc_volume_new_serial();
     v->spacing[0] = v->spacing[1] = v->spacing[2] = 1.0;
     v->slope = 1.0;
     v->inter = 0.0;
     *out = v;
     return SC_OK;
+}
+
+uint64_t sc_volume_new_serial(void)
+{
+    static atomic_uint_fast64_t next = 1;
+    return (uint64_t)atomic_fetch_add(&next, 1);
 }
 
 void sc_volume_destroy(sc_volume **vol)

@@ -119,12 +119,13 @@ int sc_accel_get(sc_context *ctx, sc_pipeline *p, const sc_volume *vol,
         if ((rc = sc_pool_create(ctx, nthreads, &a->pool)))
             return rc;
     }
-    if (a->data != vol->data || a->type != vol->type ||
+    if (a->data != vol->data || a->serial != vol->serial || a->type != vol->type ||
         memcmp(a->dim, vol->dim, sizeof a->dim) != 0) {
         layouts_free(a);
         bricks_free(&a->bricks);
         a->have_bricks = 0;
         a->data = vol->data;
+        a->serial = vol->serial;
         a->type = vol->type;
         memcpy(a->dim, vol->dim, sizeof a->dim);
     }

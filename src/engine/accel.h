@@ -22,6 +22,7 @@ typedef struct sc_accel {
     sc_pool *pool;
     /* identity of the volume the rest was made for */
     const void *data;
+    uint64_t serial;
     int64_t dim[3];
     sc_dtype type;
     void *layout[3];        /* per principal axis; layout[2] is vol->data */

@@ -385,6 +385,7 @@ int sc_mpi_offset_load(sc_context *ctx, const char *path, const sc_load_options 
         else
             close(fd);
         sc_mpi_header_to(&h, v);
+        v->serial = sc_volume_new_serial();
     }
     if ((rc = sc_mpi_agree(ctx, rc))) {
         free(v);
@@ -453,9 +454,10 @@ int sc_mpi_rank0_load(sc_context *ctx, const char *path, const sc_load_options *
     MPI_Bcast(&h, (int)sizeof h, MPI_BYTE, 0, MPI_COMM_WORLD);
     if (rank != 0) {
         v = calloc(1, sizeof *v);
-        if (v)
+        if (v) {
             sc_mpi_header_to(&h, v);
-        else
+            v->serial = sc_volume_new_serial();
+        } else
             rc = sc_error(ctx, SC_ENOMEM, "out of memory");
     }
     if ((rc = sc_mpi_agree(ctx, rc))) {
@@ -1034,7 +1036,7 @@ int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
             rc = sc_error(ctx, SC_EINVAL, "engine mpi-columns: rank 0 has no volume data");
         else
             sc_mpi_header_of(vol, &hd);
-        key[0] = (uint64_t)(uintptr_t)vol;
+        key[0] = vol ? vol->serial : 0;   /* not the address: it recurs */
         key[1] = (uint64_t)(uintptr_t)(vol ? vol->data : NULL);
         key[2] = (uint64_t)raw;
     }

@@ -481,7 +481,7 @@ int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
                           "(raw files: load with sc_mpi_bricks_volume_load)");
         else
             sc_mpi_header_of(vol, &hd);
-        key[0] = (uint64_t)(uintptr_t)vol;
+        key[0] = vol ? vol->serial : 0;   /* not the address: it recurs */
         key[1] = (uint64_t)(uintptr_t)(vol ? vol->data : NULL);
         key[2] = (uint64_t)raw;
     }

@@ -77,11 +77,7 @@ struct sc_server {
     int nworkers;
     int stopping;          /* workers: finish and leave */
     volatile int stop;     /* sc_server_stop was called */
-    sc_volume *mpi_current;/* MPI: the volume the ranks hold now */
-    sc_volume *mpi_retired;/* MPI: the current one after its sessions left,
-                              freed only after the next load, so that no
-                              new volume gets its address (the MPI engines
-                              key their tiles by rank 0's volume address) */
+    uint64_t mpi_serial;   /* MPI: serial of the volume the ranks hold now */
 };
 
 struct session {

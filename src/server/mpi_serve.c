@@ -132,12 +132,8 @@ int sc_srv_mpi_load(sc_context *ctx, sc_server *srv, const char *path,
     bcast_json(&cmd);
     json_decref(cmd);
     rc = load(ctx, srv->opt.engine, path, raw, srv->opt.max_volume, out);
-    if (!rc) {
-        srv->mpi_current = *out;
-        pthread_mutex_lock(&srv->lock);
-        sc_volume_destroy(&srv->mpi_retired);   /* now its address may recur */
-        pthread_mutex_unlock(&srv->lock);
-    }
+    if (!rc)
+        srv->mpi_serial = (*out)->serial;   /* serials never recur */
     return rc;
 #else
     (void)srv;
@@ -156,13 +152,13 @@ int sc_srv_mpi_render(sc_context *ctx, session *s, const sc_render_options *ro,
     sc_server *srv = s->srv;
     vol_ref *v = s->vol;
     json_t *cmd;
-    if (srv->mpi_current != v->vol) {
+    if (srv->mpi_serial != v->vol->serial) {
         /* another session's volume is the ranks' current one: reload */
         sc_volume *nv = NULL;
         int rc = sc_srv_mpi_load(ctx, srv, v->path, v->raw, &nv);
         if (rc)
             return rc;
-        sc_volume_destroy(&v->vol);   /* not current: its address is no key */
+        sc_volume_destroy(&v->vol);
         v->vol = nv;
         sc_pipeline_drop_cache(s->pipe);
     }

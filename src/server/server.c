@@ -878,7 +878,6 @@ void sc_server_destroy(sc_server **sp)
         srv->vols = v->next;
         sc_srv_vol_free(v);
     }
-    sc_volume_destroy(&srv->mpi_retired);
     pthread_mutex_unlock(&srv->lock);
     if (srv->tmpdir[0])
         remove_tmpdir(srv->tmpdir);

@@ -45,11 +45,6 @@ static void vol_release(sc_server *srv, vol_ref *v)
             *p = v->next;
             break;
         }
-    if (v->vol && srv->mpi_current == v->vol) {
-        sc_volume_destroy(&srv->mpi_retired);
-        srv->mpi_retired = v->vol;
-        v->vol = NULL;
-    }
     sc_srv_vol_free(v);
 }
 
