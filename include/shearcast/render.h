@@ -137,7 +137,8 @@ int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
                           sc_frame_stats *stats);
 /* The same contract, sort-last (src/engine/mpi_bricks.c).  Load its volume
  * with sc_mpi_bricks_volume_load: as sc_mpi_volume_load, except that raw
- * files are read per brick (every rank its own, by file offset). */
+ * and uncompressed NIfTI files are read per brick (every rank its own, by
+ * file offset). */
 int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
                          const sc_render_options *opt, sc_image *out,
                          sc_frame_stats *stats);
