@@ -1602,7 +1602,8 @@ static const char bench_mpi_help[] =
     "  --size WxH       image size (default 512x512)\n"
     "  --engines LIST   MPI engines (default: every mpi-* engine)\n"
     "  --full           add the 512^3 phantom\n"
-    "  --tiny           only a 48^3 phantom, 128x128, 2 frames (tests)\n";
+    "  --tiny           only a 48^3 phantom, 128x128, 2 frames (tests)\n"
+    "  --mpi-composite auto|direct|swap   mpi-bricks' compositing (default auto)\n";
 
 typedef struct mvol {
     const char *name, *what;
@@ -1888,11 +1889,22 @@ static int bench_mpi(int argc, char **argv)
         else if (!strcmp(a, "--tiny"))
             b->tiny = 1;
         else if (!strcmp(a, "--out") || !strcmp(a, "--frames") || !strcmp(a, "--threads") ||
-                 !strcmp(a, "--size") || !strcmp(a, "--engines")) {
+                 !strcmp(a, "--size") || !strcmp(a, "--engines") ||
+                 !strcmp(a, "--mpi-composite")) {
             if (i + 1 >= argc)
                 return cli_usage_error("bench: option %s needs a value", a);
             const char *v = argv[++i];
-            if (!strcmp(a, "--out")) {
+            if (!strcmp(a, "--mpi-composite")) {
+                if (!strcmp(v, "auto"))
+                    sc_mpi_set_composite(SC_MPI_COMPOSITE_AUTO);
+                else if (!strcmp(v, "direct"))
+                    sc_mpi_set_composite(SC_MPI_COMPOSITE_DIRECT);
+                else if (!strcmp(v, "swap"))
+                    sc_mpi_set_composite(SC_MPI_COMPOSITE_SWAP);
+                else
+                    return cli_usage_error("bench: --mpi-composite '%s': expected auto, "
+                                           "direct or swap", v);
+            } else if (!strcmp(a, "--out")) {
                 if (!*v)
                     return cli_usage_error("bench: --out: empty folder name");
                 b->outdir = v;

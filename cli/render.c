@@ -37,6 +37,9 @@ static const char render_help[] =
     "  --threads N           worker threads (threads/grid: default all cores;\n"
     "                        MPI engines: per rank, default 1)\n"
     "  --generic             threads/grid engines: run the handlers, no fused kernels\n"
+    "  --mpi-composite auto|direct|swap   mpi-bricks: composite the bricks by\n"
+    "                        direct-send to rank 0 or binary swap (default auto:\n"
+    "                        whichever moves fewer bytes on the critical path)\n"
     "  --repeat N            render the frame N times (for timing)\n"
     "  --timings [table|json] print per-handler times (median over --repeat)\n";
 
@@ -181,6 +184,17 @@ int cli_render(int argc, char **argv)
                 goto out;
             }
             ro.threads = (int)n;
+        } else if (!strcmp(a, "--mpi-composite")) {
+            if (!strcmp(v, "auto"))
+                sc_mpi_set_composite(SC_MPI_COMPOSITE_AUTO);
+            else if (!strcmp(v, "direct"))
+                sc_mpi_set_composite(SC_MPI_COMPOSITE_DIRECT);
+            else if (!strcmp(v, "swap"))
+                sc_mpi_set_composite(SC_MPI_COMPOSITE_SWAP);
+            else {
+                cli_usage_error("--mpi-composite '%s': expected auto, direct or swap", v);
+                goto out;
+            }
         } else if (!strcmp(a, "--repeat")) {
             char *end;
             long n = strtol(v, &end, 10);
@@ -299,10 +313,23 @@ int cli_render(int argc, char **argv)
                        sc_pipeline_active(p, (sc_stage)s)->cls->name,
                        median(stage_ms[s], ntimed));
             printf("}, \"setup_ms\": %.4f, \"overhead_ms\": %.4f, \"samples\": %llu, "
-                   "\"comm_bytes\": %llu, \"comm_ms\": %.4f}\n",
+                   "\"comm_bytes\": %llu, \"comm_ms\": %.4f",
                    median(setup_ms, ntimed), median(over_ms, ntimed),
                    (unsigned long long)last_samples, (unsigned long long)last_comm_bytes,
                    last_comm_ms);
+            sc_mpi_composite_report cr;
+            if (ro.engine == SC_ENGINE_MPI_BRICKS && sc_mpi_last_composite(&cr))
+                printf(", \"composite\": {\"scheme\": \"%s\", \"bricks\": %d, \"rounds\": %d, "
+                       "\"sent_bytes\": %llu, \"max_sent_bytes\": %llu, "
+                       "\"max_recv_bytes\": %llu, \"cost_direct\": %llu, "
+                       "\"cost_swap\": %llu, \"ms\": %.4f}",
+                       cr.scheme == SC_MPI_COMPOSITE_SWAP ? "swap" : "direct", cr.bricks,
+                       cr.rounds, (unsigned long long)cr.sent_bytes,
+                       (unsigned long long)cr.max_sent_bytes,
+                       (unsigned long long)cr.max_recv_bytes,
+                       (unsigned long long)cr.cost_direct, (unsigned long long)cr.cost_swap,
+                       cr.ms);
+            printf("}\n");
         } else {
             double tmed = median(tframe_ms, ntimed);
             printf("%-24s %10s %7s\n", "handler", "ms", "%");

@@ -113,6 +113,31 @@ for n in 2 3; do
   hybrid $n 2 30,20,40 ea -- v.raw "${RAW[@]}" --set ea.termination=0.99
 done
 hybrid 2 3 30,20,40 xray -- "${ML[@]}" --generic
+# Binary swap against direct-send (--mpi-composite forces either; the
+# default picks by bytes): the bricks in depth order, the extra ranks of 3
+# folded into their neighbours first.  mip and minip byte-identical; ea and
+# xray within the tolerance above (in practice byte-identical too).
+swap_vs_direct() {
+  local n=$1 view=$2 mode=$3; shift 3
+  local args=("$@" "${SIZE[@]}" --view "$view" --mode "$mode" --engine mpi-bricks)
+  if ! $MPIRUN -n "$n" "$SC" render "${args[@]}" -o d.png --mpi-composite direct >out.txt 2>err.txt ||
+     ! $MPIRUN -n "$n" "$SC" render "${args[@]}" -o s.png --mpi-composite swap >out.txt 2>err.txt; then
+    bad "swap $view $mode -n $n: $(head -3 err.txt)"; return
+  fi
+  case $mode in
+    mip|minip) cmp -s d.png s.png || { bad "swap $view $mode -n $n: not byte-identical to direct-send"; return; } ;;
+    *) local ae
+       ae=$(compare -metric AE -fuzz 0.5% d.png s.png null: 2>&1)
+       [ "$ae" = 0 ] || { bad "swap $view $mode -n $n: $ae pixels differ from direct-send by more than 0.5%"; return; } ;;
+  esac
+  pass=$((pass + 1))
+}
+for n in 2 3 4; do
+  swap_vs_direct $n 30,20,40 mip "${ML[@]}"
+  swap_vs_direct $n 30,20,40 ea "${ML[@]}"
+done
+for mode in $ALL; do swap_vs_direct 8 20,70,0 $mode "${ML[@]}"; done
+swap_vs_direct 3 89,0,0 ea v.raw "${RAW[@]}" --set ea.termination=0.99
 nii_memory_check
 gz_limit_check
 echo "ok: $pass images match the serial engine's"

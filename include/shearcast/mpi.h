@@ -66,6 +66,39 @@ typedef enum sc_mpi_retile {
 } sc_mpi_retile;
 void sc_mpi_set_retile(sc_mpi_retile how);
 
+/* How mpi-bricks composites the ranks' partial images.  DIRECT: every
+ * rank sends its brick's footprint to rank 0, which folds them in depth
+ * order.  SWAP: binary swap (Ma et al.) over the bricks in depth order,
+ * the ranks past the largest power of two folded into their depth
+ * neighbours first, then each rank's final region gathered to rank 0.
+ * AUTO (the default): whichever moves fewer bytes on the critical path,
+ * computed from the footprints (which every rank knows before it renders).
+ * Every rank must set the same; for tests and shearcast bench --mpi. */
+typedef enum sc_mpi_composite {
+    SC_MPI_COMPOSITE_AUTO = 0,
+    SC_MPI_COMPOSITE_DIRECT = 1,
+    SC_MPI_COMPOSITE_SWAP = 2
+} sc_mpi_composite;
+void sc_mpi_set_composite(sc_mpi_composite how);
+
+/* What the last mpi-bricks frame's compositing cost (on every rank; the
+ * byte counts come from the plan every rank computes, so they are the
+ * same everywhere).  Bytes are pixel data (16 bytes a pixel), not the
+ * 16-byte footprint each rank contributes to an MPI_Allgather. */
+typedef struct sc_mpi_composite_report {
+    sc_mpi_composite scheme;   /* DIRECT or SWAP: what ran */
+    int bricks;                /* ranks holding a brick */
+    int rounds;                /* SWAP: swap rounds (log2 of the power of two) */
+    uint64_t sent_bytes;       /* summed over the ranks */
+    uint64_t max_sent_bytes;   /* the most one rank sent */
+    uint64_t max_recv_bytes;   /* the most one rank received */
+    uint64_t cost_direct;      /* the AUTO rule's critical-path bytes */
+    uint64_t cost_swap;
+    double ms;                 /* this rank: compositing, after its brick */
+} sc_mpi_composite_report;
+/* 1 after an mpi-bricks frame (fills *out), 0 when there was none. */
+int sc_mpi_last_composite(sc_mpi_composite_report *out);
+
 /* What the last mpi-columns frame cost, per rank, gathered to rank 0 inside
  * the engine at the end of every frame (an MPI_Gather of a few dozen bytes
  * per rank).  Memory: tile_bytes is the voxel copy a rank renders from (its

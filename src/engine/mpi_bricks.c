@@ -23,7 +23,8 @@
  * rank's full-size intermediate accumulator image (initialised to the
  * integrator's acc_init).
  *
- * Compositing (direct-send to rank 0): every rank sends the bounding
+ * Compositing, direct-send to rank 0 (or binary swap: see swap_plan and
+ * sc_mpi_set_composite; the default picks by bytes): every rank sends the bounding
  * rectangle of the pixels it touched; rank 0 receives them one brick at a
  * time in depth order and folds them into one accumulator image: `over`
  * (premultiplied, front to back) for ea, max for mip, min (and the
@@ -439,7 +440,281 @@ static void brick_worker(void *arg, int q, int n)
     brick_rows(arg, q, n);
 }
 
-#define ROWS_PER_MSG(w) ((int)((1 << 26) / ((int64_t)(w) * 4) > 0 ? (1 << 26) / ((int64_t)(w) * 4) : 1))
+
+/* ---- compositing plans: direct-send and binary swap ------------------ */
+
+static sc_mpi_composite g_composite = SC_MPI_COMPOSITE_AUTO;
+static sc_mpi_composite_report g_report;
+static int g_report_valid;
+
+void sc_mpi_set_composite(sc_mpi_composite how)
+{
+    g_composite = how;
+}
+
+int sc_mpi_last_composite(sc_mpi_composite_report *out)
+{
+    if (g_report_valid && out)
+        *out = g_report;
+    return g_report_valid;
+}
+
+/* Collective, once per process: whether any node runs more ranks than it
+ * has cores (MPI_COMM_TYPE_SHARED groups the ranks of one node). */
+static int oversubscribed(void)
+{
+    static int known = -1;
+    if (known < 0) {
+        MPI_Comm node;
+        int local = 1, over = 0;
+        long cores = sysconf(_SC_NPROCESSORS_ONLN);
+        if (MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL,
+                                &node) == MPI_SUCCESS) {
+            MPI_Comm_size(node, &local);
+            MPI_Comm_free(&node);
+        }
+        over = cores > 0 && local > cores;
+        MPI_Allreduce(&over, &known, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    }
+    return known;
+}
+
+/* A rectangle of intermediate pixels, [x0, x1) × [y0, y1). */
+typedef struct crect {
+    int x0, y0, x1, y1;
+} crect;
+
+static int rempty(crect r)
+{
+    return r.x1 <= r.x0 || r.y1 <= r.y0;
+}
+
+static int64_t rarea(crect r)
+{
+    return rempty(r) ? 0 : (int64_t)(r.x1 - r.x0) * (r.y1 - r.y0);
+}
+
+static crect rmeet(crect a, crect b)
+{
+    crect r = {a.x0 > b.x0 ? a.x0 : b.x0, a.y0 > b.y0 ? a.y0 : b.y0,
+               a.x1 < b.x1 ? a.x1 : b.x1, a.y1 < b.y1 ? a.y1 : b.y1};
+    if (rempty(r))
+        r.x0 = r.y0 = r.x1 = r.y1 = 0;
+    return r;
+}
+
+static crect rjoin(crect a, crect b)
+{
+    if (rempty(a))
+        return b;
+    if (rempty(b))
+        return a;
+    crect r = {a.x0 < b.x0 ? a.x0 : b.x0, a.y0 < b.y0 ? a.y0 : b.y0,
+               a.x1 > b.x1 ? a.x1 : b.x1, a.y1 > b.y1 ? a.y1 : b.y1};
+    return r;
+}
+
+/* Binary swap over nb bricks in depth order ord[0..nb) with footprints
+ * foot[brick].  P = the largest power of two <= nb; the first e = nb − P
+ * pairs of depth neighbours (positions 2i, 2i+1) are folded first (2i+1
+ * sends its footprint to 2i), so the P participants v = 0..P−1 hold
+ * contiguous runs of the depth order.  In round r, v and v ^ 2^r hold the
+ * same region (the whole image halved r times, across its longer side
+ * each time); the one with bit r clear keeps the first half and is in
+ * front.  t[r·P + v]: the pixels participant v holds that are not
+ * acc_init (a bounding rectangle) before round r; t[rounds·P + v] is what
+ * it sends rank 0 at the end.  Every rank computes the same plan. */
+typedef struct swap_plan {
+    int P, e, rounds;
+    int *vb;                  /* participant v's brick (= rank) */
+    crect *t;
+} swap_plan;
+
+static void plan_free(swap_plan *s)
+{
+    free(s->vb);
+    free(s->t);
+    memset(s, 0, sizeof *s);
+}
+
+/* The region participant v holds after `r` rounds, and the halves it
+ * splits into in round r (keep: v's, give: its partner's). */
+static crect swap_region(const swap_plan *s, int W, int H, int v, int r, crect *keep,
+                         crect *give)
+{
+    crect R = {0, 0, W, H};
+    for (int q = 0; q <= r && q < s->rounds; q++) {
+        crect a = R, b = R;
+        if (R.x1 - R.x0 >= R.y1 - R.y0)
+            a.x1 = b.x0 = R.x0 + (R.x1 - R.x0) / 2;
+        else
+            a.y1 = b.y0 = R.y0 + (R.y1 - R.y0) / 2;
+        int low = !((v >> q) & 1);
+        if (q == r) {
+            if (keep)
+                *keep = low ? a : b;
+            if (give)
+                *give = low ? b : a;
+            return R;
+        }
+        R = low ? a : b;
+    }
+    return R;
+}
+
+static int plan_make(swap_plan *s, int nb, const struct order_item *ord, const crect *foot,
+                     int W, int H)
+{
+    memset(s, 0, sizeof *s);
+    int P = 1, rounds = 0;
+    while (P * 2 <= nb) {
+        P *= 2;
+        rounds++;
+    }
+    s->P = P;
+    s->e = nb - P;
+    s->rounds = rounds;
+    if (!(s->vb = malloc(sizeof *s->vb * (size_t)P)) ||
+        !(s->t = malloc(sizeof *s->t * (size_t)P * (size_t)(rounds + 1)))) {
+        plan_free(s);
+        return -1;
+    }
+    for (int v = 0; v < P; v++) {
+        if (v < s->e) {
+            s->vb[v] = ord[2 * v].b;
+            s->t[v] = rjoin(foot[ord[2 * v].b], foot[ord[2 * v + 1].b]);
+        } else {
+            s->vb[v] = ord[v + s->e].b;
+            s->t[v] = foot[ord[v + s->e].b];
+        }
+    }
+    for (int r = 0; r < rounds; r++)
+        for (int v = 0; v < P; v++) {
+            crect keep;
+            swap_region(s, W, H, v, r, &keep, NULL);
+            const crect *t = s->t + (size_t)r * P;
+            s->t[(size_t)(r + 1) * P + v] = rjoin(rmeet(t[v], keep),
+                                                  rmeet(t[v ^ (1 << r)], keep));
+        }
+    return 0;
+}
+
+/* Per-rank pixels sent and received by both schemes, and their
+ * critical paths (the AUTO rule): direct-send, everything rank 0
+ * receives (and folds, one brick after another); binary swap, the
+ * largest fold of the first step, plus each round's largest receive,
+ * plus what rank 0 gathers at the end. */
+static void plan_cost(const swap_plan *s, int nb, const struct order_item *ord,
+                      const crect *foot, int W, int H, int swap, int64_t *sent,
+                      int64_t *recv, int64_t *cost_direct, int64_t *cost_swap)
+{
+    int64_t cd = 0, cs = 0, m;
+    for (int b = 1; b < nb; b++)
+        cd += rarea(foot[b]);
+    *cost_direct = cd;
+    for (int b = 0; b < nb; b++)
+        sent[b] = recv[b] = 0;
+    if (!swap)
+        for (int b = 1; b < nb; b++) {
+            sent[b] = rarea(foot[b]);
+            recv[0] += sent[b];
+        }
+    m = 0;
+    for (int i = 0; i < s->e; i++) {
+        int64_t a = rarea(foot[ord[2 * i + 1].b]);
+        if (swap) {
+            sent[ord[2 * i + 1].b] += a;
+            recv[ord[2 * i].b] += a;
+        }
+        m = a > m ? a : m;
+    }
+    cs = m;
+    for (int r = 0; r < s->rounds; r++) {
+        m = 0;
+        for (int v = 0; v < s->P; v++) {
+            crect give;
+            swap_region(s, W, H, v, r, NULL, &give);
+            int64_t a = rarea(rmeet(s->t[(size_t)r * s->P + v], give));
+            if (swap) {
+                sent[s->vb[v]] += a;
+                recv[s->vb[v ^ (1 << r)]] += a;
+            }
+            m = a > m ? a : m;
+        }
+        cs += m;
+    }
+    for (int v = 0; v < s->P; v++)
+        if (s->vb[v] != 0) {
+            int64_t a = rarea(s->t[(size_t)s->rounds * s->P + v]);
+            if (swap) {
+                sent[s->vb[v]] += a;
+                recv[0] += a;
+            }
+            cs += a;
+        }
+    *cost_swap = cs;
+}
+
+/* How a received chunk of rows meets this rank's pixels. */
+enum { X_BEHIND, X_FRONT, X_COPY };
+
+/* One step between this rank and its peers: sends the rows of `out` (a
+ * rectangle of acc, row length W) to peer_out and receives the rows of
+ * `in` from peer_in (−1: none), in chunks of whole rows of at most cap
+ * pixels (the k-th chunk of each side in one MPI_Sendrecv; both sides
+ * know both rectangles, so they agree on the number of messages).  Each
+ * received chunk is folded behind acc's pixels (X_BEHIND: this rank is in
+ * front), in front of them (X_FRONT), or copied into dst (X_COPY). */
+static void xfer(MPI_Comm c, int tag, int peer_out, crect out, int peer_in, crect in,
+                 float *acc, float *dst, int W, float *sbuf, float *rbuf, int64_t cap,
+                 int how, sc_mode mode, float stop, unsigned long long *sent)
+{
+    const int wo = out.x1 - out.x0, wi = in.x1 - in.x0;
+    const int ho = peer_out >= 0 && !rempty(out) ? out.y1 - out.y0 : 0;
+    const int hi = peer_in >= 0 && !rempty(in) ? in.y1 - in.y0 : 0;
+    const int ro = ho ? (int)(cap / wo > 0 ? cap / wo : 1) : 1;
+    const int ri = hi ? (int)(cap / wi > 0 ? cap / wi : 1) : 1;
+    const int no = (ho + ro - 1) / ro, ni = (hi + ri - 1) / ri, n = no > ni ? no : ni;
+    for (int k = 0; k < n; k++) {
+        int so = 0, si = 0;
+        if (k < no) {
+            int r0 = k * ro, nr = ho - r0 < ro ? ho - r0 : ro;
+            for (int r = 0; r < nr; r++)   /* memmove: direct-send packs in acc */
+                memmove(sbuf + 4 * (size_t)r * wo,
+                       acc + 4 * ((size_t)(out.y0 + r0 + r) * W + (size_t)out.x0),
+                       sizeof(float) * 4 * (size_t)wo);
+            so = nr * wo * 4;
+            *sent += (unsigned long long)so * sizeof(float);
+        }
+        if (k < ni) {
+            int r0 = k * ri, nr = hi - r0 < ri ? hi - r0 : ri;
+            si = nr * wi * 4;
+        }
+        if (so && si)
+            MPI_Sendrecv(sbuf, so, MPI_FLOAT, peer_out, tag, rbuf, si, MPI_FLOAT, peer_in, tag,
+                         c, MPI_STATUS_IGNORE);
+        else if (so)
+            MPI_Send(sbuf, so, MPI_FLOAT, peer_out, tag, c);
+        else if (si)
+            MPI_Recv(rbuf, si, MPI_FLOAT, peer_in, tag, c, MPI_STATUS_IGNORE);
+        if (!si)
+            continue;
+        const int r0 = k * ri, nr = si / (wi * 4);
+        for (int r = 0; r < nr; r++) {
+            float *got = rbuf + 4 * (size_t)r * wi;
+            size_t at = 4 * ((size_t)(in.y0 + r0 + r) * W + (size_t)in.x0);
+            if (how == X_COPY) {
+                memcpy(dst + at, got, sizeof(float) * 4 * (size_t)wi);
+            } else if (how == X_BEHIND) {
+                fold(mode, stop, wi, acc + at, got);
+            } else {
+                fold(mode, stop, wi, got, acc + at);
+                memcpy(acc + at, got, sizeof(float) * 4 * (size_t)wi);
+            }
+        }
+    }
+}
+
 
 /* ---- the engine ------------------------------------------------------ */
 
@@ -464,6 +739,11 @@ int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     int rc = SC_OK, raw = 0, pg[3] = {1, 1, 1};
     uint64_t key[6] = {0};
     struct order_item *order = NULL;
+    crect *foot = NULL;              /* every rank's footprint */
+    float *sbuf = NULL;              /* binary swap: send buffer */
+    int64_t *bsent = NULL, *brecv = NULL;
+    swap_plan plan;
+    memset(&plan, 0, sizeof plan);
 
     memset(&kernel, 0, sizeof kernel);
     memset(&wk1, 0, sizeof wk1);
@@ -581,17 +861,15 @@ int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
         }
     }
     const int64_t npix = (int64_t)f.inter_w * f.inter_h;
+    const int W = f.inter_w, H = f.inter_h;
     if (!rc && !(acc = malloc(sizeof(float) * 4 * (size_t)npix)))
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for a %dx%d intermediate image",
                       f.inter_w, f.inter_h);
-    if (!rc && rank == 0) {
+    if (!rc && (!(order = calloc((size_t)nb, sizeof *order)) ||
+                !(foot = calloc((size_t)size, sizeof *foot))))
+        rc = sc_error(ctx, SC_ENOMEM, "out of memory for the compositing plan");
+    if (!rc && rank == 0)
         rc = sc_image_create(ctx, f.inter_w, f.inter_h, &inter);
-        if (!rc && (!(res = malloc(sizeof(float) * 4 * (size_t)npix)) ||
-                    !(tmp = malloc(sizeof(float) * 4 * (size_t)npix)) ||
-                    !(order = calloc((size_t)nb, sizeof *order))))
-            rc = sc_error(ctx, SC_ENOMEM, "out of memory compositing a %dx%d intermediate "
-                          "image", f.inter_w, f.inter_h);
-    }
     if (!rc)
         rc = sc_mpi_pool(ctx, nthreads, &pool);
     if (!rc && !pool)
@@ -605,14 +883,13 @@ int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
         rc = sc_worker_init(ctx, &wks[q], f.inter_w);
     if ((rc = sc_mpi_agree(ctx, rc)))
         goto done;
-    const float *init = h[SC_INTEGRATE]->cls->acc_init;
-    const sc_mode mode = h[SC_INTEGRATE]->cls->mode;
-    sc_acc_clear(pool, acc, npix, init);
-    stats->setup_ms = (double)(sc_now_ns() - t_setup) * 1e-6;
 
-    /* 5. the brick's samples, slice by slice front to back */
-    int bu0 = f.inter_w, bu1 = -1, bv0 = f.inter_h, bv1 = -1;   /* touched */
+    /* 5. the plan: every brick's footprint (the pixels it touches, known
+     * before anything is sampled), the bricks' depth order (see the top of
+     * this file), the scheme and its buffers */
+    crect mine = {0, 0, 0, 0};
     if (worker) {
+        int bu0 = f.inter_w, bu1 = -1, bv0 = f.inter_h, bv1 = -1;
         for (int64_t k = 0; k < f.n[2]; k++) {
             sc_slice sl;
             if (!sc_slice_setup(&f, k, &sl) || sl.z < lo[2] || sl.z >= hi[2])
@@ -628,35 +905,11 @@ int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
             if (va < bv0) bv0 = (int)va;
             if (vb > bv1) bv1 = (int)vb;
         }
-        struct brick_job job = {&f, &sp, wks, acc, lo, hi, lorg};
-        if (pool)
-            sc_pool_run(pool, brick_worker, &job);
-        else
-            brick_rows(&job, 0, 1);
+        if (bu1 >= bu0 && bv1 >= bv0)
+            mine = (crect){bu0, bv0, bu1 + 1, bv1 + 1};
     }
-
-    /* 6. direct-send: each brick's touched rectangle to rank 0, folded
-     * there in depth order */
-    uint64_t t_comp = sc_now_ns();
-    unsigned long long sent = 0;
-    int rect[4] = {bu0, bv0, bu1 >= bu0 ? bu1 - bu0 + 1 : 0, bv1 >= bv0 ? bv1 - bv0 + 1 : 0};
-    if (rank != 0 && worker) {
-        MPI_Send(rect, 4, MPI_INT, 0, 201, world);
-        const int w = rect[2], hgt = rect[3];
-        if (w > 0 && hgt > 0) {
-            const int per = ROWS_PER_MSG(w);
-            for (int r0 = 0; r0 < hgt; r0 += per) {
-                int nr = hgt - r0 < per ? hgt - r0 : per;
-                for (int r = 0; r < nr; r++)
-                    memmove(acc + 4 * (size_t)r * w,
-                            acc + 4 * ((size_t)(bv0 + r0 + r) * f.inter_w + (size_t)bu0),
-                            sizeof(float) * 4 * (size_t)w);
-                MPI_Send(acc, nr * w * 4, MPI_FLOAT, 0, 202, world);
-                sent += (unsigned long long)nr * w * 16;
-            }
-        }
-    } else if (rank == 0) {
-        /* the depth order of the bricks (see the top of this file) */
+    MPI_Allgather(&mine, 4, MPI_INT, foot, 4, MPI_INT, world);
+    {
         int d[3];
         const int64_t zb = f.z_first + (f.n[2] - 1) * f.z_step;
         d[0] = -sgn_d(sc_factor_offset_x(&f, zb) - sc_factor_offset_x(&f, f.z_first));
@@ -671,38 +924,156 @@ int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
                 order[b].key += d[q] * k.c[f.perm[q]];
         }
         qsort(order, (size_t)nb, sizeof *order, cmp_order);
-        sc_acc_clear(NULL, res, npix, init);
-        for (int i = 0; i < nb; i++) {
-            const int b = order[i].b;
-            int rr[4];
-            if (b == 0) {
-                memcpy(rr, rect, sizeof rr);
-                for (int r = 0; r < rr[3]; r++) {
-                    size_t at = 4 * ((size_t)(rr[1] + r) * f.inter_w + (size_t)rr[0]);
-                    fold(mode, stop, rr[2], res + at, acc + at);
-                }
-                continue;
-            }
-            MPI_Recv(rr, 4, MPI_INT, b, 201, world, MPI_STATUS_IGNORE);
-            const int w = rr[2], hgt = rr[3];
-            if (w <= 0 || hgt <= 0)
-                continue;
-            const int per = ROWS_PER_MSG(w);
-            for (int r0 = 0; r0 < hgt; r0 += per) {
-                int nr = hgt - r0 < per ? hgt - r0 : per;
-                MPI_Recv(tmp, nr * w * 4, MPI_FLOAT, b, 202, world, MPI_STATUS_IGNORE);
-                for (int r = 0; r < nr; r++)
-                    fold(mode, stop, w,
-                         res + 4 * ((size_t)(rr[1] + r0 + r) * f.inter_w + (size_t)rr[0]),
-                         tmp + 4 * (size_t)r * w);
-            }
+    }
+    int64_t cost_d = 0, cost_s = 0;
+    if (!(bsent = calloc((size_t)nb, sizeof *bsent)) ||
+        !(brecv = calloc((size_t)nb, sizeof *brecv)) ||
+        plan_make(&plan, nb, order, foot, W, H))
+        rc = sc_error(ctx, SC_ENOMEM, "out of memory for the compositing plan");
+    int swap = 0;
+    if (!rc) {
+        plan_cost(&plan, nb, order, foot, W, H, 0, bsent, brecv, &cost_d, &cost_s);
+        /* AUTO: with a core per rank, the scheme with fewer bytes on its
+         * critical path; on a node with more ranks than cores the ranks'
+         * work is serialised anyway and the total counts, which is always
+         * direct-send's (every footprint pixel moves once) */
+        int64_t ts = 0;
+        if (g_composite == SC_MPI_COMPOSITE_AUTO && oversubscribed()) {
+            plan_cost(&plan, nb, order, foot, W, H, 1, bsent, brecv, &cost_d, &cost_s);
+            for (int b = 0; b < nb; b++)
+                ts += bsent[b];
+            cost_s = ts;     /* direct: its total is its critical path */
+            plan_cost(&plan, nb, order, foot, W, H, 0, bsent, brecv, &cost_d, &ts);
         }
+        swap = nb > 1 && (g_composite == SC_MPI_COMPOSITE_SWAP ||
+                          (g_composite == SC_MPI_COMPOSITE_AUTO && cost_s < cost_d));
+        if (swap)
+            plan_cost(&plan, nb, order, foot, W, H, 1, bsent, brecv, &cost_d, &cost_s);
+    }
+    /* buffers: direct-send, rank 0 folds into res what it receives in tmp
+     * (the whole image); binary swap, every brick's rank a send and a
+     * receive buffer of at most half the image (the first round's
+     * region), rank 0 also res */
+    int64_t cap = swap ? ((int64_t)(W > H ? (W + 1) / 2 : W) * (W > H ? H : (H + 1) / 2)) +
+                             W + H : npix;
+    if (cap > (1 << 24))
+        cap = 1 << 24;
+    if (!rc && rank == 0 && !(res = malloc(sizeof(float) * 4 * (size_t)npix)))
+        rc = sc_error(ctx, SC_ENOMEM, "out of memory compositing a %dx%d intermediate "
+                      "image", f.inter_w, f.inter_h);
+    if (!rc && (swap ? worker : rank == 0) && !(tmp = malloc(sizeof(float) * 4 * (size_t)cap)))
+        rc = sc_error(ctx, SC_ENOMEM, "out of memory compositing a %dx%d intermediate "
+                      "image", f.inter_w, f.inter_h);
+    if (!rc && swap && worker && !(sbuf = malloc(sizeof(float) * 4 * (size_t)cap)))
+        rc = sc_error(ctx, SC_ENOMEM, "out of memory for the binary-swap buffers of a "
+                      "%dx%d intermediate image", f.inter_w, f.inter_h);
+    if ((rc = sc_mpi_agree(ctx, rc)))
+        goto done;
+    const float *init = h[SC_INTEGRATE]->cls->acc_init;
+    const sc_mode mode = h[SC_INTEGRATE]->cls->mode;
+    sc_acc_clear(pool, acc, npix, init);
+    stats->setup_ms = (double)(sc_now_ns() - t_setup) * 1e-6;
+
+    /* 6. the brick's samples, slice by slice front to back */
+    if (worker) {
+        struct brick_job job = {&f, &sp, wks, acc, lo, hi, lorg};
+        if (pool)
+            sc_pool_run(pool, brick_worker, &job);
+        else
+            brick_rows(&job, 0, 1);
+    }
+
+    uint64_t t_comp = sc_now_ns();
+    unsigned long long sent = 0;
+    if (rank == 0)
+        sc_acc_clear(NULL, res, npix, init);
+    if (!swap) {
+        /* 7a. direct-send: each brick's footprint to rank 0, folded there
+         * in depth order */
+        if (rank != 0 && worker)
+            xfer(world, 202, 0, mine, -1, mine, acc, NULL, W, acc, NULL, cap, X_COPY, mode,
+                 stop, &sent);
+        else if (rank == 0)
+            for (int i = 0; i < nb; i++) {
+                const int b = order[i].b;
+                if (b == 0) {
+                    for (int r = mine.y0; r < mine.y1; r++) {
+                        size_t at = 4 * ((size_t)r * W + (size_t)mine.x0);
+                        fold(mode, stop, mine.x1 - mine.x0, res + at, acc + at);
+                    }
+                    continue;
+                }
+                xfer(world, 202, -1, foot[b], b, foot[b], res, NULL, W, NULL, tmp, cap,
+                     X_BEHIND, mode, stop, &sent);
+            }
+    } else if (worker) {
+        /* 7b. binary swap (the plan above): fold the extra ranks into
+         * their depth neighbours, swap halves log2 P times, gather the
+         * regions on rank 0 */
+        int pos = 0;
+        while (order[pos].b != rank)
+            pos++;
+        int v = -1;
+        if (pos < 2 * plan.e) {
+            if (pos % 2)
+                xfer(world, 210, order[pos - 1].b, mine, -1, mine, acc, NULL, W, sbuf, tmp, cap,
+                     X_BEHIND, mode, stop, &sent);
+            else {
+                v = pos / 2;
+                const int from = order[pos + 1].b;
+                xfer(world, 210, -1, mine, from, foot[from], acc, NULL, W, sbuf, tmp, cap,
+                     X_BEHIND, mode, stop, &sent);
+            }
+        } else {
+            v = pos - plan.e;
+        }
+        for (int r = 0; v >= 0 && r < plan.rounds; r++) {
+            const int u = v ^ (1 << r), peer = plan.vb[u];
+            crect keep, give;
+            swap_region(&plan, W, H, v, r, &keep, &give);
+            const crect *t = plan.t + (size_t)r * plan.P;
+            xfer(world, 211 + r, peer, rmeet(t[v], give), peer, rmeet(t[u], keep), acc, NULL,
+                 W, sbuf, tmp, cap, (v >> r) & 1 ? X_FRONT : X_BEHIND, mode, stop, &sent);
+        }
+        const crect *fin = plan.t + (size_t)plan.rounds * plan.P;
+        if (v >= 0 && rank != 0)
+            xfer(world, 250, 0, fin[v], -1, fin[v], acc, NULL, W, sbuf, tmp, cap, X_COPY, mode,
+                 stop, &sent);
+        if (rank == 0)
+            for (int u = 0; u < plan.P; u++) {
+                if (plan.vb[u] == 0) {
+                    for (int r = fin[u].y0; r < fin[u].y1; r++) {
+                        size_t at = 4 * ((size_t)r * W + (size_t)fin[u].x0);
+                        memcpy(res + at, acc + at,
+                               sizeof(float) * 4 * (size_t)(fin[u].x1 - fin[u].x0));
+                    }
+                    continue;
+                }
+                xfer(world, 250, -1, fin[u], plan.vb[u], fin[u], acc, res, W, sbuf, tmp, cap,
+                     X_COPY, mode, stop, &sent);
+            }
     }
     double comp_ms = (double)(sc_now_ns() - t_comp) * 1e-6;
     if (worker)
         sc_workers_stats(wks, nthreads, stats);
-    unsigned long long mine[3] = {sent, stats->samples, worker ? g_brick.bytes : 0}, sum[3];
-    MPI_Reduce(mine, sum, 3, MPI_UNSIGNED_LONG_LONG, MPI_SUM, 0, world);
+    unsigned long long part[3] = {sent, stats->samples, worker ? g_brick.bytes : 0}, sum[3];
+    MPI_Reduce(part, sum, 3, MPI_UNSIGNED_LONG_LONG, MPI_SUM, 0, world);
+    memset(&g_report, 0, sizeof g_report);
+    g_report.scheme = swap ? SC_MPI_COMPOSITE_SWAP : SC_MPI_COMPOSITE_DIRECT;
+    g_report.bricks = nb;
+    g_report.rounds = swap ? plan.rounds : 0;
+    for (int b = 0; b < nb; b++) {
+        uint64_t sb = 16 * (uint64_t)bsent[b], rb = 16 * (uint64_t)brecv[b];
+        g_report.sent_bytes += sb;
+        if (sb > g_report.max_sent_bytes)
+            g_report.max_sent_bytes = sb;
+        if (rb > g_report.max_recv_bytes)
+            g_report.max_recv_bytes = rb;
+    }
+    g_report.cost_direct = 16 * (uint64_t)cost_d;
+    g_report.cost_swap = 16 * (uint64_t)cost_s;
+    g_report.ms = comp_ms;
+    g_report_valid = 1;
 
     /* 7. rank 0 finishes, warps and clips */
     if (rank == 0) {
@@ -723,11 +1094,27 @@ done:
     free(res);
     free(tmp);
     free(order);
+    free(foot);
+    free(sbuf);
+    free(bsent);
+    free(brecv);
+    plan_free(&plan);
     sc_image_destroy(&inter);
     return rc;
 }
 
 #else /* !SC_HAVE_MPI */
+
+void sc_mpi_set_composite(sc_mpi_composite how)
+{
+    (void)how;
+}
+
+int sc_mpi_last_composite(sc_mpi_composite_report *out)
+{
+    (void)out;
+    return 0;
+}
 
 int sc_mpi_bricks_volume_load(sc_context *ctx, const char *path,
                               const struct sc_load_options *opts, sc_volume **out)
