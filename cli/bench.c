@@ -1895,15 +1895,8 @@ static int bench_mpi(int argc, char **argv)
                 return cli_usage_error("bench: option %s needs a value", a);
             const char *v = argv[++i];
             if (!strcmp(a, "--mpi-composite")) {
-                if (!strcmp(v, "auto"))
-                    sc_mpi_set_composite(SC_MPI_COMPOSITE_AUTO);
-                else if (!strcmp(v, "direct"))
-                    sc_mpi_set_composite(SC_MPI_COMPOSITE_DIRECT);
-                else if (!strcmp(v, "swap"))
-                    sc_mpi_set_composite(SC_MPI_COMPOSITE_SWAP);
-                else
-                    return cli_usage_error("bench: --mpi-composite '%s': expected auto, "
-                                           "direct or swap", v);
+                if (cli_mpi_composite(v))
+                    return CLI_BAD;
             } else if (!strcmp(a, "--out")) {
                 if (!*v)
                     return cli_usage_error("bench: --out: empty folder name");

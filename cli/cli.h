@@ -41,6 +41,10 @@ extern const char cli_load_help[];
 /* Parses an image size "WxH" (each 1..SC_MAX_IMAGE): 0 on success. */
 int cli_parse_wxh(const char *text, int *w, int *h);
 
+/* --mpi-composite auto|direct|swap (sc_mpi_set_composite); CLI_BAD after
+ * the message. */
+int cli_mpi_composite(const char *v);
+
 /* Parses a memory size ("512M", "2G", "1048576"): SC_EINVAL on bad text. */
 int cli_parse_size(sc_context *ctx, const char *text, size_t *out);
 

@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <shearcast/mpi.h>
 #include "cli.h"
 
 const char cli_load_help[] =
@@ -189,3 +190,16 @@ int cli_parse_wxh(const char *text, int *w, int *h)
     return 0;
 }
 
+
+int cli_mpi_composite(const char *v)
+{
+    if (!strcmp(v, "auto"))
+        sc_mpi_set_composite(SC_MPI_COMPOSITE_AUTO);
+    else if (!strcmp(v, "direct"))
+        sc_mpi_set_composite(SC_MPI_COMPOSITE_DIRECT);
+    else if (!strcmp(v, "swap"))
+        sc_mpi_set_composite(SC_MPI_COMPOSITE_SWAP);
+    else
+        return cli_usage_error("--mpi-composite '%s': expected auto, direct or swap", v);
+    return CLI_OK;
+}

@@ -185,16 +185,8 @@ int cli_render(int argc, char **argv)
             }
             ro.threads = (int)n;
         } else if (!strcmp(a, "--mpi-composite")) {
-            if (!strcmp(v, "auto"))
-                sc_mpi_set_composite(SC_MPI_COMPOSITE_AUTO);
-            else if (!strcmp(v, "direct"))
-                sc_mpi_set_composite(SC_MPI_COMPOSITE_DIRECT);
-            else if (!strcmp(v, "swap"))
-                sc_mpi_set_composite(SC_MPI_COMPOSITE_SWAP);
-            else {
-                cli_usage_error("--mpi-composite '%s': expected auto, direct or swap", v);
+            if (cli_mpi_composite(v))
                 goto out;
-            }
         } else if (!strcmp(a, "--repeat")) {
             char *end;
             long n = strtol(v, &end, 10);
