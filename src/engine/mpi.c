@@ -279,6 +279,34 @@ void sc_mpi_header_to(const sc_mpi_header *h, sc_volume *v)
  * it was loaded as: one at a time). */
 static sc_mpi_source g_raw;
 
+int sc_mpi_frame_volume(sc_context *ctx, const char *engine, const char *loader,
+                        const char *hint, const sc_volume *vol, const sc_mpi_source *src,
+                        sc_mpi_header *hd, uint64_t key[3], int *raw)
+{
+    int rc = SC_OK;
+    *raw = 0;
+    if (sc_mpi_rank() == 0) {
+        *raw = vol && src->vol == vol && !vol->data;
+        if (!vol || (!*raw && !vol->data))
+            rc = sc_error(ctx, SC_EINVAL, "engine %s: rank 0 has no volume data%s", engine,
+                          hint);
+        else
+            sc_mpi_header_of(vol, hd);
+        key[0] = vol ? vol->serial : 0;   /* not the address: it recurs */
+        key[1] = (uint64_t)(uintptr_t)(vol ? vol->data : NULL);
+        key[2] = (uint64_t)*raw;
+    }
+    if ((rc = sc_mpi_agree(ctx, rc)))
+        return rc;
+    MPI_Bcast(hd, (int)sizeof *hd, MPI_BYTE, 0, MPI_COMM_WORLD);
+    MPI_Bcast(key, 3, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+    MPI_Bcast(raw, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    if (*raw && src->vol != vol)
+        rc = sc_error(ctx, SC_EINVAL, "engine %s: this rank did not load the raw file (%s on "
+                      "every rank)", engine, loader);
+    return sc_mpi_agree(ctx, rc);
+}
+
 /* "NXxNYxNZ:TYPE[:ENDIAN]"; 0 when it does not parse (sc_load_raw then
  * reports the problem in its own words). */
 int sc_mpi_parse_raw(const char *spec, int64_t dim[3], sc_dtype *type, int *big)
@@ -1030,25 +1058,8 @@ int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     const int rank = sc_mpi_rank();
 
     /* 1. rank 0's volume: header, identity, where the data comes from */
-    if (rank == 0) {
-        raw = vol && g_raw.vol == vol && !vol->data;
-        if (!vol || (!raw && !vol->data))
-            rc = sc_error(ctx, SC_EINVAL, "engine mpi-columns: rank 0 has no volume data");
-        else
-            sc_mpi_header_of(vol, &hd);
-        key[0] = vol ? vol->serial : 0;   /* not the address: it recurs */
-        key[1] = (uint64_t)(uintptr_t)(vol ? vol->data : NULL);
-        key[2] = (uint64_t)raw;
-    }
-    if ((rc = sc_mpi_agree(ctx, rc)))
-        return rc;
-    MPI_Bcast(&hd, (int)sizeof hd, MPI_BYTE, 0, world);
-    MPI_Bcast(key, 3, MPI_UINT64_T, 0, world);
-    MPI_Bcast(&raw, 1, MPI_INT, 0, world);
-    if (raw && g_raw.vol != vol)
-        rc = sc_error(ctx, SC_EINVAL, "engine mpi-columns: this rank did not load the raw "
-                      "file (sc_mpi_volume_load on every rank)");
-    if ((rc = sc_mpi_agree(ctx, rc)))
+    if ((rc = sc_mpi_frame_volume(ctx, "mpi-columns", "sc_mpi_volume_load", "", vol, &g_raw,
+                                  &hd, key, &raw)))
         return rc;
 
     /* 2. the same factorization and grid on every rank */

@@ -754,26 +754,9 @@ int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     const int rank = sc_mpi_rank(), size = sc_mpi_size();
 
     /* 1. rank 0's volume: header, identity, where the data comes from */
-    if (rank == 0) {
-        raw = vol && g_src.vol == vol && !vol->data;
-        if (!vol || (!raw && !vol->data))
-            rc = sc_error(ctx, SC_EINVAL, "engine mpi-bricks: rank 0 has no volume data "
-                          "(raw files: load with sc_mpi_bricks_volume_load)");
-        else
-            sc_mpi_header_of(vol, &hd);
-        key[0] = vol ? vol->serial : 0;   /* not the address: it recurs */
-        key[1] = (uint64_t)(uintptr_t)(vol ? vol->data : NULL);
-        key[2] = (uint64_t)raw;
-    }
-    if ((rc = sc_mpi_agree(ctx, rc)))
-        return rc;
-    MPI_Bcast(&hd, (int)sizeof hd, MPI_BYTE, 0, world);
-    MPI_Bcast(key, 3, MPI_UINT64_T, 0, world);
-    MPI_Bcast(&raw, 1, MPI_INT, 0, world);
-    if (raw && g_src.vol != vol)
-        rc = sc_error(ctx, SC_EINVAL, "engine mpi-bricks: this rank did not load the raw "
-                      "file (sc_mpi_bricks_volume_load on every rank)");
-    if ((rc = sc_mpi_agree(ctx, rc)))
+    if ((rc = sc_mpi_frame_volume(ctx, "mpi-bricks", "sc_mpi_bricks_volume_load",
+                                  " (raw files: load with sc_mpi_bricks_volume_load)", vol,
+                                  &g_src, &hd, key, &raw)))
         return rc;
 
     /* 2. the global factorization, the same on every rank */

@@ -46,6 +46,16 @@ typedef struct sc_mpi_source {
 int sc_mpi_offset_load(sc_context *ctx, const char *path, const sc_load_options *opts,
                        sc_mpi_source *src, sc_volume **out, int *gz, uint64_t *vol_bytes);
 void sc_mpi_source_clear(sc_mpi_source *src);
+/* Collective, the first step of both MPI engines' frames: rank 0's volume
+ * must hold its voxels or be src's header-only volume (read by offset:
+ * *raw = 1); every rank gets its header *hd, the identity part of the tile
+ * cache's key (key[0..2]: serial, data address, raw) and *raw; with raw,
+ * every rank must have loaded the same file (src->vol == vol).  engine and
+ * loader name the engine and its loader in messages, hint ends rank 0's
+ * "no volume data" message.  Failures are agreed. */
+int sc_mpi_frame_volume(sc_context *ctx, const char *engine, const char *loader,
+                        const char *hint, const sc_volume *vol, const sc_mpi_source *src,
+                        sc_mpi_header *hd, uint64_t key[3], int *raw);
 /* Collective: rank 0 reads the whole file (sc_volume_load) and keeps it,
  * the other ranks get its header.  gz, gz_bytes from sc_mpi_offset_load: a
  * gzip'd NIfTI file whose decompressed size exceeds --max-memory is
@@ -53,12 +63,12 @@ void sc_mpi_source_clear(sc_mpi_source *src);
  * sc_mpi_whole_fits. */
 int sc_mpi_rank0_load(sc_context *ctx, const char *path, const sc_load_options *opts,
                       int gz, uint64_t gz_bytes, sc_volume **out);
-/* On rank 0, before it sends the parts: SC_ELIMIT with a message when the
- * whole volume, rank 0's own part and the send buffer exceed the
- * --max-memory of the last sc_mpi_rank0_load (part: "columns", "bricks"). */
 /* This rank's thread pool for --threads N (kept across frames, freed by
  * sc_mpi_finalize); *out NULL for one thread. */
 int sc_mpi_pool(sc_context *ctx, int nthreads, sc_pool **out);
+/* On rank 0, before it sends the parts: SC_ELIMIT with a message when the
+ * whole volume, rank 0's own part and the send buffer exceed the
+ * --max-memory of the last sc_mpi_rank0_load (part: "columns", "bricks"). */
 int sc_mpi_whole_fits(sc_context *ctx, uint64_t whole, uint64_t own, uint64_t buf,
                       const char *part);
 
