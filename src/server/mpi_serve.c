@@ -48,7 +48,6 @@ static int bcast_json(json_t **o)
     free(text);
     return 0;
 }
-#endif
 
 static int load(sc_context *ctx, sc_engine engine, const char *path,
                 const char *raw, size_t max_bytes, sc_volume **out)
@@ -121,6 +120,8 @@ static int apply_state(sc_context *ctx, sc_pipeline *p, json_t *st,
     ro->threads = (int)json_integer_value(json_object_get(r, "threads"));
     return SC_OK;
 }
+
+#endif /* SC_HAVE_MPI */
 
 /* Rank 0: the collective load of vol_ref v's file (all ranks). */
 int sc_srv_mpi_load(sc_context *ctx, sc_server *srv, const char *path,
