@@ -125,20 +125,8 @@ fi
 # the ranks split the file's k range, so only the ranks past the end fail;
 # rank 0 prints one line naming the first of them, everyone exits 2.
 head -c 15000 v.raw > t.raw
-rm -f t.png
-$MPIRUN -n 4 "$SC" render t.raw "${RAW[@]}" "${SIZE[@]}" --view 89,0,0 --engine mpi-columns \
-  -o t.png >out.txt 2>err.txt
-rc=$?
-lines=$(grep -c '^shearcast:' err.txt)
-if [ $rc -eq 124 ]; then bad "truncated raw: the job hung (timeout)"
-elif [ $rc -ne 2 ]; then bad "truncated raw: exit $rc, expected 2"
-elif [ "$lines" -ne 1 ]; then bad "truncated raw: $lines shearcast lines, expected 1: $(cat err.txt)"
-elif ! grep -q '^shearcast: rank [1-9]: t.raw: file ended at byte 15000.*truncated' err.txt; then
-  bad "truncated raw: message: $(grep '^shearcast:' err.txt)"
-else
-  echo "ok: truncated raw: $(grep '^shearcast:' err.txt)"
-fi
-[ -e t.png ] && bad "truncated raw: an image was written"
+expect_job_error "truncated raw" 2 '^shearcast: rank [1-9]: t.raw: file ended at byte 15000.*truncated' t.png \
+  $MPIRUN -n 4 "$SC" render t.raw "${RAW[@]}" "${SIZE[@]}" --view 89,0,0 --engine mpi-columns -o t.png
 # A rank that cannot allocate: rank 1 under a 400 MB address-space limit
 # (ulimit -v, the rank's own) cannot hold a 6000x6000 image; rank 0 names
 # it and the cause, exit 1 (out of memory), no image, no hang.  (This hung
@@ -147,16 +135,9 @@ fi
 if ldd "$SC" 2>/dev/null | grep -q libasan; then
   echo "skip: allocation failure under ASan"
 else
-  rm -f oom.png
-  $MPIRUN -n 3 sh -c '[ "$OMPI_COMM_WORLD_RANK" = 1 ] && ulimit -v 400000; exec "$@"' sh \
-    "$SC" render demo:marschner-lobb:37 --size 6000x6000 --engine mpi-columns -o oom.png >out.txt 2>err.txt
-  rc=$?
-  if [ $rc -ne 1 ] || [ "$(grep -c '^shearcast:' err.txt)" -ne 1 ] ||
-     ! grep -q '^shearcast: rank 1: out of memory for a 6000x6000 image' err.txt || [ -e oom.png ]; then
-    bad "rank out of memory: exit $rc: $(grep '^shearcast' err.txt)"
-  else
-    echo "ok: rank out of memory: $(grep '^shearcast:' err.txt)"
-  fi
+  expect_job_error "rank out of memory" 1 '^shearcast: rank 1: out of memory for a 6000x6000 image' oom.png \
+    $MPIRUN -n 3 sh -c '[ "$OMPI_COMM_WORLD_RANK" = 1 ] && ulimit -v 400000; exec "$@"' sh \
+    "$SC" render demo:marschner-lobb:37 --size 6000x6000 --engine mpi-columns -o oom.png
 fi
 # A rank that dies mid-frame (SIGKILL from the test): OpenMPI's mpirun
 # ends the job and names the rank and the signal; it must do so within
@@ -182,14 +163,8 @@ else
 fi
 
 # a missing file: rank 0's message, once
-$MPIRUN -n 3 "$SC" render missing.nii "${SIZE[@]}" --engine mpi-columns -o m.png >out.txt 2>err.txt
-rc=$?
-lines=$(grep -c '^shearcast:' err.txt)
-if [ $rc -ne 2 ] || [ "$lines" -ne 1 ] || ! grep -q '^shearcast: rank 0: missing.nii: cannot open' err.txt; then
-  bad "missing file: exit $rc, $(grep '^shearcast:' err.txt)"
-else
-  echo "ok: missing file: $(grep '^shearcast:' err.txt)"
-fi
+expect_job_error "missing file" 2 '^shearcast: rank 0: missing.nii: cannot open' m.png \
+  $MPIRUN -n 3 "$SC" render missing.nii "${SIZE[@]}" --engine mpi-columns -o m.png
 # only rank 0 prints: --timings gives one table
 $MPIRUN -n 3 "$SC" render demo:marschner-lobb:37 "${SIZE[@]}" --engine mpi-columns --timings \
   -o timed.png >out.txt 2>err.txt || bad "timings run failed: $(head -3 err.txt)"

@@ -146,20 +146,8 @@ echo "ok: $pass images match the serial engine's"
 # inside the far half of k: only the ranks of those bricks (4..7) fail to
 # read; rank 0 prints one line naming the first of them, every rank exits 2.
 head -c 15000 v.raw > t.raw
-rm -f t.png
-$MPIRUN -n 8 "$SC" render t.raw "${RAW[@]}" "${SIZE[@]}" --engine mpi-bricks \
-  -o t.png >out.txt 2>err.txt
-rc=$?
-lines=$(grep -c '^shearcast:' err.txt)
-if [ $rc -eq 124 ]; then bad "truncated raw: the job hung (timeout)"
-elif [ $rc -ne 2 ]; then bad "truncated raw: exit $rc, expected 2"
-elif [ "$lines" -ne 1 ]; then bad "truncated raw: $lines shearcast lines, expected 1: $(cat err.txt)"
-elif ! grep -q "^shearcast: rank 4: t.raw: file ended at byte 15000.*this rank's brick.*truncated" err.txt; then
-  bad "truncated raw: message: $(grep '^shearcast:' err.txt)"
-else
-  echo "ok: truncated raw: $(grep '^shearcast:' err.txt)"
-fi
-[ -e t.png ] && bad "truncated raw: an image was written"
+expect_job_error "truncated raw" 2 "^shearcast: rank 4: t.raw: file ended at byte 15000.*this rank's brick.*truncated" \
+  t.png $MPIRUN -n 8 "$SC" render t.raw "${RAW[@]}" "${SIZE[@]}" --engine mpi-bricks -o t.png
 
 [ $fail = 0 ] && echo "cli_mpi_bricks: all passed"
 exit $fail

@@ -7,22 +7,10 @@ bin=$1
 tmp=${SC_TEST_TMP:-/tmp/sc_cli_render}
 mkdir -p "$tmp"
 src=${SC_SOURCE_DIR:-$(dirname "$0")/..}
-fails=0
-pass() { echo "ok   $1"; }
-fail() { echo "FAIL $1"; fails=$((fails + 1)); }
+. "$(dirname "${BASH_SOURCE[0]}")/cli_checks.bash"
 
 # png_size FILE -> "W H" from the IHDR chunk
 png_size() { od -An -tu1 -j16 -N8 "$1" | awk '{print $1*16777216+$2*65536+$3*256+$4, $5*16777216+$6*65536+$7*256+$8}'; }
-
-# expect_error NAME SUBSTRING CMD...: exit status 2, one line on stderr with SUBSTRING
-expect_error() {
-  local name=$1 want=$2; shift 2
-  local err rc
-  err=$("$@" 2>&1 >/dev/null); rc=$?
-  if [ $rc -ne 2 ]; then fail "$name: exit $rc, expected 2 ($err)"; return; fi
-  if [ "$(printf '%s\n' "$err" | wc -l)" -ne 1 ]; then fail "$name: more than one line: $err"; return; fi
-  case "$err" in *"$want"*) pass "$name: $err" ;; *) fail "$name: '$err' lacks '$want'" ;; esac
-}
 
 for mode in mip xray ea minip average; do
   out="$tmp/demo_$mode.png"

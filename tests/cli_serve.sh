@@ -10,17 +10,7 @@ set -u
 bin=$1
 tmp=${SC_TEST_TMP:-/tmp/sc_cli_serve}
 rm -rf "$tmp"; mkdir -p "$tmp/data" "$tmp/tmp"
-fails=0
-pass() { echo "ok   $1"; }
-fail() { echo "FAIL $1"; fails=$((fails + 1)); }
-expect_error() {
-  local name=$1 want=$2; shift 2
-  local err rc
-  err=$("$@" 2>&1 >/dev/null); rc=$?
-  if [ $rc -ne 2 ]; then fail "$name: exit $rc, expected 2 ($err)"; return; fi
-  if [ "$(printf '%s\n' "$err" | wc -l)" -ne 1 ]; then fail "$name: more than one line: $err"; return; fi
-  case "$err" in *"$want"*) pass "$name: $err" ;; *) fail "$name: '$err' lacks '$want'" ;; esac
-}
+. "$(dirname "${BASH_SOURCE[0]}")/cli_checks.bash"
 
 brain=${SC_BRAIN:-/usr/share/mricron/templates/ch2.nii.gz}
 if [ -f "$brain" ]; then

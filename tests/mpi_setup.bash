@@ -27,6 +27,25 @@ fi
 fail=0 pass=0
 bad() { echo "FAIL: $*"; fail=1; }
 
+# expect_job_error NAME RC REGEX IMAGE CMD...: CMD (an mpirun of a render
+# writing IMAGE) must exit RC, not hang (124: the timeout), print exactly
+# one "shearcast:" line on stderr matching REGEX, and write no IMAGE.
+expect_job_error() {
+  local name=$1 want=$2 re=$3 image=$4 rc lines
+  shift 4
+  rm -f "$image"
+  "$@" >out.txt 2>err.txt
+  rc=$?
+  lines=$(grep -c '^shearcast:' err.txt)
+  if [ $rc -eq 124 ]; then bad "$name: the job hung (timeout)"
+  elif [ $rc -ne "$want" ]; then bad "$name: exit $rc, expected $want: $(grep '^shearcast:' err.txt)"
+  elif [ "$lines" -ne 1 ]; then bad "$name: $lines shearcast lines, expected 1: $(cat err.txt)"
+  elif ! grep -q "$re" err.txt; then bad "$name: message: $(grep '^shearcast:' err.txt)"
+  else echo "ok: $name: $(grep '^shearcast:' err.txt)"
+  fi
+  [ -e "$image" ] && bad "$name: an image was written"
+}
+
 python3 - <<'PY' || { echo "FAIL: cannot write the raw volume"; exit 1; }
 import math, struct
 nx, ny, nz = 29, 23, 17
