@@ -136,6 +136,14 @@ int sc_session_init(session *s);                   /* pipeline, defaults */
 void sc_session_fini(session *s);
 void sc_srv_vol_free(vol_ref *v);                  /* the volume, its upload */
 json_t *sc_session_hello(session *s);
+/* {stage: active handler} of a pipeline. */
+json_t *sc_srv_handlers_json(sc_pipeline *p);
+/* Every parameter of every handler, typed JSON (null: auto), keyed
+ * HANDLER.PARAM or, with stage_keys, STAGE.HANDLER.PARAM. */
+json_t *sc_srv_params_json(sc_pipeline *p, int stage_keys);
+/* A JSON scalar as the text sc_pipeline_set parses (numbers exactly,
+ * null as auto); -1 for arrays and objects. */
+int sc_srv_param_text(json_t *v, char *buf, size_t size, const char **out);
 void sc_session_text(session *s, const char *text, size_t len);
 void sc_session_binary(session *s, const unsigned char *data, size_t len);
 void sc_session_cancel_upload(session *s);

@@ -59,36 +59,17 @@ static int load(sc_context *ctx, sc_engine engine, const char *path,
                                           : sc_mpi_volume_load(ctx, path, &lo, out);
 }
 
-/* The full state of p as {"select": {stage: name}, "params": {key: text}}. */
+/* The full state of p: the active handlers, every parameter of every
+ * handler (exact values, stage-qualified keys) and the render options. */
 static json_t *full_state(sc_pipeline *p, const sc_render_options *ro)
 {
-    json_t *sel = json_object(), *par = json_object();
-    char buf[128];
-    for (int s = 0; s < SC_STAGE_COUNT; s++)
-        json_object_set_new(sel, sc_stage_name((sc_stage)s),
-                            json_string(sc_pipeline_active(p, (sc_stage)s)->cls->name));
-    for (const sc_handler_class *const *c = sc_handler_classes(); *c; c++) {
-        sc_handler *h = sc_pipeline_handler(p, (*c)->stage, (*c)->name);
-        for (const sc_param *q = (*c)->params; h && q && q->name; q++) {
-            char key[200];
-            snprintf(key, sizeof key, "%s.%s.%s", sc_stage_name((*c)->stage),
-                     (*c)->name, q->name);
-            if (q->type == SC_PARAM_STRING) {
-                const char *t = *(char *const *)((const char *)h->priv + q->offset);
-                json_object_set_new(par, key, json_string(t ? t : ""));
-            } else {
-                sc_param_format(q, h->priv, buf, sizeof buf);
-                json_object_set_new(par, key, json_string(buf));
-            }
-        }
-    }
     /* doubles go as JSON reals, which jansson prints exactly (%.17g) */
     return json_pack("{s:o, s:o, s:{s:i, s:i, s:i, s:f, s:f, s:f, s:f, s:f, s:f, s:i}}",
-                     "select", sel, "params", par, "ro", "engine", (int)ro->engine,
-                     "width", ro->width, "height", ro->height, "zoom", ro->zoom,
-                     "az", ro->view.az, "el", ro->view.el, "roll", ro->view.roll,
-                     "pan_x", ro->view.pan[0], "pan_y", ro->view.pan[1],
-                     "threads", ro->threads);
+                     "select", sc_srv_handlers_json(p), "params", sc_srv_params_json(p, 1),
+                     "ro", "engine", (int)ro->engine, "width", ro->width, "height",
+                     ro->height, "zoom", ro->zoom, "az", ro->view.az, "el", ro->view.el,
+                     "roll", ro->view.roll, "pan_x", ro->view.pan[0], "pan_y",
+                     ro->view.pan[1], "threads", ro->threads);
 }
 
 static int apply_state(sc_context *ctx, sc_pipeline *p, json_t *st,
@@ -102,9 +83,13 @@ static int apply_state(sc_context *ctx, sc_pipeline *p, json_t *st,
                 sc_pipeline_select(ctx, p, (sc_stage)s, json_string_value(v)))
                 return ctx->code;
     }
-    json_object_foreach(json_object_get(st, "params"), k, v)
-        if (sc_pipeline_set(ctx, p, k, json_string_value(v)))
-            return ctx->code;
+    json_object_foreach(json_object_get(st, "params"), k, v) {
+        char buf[64];
+        const char *text;
+        if (sc_srv_param_text(v, buf, sizeof buf, &text) ||
+            sc_pipeline_set(ctx, p, k, text))
+            return ctx->code ? ctx->code : SC_EINVAL;
+    }
     if (sc_pipeline_commit(ctx, p))
         return ctx->code;
     memset(ro, 0, sizeof *ro);

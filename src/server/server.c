@@ -174,11 +174,6 @@ void sc_srv_session_unref(session *s)
 }
 
 
-static uint64_t now_ns(void)
-{
-    return sc_now_ns();
-}
-
 /* Waits for a session with work or a still frame due; NULL when stopping.
  * Returns with the session's jobs still attached (the worker takes them). */
 session *sc_srv_next_ready(sc_server *srv)
@@ -186,7 +181,7 @@ session *sc_srv_next_ready(sc_server *srv)
     pthread_mutex_lock(&srv->lock);
     for (;;) {
         session *s;
-        uint64_t soonest = 0, t = now_ns();
+        uint64_t soonest = 0, t = sc_now_ns();
         if (srv->stopping) {
             pthread_mutex_unlock(&srv->lock);
             return NULL;

@@ -75,47 +75,62 @@ void sc_session_fini(session *s)
     free(s->rx);
 }
 
-static json_t *state_json(session *s)
+json_t *sc_srv_handlers_json(sc_pipeline *p)
 {
-    json_t *handlers = json_object(), *params = json_object();
-    char buf[256];
+    json_t *o = json_object();
     for (int st = 0; st < SC_STAGE_COUNT; st++) {
-        sc_handler *h = sc_pipeline_active(s->pipe, (sc_stage)st);
-        json_object_set_new(handlers, sc_stage_name((sc_stage)st),
+        sc_handler *h = sc_pipeline_active(p, (sc_stage)st);
+        json_object_set_new(o, sc_stage_name((sc_stage)st),
                             json_string(h ? h->cls->name : ""));
     }
+    return o;
+}
+
+/* One parameter's value as JSON: bool, integer, real (null: auto), the
+ * enum's name, the string. */
+static json_t *param_json(const sc_param *p, const void *priv)
+{
+    const char *field = (const char *)priv + p->offset;
+    char buf[256];
+    switch (p->type) {
+    case SC_PARAM_BOOL:
+        return json_boolean(*(const int *)field);
+    case SC_PARAM_INT:
+        return json_integer(*(const int *)field);
+    case SC_PARAM_FLOAT:
+        return isnan(*(const double *)field) ? json_null() : json_real(*(const double *)field);
+    case SC_PARAM_STRING:   /* as it is: it can be long */
+        return json_string(*(char *const *)field ? *(char *const *)field : "");
+    case SC_PARAM_ENUM:
+        break;
+    }
+    sc_param_format(p, priv, buf, sizeof buf);
+    return json_string(buf);
+}
+
+json_t *sc_srv_params_json(sc_pipeline *pipe, int stage_keys)
+{
+    json_t *o = json_object();
     for (const sc_handler_class *const *c = sc_handler_classes(); *c; c++) {
-        sc_handler *h = sc_pipeline_handler(s->pipe, (*c)->stage, (*c)->name);
+        sc_handler *h = sc_pipeline_handler(pipe, (*c)->stage, (*c)->name);
         for (const sc_param *p = (*c)->params; h && p && p->name; p++) {
-            char key[160];
-            json_t *v;
-            snprintf(key, sizeof key, "%s.%s", (*c)->name, p->name);
-            switch (p->type) {
-            case SC_PARAM_BOOL:
-                v = json_boolean(*(const int *)((const char *)h->priv + p->offset));
-                break;
-            case SC_PARAM_INT:
-                v = json_integer(*(const int *)((const char *)h->priv + p->offset));
-                break;
-            case SC_PARAM_FLOAT: {
-                double d = *(const double *)((const char *)h->priv + p->offset);
-                v = isnan(d) ? json_null() : json_real(d);
-                break;
-            }
-            default: {
-                /* enums by name; strings as they are (they can be long) */
-                if (p->type == SC_PARAM_STRING) {
-                    const char *t = *(char *const *)((const char *)h->priv + p->offset);
-                    v = json_string(t ? t : "");
-                } else {
-                    sc_param_format(p, h->priv, buf, sizeof buf);
-                    v = json_string(buf);
-                }
-            }
-            }
-            json_object_set_new(params, key, v ? v : json_null());
+            char key[200];
+            json_t *v = param_json(p, h->priv);
+            if (stage_keys)
+                snprintf(key, sizeof key, "%s.%s.%s", sc_stage_name((*c)->stage),
+                         (*c)->name, p->name);
+            else
+                snprintf(key, sizeof key, "%s.%s", (*c)->name, p->name);
+            json_object_set_new(o, key, v ? v : json_null());
         }
     }
+    return o;
+}
+
+static json_t *state_json(session *s)
+{
+    json_t *handlers = sc_srv_handlers_json(s->pipe);
+    json_t *params = sc_srv_params_json(s->pipe, 0);
     return json_pack("{s:s, s:o?, s:[f,f,f], s:[f,f], s:o, s:[i,i], s:s, s:o, s:o, "
                      "s:b, s:i, s:i}",
                      "type", "state",
@@ -514,8 +529,7 @@ out:
 
 /* ---- the worker: carrying messages out --------------------------------- */
 
-/* A JSON scalar as the text sc_pipeline_set parses. */
-static int param_text(json_t *v, char *buf, size_t size, const char **out)
+int sc_srv_param_text(json_t *v, char *buf, size_t size, const char **out)
 {
     if (json_is_string(v)) {
         *out = json_string_value(v);
@@ -683,7 +697,7 @@ static int apply_set(session *s, json_t *msg)
     if ((v = json_object_get(msg, "gain"))) {
         char buf[64];
         const char *t;
-        if (!json_is_number(v) || param_text(v, buf, sizeof buf, &t)) {
+        if (!json_is_number(v) || sc_srv_param_text(v, buf, sizeof buf, &t)) {
             sc_srv_send_error(s, "bad_field", id, "set: 'gain' must be a number");
             goto discard_quiet;
         }
@@ -729,7 +743,7 @@ static int apply_set(session *s, json_t *msg)
         json_object_foreach(v, key, p) {
             char buf[64];
             const char *t;
-            if (param_text(p, buf, sizeof buf, &t)) {
+            if (sc_srv_param_text(p, buf, sizeof buf, &t)) {
                 sc_srv_send_error(s, "bad_field", id, "set: params.%s must be a "
                                   "number, boolean, string or null", key);
                 goto discard_quiet;
@@ -896,7 +910,7 @@ static void render_frame(session *s, int quality, double wait_ms)
     uint8_t *img = NULL;
     size_t len = 0;
     uint64_t t0;
-    json_t *hdr, *handlers = json_object(), *times = json_object();
+    json_t *hdr, *handlers, *times = json_object();
     char *htext;
     int rc;
 
@@ -909,11 +923,7 @@ static void render_frame(session *s, int quality, double wait_ms)
         sc_pipeline_select(NULL, s->pipe, SC_WARP, "nearest");
         sc_pipeline_commit(NULL, s->pipe);
     }
-    for (int i = 0; i < SC_STAGE_COUNT; i++) {
-        sc_handler *h = sc_pipeline_active(s->pipe, (sc_stage)i);
-        json_object_set_new(handlers, sc_stage_name((sc_stage)i),
-                            json_string(h->cls->name));
-    }
+    handlers = sc_srv_handlers_json(s->pipe);   /* what this frame uses */
     rc = s->srv->opt.mpi ? sc_srv_mpi_render(&ctx, s, &ro, &st)
                          : sc_render(&ctx, s->vol->vol, s->pipe, &ro, &s->img, &st);
     if (quality == FRAME_INTERACTIVE) {
