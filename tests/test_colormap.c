@@ -10,17 +10,6 @@
 #include <string.h>
 #include <sys/stat.h>
 
-static int failures;
-
-#define CHECK(cond, ...)                                                    \
-    do {                                                                    \
-        if (!(cond)) {                                                      \
-            failures++;                                                     \
-            fprintf(stderr, "%s:%d: FAILED %s: ", __FILE__, __LINE__, #cond); \
-            fprintf(stderr, __VA_ARGS__);                                   \
-            fputc('\n', stderr);                                            \
-        }                                                                   \
-    } while (0)
 
 #define LAST (SC_COLORMAP_SIZE - 1)
 
@@ -74,20 +63,20 @@ static void test_preset_export(void)
     for (const char *const *n = sc_colormap_presets(); *n; n++) {
         sc_context ctx = {0};
         char *json = NULL;
-        CHECK(sc_colormap_preset_paraview(&ctx, *n, &json) == SC_OK, "%s: %s", *n, ctx.msg);
+        TU_CHECK(sc_colormap_preset_paraview(&ctx, *n, &json) == SC_OK, "%s: %s", *n, ctx.msg);
         if (!json)
             continue;
-        CHECK(sc_colormap_preset(&ctx, *n, &a) == SC_OK, "%s", ctx.msg);
-        CHECK(sc_colormap_parse_paraview(&ctx, json, "export", NULL, &b) == SC_OK,
+        TU_CHECK(sc_colormap_preset(&ctx, *n, &a) == SC_OK, "%s", ctx.msg);
+        TU_CHECK(sc_colormap_parse_paraview(&ctx, json, "export", NULL, &b) == SC_OK,
               "%s: %s", *n, ctx.msg);
-        CHECK(memcmp(a.rgba, b.rgba, sizeof a.rgba) == 0, "%s: exported preset "
+        TU_CHECK(memcmp(a.rgba, b.rgba, sizeof a.rgba) == 0, "%s: exported preset "
               "reads back differently", *n);
         free(json);
     }
     {
         sc_context ctx = {0};
         char *json = NULL;
-        CHECK(sc_colormap_preset_paraview(&ctx, "nope", &json) == SC_EINVAL && !json &&
+        TU_CHECK(sc_colormap_preset_paraview(&ctx, "nope", &json) == SC_EINVAL && !json &&
               strstr(ctx.msg, "unknown colour map"), "unknown preset: %s", ctx.msg);
     }
 }
@@ -102,32 +91,32 @@ static void test_presets(void)
     for (; names[count]; count++) {
         int rc = sc_colormap_preset(&ctx, names[count], &cm);
         int bad = 0;
-        CHECK(rc == SC_OK, "preset %s: %s", names[count], ctx.msg);
-        CHECK(strcmp(cm.name, names[count]) == 0, "name '%s' for %s",
+        TU_CHECK(rc == SC_OK, "preset %s: %s", names[count], ctx.msg);
+        TU_CHECK(strcmp(cm.name, names[count]) == 0, "name '%s' for %s",
               cm.name, names[count]);
         for (int e = 0; e < SC_COLORMAP_SIZE && !bad; e++)
             for (int c = 0; c < 4; c++)
                 if (!(cm.rgba[e][c] >= 0.0f && cm.rgba[e][c] <= 1.0f)) {
-                    CHECK(0, "preset %s entry %d channel %d = %g",
+                    TU_CHECK(0, "preset %s entry %d channel %d = %g",
                           names[count], e, c, cm.rgba[e][c]);
                     bad = 1;
                     break;
                 }
     }
-    CHECK(count == NENDS, "%zu presets, expected %zu", count, NENDS);
+    TU_CHECK(count == NENDS, "%zu presets, expected %zu", count, NENDS);
     for (size_t p = 0; p < NENDS; p++) {
         const expect_end *x = &ends[p];
         int found = 0;
         for (size_t i = 0; i < count; i++)
             found |= strcmp(names[i], x->name) == 0;
-        CHECK(found, "preset %s not listed", x->name);
+        TU_CHECK(found, "preset %s not listed", x->name);
         if (sc_colormap_preset(&ctx, x->name, &cm) != SC_OK)
             continue;
-        CHECK(rgba_near(cm.rgba[0], x->first[0], x->first[1], x->first[2],
+        TU_CHECK(rgba_near(cm.rgba[0], x->first[0], x->first[1], x->first[2],
                         x->first[3], 1e-6),
               "%s first entry %g %g %g %g", x->name, cm.rgba[0][0],
               cm.rgba[0][1], cm.rgba[0][2], cm.rgba[0][3]);
-        CHECK(rgba_near(cm.rgba[LAST], x->last[0], x->last[1], x->last[2],
+        TU_CHECK(rgba_near(cm.rgba[LAST], x->last[0], x->last[1], x->last[2],
                         x->last[3], 1e-6),
               "%s last entry %g %g %g %g", x->name, cm.rgba[LAST][0],
               cm.rgba[LAST][1], cm.rgba[LAST][2], cm.rgba[LAST][3]);
@@ -138,7 +127,7 @@ static void test_presets(void)
     for (int e = 0; e < SC_COLORMAP_SIZE; e++) {
         double t = (double)e / LAST;
         if (!rgba_near(cm.rgba[e], t, t, t, t, 1e-6)) {
-            CHECK(0, "grey entry %d: %g, expected %g", e, cm.rgba[e][0], t);
+            TU_CHECK(0, "grey entry %d: %g, expected %g", e, cm.rgba[e][0], t);
             break;
         }
     }
@@ -146,15 +135,15 @@ static void test_presets(void)
     {
         float v[4];
         sc_colormap_lookup(&cm, 0.3f, v);
-        CHECK(rgba_near(v, 0.3, 0.3, 0.3, 0.3, 1e-5), "grey(0.3) = %g", v[0]);
+        TU_CHECK(rgba_near(v, 0.3, 0.3, 0.3, 0.3, 1e-5), "grey(0.3) = %g", v[0]);
         sc_colormap_lookup(&cm, -2.0f, v);
-        CHECK(rgba_near(v, 0, 0, 0, 0, 0), "grey(-2) = %g", v[0]);
+        TU_CHECK(rgba_near(v, 0, 0, 0, 0, 0), "grey(-2) = %g", v[0]);
         sc_colormap_lookup(&cm, NAN, v);
-        CHECK(rgba_near(v, 0, 0, 0, 0, 0), "grey(NaN) = %g", v[0]);
+        TU_CHECK(rgba_near(v, 0, 0, 0, 0, 0), "grey(NaN) = %g", v[0]);
         sc_colormap_lookup(&cm, 5.0f, v);
-        CHECK(rgba_near(v, 1, 1, 1, 1, 0), "grey(5) = %g", v[0]);
+        TU_CHECK(rgba_near(v, 1, 1, 1, 1, 0), "grey(5) = %g", v[0]);
         sc_colormap_lookup(&cm, 1.0f, v);
-        CHECK(rgba_near(v, 1, 1, 1, 1, 0), "grey(1) = %g", v[0]);
+        TU_CHECK(rgba_near(v, 1, 1, 1, 1, 0), "grey(1) = %g", v[0]);
     }
     sc_colormap_preset(&ctx, "viridis", &cm);
     {
@@ -162,12 +151,12 @@ static void test_presets(void)
         int e = 700;
         sc_colormap_lookup(&cm, ((float)e + 0.25f) / LAST, v);
         for (int c = 0; c < 4; c++)
-            CHECK(near(v[c], 0.75 * cm.rgba[e][c] + 0.25 * cm.rgba[e + 1][c],
+            TU_CHECK(near(v[c], 0.75 * cm.rgba[e][c] + 0.25 * cm.rgba[e + 1][c],
                        1e-5),
                   "viridis lookup between entries, channel %d: %g", c, v[c]);
         /* The 8th of 16 control colours, #23888E, sits at t = 7/15. */
         sc_colormap_lookup(&cm, 7.0f / 15.0f, v);
-        CHECK(rgba_near(v, 0x23 / 255.0, 0x88 / 255.0, 0x8e / 255.0,
+        TU_CHECK(rgba_near(v, 0x23 / 255.0, 0x88 / 255.0, 0x8e / 255.0,
                         7.0 / 15.0, 2e-3),
               "viridis(7/15) = %g %g %g %g", v[0], v[1], v[2], v[3]);
     }
@@ -175,17 +164,17 @@ static void test_presets(void)
     {
         float v[4];
         sc_colormap_lookup(&cm, 0.2f, v);
-        CHECK(v[0] > 0.4f && v[1] == 0.0f && v[2] == 0.0f, "hot(0.2) red %g %g %g",
+        TU_CHECK(v[0] > 0.4f && v[1] == 0.0f && v[2] == 0.0f, "hot(0.2) red %g %g %g",
               v[0], v[1], v[2]);
         sc_colormap_lookup(&cm, 0.6f, v);
-        CHECK(v[0] == 1.0f && v[1] > 0.3f && v[2] == 0.0f,
+        TU_CHECK(v[0] == 1.0f && v[1] > 0.3f && v[2] == 0.0f,
               "hot(0.6) orange %g %g %g", v[0], v[1], v[2]);
     }
     sc_colormap_preset(&ctx, "cool-warm", &cm);
     {
         float v[4];
         sc_colormap_lookup(&cm, 0.5f, v);
-        CHECK(rgba_near(v, 221 / 255.0, 221 / 255.0, 221 / 255.0, 0, 2e-3),
+        TU_CHECK(rgba_near(v, 221 / 255.0, 221 / 255.0, 221 / 255.0, 0, 2e-3),
               "cool-warm(0.5) = %g %g %g %g", v[0], v[1], v[2], v[3]);
     }
     /* ct-bone: air and soft tissue transparent, bone opaque. */
@@ -195,20 +184,20 @@ static void test_presets(void)
         sc_colormap_lookup(&cm, (float)((-500 + 1000) / 3000.0), air);
         sc_colormap_lookup(&cm, (float)((40 + 1000) / 3000.0), soft);
         sc_colormap_lookup(&cm, (float)((1200 + 1000) / 3000.0), bone);
-        CHECK(air[3] == 0.0f && soft[3] == 0.0f && bone[3] > 0.8f,
+        TU_CHECK(air[3] == 0.0f && soft[3] == 0.0f && bone[3] > 0.8f,
               "ct-bone opacities %g %g %g", air[3], soft[3], bone[3]);
     }
 
     {
         int rc = sc_colormap_preset(&ctx, "nope", &cm);
-        CHECK(rc == SC_EINVAL, "unknown preset rc %d", rc);
-        CHECK(strstr(ctx.msg, "unknown colour map 'nope' (expected one of: "
+        TU_CHECK(rc == SC_EINVAL, "unknown preset rc %d", rc);
+        TU_CHECK(strstr(ctx.msg, "unknown colour map 'nope' (expected one of: "
                               "grey, hot, viridis, bone, cool-warm, ct-bone, "
                               "ct-soft-tissue, ct-muscle, mr-default, "
                               "mr-angio)") != NULL,
               "message '%s'", ctx.msg);
         rc = sc_colormap_preset(&ctx, NULL, &cm);
-        CHECK(rc == SC_EINVAL, "NULL preset rc %d", rc);
+        TU_CHECK(rc == SC_EINVAL, "NULL preset rc %d", rc);
     }
 }
 
@@ -225,59 +214,59 @@ static void test_paraview_good(void)
     data_path(path, sizeof path, "cmap_two.json");
     /* NULL: the first entry, "Cool", without Points: opacity ramp. */
     rc = sc_colormap_load_paraview(&ctx, path, NULL, &cm);
-    CHECK(rc == SC_OK, "%s: %s", path, ctx.msg);
-    CHECK(strcmp(cm.name, "Cool") == 0, "name '%s'", cm.name);
-    CHECK(rgba_near(cm.rgba[0], 0, 0, 1, 0, 1e-6), "Cool first %g %g %g %g",
+    TU_CHECK(rc == SC_OK, "%s: %s", path, ctx.msg);
+    TU_CHECK(strcmp(cm.name, "Cool") == 0, "name '%s'", cm.name);
+    TU_CHECK(rgba_near(cm.rgba[0], 0, 0, 1, 0, 1e-6), "Cool first %g %g %g %g",
           cm.rgba[0][0], cm.rgba[0][1], cm.rgba[0][2], cm.rgba[0][3]);
-    CHECK(rgba_near(cm.rgba[LAST], 1, 0, 0, 1, 1e-6), "Cool last %g %g %g %g",
+    TU_CHECK(rgba_near(cm.rgba[LAST], 1, 0, 0, 1, 1e-6), "Cool last %g %g %g %g",
           cm.rgba[LAST][0], cm.rgba[LAST][1], cm.rgba[LAST][2],
           cm.rgba[LAST][3]);
     sc_colormap_lookup(&cm, 0.5f, v);   /* x = 0: white */
-    CHECK(rgba_near(v, 1, 1, 1, 0.5, 2e-3), "Cool(0.5) %g %g %g %g", v[0],
+    TU_CHECK(rgba_near(v, 1, 1, 1, 0.5, 2e-3), "Cool(0.5) %g %g %g %g", v[0],
           v[1], v[2], v[3]);
     sc_colormap_lookup(&cm, 0.25f, v);  /* x = -500: half way blue-white */
-    CHECK(rgba_near(v, 0.5, 0.5, 1, 0.25, 2e-3), "Cool(0.25) %g %g %g %g",
+    TU_CHECK(rgba_near(v, 0.5, 0.5, 1, 0.25, 2e-3), "Cool(0.25) %g %g %g %g",
           v[0], v[1], v[2], v[3]);
 
     /* By name, with Points reaching beyond the RGBPoints range [0,100]:
      * at x = 0 the opacity is interpolated between (-100,0) and (50,0.2). */
     rc = sc_colormap_load_paraview(&ctx, path, "Warm", &cm);
-    CHECK(rc == SC_OK, "%s Warm: %s", path, ctx.msg);
-    CHECK(strcmp(cm.name, "Warm") == 0, "name '%s'", cm.name);
-    CHECK(rgba_near(cm.rgba[0], 0, 0, 0, 0.2 * 100.0 / 150.0, 1e-6),
+    TU_CHECK(rc == SC_OK, "%s Warm: %s", path, ctx.msg);
+    TU_CHECK(strcmp(cm.name, "Warm") == 0, "name '%s'", cm.name);
+    TU_CHECK(rgba_near(cm.rgba[0], 0, 0, 0, 0.2 * 100.0 / 150.0, 1e-6),
           "Warm first %g %g %g %g", cm.rgba[0][0], cm.rgba[0][1],
           cm.rgba[0][2], cm.rgba[0][3]);
-    CHECK(rgba_near(cm.rgba[LAST], 1, 0.5, 0, 1, 1e-6),
+    TU_CHECK(rgba_near(cm.rgba[LAST], 1, 0.5, 0, 1, 1e-6),
           "Warm last %g %g %g %g", cm.rgba[LAST][0], cm.rgba[LAST][1],
           cm.rgba[LAST][2], cm.rgba[LAST][3]);
     sc_colormap_lookup(&cm, 0.5f, v);   /* x = 50 */
-    CHECK(rgba_near(v, 0.5, 0.25, 0, 0.2, 2e-3), "Warm(0.5) %g %g %g %g",
+    TU_CHECK(rgba_near(v, 0.5, 0.25, 0, 0.2, 2e-3), "Warm(0.5) %g %g %g %g",
           v[0], v[1], v[2], v[3]);
     sc_colormap_lookup(&cm, 0.75f, v);  /* x = 75: opacity 0.2 + 0.8/2 */
-    CHECK(rgba_near(v, 0.75, 0.375, 0, 0.6, 2e-3), "Warm(0.75) %g %g %g %g",
+    TU_CHECK(rgba_near(v, 0.75, 0.375, 0, 0.6, 2e-3), "Warm(0.75) %g %g %g %g",
           v[0], v[1], v[2], v[3]);
 
     /* A single object rather than an array. */
     data_path(path, sizeof path, "cmap_single.json");
     rc = sc_colormap_load_paraview(&ctx, path, NULL, &cm);
-    CHECK(rc == SC_OK, "%s: %s", path, ctx.msg);
-    CHECK(strcmp(cm.name, "Single") == 0, "name '%s'", cm.name);
+    TU_CHECK(rc == SC_OK, "%s: %s", path, ctx.msg);
+    TU_CHECK(strcmp(cm.name, "Single") == 0, "name '%s'", cm.name);
     sc_colormap_lookup(&cm, 0.125f, v);
-    CHECK(rgba_near(v, 0, 0.5, 0, 0.125, 2e-3), "Single(0.125) %g %g %g",
+    TU_CHECK(rgba_near(v, 0, 0.5, 0, 0.125, 2e-3), "Single(0.125) %g %g %g",
           v[0], v[1], v[2]);
     sc_colormap_lookup(&cm, 0.25f, v);
-    CHECK(rgba_near(v, 0, 1, 0, 0.25, 2e-3), "Single(0.25) %g %g %g", v[0],
+    TU_CHECK(rgba_near(v, 0, 1, 0, 0.25, 2e-3), "Single(0.25) %g %g %g", v[0],
           v[1], v[2]);
     rc = sc_colormap_load_paraview(&ctx, path, "Single", &cm);
-    CHECK(rc == SC_OK, "%s by name: %s", path, ctx.msg);
+    TU_CHECK(rc == SC_OK, "%s by name: %s", path, ctx.msg);
 
     /* From memory: no Name, one colour range of zero width. */
     rc = sc_colormap_parse_paraview(
         &ctx, "{\"RGBPoints\": [5, 0.2, 0.4, 0.6, 5, 1, 1, 1]}", "mem.json",
         NULL, &cm);
-    CHECK(rc == SC_OK, "zero-width range: %s", ctx.msg);
-    CHECK(strcmp(cm.name, "entry 0") == 0, "unnamed entry name '%s'", cm.name);
-    CHECK(rgba_near(cm.rgba[0], 0.2, 0.4, 0.6, 0, 1e-6) &&
+    TU_CHECK(rc == SC_OK, "zero-width range: %s", ctx.msg);
+    TU_CHECK(strcmp(cm.name, "entry 0") == 0, "unnamed entry name '%s'", cm.name);
+    TU_CHECK(rgba_near(cm.rgba[0], 0.2, 0.4, 0.6, 0, 1e-6) &&
               rgba_near(cm.rgba[LAST], 0.2, 0.4, 0.6, 1, 1e-6) &&
               rgba_near(cm.rgba[300], 0.2, 0.4, 0.6, 300.0 / LAST, 1e-6),
           "zero-width range: %g %g %g", cm.rgba[LAST][0], cm.rgba[LAST][1],
@@ -290,8 +279,8 @@ static void test_paraview_good(void)
         "[0,0,0,0, 0.5,0,0,0, 0.5,1,1,1, 1,1,1,1],"
         " \"Points\": [0,1,0.5,0, 1,1,0.5,0]}]",
         "mem.json", "Step", &cm);
-    CHECK(rc == SC_OK, "step: %s", ctx.msg);
-    CHECK(cm.rgba[511][0] == 0.0f && cm.rgba[512][0] == 1.0f &&
+    TU_CHECK(rc == SC_OK, "step: %s", ctx.msg);
+    TU_CHECK(cm.rgba[511][0] == 0.0f && cm.rgba[512][0] == 1.0f &&
               cm.rgba[0][3] == 1.0f && cm.rgba[700][3] == 1.0f,
           "step: %g %g opacity %g", cm.rgba[511][0], cm.rgba[512][0],
           cm.rgba[0][3]);
@@ -303,9 +292,9 @@ static void expect_parse_error(const char *json, const char *name, int code,
     static sc_colormap cm;
     sc_context ctx = {0};
     int rc = sc_colormap_parse_paraview(&ctx, json, "mem.json", name, &cm);
-    CHECK(rc == code, "'%s': rc %d, expected %d (%s)", json, rc, code,
+    TU_CHECK(rc == code, "'%s': rc %d, expected %d (%s)", json, rc, code,
           ctx.msg);
-    CHECK(strstr(ctx.msg, msg) != NULL, "'%s': message '%s' lacks '%s'", json,
+    TU_CHECK(strstr(ctx.msg, msg) != NULL, "'%s': message '%s' lacks '%s'", json,
           ctx.msg, msg);
 }
 
@@ -316,9 +305,9 @@ static void expect_load_error(const char *path, const char *name, int code,
     sc_context ctx = {0};
     char full[2048];
     int rc = sc_colormap_load_paraview(&ctx, path, name, &cm);
-    CHECK(rc == code, "%s: rc %d, expected %d (%s)", path, rc, code, ctx.msg);
+    TU_CHECK(rc == code, "%s: rc %d, expected %d (%s)", path, rc, code, ctx.msg);
     snprintf(full, sizeof full, "%s: %s", path, msg);
-    CHECK(strstr(ctx.msg, full) != NULL, "message '%s' lacks '%s'", ctx.msg,
+    TU_CHECK(strstr(ctx.msg, full) != NULL, "message '%s' lacks '%s'", ctx.msg,
           full);
 }
 
@@ -434,8 +423,8 @@ int main(void)
     test_preset_export();
     test_paraview_good();
     test_paraview_bad();
-    if (failures) {
-        fprintf(stderr, "test_colormap: %d check(s) failed\n", failures);
+    if (tu_failures) {
+        fprintf(stderr, "test_colormap: %d check(s) failed\n", tu_failures);
         return 1;
     }
     printf("test_colormap: all checks passed\n");

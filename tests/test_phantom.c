@@ -7,18 +7,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "testutil.h"
 
-static int failures;
-
-#define CHECK(cond, ...)                                                    \
-    do {                                                                    \
-        if (!(cond)) {                                                      \
-            failures++;                                                     \
-            fprintf(stderr, "%s:%d: FAILED %s: ", __FILE__, __LINE__, #cond); \
-            fprintf(stderr, __VA_ARGS__);                                   \
-            fputc('\n', stderr);                                            \
-        }                                                                   \
-    } while (0)
 
 static const double PI = 3.14159265358979323846;
 
@@ -105,19 +95,19 @@ static double marschner_lobb(double x, double y, double z)
 
 static void check_common(const sc_volume *v, int64_t n, const char *name)
 {
-    CHECK(v->dim[0] == n && v->dim[1] == n && v->dim[2] == n,
+    TU_CHECK(v->dim[0] == n && v->dim[1] == n && v->dim[2] == n,
           "%s %lld: dims %lldx%lldx%lld", name, (long long)n,
           (long long)v->dim[0], (long long)v->dim[1], (long long)v->dim[2]);
-    CHECK(v->type == SC_U8, "%s: type %s", name, sc_dtype_name(v->type));
-    CHECK(strcmp(v->format, "demo") == 0, "%s: format '%s'", name, v->format);
-    CHECK(v->spacing[0] == 1.0 && v->spacing[1] == 1.0 && v->spacing[2] == 1.0,
+    TU_CHECK(v->type == SC_U8, "%s: type %s", name, sc_dtype_name(v->type));
+    TU_CHECK(strcmp(v->format, "demo") == 0, "%s: format '%s'", name, v->format);
+    TU_CHECK(v->spacing[0] == 1.0 && v->spacing[1] == 1.0 && v->spacing[2] == 1.0,
           "%s: spacing %g %g %g", name, v->spacing[0], v->spacing[1],
           v->spacing[2]);
-    CHECK(v->slope == 1.0 && v->inter == 0.0, "%s: scaling %g %g", name,
+    TU_CHECK(v->slope == 1.0 && v->inter == 0.0, "%s: scaling %g %g", name,
           v->slope, v->inter);
-    CHECK(v->vmin >= 0.0 && v->vmax <= 255.0 && v->vmin <= v->vmax,
+    TU_CHECK(v->vmin >= 0.0 && v->vmax <= 255.0 && v->vmin <= v->vmax,
           "%s: range %g..%g", name, v->vmin, v->vmax);
-    CHECK(sc_volume_validate(NULL, v) == SC_OK, "%s: validate", name);
+    TU_CHECK(sc_volume_validate(NULL, v) == SC_OK, "%s: validate", name);
 }
 
 static void test_shepp_logan(int64_t n)
@@ -125,17 +115,17 @@ static void test_shepp_logan(int64_t n)
     sc_context ctx = {0};
     sc_volume *v = NULL;
     int rc = sc_phantom_create(&ctx, "shepp-logan", n, 0, &v);
-    CHECK(rc == SC_OK, "shepp-logan %lld: rc %d: %s", (long long)n, rc,
+    TU_CHECK(rc == SC_OK, "shepp-logan %lld: rc %d: %s", (long long)n, rc,
           ctx.msg);
     if (rc)
         return;
     check_common(v, n, "shepp-logan");
     /* Corners are outside the head. */
-    CHECK(at(v, 0, 0, 0) == 0 && at(v, n - 1, n - 1, n - 1) == 0,
+    TU_CHECK(at(v, 0, 0, 0) == 0 && at(v, n - 1, n - 1, n - 1) == 0,
           "corners %d %d", at(v, 0, 0, 0), at(v, n - 1, n - 1, n - 1));
     if (n <= 64) {
         long bad = naive_shepp_logan_diff(v);
-        CHECK(bad == 0, "n=%lld: %ld voxels differ from the naive sum",
+        TU_CHECK(bad == 0, "n=%lld: %ld voxels differ from the naive sum",
               (long long)n, bad);
     }
     if (n >= 64) {
@@ -144,17 +134,17 @@ static void test_shepp_logan(int64_t n)
         int ventricle = at_point(v, 0.22, 0.0, 0.0);
         int ventricle2 = at_point(v, -0.22, 0.0, 0.0);
         int tumour = at_point(v, 0.0, 0.1, 0.25);
-        CHECK(skull == 255, "n=%lld: skull %d, expected 255", (long long)n,
+        TU_CHECK(skull == 255, "n=%lld: skull %d, expected 255", (long long)n,
               skull);
-        CHECK(brain == 51, "n=%lld: brain %d, expected 51", (long long)n,
+        TU_CHECK(brain == 51, "n=%lld: brain %d, expected 51", (long long)n,
               brain);
-        CHECK(skull > brain, "skull %d not brighter than brain %d", skull,
+        TU_CHECK(skull > brain, "skull %d not brighter than brain %d", skull,
               brain);
-        CHECK(ventricle == 0 && ventricle2 == 0, "ventricles %d %d",
+        TU_CHECK(ventricle == 0 && ventricle2 == 0, "ventricles %d %d",
               ventricle, ventricle2);
-        CHECK(tumour >= 76 && tumour <= 77, "tumour %d, expected 76..77",
+        TU_CHECK(tumour >= 76 && tumour <= 77, "tumour %d, expected 76..77",
               tumour);
-        CHECK(v->vmin == 0.0 && v->vmax == 255.0, "range %g..%g", v->vmin,
+        TU_CHECK(v->vmin == 0.0 && v->vmax == 255.0, "range %g..%g", v->vmin,
               v->vmax);
     }
     /* The skull (the only voxels at 255: inside the outer ellipsoid and
@@ -168,10 +158,10 @@ static void test_shepp_logan(int64_t n)
                     if ((at(v, i, j, k) == 255) !=
                         (at(v, i, j, n - 1 - k) == 255))
                         asym++;
-        CHECK(asym == 0, "skull not symmetric in z: %ld voxels", asym);
+        TU_CHECK(asym == 0, "skull not symmetric in z: %ld voxels", asym);
     }
     sc_volume_destroy(&v);
-    CHECK(v == NULL, "destroy did not clear the pointer");
+    TU_CHECK(v == NULL, "destroy did not clear the pointer");
 }
 
 static void test_marschner_lobb(int64_t n)
@@ -180,7 +170,7 @@ static void test_marschner_lobb(int64_t n)
     sc_volume *v = NULL;
     long asym = 0, mirror = 0, off = 0;
     int rc = sc_phantom_create(&ctx, "marschner-lobb", n, 0, &v);
-    CHECK(rc == SC_OK, "marschner-lobb %lld: rc %d: %s", (long long)n, rc,
+    TU_CHECK(rc == SC_OK, "marschner-lobb %lld: rc %d: %s", (long long)n, rc,
           ctx.msg);
     if (rc)
         return;
@@ -195,26 +185,26 @@ static void test_marschner_lobb(int64_t n)
                                                  coord(k, n)))) > 1)
                     off++;
             }
-    CHECK(asym == 0, "n=%lld: %ld voxels break x<->y symmetry",
+    TU_CHECK(asym == 0, "n=%lld: %ld voxels break x<->y symmetry",
           (long long)n, asym);
-    CHECK(mirror == 0, "n=%lld: %ld voxels break x -> -x symmetry",
+    TU_CHECK(mirror == 0, "n=%lld: %ld voxels break x -> -x symmetry",
           (long long)n, mirror);
-    CHECK(off == 0, "n=%lld: %ld voxels differ from the formula by > 1",
+    TU_CHECK(off == 0, "n=%lld: %ld voxels differ from the formula by > 1",
           (long long)n, off);
     if (n % 2 == 1) {
         int c = at(v, n / 2, n / 2, n / 2);
         /* rho(0,0,0) = (1 + 0.25*2) / 2.5 = 0.6 */
-        CHECK(c == 153, "centre %d, expected 153", c);
+        TU_CHECK(c == 153, "centre %d, expected 153", c);
     }
     /* z = +1, r = 0: (1 - 1 + 0.5) / 2.5 = 0.2; z = -1: (2 + 0.5)/2.5 = 1 */
     if (n % 2 == 1) {
-        CHECK(at(v, n / 2, n / 2, n - 1) == 51, "top %d, expected 51",
+        TU_CHECK(at(v, n / 2, n / 2, n - 1) == 51, "top %d, expected 51",
               at(v, n / 2, n / 2, n - 1));
-        CHECK(at(v, n / 2, n / 2, 0) == 255, "bottom %d, expected 255",
+        TU_CHECK(at(v, n / 2, n / 2, 0) == 255, "bottom %d, expected 255",
               at(v, n / 2, n / 2, 0));
     }
     if (n >= 33)
-        CHECK(v->vmin <= 5.0 && v->vmax >= 250.0, "n=%lld: range %g..%g",
+        TU_CHECK(v->vmin <= 5.0 && v->vmax >= 250.0, "n=%lld: range %g..%g",
               (long long)n, v->vmin, v->vmax);
     sc_volume_destroy(&v);
 }
@@ -225,11 +215,11 @@ static void expect_error(const char *name, int64_t n, size_t max_bytes,
     sc_context ctx = {0};
     sc_volume *v = (sc_volume *)&ctx;   /* must be reset to NULL */
     int rc = sc_phantom_create(&ctx, name, n, max_bytes, &v);
-    CHECK(rc == code, "%s %lld: rc %d, expected %d (%s)", name,
+    TU_CHECK(rc == code, "%s %lld: rc %d, expected %d (%s)", name,
           (long long)n, rc, code, ctx.msg);
-    CHECK(ctx.code == code, "ctx.code %d", ctx.code);
-    CHECK(v == NULL, "%s %lld: *out not NULL on error", name, (long long)n);
-    CHECK(strstr(ctx.msg, msg) != NULL, "message '%s' lacks '%s'", ctx.msg,
+    TU_CHECK(ctx.code == code, "ctx.code %d", ctx.code);
+    TU_CHECK(v == NULL, "%s %lld: *out not NULL on error", name, (long long)n);
+    TU_CHECK(strstr(ctx.msg, msg) != NULL, "message '%s' lacks '%s'", ctx.msg,
           msg);
 }
 
@@ -238,7 +228,7 @@ int main(void)
     const char *const *names = sc_phantom_names();
     static const int64_t sizes[] = {2, 3, 33, 64, 65};
 
-    CHECK(names && names[0] && strcmp(names[0], "shepp-logan") == 0 &&
+    TU_CHECK(names && names[0] && strcmp(names[0], "shepp-logan") == 0 &&
               names[1] && strcmp(names[1], "marschner-lobb") == 0 &&
               names[2] == NULL,
           "names list");
@@ -252,10 +242,10 @@ int main(void)
     {
         sc_context ctx = {0};
         sc_volume *v = NULL;
-        CHECK(sc_phantom_create(&ctx, NULL, 0, 0, &v) == SC_OK, "%s",
+        TU_CHECK(sc_phantom_create(&ctx, NULL, 0, 0, &v) == SC_OK, "%s",
               ctx.msg);
         if (v) {
-            CHECK(v->dim[0] == 128 && v->dim[2] == 128, "default size %lld",
+            TU_CHECK(v->dim[0] == 128 && v->dim[2] == 128, "default size %lld",
                   (long long)v->dim[0]);
             sc_volume_destroy(&v);
         }
@@ -264,10 +254,10 @@ int main(void)
     {
         sc_context ctx = {0};
         sc_volume *v = NULL;
-        CHECK(sc_phantom_create(&ctx, "shepp-logan", 2, 0, &v) == SC_OK,
+        TU_CHECK(sc_phantom_create(&ctx, "shepp-logan", 2, 0, &v) == SC_OK,
               "%s", ctx.msg);
         if (v) {
-            CHECK(v->vmin == 0.0 && v->vmax == 0.0, "n=2 range %g..%g",
+            TU_CHECK(v->vmin == 0.0 && v->vmax == 0.0, "n=2 range %g..%g",
                   v->vmin, v->vmax);
             sc_volume_destroy(&v);
         }
@@ -292,13 +282,13 @@ int main(void)
     {
         sc_context ctx = {0};
         sc_volume *v = NULL;
-        CHECK(sc_phantom_create(&ctx, "marschner-lobb", 64, 64 * 64 * 64,
+        TU_CHECK(sc_phantom_create(&ctx, "marschner-lobb", 64, 64 * 64 * 64,
                                 &v) == SC_OK, "at the limit: %s", ctx.msg);
         sc_volume_destroy(&v);
     }
 
-    if (failures) {
-        fprintf(stderr, "test_phantom: %d check(s) failed\n", failures);
+    if (tu_failures) {
+        fprintf(stderr, "test_phantom: %d check(s) failed\n", tu_failures);
         return 1;
     }
     printf("test_phantom: all checks passed\n");

@@ -12,17 +12,6 @@
 #include <string.h>
 #include <sys/stat.h>
 
-static int failures;
-
-#define CHECK(cond, ...)                                                    \
-    do {                                                                    \
-        if (!(cond)) {                                                      \
-            failures++;                                                     \
-            fprintf(stderr, "%s:%d: FAILED %s: ", __FILE__, __LINE__, #cond); \
-            fprintf(stderr, __VA_ARGS__);                                   \
-            fputc('\n', stderr);                                            \
-        }                                                                   \
-    } while (0)
 
 static char tmpdir[900];
 
@@ -65,19 +54,19 @@ static unsigned char *read_bytes(const char *path, size_t *n)
 
 static void test_to_u8(void)
 {
-    CHECK(sc_to_u8(0.0f) == 0, "0");
-    CHECK(sc_to_u8(1.0f) == 255, "1");
-    CHECK(sc_to_u8(-0.5f) == 0, "negative");
-    CHECK(sc_to_u8(7.0f) == 255, "above 1");
-    CHECK(sc_to_u8(NAN) == 0, "NaN");
-    CHECK(sc_to_u8(0.5f / 255.0f) == 1, "0.5/255 -> %d", sc_to_u8(0.5f / 255.0f));
+    TU_CHECK(sc_to_u8(0.0f) == 0, "0");
+    TU_CHECK(sc_to_u8(1.0f) == 255, "1");
+    TU_CHECK(sc_to_u8(-0.5f) == 0, "negative");
+    TU_CHECK(sc_to_u8(7.0f) == 255, "above 1");
+    TU_CHECK(sc_to_u8(NAN) == 0, "NaN");
+    TU_CHECK(sc_to_u8(0.5f / 255.0f) == 1, "0.5/255 -> %d", sc_to_u8(0.5f / 255.0f));
     for (int k = 0; k < 255; k++) {
-        CHECK(sc_to_u8((float)k / 255.0f) == k, "%d/255 -> %d", k,
+        TU_CHECK(sc_to_u8((float)k / 255.0f) == k, "%d/255 -> %d", k,
               sc_to_u8((float)k / 255.0f));
-        CHECK(sc_to_u8(((float)k + 0.5f) / 255.0f) == k + 1,
+        TU_CHECK(sc_to_u8(((float)k + 0.5f) / 255.0f) == k + 1,
               "(%d+0.5)/255 -> %d, halves round up", k,
               sc_to_u8(((float)k + 0.5f) / 255.0f));
-        CHECK(sc_to_u8(((float)k + 0.49f) / 255.0f) == k,
+        TU_CHECK(sc_to_u8(((float)k + 0.49f) / 255.0f) == k,
               "(%d+0.49)/255 -> %d", k, sc_to_u8(((float)k + 0.49f) / 255.0f));
     }
 }
@@ -110,20 +99,20 @@ static void test_round_trip(void)
     sc_image *img = make_image(), *back = (sc_image *)&ctx;
     int rc;
     tmp_path(path, sizeof path, "roundtrip.png");
-    CHECK(img != NULL, "image");
+    TU_CHECK(img != NULL, "image");
     if (!img)
         return;
     rc = sc_png_write(&ctx, path, img);
-    CHECK(rc == SC_OK, "write: %s", ctx.msg);
+    TU_CHECK(rc == SC_OK, "write: %s", ctx.msg);
     rc = sc_png_read(&ctx, path, &back);
-    CHECK(rc == SC_OK, "read: %s", ctx.msg);
+    TU_CHECK(rc == SC_OK, "read: %s", ctx.msg);
     if (rc == SC_OK) {
-        CHECK(back->width == 13 && back->height == 7, "size %dx%d",
+        TU_CHECK(back->width == 13 && back->height == 7, "size %dx%d",
               back->width, back->height);
         for (int i = 0; i < 13 * 7 * 3; i++) {
             float want = (float)sc_to_u8(img->px[i]) / 255.0f;
             if (back->px[i] != want) {
-                CHECK(back->px[i] == want, "value %d: %g, expected %g", i,
+                TU_CHECK(back->px[i] == want, "value %d: %g, expected %g", i,
                       back->px[i], want);
                 break;
             }
@@ -134,10 +123,10 @@ static void test_round_trip(void)
             unsigned char *a, *b;
             size_t na = 0, nb = 0;
             tmp_path(path2, sizeof path2, "roundtrip2.png");
-            CHECK(sc_png_write(&ctx, path2, back) == SC_OK, "%s", ctx.msg);
+            TU_CHECK(sc_png_write(&ctx, path2, back) == SC_OK, "%s", ctx.msg);
             a = read_bytes(path, &na);
             b = read_bytes(path2, &nb);
-            CHECK(a && b && na == nb && memcmp(a, b, na) == 0,
+            TU_CHECK(a && b && na == nb && memcmp(a, b, na) == 0,
                   "re-written PNG differs");
             free(a);
             free(b);
@@ -210,12 +199,12 @@ static void test_typed(const char *name, int ctype, int depth)
                    : ctype == PNG_COLOR_TYPE_RGB ? 3 : 4;
     int w = 9, h = 5, rc;
     tmp_path(path, sizeof path, name);
-    CHECK(write_typed_png(path, w, h, ctype, depth) == 0, "writing %s", name);
+    TU_CHECK(write_typed_png(path, w, h, ctype, depth) == 0, "writing %s", name);
     rc = sc_png_read(&ctx, path, &img);
-    CHECK(rc == SC_OK, "%s: %s", name, ctx.msg);
+    TU_CHECK(rc == SC_OK, "%s: %s", name, ctx.msg);
     if (rc)
         return;
-    CHECK(img->width == w && img->height == h, "%s: size %dx%d", name,
+    TU_CHECK(img->width == w && img->height == h, "%s: size %dx%d", name,
           img->width, img->height);
     for (int p = 0; p < w * h; p++)
         for (int c = 0; c < 3; c++) {
@@ -223,7 +212,7 @@ static void test_typed(const char *name, int ctype, int depth)
             int s = channels <= 2 ? 0 : c;
             float want = (float)((p * 7 + s * 50) & 255) / 255.0f;
             if (img->px[3 * p + c] != want) {
-                CHECK(img->px[3 * p + c] == want,
+                TU_CHECK(img->px[3 * p + c] == want,
                       "%s: pixel %d channel %d: %g, expected %g", name, p, c,
                       img->px[3 * p + c], want);
                 p = w * h;
@@ -250,7 +239,7 @@ static void test_palette(int with_trns)
 
     tmp_path(path, sizeof path, with_trns ? "palette-trns.png" : "palette.png");
     fp = fopen(path, "wb");
-    CHECK(fp != NULL, "%s", path);
+    TU_CHECK(fp != NULL, "%s", path);
     if (!fp)
         return;
     png = png_create_write_struct(PNG_LIBPNG_VER_STRING, NULL, NULL, NULL);
@@ -258,7 +247,7 @@ static void test_palette(int with_trns)
     if (setjmp(png_jmpbuf(png))) {
         png_destroy_write_struct(&png, &info);
         fclose(fp);
-        CHECK(0, "writing %s", path);
+        TU_CHECK(0, "writing %s", path);
         return;
     }
     png_init_io(png, fp);
@@ -281,15 +270,15 @@ static void test_palette(int with_trns)
     fclose(fp);
 
     rc = sc_png_read(&ctx, path, &img);
-    CHECK(rc == SC_OK, "%s: %s", path, ctx.msg);
+    TU_CHECK(rc == SC_OK, "%s: %s", path, ctx.msg);
     if (rc)
         return;
-    CHECK(img->width == 6 && img->height == 2, "%s: size", path);
+    TU_CHECK(img->width == 6 && img->height == 2, "%s: size", path);
     for (int y = 0; y < 2; y++)
         for (int x = 0; x < 6; x++) {
             const png_color *c = &pal[(x + y) % 3];
             const float *px = img->px + 3 * (y * 6 + x);
-            CHECK(px[0] == c->red / 255.0f && px[1] == c->green / 255.0f &&
+            TU_CHECK(px[0] == c->red / 255.0f && px[1] == c->green / 255.0f &&
                       px[2] == c->blue / 255.0f,
                   "%s: pixel %d,%d = %g %g %g", path, x, y, px[0], px[1],
                   px[2]);
@@ -302,11 +291,11 @@ static void expect_read_error(const char *path, int code, const char *msg)
     sc_context ctx = {0};
     sc_image *img = (sc_image *)&ctx;   /* must be reset to NULL */
     int rc = sc_png_read(&ctx, path, &img);
-    CHECK(rc == code, "%s: rc %d, expected %d (%s)", path, rc, code, ctx.msg);
-    CHECK(img == NULL, "%s: *out not NULL on error", path);
-    CHECK(strstr(ctx.msg, path) != NULL, "message '%s' does not name %s",
+    TU_CHECK(rc == code, "%s: rc %d, expected %d (%s)", path, rc, code, ctx.msg);
+    TU_CHECK(img == NULL, "%s: *out not NULL on error", path);
+    TU_CHECK(strstr(ctx.msg, path) != NULL, "message '%s' does not name %s",
           ctx.msg, path);
-    CHECK(strstr(ctx.msg, msg) != NULL, "message '%s' lacks '%s'", ctx.msg,
+    TU_CHECK(strstr(ctx.msg, msg) != NULL, "message '%s' lacks '%s'", ctx.msg,
           msg);
 }
 
@@ -322,22 +311,22 @@ static void test_errors(void)
     /* Unwritable: the directory does not exist. */
     tmp_path(path, sizeof path, "no-such-dir/out.png");
     rc = sc_png_write(&ctx, path, img);
-    CHECK(rc == SC_EIO, "unwritable: rc %d (%s)", rc, ctx.msg);
-    CHECK(strstr(ctx.msg, path) && strstr(ctx.msg, "cannot open for writing"),
+    TU_CHECK(rc == SC_EIO, "unwritable: rc %d (%s)", rc, ctx.msg);
+    TU_CHECK(strstr(ctx.msg, path) && strstr(ctx.msg, "cannot open for writing"),
           "unwritable message '%s'", ctx.msg);
     /* A directory is not writable as a file either. */
     rc = sc_png_write(&ctx, tmpdir, img);
-    CHECK(rc == SC_EIO, "directory: rc %d (%s)", rc, ctx.msg);
-    CHECK(sc_png_write(&ctx, path, NULL) == SC_EINVAL, "NULL image");
+    TU_CHECK(rc == SC_EIO, "directory: rc %d (%s)", rc, ctx.msg);
+    TU_CHECK(sc_png_write(&ctx, path, NULL) == SC_EINVAL, "NULL image");
 
     tmp_path(path, sizeof path, "missing.png");
     remove(path);
     expect_read_error(path, SC_EIO, "cannot open");
 
     tmp_path(good, sizeof good, "good.png");
-    CHECK(sc_png_write(&ctx, good, img) == SC_OK, "%s", ctx.msg);
+    TU_CHECK(sc_png_write(&ctx, good, img) == SC_OK, "%s", ctx.msg);
     bytes = read_bytes(good, &n);
-    CHECK(bytes && n > 60, "reading back %s", good);
+    TU_CHECK(bytes && n > 60, "reading back %s", good);
     if (bytes && n > 60) {
         /* Truncated in the image data, in the header and in the
          * signature. */
@@ -401,8 +390,8 @@ int main(void)
     test_palette(0);
     test_palette(1);
     test_errors();
-    if (failures) {
-        fprintf(stderr, "test_png: %d check(s) failed\n", failures);
+    if (tu_failures) {
+        fprintf(stderr, "test_png: %d check(s) failed\n", tu_failures);
         return 1;
     }
     printf("test_png: all checks passed\n");
