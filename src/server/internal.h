@@ -64,7 +64,9 @@ struct sc_server {
     char data_real[4096];  /* realpath of --data, "" for none */
     char web_real[4096];
     char tmpdir[4096];     /* private upload directory */
-    char *handlers_json;   /* `shearcast handlers --json` */
+    json_t *hello_fixed;   /* hello's unchanging part: engines, the handler
+                              list (`shearcast handlers --json`), presets,
+                              demos; built once */
     pthread_mutex_t lock;  /* everything shared below */
     pthread_cond_t wake;   /* workers: work or a deadline */
     session *all;          /* every live session */
@@ -136,6 +138,7 @@ int sc_session_init(session *s);                   /* pipeline, defaults */
 void sc_session_fini(session *s);
 void sc_srv_vol_free(vol_ref *v);                  /* the volume, its upload */
 json_t *sc_session_hello(session *s);
+json_t *sc_srv_hello_fixed(sc_context *ctx, sc_server *srv);
 /* {stage: active handler} of a pipeline. */
 json_t *sc_srv_handlers_json(sc_pipeline *p);
 /* Every parameter of every handler, typed JSON (null: auto), keyed

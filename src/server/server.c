@@ -704,8 +704,10 @@ int sc_server_create(sc_context *ctx, const sc_server_options *opt,
             goto fail;
         }
     }
-    if ((rc = sc_handlers_json(ctx, &srv->handlers_json)))
+    if (!(srv->hello_fixed = sc_srv_hello_fixed(ctx, srv))) {
+        rc = ctx ? ctx->code : SC_ENOMEM;
         goto fail;
+    }
 
     lws_set_log_level(LLL_ERR | LLL_WARN, quiet_log);
     memset(&info, 0, sizeof info);
@@ -876,7 +878,7 @@ void sc_server_destroy(sc_server **sp)
     pthread_mutex_unlock(&srv->lock);
     if (srv->tmpdir[0])
         remove_tmpdir(srv->tmpdir);
-    free(srv->handlers_json);
+    json_decref(srv->hello_fixed);
     free(srv->workers);
     pthread_cond_destroy(&srv->wake);
     pthread_mutex_destroy(&srv->lock);

@@ -153,20 +153,23 @@ static int engine_allowed(const sc_server *srv, sc_engine e)
            e == SC_ENGINE_GRID || e == SC_ENGINE_RAYCAST;
 }
 
-json_t *sc_session_hello(session *s)
+json_t *sc_srv_hello_fixed(sc_context *ctx, sc_server *srv)
 {
-    sc_server *srv = s->srv;
     json_t *engines = json_array(), *presets = json_array(), *demos = json_array();
-    json_t *handlers = json_loads(srv->handlers_json, 0, NULL), *state, *o;
+    json_t *handlers = NULL, *o;
+    char *text = NULL;
+    if (!sc_handlers_json(ctx, &text))
+        handlers = json_loads(text, 0, NULL);
+    free(text);
     for (int e = 0; e < SC_ENGINE_COUNT; e++)
         if (engine_allowed(srv, (sc_engine)e))
             json_array_append_new(engines, json_string(sc_engine_name((sc_engine)e)));
     for (const char *const *p = sc_colormap_presets(); *p; p++) {
-        char *t = NULL;
         json_t *pv = NULL;
-        if (!sc_colormap_preset_paraview(NULL, *p, &t))
-            pv = json_loads(t, 0, NULL);
-        free(t);
+        text = NULL;
+        if (!sc_colormap_preset_paraview(NULL, *p, &text))
+            pv = json_loads(text, 0, NULL);
+        free(text);
         json_array_append_new(presets, pv ? pv : json_string(*p));
     }
     for (const char *const *p = sc_phantom_names(); *p; p++) {
@@ -174,22 +177,39 @@ json_t *sc_session_hello(session *s)
         snprintf(d, sizeof d, "demo:%s", *p);
         json_array_append_new(demos, json_string(d));
     }
-    state = state_json(s);
+    o = handlers ? json_pack("{s:o, s:o, s:o, s:o}", "engines", engines, "handlers", handlers,
+                             "presets", presets, "demos", demos)
+                 : NULL;
+    if (!o) {
+        json_decref(engines);
+        json_decref(presets);
+        json_decref(demos);
+        json_decref(handlers);
+        sc_error(ctx, SC_ENOMEM, "server: cannot build the handler list");
+    }
+    return o;
+}
+
+json_t *sc_session_hello(session *s)
+{
+    sc_server *srv = s->srv;
+    json_t *state = state_json(s), *o;
     json_object_del(state, "type");
-    o = json_pack("{s:s, s:i, s:s, s:i, s:o, s:s, s:o, s:o, s:o, s:o, "
+    o = json_pack("{s:s, s:i, s:s, s:i, s:s, s:o, "
                   "s:{s:I, s:I, s:I, s:I, s:i, s:i}, s:o}",
                   "type", "hello", "protocol", SC_PROTOCOL_VERSION,
                   "server", "shearcast " SC_VERSION, "session", s->id,
-                  "engines", engines, "engine", sc_engine_name(s->ro.engine),
-                  "handlers", handlers ? handlers : json_null(),
-                  "presets", presets,
-                  "volumes", sc_jail_list(srv->data_real), "demos", demos,
+                  "engine", sc_engine_name(s->ro.engine),
+                  "volumes", sc_jail_list(srv->data_real),
                   "limits", "max_message", (json_int_t)srv->opt.max_message,
                   "chunk", (json_int_t)SC_UPLOAD_CHUNK,
                   "max_upload", (json_int_t)srv->opt.max_upload,
                   "max_volume", (json_int_t)srv->opt.max_volume,
                   "max_image", SC_SERVER_MAX_IMAGE, "still_ms", srv->opt.still_ms,
                   "state", state);
+    /* the parts that never change: shared, read only */
+    if (o)
+        json_object_update(o, srv->hello_fixed);
     return o;
 }
 
