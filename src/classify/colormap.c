@@ -12,6 +12,7 @@
  * points say.
  */
 #include <shearcast/colormap.h>
+#include "core/alloc.h"
 
 #include <jansson.h>
 
@@ -348,7 +349,7 @@ static int get_numbers(sc_context *ctx, const entry_ctx *ec, json_t *obj,
         return entry_error(ctx, ec, SC_EFORMAT,
                            "%s has %zu numbers, expected a multiple of 4",
                            key, len);
-    v = malloc((len ? len : 1) * sizeof *v);
+    v = sc_malloc((len ? len : 1) * sizeof *v);
     if (!v)
         return entry_error(ctx, ec, SC_ENOMEM, "out of memory for %s", key);
     for (size_t i = 0; i < len; i++) {
@@ -450,10 +451,10 @@ static int build_entry(sc_context *ctx, const entry_ctx *ec, json_t *obj,
     }
 
     /* Split into the x / value arrays sample_table takes. */
-    cx = malloc(nc * sizeof *cx);
-    crgb = malloc(3 * nc * sizeof *crgb);
-    ax = malloc((na ? na : 1) * sizeof *ax);
-    aval = malloc((na ? na : 1) * sizeof *aval);
+    cx = sc_malloc(nc * sizeof *cx);
+    crgb = sc_malloc(3 * nc * sizeof *crgb);
+    ax = sc_malloc((na ? na : 1) * sizeof *ax);
+    aval = sc_malloc((na ? na : 1) * sizeof *aval);
     if (!cx || !crgb || !ax || !aval) {
         rc = entry_error(ctx, ec, SC_ENOMEM, "out of memory for the points");
         goto done;
@@ -617,7 +618,7 @@ int sc_colormap_load_paraview(sc_context *ctx, const char *path,
                                 "%s: larger than %zu MiB, not a colour map "
                                 "file", path, MAX_JSON_BYTES >> 20);
             }
-            nb = realloc(buf, ncap);
+            nb = sc_realloc(buf, ncap);
             if (!nb) {
                 free(buf);
                 fclose(fp);

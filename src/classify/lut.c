@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "core/internal.h"
+#include "core/alloc.h"
 
 struct lut_priv {
     sc_window win;
@@ -40,7 +41,7 @@ static int lut_init(sc_handler *h, sc_context *ctx)
 {
     struct lut_priv *p = h->priv;
     int rc;
-    p->cm = malloc(sizeof *p->cm);
+    p->cm = sc_malloc(sizeof *p->cm);
     if (!p->cm)
         return sc_error(ctx, SC_ENOMEM, "lut: out of memory");
     if (p->colormap[0] == '{' || p->colormap[0] == '[')

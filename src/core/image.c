@@ -1,5 +1,6 @@
 /* Float RGB images, the contract's 8-bit conversion and PSNR. */
 #include <shearcast/image.h>
+#include "core/alloc.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -12,10 +13,10 @@ int sc_image_create(sc_context *ctx, int width, int height, sc_image **out)
         height > SC_MAX_IMAGE)
         return sc_error(ctx, SC_EINVAL, "image size %dx%d, expected 1..%d per side",
                         width, height, SC_MAX_IMAGE);
-    img = calloc(1, sizeof *img);
+    img = sc_calloc(1, sizeof *img);
     if (!img)
         return sc_error(ctx, SC_ENOMEM, "out of memory for an image");
-    img->px = calloc((size_t)width * (size_t)height * 3, sizeof(float));
+    img->px = sc_calloc((size_t)width * (size_t)height * 3, sizeof(float));
     if (!img->px) {
         free(img);
         return sc_error(ctx, SC_ENOMEM, "out of memory for a %dx%d image",

@@ -1,6 +1,7 @@
 /* Self-describing parameters: defaults, parsing with type and range checks,
  * formatting.  Everything is a generic walk over a handler's table. */
 #include <shearcast/param.h>
+#include "core/alloc.h"
 
 #include <errno.h>
 #include <limits.h>
@@ -47,7 +48,7 @@ static int store_string(sc_context *ctx, const sc_param *p, void *priv,
     char **slot = FIELD(priv, p, char *);
     char *copy = NULL;
     if (s) {
-        copy = strdup(s);
+        copy = sc_strdup(s);
         if (!copy)
             return sc_error(ctx, SC_ENOMEM, "out of memory for parameter %s",
                             p->name);

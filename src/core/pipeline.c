@@ -7,6 +7,7 @@
 #include <string.h>
 #include <shearcast/render.h>
 #include "core/internal.h"
+#include "core/alloc.h"
 
 typedef struct instance {
     sc_handler h;
@@ -67,8 +68,8 @@ int sc_pipeline_create(sc_context *ctx, sc_pipeline **out)
     *out = NULL;
     while (reg[n])
         n++;
-    p = calloc(1, sizeof *p);
-    if (!p || !(p->inst = calloc((size_t)n, sizeof *p->inst))) {
+    p = sc_calloc(1, sizeof *p);
+    if (!p || !(p->inst = sc_calloc((size_t)n, sizeof *p->inst))) {
         free(p);
         return sc_error(ctx, SC_ENOMEM, "out of memory for the pipeline");
     }
@@ -78,7 +79,7 @@ int sc_pipeline_create(sc_context *ctx, sc_pipeline **out)
         instance *in = &p->inst[i];
         in->h.cls = reg[i];
         p->count = i + 1;
-        in->h.priv = calloc(1, reg[i]->priv_size ? reg[i]->priv_size : 1);
+        in->h.priv = sc_calloc(1, reg[i]->priv_size ? reg[i]->priv_size : 1);
         if (!in->h.priv) {
             rc = sc_error(ctx, SC_ENOMEM, "out of memory for handler %s",
                           reg[i]->name);
@@ -275,7 +276,7 @@ int sc_pipeline_set(sc_context *ctx, sc_pipeline *p, const char *key,
                         "JSON text instead)", owner, param->name, text);
     if (!in->pending) {
         int rc;
-        in->pending = calloc(1, in->h.cls->priv_size);
+        in->pending = sc_calloc(1, in->h.cls->priv_size);
         if (!in->pending)
             return sc_error(ctx, SC_ENOMEM, "out of memory");
         if ((rc = sc_param_copy(ctx, in->h.cls->params, in->pending, in->h.priv))) {

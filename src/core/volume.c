@@ -1,6 +1,7 @@
 /* Volumes in memory: creation, typed access, range, validation. */
 #include <shearcast/volume.h>
 #include "core/internal.h"
+#include "core/alloc.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -78,10 +79,10 @@ int sc_volume_create(sc_context *ctx, const int64_t dim[3], sc_dtype type,
                         (long long)dim[2], sc_dtype_name(type),
                         (double)bytes / 1048576.0,
                         (double)max_bytes / 1048576.0);
-    v = calloc(1, sizeof *v);
+    v = sc_calloc(1, sizeof *v);
     if (!v)
         return sc_error(ctx, SC_ENOMEM, "out of memory for a volume");
-    v->data = calloc(1, bytes ? bytes : 1);
+    v->data = sc_calloc(1, bytes ? bytes : 1);
     if (!v->data) {
         free(v);
         return sc_error(ctx, SC_ENOMEM, "out of memory: %.1f MiB of voxels",

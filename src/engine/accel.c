@@ -1,6 +1,7 @@
 /* Per-pipeline state of the fast engines: thread pool, per-axis volume
  * layouts, brick min/max and their per-frame visibility. */
 #include "engine/accel.h"
+#include "core/alloc.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -88,8 +89,8 @@ static int bricks_build(sc_context *ctx, sc_accel *a, const sc_volume *vol)
         b->nb[i] = (vol->dim[i] + SC_BRICK - 1) / SC_BRICK;
         count *= (size_t)b->nb[i];
     }
-    b->vmin = malloc(count * sizeof(float));
-    b->vmax = malloc(count * sizeof(float));
+    b->vmin = sc_malloc(count * sizeof(float));
+    b->vmax = sc_malloc(count * sizeof(float));
     if (!b->vmin || !b->vmax) {
         bricks_free(b);
         return sc_error(ctx, SC_ENOMEM, "out of memory for %zu bricks", count);
@@ -109,7 +110,7 @@ int sc_accel_get(sc_context *ctx, sc_pipeline *p, const sc_volume *vol,
     if (nthreads <= 0)
         nthreads = sc_cpu_count();
     if (!a) {
-        a = calloc(1, sizeof *a);
+        a = sc_calloc(1, sizeof *a);
         if (!a)
             return sc_error(ctx, SC_ENOMEM, "out of memory for engine state");
         *slot = a;
@@ -172,7 +173,7 @@ int sc_accel_layout(sc_context *ctx, sc_accel *a, const sc_volume *vol,
         return SC_OK;
     }
     if (!a->layout[f->axis]) {
-        void *dst = malloc(sc_volume_bytes(vol));
+        void *dst = sc_malloc(sc_volume_bytes(vol));
         if (!dst)
             return sc_error(ctx, SC_ENOMEM,
                             "out of memory for the volume transposed for "
@@ -212,7 +213,7 @@ int sc_accel_visibility(sc_context *ctx, sc_accel *a, const sc_volume *vol,
     for (int q = 0; q < 3; q++)
         nb_out[q] = b->nb[f->perm[q]];
     if (a->visible_cap < count) {
-        uint8_t *nv = realloc(a->visible, count);
+        uint8_t *nv = sc_realloc(a->visible, count);
         if (!nv)
             return sc_error(ctx, SC_ENOMEM, "out of memory for brick flags");
         a->visible = nv;
@@ -225,10 +226,10 @@ int sc_accel_visibility(sc_context *ctx, sc_accel *a, const sc_volume *vol,
     if (rule == SC_SKIP_ZERO_ALPHA) {
         /* The classifier's opacity sampled over the data range, and a
          * sparse table for the maximum over any range of samples. */
-        float *val = malloc(sizeof(float) * TF_SAMPLES * 6);
+        float *val = sc_malloc(sizeof(float) * TF_SAMPLES * 6);
         while ((1 << levels) < TF_SAMPLES)
             levels++;
-        amax = malloc(sizeof(float) * TF_SAMPLES * (size_t)(levels + 1));
+        amax = sc_malloc(sizeof(float) * TF_SAMPLES * (size_t)(levels + 1));
         if (!val || !amax) {
             free(val);
             free(amax);

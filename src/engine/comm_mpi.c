@@ -16,6 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "engine/comm.h"
+#include "core/alloc.h"
 
 #ifdef SC_HAVE_MPI
 #include <mpi.h>
@@ -97,7 +98,7 @@ int sc_comm_mpi_create(sc_context *ctx, const void *mpi_comm_ptr, int px, int py
         return sc_error(ctx, SC_EINTERNAL, "MPI_Cart_create %dx%d failed", px, py);
     if (cart == MPI_COMM_NULL)
         return SC_OK;
-    mpi_comm *c = calloc(1, sizeof *c);
+    mpi_comm *c = sc_calloc(1, sizeof *c);
     if (!c) {
         MPI_Comm_free(&cart);
         return sc_error(ctx, SC_ENOMEM, "out of memory for the worker grid");
@@ -107,7 +108,7 @@ int sc_comm_mpi_create(sc_context *ctx, const void *mpi_comm_ptr, int px, int py
     c->base.py = py;
     c->cart = cart;
     c->max_pixels = max_pixels > 0 ? max_pixels : 1;
-    c->rbuf = malloc(sizeof(float) * SC_DIRS * 4 * (size_t)c->max_pixels);
+    c->rbuf = sc_malloc(sizeof(float) * SC_DIRS * 4 * (size_t)c->max_pixels);
     if (!c->rbuf) {
         mpi_destroy(&c->base);
         return sc_error(ctx, SC_ENOMEM, "out of memory for the grid's receive buffers");

@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "engine/comm.h"
+#include "core/alloc.h"
 
 typedef struct shm_comm {
     sc_comm base;
@@ -82,7 +83,7 @@ static const sc_comm_ops shm_ops = {shm_exchange, shm_destroy};
 int sc_comm_shm_create(sc_context *ctx, int px, int py, int max_pixels,
                        sc_comm **out)
 {
-    shm_comm *c = calloc(1, sizeof *c);
+    shm_comm *c = sc_calloc(1, sizeof *c);
     int n = px * py;
     *out = NULL;
     if (!c)
@@ -92,9 +93,9 @@ int sc_comm_shm_create(sc_context *ctx, int px, int py, int max_pixels,
     c->base.py = py;
     c->n = n;
     c->max_pixels = max_pixels > 0 ? max_pixels : 1;
-    c->box = malloc(sizeof(float) * 2 * (size_t)n * SC_DIRS * (size_t)c->max_pixels * 4);
-    c->count = calloc(2 * (size_t)n * SC_DIRS, sizeof(int));
-    c->parity = calloc((size_t)n, sizeof(int));
+    c->box = sc_malloc(sizeof(float) * 2 * (size_t)n * SC_DIRS * (size_t)c->max_pixels * 4);
+    c->count = sc_calloc(2 * (size_t)n * SC_DIRS, sizeof(int));
+    c->parity = sc_calloc((size_t)n, sizeof(int));
     if (!c->box || !c->count || !c->parity) {
         shm_destroy(&c->base);
         return sc_error(ctx, SC_ENOMEM, "out of memory for the grid's mailboxes");

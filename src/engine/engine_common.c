@@ -4,6 +4,7 @@
 #include "engine/engine.h"
 #include "engine/kernel.h"
 #include "engine/accel.h"
+#include "core/alloc.h"
 
 #define EPS 1e-9
 
@@ -191,7 +192,7 @@ int sc_engine_finish(sc_context *ctx, sc_pool *pool, const sc_frame *fr,
 {
     int n = pool ? sc_pool_size(pool) : 1;
     struct finish_job j = {fr, h, need_rgba, timing, acc, inter, out, NULL};
-    j.wns = calloc((size_t)n * SC_STAGE_COUNT, sizeof(uint64_t));
+    j.wns = sc_calloc((size_t)n * SC_STAGE_COUNT, sizeof(uint64_t));
     if (!j.wns)
         return sc_error(ctx, SC_ENOMEM, "out of memory");
     if (pool) {
@@ -215,10 +216,10 @@ int sc_engine_finish(sc_context *ctx, sc_pool *pool, const sc_frame *fr,
 int sc_worker_init(sc_context *ctx, sc_worker *w, int width)
 {
     memset(w, 0, sizeof *w);
-    w->value = malloc(sizeof(float) * (size_t)width);
-    w->t = malloc(sizeof(float) * (size_t)width);
-    w->rgba = malloc(sizeof(float) * 4 * (size_t)width);
-    w->grad = malloc(sizeof(float) * 3 * (size_t)width);
+    w->value = sc_malloc(sizeof(float) * (size_t)width);
+    w->t = sc_malloc(sizeof(float) * (size_t)width);
+    w->rgba = sc_malloc(sizeof(float) * 4 * (size_t)width);
+    w->grad = sc_malloc(sizeof(float) * 3 * (size_t)width);
     if (!w->value || !w->t || !w->rgba || !w->grad) {
         sc_worker_release(w);
         return sc_error(ctx, SC_ENOMEM, "out of memory for worker buffers");
@@ -355,7 +356,7 @@ int sc_fast_frame_setup(sc_context *ctx, sc_pipeline *p, const sc_volume *vol,
     }
     if ((rc = sc_image_create(ctx, ff->f.inter_w, ff->f.inter_h, &ff->inter)))
         return rc;
-    ff->acc = malloc(sizeof(float) * 4 * (size_t)ff->f.inter_w * (size_t)ff->f.inter_h);
+    ff->acc = sc_malloc(sizeof(float) * 4 * (size_t)ff->f.inter_w * (size_t)ff->f.inter_h);
     if (!ff->acc)
         return sc_error(ctx, SC_ENOMEM, "out of memory for a %dx%d intermediate image",
                         ff->f.inter_w, ff->f.inter_h);

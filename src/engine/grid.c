@@ -24,6 +24,7 @@
 #include "engine/accel.h"
 #include "engine/comm.h"
 #include "engine/engine.h"
+#include "core/alloc.h"
 
 typedef sc_grid_tile tile;
 
@@ -282,8 +283,8 @@ int sc_grid_max_strip(const sc_factor *f, int px, int py)
 
 int sc_grid_tile_alloc(sc_context *ctx, sc_grid_tile *t, int maxp)
 {
-    t->win = malloc(sizeof(float) * 4 * (size_t)t->tw * t->th);
-    t->send = malloc(sizeof(float) * 4 * SC_DIRS * (size_t)maxp);
+    t->win = sc_malloc(sizeof(float) * 4 * (size_t)t->tw * t->th);
+    t->send = sc_malloc(sizeof(float) * 4 * SC_DIRS * (size_t)maxp);
     if (!t->win || !t->send)
         return sc_error(ctx, SC_ENOMEM, "out of memory for a worker's window");
     return sc_worker_init(ctx, &t->wk, t->tw);
@@ -319,7 +320,7 @@ int sc_engine_grid(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     sc_grid_shape(nw, ff.f.n[0], ff.f.n[1], &job.g.px, &job.g.py);
     ntiles = job.g.px * job.g.py;
     job.g.maxp = sc_grid_max_strip(&ff.f, job.g.px, job.g.py);
-    job.tiles = ntiles > 0 ? calloc((size_t)ntiles, sizeof *job.tiles) : NULL;
+    job.tiles = ntiles > 0 ? sc_calloc((size_t)ntiles, sizeof *job.tiles) : NULL;
     if (!job.tiles) {
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for the worker grid");
         goto done;

@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "engine/kernel.h"
+#include "core/alloc.h"
 
 extern const sc_handler_class sc_resample_nearest, sc_resample_bilinear;
 extern const sc_handler_class sc_classify_window, sc_classify_ramp, sc_classify_lut;
@@ -130,7 +131,7 @@ int sc_kernel_setup(sc_kernel *k, sc_isa isa, const sc_frame *fr,
     if (mode == SC_KM_EA) {
         /* the lengths of sc_slice_setup: delta, and half of it at the ends */
         float full = (float)fr->delta, half = (float)(0.5 * fr->delta);
-        k->tables = malloc(sizeof(float) * 8 * SC_TF_TABLE);
+        k->tables = sc_malloc(sizeof(float) * 8 * SC_TF_TABLE);
         if (!k->tables)
             return -1;
         tabulate(h[SC_CLASSIFY], full, k->tables);

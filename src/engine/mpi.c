@@ -42,6 +42,7 @@
 #include "engine/comm.h"
 #include "engine/engine.h"
 #include "engine/mpi_internal.h"
+#include "core/alloc.h"
 
 /* ---- memory of this process (also without MPI) ---------------------- */
 
@@ -161,7 +162,7 @@ int sc_mpi_memory_report(sc_mpi_rank_report *ranks, int max_ranks)
             ranks[0] = me;
         return 1;
     }
-    if (rank == 0 && !(all = calloc((size_t)n, sizeof *all)))
+    if (rank == 0 && !(all = sc_calloc((size_t)n, sizeof *all)))
         n = 0;     /* MPI_Gather still runs; the report is lost */
     MPI_Gather(&me, (int)sizeof me, MPI_BYTE, all, (int)sizeof me, MPI_BYTE, 0, MPI_COMM_WORLD);
     if (rank != 0)
@@ -402,8 +403,8 @@ int sc_mpi_offset_load(sc_context *ctx, const char *path, const sc_load_options 
     } else {
         return SC_OK;
     }
-    v = calloc(1, sizeof *v);
-    p = strdup(path);
+    v = sc_calloc(1, sizeof *v);
+    p = sc_strdup(path);
     if (!v || !p) {
         rc = sc_error(ctx, SC_ENOMEM, "out of memory");
     } else {
@@ -481,7 +482,7 @@ int sc_mpi_rank0_load(sc_context *ctx, const char *path, const sc_load_options *
         sc_mpi_header_of(v, &h);
     MPI_Bcast(&h, (int)sizeof h, MPI_BYTE, 0, MPI_COMM_WORLD);
     if (rank != 0) {
-        v = calloc(1, sizeof *v);
+        v = sc_calloc(1, sizeof *v);
         if (v) {
             sc_mpi_header_to(&h, v);
             v->serial = sc_volume_new_serial();
@@ -575,7 +576,7 @@ static int read_box(sc_context *ctx, const sc_factor *f, const int64_t dim[3], s
         hi[f->perm[q]] = phi[q];
     }
     const int64_t bn[3] = {hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]};
-    unsigned char *box = malloc((size_t)(bn[0] * bn[1] * bn[2]) * es);
+    unsigned char *box = sc_malloc((size_t)(bn[0] * bn[1] * bn[2]) * es);
     int fd = open(g_raw.path, O_RDONLY), rc = SC_OK;
     if (!box || fd < 0) {
         rc = !box ? sc_error(ctx, SC_ENOMEM, "out of memory for a tile")
@@ -777,7 +778,7 @@ static int transpose_tile(sc_context *ctx, tile_cache *old, const sc_factor *f, 
                           int py, size_t es)
 {
     const int rank = sc_mpi_rank(), size = sc_mpi_size();
-    int *cnt = calloc((size_t)size * 4, sizeof *cnt), rc = SC_OK;
+    int *cnt = sc_calloc((size_t)size * 4, sizeof *cnt), rc = SC_OK;
     unsigned char *sbuf = NULL, *rbuf = NULL;
     obox mine_old, mine_new, b, m;
     const int was = tile_box(old->n, old->perm, old->px, old->py, rank, 0, &mine_old);
@@ -809,8 +810,8 @@ static int transpose_tile(sc_context *ctx, tile_cache *old, const sc_factor *f, 
         rc = sc_error(ctx, SC_EINTERNAL, "engine mpi-columns: the transposition covers %lld "
                       "of this rank's %lld voxels (a bug)", (long long)(nr + nself),
                       (long long)(g_tile.ln[0] * g_tile.ln[1] * g_tile.ln[2]));
-    if (!rc && ((ns && !(sbuf = malloc((size_t)ns * es))) ||
-                (nr && !(rbuf = malloc((size_t)nr * es)))))
+    if (!rc && ((ns && !(sbuf = sc_malloc((size_t)ns * es))) ||
+                (nr && !(rbuf = sc_malloc((size_t)nr * es)))))
         rc = sc_error(ctx, SC_ENOMEM, "out of memory (%lld + %lld bytes) transposing this "
                       "rank's volume columns", (long long)(ns * (int64_t)es),
                       (long long)(nr * (int64_t)es));
@@ -895,7 +896,7 @@ static int fetch_tile(sc_context *ctx, const sc_volume *vol, const sc_mpi_header
         else if (bytes / es > (size_t)INT32_MAX)
             rc = sc_error(ctx, SC_EINVAL, "a tile of %zu voxels is too large for one "
                           "MPI message: use more ranks", bytes / es);
-        else if (!(g_tile.data = malloc(bytes)))
+        else if (!(g_tile.data = sc_malloc(bytes)))
             rc = sc_error(ctx, SC_ENOMEM, "out of memory for this rank's %zu bytes of "
                           "volume columns", bytes);
         else if (raw && !tr)
@@ -940,7 +941,7 @@ static int fetch_tile(sc_context *ctx, const sc_volume *vol, const sc_mpi_header
             }
             rc = sc_mpi_whole_fits(ctx, (uint64_t)(h->dim[0] * h->dim[1] * h->dim[2]) * es,
                                    g_tile.bytes, cap, "columns");
-            if (!rc && cap && !(buf = malloc(cap)))
+            if (!rc && cap && !(buf = sc_malloc(cap)))
                 rc = sc_error(ctx, SC_ENOMEM, "out of memory (%zu bytes) cutting the "
                               "ranks' volume columns", cap);
         }
@@ -1129,7 +1130,7 @@ int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
         }
     }
     int64_t npix = (int64_t)f.inter_w * f.inter_h;
-    if (!rc && !(acc = malloc(sizeof(float) * 4 * (size_t)npix)))
+    if (!rc && !(acc = sc_malloc(sizeof(float) * 4 * (size_t)npix)))
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for a %dx%d intermediate image",
                       f.inter_w, f.inter_h);
     if (!rc && rank == 0)
@@ -1139,7 +1140,7 @@ int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
          * ends the frame on every rank) */
         free(g_ranks);
         g_nranks = 0;
-        if (!(g_ranks = calloc((size_t)sc_mpi_size(), sizeof *g_ranks)))
+        if (!(g_ranks = sc_calloc((size_t)sc_mpi_size(), sizeof *g_ranks)))
             rc = sc_error(ctx, SC_ENOMEM, "out of memory for the ranks' report");
     }
     if (!rc)
@@ -1161,7 +1162,7 @@ int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
             tile.ly = g_tile.ly0;
             rc = sc_grid_tile_alloc(ctx, &tile, g.maxp);
             if (!rc && pool) {
-                if (!(wks = calloc((size_t)nthreads, sizeof *wks)))
+                if (!(wks = sc_calloc((size_t)nthreads, sizeof *wks)))
                     rc = sc_error(ctx, SC_ENOMEM, "out of memory for this rank's threads");
                 for (int q = 0; !rc && q < nthreads; q++)
                     rc = sc_worker_init(ctx, &wks[q], tile.tw);

@@ -55,6 +55,7 @@
 #include <shearcast/mpi.h>
 #include "engine/engine.h"
 #include "engine/mpi_internal.h"
+#include "core/alloc.h"
 
 #ifdef SC_HAVE_MPI
 #include <mpi.h>
@@ -244,7 +245,7 @@ static int fetch_brick(sc_context *ctx, const sc_volume *vol, const sc_mpi_heade
         else if (bytes / es > (size_t)INT32_MAX)
             rc = sc_error(ctx, SC_EINVAL, "a brick of %zu voxels is too large for one "
                           "MPI message: use more ranks", bytes / es);
-        else if (!(g_brick.data = malloc(bytes)))
+        else if (!(g_brick.data = sc_malloc(bytes)))
             rc = sc_error(ctx, SC_ENOMEM, "out of memory for this rank's %zu bytes of "
                           "volume brick", bytes);
         else if (raw)
@@ -276,7 +277,7 @@ static int fetch_brick(sc_context *ctx, const sc_volume *vol, const sc_mpi_heade
             }
             rc = sc_mpi_whole_fits(ctx, (uint64_t)(h->dim[0] * h->dim[1] * h->dim[2]) * es,
                                    g_brick.bytes, cap, "bricks");
-            if (!rc && cap && !(buf = malloc(cap)))
+            if (!rc && cap && !(buf = sc_malloc(cap)))
                 rc = sc_error(ctx, SC_ENOMEM, "out of memory (%zu bytes) cutting the "
                               "ranks' bricks", cap);
         }
@@ -330,7 +331,7 @@ static int brick_layout(sc_context *ctx, const sc_factor *f, sc_dtype type)
         const int64_t so[3] = {1, hn[0], hn[0] * hn[1]};
         const int64_t n0 = hn[f->perm[0]], n1 = hn[f->perm[1]], n2 = hn[f->perm[2]];
         const int64_t s0 = so[f->perm[0]], s1 = so[f->perm[1]], s2 = so[f->perm[2]];
-        unsigned char *d = malloc((size_t)(n0 * n1 * n2) * es);
+        unsigned char *d = sc_malloc((size_t)(n0 * n1 * n2) * es);
         const unsigned char *src = g_brick.data;
         if (!d)
             return sc_error(ctx, SC_ENOMEM, "out of memory re-laying this rank's brick");
@@ -574,8 +575,8 @@ static int plan_make(swap_plan *s, int nb, const struct order_item *ord, const c
     s->P = P;
     s->e = nb - P;
     s->rounds = rounds;
-    if (!(s->vb = malloc(sizeof *s->vb * (size_t)P)) ||
-        !(s->t = malloc(sizeof *s->t * (size_t)P * (size_t)(rounds + 1)))) {
+    if (!(s->vb = sc_malloc(sizeof *s->vb * (size_t)P)) ||
+        !(s->t = sc_malloc(sizeof *s->t * (size_t)P * (size_t)(rounds + 1)))) {
         plan_free(s);
         return -1;
     }
@@ -845,11 +846,11 @@ int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     }
     const int64_t npix = (int64_t)f.inter_w * f.inter_h;
     const int W = f.inter_w, H = f.inter_h;
-    if (!rc && !(acc = malloc(sizeof(float) * 4 * (size_t)npix)))
+    if (!rc && !(acc = sc_malloc(sizeof(float) * 4 * (size_t)npix)))
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for a %dx%d intermediate image",
                       f.inter_w, f.inter_h);
-    if (!rc && (!(order = calloc((size_t)nb, sizeof *order)) ||
-                !(foot = calloc((size_t)size, sizeof *foot))))
+    if (!rc && (!(order = sc_calloc((size_t)nb, sizeof *order)) ||
+                !(foot = sc_calloc((size_t)size, sizeof *foot))))
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for the compositing plan");
     if (!rc && rank == 0)
         rc = sc_image_create(ctx, f.inter_w, f.inter_h, &inter);
@@ -857,7 +858,7 @@ int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
         rc = sc_mpi_pool(ctx, nthreads, &pool);
     if (!rc && !pool)
         nthreads = 1;
-    if (!rc && pool && !(wks = calloc((size_t)nthreads, sizeof *wks))) {
+    if (!rc && pool && !(wks = sc_calloc((size_t)nthreads, sizeof *wks))) {
         wks = &wk1;
         nthreads = 1;
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for this rank's threads");
@@ -909,8 +910,8 @@ int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
         qsort(order, (size_t)nb, sizeof *order, cmp_order);
     }
     int64_t cost_d = 0, cost_s = 0;
-    if (!(bsent = calloc((size_t)nb, sizeof *bsent)) ||
-        !(brecv = calloc((size_t)nb, sizeof *brecv)) ||
+    if (!(bsent = sc_calloc((size_t)nb, sizeof *bsent)) ||
+        !(brecv = sc_calloc((size_t)nb, sizeof *brecv)) ||
         plan_make(&plan, nb, order, foot, W, H))
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for the compositing plan");
     int swap = 0;
@@ -941,13 +942,13 @@ int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
                              W + H : npix;
     if (cap > (1 << 24))
         cap = 1 << 24;
-    if (!rc && rank == 0 && !(res = malloc(sizeof(float) * 4 * (size_t)npix)))
+    if (!rc && rank == 0 && !(res = sc_malloc(sizeof(float) * 4 * (size_t)npix)))
         rc = sc_error(ctx, SC_ENOMEM, "out of memory compositing a %dx%d intermediate "
                       "image", f.inter_w, f.inter_h);
-    if (!rc && (swap ? worker : rank == 0) && !(tmp = malloc(sizeof(float) * 4 * (size_t)cap)))
+    if (!rc && (swap ? worker : rank == 0) && !(tmp = sc_malloc(sizeof(float) * 4 * (size_t)cap)))
         rc = sc_error(ctx, SC_ENOMEM, "out of memory compositing a %dx%d intermediate "
                       "image", f.inter_w, f.inter_h);
-    if (!rc && swap && worker && !(sbuf = malloc(sizeof(float) * 4 * (size_t)cap)))
+    if (!rc && swap && worker && !(sbuf = sc_malloc(sizeof(float) * 4 * (size_t)cap)))
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for the binary-swap buffers of a "
                       "%dx%d intermediate image", f.inter_w, f.inter_h);
     if ((rc = sc_mpi_agree(ctx, rc)))

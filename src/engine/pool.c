@@ -1,5 +1,6 @@
 /* The thread pool behind the threaded engines. */
 #include "engine/pool.h"
+#include "core/alloc.h"
 
 #include <pthread.h>
 #include <sched.h>
@@ -65,7 +66,7 @@ int sc_pool_create(sc_context *ctx, int nworkers, sc_pool **out)
         nworkers = sc_cpu_count();
     if (nworkers > 1024)
         return sc_error(ctx, SC_EINVAL, "--threads %d: expected 1..1024", nworkers);
-    pool = calloc(1, sizeof *pool);
+    pool = sc_calloc(1, sizeof *pool);
     if (!pool)
         return sc_error(ctx, SC_ENOMEM, "out of memory for a thread pool");
     pool->n = nworkers;
@@ -73,14 +74,14 @@ int sc_pool_create(sc_context *ctx, int nworkers, sc_pool **out)
     pthread_cond_init(&pool->go, NULL);
     pthread_cond_init(&pool->done, NULL);
     if (nworkers > 1) {
-        pool->threads = calloc((size_t)nworkers - 1, sizeof *pool->threads);
+        pool->threads = sc_calloc((size_t)nworkers - 1, sizeof *pool->threads);
         if (!pool->threads) {
             sc_pool_destroy(&pool);
             return sc_error(ctx, SC_ENOMEM, "out of memory for a thread pool");
         }
     }
     for (int i = 1; i < nworkers; i++) {
-        struct start *st = malloc(sizeof *st);
+        struct start *st = sc_malloc(sizeof *st);
         if (!st || (st->pool = pool, st->index = i,
                     pthread_create(&pool->threads[i - 1], NULL, worker_main, st))) {
             free(st);

@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "engine/engine.h"
+#include "core/alloc.h"
 
 #define TIMED(stage, call)                                                    \
     do {                                                                      \
@@ -52,11 +53,11 @@ int sc_engine_serial(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     rc = sc_image_create(ctx, f.inter_w, f.inter_h, &inter);
     if (rc)
         return rc;
-    acc = malloc(sizeof(float) * 4 * (size_t)npix);
-    value = malloc(sizeof(float) * (size_t)f.inter_w);
-    t = malloc(sizeof(float) * (size_t)f.inter_w);
-    rgba = malloc(sizeof(float) * 4 * (size_t)f.inter_w);
-    grad = malloc(sizeof(float) * 3 * (size_t)f.inter_w);
+    acc = sc_malloc(sizeof(float) * 4 * (size_t)npix);
+    value = sc_malloc(sizeof(float) * (size_t)f.inter_w);
+    t = sc_malloc(sizeof(float) * (size_t)f.inter_w);
+    rgba = sc_malloc(sizeof(float) * 4 * (size_t)f.inter_w);
+    grad = sc_malloc(sizeof(float) * 3 * (size_t)f.inter_w);
     if (!acc || !value || !t || !rgba || !grad) {
         rc = sc_error(ctx, SC_ENOMEM,
                       "out of memory for a %dx%d intermediate image",

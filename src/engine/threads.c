@@ -15,6 +15,7 @@
 #include <string.h>
 #include "engine/accel.h"
 #include "engine/engine.h"
+#include "core/alloc.h"
 
 #define BAND_ROWS 16
 
@@ -145,8 +146,8 @@ int sc_engine_threads(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
         goto done;
     nw = sc_pool_size(ff.accel->pool);
     job.ff = &ff;
-    job.ws = calloc((size_t)nw, sizeof *job.ws);
-    job.skip = calloc((size_t)nw, sizeof *job.skip);
+    job.ws = sc_calloc((size_t)nw, sizeof *job.ws);
+    job.skip = sc_calloc((size_t)nw, sizeof *job.skip);
     if (!job.ws || !job.skip) {
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for worker state");
         goto done;
@@ -154,7 +155,7 @@ int sc_engine_threads(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     for (int i = 0; i < nw; i++) {
         if ((rc = sc_worker_init(ctx, &job.ws[i], ff.f.inter_w)))
             goto done;
-        job.skip[i] = malloc(sizeof(int) * BAND_ROWS * ((size_t)ff.f.inter_w + 1));
+        job.skip[i] = sc_malloc(sizeof(int) * BAND_ROWS * ((size_t)ff.f.inter_w + 1));
         if (!job.skip[i]) {
             rc = sc_error(ctx, SC_ENOMEM, "out of memory for worker buffers");
             goto done;

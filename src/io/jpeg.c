@@ -2,6 +2,7 @@
  * in-memory JPEG/PNG frames (libturbojpeg, libpng's simplified API) for the
  * client library and the tests. */
 #include <shearcast/io.h>
+#include "core/alloc.h"
 
 #include <png.h>
 #include <turbojpeg.h>
@@ -26,7 +27,7 @@ int sc_jpeg_encode(sc_context *ctx, const sc_image *img, int quality,
         return sc_error(ctx, SC_EINVAL, "JPEG: quality %d outside 1..100",
                         quality);
     n = (size_t)img->width * (size_t)img->height * 3;
-    rgb = malloc(n);
+    rgb = sc_malloc(n);
     if (!rgb)
         return sc_error(ctx, SC_ENOMEM, "JPEG: out of memory for %dx%d pixels",
                         img->width, img->height);
@@ -50,7 +51,7 @@ int sc_jpeg_encode(sc_context *ctx, const sc_image *img, int quality,
     tjDestroy(tj);
     /* Hand out malloc'ed memory, so callers free() every encoded image the
      * same way. */
-    *out = malloc(size);
+    *out = sc_malloc(size);
     if (!*out) {
         tjFree(jpeg);
         return sc_error(ctx, SC_ENOMEM, "JPEG: out of memory");
@@ -92,7 +93,7 @@ static int decode_jpeg(sc_context *ctx, const uint8_t *data, size_t len,
         return sc_error(ctx, SC_EFORMAT, "JPEG: size %dx%d outside 1..%d", w,
                         h, SC_MAX_IMAGE);
     }
-    rgb = malloc((size_t)w * (size_t)h * 3);
+    rgb = sc_malloc((size_t)w * (size_t)h * 3);
     if (!rgb) {
         tjDestroy(tj);
         return sc_error(ctx, SC_ENOMEM, "JPEG: out of memory");
@@ -126,7 +127,7 @@ static int decode_png(sc_context *ctx, const uint8_t *data, size_t len,
                         pi.width, pi.height, SC_MAX_IMAGE);
     }
     pi.format = PNG_FORMAT_RGB;
-    rgb = malloc(PNG_IMAGE_SIZE(pi));
+    rgb = sc_malloc(PNG_IMAGE_SIZE(pi));
     if (!rgb) {
         png_image_free(&pi);
         return sc_error(ctx, SC_ENOMEM, "PNG: out of memory");

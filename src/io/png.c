@@ -8,6 +8,7 @@
  * held in volatile locals set before (or tracked across) the setjmp.
  */
 #include <shearcast/io.h>
+#include "core/alloc.h"
 
 #include <png.h>
 
@@ -53,7 +54,7 @@ static void mem_write(png_structp png, png_bytep data, png_size_t n)
         size_t cap = mb->cap ? mb->cap : 65536;
         while (cap < mb->len + n)
             cap *= 2;
-        uint8_t *d = realloc(mb->data, cap);
+        uint8_t *d = sc_realloc(mb->data, cap);
         if (!d) {
             mb->failed = 1;
             return;
@@ -85,7 +86,7 @@ static int encode(sc_context *ctx, const char *what, const sc_image *img,
         return sc_error(ctx, SC_EINVAL, "%s: no image to write", what);
     /* One row at a time: a full 8-bit copy of a 16k x 16k image would be
      * 768 MiB for nothing. */
-    row = malloc((size_t)img->width * 3);
+    row = sc_malloc((size_t)img->width * 3);
     if (!row)
         return sc_error(ctx, SC_ENOMEM, "%s: out of memory for a PNG row",
                         what);
@@ -269,8 +270,8 @@ int sc_png_read(sc_context *ctx, const char *path, sc_image **out)
             if (rc) {
                 sc_error_prefix(ctx, path);
             } else {
-                pixels = malloc(rowbytes * h);
-                rows = malloc(h * sizeof *rows);
+                pixels = sc_malloc(rowbytes * h);
+                rows = sc_malloc(h * sizeof *rows);
                 if (!pixels || !rows) {
                     rc = sc_error(ctx, SC_ENOMEM,
                                   "%s: out of memory for a %ux%u PNG", path,

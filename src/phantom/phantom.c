@@ -7,6 +7,7 @@
  * of voxel i and the phantoms' symmetries hold bit for bit.
  */
 #include <shearcast/io.h>
+#include "core/alloc.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -142,8 +143,8 @@ static int make_marschner_lobb(sc_context *ctx, sc_volume *vol)
     uint8_t *out = vol->data;
     double *radial, *axial;
 
-    radial = malloc((size_t)n * (size_t)n * sizeof *radial);
-    axial = malloc((size_t)n * sizeof *axial);
+    radial = sc_malloc((size_t)n * (size_t)n * sizeof *radial);
+    axial = sc_malloc((size_t)n * sizeof *axial);
     if (!radial || !axial) {
         free(radial);
         free(axial);
@@ -200,7 +201,7 @@ int sc_phantom_create(sc_context *ctx, const char *name, int64_t n,
     if (rc)
         return rc;
     if (which == 0) {
-        double *row = malloc((size_t)n * sizeof *row);
+        double *row = sc_malloc((size_t)n * sizeof *row);
         if (!row) {
             sc_volume_destroy(&vol);
             return sc_error(ctx, SC_ENOMEM,

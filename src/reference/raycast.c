@@ -15,6 +15,7 @@
  */
 #include <shearcast/render.h>
 #include <shearcast/view.h>
+#include "core/alloc.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -98,7 +99,7 @@ static int rc_prepare(sc_context *ctx, const sc_volume *vol, int need_grad,
     rv->stride[0] = 1;
     rv->stride[1] = nx;
     rv->stride[2] = nx * ny;
-    rv->val = malloc(nvox * sizeof(float));
+    rv->val = sc_malloc(nvox * sizeof(float));
     if (!rv->val)
         return sc_error(ctx, SC_ENOMEM,
                         "raycast: out of memory for %zu voxel values", nvox);
@@ -110,7 +111,7 @@ static int rc_prepare(sc_context *ctx, const sc_volume *vol, int need_grad,
     if (!need_grad)
         return SC_OK;
 
-    rv->grad = malloc(nvox * 3 * sizeof(float));
+    rv->grad = sc_malloc(nvox * 3 * sizeof(float));
     if (!rv->grad)
         return sc_error(ctx, SC_ENOMEM,
                         "raycast: out of memory for %zu voxel gradients", nvox);
@@ -264,10 +265,10 @@ int sc_engine_raycast(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     status = rc_prepare(ctx, vol, need_grad, &rv);
     if (status != SC_OK)
         goto done;
-    value = malloc(RC_CHUNK * sizeof *value);
-    tv = malloc(RC_CHUNK * sizeof *tv);
-    rgba = malloc(RC_CHUNK * 4 * sizeof *rgba);
-    grad = malloc(RC_CHUNK * 3 * sizeof *grad);
+    value = sc_malloc(RC_CHUNK * sizeof *value);
+    tv = sc_malloc(RC_CHUNK * sizeof *tv);
+    rgba = sc_malloc(RC_CHUNK * 4 * sizeof *rgba);
+    grad = sc_malloc(RC_CHUNK * 3 * sizeof *grad);
     if (!value || !tv || !rgba || !grad) {
         status = sc_error(ctx, SC_ENOMEM, "raycast: out of memory");
         goto done;
