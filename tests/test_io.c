@@ -9,12 +9,14 @@
  * All output goes to stdout: stderr is captured while the bad inputs and
  * the corruption sweep run, to check that no library prints.
  */
+#define _DEFAULT_SOURCE   /* realpath, symlink, mkfifo */
 #include <shearcast/shearcast.h>
 
 #include <zlib.h>
 
 #include <errno.h>
 #include <fcntl.h>
+#include <limits.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -731,6 +733,28 @@ static void test_nifti_bad(void)
         write_file(p, f2, n);
         free(f2);
         expect_fail(p, SC_EFORMAT, "vox_offset=0");
+        /* past the end of the file: niftilib would read the last bytes
+         * (and wraps offsets past 2 GiB), in .nii and .nii.gz alike */
+        static const double past[] = {400.0, 2147483648.0, 1099511627776.0};
+        for (int k = 0; k < 3; k++) {
+            char name[64];
+            f2 = make_nifti(&s, "abcdefghijklmnopqrstuvwx", 24, &n);
+            put_f32(f2, 108, past[k], 0);
+            snprintf(name, sizeof name, "voxpast%d.nii", k);
+            p = tp(name);
+            write_file(p, f2, n);
+            expect_fail(p, SC_EFORMAT, "lies past the end of the file");
+            if (k > 0) {
+                size_t gn;
+                unsigned char *g = gzip_mem(f2, n, &gn);
+                snprintf(name, sizeof name, "voxpast%d.nii.gz", k);
+                p = tp(name);
+                write_file(p, g, gn);
+                expect_fail(p, SC_EFORMAT, "vox_offset=");
+                free(g);
+            }
+            free(f2);
+        }
     }
 
     /* not NIfTI at all */
@@ -995,7 +1019,7 @@ static void test_nrrd(void)
                        "NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 2\n"
                        "endian: little\nencoding: raw\n"
                        "data file: no_such_file.raw\n", NULL, 0, 0);
-        expect_fail(p, SC_EFORMAT, NULL);
+        expect_fail(p, SC_EIO, "cannot open data file 'no_such_file.raw'");
         free(data);
     }
 
@@ -1050,6 +1074,244 @@ static void test_nrrd(void)
     expect_fail(p, SC_EFORMAT, "not a NRRD file");
     expect_fail(tp("missing.nrrd"), SC_EIO, "cannot open");
     expect_fail(tp("missing.nhdr"), SC_EIO, "cannot open");
+}
+
+/* ---- hostile NRRD: the header screen and the data-file jail ------------ */
+
+/* A header + data under the jail folder tmpdir/jail (or anywhere). */
+static const char *jail_file(const char *name, const char *text, size_t n)
+{
+    const char *p = tp(name);
+    write_file(p, text, n);
+    return p;
+}
+
+static void test_nrrd_hostile(void)
+{
+    static const int64_t d3[3] = {4, 3, 2};
+    char root[PATH_MAX], jail[1200], *big;
+    const char *p;
+    sc_load_options jo = {0}, up = {0};
+    sc_volume *v;
+    size_t n;
+    void *data = make_data(SC_I16, 24, 0, 0);
+    const char *h16 = "NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 2\n"
+                      "endian: little\nencoding: raw\n";
+
+    snprintf(jail, sizeof jail, "%s/jail", tmpdir);
+    mkdir_p(jail);
+    if (!realpath(jail, root)) {
+        CHECK(0, "realpath %s: %s", jail, strerror(errno));
+        free(data);
+        return;
+    }
+    jo.data_root = root;
+    up.attached_only = 1;
+    write_file(tp("jail/in.raw"), data, 48);
+    write_file(tp("outside.raw"), data, 48);
+    write_file(tp("secret.txt"), "0123456789abcdefghijklmnopqrstuvwxyz0123456789ab", 48);
+
+    /* inside the jail: a detached header and its data load */
+    {
+        char h[512];
+        snprintf(h, sizeof h, "%sdata file: in.raw\n", h16);
+        p = jail_file("jail/ok.nhdr", h, strlen(h));
+        if ((v = load_ok(p, &jo))) {
+            check_values("jailed detached", v, d3, SC_I16, 1, 0, 0);
+            sc_volume_destroy(&v);
+        }
+        /* ... but not as an upload */
+        expect_fail_opts(p, &up, SC_EFORBIDDEN, "an uploaded NRRD must hold "
+                         "its data", NULL);
+        /* a subfolder's file, named relatively, is inside */
+        mkdir_p(tp("jail/sub"));
+        snprintf(h, sizeof h, "%sdata file: ../in.raw\n", h16);
+        p = jail_file("jail/sub/up.nhdr", h, strlen(h));
+        if ((v = load_ok(p, &jo)))
+            sc_volume_destroy(&v);
+    }
+    /* every way out: teem's field names are case-insensitive, so is the
+     * suffix; absolute names, '..', a link out, '-' */
+    {
+        static const char *const outs[][2] = {
+            {"DATA FILE: /etc/passwd\nbyte skip: 3\n", "an absolute path"},
+            {"Data File: ../outside.raw\n", "leads out of the data directory"},
+            {"datafile: ../outside.raw\n", "leads out of the data directory"},
+            {"data file: link.raw\n", "leads out of the data directory"},
+            {"data file: -\n", "standard input"},
+            {"data file: LIST\nin.raw\n", "several data files"},
+            {"data file: SKIPLIST 1\n0 in.raw\n", "several data files"},
+            {"data file: in%03d.raw 1 2 1\n", "several data files"},
+            {"data file: /%s%s%s%n %d 1 1 1\n", NULL},
+        };
+        char h[1024], name[64];
+        if (symlink(tp("outside.raw"), tp("jail/link.raw")) != 0 && errno != EEXIST)
+            CHECK(0, "symlink: %s", strerror(errno));
+        for (size_t i = 0; i < sizeof outs / sizeof outs[0]; i++) {
+            snprintf(h, sizeof h, "NRRD0004\ntype: uchar\ndimension: 3\n"
+                     "sizes: 4 3 2\nencoding: raw\n%s", outs[i][0]);
+            snprintf(name, sizeof name, "jail/out%zu.%s", i, i % 2 ? "NHDR" : "nrrd");
+            p = jail_file(name, h, strlen(h));
+            expect_fail_opts(p, &jo, SC_EFORBIDDEN, outs[i][1], "line 6");
+            expect_fail_opts(p, &up, SC_EFORBIDDEN, "must hold its data", NULL);
+        }
+        /* without a jail (the command line) the user's own files are read,
+         * but never several files, nor standard input */
+        p = tp("jail/out0.nrrd");
+        if ((v = load_ok(p, NULL)))
+            sc_volume_destroy(&v);
+        expect_fail(tp("jail/out4.nrrd"), SC_EUNSUPPORTED, "standard input");
+        expect_fail(tp("jail/out5.NHDR"), SC_EUNSUPPORTED, "several data files");
+        expect_fail(tp("jail/out7.NHDR"), SC_EUNSUPPORTED, "several data files");
+        /* teem takes this for one file name: no printf format is used */
+        expect_fail(tp("jail/out8.nrrd"), SC_EIO, "cannot open data file");
+    }
+    /* 4100 comment lines before the data file field: still seen */
+    {
+        size_t cap = 4200 * 16 + 512;
+        big = malloc(cap);
+        n = (size_t)snprintf(big, cap, "%s", "NRRD0004\n");
+        for (int i = 0; i < 4100; i++)
+            n += (size_t)snprintf(big + n, cap - n, "# comment %d\n", i);
+        n += (size_t)snprintf(big + n, cap - n, "type: uchar\ndimension: 3\n"
+                              "sizes: 4 1 1\nencoding: raw\nbyte skip: 3\n"
+                              "data file: /etc/passwd\n");
+        p = jail_file("jail/long.nrrd", big, n);
+        expect_fail_opts(p, &jo, SC_EFORBIDDEN, "an absolute path", "line 4107");
+        free(big);
+    }
+    /* a FIFO as the data file: refused at once, no hang */
+    {
+        char h[512];
+        unlink(tp("jail/fifo.raw"));
+        if (mkfifo(tp("jail/fifo.raw"), 0600) == 0) {
+            snprintf(h, sizeof h, "%sdata file: fifo.raw\n", h16);
+            p = jail_file("jail/fifo.nhdr", h, strlen(h));
+            expect_fail_opts(p, &jo, SC_EIO, "not a regular file", NULL);
+            expect_fail(p, SC_EIO, "not a regular file");
+        }
+    }
+    /* the screen: long lines (teem's message buffer), binary bytes where
+     * the blank line is missing, a header without end, oversized headers */
+    {
+        static const char *const fields[] = {
+            "type: ", "dimension: ", "sizes: ", "spacings: ", "encoding: ",
+            "space: ", "space directions: ", "endian: ", "kinds: ", "# ",
+            "key:=", "data file: ", "content: ", "line skip: ", "byte skip: ",
+            "space origin: ", "measurement frame: ", "centers: ", "labels: ",
+            "units: ", "thicknesses: ", "axis mins: ", "old min: ", "bogus: "};
+        char name[64];
+        size_t cap = 8192;
+        big = malloc(cap);
+        for (size_t f = 0; f < sizeof fields / sizeof fields[0]; f++)
+            for (int len = 400; len <= 1200; len += 400) {
+                /* a value of len letters: the line is over the limit from 448 */
+                size_t fl = strlen(fields[f]);
+                n = (size_t)snprintf(big, cap, "NRRD0005\ndimension: 3\n%s", fields[f]);
+                memset(big + n, len % 800 ? 'a' : '(', (size_t)len);
+                n += (size_t)len;
+                n += (size_t)snprintf(big + n, cap - n, "\ntype: uchar\n"
+                                      "sizes: 1 1 1\nencoding: raw\n\nx");
+                snprintf(name, sizeof name, "long%zu_%d.nrrd", f, len);
+                p = jail_file(name, big, n);
+                if (fl + (size_t)len > SC_NRRD_LINE_MAX)
+                    expect_fail(p, SC_ELIMIT, "line 3 is longer than 448 bytes");
+                else {
+                    /* teem may reject it, but with a message, not a crash */
+                    sc_context c = {0};
+                    v = NULL;
+                    if (sc_volume_load(&c, p, NULL, &v) == SC_OK)
+                        sc_volume_destroy(&v);
+                    CHECK(strchr(c.msg, '\n') == NULL, "%s: '%s'", name, c.msg);
+                }
+            }
+        /* exactly the limit is fine */
+        n = (size_t)snprintf(big, cap, "NRRD0004\n#");
+        memset(big + n, 'c', SC_NRRD_LINE_MAX - 1);
+        n += SC_NRRD_LINE_MAX - 1;
+        n += (size_t)snprintf(big + n, cap - n, "\n%s\n", h16 + 9);
+        memcpy(big + n, data, 48);
+        p = jail_file("limit.nrrd", big, n + 48);
+        if ((v = load_ok(p, NULL))) {
+            check_values("448-byte line", v, d3, SC_I16, 1, 0, 0);
+            sc_volume_destroy(&v);
+        }
+        /* no blank line: the voxel bytes become "header lines" */
+        n = (size_t)snprintf(big, cap, "%s", h16);
+        memcpy(big + n, data, 48);
+        p = jail_file("noblank.nrrd", big, n + 48);
+        expect_fail(p, SC_EFORMAT, "is the blank line before the data missing");
+        /* the header ends with the file and names no data file */
+        p = jail_file("noend.nrrd", h16, strlen(h16));
+        expect_fail(p, SC_EFORMAT, "names no data file");
+        /* a NUL inside a line */
+        p = jail_file("nul.nrrd", "NRRD0004\ntype: uch\0ar\n\n", 23);
+        expect_fail(p, SC_EFORMAT, "holds the byte 0x00");
+        /* CR line ends, as teem takes them */
+        n = (size_t)snprintf(big, cap, "NRRD0004\r\ntype: short\rdimension: 3\r\n"
+                             "sizes: 4 3 2\nendian: little\r\nencoding: raw\r\n\r\n");
+        memcpy(big + n, data, 48);
+        p = jail_file("crlf.nrrd", big, n + 48);
+        if ((v = load_ok(p, NULL))) {
+            check_values("CR line ends", v, d3, SC_I16, 1, 0, 0);
+            sc_volume_destroy(&v);
+        }
+        /* two data file fields */
+        n = (size_t)snprintf(big, cap, "%sdata file: in.raw\nDATAFILE: in.raw\n", h16);
+        p = jail_file("jail/two.nhdr", big, n);
+        expect_fail_opts(p, &jo, SC_EFORMAT, "a second data file field", NULL);
+        free(big);
+        /* over a megabyte of header */
+        cap = SC_NRRD_HEADER_MAX + 4096;
+        big = malloc(cap);
+        n = (size_t)snprintf(big, cap, "NRRD0004\n");
+        while (n < (size_t)SC_NRRD_HEADER_MAX + 100)
+            n += (size_t)snprintf(big + n, cap - n, "# %60d\n", 0);
+        p = jail_file("huge.nrrd", big, n);
+        expect_fail(p, SC_ELIMIT, "longer than 1048576 bytes");
+        free(big);
+    }
+    /* ascii and hex data are read by our code: a long ascii token (teem's
+     * reader fscanf's it into a 1 KiB buffer) is an error */
+    {
+        char h[4096];
+        n = (size_t)snprintf(h, sizeof h, "NRRD0004\ntype: short\ndimension: 3\n"
+                             "sizes: 4 3 2\nencoding: ascii\n\n1 2 ");
+        memset(h + n, '7', 2000);
+        n += 2000;
+        p = jail_file("asciilong.nrrd", h, n);
+        expect_fail(p, SC_EFORMAT, "longer than 64 characters");
+        n = (size_t)snprintf(h, sizeof h, "NRRD0004\ntype: uchar\ndimension: 3\n"
+                             "sizes: 4 3 2\nencoding: ascii\n\n1,2,3 4\n%s",
+                             "5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 300");
+        p = jail_file("asciirange.nrrd", h, n);
+        expect_fail(p, SC_EFORMAT, "value 23 '300' is not a uint8");
+        n = (size_t)snprintf(h, sizeof h, "NRRD0004\ntype: short\ndimension: 3\n"
+                             "sizes: 4 3 2\nendian: big\nencoding: hex\n\n");
+        for (int i = 0; i < 24; i++) {
+            uint16_t x = (uint16_t)((int16_t *)data)[i];
+            n += (size_t)snprintf(h + n, sizeof h - n, "%02X%02x%s", x >> 8,
+                                  x & 255, i % 5 == 4 ? "\n" : " ");
+        }
+        p = jail_file("hex.nrrd", h, n);
+        if ((v = load_ok(p, NULL))) {
+            check_values("hex", v, d3, SC_I16, 1, 0, 0);
+            sc_volume_destroy(&v);
+        }
+        h[n - 3] = 'g';
+        p = jail_file("badhex.nrrd", h, n);
+        expect_fail(p, SC_EFORMAT, "byte 0x67 in hex data");
+        p = jail_file("shorthex.nrrd", h, n - 10);
+        expect_fail(p, SC_EFORMAT, "of 48 bytes of hex data: truncated");
+    }
+    /* a header error after the data file field leaks nothing (ASan) */
+    {
+        const char *late = "NRRD0004\ndata file: in.raw\ntype: short\n"
+                           "dimension: 3\nsizes: 4 x 2\nencoding: raw\n";
+        p = jail_file("jail/late.nhdr", late, strlen(late));
+    }
+    expect_fail_opts(p, &jo, SC_EFORMAT, "bad NRRD header", NULL);
+    free(data);
 }
 
 /* ---- VolPack .den ---------------------------------------------------- */
@@ -1461,6 +1723,8 @@ int main(void)
            failures);
     test_nrrd();
     printf("nrrd done (%d checks, %d failures)\n", checks, failures);
+    test_nrrd_hostile();
+    printf("hostile nrrd done (%d checks, %d failures)\n", checks, failures);
     test_den();
     printf("den done (%d checks, %d failures)\n", checks, failures);
     test_raw();

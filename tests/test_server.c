@@ -283,6 +283,106 @@ static void make_data(void)
     fputs("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n"
           "data file: /etc/passwd\n\n", f);
     fclose(f);
+    /* teem reads field names case-insensitively: so does the jail */
+    snprintf(p, sizeof p, "%s/upper.nrrd", g_data);
+    f = fopen(p, "wb");
+    fputs("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 1 1\nencoding: raw\n"
+          "DATA FILE: /etc/passwd\nbyte skip: 3\n\n", f);
+    fclose(f);
+    /* an upper-case suffix is a NRRD too; '..' out of the folder */
+    snprintf(p, sizeof p, "%s/sub/x.NHDR", g_data);
+    f = fopen(p, "wb");
+    fputs("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 1 1\nencoding: raw\n"
+          "data file: ../../../../../../../../etc/passwd\n", f);
+    fclose(f);
+    /* detached data inside the folder is served */
+    snprintf(p, sizeof p, "%s/sub/ramp.NHDR", g_data);
+    f = fopen(p, "wb");
+    fputs("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 20 18 16\nencoding: raw\n"
+          "data file: ramp.raw\n", f);
+    fclose(f);
+    /* a header line that overflowed teem's message buffer (a crash) */
+    snprintf(p, sizeof p, "%s/longline.nrrd", g_data);
+    f = fopen(p, "wb");
+    fputs("NRRD0004\ntype: ", f);
+    for (int i = 0; i < 1000; i++)
+        fputc('a', f);
+    fputs("\n\n", f);
+    fclose(f);
+}
+
+/* Uploads bytes as `name` and returns the answer after the progress. */
+static json_t *upload_bytes(sc_client *c, const char *name, const void *data, size_t n)
+{
+    sc_context ctx = {0};
+    char msg[512];
+    json_t *o;
+    snprintf(msg, sizeof msg, "{\"type\":\"upload\",\"id\":77,\"name\":\"%s\","
+             "\"bytes\":%zu}", name, n);
+    send_text(c, msg);
+    json_decref(expect(c, "upload_ready"));
+    TU_OK(&ctx, sc_client_send(&ctx, c, data, n, 1));
+    while ((o = next_msg(c, NULL)) && !strcmp(type_of(o), "progress"))
+        json_decref(o);
+    return o;
+}
+
+/* Checks an error message o (owned) for code and part of the text. */
+static void check_error_msg(json_t *o, const char *label, const char *code,
+                            const char *part)
+{
+    const char *got = json_string_value(json_object_get(o, "code"));
+    const char *msg = json_string_value(json_object_get(o, "message"));
+    TU_CHECK(o && !strcmp(type_of(o), "error"), "%s: expected an error, got %s",
+             label, type_of(o));
+    TU_CHECK(got && !strcmp(got, code), "%s: code %s, expected %s (%s)", label, got,
+             code, msg);
+    TU_CHECK(msg && strstr(msg, part), "%s: message '%s' lacks '%s'", label, msg, part);
+    json_decref(o);
+}
+
+/* Hostile NRRD: no file outside the data folder is read, by open or
+ * upload, and teem is never handed a line that crashes it. */
+static void check_hostile_nrrd(running *r)
+{
+    sc_client *c = connect_ok(r->url);
+    json_t *o;
+    char up[600];
+    int n;
+    if (!c)
+        return;
+    json_decref(expect(c, "hello"));
+    expect_error(c, "DATA FILE", "{\"type\":\"open\",\"name\":\"upper.nrrd\"}",
+                 "forbidden", "outside the data directory");
+    expect_error(c, "x.NHDR ..", "{\"type\":\"open\",\"name\":\"sub/x.NHDR\"}",
+                 "forbidden", "leads out of the data directory");
+    expect_error(c, "long line", "{\"type\":\"open\",\"name\":\"longline.nrrd\"}",
+                 "too_large", "longer than 448 bytes");
+    send_text(c, "{\"type\":\"open\",\"id\":3,\"name\":\"sub/ramp.NHDR\"}");
+    o = expect(c, "volume");
+    TU_CHECK(o != NULL, "a detached NRRD inside the data folder opens");
+    json_decref(o);
+    json_decref(expect(c, "histogram"));   /* the open's last text message */
+    /* uploads: a header naming a file is refused, whatever the case */
+    n = snprintf(up, sizeof up, "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 1 1\n"
+                 "encoding: raw\nDaTa FiLe: /etc/passwd\nbyte skip: 3\n\n");
+    check_error_msg(upload_bytes(c, "evil.nrrd", up, (size_t)n), "upload DATA FILE",
+                    "forbidden", "must hold its data");
+    /* the 188-byte upload that killed the server */
+    n = snprintf(up, sizeof up, "NRRD0004\ntype: %0171d\n\n", 0);
+    check_error_msg(upload_bytes(c, "crash.nrrd", up, (size_t)n), "upload 188 bytes",
+                    "bad_volume", "bad NRRD header");
+    memset(up, 'b', sizeof up);
+    n = snprintf(up, sizeof up, "NRRD0004\ntype: ");
+    up[n] = 'b';   /* not snprintf's NUL */
+    up[sizeof up - 3] = '\n';
+    up[sizeof up - 2] = '\n';
+    up[sizeof up - 1] = 'x';
+    check_error_msg(upload_bytes(c, "long.nrrd", up, sizeof up), "upload long line",
+                    "too_large", "longer than 448 bytes");
+    expect_error(c, "after hostile uploads", "{\"type\":\"open\",\"name\":\"nosuch.nii\"}",
+                 "not_found", "no such volume");
+    sc_client_destroy(&c);
 }
 
 /* ---- the checks -------------------------------------------------------- */
@@ -523,7 +623,7 @@ static void check_errors(running *r)
     expect_error(c, "symlink out", "{\"type\":\"open\",\"name\":\"escape.raw\","
                  "\"raw\":\"2x2x2:uint8\"}", "forbidden", "out of the data");
     expect_error(c, "detached nrrd", "{\"type\":\"open\",\"name\":\"detached.nrrd\"}",
-                 "forbidden", "detached");
+                 "forbidden", "outside the data directory");
     expect_error(c, "missing", "{\"type\":\"open\",\"name\":\"nosuch.nii\"}",
                  "not_found", "no such volume");
     expect_error(c, "bad volume", "{\"type\":\"open\",\"name\":\"sub/ramp.raw\","
@@ -851,6 +951,7 @@ int main(void)
     check_open_and_frame(&r);
     check_errors(&r);
     check_upload(&r);
+    check_hostile_nrrd(&r);
     check_mutations(&r);
     check_token(&r);
     check_many(&r);

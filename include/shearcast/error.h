@@ -23,7 +23,8 @@ enum {
     SC_EUNSUPPORTED = 4, /* valid but not supported (datatype, encoding) */
     SC_ELIMIT = 5,       /* exceeds a size or memory limit */
     SC_ENOMEM = 6,       /* allocation failed */
-    SC_EINTERNAL = 7     /* a bug: should never happen */
+    SC_EINTERNAL = 7,    /* a bug: should never happen */
+    SC_EFORBIDDEN = 8    /* names a file the caller may not read (a jail) */
 };
 
 #define SC_MSG_MAX 1024

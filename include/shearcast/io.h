@@ -17,7 +17,22 @@ typedef struct sc_load_options {
     const char *raw;
     int64_t raw_offset;    /* bytes to skip at the start of a raw file */
     int volume_index;      /* which volume of a 4-D file (0 = first) */
+    /* Files from strangers (the server): where a NRRD header may point.
+       data_root: an absolute, resolved directory (realpath); a detached
+       data file must resolve, links followed, to a regular file inside
+       it, and absolute names, LIST, SKIPLIST and "%d" formats are refused
+       with SC_EFORBIDDEN.  NULL: any file the header names.
+       attached_only: refuse every header that names a data file
+       (SC_EFORBIDDEN), as for uploads. */
+    const char *data_root;
+    int attached_only;
 } sc_load_options;
+
+/* A NRRD header's limits: the longest line (teem formats its messages,
+ * which quote a line, into a 1 KiB buffer) and the whole header, in bytes.
+ * Longer ones are refused (SC_ELIMIT) before teem sees them. */
+#define SC_NRRD_LINE_MAX 448
+#define SC_NRRD_HEADER_MAX (1 << 20)
 
 /* Half the physical memory, at least 256 MiB. */
 size_t sc_default_max_bytes(void);

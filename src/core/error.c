@@ -46,6 +46,7 @@ const char *sc_strerror(int code)
     case SC_ELIMIT: return "limit exceeded";
     case SC_ENOMEM: return "out of memory";
     case SC_EINTERNAL: return "internal error";
+    case SC_EFORBIDDEN: return "forbidden";
     default: return "unknown error";
     }
 }

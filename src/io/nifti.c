@@ -386,9 +386,9 @@ static int check_file(sc_context *ctx, const char *path,
     return SC_OK;
 }
 
-static int open_image(sc_context *ctx, const char *path, sc_dtype type,
-                      const int64_t dims[3], int64_t nvol, nifti_image **out,
-                      int *gz)
+static int open_image(sc_context *ctx, const char *path, const hdr *h,
+                      sc_dtype type, const int64_t dims[3], int64_t nvol,
+                      nifti_image **out, int *gz)
 {
     const size_t bytes = (size_t)(dims[0] * dims[1] * dims[2]) *
                          sc_dtype_size(type);
@@ -413,20 +413,36 @@ static int open_image(sc_context *ctx, const char *path, sc_dtype type,
     *gz = is_gzip(nim->iname);
     if (!*gz) {
         int64_t have = nifti_get_filesize(nim->iname);
-        /* bytes * nvol <= the whole data size, checked in check_header */
+        /* bytes * nvol <= the whole data size, checked in check_header;
+         * vox_offset <= 9e18, in check_header */
         int64_t data_bytes = (int64_t)bytes * nvol;
-        int64_t need = nim->iname_offset > INT64_MAX - data_bytes
-                           ? INT64_MAX : nim->iname_offset + data_bytes;
-        if (have < need) {
-            int rc = sc_error(ctx, SC_EFORMAT,
-                              "%s: file has %lld bytes, expected %lld (header "
-                              "at offset %lld + %lld bytes of voxel data): "
-                              "truncated", path, (long long)have,
-                              (long long)need, (long long)nim->iname_offset,
-                              (long long)data_bytes);
+        int64_t off = (int64_t)h->vox_offset;
+        int64_t need = off > INT64_MAX - data_bytes ? INT64_MAX : off + data_bytes;
+        int rc = SC_OK;
+        if (off >= have)
+            rc = sc_error(ctx, SC_EFORMAT, "%s: vox_offset=%.17g lies past the "
+                          "end of the file (%lld bytes)", path, h->vox_offset,
+                          (long long)have);
+        else if (have < need)
+            rc = sc_error(ctx, SC_EFORMAT,
+                          "%s: file has %lld bytes, expected %lld (header "
+                          "at offset %lld + %lld bytes of voxel data): "
+                          "truncated", path, (long long)have,
+                          (long long)need, (long long)off,
+                          (long long)data_bytes);
+        if (rc) {
             nifti_image_free(nim);
             return rc;
         }
+    }
+    /* niftilib keeps a NIfTI-1 offset in an int: one past 2 GiB wraps, and
+     * it would read the data from elsewhere in the file. */
+    if ((double)nim->iname_offset != floor(h->vox_offset)) {
+        int rc = sc_error(ctx, SC_EFORMAT, "%s: vox_offset=%.17g: niftilib "
+                          "reads the data at offset %lld instead", path,
+                          h->vox_offset, (long long)nim->iname_offset);
+        nifti_image_free(nim);
+        return rc;
     }
     *out = nim;
     return SC_OK;
@@ -468,7 +484,7 @@ int sc_nifti_probe(sc_context *ctx, const char *path,
         opts = &def;
     if ((rc = check_file(ctx, path, opts, &h, &type, &nvol, dims)) != SC_OK)
         return rc;
-    if ((rc = open_image(ctx, path, type, dims, nvol, &nim, &gz)) != SC_OK)
+    if ((rc = open_image(ctx, path, &h, type, dims, nvol, &nim, &gz)) != SC_OK)
         return rc;
     memcpy(vol->dim, dims, sizeof vol->dim);
     vol->type = type;
@@ -505,7 +521,7 @@ int sc_load_nifti(sc_context *ctx, const char *path,
      * read. */
     if ((rc = sc_volume_create(ctx, dims, type, max_bytes, &vol)) != SC_OK)
         return sc_error_prefix(ctx, path);
-    if ((rc = open_image(ctx, path, type, dims, nvol, &nim, &gz)) != SC_OK)
+    if ((rc = open_image(ctx, path, &h, type, dims, nvol, &nim, &gz)) != SC_OK)
         goto fail;
 
     /* Only the chosen volume, read here through znzlib rather than with

@@ -1,33 +1,57 @@
 /* NRRD reader (.nrrd, .nhdr with detached data) on top of teem's nrrd.
  *
- * The header is read first (nrrdIoStateSkipData) so that the dims, type and
- * memory limit are checked before anything is allocated.  Raw and gzip
- * data are then read here straight into the sc_volume from the data file
- * teem left open; other encodings are read by teem in a second pass, and
- * the buffer teem allocated is handed over to the sc_volume instead of
- * being copied (which would double the peak memory of a large volume).
+ * NRRD files come from strangers (the server's data directory, uploads), so
+ * teem never sees their bytes directly:
+ *  1. screen_header reads the header itself, bounded: lines of at most
+ *     SC_NRRD_LINE_MAX bytes (teem formats its messages, which quote the
+ *     line, into a fixed 1 KiB stack buffer), at most SC_NRRD_HEADER_MAX
+ *     bytes in all, text only (no NUL or control bytes: voxels read as
+ *     header lines when the blank line is missing).  It splits lines as
+ *     teem does (\n, \r\n or \r) and sets aside the "data file" line,
+ *     which it recognizes by teem's own rule and table
+ *     (_nrrdReadNrrdParseField: the text before the first ": ", looked up
+ *     with airEnumVal(nrrdField, ...), case-insensitive).
+ *  2. teem parses the other lines from memory (its NRRD format's header
+ *     parser, as nrrdStringRead runs it, with skipData): it opens no file,
+ *     as nothing it sees names one.
+ *  3. teem's own "data file" parser (nrrdFieldInfoParse) reads the data
+ *     file line; what it parsed decides where the data lives: attached, one
+ *     file (opened here, inside opts->data_root when that is set, never for
+ *     opts->attached_only), or several (LIST, SKIPLIST, "%d" formats:
+ *     refused).
+ *  4. The data is read here into the sc_volume: raw, gzip, ascii and hex
+ *     by our code (teem's ascii reader fscanf's each number into a fixed
+ *     buffer), other encodings (bzip2) by teem's encoding reader from the
+ *     file we opened.  The memory limit is checked before anything is
+ *     allocated.
  */
+#define _DEFAULT_SOURCE   /* realpath */
 #include "io/io_internal.h"
 #include <shearcast/io.h>
+#include "core/alloc.h"
 
 #include <teem/biff.h>
 #include <teem/nrrd.h>
 
 #include <ctype.h>
 #include <errno.h>
-#include <stdint.h>
+#include <fcntl.h>
+#include <float.h>
+#include <limits.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 #include <zlib.h>
 
 /* The first line of biff's (multi-line, nested) message, which names the
  * innermost problem last: keep the last non-empty line, trimmed. */
 static void biff_line(char *out, size_t size)
 {
-    char *err = biffGetDone(NRRD);
+    char *err = biffCheck(NRRD) ? biffGetDone(NRRD) : NULL;
     const char *best = "";
     size_t best_len = 0;
     if (err) {
@@ -96,43 +120,296 @@ static int map_type(int t, sc_dtype *out)
     }
 }
 
-/* Loads the header only (skip_data; the data file is then kept open and
- * positioned at the data, in *nio_out) or everything; on failure records
- * teem's reason.  *out is a new Nrrd (NULL on failure). */
-static int teem_load(sc_context *ctx, const char *path, int skip_data,
-                     Nrrd **out, NrrdIoState **nio_out)
-{
-    NrrdIoState *nio = nrrdIoStateNew();
-    Nrrd *n = nrrdNew();
-    char why[512];
-    int bad;
+/* ---- the header screen ------------------------------------------------ */
 
-    *out = NULL;
-    if (nio_out)
-        *nio_out = NULL;
-    if (!nio || !n) {
-        if (nio)
-            nrrdIoStateNix(nio);
-        nrrdNix(n);
-        return sc_error(ctx, SC_ENOMEM, "%s: out of memory", path);
+typedef struct nrrd_header {
+    char *text;           /* the header's lines for teem, '\n'-terminated,
+                             without the data file line */
+    char *data_file;      /* that line's value (after ": " and blanks), or NULL */
+    int data_line;        /* its line number */
+    long data_offset;     /* where attached data starts; -1: the header ends
+                             at the end of the file (no blank line) */
+} nrrd_header;
+
+static void header_free(nrrd_header *h)
+{
+    free(h->text);
+    free(h->data_file);
+    memset(h, 0, sizeof *h);
+}
+
+/* teem's rule for the field a header line sets (_nrrdReadNrrdParseField):
+ * comment lines start with '#'; otherwise the text before the first ": "
+ * is looked up in teem's field table; a line naming no field is a
+ * key/value pair or an error.  Returns the nrrdField value (unknown for
+ * comments and the rest); *value is where teem's field parser starts. */
+static int field_of(const char *line, const char **value)
+{
+    char name[SC_NRRD_LINE_MAX + 1];
+    const char *colon;
+    size_t n;
+    if (line[0] == '#' || !(colon = strstr(line, ": ")))
+        return nrrdField_unknown;
+    n = (size_t)(colon - line);
+    memcpy(name, line, n);
+    name[n] = '\0';
+    *value = colon + 2 + strspn(colon + 2, " \t");
+    return airEnumVal(nrrdField, name);
+}
+
+static int header_append(sc_context *ctx, const char *path, nrrd_header *h,
+                         size_t *len, size_t *cap, const char *line, size_t n)
+{
+    if (*len + n + 2 > *cap) {
+        size_t c = *cap ? *cap * 2 : 4096;
+        char *t;
+        while (c < *len + n + 2)
+            c *= 2;
+        if (!(t = sc_realloc(h->text, c)))
+            return sc_error(ctx, SC_ENOMEM, "%s: out of memory for the header",
+                            path);
+        h->text = t;
+        *cap = c;
     }
-    nrrdIoStateSet(nio, nrrdIoStateSkipData, skip_data ? 1 : 0);
-    nrrdIoStateSet(nio, nrrdIoStateKeepNrrdDataFileOpen, skip_data ? 1 : 0);
-    bad = nrrdLoad(n, path, nio);
-    if (bad) {
-        nrrdIoStateNix(nio);
+    memcpy(h->text + *len, line, n);
+    *len += n;
+    h->text[(*len)++] = '\n';
+    h->text[*len] = '\0';
+    return SC_OK;
+}
+
+/* Reads the header from f (at its start) into *h; see the top of the file. */
+static int screen_header(sc_context *ctx, const char *path, FILE *f,
+                         nrrd_header *h)
+{
+    char line[SC_NRRD_LINE_MAX + 1];
+    size_t len = 0, cap = 0;
+    long pos = 0;
+    int lineno = 0, rc;
+
+    memset(h, 0, sizeof *h);
+    for (;;) {
+        size_t n = 0;
+        int c = EOF, ended = 0;
+        const char *value = NULL;
+        lineno++;
+        while ((c = getc(f)) != EOF) {
+            pos++;
+            if (c == '\n' || c == '\r') {
+                if (c == '\r') {
+                    int d = getc(f);
+                    if (d == '\n')
+                        pos++;
+                    else if (d != EOF)
+                        ungetc(d, f);
+                }
+                ended = 1;
+                break;
+            }
+            if ((c < 0x20 && c != '\t') || c == 0x7f) {
+                rc = sc_error(ctx, SC_EFORMAT, "%s: bad NRRD header: line %d "
+                              "holds the byte 0x%02x: a NRRD header is text "
+                              "(is the blank line before the data missing?)",
+                              path, lineno, c);
+                goto fail;
+            }
+            if (n == SC_NRRD_LINE_MAX) {
+                rc = sc_error(ctx, SC_ELIMIT, "%s: bad NRRD header: line %d "
+                              "is longer than %d bytes", path, lineno,
+                              SC_NRRD_LINE_MAX);
+                goto fail;
+            }
+            line[n++] = (char)c;
+        }
+        if (ferror(f)) {
+            rc = sc_error(ctx, SC_EIO, "%s: cannot read: %s", path,
+                          strerror(errno));
+            goto fail;
+        }
+        line[n] = '\0';
+        if (pos > SC_NRRD_HEADER_MAX) {
+            rc = sc_error(ctx, SC_ELIMIT, "%s: bad NRRD header: longer than "
+                          "%d bytes", path, SC_NRRD_HEADER_MAX);
+            goto fail;
+        }
+        if (n == 0 && lineno > 1) {
+            /* a blank line ends the header; the end of the file too */
+            h->data_offset = ended ? pos : -1;
+            break;
+        }
+        if (field_of(line, &value) == nrrdField_data_file) {
+            if (h->data_file) {
+                rc = sc_error(ctx, SC_EFORMAT, "%s: bad NRRD header: line %d: "
+                              "a second data file field (the first is on "
+                              "line %d)", path, lineno, h->data_line);
+                goto fail;
+            }
+            if (!(h->data_file = sc_strdup(value))) {
+                rc = sc_error(ctx, SC_ENOMEM, "%s: out of memory", path);
+                goto fail;
+            }
+            h->data_line = lineno;
+            /* after LIST or SKIPLIST come file names, not fields: they end
+             * the header (the reader refuses several data files) */
+            if (!strncmp(value, "LIST", 4) || !strncmp(value, "SKIPLIST", 8)) {
+                h->data_offset = -1;
+                break;
+            }
+        } else if ((rc = header_append(ctx, path, h, &len, &cap, line, n))) {
+            goto fail;
+        }
+        if (!ended) {
+            h->data_offset = -1;
+            break;
+        }
+    }
+    if (h->data_offset < 0 && !h->data_file) {
+        rc = sc_error(ctx, SC_EFORMAT, "%s: bad NRRD header: it ends with the "
+                      "file, without the blank line before the data, and "
+                      "names no data file", path);
+        goto fail;
+    }
+    return SC_OK;
+
+fail:
+    header_free(h);
+    return rc;
+}
+
+/* teem's nrrdStringRead without its wrapper (_nrrdRead leaks its mop when
+ * the final nrrdCheck fails): the magic line, the NRRD format's own header
+ * parser from memory (no file: it opens nothing, skips no data), the
+ * fields the format requires, and nrrdCheck. */
+static int teem_parse(sc_context *ctx, const char *path, const char *text,
+                      Nrrd *n, NrrdIoState *nio)
+{
+    static const int required[] = {nrrdField_type, nrrdField_dimension,
+                                   nrrdField_sizes, nrrdField_encoding};
+    char why[512];
+    unsigned llen = 0;
+    int bad;
+    nio->headerStringRead = text;
+    nio->headerStrpos = 0;
+    if (_nrrdOneLine(&llen, nio, NULL) || !llen ||
+        !nrrdFormatNRRD->contentStartsLike(nio)) {
         biff_line(why, sizeof why);
-        nrrdNuke(n);
-        return sc_error(ctx, SC_EFORMAT, "%s: %s%s", path,
-                        skip_data ? "bad NRRD header: "
-                                  : "cannot read NRRD data: ",
+        return sc_error(ctx, SC_EFORMAT, "%s: bad NRRD header: the first line "
+                        "is not a NRRD magic (NRRD0001..NRRD0005)%s%s", path,
+                        why[0] ? ": " : "", why);
+    }
+    nio->format = nrrdFormatNRRD;
+    if (nrrdFormatNRRD->read(NULL, n, nio)) {
+        biff_line(why, sizeof why);
+        return sc_error(ctx, SC_EFORMAT, "%s: bad NRRD header: %s", path,
                         why[0] ? why : "teem gave no reason");
     }
-    if (nio_out)
-        *nio_out = nio;
-    else
-        nrrdIoStateNix(nio);
-    *out = n;
+    for (size_t i = 0; i < sizeof required / sizeof required[0]; i++)
+        if (!nio->seen[required[i]])
+            return sc_error(ctx, SC_EFORMAT, "%s: bad NRRD header: no '%s' "
+                            "field (required)", path,
+                            airEnumStr(nrrdField, required[i]));
+    /* nrrdCheck's field checks, as _nrrdRead makes them; it also wants a
+     * data pointer, which skipData leaves NULL: lend it one (not read) */
+    n->data = &llen;
+    bad = nrrdCheck(n);
+    n->data = NULL;
+    if (bad) {
+        biff_line(why, sizeof why);
+        return sc_error(ctx, SC_EFORMAT, "%s: bad NRRD header: %s", path,
+                        why[0] ? why : "teem gave no reason");
+    }
+    nio->headerStringRead = NULL;
+    return SC_OK;
+}
+
+/* ---- where the data lives ---------------------------------------------- */
+
+/* Parses the data file line with teem's own field parser and opens the one
+ * data file it names: relative names are relative to the header's folder;
+ * with opts->data_root the file must resolve (links followed) to a regular
+ * file inside it; opts->attached_only refuses any. */
+static int open_data_file(sc_context *ctx, const char *path,
+                          const nrrd_header *h, const sc_load_options *opts,
+                          Nrrd *n, NrrdIoState *nio, FILE **out)
+{
+    const char *root = opts ? opts->data_root : NULL;
+    int forbid = root || (opts && opts->attached_only);
+    int code = forbid ? SC_EFORBIDDEN : SC_EUNSUPPORTED;
+    char why[512], full[PATH_MAX], real[PATH_MAX];
+    const char *name, *slash;
+    struct stat st;
+    int fd;
+
+    *out = NULL;
+    if (opts && opts->attached_only)
+        return sc_error(ctx, SC_EFORBIDDEN, "%s: the header names a data file "
+                        "('%s', line %d): an uploaded NRRD must hold its data",
+                        path, h->data_file, h->data_line);
+    /* teem's LIST and SKIPLIST read file names from the following lines */
+    if (!strncmp(h->data_file, "LIST", 4) || !strncmp(h->data_file, "SKIPLIST", 8))
+        return sc_error(ctx, code, "%s: data file '%s' (line %d): several "
+                        "data files are not read (join them into one)", path,
+                        h->data_file, h->data_line);
+    free(nio->line);   /* teem's line buffer: teem's parser reads it */
+    nio->headerStringRead = NULL;
+    if (!(nio->line = sc_strdup(h->data_file))) {
+        nio->lineLen = 0;
+        return sc_error(ctx, SC_ENOMEM, "%s: out of memory", path);
+    }
+    nio->lineLen = (unsigned)strlen(nio->line) + 1;
+    nio->pos = 0;
+    if (nrrdFieldInfoParse[nrrdField_data_file](NULL, n, nio, AIR_TRUE)) {
+        biff_line(why, sizeof why);
+        return sc_error(ctx, SC_EFORMAT, "%s: bad NRRD header: line %d: %s",
+                        path, h->data_line, why);
+    }
+    if (nio->dataFNFormat || !nio->dataFNArr || nio->dataFNArr->len != 1)
+        return sc_error(ctx, code, "%s: data file '%s' (line %d): several "
+                        "data files are not read (join them into one)", path,
+                        h->data_file, h->data_line);
+    name = nio->dataFN[0];
+    if (!strcmp(name, "-"))
+        return sc_error(ctx, code, "%s: data file '-' (line %d): standard "
+                        "input is not read", path, h->data_line);
+    if (root && name[0] == '/')
+        return sc_error(ctx, SC_EFORBIDDEN, "%s: data file '%s' (line %d): "
+                        "an absolute path, outside the data directory", path,
+                        name, h->data_line);
+    slash = strrchr(path, '/');
+    if (name[0] == '/')
+        snprintf(full, sizeof full, "%s", name);
+    else if (snprintf(full, sizeof full, "%.*s%s%s", slash ? (int)(slash - path) : 0,
+                      path, slash ? "/" : "", name) >= (int)sizeof full)
+        return sc_error(ctx, SC_ELIMIT, "%s: data file '%s': path too long",
+                        path, name);
+    if (root) {
+        size_t rn = strlen(root);
+        if (!realpath(full, real))
+            return sc_error(ctx, SC_EIO, "%s: cannot open data file '%s' "
+                            "(line %d): %s", path, name, h->data_line,
+                            strerror(errno));
+        if (strncmp(real, root, rn) != 0 || real[rn] != '/')
+            return sc_error(ctx, SC_EFORBIDDEN, "%s: data file '%s' (line %d) "
+                            "leads out of the data directory", path, name,
+                            h->data_line);
+        memcpy(full, real, strlen(real) + 1);
+    }
+    /* O_NONBLOCK: a FIFO does not hang the open; O_NOFOLLOW: the resolved
+     * name's last part is not swapped for a link in between */
+    fd = open(full, O_RDONLY | O_CLOEXEC | O_NONBLOCK | (root ? O_NOFOLLOW : 0));
+    if (fd < 0)
+        return sc_error(ctx, SC_EIO, "%s: cannot open data file '%s' (line "
+                        "%d): %s", path, name, h->data_line, strerror(errno));
+    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+        close(fd);
+        return sc_error(ctx, SC_EIO, "%s: data file '%s' (line %d): not a "
+                        "regular file", path, name, h->data_line);
+    }
+    fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) & ~O_NONBLOCK);
+    if (!(*out = fdopen(fd, "rb"))) {
+        close(fd);
+        return sc_error(ctx, SC_ENOMEM, "%s: out of memory", path);
+    }
     return SC_OK;
 }
 
@@ -158,7 +435,7 @@ static size_t inflate_into(FILE *f, unsigned char *dst, size_t need,
 
     *err = 0;
     memset(&z, 0, sizeof z);
-    in = malloc(IN_CHUNK);
+    in = sc_malloc(IN_CHUNK);
     if (!in) {
         *err = 2;
         return 0;
@@ -213,24 +490,132 @@ static size_t inflate_into(FILE *f, unsigned char *dst, size_t need,
     return done;
 }
 
-/* Reads the data of a raw or gzip NRRD from the data file teem left open
- * and positioned (line and, for raw, byte skips done).  teem's own gzip
- * reader leaks its zlib state when the data is short, so these two common
- * encodings are read here. */
-static int read_data(sc_context *ctx, const char *path, NrrdIoState *nio,
-                     FILE *f, sc_volume *vol)
+/* ---- the data ---------------------------------------------------------- */
+
+/* Stores value v as element i of vol's type; 0 when v does not fit. */
+static int store_value(sc_volume *vol, size_t i, double v)
+{
+    void *d = vol->data;
+    if (vol->type != SC_F32 && vol->type != SC_F64 && (v != floor(v)))
+        return 0;
+    switch (vol->type) {
+    case SC_U8: if (!(v >= 0 && v <= UINT8_MAX)) return 0;
+        ((uint8_t *)d)[i] = (uint8_t)v; return 1;
+    case SC_I8: if (!(v >= INT8_MIN && v <= INT8_MAX)) return 0;
+        ((int8_t *)d)[i] = (int8_t)v; return 1;
+    case SC_U16: if (!(v >= 0 && v <= UINT16_MAX)) return 0;
+        ((uint16_t *)d)[i] = (uint16_t)v; return 1;
+    case SC_I16: if (!(v >= INT16_MIN && v <= INT16_MAX)) return 0;
+        ((int16_t *)d)[i] = (int16_t)v; return 1;
+    case SC_I32: if (!(v >= INT32_MIN && v <= INT32_MAX)) return 0;
+        ((int32_t *)d)[i] = (int32_t)v; return 1;
+    case SC_F32: if (fabs(v) > FLT_MAX && isfinite(v)) return 0;
+        ((float *)d)[i] = (float)v; return 1;
+    case SC_F64: ((double *)d)[i] = v; return 1;
+    default: return 0;
+    }
+}
+
+#define ASCII_TOKEN_MAX 64
+
+/* encoding ascii: numbers separated by white space or commas. */
+static int read_ascii(sc_context *ctx, const char *path, FILE *f,
+                      sc_volume *vol)
+{
+    size_t need = (size_t)sc_volume_voxels(vol);
+    char tok[ASCII_TOKEN_MAX + 1];
+    for (size_t i = 0; i < need; i++) {
+        size_t n = 0;
+        int c;
+        char *end;
+        double v;
+        while ((c = getc(f)) != EOF && (isspace(c) || c == ','))
+            ;
+        while (c != EOF && !isspace(c) && c != ',') {
+            if (n == ASCII_TOKEN_MAX)
+                return sc_error(ctx, SC_EFORMAT, "%s: cannot read NRRD data: "
+                                "ascii value %zu is longer than %d characters",
+                                path, i, ASCII_TOKEN_MAX);
+            tok[n++] = (char)c;
+            c = getc(f);
+        }
+        tok[n] = '\0';
+        if (n == 0)
+            return sc_error(ctx, SC_EFORMAT, "%s: cannot read NRRD data: %zu "
+                            "of %zu ascii values: truncated", path, i, need);
+        errno = 0;
+        v = strtod(tok, &end);
+        if (*end != '\0' || !store_value(vol, i, v))
+            return sc_error(ctx, SC_EFORMAT, "%s: cannot read NRRD data: ascii "
+                            "value %zu '%s' is not a %s", path, i, tok,
+                            sc_dtype_name(vol->type));
+    }
+    return SC_OK;
+}
+
+static int hex_digit(int c)
+{
+    if (c >= '0' && c <= '9')
+        return c - '0';
+    if (c >= 'a' && c <= 'f')
+        return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F')
+        return c - 'A' + 10;
+    return -1;
+}
+
+/* encoding hex: two hex digits a byte, white space ignored. */
+static int read_hex(sc_context *ctx, const char *path, FILE *f,
+                    sc_volume *vol)
+{
+    size_t need = sc_volume_bytes(vol);
+    unsigned char *d = vol->data;
+    for (size_t i = 0; i < 2 * need; i++) {
+        int c, x;
+        while ((c = getc(f)) != EOF && isspace(c))
+            ;
+        if (c == EOF)
+            return sc_error(ctx, SC_EFORMAT, "%s: cannot read NRRD data: %zu "
+                            "of %zu bytes of hex data: truncated", path, i / 2,
+                            need);
+        if ((x = hex_digit(c)) < 0)
+            return sc_error(ctx, SC_EFORMAT, "%s: cannot read NRRD data: byte "
+                            "0x%02x in hex data", path, c);
+        if (i % 2 == 0)
+            d[i / 2] = (unsigned char)(x << 4);
+        else
+            d[i / 2] |= (unsigned char)x;
+    }
+    return SC_OK;
+}
+
+/* Reads the data from f, positioned where it starts (the header's line and
+ * byte skips are done here). */
+static int read_data(sc_context *ctx, const char *path, Nrrd *n,
+                     NrrdIoState *nio, FILE *f, sc_volume *vol)
 {
     size_t bytes = sc_volume_bytes(vol), got;
     size_t esize = sc_dtype_size(vol->type);
-    int corrupt = 0;
+    const NrrdEncoding *enc = nio->encoding;
+    char why[512];
+    int corrupt = 0, rc = SC_OK;
 
-    if (nio->encoding == nrrdEncodingRaw) {
+    if (nrrdLineSkip(f, nio) ||
+        (!enc->isCompression && nrrdByteSkip(f, n, nio))) {
+        biff_line(why, sizeof why);
+        return sc_error(ctx, SC_EFORMAT, "%s: cannot read NRRD data: %s", path,
+                        why[0] ? why : "cannot skip to the data");
+    }
+    if (enc == nrrdEncodingRaw) {
         got = fread(vol->data, 1, bytes, f);
         if (got != bytes)
             return sc_error(ctx, SC_EFORMAT,
                             "%s: cannot read NRRD data: %zu of %zu bytes of "
                             "raw data: truncated", path, got, bytes);
-    } else {
+    } else if (enc == nrrdEncodingGzip) {
+        if (nio->byteSkip < 0)
+            return sc_error(ctx, SC_EUNSUPPORTED, "%s: byte skip %ld with "
+                            "gzip data: not supported", path, nio->byteSkip);
         got = inflate_into(f, vol->data, bytes, nio->byteSkip, &corrupt);
         if (corrupt == 2)
             return sc_error(ctx, SC_ENOMEM, "%s: out of memory for zlib",
@@ -241,11 +626,23 @@ static int read_data(sc_context *ctx, const char *path, NrrdIoState *nio,
                             "gzip data%s", path, got, bytes,
                             corrupt ? ": corrupt gzip stream"
                                     : ": truncated");
+    } else if (enc == nrrdEncodingAscii) {
+        rc = read_ascii(ctx, path, f, vol);
+    } else if (enc == nrrdEncodingHex) {
+        rc = read_hex(ctx, path, f, vol);
+    } else if (enc->available() &&
+               !enc->read(f, vol->data, (size_t)sc_volume_voxels(vol), n, nio)) {
+        /* bzip2: teem's reader, from the file opened here */
+    } else {
+        biff_line(why, sizeof why);
+        return sc_error(ctx, enc->available() ? SC_EFORMAT : SC_EUNSUPPORTED,
+                        "%s: cannot read NRRD data (encoding %s): %s", path,
+                        enc->name, why[0] ? why : "not available");
     }
-    if (esize > 1 && nio->endian != airEndianUnknown &&
-        nio->endian != host_endian())
+    if (rc == SC_OK && esize > 1 && enc->endianMatters &&
+        nio->endian != airEndianUnknown && nio->endian != host_endian())
         sc_swap_bytes(vol->data, (size_t)sc_volume_voxels(vol), esize);
-    return SC_OK;
+    return rc;
 }
 
 /* Axis letter of the dominant component of a space direction, in the
@@ -272,16 +669,16 @@ static char dir_letter(int space, const double v[3])
 int sc_load_nrrd(sc_context *ctx, const char *path,
                  const sc_load_options *opts, sc_volume **out)
 {
+    nrrd_header h = {0};
     Nrrd *n = NULL;
     NrrdIoState *nio = NULL;
-    FILE *data_file = NULL;
+    FILE *f, *data_file = NULL;
     sc_volume *vol = NULL;
     unsigned ax[3];
     int64_t dim[3];
     sc_dtype type;
     size_t max_bytes;
     char magic[5] = {0};
-    FILE *f;
     struct stat st;
     int rc;
 
@@ -291,9 +688,8 @@ int sc_load_nrrd(sc_context *ctx, const char *path,
     /* teem reports progress on stderr when this is set; keep it quiet. */
     nrrdStateVerboseIO = 0;
 
-    /* teem's nrrdLoad also reads PNG, VTK and plain-text tables; a file
-     * named .nrrd/.nhdr must really be NRRD, so check the magic here (and
-     * give a proper I/O error for a missing file). */
+    /* teem's readers also take PNG, VTK and plain-text tables; a file
+     * named .nrrd/.nhdr must really be NRRD. */
     f = fopen(path, "rb");
     if (!f)
         return sc_error(ctx, SC_EIO, "%s: cannot open: %s", path,
@@ -308,14 +704,34 @@ int sc_load_nrrd(sc_context *ctx, const char *path,
                         "%s: does not start with \"NRRD\": not a NRRD file",
                         path);
     }
-    fclose(f);
+    rewind(f);
+    if ((rc = screen_header(ctx, path, f, &h)) != SC_OK)
+        goto fail;
 
-    if ((rc = teem_load(ctx, path, 1, &n, &nio)) != SC_OK)
-        return rc;
-    /* With keepNrrdDataFileOpen teem hands the (single) data file over,
-     * positioned at the data; it is ours to close. */
-    data_file = nio->dataFile;
-    nio->dataFile = NULL;
+    /* teem parses the screened lines from memory: it opens nothing. */
+    nio = nrrdIoStateNew();
+    n = nrrdNew();
+    if (!nio || !n) {
+        rc = sc_error(ctx, SC_ENOMEM, "%s: out of memory", path);
+        goto fail;
+    }
+    nrrdIoStateSet(nio, nrrdIoStateSkipData, 1);
+    if ((rc = teem_parse(ctx, path, h.text, n, nio)) != SC_OK)
+        goto fail;
+    if (nio->dataFNFormat || (nio->dataFNArr && nio->dataFNArr->len)) {
+        /* cannot happen: the screen took the data file line out */
+        rc = sc_error(ctx, SC_EINTERNAL, "%s: teem saw a data file field the "
+                      "header screen did not", path);
+        goto fail;
+    }
+    if (h.data_file) {
+        if ((rc = open_data_file(ctx, path, &h, opts, n, nio, &data_file)))
+            goto fail;
+    } else if (fseek(f, h.data_offset, SEEK_SET) != 0) {
+        rc = sc_error(ctx, SC_EIO, "%s: cannot seek to the data: %s", path,
+                      strerror(errno));
+        goto fail;
+    }
 
     if (!map_type(n->type, &type)) {
         rc = sc_error(ctx, SC_EUNSUPPORTED,
@@ -409,62 +825,29 @@ int sc_load_nrrd(sc_context *ctx, const char *path,
         }
         memcpy(vol->orientation, o, sizeof o);
     }
-    nrrdNuke(n);
-    n = NULL;
-
-    if (data_file &&
-        (nio->encoding == nrrdEncodingRaw ||
-         (nio->encoding == nrrdEncodingGzip && nio->byteSkip >= 0 &&
-          !nio->dataFSkip))) {
-        rc = read_data(ctx, path, nio, data_file, vol);
+    rc = read_data(ctx, path, n, nio, data_file ? data_file : f, vol);
+    if (rc == SC_OK)
+        rc = sc_volume_finish(ctx, vol, path, "nrrd");
+    if (rc != SC_OK)
+        goto fail;
+    if (data_file)
         fclose(data_file);
-        data_file = NULL;
-        nrrdIoStateNix(nio);
-        nio = NULL;
-        if (rc != SC_OK)
-            goto fail;
-        goto done;
-    }
-    if (data_file) {
-        fclose(data_file);
-        data_file = NULL;
-    }
+    fclose(f);
     nrrdIoStateNix(nio);
-    nio = NULL;
-
-    /* Other encodings (ascii, hex, bzip2) and multiple data files: teem
-     * reads them. */
-    if ((rc = teem_load(ctx, path, 0, &n, NULL)) != SC_OK)
-        goto fail;
-    /* The file could have changed between the two reads. */
-    if (!n->data || !map_type(n->type, &type) || type != vol->type ||
-        nrrdElementNumber(n) != (size_t)sc_volume_voxels(vol) ||
-        nrrdElementSize(n) != sc_dtype_size(vol->type)) {
-        rc = sc_error(ctx, SC_EFORMAT, "%s: the data does not match the "
-                      "header read before", path);
-        goto fail;
-    }
-    /* Hand teem's buffer (malloc'ed by teem) to the volume; with data
-     * NULL, nrrdNuke frees only teem's own fields. */
-    free(vol->data);
-    vol->data = n->data;
-    n->data = NULL;
     nrrdNuke(n);
-    n = NULL;
-
-done:
-    if ((rc = sc_volume_finish(ctx, vol, path, "nrrd")) != SC_OK)
-        goto fail;
+    header_free(&h);
     *out = vol;
     return SC_OK;
 
 fail:
     if (data_file)
         fclose(data_file);
+    fclose(f);
     if (nio)
         nrrdIoStateNix(nio);
     if (n)
         nrrdNuke(n);
+    header_free(&h);
     sc_volume_destroy(&vol);
     return rc;
 }

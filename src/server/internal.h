@@ -153,16 +153,19 @@ void sc_session_cancel_upload(session *s);
 void *sc_worker_main(void *arg);
 
 /* mpi_serve.c: rank 0's side of rendering with the other ranks */
+/* upload: the file was uploaded (a NRRD must hold its data); a NRRD's
+ * detached data must lie inside srv->data_real. */
 int sc_srv_mpi_load(sc_context *ctx, sc_server *srv, const char *path,
-                    const char *raw, sc_volume **out);
+                    const char *raw, int upload, sc_volume **out);
 int sc_srv_mpi_render(sc_context *ctx, session *s, const sc_render_options *ro,
                       sc_frame_stats *st);
 void sc_srv_mpi_quit(void);
 
-/* jail.c: the data directory */
+/* jail.c: the data directory.  Where a NRRD's detached data may lie is
+ * decided by the reader itself (sc_load_options.data_root, attached_only),
+ * from what teem parsed. */
 int sc_jail_resolve(sc_context *ctx, const char *root, const char *name,
                     char *out, size_t size);
 json_t *sc_jail_list(const char *root);
-int sc_jail_nrrd_detached(const char *path);
 
 #endif

@@ -7,6 +7,7 @@
 #include <limits.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/stat.h>
 #include "server/internal.h"
 
@@ -16,7 +17,7 @@
 static int ends_with(const char *s, const char *suffix)
 {
     size_t n = strlen(s), m = strlen(suffix);
-    return n >= m && strcmp(s + n - m, suffix) == 0;
+    return n >= m && strcasecmp(s + n - m, suffix) == 0;
 }
 
 static int is_volume_name(const char *name)
@@ -49,14 +50,14 @@ int sc_jail_resolve(sc_context *ctx, const char *root, const char *name,
         return sc_error(ctx, SC_EINVAL, "volume name: expected 1..%d "
                         "characters", SC_NAME_MAX);
     if (name[0] == '/' || strchr(name, '\\'))
-        return sc_error(ctx, SC_EINVAL, "'%s': names are relative to the "
+        return sc_error(ctx, SC_EFORBIDDEN, "'%s': names are relative to the "
                         "data directory, with '/'", name);
     for (c = name; *c; ) {
         const char *e = strchr(c, '/');
         size_t n = e ? (size_t)(e - c) : strlen(c);
         if (n == 0 || (n == 1 && c[0] == '.') ||
             (n == 2 && c[0] == '.' && c[1] == '.'))
-            return sc_error(ctx, SC_EINVAL, "'%s': empty, '.' or '..' path "
+            return sc_error(ctx, SC_EFORBIDDEN, "'%s': empty, '.' or '..' path "
                             "components are not allowed", name);
         c += n + (e ? 1 : 0);
         if (!e)
@@ -70,7 +71,7 @@ int sc_jail_resolve(sc_context *ctx, const char *root, const char *name,
         return sc_error(ctx, SC_EIO, "'%s': %s", name, strerror(errno));
     }
     if (!inside(root, real))
-        return sc_error(ctx, SC_EINVAL, "'%s': leads out of the data "
+        return sc_error(ctx, SC_EFORBIDDEN, "'%s': leads out of the data "
                         "directory", name);
     if (stat(real, &st) != 0 || !S_ISREG(st.st_mode))
         return sc_error(ctx, SC_EIO, "'%s': not a regular file", name);
@@ -152,29 +153,4 @@ json_t *sc_jail_list(const char *root)
     free(v);
     json_decref(l.list);
     return sorted;
-}
-
-/* A NRRD header may name its data file anywhere ("data file: /etc/...");
- * the server reads only NRRDs whose data is attached. */
-int sc_jail_nrrd_detached(const char *path)
-{
-    char line[4096];
-    FILE *f;
-    int detached = 0;
-    if (!ends_with(path, ".nrrd") && !ends_with(path, ".nhdr"))
-        return 0;
-    if (ends_with(path, ".nhdr"))
-        return 1;
-    if (!(f = fopen(path, "rb")))
-        return 0;   /* the reader reports it */
-    for (int i = 0; i < 4096 && fgets(line, sizeof line, f); i++) {
-        if (line[0] == '\n' || (line[0] == '\r' && line[1] == '\n'))
-            break;
-        if (!strncmp(line, "data file:", 10) || !strncmp(line, "datafile:", 9)) {
-            detached = 1;
-            break;
-        }
-    }
-    fclose(f);
-    return detached;
 }

@@ -4,7 +4,8 @@
  * the other ranks what comes (sc_server_follow's loop): one MPI_Bcast of a
  * length and one of a JSON command.
  *
- *   {"op": "load", "path": P, "raw": R}     every rank: sc_mpi_volume_load
+ *   {"op": "load", "path": P, "raw": R, "root": D, "attached": B}
+ *                                            every rank: sc_mpi_volume_load
  *                                           (or the bricks loader), which
  *                                           replaces the rank's volume
  *   {"op": "render", "state": {...}}        every rank: the pipeline's full
@@ -50,11 +51,14 @@ static int bcast_json(json_t **o)
 }
 
 static int load(sc_context *ctx, sc_engine engine, const char *path,
-                const char *raw, size_t max_bytes, sc_volume **out)
+                const char *raw, const char *root, int attached, size_t max_bytes,
+                sc_volume **out)
 {
     sc_load_options lo = {0};
     lo.raw = raw;
     lo.max_bytes = max_bytes;
+    lo.data_root = root && root[0] ? root : NULL;
+    lo.attached_only = attached;
     return engine == SC_ENGINE_MPI_BRICKS ? sc_mpi_bricks_volume_load(ctx, path, &lo, out)
                                           : sc_mpi_volume_load(ctx, path, &lo, out);
 }
@@ -110,14 +114,16 @@ static int apply_state(sc_context *ctx, sc_pipeline *p, json_t *st,
 
 /* Rank 0: the collective load of vol_ref v's file (all ranks). */
 int sc_srv_mpi_load(sc_context *ctx, sc_server *srv, const char *path,
-                    const char *raw, sc_volume **out)
+                    const char *raw, int upload, sc_volume **out)
 {
 #ifdef SC_HAVE_MPI
-    json_t *cmd = json_pack("{s:s, s:s, s:s?}", "op", "load", "path", path, "raw", raw);
+    json_t *cmd = json_pack("{s:s, s:s, s:s?, s:s, s:b}", "op", "load", "path", path,
+                            "raw", raw, "root", srv->data_real, "attached", upload);
     int rc;
     bcast_json(&cmd);
     json_decref(cmd);
-    rc = load(ctx, srv->opt.engine, path, raw, srv->opt.max_volume, out);
+    rc = load(ctx, srv->opt.engine, path, raw, srv->data_real, upload,
+              srv->opt.max_volume, out);
     if (!rc)
         srv->mpi_serial = (*out)->serial;   /* serials never recur */
     return rc;
@@ -125,6 +131,7 @@ int sc_srv_mpi_load(sc_context *ctx, sc_server *srv, const char *path,
     (void)srv;
     (void)path;
     (void)raw;
+    (void)upload;
     (void)out;
     return sc_error(ctx, SC_EUNSUPPORTED, "built without MPI");
 #endif
@@ -141,7 +148,7 @@ int sc_srv_mpi_render(sc_context *ctx, session *s, const sc_render_options *ro,
     if (srv->mpi_serial != v->vol->serial) {
         /* another session's volume is the ranks' current one: reload */
         sc_volume *nv = NULL;
-        int rc = sc_srv_mpi_load(ctx, srv, v->path, v->raw, &nv);
+        int rc = sc_srv_mpi_load(ctx, srv, v->path, v->raw, v->upload, &nv);
         if (rc)
             return rc;
         sc_volume_destroy(&v->vol);
@@ -200,7 +207,9 @@ int sc_server_follow(sc_context *ctx, sc_engine engine, size_t max_volume)
              * The new volume is made before the old one goes. */
             load(&lc, engine,
                  json_string_value(json_object_get(cmd, "path")),
-                 json_string_value(json_object_get(cmd, "raw")), max_volume, &nv);
+                 json_string_value(json_object_get(cmd, "raw")),
+                 json_string_value(json_object_get(cmd, "root")),
+                 json_is_true(json_object_get(cmd, "attached")), max_volume, &nv);
             sc_volume_destroy(&vol);
             vol = nv;
         } else if (!strcmp(op, "render")) {

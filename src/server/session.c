@@ -7,6 +7,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/stat.h>
 #include <unistd.h>
 #include "server/internal.h"
@@ -238,13 +239,13 @@ static int pending_jobs(session *s)
 static int ends_with(const char *s, const char *suffix)
 {
     size_t n = strlen(s), m = strlen(suffix);
-    return n >= m && strcmp(s + n - m, suffix) == 0;
+    return n >= m && strcasecmp(s + n - m, suffix) == 0;
 }
 
 static const char *volume_ext(const char *name, const char *raw)
 {
     static const char *const ext[] = {".nii.gz", ".nii", ".nrrd", ".den",
-                                      ".raw", NULL};
+                                      ".raw", NULL};   /* not .nhdr: detached */
     for (int i = 0; ext[i]; i++)
         if (ends_with(name, ext[i]))
             return ext[i];
@@ -299,12 +300,9 @@ static void on_open(session *s, json_t *msg, json_t *id)
     if (!strcmp(name, "demo") || !strncmp(name, "demo:", 5)) {
         snprintf(path, sizeof path, "%s", name);
     } else if (sc_jail_resolve(&ctx, s->srv->data_real, name, path, sizeof path)) {
-        sc_srv_send_error(s, ctx.code == SC_EINVAL ? "forbidden" : "not_found",
+        sc_srv_send_error(s, ctx.code == SC_EFORBIDDEN ? "forbidden"
+                             : ctx.code == SC_EINVAL ? "bad_field" : "not_found",
                           id, "%s", ctx.msg);
-        return;
-    } else if (sc_jail_nrrd_detached(path)) {
-        sc_srv_send_error(s, "forbidden", id, "'%s': a NRRD with detached data "
-                          "(the header names another file): not served", name);
         return;
     }
     if (!(j = job_new(JOB_OPEN, msg)) || !(j->path = strdup(path)) ||
@@ -416,13 +414,6 @@ void sc_session_binary(session *s, const unsigned char *data, size_t len)
         return;
     }
     s->up_fp = NULL;
-    if (sc_jail_nrrd_detached(s->up_path)) {
-        sc_srv_send_error(s, "forbidden", NULL, "'%s': a NRRD with detached "
-                          "data (the header names another file): not read",
-                          s->up_name);
-        sc_session_cancel_upload(s);
-        return;
-    }
     if (!(j = job_new(JOB_UPLOADED, s->up_msg))) {
         sc_session_cancel_upload(s);
         return;
@@ -858,7 +849,11 @@ static int open_volume(session *s, job *j)
         sc_volume *vol = NULL;
         lo.max_bytes = srv->opt.max_volume;
         lo.raw = j->raw;
-        int rc = srv->opt.mpi ? sc_srv_mpi_load(&ctx, srv, j->path, j->raw, &vol)
+        /* a NRRD's data: inside the data directory; an upload's: attached */
+        lo.data_root = srv->data_real[0] ? srv->data_real : NULL;
+        lo.attached_only = j->kind == JOB_UPLOADED;
+        int rc = srv->opt.mpi ? sc_srv_mpi_load(&ctx, srv, j->path, j->raw,
+                                                lo.attached_only, &vol)
                               : sc_volume_load(&ctx, j->path, &lo, &vol);
         /* read: the upload is not kept (MPI: kept while the volume lives,
          * the ranks read it by offset or reload it) */
@@ -870,7 +865,8 @@ static int open_volume(session *s, job *j)
             size_t n = strlen(j->path);
             if (!strncmp(m, j->path, n))
                 m += n;
-            sc_srv_send_error(s, ctx.code == SC_ELIMIT ? "too_large" : "bad_volume",
+            sc_srv_send_error(s, ctx.code == SC_ELIMIT ? "too_large"
+                                 : ctx.code == SC_EFORBIDDEN ? "forbidden" : "bad_volume",
                               id, "%s%s", j->name, m);
             return 0;
         }
