@@ -1,0 +1,303 @@
+/* Allocation failure: the N-th allocation of the library fails
+ * (sc_alloc_fail_at, src/core/alloc.c), for every N over
+ *  - loads of each format (NIfTI, NIfTI gz, NRRD raw/gzip/ascii, .den, raw,
+ *    a phantom),
+ *  - a render with every shear-warp engine and the ray caster, in each of
+ *    mip / ea+phong, and a pipeline's handler and parameter changes,
+ *  - a PNG and a JPEG encoding.
+ * Each failure must be an error with a message (the function returns
+ * non-zero, *out stays NULL), leak nothing (the ASan build's
+ * LeakSanitizer checks at exit), and leave the context usable: the same
+ * pipeline then renders the same bytes as a render that never failed.
+ * N runs until the operation needs no more allocations than N - 1. */
+#include <shearcast/shearcast.h>
+#include "core/alloc.h"
+#include "testutil.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <zlib.h>
+
+#define N_MAX 100000   /* a walk that never ends is a failure */
+
+static void write_bytes(const char *path, const void *b, size_t n)
+{
+    FILE *f = fopen(path, "wb");
+    TU_CHECK(f && fwrite(b, 1, n, f) == n, "cannot write %s", path);
+    if (f)
+        fclose(f);
+}
+
+/* Walks N over one load. Returns the allocations a good load makes. */
+static long walk_load(const char *label, const char *path, const sc_load_options *o)
+{
+    sc_context ctx = {0};
+    sc_volume *v = NULL;
+    long n, made = 0;
+    for (n = 1; n < N_MAX; n++) {
+        int rc;
+        sc_alloc_fail_at(n);
+        rc = sc_volume_load(&ctx, path, o, &v);
+        made = sc_alloc_fail_at(0);
+        if (rc == SC_OK) {
+            TU_CHECK(v != NULL, "%s: OK without a volume", label);
+            sc_volume_destroy(&v);
+            if (made < n)
+                break;   /* the N-th allocation never came: all passed */
+            TU_CHECK(0, "%s: allocation %ld failed but the load succeeded", label, n);
+            continue;
+        }
+        TU_CHECK(v == NULL, "%s: N=%ld: *out set on failure", label, n);
+        TU_CHECK(ctx.msg[0] && ctx.code == rc, "%s: N=%ld: failure %d without a "
+                 "message", label, n, rc);
+        sc_error_clear(&ctx);
+    }
+    TU_CHECK(n < N_MAX, "%s: the walk did not end", label);
+    /* the context stays usable */
+    TU_CHECK(sc_volume_load(&ctx, path, o, &v) == SC_OK, "%s: after the walk: %s",
+             label, ctx.msg);
+    sc_volume_destroy(&v);
+    printf("  load %-12s %4ld allocations, each failure an error\n", label, n - 1);
+    return n - 1;
+}
+
+static int same_image(const sc_image *a, const sc_image *b)
+{
+    return a && b && a->width == b->width && a->height == b->height &&
+           !memcmp(a->px, b->px, sizeof(float) * 3 * (size_t)a->width * a->height);
+}
+
+/* Walks N over a render with a fresh pipeline for spec; the reference is a
+ * render that never failed. */
+static void walk_render(const char *label, const sc_volume *vol,
+                        const tu_render_spec *spec)
+{
+    sc_context ctx = {0};
+    sc_pipeline *p = NULL;
+    sc_image *ref = NULL, *img = NULL;
+    sc_render_options ro = {0};
+    long n;
+    int failures = 0;
+
+    if (tu_render(&ctx, vol, spec, &ref, NULL) != SC_OK) {
+        TU_CHECK(0, "%s: reference render: %s", label, ctx.msg);
+        return;
+    }
+    ro.engine = spec->engine;
+    ro.width = spec->width;
+    ro.height = spec->height;
+    ro.view = spec->view;
+    ro.threads = 2;
+    for (n = 1; n < N_MAX; n++) {
+        int rc;
+        long made;
+        if (!p && tu_pipeline(&ctx, spec, &p) != SC_OK) {
+            TU_CHECK(0, "%s: pipeline: %s", label, ctx.msg);
+            break;
+        }
+        sc_alloc_fail_at(n);
+        rc = sc_render(&ctx, vol, p, &ro, &img, NULL);
+        made = sc_alloc_fail_at(0);
+        if (rc == SC_OK && made < n)
+            break;
+        if (rc == SC_OK) {
+            TU_CHECK(0, "%s: allocation %ld failed but the render succeeded", label, n);
+            continue;
+        }
+        failures++;
+        TU_CHECK(ctx.msg[0] && ctx.code == rc, "%s: N=%ld: failure %d without a "
+                 "message", label, n, rc);
+        sc_error_clear(&ctx);
+        /* the same pipeline renders the same picture right after */
+        rc = sc_render(&ctx, vol, p, &ro, &img, NULL);
+        TU_CHECK(rc == SC_OK && same_image(img, ref), "%s: N=%ld: the render "
+                 "after the failure differs (%s)", label, n, rc ? ctx.msg : "pixels");
+        /* a new pipeline for the next N: its caches start empty again */
+        sc_pipeline_destroy(&p);
+        sc_image_destroy(&img);
+    }
+    TU_CHECK(n < N_MAX, "%s: the walk did not end", label);
+    TU_CHECK(same_image(img, ref), "%s: the last render differs", label);
+    printf("  render %-22s %4ld allocations, %d failures handled\n", label, n - 1,
+           failures);
+    sc_pipeline_destroy(&p);
+    sc_image_destroy(&img);
+    sc_image_destroy(&ref);
+}
+
+/* Walks N over building a pipeline (handlers, parameters, a preset, the
+ * commit): each failure is an error with a message and leaks nothing. */
+static void walk_pipeline(void)
+{
+    static const char *const args[] = {"phong.specular=0.4", "lut.colormap=bone",
+                                       "ea.termination=0.995", NULL};
+    long n;
+    for (n = 1; n < N_MAX; n++) {
+        sc_context ctx = {0};
+        sc_pipeline *p = NULL;
+        int rc = SC_OK;
+        long made;
+        sc_alloc_fail_at(n);
+        rc = sc_pipeline_create(&ctx, &p);
+        if (rc == SC_OK)
+            rc = sc_pipeline_select(&ctx, p, SC_INTEGRATE, "ea");
+        if (rc == SC_OK)
+            rc = sc_pipeline_select(&ctx, p, SC_SHADE, "phong");
+        if (rc == SC_OK)
+            rc = sc_pipeline_select(&ctx, p, SC_CLASSIFY, "lut");
+        for (int i = 0; rc == SC_OK && args[i]; i++)
+            rc = sc_pipeline_set_arg(&ctx, p, args[i]);
+        if (rc == SC_OK)
+            rc = sc_pipeline_apply_tf(&ctx, p, "mr-default");
+        if (rc == SC_OK)
+            rc = sc_pipeline_commit(&ctx, p);
+        made = sc_alloc_fail_at(0);
+        if (rc != SC_OK)
+            TU_CHECK(ctx.msg[0], "pipeline N=%ld: failure %d without a message", n, rc);
+        TU_CHECK(rc != SC_OK || p, "pipeline N=%ld: OK without a pipeline", n);
+        if (rc == SC_OK)
+            TU_CHECK(made < n, "pipeline: allocation %ld failed unnoticed", n);
+        sc_pipeline_destroy(&p);
+        if (rc == SC_OK && made < n)
+            break;
+    }
+    TU_CHECK(n < N_MAX, "pipeline: the walk did not end");
+    printf("  pipeline edits   %4ld allocations\n", n - 1);
+}
+
+static void walk_encode(const sc_volume *vol)
+{
+    tu_render_spec spec = {0};
+    sc_context ctx = {0};
+    sc_image *img = NULL;
+    spec.engine = SC_ENGINE_SERIAL;
+    spec.width = spec.height = 48;
+    if (tu_render(&ctx, vol, &spec, &img, NULL) != SC_OK)
+        return;
+    for (int kind = 0; kind < 2; kind++) {
+        long n;
+        for (n = 1; n < N_MAX; n++) {
+            uint8_t *out = NULL;
+            size_t len = 0;
+            int rc;
+            long made;
+            sc_alloc_fail_at(n);
+            rc = kind ? sc_jpeg_encode(&ctx, img, 80, &out, &len)
+                      : sc_png_encode(&ctx, img, &out, &len);
+            made = sc_alloc_fail_at(0);
+            if (rc != SC_OK) {
+                TU_CHECK(!out && ctx.msg[0], "%s N=%ld: failure without a message "
+                         "or with output", kind ? "jpeg" : "png", n);
+                sc_error_clear(&ctx);
+            }
+            free(out);
+            if (rc == SC_OK && made < n)
+                break;
+        }
+        printf("  encode %-4s        %4ld allocations\n", kind ? "jpeg" : "png", n - 1);
+    }
+    sc_image_destroy(&img);
+}
+
+int main(void)
+{
+    char dir[4096], p[4200];
+    sc_context ctx = {0};
+    sc_volume *vol = NULL;
+    sc_load_options o = {0};
+
+    tu_tmp_path(dir, sizeof dir, "alloc");
+    tu_mkdir_p(dir);
+    o.max_bytes = 64 << 20;
+
+    /* Files of each format, from the library's own phantom. */
+    TU_OK(&ctx, sc_phantom_create(&ctx, "shepp-logan", 24, 0, &vol));
+    {
+        size_t nb = sc_volume_bytes(vol);
+        const unsigned char *d = vol->data;
+        unsigned char *b = malloc(nb + 1024);
+        char hdr[512];
+        int hl;
+        /* NRRD raw, ascii; raw */
+        hl = snprintf(hdr, sizeof hdr, "NRRD0004\ntype: uchar\ndimension: 3\n"
+                      "sizes: 24 24 24\nspacings: 1 1 2\nencoding: raw\n\n");
+        memcpy(b, hdr, (size_t)hl);
+        memcpy(b + hl, d, nb);
+        snprintf(p, sizeof p, "%s/v.nrrd", dir);
+        write_bytes(p, b, (size_t)hl + nb);
+        walk_load("nrrd raw", p, &o);
+        {
+            size_t at = (size_t)snprintf((char *)b, nb + 1024, "NRRD0004\ntype: uchar\n"
+                                         "dimension: 3\nsizes: 4 3 2\nencoding: ascii\n\n");
+            for (int i = 0; i < 24; i++)
+                at += (size_t)snprintf((char *)b + at, 8, "%d ", d[i]);
+            snprintf(p, sizeof p, "%s/a.nrrd", dir);
+            write_bytes(p, b, at);
+            walk_load("nrrd ascii", p, &o);
+        }
+        {
+            uLongf gl = compressBound(nb) + 64;
+            unsigned char *g = malloc(gl);
+            z_stream z;
+            memset(&z, 0, sizeof z);
+            deflateInit2(&z, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY);
+            z.next_in = (unsigned char *)d;
+            z.avail_in = (uInt)nb;
+            z.next_out = g;
+            z.avail_out = (uInt)gl;
+            deflate(&z, Z_FINISH);
+            gl = z.total_out;
+            deflateEnd(&z);
+            hl = snprintf(hdr, sizeof hdr, "NRRD0004\ntype: uchar\ndimension: 3\n"
+                          "sizes: 24 24 24\nencoding: gzip\n\n");
+            memcpy(b, hdr, (size_t)hl);
+            memcpy(b + hl, g, gl);
+            snprintf(p, sizeof p, "%s/g.nrrd", dir);
+            write_bytes(p, b, (size_t)hl + gl);
+            walk_load("nrrd gzip", p, &o);
+            free(g);
+        }
+        snprintf(p, sizeof p, "%s/v.raw", dir);
+        write_bytes(p, d, nb);
+        o.raw = "24x24x24:uint8";
+        walk_load("raw", p, &o);
+        o.raw = NULL;
+        free(b);
+    }
+    walk_load("phantom", "demo:shepp-logan:24", &o);
+    if (tu_brain_path()) {
+        walk_load("nifti gz", tu_brain_path(), NULL);
+    }
+    {
+        const char *den = "/usr/share/doc/libvolpack1-dev/examples/brainsmall.den";
+        FILE *f = fopen(den, "rb");
+        if (f) {
+            fclose(f);
+            walk_load("den", den, &o);
+        }
+    }
+
+    walk_pipeline();
+    {
+        static const sc_engine engines[] = {SC_ENGINE_SERIAL, SC_ENGINE_THREADS,
+                                            SC_ENGINE_GRID, SC_ENGINE_RAYCAST};
+        for (size_t e = 0; e < sizeof engines / sizeof engines[0]; e++)
+            for (int m = 0; m < 2; m++) {
+                tu_render_spec spec = {0};
+                char label[64];
+                spec.engine = engines[e];
+                spec.width = spec.height = 40;
+                spec.view.az = 30;
+                spec.view.el = 20;
+                spec.mode = m ? "ea" : "mip";
+                spec.shade = m ? "phong" : NULL;
+                snprintf(label, sizeof label, "%s %s", sc_engine_name(engines[e]),
+                         m ? "ea+phong" : "mip");
+                walk_render(label, vol, &spec);
+            }
+    }
+    walk_encode(vol);
+    sc_volume_destroy(&vol);
+    return tu_exit_status();
+}
