@@ -80,6 +80,10 @@ struct sc_server {
     int stopping;          /* workers: finish and leave */
     volatile int stop;     /* sc_server_stop was called */
     uint64_t mpi_serial;   /* MPI: serial of the volume the ranks hold now */
+    /* connections that have not sent a complete request yet (server.c,
+     * "pending"): the service thread only */
+    struct sc_pending *pend_nodes, *pend_free, *pend_head, *pend_tail;
+    int npending, max_pending;
 };
 
 struct session {

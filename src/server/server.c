@@ -15,6 +15,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/random.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
@@ -234,6 +235,179 @@ void sc_srv_done(session *s)
     pthread_mutex_unlock(&srv->lock);
 }
 
+/* ---- connections that have not finished a request ---------------------- */
+
+/* A stranger (no token) must not be able to keep real clients out by
+ * opening connections and sending nothing, or a request a byte at a time
+ * (docs/protocol.md, "Limits").  Every accepted connection is "pending"
+ * until it has sent a complete request that carries the token; then it is
+ * a user's.  A pending connection
+ * - is cut SC_HEADER_TIMEOUT_S after it was accepted: by its own timer,
+ *   which also counts the TLS handshake and a wait for a header table
+ *   (lws's timeout_secs_ah_idle, set to the same, does neither: with TLS,
+ *   lws 4.1 lets a connection idle timeout_secs after its handshake);
+ * - is one of at most srv->max_pending: one more accepted cuts the oldest
+ *   pending one, so the newest connection, a real client's, always gets
+ *   its turn and strangers never hold more file descriptors than that.
+ * A request without the token is answered 403 and the connection closed
+ * (no keep-alive), so a stranger's connection never stops being pending.
+ * Nodes come from a fixed array; wsi's opaque user data points at its node
+ * (or at pend_evicted once it has been cut). */
+#define SC_HEADER_TIMEOUT_S 3
+#define SC_MAX_PENDING 2048   /* most pending connections at once */
+#define SC_FD_WANT 8192       /* soft RLIMIT_NOFILE raised to this if allowed */
+#define SC_FD_RESERVE 64      /* descriptors kept for everything else */
+
+typedef struct sc_pending {
+    struct lws *wsi;
+    struct sc_pending *prev, *next;   /* oldest first */
+} sc_pending;
+
+static char pend_evicted;   /* opaque user data of a connection being cut */
+
+/* The soft limit on open files, raised towards SC_FD_WANT if the hard limit
+ * allows; how many pending connections that leaves room for. */
+static int pending_limit(int max_sessions)
+{
+    struct rlimit rl;
+    long fds = 1024, n;
+    if (!getrlimit(RLIMIT_NOFILE, &rl)) {
+        if (rl.rlim_cur != RLIM_INFINITY && rl.rlim_cur < SC_FD_WANT &&
+            rl.rlim_max > rl.rlim_cur) {
+            struct rlimit up = rl;
+            up.rlim_cur = rl.rlim_max == RLIM_INFINITY || rl.rlim_max > SC_FD_WANT
+                              ? SC_FD_WANT : rl.rlim_max;
+            if (!setrlimit(RLIMIT_NOFILE, &up))
+                rl = up;
+        }
+        fds = rl.rlim_cur == RLIM_INFINITY || rl.rlim_cur > LONG_MAX / 2
+                  ? LONG_MAX / 2 : (long)rl.rlim_cur;
+    }
+    /* half of what is left after the reserve and the sessions: the rest is
+     * for the users' HTTP connections, volume files and uploads */
+    n = (fds - SC_FD_RESERVE - max_sessions) / 2;
+    return n > SC_MAX_PENDING ? SC_MAX_PENDING : n < 8 ? 8 : (int)n;
+}
+
+static int pending_init(sc_server *srv)
+{
+    srv->max_pending = pending_limit(srv->opt.max_sessions);
+    srv->pend_nodes = calloc((size_t)srv->max_pending, sizeof *srv->pend_nodes);
+    if (!srv->pend_nodes)
+        return -1;
+    for (int i = 0; i < srv->max_pending; i++)
+        srv->pend_nodes[i].next = i + 1 < srv->max_pending ? &srv->pend_nodes[i + 1]
+                                                           : NULL;
+    srv->pend_free = srv->pend_nodes;
+    return 0;
+}
+
+/* wsi's node, or NULL (not pending, or not a connection of ours). */
+static sc_pending *pending_of(sc_server *srv, struct lws *wsi)
+{
+    uintptr_t a = (uintptr_t)lws_get_opaque_user_data(wsi), base;
+    sc_pending *p;
+    if (!srv || !srv->pend_nodes)
+        return NULL;
+    base = (uintptr_t)srv->pend_nodes;
+    if (a < base || a >= base + (size_t)srv->max_pending * sizeof *p ||
+        (a - base) % sizeof *p)
+        return NULL;
+    p = (sc_pending *)a;
+    return p->wsi == wsi ? p : NULL;
+}
+
+/* Takes p off the list; the connection is no longer pending. */
+static void pending_unlink(sc_server *srv, sc_pending *p, void *mark)
+{
+    if (p->prev)
+        p->prev->next = p->next;
+    else
+        srv->pend_head = p->next;
+    if (p->next)
+        p->next->prev = p->prev;
+    else
+        srv->pend_tail = p->prev;
+    lws_set_opaque_user_data(p->wsi, mark);
+    p->wsi = NULL;
+    p->prev = NULL;
+    p->next = srv->pend_free;
+    srv->pend_free = p;
+    srv->npending--;
+}
+
+/* A connection was accepted (LWS_CALLBACK_SERVER_NEW_CLIENT_INSTANTIATED). */
+static void pending_add(sc_server *srv, struct lws *wsi)
+{
+    sc_pending *p;
+    if (!srv || !srv->pend_nodes)
+        return;
+    if (!srv->pend_free) {
+        /* full: the oldest pending connection goes (at its timer, now) */
+        sc_pending *old = srv->pend_head;
+        struct lws *victim = old->wsi;
+        pending_unlink(srv, old, &pend_evicted);
+        lws_set_timer_usecs(victim, 1);
+        lws_set_timeout(victim, PENDING_TIMEOUT_USER_OK, LWS_TO_KILL_ASYNC);
+    }
+    p = srv->pend_free;
+    srv->pend_free = p->next;
+    p->wsi = wsi;
+    p->next = NULL;
+    p->prev = srv->pend_tail;
+    if (srv->pend_tail)
+        srv->pend_tail->next = p;
+    else
+        srv->pend_head = p;
+    srv->pend_tail = p;
+    srv->npending++;
+    lws_set_opaque_user_data(wsi, p);
+    lws_set_timer_usecs(wsi, (lws_usec_t)SC_HEADER_TIMEOUT_S * LWS_USEC_PER_SEC);
+}
+
+/* wsi sent a complete request with the token: it is a user's connection.
+ * -1 if it was cut meanwhile (the caller closes it). */
+static int pending_done(sc_server *srv, struct lws *wsi)
+{
+    struct lws *nwsi = lws_get_network_wsi(wsi);   /* h2: the connection */
+    sc_pending *p;
+    if (!nwsi)
+        nwsi = wsi;
+    if (lws_get_opaque_user_data(nwsi) == (void *)&pend_evicted)
+        return -1;
+    if ((p = pending_of(srv, nwsi))) {
+        pending_unlink(srv, p, NULL);
+        /* lws 4.1.6 runs the timer at once instead of cancelling it: the
+         * callback then finds the connection no longer pending */
+        lws_set_timer_usecs(nwsi, LWS_SET_TIMER_USEC_CANCEL);
+    }
+    return 0;
+}
+
+/* LWS_CALLBACK_TIMER: 1 if the connection is to be closed (still pending
+ * at its deadline, or cut to make room). */
+static int pending_expired(sc_server *srv, struct lws *wsi)
+{
+    sc_pending *p;
+    if (lws_get_opaque_user_data(wsi) == (void *)&pend_evicted)
+        return 1;
+    if ((p = pending_of(srv, wsi))) {
+        pending_unlink(srv, p, &pend_evicted);
+        return 1;
+    }
+    return 0;
+}
+
+/* LWS_CALLBACK_WSI_DESTROY */
+static void pending_gone(sc_server *srv, struct lws *wsi)
+{
+    sc_pending *p = pending_of(srv, wsi);
+    if (p)
+        pending_unlink(srv, p, NULL);
+    else if (lws_get_opaque_user_data(wsi) == (void *)&pend_evicted)
+        lws_set_opaque_user_data(wsi, NULL);
+}
+
 /* ---- HTTP --------------------------------------------------------------- */
 
 static int token_equal(const char *a, const char *b)
@@ -312,10 +486,15 @@ static int serve_http(struct lws *wsi, sc_server *srv, const char *uri)
     struct stat st;
     int from_query, n;
 
-    if (!token_ok(wsi, srv, &from_query))
-        return http_status(wsi, HTTP_STATUS_FORBIDDEN,
-                           "shearcast: a valid token is required: open the "
-                           "URL that shearcast serve printed");
+    if (!token_ok(wsi, srv, &from_query)) {
+        /* and no keep-alive: a stranger's connection ends here */
+        lws_return_http_status(wsi, HTTP_STATUS_FORBIDDEN,
+                               "shearcast: a valid token is required: open the "
+                               "URL that shearcast serve printed");
+        return -1;
+    }
+    if (pending_done(srv, wsi))
+        return -1;
     if (!uri || uri[0] != '/' || strlen(uri) >= sizeof rel)
         return http_status(wsi, HTTP_STATUS_BAD_REQUEST, "bad path");
     snprintf(rel, sizeof rel, "%s", strcmp(uri, "/") ? uri + 1 : "index.html");
@@ -496,10 +675,21 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason,
                                    "shearcast: a valid token is required");
             return 1;
         }
-        return 0;
+        return pending_done(srv, wsi) ? 1 : 0;
     case LWS_CALLBACK_FILTER_PROTOCOL_CONNECTION:
         /* the same check again, should an upgrade bypass the one above */
-        return srv->stop || !token_ok(wsi, srv, &from_query);
+        return srv->stop || !token_ok(wsi, srv, &from_query) ||
+               pending_done(srv, wsi);
+    case LWS_CALLBACK_SERVER_NEW_CLIENT_INSTANTIATED:
+        pending_add(srv, wsi);
+        break;
+    case LWS_CALLBACK_TIMER:
+        if (pending_expired(srv, wsi))
+            return -1;   /* no complete request in time, or cut for room */
+        break;
+    case LWS_CALLBACK_WSI_DESTROY:
+        pending_gone(srv, wsi);
+        break;
     case LWS_CALLBACK_ESTABLISHED:
         ps->s = session_new(srv, wsi);
         if (!ps->s)
@@ -709,6 +899,10 @@ int sc_server_create(sc_context *ctx, const sc_server_options *opt,
         goto fail;
     }
 
+    if (pending_init(srv)) {   /* before lws reads the file limit */
+        rc = sc_error(ctx, SC_ENOMEM, "server: out of memory");
+        goto fail;
+    }
     lws_set_log_level(LLL_ERR | LLL_WARN, quiet_log);
     memset(&info, 0, sizeof info);
     info.port = opt->port;   /* 0: the system picks one */
@@ -720,7 +914,11 @@ int sc_server_create(sc_context *ctx, const sc_server_options *opt,
     info.options = LWS_SERVER_OPTION_DISABLE_IPV6;
     info.retry_and_idle_policy = &retry;
     info.timeout_secs = 20;
-    info.max_http_header_pool = 64;
+    /* every pending connection holds a header table (4 KiB): room for all
+     * of them and for the users' requests in progress; lws's own limit on
+     * holding one without finishing the headers is the pending timeout */
+    info.max_http_header_pool = (unsigned short)(srv->max_pending + 256);
+    info.timeout_secs_ah_idle = SC_HEADER_TIMEOUT_S;
     info.pt_serv_buf_size = 65536;
     if (opt->cert) {
         info.options |= LWS_SERVER_OPTION_DO_SSL_GLOBAL_INIT;
@@ -862,6 +1060,8 @@ void sc_server_destroy(sc_server **sp)
     if (srv->lws)
         lws_context_destroy(srv->lws);   /* closes the connections: CLOSED */
     srv->lws = NULL;
+    free(srv->pend_nodes);
+    srv->pend_nodes = NULL;
     /* sessions whose connection never closed cleanly */
     pthread_mutex_lock(&srv->lock);
     while (srv->all) {
