@@ -1304,6 +1304,12 @@ static void test_nrrd_hostile(void)
         p = jail_file("shorthex.nrrd", h, n - 10);
         expect_fail(p, SC_EFORMAT, "of 48 bytes of hex data: truncated");
     }
+    /* per-axis fields before "dimension" (teem's parsers leak then) */
+    p = jail_file("order.nrrd", "NRRD0004\ncenterings: cell\ndimension: 3\n\n", 40);
+    expect_fail(p, SC_EFORMAT, "line 2: 'centerings' before 'dimension'");
+    p = jail_file("order2.nrrd", "NRRD0005\ndimension: 3\nspace origin: (0,0,0)\n"
+                  "space: RAS\n\n", 56);
+    expect_fail(p, SC_EFORMAT, "line 3: 'space origin' before 'space'");
     /* a header error after the data file field leaks nothing (ASan) */
     {
         const char *late = "NRRD0004\ndata file: in.raw\ntype: short\n"

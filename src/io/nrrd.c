@@ -10,7 +10,8 @@
  *     teem does (\n, \r\n or \r) and sets aside the "data file" line,
  *     which it recognizes by teem's own rule and table
  *     (_nrrdReadNrrdParseField: the text before the first ": ", looked up
- *     with airEnumVal(nrrdField, ...), case-insensitive).
+ *     with airEnumVal(nrrdField, ...), case-insensitive).  Per-axis fields
+ *     must follow "dimension" (teem leaks when they do not).
  *  2. teem parses the other lines from memory (its NRRD format's header
  *     parser, as nrrdStringRead runs it, with skipData): it opens no file,
  *     as nothing it sees names one.
@@ -178,6 +179,37 @@ static int header_append(sc_context *ctx, const char *path, nrrd_header *h,
     return SC_OK;
 }
 
+/* Fields teem parses per axis, or per space axis, need "dimension", or
+ * "space" / "space dimension", on an earlier line: teem's parsers for
+ * several of them leak their memory when that is missing (centers, kinds,
+ * labels, units), so the screen refuses the order first. */
+static int check_order(sc_context *ctx, const char *path, int lineno, int fld,
+                       int seen[NRRD_FIELD_MAX + 1])
+{
+    static const int per_axis[] = {
+        nrrdField_sizes, nrrdField_spacings, nrrdField_thicknesses,
+        nrrdField_axis_mins, nrrdField_axis_maxs, nrrdField_space_directions,
+        nrrdField_centers, nrrdField_kinds, nrrdField_labels, nrrdField_units};
+    static const int per_space[] = {
+        nrrdField_space_directions, nrrdField_space_units,
+        nrrdField_space_origin, nrrdField_measurement_frame};
+    if (fld <= nrrdField_unknown || fld > NRRD_FIELD_MAX)
+        return SC_OK;
+    for (size_t i = 0; i < sizeof per_axis / sizeof per_axis[0]; i++)
+        if (fld == per_axis[i] && !seen[nrrdField_dimension])
+            return sc_error(ctx, SC_EFORMAT, "%s: bad NRRD header: line %d: "
+                            "'%s' before 'dimension'", path, lineno,
+                            airEnumStr(nrrdField, fld));
+    for (size_t i = 0; i < sizeof per_space / sizeof per_space[0]; i++)
+        if (fld == per_space[i] && !seen[nrrdField_space] &&
+            !seen[nrrdField_space_dimension])
+            return sc_error(ctx, SC_EFORMAT, "%s: bad NRRD header: line %d: "
+                            "'%s' before 'space' or 'space dimension'", path,
+                            lineno, airEnumStr(nrrdField, fld));
+    seen[fld] = 1;
+    return SC_OK;
+}
+
 /* Reads the header from f (at its start) into *h; see the top of the file. */
 static int screen_header(sc_context *ctx, const char *path, FILE *f,
                          nrrd_header *h)
@@ -185,7 +217,7 @@ static int screen_header(sc_context *ctx, const char *path, FILE *f,
     char line[SC_NRRD_LINE_MAX + 1];
     size_t len = 0, cap = 0;
     long pos = 0;
-    int lineno = 0, rc;
+    int lineno = 0, rc, fld, seen[NRRD_FIELD_MAX + 1] = {0};
 
     memset(h, 0, sizeof *h);
     for (;;) {
@@ -237,7 +269,10 @@ static int screen_header(sc_context *ctx, const char *path, FILE *f,
             h->data_offset = ended ? pos : -1;
             break;
         }
-        if (field_of(line, &value) == nrrdField_data_file) {
+        fld = field_of(line, &value);
+        if ((rc = check_order(ctx, path, lineno, fld, seen)) != SC_OK)
+            goto fail;
+        if (fld == nrrdField_data_file) {
             if (h->data_file) {
                 rc = sc_error(ctx, SC_EFORMAT, "%s: bad NRRD header: line %d: "
                               "a second data file field (the first is on "
