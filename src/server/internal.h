@@ -14,6 +14,7 @@
 #define SC_PROTOCOL_NAME "shearcast.v1"
 #define SC_UPLOAD_CHUNK ((size_t)1 << 20)
 #define SC_MAX_OUT_MESSAGES 4096   /* control messages queued per session */
+#define SC_MAX_OUT_BYTES ((size_t)4 << 20)   /* and their bytes */
 #define SC_NAME_MAX 1024           /* longest volume name in a message */
 
 /* An outgoing WebSocket message, with libwebsockets' LWS_PRE headroom. */
@@ -97,6 +98,8 @@ struct session {
     job *jobs, **jobs_tail;
     sc_msg *out, **out_tail;
     int nout;
+    size_t nout_bytes;
+    int not_reading;       /* its queue overflowed: the connection is cut */
     sc_msg *frame;         /* newest unsent frame */
     int queued;            /* in the ready queue or with a worker */
     uint64_t still_at;     /* ns: render the still frame then; 0: none */
@@ -134,6 +137,7 @@ void sc_srv_send_error(session *s, const char *code, json_t *id,
 void sc_srv_session_unref(session *s);             /* under srv->lock */
 void sc_srv_add_job(session *s, job *j);
 void job_free(job *j);
+void job_discard(job *j);   /* job_free, and an unread upload's file goes */
 session *sc_srv_next_ready(sc_server *srv);        /* workers; NULL: stop */
 void sc_srv_done(session *s);                      /* worker finished s */
 

@@ -13,6 +13,9 @@
 #include <limits.h>
 #include <stdarg.h>
 #include <stdlib.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <string.h>
 #include <sys/random.h>
 #include <sys/resource.h>
@@ -55,13 +58,19 @@ void sc_srv_queue_msg(session *s, sc_msg *m)
     if (!m)
         return;
     pthread_mutex_lock(&srv->lock);
-    if (!s->wsi || s->nout >= SC_MAX_OUT_MESSAGES) {
-        /* gone, or not reading: drop (the connection's timeouts end it) */
+    if (!s->wsi) {
+        free(m);   /* gone */
+    } else if (s->nout >= SC_MAX_OUT_MESSAGES ||
+               s->nout_bytes + m->len > SC_MAX_OUT_BYTES) {
+        /* not reading: its messages would pile up without bound (a
+         * histogram is 9 KB); drop, and the service thread cuts it */
         free(m);
+        s->not_reading = 1;
     } else {
         *s->out_tail = m;
         s->out_tail = &m->next;
         s->nout++;
+        s->nout_bytes += m->len;
     }
     pthread_mutex_unlock(&srv->lock);
     lws_cancel_service(srv->lws);
@@ -115,6 +124,13 @@ void sc_srv_send_error(session *s, const char *code, json_t *id,
 
 /* ---- jobs and the ready queue ------------------------------------------ */
 
+void job_discard(job *j)
+{
+    if (j && j->kind == JOB_UPLOADED && j->path)
+        unlink(j->path);
+    job_free(j);
+}
+
 void job_free(job *j)
 {
     if (!j)
@@ -165,13 +181,20 @@ void sc_srv_session_unref(session *s)
     srv->nsessions--;
     for (job *j = s->jobs; j;) {
         job *n = j->next;
-        job_free(j);
+        job_discard(j);
         j = n;
     }
     msgs_free(s->out);
     free(s->frame);
     sc_session_fini(s);   /* worker-owned state; the volume ref under lock */
     free(s);
+#ifdef __GLIBC__
+    /* glibc keeps freed frames and volumes in the workers' arenas (its
+     * mmap threshold grows with each large free): without this the server
+     * stays at its peak after clients leave.  A session's end is rare next
+     * to its frames; the trim costs about a millisecond. */
+    malloc_trim(0);
+#endif
 }
 
 
@@ -563,6 +586,7 @@ static int on_writable(struct lws *wsi, session *s)
         if (!s->out)
             s->out_tail = &s->out;
         s->nout--;
+        s->nout_bytes -= m->len;
     } else if ((m = s->frame)) {
         s->frame = NULL;
     }
@@ -743,7 +767,11 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason,
             break;
         pthread_mutex_lock(&srv->lock);
         for (session *s = srv->all; s; s = s->next_all)
-            if (s->wsi && (s->out || s->frame || s->closing))
+            if (s->wsi && s->not_reading)
+                /* its messages overflowed SC_MAX_OUT_*: cut it (it may
+                 * never become writable again) */
+                lws_set_timeout(s->wsi, PENDING_TIMEOUT_USER_OK, LWS_TO_KILL_ASYNC);
+            else if (s->wsi && (s->out || s->frame || s->closing))
                 lws_callback_on_writable(s->wsi);
         pthread_mutex_unlock(&srv->lock);
         break;

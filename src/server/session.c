@@ -1018,6 +1018,16 @@ static void process(session *s)
     s->jobs = NULL;
     s->jobs_tail = &s->jobs;
     still_due = s->still_at && s->still_at <= now;
+    if (!s->wsi) {
+        /* the client left while this was queued: render nothing for it */
+        s->still_at = 0;
+        pthread_mutex_unlock(&srv->lock);
+        while ((j = jobs)) {
+            jobs = j->next;
+            job_discard(j);
+        }
+        return;
+    }
     pthread_mutex_unlock(&srv->lock);
 
     while ((j = jobs)) {
