@@ -299,9 +299,47 @@ def unmasked():
     s.close()
 
 
+def never_reads():
+    """A user who asks and never reads: its queue is bounded (4096
+    messages, 4 MiB) and then the server cuts the connection."""
+    deadline = time.monotonic() + 20
+    s = ws_connect(deadline)
+    s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+    read_frame(s, deadline)                      # hello
+    req = frame(1, b'{"type":"histogram","bins":4096}', True)
+    sent, cut = 0, False
+    s.settimeout(0.5)
+    try:
+        while time.monotonic() < deadline and sent < 20000:
+            s.sendall(req)   # the server answers each with ~9 KB, unread
+            sent += 1
+    except OSError:
+        cut = True
+    got = 0
+    if not cut:
+        # read what was queued: a connection still open keeps us waiting
+        # (timeout, not cut); one that was cut ends (EOF or reset)
+        try:
+            s.settimeout(3)
+            while True:
+                c = s.recv(1 << 20)
+                if not c:
+                    cut = True
+                    break
+                got += len(c)
+        except socket.timeout:
+            pass
+        except OSError:
+            cut = True
+    s.close()
+    check(cut and got < (8 << 20), f"a client that never reads is cut (after {sent} "
+          f"requests; {got / 1048576:.1f} MiB were still queued for it)")
+
+
 if mode == "flood":
     forbidden()
     unmasked()
+    never_reads()
     flood()
 else:
     burst()
