@@ -31,6 +31,7 @@ find_package(PkgConfig REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(BZip2 REQUIRED)
 # Debian 12's NIFTIConfig.cmake points at /usr/lib/libznz.so.3.0.0, which the
 # package installs elsewhere, and teem ships no usable imported target: find
 # the libraries and headers directly.
@@ -64,7 +65,7 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
     PROPERTIES COMPILE_OPTIONS "-msse2")
 endif()
 target_link_libraries(shearcast
-  PUBLIC PNG::PNG ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY} ZLIB::ZLIB PkgConfig::JANSSON
+  PUBLIC PNG::PNG ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY} ZLIB::ZLIB BZip2::BZip2 PkgConfig::JANSSON
          ${TEEM_LIBRARY} PkgConfig::TURBOJPEG Threads::Threads m)
 
 # MPI (optional): the mpi-columns engine.  Without it src/engine/mpi.c and

@@ -12,6 +12,7 @@
 #define _DEFAULT_SOURCE   /* realpath, symlink, mkfifo */
 #include <shearcast/shearcast.h>
 
+#include <bzlib.h>
 #include <zlib.h>
 
 #include <errno.h>
@@ -984,7 +985,7 @@ static void test_nrrd(void)
             const char *h = "NRRD0004\ntype: short\ndimension: 3\n"
                             "sizes: 4 3 2\nendian: little\nencoding: gzip\n\n";
             p = write_nrrd("corruptgz.nrrd", h, bad, sizeof bad, 0);
-            expect_fail(p, SC_EFORMAT, "corrupt gzip");
+            expect_fail(p, SC_EFORMAT, "gzip data: corrupt stream");
         }
 
         /* bad: truncated raw, gzip and detached data */
@@ -1310,6 +1311,34 @@ static void test_nrrd_hostile(void)
     p = jail_file("order2.nrrd", "NRRD0005\ndimension: 3\nspace origin: (0,0,0)\n"
                   "space: RAS\n\n", 56);
     expect_fail(p, SC_EFORMAT, "line 3: 'space origin' before 'space'");
+    /* bzip2, read with libbz2: two streams, a byte skip, then corrupt and
+     * truncated streams (teem's reader leaked 3.6 MB on a corrupt one) */
+    {
+        char src[64], h[1024];
+        unsigned int bl1 = 600, bl2 = 600;
+        char b1[600], b2[600];
+        memcpy(src, "zz", 2);
+        memcpy(src + 2, data, 48);
+        CHECK(BZ2_bzBuffToBuffCompress(b1, &bl1, src, 20, 9, 0, 0) == BZ_OK &&
+              BZ2_bzBuffToBuffCompress(b2, &bl2, src + 20, 30, 9, 0, 0) == BZ_OK,
+              "bzip2 compress");
+        n = (size_t)snprintf(h, sizeof h, "NRRD0004\ntype: short\ndimension: 3\n"
+                             "sizes: 4 3 2\nendian: little\nencoding: bzip2\n"
+                             "byte skip: 2\n\n");
+        memcpy(h + n, b1, bl1);
+        memcpy(h + n + bl1, b2, bl2);
+        p = jail_file("bz.nrrd", h, n + bl1 + bl2);
+        if ((v = load_ok(p, NULL))) {
+            check_values("bzip2", v, d3, SC_I16, 1, 0, 0);
+            sc_volume_destroy(&v);
+        }
+        h[n + bl1 / 2] ^= 0x55;
+        p = jail_file("badbz.nrrd", h, n + bl1 + bl2);
+        expect_fail(p, SC_EFORMAT, "bzip2 data: corrupt stream");
+        h[n + bl1 / 2] ^= 0x55;
+        p = jail_file("shortbz.nrrd", h, n + bl1);
+        expect_fail(p, SC_EFORMAT, "bzip2 data: truncated");
+    }
     /* a header error after the data file field leaks nothing (ASan) */
     {
         const char *late = "NRRD0004\ndata file: in.raw\ntype: short\n"

@@ -20,10 +20,10 @@
  *     file (opened here, inside opts->data_root when that is set, never for
  *     opts->attached_only), or several (LIST, SKIPLIST, "%d" formats:
  *     refused).
- *  4. The data is read here into the sc_volume: raw, gzip, ascii and hex
- *     by our code (teem's ascii reader fscanf's each number into a fixed
- *     buffer), other encodings (bzip2) by teem's encoding reader from the
- *     file we opened.  The memory limit is checked before anything is
+ *  4. The data is read here into the sc_volume: raw, gzip (zlib), bzip2
+ *     (libbz2), ascii and hex, by our code (teem's ascii reader fscanf's
+ *     each number into a fixed buffer, its bzip2 reader leaks libbz2's
+ *     state on a corrupt stream).  The memory limit is checked before anything is
  *     allocated.
  */
 #define _DEFAULT_SOURCE   /* realpath */
@@ -46,6 +46,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <bzlib.h>
 #include <zlib.h>
 
 /* The first line of biff's (multi-line, nested) message, which names the
@@ -624,6 +625,74 @@ static int read_hex(sc_context *ctx, const char *path, FILE *f,
     return SC_OK;
 }
 
+/* Decompresses bzip2 data from f (concatenated streams included),
+ * discarding the first `skip` bytes, into dst[0..need).  Returns the bytes
+ * stored; *err is 1 for a corrupt stream, 2 when out of memory.  (teem's
+ * reader never closes libbz2's state when a stream is corrupt: 3.6 MB a
+ * bad file.) */
+static size_t bunzip_into(FILE *f, unsigned char *dst, size_t need, long skip,
+                          int *err)
+{
+    unsigned char *in, sink[4096];
+    bz_stream z;
+    size_t done = 0;
+    int open = 0;
+
+    *err = 0;
+    if (!(in = sc_malloc(IN_CHUNK))) {
+        *err = 2;
+        return 0;
+    }
+    memset(&z, 0, sizeof z);
+    while (done < need) {
+        unsigned before;
+        int zr;
+        if (!open) {
+            if ((zr = BZ2_bzDecompressInit(&z, 0, 0)) != BZ_OK) {
+                *err = zr == BZ_MEM_ERROR ? 2 : 1;
+                break;
+            }
+            open = 1;
+        }
+        if (z.avail_in == 0) {
+            size_t got = fread(in, 1, IN_CHUNK, f);
+            if (got == 0)
+                break;   /* end of file before all the data */
+            z.next_in = (char *)in;
+            z.avail_in = (unsigned)got;
+        }
+        if (skip > 0) {
+            z.next_out = (char *)sink;
+            z.avail_out = (unsigned)((size_t)skip < sizeof sink ? (size_t)skip
+                                                                : sizeof sink);
+        } else {
+            z.next_out = (char *)dst + done;
+            z.avail_out = (unsigned)(need - done < (1u << 30) ? need - done
+                                                              : (1u << 30));
+        }
+        before = z.avail_out;
+        zr = BZ2_bzDecompress(&z);
+        if (skip > 0)
+            skip -= (long)(before - z.avail_out);
+        else
+            done += before - z.avail_out;
+        if (zr == BZ_STREAM_END) {
+            /* another stream may follow */
+            BZ2_bzDecompressEnd(&z);
+            open = 0;
+            continue;
+        }
+        if (zr != BZ_OK) {
+            *err = zr == BZ_MEM_ERROR ? 2 : 1;
+            break;
+        }
+    }
+    if (open)
+        BZ2_bzDecompressEnd(&z);
+    free(in);
+    return done;
+}
+
 /* Reads the data from f, positioned where it starts (the header's line and
  * byte skips are done here). */
 static int read_data(sc_context *ctx, const char *path, Nrrd *n,
@@ -647,32 +716,30 @@ static int read_data(sc_context *ctx, const char *path, Nrrd *n,
             return sc_error(ctx, SC_EFORMAT,
                             "%s: cannot read NRRD data: %zu of %zu bytes of "
                             "raw data: truncated", path, got, bytes);
-    } else if (enc == nrrdEncodingGzip) {
+    } else if (enc == nrrdEncodingGzip || enc == nrrdEncodingBzip2) {
+        const char *name = enc == nrrdEncodingGzip ? "gzip" : "bzip2";
         if (nio->byteSkip < 0)
             return sc_error(ctx, SC_EUNSUPPORTED, "%s: byte skip %ld with "
-                            "gzip data: not supported", path, nio->byteSkip);
-        got = inflate_into(f, vol->data, bytes, nio->byteSkip, &corrupt);
+                            "%s data: not supported", path, nio->byteSkip, name);
+        got = enc == nrrdEncodingGzip
+                  ? inflate_into(f, vol->data, bytes, nio->byteSkip, &corrupt)
+                  : bunzip_into(f, vol->data, bytes, nio->byteSkip, &corrupt);
         if (corrupt == 2)
-            return sc_error(ctx, SC_ENOMEM, "%s: out of memory for zlib",
-                            path);
+            return sc_error(ctx, SC_ENOMEM, "%s: out of memory for %s", path,
+                            enc == nrrdEncodingGzip ? "zlib" : "libbz2");
         if (got != bytes)
             return sc_error(ctx, SC_EFORMAT,
                             "%s: cannot read NRRD data: %zu of %zu bytes of "
-                            "gzip data%s", path, got, bytes,
-                            corrupt ? ": corrupt gzip stream"
-                                    : ": truncated");
+                            "%s data%s", path, got, bytes, name,
+                            corrupt ? ": corrupt stream" : ": truncated");
     } else if (enc == nrrdEncodingAscii) {
         rc = read_ascii(ctx, path, f, vol);
     } else if (enc == nrrdEncodingHex) {
         rc = read_hex(ctx, path, f, vol);
-    } else if (enc->available() &&
-               !enc->read(f, vol->data, (size_t)sc_volume_voxels(vol), n, nio)) {
-        /* bzip2: teem's reader, from the file opened here */
     } else {
-        biff_line(why, sizeof why);
-        return sc_error(ctx, enc->available() ? SC_EFORMAT : SC_EUNSUPPORTED,
-                        "%s: cannot read NRRD data (encoding %s): %s", path,
-                        enc->name, why[0] ? why : "not available");
+        return sc_error(ctx, SC_EUNSUPPORTED, "%s: NRRD encoding %s is not "
+                        "supported (raw, gzip, bzip2, ascii or hex)", path,
+                        enc->name);
     }
     if (rc == SC_OK && esize > 1 && enc->endianMatters &&
         nio->endian != airEndianUnknown && nio->endian != host_endian())
