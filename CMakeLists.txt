@@ -27,6 +27,20 @@ if(SC_WERROR)
   list(APPEND SC_WARNINGS -Werror)
 endif()
 
+# SC_FUZZ: the libFuzzer build of fuzz/ (fuzz/run-short makes it in
+# build-fuzz/ with clang): everything instrumented for libFuzzer's coverage
+# and checked by ASan + UBSan.  Without it fuzz/ builds the replay drivers.
+option(SC_FUZZ "Build the libFuzzer targets of fuzz/ (clang, see fuzz/README.md)" OFF)
+if(SC_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SC_FUZZ=ON needs clang: -DCMAKE_C_COMPILER=clang")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined
+                      -fno-sanitize-recover=undefined -fno-omit-frame-pointer
+                      -Wno-unknown-warning-option)   # SC_WARNINGS has gcc's
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(PkgConfig REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PNG REQUIRED)
@@ -112,3 +126,6 @@ include(CTest)
 if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()
+
+# Fuzz targets, their seed corpora and their replay tests (fuzz/README.md).
+add_subdirectory(fuzz)

@@ -74,7 +74,8 @@ double sc_volume_value(const sc_volume *vol, int64_t i, int64_t j, int64_t k);
 /* Recomputes vmin/vmax over the finite data values. */
 void sc_volume_update_range(sc_volume *vol);
 
-/* Checks the invariants above (dims, spacing, slope, type, data); returns
+/* Checks the invariants above (dims, spacing, slope, type, data, a finite
+ * range: a scaling that overflows the doubles is refused); returns
  * SC_EFORMAT naming the field.  Loaders call it before returning. */
 int sc_volume_validate(sc_context *ctx, const sc_volume *vol);
 

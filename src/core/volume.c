@@ -171,6 +171,14 @@ int sc_volume_validate(sc_context *ctx, const sc_volume *vol)
     if (!isfinite(vol->inter))
         return sc_error(ctx, SC_EFORMAT, "scale intercept=%g, expected finite",
                         vol->inter);
+    /* finite slope and intercept can still take finite voxels out of the
+     * doubles (NIfTI scl_slope 9e307 on int8 data): the range, the
+     * histogram and the classifiers need finite values */
+    if (!isfinite(vol->vmin) || !isfinite(vol->vmax))
+        return sc_error(ctx, SC_EFORMAT,
+                        "scale slope=%g, intercept=%g: the data values overflow "
+                        "(range %g..%g)", vol->slope, vol->inter, vol->vmin,
+                        vol->vmax);
     return SC_OK;
 }
 

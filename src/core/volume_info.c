@@ -38,8 +38,10 @@ int sc_volume_info_json(sc_context *ctx, const sc_volume *v, const char *name,
 int sc_volume_histogram(sc_context *ctx, const sc_volume *v, int bins,
                         uint64_t *counts)
 {
-    const double lo = v->vmin, hi = v->vmax;
-    const double scale = hi > lo ? (double)bins / (hi - lo) : 0.0;
+    /* Halves: hi - lo overflows for float64 data near +-DBL_MAX, and the
+     * halved differences are the same bits (scaling by 2 is exact). */
+    const double lo = v->vmin, hi = v->vmax, half = hi / 2 - lo / 2;
+    const double scale = hi > lo ? (double)bins / half : 0.0;
     const int64_t n = sc_volume_voxels(v);
     if (bins < 1 || bins > SC_HISTOGRAM_MAX_BINS)
         return sc_error(ctx, SC_EINVAL, "histogram: bins %d outside 1..%d",
@@ -51,8 +53,10 @@ int sc_volume_histogram(sc_context *ctx, const sc_volume *v, int bins,
             double x = (double)d[i] * v->slope + v->inter;
             if (!isfinite(x))
                 continue;
-            double b = (x - lo) * scale;
-            int k = b <= 0 ? 0 : b >= bins ? bins - 1 : (int)b;
+            double b = (x / 2 - lo / 2) * scale;
+            /* a range so small that scale is infinite: 0 * inf is NaN for
+             * x == lo, which belongs in bin 0 */
+            int k = !(b > 0) ? 0 : b >= bins ? bins - 1 : (int)b;
             counts[k]++;
         }
     })

@@ -41,11 +41,16 @@ static int shm_exchange(sc_comm *base, int w, const sc_strip send[SC_DIRS],
                         sc_strip recv[SC_DIRS])
 {
     shm_comm *c = (shm_comm *)base;
-    int set = c->parity[w];
+    int set = c->parity[w], rc = SC_OK;
     for (int d = 0; d < SC_DIRS; d++) {
         int cnt = send[d].count;
-        if (cnt > c->max_pixels)
-            return SC_EINTERNAL;
+        if (cnt > c->max_pixels) {
+            /* a strip too long is an error, but the others wait at the
+             * barrier: send nothing (they see too few pixels and fail
+             * too) and still go through it */
+            rc = SC_EINTERNAL;
+            cnt = 0;
+        }
         if (cnt)
             memcpy(slot(c, set, w, d), send[d].px, sizeof(float) * 4 * (size_t)cnt);
         c->count[((size_t)set * c->n + w) * SC_DIRS + d] = cnt;
@@ -64,7 +69,7 @@ static int shm_exchange(sc_comm *base, int w, const sc_strip send[SC_DIRS],
             recv[d].px = slot(c, set, nb, od);
         }
     c->parity[w] = !set;
-    return SC_OK;
+    return rc;
 }
 
 static void shm_destroy(sc_comm *base)

@@ -175,18 +175,25 @@ static int tile_part(const sc_grid *g, tile *t, int w, sc_worker *wk, int q, int
         if (k + 1 == f->n[2])
             break;
         sc_slice_setup(f, k + 1, &next);
-        /* every worker sees the same b, so all exchange at the same slices */
-        if (next.bx != sl.bx || next.by != sl.by) {
+        /* every worker sees the same b, so all exchange at the same slices.
+         * |shear| <= 1 moves b by at most one voxel per slice, but a shear
+         * of 1 plus an ulp (a view on a 45-degree diagonal: az 135) can
+         * make floor(-o(z)) jump by 2 and then stand still: the window
+         * moves one column and one row at a time, the strips stay within
+         * their size (sc_grid_max_strip) */
+        for (int64_t bx = sl.bx, by = sl.by; bx != next.bx || by != next.by;) {
+            int64_t dx = sgn(next.bx - bx), dy = sgn(next.by - by);
             if (pool)
                 sc_pool_barrier(pool);
             if (q == 0) {
-                int r = shift(g, t, w, t->x0 - sl.bx, t->y0 - sl.by, next.bx - sl.bx,
-                              next.by - sl.by);
+                int r = shift(g, t, w, t->x0 - bx, t->y0 - by, dx, dy);
                 if (r && !rc)
                     rc = r;
             }
             if (pool)
                 sc_pool_barrier(pool);
+            bx += dx;
+            by += dy;
         }
         sl = next;
     }

@@ -158,6 +158,7 @@ int sc_srv_param_text(json_t *v, char *buf, size_t size, const char **out);
 void sc_session_text(session *s, const char *text, size_t len);
 void sc_session_binary(session *s, const unsigned char *data, size_t len);
 void sc_session_cancel_upload(session *s);
+void sc_session_process(session *s);               /* a dequeued session's work */
 void *sc_worker_main(void *arg);
 
 /* mpi_serve.c: rank 0's side of rendering with the other ranks */
@@ -168,6 +169,22 @@ int sc_srv_mpi_load(sc_context *ctx, sc_server *srv, const char *path,
 int sc_srv_mpi_render(sc_context *ctx, session *s, const sc_render_options *ro,
                       sc_frame_stats *st);
 void sc_srv_mpi_quit(void);
+
+/* offline.c: a server without a network (fuzz/fuzz_server.c, tests): no
+ * listening socket, no worker threads; sessions are fed messages directly
+ * and their work runs in the calling thread.  sc_server_destroy frees it. */
+int sc_srv_offline_create(sc_context *ctx, const sc_server_options *opt,
+                          sc_server **out);
+session *sc_srv_offline_session(sc_server *srv);   /* connected; hello queued */
+void sc_srv_offline_text(session *s, const char *text, size_t len);
+void sc_srv_offline_binary(session *s, const unsigned char *data, size_t len);
+/* Runs every ready session's work now; with stills, also the still frames
+ * that are still waiting for their quiet time.  Returns the sessions run. */
+int sc_srv_offline_work(sc_server *srv, int stills);
+/* The next message the session would send (control messages first, then
+ * the newest frame; payload at m->buf + LWS_PRE), or NULL; free() it. */
+sc_msg *sc_srv_offline_next(session *s);
+void sc_srv_offline_close(session *s);             /* the connection's end */
 
 /* jail.c: the data directory.  Where a NRRD's detached data may lie is
  * decided by the reader itself (sc_load_options.data_root, attached_only),

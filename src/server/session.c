@@ -1006,7 +1006,9 @@ static void render_frame(session *s, int quality, double wait_ms)
     free(img);
 }
 
-static void process(session *s)
+/* A session's jobs, then its frame (the workers, sc_server_work and
+ * offline.c's sc_srv_offline_work call it with the session dequeued). */
+void sc_session_process(session *s)
 {
     sc_server *srv = s->srv;
     job *jobs, *j;
@@ -1096,7 +1098,7 @@ int sc_server_work(sc_context *ctx, sc_server *srv)
         return sc_error(ctx, SC_EINVAL, "sc_server_work: only for a server "
                         "with opt.mpi (the others have their workers)");
     while ((s = sc_srv_next_ready(srv))) {
-        process(s);
+        sc_session_process(s);
         sc_srv_done(s);
     }
     sc_srv_mpi_quit();
@@ -1108,7 +1110,7 @@ void *sc_worker_main(void *arg)
     sc_server *srv = arg;
     session *s;
     while ((s = sc_srv_next_ready(srv))) {
-        process(s);
+        sc_session_process(s);
         sc_srv_done(s);
     }
     return NULL;

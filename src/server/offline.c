@@ -1,0 +1,193 @@
+/* A server without a network, for the fuzz target fuzz/fuzz_server.c (and
+ * any test that wants one session message by message): the same session
+ * code (session.c) and the same queues (server.c) as a served connection,
+ * but no listening socket and no worker threads.  Messages go straight to
+ * sc_session_text / sc_session_binary, the jobs they queue run in the
+ * calling thread (sc_srv_offline_work) and what the session would send is
+ * taken from its out queue (sc_srv_offline_next).
+ *
+ * The queues wake the service thread with lws_cancel_service, so the
+ * server holds a libwebsockets context that does not listen. */
+#define _DEFAULT_SOURCE
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include "server/internal.h"
+#include "core/alloc.h"
+
+/* An offline session's connection: never handed to libwebsockets (nothing
+ * services it); the queues only test wsi against NULL (gone). */
+static char offline_connection;
+
+static void quiet_log(int level, const char *line)
+{
+    (void)level;
+    (void)line;
+}
+
+int sc_srv_offline_create(sc_context *ctx, const sc_server_options *opt,
+                          sc_server **out)
+{
+    struct lws_context_creation_info info;
+    const char *tmp = getenv("TMPDIR");
+    sc_server *srv;
+    int rc;
+
+    *out = NULL;
+    srv = sc_calloc(1, sizeof *srv);
+    if (!srv)
+        return sc_error(ctx, SC_ENOMEM, "server: out of memory");
+    srv->opt = *opt;
+    /* sc_server_create's defaults for what the sessions read */
+    if (srv->opt.max_sessions <= 0)
+        srv->opt.max_sessions = 32;
+    if (!srv->opt.max_message)
+        srv->opt.max_message = (size_t)1 << 20;
+    if (!srv->opt.max_upload)
+        srv->opt.max_upload = sc_default_max_bytes();
+    if (!srv->opt.max_volume)
+        srv->opt.max_volume = sc_default_max_bytes();
+    if (srv->opt.still_ms <= 0)
+        srv->opt.still_ms = 250;
+    srv->opt.workers = 0;
+    srv->opt.mpi = 0;
+    pthread_mutex_init(&srv->lock, NULL);
+    {
+        pthread_condattr_t ca;   /* as sc_server_create: sc_srv_next_ready's clock */
+        pthread_condattr_init(&ca);
+        pthread_condattr_setclock(&ca, CLOCK_MONOTONIC);
+        pthread_cond_init(&srv->wake, &ca);
+        pthread_condattr_destroy(&ca);
+    }
+    srv->ready_tail = &srv->ready;
+    *out = srv;   /* sc_server_destroy cleans up from here on */
+
+    if (opt->data_dir && !realpath(opt->data_dir, srv->data_real)) {
+        rc = sc_error(ctx, SC_EIO, "--data %s: %s", opt->data_dir, strerror(errno));
+        srv->data_real[0] = '\0';
+        goto fail;
+    }
+    snprintf(srv->tmpdir, sizeof srv->tmpdir, "%s/shearcast-XXXXXX",
+             tmp && tmp[0] ? tmp : "/tmp");
+    if (!mkdtemp(srv->tmpdir)) {
+        rc = sc_error(ctx, SC_EIO, "%s: cannot make the upload directory: %s",
+                      srv->tmpdir, strerror(errno));
+        srv->tmpdir[0] = '\0';
+        goto fail;
+    }
+    if (!(srv->hello_fixed = sc_srv_hello_fixed(ctx, srv))) {
+        rc = ctx ? ctx->code : SC_ENOMEM;
+        goto fail;
+    }
+    lws_set_log_level(LLL_ERR | LLL_WARN, quiet_log);
+    memset(&info, 0, sizeof info);
+    info.port = CONTEXT_PORT_NO_LISTEN;
+    srv->lws = lws_create_context(&info);
+    if (!srv->lws) {
+        rc = sc_error(ctx, SC_EINTERNAL, "server: cannot make a libwebsockets "
+                      "context");
+        goto fail;
+    }
+    return SC_OK;
+fail:
+    sc_server_destroy(out);
+    return rc;
+}
+
+session *sc_srv_offline_session(sc_server *srv)
+{
+    session *s = sc_calloc(1, sizeof *s);
+    if (!s)
+        return NULL;
+    s->srv = srv;
+    s->wsi = (struct lws *)(void *)&offline_connection;
+    s->refs = 1;
+    s->jobs_tail = &s->jobs;
+    s->out_tail = &s->out;
+    if (sc_session_init(s)) {
+        free(s);
+        return NULL;
+    }
+    pthread_mutex_lock(&srv->lock);
+    s->id = ++srv->next_id;
+    s->next_all = srv->all;
+    srv->all = s;
+    srv->nsessions++;
+    pthread_mutex_unlock(&srv->lock);
+    sc_srv_send_json(s, sc_session_hello(s));
+    return s;
+}
+
+void sc_srv_offline_text(session *s, const char *text, size_t len)
+{
+    /* as received: a NUL-terminated copy */
+    char *t = sc_malloc(len + 1);
+    if (!t) {
+        sc_srv_send_error(s, "too_large", NULL, "out of memory");
+        return;
+    }
+    memcpy(t, text, len);
+    t[len] = '\0';
+    sc_session_text(s, t, len);
+    free(t);
+}
+
+void sc_srv_offline_binary(session *s, const unsigned char *data, size_t len)
+{
+    sc_session_binary(s, data, len);
+}
+
+int sc_srv_offline_work(sc_server *srv, int stills)
+{
+    int n = 0;
+    for (;;) {
+        session *s;
+        int have;
+        pthread_mutex_lock(&srv->lock);
+        have = srv->ready != NULL;
+        for (session *x = srv->all; x && !have && stills; x = x->next_all)
+            if (x->still_at && !x->queued && x->wsi) {
+                x->still_at = 1;   /* due now: sc_srv_next_ready queues it */
+                have = 1;
+            }
+        pthread_mutex_unlock(&srv->lock);
+        /* with work ready, sc_srv_next_ready returns at once */
+        if (!have || !(s = sc_srv_next_ready(srv)))
+            return n;
+        sc_session_process(s);
+        sc_srv_done(s);
+        n++;
+    }
+}
+
+sc_msg *sc_srv_offline_next(session *s)
+{
+    sc_server *srv = s->srv;
+    sc_msg *m;
+    pthread_mutex_lock(&srv->lock);
+    if ((m = s->out)) {
+        s->out = m->next;
+        if (!s->out)
+            s->out_tail = &s->out;
+        s->nout--;
+        s->nout_bytes -= m->len;
+        m->next = NULL;
+    } else if ((m = s->frame)) {
+        s->frame = NULL;
+    }
+    pthread_mutex_unlock(&srv->lock);
+    return m;
+}
+
+void sc_srv_offline_close(session *s)
+{
+    sc_server *srv = s->srv;
+    sc_session_cancel_upload(s);
+    free(s->rx);
+    s->rx = NULL;
+    pthread_mutex_lock(&srv->lock);
+    s->wsi = NULL;
+    sc_srv_session_unref(s);
+    pthread_mutex_unlock(&srv->lock);
+}
