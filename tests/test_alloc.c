@@ -4,14 +4,18 @@
  *    a phantom),
  *  - a render with every shear-warp engine and the ray caster, in each of
  *    mip / ea+phong, and a pipeline's handler and parameter changes,
- *  - a PNG and a JPEG encoding.
+ *  - a PNG and a JPEG encoding,
+ *  - one server session without a network (src/server/offline.c): hello,
+ *    open, sets, a render, a histogram, an upload, a bad message.
  * Each failure must be an error with a message (the function returns
  * non-zero, *out stays NULL), leak nothing (the ASan build's
  * LeakSanitizer checks at exit), and leave the context usable: the same
  * pipeline then renders the same bytes as a render that never failed.
  * N runs until the operation needs no more allocations than N - 1. */
+#define _GNU_SOURCE   /* memmem */
 #include <shearcast/shearcast.h>
 #include "core/alloc.h"
+#include "server/internal.h"
 #include "testutil.h"
 
 #include <stdio.h>
@@ -200,6 +204,104 @@ static void walk_encode(const sc_volume *vol)
     sc_image_destroy(&img);
 }
 
+/* One session's conversation; returns the number of frames and errors it
+ * got (every message is freed). */
+static void session_run(sc_server *srv, int *frames, int *errors)
+{
+    static const char *const msgs[] = {
+        "{\"type\":\"set\",\"size\":[40,32]}",
+        "{\"type\":\"open\",\"id\":1,\"name\":\"demo:shepp-logan:24\"}",
+        "{\"type\":\"set\",\"id\":2,\"view\":[30,20,0],\"mode\":\"ea\","
+        "\"tf\":\"mr-default\",\"handlers\":{\"shade\":\"phong\"}}",
+        "{\"type\":\"render\",\"id\":3}",
+        "{\"type\":\"histogram\",\"id\":4,\"bins\":64}",
+        "{\"type\":\"get\",\"id\":5}",
+        "{\"type\":\"set\",\"id\":6,\"mode\":\"glow\"}",
+        "{\"type\":\"upload\",\"id\":7,\"name\":\"u.raw\",\"raw\":\"4x4x4:uint8\","
+        "\"bytes\":64}",
+        NULL};
+    unsigned char vox[64];
+    session *se = sc_srv_offline_session(srv);
+    sc_msg *m;
+    *frames = *errors = 0;
+    if (!se)
+        return;
+    for (int i = 0; i < 64; i++)
+        vox[i] = (unsigned char)(i * 3);
+    for (int i = 0; msgs[i]; i++) {
+        sc_srv_offline_text(se, msgs[i], strlen(msgs[i]));
+        if (i == 1 || i == 3)
+            sc_srv_offline_work(srv, 1);
+    }
+    sc_srv_offline_binary(se, vox, sizeof vox);
+    sc_srv_offline_work(srv, 1);
+    while ((m = sc_srv_offline_next(se))) {
+        if (getenv("SC_ALLOC_VERBOSE"))
+            printf("    %s %.*s\n", m->binary ? "binary" : "text",
+                   m->binary ? 0 : (int)(m->len > 160 ? 160 : m->len),
+                   (const char *)m->buf + LWS_PRE);
+        if (m->binary)
+            (*frames)++;
+        else if (memmem(m->buf + LWS_PRE, m->len, "\"type\":\"error\"",
+                        strlen("\"type\":\"error\"")))
+            (*errors)++;
+        free(m);
+    }
+    sc_srv_offline_close(se);
+}
+
+/* Walks N over a server and one session: a failure may cost a reply or a
+ * frame (the client gets an error or nothing), never a crash or a leak,
+ * and the server then serves a new session in full. */
+static void walk_session(void)
+{
+    sc_server_options o = {0};
+    int good_frames, good_errors;
+    long n;
+    o.max_upload = 1 << 20;
+    o.max_volume = 16 << 20;
+    o.still_ms = 0;
+    o.workers = 1;
+    {
+        sc_context ctx = {0};
+        sc_server *srv = NULL;
+        TU_OK(&ctx, sc_srv_offline_create(&ctx, &o, &srv));
+        if (!srv)
+            return;
+        session_run(srv, &good_frames, &good_errors);
+        sc_server_destroy(&srv);
+    }
+    /* the newest frame only (latest wins), the one refused set */
+    TU_CHECK(good_frames == 1 && good_errors == 1, "session: %d frames and %d "
+             "errors without failures (expected 1 and 1)", good_frames, good_errors);
+    for (n = 1; n < N_MAX; n++) {
+        sc_context ctx = {0};
+        sc_server *srv = NULL;
+        int frames = 0, errors = 0, rc;
+        long made;
+        sc_alloc_fail_at(n);
+        rc = sc_srv_offline_create(&ctx, &o, &srv);
+        if (rc == SC_OK)
+            session_run(srv, &frames, &errors);
+        made = sc_alloc_fail_at(0);
+        if (rc != SC_OK) {
+            TU_CHECK(!srv && ctx.msg[0], "session N=%ld: create failed without a "
+                     "message or left a server", n);
+            continue;
+        }
+        /* the same server, nothing failing: a new session gets everything */
+        session_run(srv, &frames, &errors);
+        TU_CHECK(frames == good_frames && errors == good_errors, "session N=%ld: "
+                 "after the failure a new session got %d frames, %d errors (expected "
+                 "%d, %d)", n, frames, errors, good_frames, good_errors);
+        sc_server_destroy(&srv);
+        if (made < n)
+            break;
+    }
+    TU_CHECK(n < N_MAX, "session: the walk did not end");
+    printf("  server session   %4ld allocations, each failure survived\n", n - 1);
+}
+
 int main(void)
 {
     char dir[4096], p[4200];
@@ -298,6 +400,7 @@ int main(void)
             }
     }
     walk_encode(vol);
+    walk_session();
     sc_volume_destroy(&vol);
     return tu_exit_status();
 }

@@ -8,6 +8,7 @@
 #include <libwebsockets.h>
 #include <shearcast/client.h>
 #include <shearcast/render.h>
+#include "core/alloc.h"
 
 typedef struct qmsg {
     struct qmsg *next;
@@ -85,7 +86,7 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason,
             size_t cap = c->rx_cap ? c->rx_cap : 65536;
             while (cap < c->rx_len + len + 1)
                 cap *= 2;
-            unsigned char *r = realloc(c->rx, cap);
+            unsigned char *r = sc_realloc(c->rx, cap);
             if (!r) {
                 c->rx_failed = 1;
                 break;
@@ -97,7 +98,7 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason,
         c->rx_len += len;
         if (lws_is_final_fragment(wsi) && !lws_remaining_packet_payload(wsi) &&
             !c->rx_failed) {
-            qmsg *m = malloc(sizeof *m);
+            qmsg *m = sc_malloc(sizeof *m);
             if (!m)
                 break;
             m->next = NULL;
@@ -211,7 +212,7 @@ int sc_client_connect(sc_context *ctx, const char *url, int timeout_ms,
     q = slash ? strchr(slash, '?') : NULL;
     snprintf(path, sizeof path, "/ws%s", q ? q : "");
 
-    c = calloc(1, sizeof *c);
+    c = sc_calloc(1, sizeof *c);
     if (!c)
         return sc_error(ctx, SC_ENOMEM, "client: out of memory");
     c->in_tail = &c->in;
@@ -296,8 +297,8 @@ int sc_client_send(sc_context *ctx, sc_client *c, const void *data,
     qmsg *m;
     if (c->state != C_OPEN)
         return sc_error(ctx, SC_EIO, "client: not connected (%s)", c->why);
-    m = malloc(sizeof *m);
-    if (!m || !(m->data = malloc(LWS_PRE + len))) {
+    m = sc_malloc(sizeof *m);
+    if (!m || !(m->data = sc_malloc(LWS_PRE + len))) {
         free(m);
         return sc_error(ctx, SC_ENOMEM, "client: out of memory");
     }

@@ -10,6 +10,7 @@
 #include <strings.h>
 #include <sys/stat.h>
 #include "server/internal.h"
+#include "core/alloc.h"
 
 #define LIST_MAX_ENTRIES 10000
 #define LIST_MAX_DEPTH 8
@@ -138,7 +139,7 @@ json_t *sc_jail_list(const char *root)
         return l.list;
     walk(&l, "", 0);
     n = json_array_size(l.list);
-    v = malloc((n ? n : 1) * sizeof *v);
+    v = sc_malloc((n ? n : 1) * sizeof *v);
     sorted = json_array();
     if (!v || !sorted) {
         free(v);

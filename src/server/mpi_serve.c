@@ -22,6 +22,7 @@
 #include <string.h>
 #include "server/internal.h"
 #include <shearcast/mpi.h>
+#include "core/alloc.h"
 #ifdef SC_HAVE_MPI
 #include <mpi.h>
 #endif
@@ -37,7 +38,7 @@ static int bcast_json(json_t **o)
     }
     MPI_Bcast(&n, 1, MPI_LONG_LONG, 0, MPI_COMM_WORLD);
     if (sc_mpi_rank() != 0) {
-        text = malloc((size_t)n + 1);
+        text = sc_malloc((size_t)n + 1);
         if (!text)
             return -1;   /* the collective below would hang: abort instead */
     }

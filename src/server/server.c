@@ -13,6 +13,7 @@
 #include <limits.h>
 #include <stdarg.h>
 #include <stdlib.h>
+#include "core/alloc.h"
 #ifdef __GLIBC__
 #include <malloc.h>
 #endif
@@ -32,7 +33,7 @@ typedef struct pss {
 
 sc_msg *sc_srv_msg_new(const void *data, size_t len, int binary)
 {
-    sc_msg *m = malloc(sizeof *m + LWS_PRE + len);
+    sc_msg *m = sc_malloc(sizeof *m + LWS_PRE + len);
     if (!m)
         return NULL;
     m->next = NULL;
@@ -315,7 +316,7 @@ static int pending_limit(int max_sessions)
 static int pending_init(sc_server *srv)
 {
     srv->max_pending = pending_limit(srv->opt.max_sessions);
-    srv->pend_nodes = calloc((size_t)srv->max_pending, sizeof *srv->pend_nodes);
+    srv->pend_nodes = sc_calloc((size_t)srv->max_pending, sizeof *srv->pend_nodes);
     if (!srv->pend_nodes)
         return -1;
     for (int i = 0; i < srv->max_pending; i++)
@@ -553,7 +554,7 @@ static int serve_http(struct lws *wsi, sc_server *srv, const char *uri)
 
 static session *session_new(sc_server *srv, struct lws *wsi)
 {
-    session *s = calloc(1, sizeof *s);
+    session *s = sc_calloc(1, sizeof *s);
     if (!s)
         return NULL;
     s->srv = srv;
@@ -635,7 +636,7 @@ static void on_receive(session *s, struct lws *wsi, const void *in, size_t len)
                 size_t cap = s->rx_cap ? s->rx_cap : 4096;
                 while (cap < s->rx_len + len + 1)
                     cap *= 2;
-                unsigned char *r = realloc(s->rx, cap);
+                unsigned char *r = sc_realloc(s->rx, cap);
                 if (!r) {
                     s->rx_overflow = 1;
                     goto check_final;
@@ -834,7 +835,7 @@ int sc_server_create(sc_context *ctx, const sc_server_options *opt,
     int rc;
 
     *out = NULL;
-    srv = calloc(1, sizeof *srv);
+    srv = sc_calloc(1, sizeof *srv);
     if (!srv)
         return sc_error(ctx, SC_ENOMEM, "server: out of memory");
     srv->opt = *opt;
@@ -972,7 +973,7 @@ int sc_server_create(sc_context *ctx, const sc_server_options *opt,
     snprintf(srv->url, sizeof srv->url, "%s://%s:%d/?token=%s",
              opt->cert ? "https" : "http", srv->opt.listen, srv->port, srv->token);
 
-    srv->workers = calloc((size_t)srv->opt.workers, sizeof *srv->workers);
+    srv->workers = sc_calloc((size_t)srv->opt.workers, sizeof *srv->workers);
     if (!srv->workers) {
         rc = sc_error(ctx, SC_ENOMEM, "server: out of memory");
         goto fail;

@@ -11,6 +11,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 #include "server/internal.h"
+#include "core/alloc.h"
 
 #define SC_SERVER_MAX_IMAGE 4096
 #define MAX_PENDING_JOBS 1024
@@ -218,7 +219,7 @@ json_t *sc_session_hello(session *s)
 
 static job *job_new(job_kind k, json_t *msg)
 {
-    job *j = calloc(1, sizeof *j);
+    job *j = sc_calloc(1, sizeof *j);
     if (!j)
         return NULL;
     j->kind = k;
@@ -305,8 +306,8 @@ static void on_open(session *s, json_t *msg, json_t *id)
                           id, "%s", ctx.msg);
         return;
     }
-    if (!(j = job_new(JOB_OPEN, msg)) || !(j->path = strdup(path)) ||
-        !(j->name = strdup(name)) || (raw && !(j->raw = strdup(raw)))) {
+    if (!(j = job_new(JOB_OPEN, msg)) || !(j->path = sc_strdup(path)) ||
+        !(j->name = sc_strdup(name)) || (raw && !(j->raw = sc_strdup(raw)))) {
         job_free(j);
         sc_srv_send_error(s, "internal", id, "out of memory");
         return;
@@ -362,11 +363,11 @@ static void on_upload(session *s, json_t *msg, json_t *id)
                           strerror(errno));
         return;
     }
-    s->up_path = strdup(path);
-    s->up_name = strdup(name);
+    s->up_path = sc_strdup(path);
+    s->up_name = sc_strdup(name);
     json_decref(s->up_msg);
     s->up_msg = json_incref(msg);   /* its id answers the upload */
-    s->up_raw = raw ? strdup(raw) : NULL;
+    s->up_raw = raw ? sc_strdup(raw) : NULL;
     s->up_bytes = (uint64_t)json_integer_value(bytes);
     s->up_received = 0;
     if (!s->up_path || !s->up_name || (raw && !s->up_raw)) {
@@ -796,7 +797,7 @@ static void send_histogram(session *s, json_t *id, int bins)
                           s->vol_name ? s->vol_name : "this volume");
         return;
     }
-    counts = malloc((size_t)bins * sizeof *counts);
+    counts = sc_malloc((size_t)bins * sizeof *counts);
     arr = json_array();
     if (!counts || !arr || sc_volume_histogram(&ctx, vol, bins, counts)) {
         free(counts);
@@ -870,8 +871,13 @@ static int open_volume(session *s, job *j)
                               id, "%s%s", j->name, m);
             return 0;
         }
-        v = calloc(1, sizeof *v);
-        if (!v || (shared && !(v->key = strdup(key)))) {
+        v = sc_calloc(1, sizeof *v);
+        if (!v || (shared && !(v->key = sc_strdup(key))) ||
+            !(v->path = sc_strdup(j->path)) || (j->raw && !(v->raw = sc_strdup(j->raw)))) {
+            if (v) {
+                free(v->key);
+                free(v->path);
+            }
             free(v);
             sc_volume_destroy(&vol);
             sc_srv_send_error(s, "internal", id, "out of memory");
@@ -879,8 +885,6 @@ static int open_volume(session *s, job *j)
         }
         v->vol = vol;
         v->refs = 1;
-        v->path = strdup(j->path);
-        v->raw = j->raw ? strdup(j->raw) : NULL;
         v->upload = j->kind == JOB_UPLOADED && srv->opt.mpi;
         pthread_mutex_lock(&srv->lock);
         v->next = srv->vols;
@@ -893,7 +897,7 @@ static int open_volume(session *s, job *j)
     s->vol = v;
     sc_pipeline_drop_cache(s->pipe);   /* the old volume's copies */
     free(s->vol_name);
-    s->vol_name = strdup(j->name);
+    s->vol_name = sc_strdup(j->name);
     if (sc_volume_info_json(&ctx, v->vol, j->name, &text) ||
         !(info = json_loads(text, 0, NULL))) {
         if (!ctx.code)
