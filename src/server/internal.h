@@ -124,6 +124,12 @@ struct session {
 };
 
 /* server.c */
+/* A new session of connection wsi (initialised, listed, counted; over
+ * max_sessions it is marked reject), or NULL when out of memory. */
+session *sc_srv_session_new(sc_server *srv, struct lws *wsi);
+/* Under srv->lock: the next message to send (control messages first, then
+ * the newest frame), or NULL; the caller frees it. */
+sc_msg *sc_srv_next_out(session *s);
 void sc_srv_queue_msg(session *s, sc_msg *m);      /* takes m */
 void sc_srv_queue_frame(session *s, sc_msg *m);    /* takes m */
 sc_msg *sc_srv_msg_new(const void *data, size_t len, int binary);

@@ -97,25 +97,9 @@ fail:
 
 session *sc_srv_offline_session(sc_server *srv)
 {
-    session *s = sc_calloc(1, sizeof *s);
-    if (!s)
-        return NULL;
-    s->srv = srv;
-    s->wsi = (struct lws *)(void *)&offline_connection;
-    s->refs = 1;
-    s->jobs_tail = &s->jobs;
-    s->out_tail = &s->out;
-    if (sc_session_init(s)) {
-        free(s);
-        return NULL;
-    }
-    pthread_mutex_lock(&srv->lock);
-    s->id = ++srv->next_id;
-    s->next_all = srv->all;
-    srv->all = s;
-    srv->nsessions++;
-    pthread_mutex_unlock(&srv->lock);
-    sc_srv_send_json(s, sc_session_hello(s));
+    session *s = sc_srv_session_new(srv, (struct lws *)(void *)&offline_connection);
+    if (s)
+        sc_srv_send_json(s, sc_session_hello(s));
     return s;
 }
 
@@ -163,20 +147,10 @@ int sc_srv_offline_work(sc_server *srv, int stills)
 
 sc_msg *sc_srv_offline_next(session *s)
 {
-    sc_server *srv = s->srv;
     sc_msg *m;
-    pthread_mutex_lock(&srv->lock);
-    if ((m = s->out)) {
-        s->out = m->next;
-        if (!s->out)
-            s->out_tail = &s->out;
-        s->nout--;
-        s->nout_bytes -= m->len;
-        m->next = NULL;
-    } else if ((m = s->frame)) {
-        s->frame = NULL;
-    }
-    pthread_mutex_unlock(&srv->lock);
+    pthread_mutex_lock(&s->srv->lock);
+    m = sc_srv_next_out(s);
+    pthread_mutex_unlock(&s->srv->lock);
     return m;
 }
 

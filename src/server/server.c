@@ -552,7 +552,7 @@ static int serve_http(struct lws *wsi, sc_server *srv, const char *uri)
 
 /* ---- WebSocket ---------------------------------------------------------- */
 
-static session *session_new(sc_server *srv, struct lws *wsi)
+session *sc_srv_session_new(sc_server *srv, struct lws *wsi)
 {
     session *s = sc_calloc(1, sizeof *s);
     if (!s)
@@ -576,21 +576,29 @@ static session *session_new(sc_server *srv, struct lws *wsi)
     return s;
 }
 
-static int on_writable(struct lws *wsi, session *s)
+sc_msg *sc_srv_next_out(session *s)
 {
-    sc_server *srv = s->srv;
     sc_msg *m;
-    int more;
-    pthread_mutex_lock(&srv->lock);
     if ((m = s->out)) {
         s->out = m->next;
         if (!s->out)
             s->out_tail = &s->out;
         s->nout--;
         s->nout_bytes -= m->len;
+        m->next = NULL;
     } else if ((m = s->frame)) {
         s->frame = NULL;
     }
+    return m;
+}
+
+static int on_writable(struct lws *wsi, session *s)
+{
+    sc_server *srv = s->srv;
+    sc_msg *m;
+    int more;
+    pthread_mutex_lock(&srv->lock);
+    m = sc_srv_next_out(s);
     more = s->out || s->frame;
     pthread_mutex_unlock(&srv->lock);
     if (m) {
@@ -716,7 +724,7 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason,
         pending_gone(srv, wsi);
         break;
     case LWS_CALLBACK_ESTABLISHED:
-        ps->s = session_new(srv, wsi);
+        ps->s = sc_srv_session_new(srv, wsi);
         if (!ps->s)
             return -1;
         if (ps->s->reject) {
