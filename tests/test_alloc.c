@@ -21,7 +21,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <zlib.h>
 
 #define N_MAX 100000   /* a walk that never ends is a failure */
 
@@ -339,18 +338,8 @@ int main(void)
             walk_load("nrrd ascii", p, &o);
         }
         {
-            uLongf gl = compressBound(nb) + 64;
-            unsigned char *g = malloc(gl);
-            z_stream z;
-            memset(&z, 0, sizeof z);
-            deflateInit2(&z, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY);
-            z.next_in = (unsigned char *)d;
-            z.avail_in = (uInt)nb;
-            z.next_out = g;
-            z.avail_out = (uInt)gl;
-            deflate(&z, Z_FINISH);
-            gl = z.total_out;
-            deflateEnd(&z);
+            size_t gl;
+            unsigned char *g = tu_gzip(d, nb, &gl);
             hl = snprintf(hdr, sizeof hdr, "NRRD0004\ntype: uchar\ndimension: 3\n"
                           "sizes: 24 24 24\nencoding: gzip\n\n");
             memcpy(b, hdr, (size_t)hl);

@@ -11,6 +11,7 @@
  */
 #define _DEFAULT_SOURCE   /* realpath, symlink, mkfifo */
 #include <shearcast/shearcast.h>
+#include "testutil.h"
 
 #include <bzlib.h>
 #include <zlib.h>
@@ -85,33 +86,10 @@ static void write_file(const char *path, const void *data, size_t n)
     fclose(f);
 }
 
-/* gzip-compressed copy of a buffer (malloc'ed). */
-static unsigned char *gzip_mem(const void *in, size_t n, size_t *outn)
-{
-    z_stream z;
-    size_t cap = n + n / 100 + 1024;
-    unsigned char *out = malloc(cap);
-    memset(&z, 0, sizeof z);
-    if (!out || deflateInit2(&z, 6, Z_DEFLATED, 15 + 16, 8,
-                             Z_DEFAULT_STRATEGY) != Z_OK) {
-        free(out);
-        *outn = 0;
-        return NULL;
-    }
-    z.next_in = (Bytef *)(uintptr_t)in;
-    z.avail_in = (uInt)n;
-    z.next_out = out;
-    z.avail_out = (uInt)cap;
-    deflate(&z, Z_FINISH);
-    *outn = z.total_out;
-    deflateEnd(&z);
-    return out;
-}
-
 static void write_gz(const char *path, const void *data, size_t n)
 {
     size_t gn;
-    unsigned char *g = gzip_mem(data, n, &gn);
+    unsigned char *g = tu_gzip(data, n, &gn);
     CHECK(g != NULL, "gzip failed");
     if (g)
         write_file(path, g, gn);
@@ -624,7 +602,7 @@ static void test_nifti_bad(void)
         /* a cut gzip stream */
         {
             size_t gn;
-            unsigned char *g = gzip_mem(file, n, &gn);
+            unsigned char *g = tu_gzip(file, n, &gn);
             snprintf(name, sizeof name, "cutgz%d.nii.gz", version);
             p = tp(name);
             write_file(p, g, gn / 2);
@@ -747,7 +725,7 @@ static void test_nifti_bad(void)
             expect_fail(p, SC_EFORMAT, "lies past the end of the file");
             if (k > 0) {
                 size_t gn;
-                unsigned char *g = gzip_mem(f2, n, &gn);
+                unsigned char *g = tu_gzip(f2, n, &gn);
                 snprintf(name, sizeof name, "voxpast%d.nii.gz", k);
                 p = tp(name);
                 write_file(p, g, gn);
@@ -804,7 +782,7 @@ static const char *write_nrrd(const char *name, const char *header,
 {
     const char *path = tp(name);
     size_t hl = strlen(header), gn = n;
-    unsigned char *g = gz ? gzip_mem(data, n, &gn) : NULL;
+    unsigned char *g = gz ? tu_gzip(data, n, &gn) : NULL;
     unsigned char *b = malloc(hl + gn + 1);
     memcpy(b, header, hl);
     if (gn)
@@ -955,8 +933,8 @@ static void test_nrrd(void)
             size_t g1n, g2n;
             const char *h = "NRRD0004\ntype: short\ndimension: 3\n"
                             "sizes: 4 3 2\nendian: little\nencoding: gzip\n\n";
-            unsigned char *g1 = gzip_mem(data, 20, &g1n);
-            unsigned char *g2 = gzip_mem((unsigned char *)data + 20, 28, &g2n);
+            unsigned char *g1 = tu_gzip(data, 20, &g1n);
+            unsigned char *g2 = tu_gzip((unsigned char *)data + 20, 28, &g2n);
             unsigned char *b = malloc(strlen(h) + g1n + g2n);
             memcpy(b, h, strlen(h));
             memcpy(b + strlen(h), g1, g1n);
@@ -995,7 +973,7 @@ static void test_nrrd(void)
         expect_fail(p, SC_EFORMAT, "cannot read NRRD data");
         {
             size_t gn;
-            unsigned char *g = gzip_mem(data, 48, &gn);
+            unsigned char *g = tu_gzip(data, 48, &gn);
             const char *h = "NRRD0004\ntype: short\ndimension: 3\n"
                             "sizes: 4 3 2\nendian: little\nencoding: gzip\n\n";
             unsigned char *b = malloc(strlen(h) + gn);
@@ -1633,7 +1611,7 @@ static void test_sweep(void)
 
     file = make_nifti(&s, data, 48, &n);
     sweep("nifti-1", "sweep.nii", file, n, &o);
-    gz = gzip_mem(file, n, &gn);
+    gz = tu_gzip(file, n, &gn);
     sweep("nifti-1 gz", "sweep.nii.gz", gz, gn, &o);
     free(gz);
     free(file);
@@ -1650,7 +1628,7 @@ static void test_sweep(void)
         memcpy(file + hl, data, 48);
         sweep("nrrd", "sweep.nrrd", file, hl + 48, &o);
         free(file);
-        gz = gzip_mem(data, 48, &gn);
+        gz = tu_gzip(data, 48, &gn);
         h = "NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 2\n"
             "endian: little\nencoding: gzip\n\n";
         hl = strlen(h);

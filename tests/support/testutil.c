@@ -8,6 +8,7 @@
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
+#include <zlib.h>
 
 int tu_failures = 0;
 
@@ -400,4 +401,26 @@ int tu_load_brain(sc_context *ctx, sc_volume **out)
         return 1;
     }
     return 0;
+}
+
+unsigned char *tu_gzip(const void *in, size_t n, size_t *outn)
+{
+    z_stream z;
+    size_t cap = n + n / 100 + 1024;
+    unsigned char *out = malloc(cap);
+    memset(&z, 0, sizeof z);
+    *outn = 0;
+    if (!out || deflateInit2(&z, 6, Z_DEFLATED, 15 + 16, 8,
+                             Z_DEFAULT_STRATEGY) != Z_OK) {
+        free(out);
+        return NULL;
+    }
+    z.next_in = (Bytef *)(uintptr_t)in;
+    z.avail_in = (uInt)n;
+    z.next_out = out;
+    z.avail_out = (uInt)cap;
+    deflate(&z, Z_FINISH);
+    *outn = z.total_out;
+    deflateEnd(&z);
+    return out;
 }

@@ -58,6 +58,10 @@ int tu_env_flag(const char *name);
 /* $SC_TEST_QUICK: reduce the set of cases. */
 int tu_quick(void);
 
+/* A gzip (RFC 1952) copy of n bytes (malloc'ed, *outn its length), or
+ * NULL when out of memory. */
+unsigned char *tu_gzip(const void *in, size_t n, size_t *outn);
+
 /* Monotonic wall clock in milliseconds. */
 double tu_ms(void);
 
