@@ -124,6 +124,11 @@ struct session {
 };
 
 /* server.c */
+/* A server with opt and its defaults, its lock and ready queue (the rest
+ * zero), or NULL when out of memory; sc_server_destroy frees it. */
+sc_server *sc_srv_alloc(sc_context *ctx, const sc_server_options *opt);
+/* The private upload directory and hello's unchanging part. */
+int sc_srv_uploads_and_hello(sc_context *ctx, sc_server *srv);
 /* A new session of connection wsi (initialised, listed, counted; over
  * max_sessions it is marked reject), or NULL when out of memory. */
 session *sc_srv_session_new(sc_server *srv, struct lws *wsi);

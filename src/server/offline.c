@@ -30,56 +30,21 @@ int sc_srv_offline_create(sc_context *ctx, const sc_server_options *opt,
                           sc_server **out)
 {
     struct lws_context_creation_info info;
-    const char *tmp = getenv("TMPDIR");
     sc_server *srv;
     int rc;
 
     *out = NULL;
-    srv = sc_calloc(1, sizeof *srv);
-    if (!srv)
-        return sc_error(ctx, SC_ENOMEM, "server: out of memory");
-    srv->opt = *opt;
-    /* sc_server_create's defaults for what the sessions read */
-    if (srv->opt.max_sessions <= 0)
-        srv->opt.max_sessions = 32;
-    if (!srv->opt.max_message)
-        srv->opt.max_message = (size_t)1 << 20;
-    if (!srv->opt.max_upload)
-        srv->opt.max_upload = sc_default_max_bytes();
-    if (!srv->opt.max_volume)
-        srv->opt.max_volume = sc_default_max_bytes();
-    if (srv->opt.still_ms <= 0)
-        srv->opt.still_ms = 250;
+    if (!(srv = *out = sc_srv_alloc(ctx, opt)))
+        return SC_ENOMEM;   /* sc_server_destroy cleans up from here on */
     srv->opt.workers = 0;
     srv->opt.mpi = 0;
-    pthread_mutex_init(&srv->lock, NULL);
-    {
-        pthread_condattr_t ca;   /* as sc_server_create: sc_srv_next_ready's clock */
-        pthread_condattr_init(&ca);
-        pthread_condattr_setclock(&ca, CLOCK_MONOTONIC);
-        pthread_cond_init(&srv->wake, &ca);
-        pthread_condattr_destroy(&ca);
-    }
-    srv->ready_tail = &srv->ready;
-    *out = srv;   /* sc_server_destroy cleans up from here on */
-
     if (opt->data_dir && !realpath(opt->data_dir, srv->data_real)) {
         rc = sc_error(ctx, SC_EIO, "--data %s: %s", opt->data_dir, strerror(errno));
         srv->data_real[0] = '\0';
         goto fail;
     }
-    snprintf(srv->tmpdir, sizeof srv->tmpdir, "%s/shearcast-XXXXXX",
-             tmp && tmp[0] ? tmp : "/tmp");
-    if (!mkdtemp(srv->tmpdir)) {
-        rc = sc_error(ctx, SC_EIO, "%s: cannot make the upload directory: %s",
-                      srv->tmpdir, strerror(errno));
-        srv->tmpdir[0] = '\0';
+    if ((rc = sc_srv_uploads_and_hello(ctx, srv)) != SC_OK)
         goto fail;
-    }
-    if (!(srv->hello_fixed = sc_srv_hello_fixed(ctx, srv))) {
-        rc = ctx ? ctx->code : SC_ENOMEM;
-        goto fail;
-    }
     lws_set_log_level(LLL_ERR | LLL_WARN, quiet_log);
     memset(&info, 0, sizeof info);
     info.port = CONTEXT_PORT_NO_LISTEN;

@@ -834,18 +834,13 @@ static int is_loopback(const char *addr)
            !strcmp(addr, "::1") || !strncmp(addr, "127.", 4);
 }
 
-int sc_server_create(sc_context *ctx, const sc_server_options *opt,
-                     sc_server **out)
+sc_server *sc_srv_alloc(sc_context *ctx, const sc_server_options *opt)
 {
-    struct lws_context_creation_info info;
-    sc_server *srv;
-    const char *web;
-    int rc;
-
-    *out = NULL;
-    srv = sc_calloc(1, sizeof *srv);
-    if (!srv)
-        return sc_error(ctx, SC_ENOMEM, "server: out of memory");
+    sc_server *srv = sc_calloc(1, sizeof *srv);
+    if (!srv) {
+        sc_error(ctx, SC_ENOMEM, "server: out of memory");
+        return NULL;
+    }
     srv->opt = *opt;
     if (!srv->opt.listen)
         srv->opt.listen = "127.0.0.1";
@@ -863,14 +858,42 @@ int sc_server_create(sc_context *ctx, const sc_server_options *opt,
         srv->opt.still_ms = 250;
     pthread_mutex_init(&srv->lock, NULL);
     {
-        pthread_condattr_t ca;
+        pthread_condattr_t ca;   /* sc_srv_next_ready waits on this clock */
         pthread_condattr_init(&ca);
         pthread_condattr_setclock(&ca, CLOCK_MONOTONIC);
         pthread_cond_init(&srv->wake, &ca);
         pthread_condattr_destroy(&ca);
     }
     srv->ready_tail = &srv->ready;
-    *out = srv;   /* sc_server_destroy cleans up from here on */
+    return srv;
+}
+
+int sc_srv_uploads_and_hello(sc_context *ctx, sc_server *srv)
+{
+    const char *tmp = getenv("TMPDIR");
+    snprintf(srv->tmpdir, sizeof srv->tmpdir, "%s/shearcast-XXXXXX",
+             tmp && tmp[0] ? tmp : "/tmp");
+    if (!mkdtemp(srv->tmpdir)) {
+        int rc = sc_error(ctx, SC_EIO, "%s: cannot make the upload directory: %s",
+                          srv->tmpdir, strerror(errno));
+        srv->tmpdir[0] = '\0';
+        return rc;
+    }
+    if (!(srv->hello_fixed = sc_srv_hello_fixed(ctx, srv)))
+        return ctx && ctx->code ? ctx->code : SC_ENOMEM;
+    return SC_OK;
+}
+
+int sc_server_create(sc_context *ctx, const sc_server_options *opt,
+                     sc_server **out)
+{
+    struct lws_context_creation_info info;
+    sc_server *srv;
+    const char *web;
+    int rc;
+
+    if (!(srv = *out = sc_srv_alloc(ctx, opt)))
+        return SC_ENOMEM;   /* sc_server_destroy cleans up from here on */
 
     if (opt->port < 0 || opt->port > 65535) {
         rc = sc_error(ctx, SC_EINVAL, "--port %d: expected 0..65535", opt->port);
@@ -920,21 +943,8 @@ int sc_server_create(sc_context *ctx, const sc_server_options *opt,
         rc = sc_error(ctx, SC_EINVAL, "TLS needs both --cert and --key");
         goto fail;
     }
-    {
-        const char *tmp = getenv("TMPDIR");
-        snprintf(srv->tmpdir, sizeof srv->tmpdir, "%s/shearcast-XXXXXX",
-                 tmp && tmp[0] ? tmp : "/tmp");
-        if (!mkdtemp(srv->tmpdir)) {
-            rc = sc_error(ctx, SC_EIO, "%s: cannot make the upload directory: %s",
-                          srv->tmpdir, strerror(errno));
-            srv->tmpdir[0] = '\0';
-            goto fail;
-        }
-    }
-    if (!(srv->hello_fixed = sc_srv_hello_fixed(ctx, srv))) {
-        rc = ctx ? ctx->code : SC_ENOMEM;
+    if ((rc = sc_srv_uploads_and_hello(ctx, srv)) != SC_OK)
         goto fail;
-    }
 
     if (pending_init(srv)) {   /* before lws reads the file limit */
         rc = sc_error(ctx, SC_ENOMEM, "server: out of memory");
