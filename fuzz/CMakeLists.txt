@@ -16,7 +16,7 @@ target_compile_options(sc_fuzz_common PRIVATE ${SC_WARNINGS})
 add_executable(sc_fuzz_corpus make_corpus.c)
 target_include_directories(sc_fuzz_corpus PRIVATE ${NIFTI_INCLUDE_DIR} ${TEEM_INCLUDE_DIR})
 target_compile_options(sc_fuzz_corpus PRIVATE ${SC_WARNINGS})
-target_link_libraries(sc_fuzz_corpus PRIVATE shearcast)
+target_link_libraries(sc_fuzz_corpus PRIVATE sc_fuzz_common shearcast)
 set(SC_FUZZ_CORPUS ${CMAKE_CURRENT_BINARY_DIR}/corpus)
 add_custom_command(OUTPUT ${SC_FUZZ_CORPUS}/.stamp
   COMMAND ${CMAKE_COMMAND} -E rm -rf ${SC_FUZZ_CORPUS}

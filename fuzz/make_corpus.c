@@ -24,6 +24,7 @@
 #include <nifti2_io.h>
 #include <teem/nrrd.h>
 #include <shearcast/shearcast.h>
+#include "fuzz.h"
 
 #define CH2 "/usr/share/mricron/templates/ch2.nii.gz"
 #define BRAIN_DEN "/usr/share/doc/libvolpack1-dev/examples/brainsmall.den"
@@ -97,25 +98,6 @@ static unsigned char *read_file(const char *path, size_t *n)
     fclose(f);
     *n = len;
     return b;
-}
-
-static unsigned char *gzip_mem(const void *in, size_t n, size_t *outn)
-{
-    z_stream z;
-    uLong cap = compressBound((uLong)n) + 64;
-    unsigned char *out = malloc(cap);
-    memset(&z, 0, sizeof z);
-    if (!out || deflateInit2(&z, 9, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) != Z_OK)
-        die("gzip: out of memory");
-    z.next_in = (unsigned char *)(uintptr_t)in;
-    z.avail_in = (uInt)n;
-    z.next_out = out;
-    z.avail_out = (uInt)cap;
-    if (deflate(&z, Z_FINISH) != Z_STREAM_END)
-        die("gzip failed");
-    *outn = z.total_out;
-    deflateEnd(&z);
-    return out;
 }
 
 /* ---- voxel data ----------------------------------------------------------- */
@@ -311,7 +293,7 @@ static void nifti_seeds(void)
              * and a few real .nii.gz streams */
             seed("nifti_gz", name, b, n);
             if (k++ % 3 == 0) {
-                gz = gzip_mem(b, n, &gn);
+                gz = fuzz_gzip(b, n, &gn);
                 strcat(name, ".gz");
                 seed("nifti_gz", name, gz, gn);
                 free(gz);
@@ -421,7 +403,7 @@ static void ch2_nifti_seeds(const unsigned char *vox, const int64_t dim[3], cons
         b = make_nifti_data(&s, vox, &n);
         seed("nifti", "ch2-small-n2.nii", b, n);
         seed("nifti_gz", "ch2-small-n2.nii", b, n);
-        gz = gzip_mem(b, n, &gn);
+        gz = fuzz_gzip(b, n, &gn);
         seed("nifti_gz", "ch2-small-n2.nii.gz", gz, gn);
         free(gz);
         free(b);
@@ -512,7 +494,7 @@ static void nrrd_seeds(void)
                      big ? "big" : "little", enc,
                      dim == 3 ? extra[(ti + mode) % 6] : "");
             if (mode == 2) {
-                gz = gzip_mem(data, bn, &bn);
+                gz = fuzz_gzip(data, bn, &bn);
                 body = gz;
             } else if (mode == 3 || mode == 4) {
                 bn = ascii_data(text, sizeof text, t, n, mode == 4, data);
@@ -587,7 +569,7 @@ static void ch2_other_seeds(const unsigned char *vox, const int64_t dim[3], cons
 {
     char hdr[512];
     size_t n = (size_t)(dim[0] * dim[1] * dim[2]), gn, hl;
-    unsigned char *gz = gzip_mem(vox, n, &gn), *b;
+    unsigned char *gz = fuzz_gzip(vox, n, &gn), *b;
     snprintf(hdr, sizeof hdr, "NRRD0004\n# ch2, every 9th voxel\ntype: uint8\ndimension: 3\n"
              "space: left-posterior-superior\nsizes: %lld %lld %lld\n"
              "space directions: (%g,0,0) (0,%g,0) (0,0,%g)\nkinds: domain domain domain\n"
