@@ -132,6 +132,9 @@ int sc_srv_uploads_and_hello(sc_context *ctx, sc_server *srv);
 /* A new session of connection wsi (initialised, listed, counted; over
  * max_sessions it is marked reject), or NULL when out of memory. */
 session *sc_srv_session_new(sc_server *srv, struct lws *wsi);
+/* The connection ended: its upload is cancelled, and the session goes
+ * once no worker holds it. */
+void sc_srv_session_closed(session *s);
 /* Under srv->lock: the next message to send (control messages first, then
  * the newest frame), or NULL; the caller frees it. */
 sc_msg *sc_srv_next_out(session *s);

@@ -121,12 +121,5 @@ sc_msg *sc_srv_offline_next(session *s)
 
 void sc_srv_offline_close(session *s)
 {
-    sc_server *srv = s->srv;
-    sc_session_cancel_upload(s);
-    free(s->rx);
-    s->rx = NULL;
-    pthread_mutex_lock(&srv->lock);
-    s->wsi = NULL;
-    sc_srv_session_unref(s);
-    pthread_mutex_unlock(&srv->lock);
+    sc_srv_session_closed(s);
 }

@@ -576,6 +576,18 @@ session *sc_srv_session_new(sc_server *srv, struct lws *wsi)
     return s;
 }
 
+void sc_srv_session_closed(session *s)
+{
+    sc_server *srv = s->srv;
+    sc_session_cancel_upload(s);
+    free(s->rx);
+    s->rx = NULL;
+    pthread_mutex_lock(&srv->lock);
+    s->wsi = NULL;
+    sc_srv_session_unref(s);   /* a worker may still hold it */
+    pthread_mutex_unlock(&srv->lock);
+}
+
 sc_msg *sc_srv_next_out(session *s)
 {
     sc_msg *m;
@@ -760,14 +772,7 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason,
         break;
     case LWS_CALLBACK_CLOSED:
         if (ps && ps->s) {
-            session *s = ps->s;
-            sc_session_cancel_upload(s);
-            free(s->rx);
-            s->rx = NULL;
-            pthread_mutex_lock(&srv->lock);
-            s->wsi = NULL;
-            sc_srv_session_unref(s);
-            pthread_mutex_unlock(&srv->lock);
+            sc_srv_session_closed(ps->s);
             ps->s = NULL;
         }
         break;
