@@ -11,7 +11,8 @@
  *     which it recognizes by teem's own rule and table
  *     (_nrrdReadNrrdParseField: the text before the first ": ", looked up
  *     with airEnumVal(nrrdField, ...), case-insensitive).  Per-axis fields
- *     must follow "dimension" (teem leaks when they do not).
+ *     must follow "dimension", and labels, units and space units (unused
+ *     here) are left out (teem leaks on malformed ones).
  *  2. teem parses the other lines from memory (its NRRD format's header
  *     parser, as nrrdStringRead runs it, with skipData): it opens no file,
  *     as nothing it sees names one.
@@ -291,6 +292,10 @@ static int screen_header(sc_context *ctx, const char *path, FILE *f,
                 h->data_offset = -1;
                 break;
             }
+        } else if (fld == nrrdField_labels || fld == nrrdField_units ||
+                   fld == nrrdField_space_units) {
+            /* not used here, and teem's quoted-string parser leaks when a
+             * quote is not closed: teem does not see them */
         } else if ((rc = header_append(ctx, path, h, &len, &cap, line, n))) {
             goto fail;
         }
