@@ -29,6 +29,15 @@ static inline void sc_swap_bytes(void *data, size_t n, size_t esize)
         }
 }
 
+/* Whether the resolved path real is root or lies below it (both absolute
+ * and resolved with realpath): the data folder's jail, for names
+ * (src/server/jail.c) and for a NRRD's data file (nrrd.c). */
+static inline int sc_path_inside(const char *root, const char *real)
+{
+    size_t n = strlen(root);
+    return strncmp(real, root, n) == 0 && (real[n] == '/' || real[n] == '\0');
+}
+
 /* Where a NIfTI file's chosen volume lies (sc_nifti_probe). */
 typedef struct sc_nifti_layout {
     int64_t offset;        /* byte offset of its first voxel in the file */

@@ -374,8 +374,7 @@ static int open_data_file(sc_context *ctx, const char *path,
                           Nrrd *n, NrrdIoState *nio, FILE **out)
 {
     const char *root = opts ? opts->data_root : NULL;
-    int forbid = root || (opts && opts->attached_only);
-    int code = forbid ? SC_EFORBIDDEN : SC_EUNSUPPORTED;
+    int code = root ? SC_EFORBIDDEN : SC_EUNSUPPORTED;   /* several files, '-' */
     char why[512], full[PATH_MAX], real[PATH_MAX];
     const char *name, *slash;
     struct stat st;
@@ -424,12 +423,11 @@ static int open_data_file(sc_context *ctx, const char *path,
         return sc_error(ctx, SC_ELIMIT, "%s: data file '%s': path too long",
                         path, name);
     if (root) {
-        size_t rn = strlen(root);
         if (!realpath(full, real))
             return sc_error(ctx, SC_EIO, "%s: cannot open data file '%s' "
                             "(line %d): %s", path, name, h->data_line,
                             strerror(errno));
-        if (strncmp(real, root, rn) != 0 || real[rn] != '/')
+        if (!sc_path_inside(root, real))
             return sc_error(ctx, SC_EFORBIDDEN, "%s: data file '%s' (line %d) "
                             "leads out of the data directory", path, name,
                             h->data_line);

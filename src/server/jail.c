@@ -9,6 +9,7 @@
 #include <string.h>
 #include <strings.h>
 #include <sys/stat.h>
+#include "io/io_internal.h"
 #include "server/internal.h"
 #include "core/alloc.h"
 
@@ -29,12 +30,6 @@ static int is_volume_name(const char *name)
         if (ends_with(name, ext[i]))
             return 1;
     return 0;
-}
-
-static int inside(const char *root, const char *real)
-{
-    size_t n = strlen(root);
-    return strncmp(real, root, n) == 0 && (real[n] == '/' || real[n] == '\0');
 }
 
 int sc_jail_resolve(sc_context *ctx, const char *root, const char *name,
@@ -71,7 +66,7 @@ int sc_jail_resolve(sc_context *ctx, const char *root, const char *name,
                             "directory", name);
         return sc_error(ctx, SC_EIO, "'%s': %s", name, strerror(errno));
     }
-    if (!inside(root, real))
+    if (!sc_path_inside(root, real))
         return sc_error(ctx, SC_EFORBIDDEN, "'%s': leads out of the data "
                         "directory", name);
     if (stat(real, &st) != 0 || !S_ISREG(st.st_mode))
@@ -105,7 +100,7 @@ static void walk(lister *l, const char *rel, int depth)
                      e->d_name) >= (int)sizeof r)
             continue;
         snprintf(full, sizeof full, "%s/%s", l->root, r);
-        if (!realpath(full, real) || !inside(l->root, real) ||
+        if (!realpath(full, real) || !sc_path_inside(l->root, real) ||
             stat(real, &st) != 0)
             continue;
         if (S_ISDIR(st.st_mode)) {
