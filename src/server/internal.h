@@ -127,6 +127,10 @@ struct session {
 /* A server with opt and its defaults, its lock and ready queue (the rest
  * zero), or NULL when out of memory; sc_server_destroy frees it. */
 sc_server *sc_srv_alloc(sc_context *ctx, const sc_server_options *opt);
+/* opt.data_dir resolved (realpath, a directory) into data_real. */
+int sc_srv_data_dir(sc_context *ctx, sc_server *srv);
+/* libwebsockets' messages go nowhere: the library never prints. */
+void sc_srv_quiet_lws(void);
 /* The private upload directory and hello's unchanging part. */
 int sc_srv_uploads_and_hello(sc_context *ctx, sc_server *srv);
 /* A new session of connection wsi (initialised, listed, counted; over

@@ -9,22 +9,14 @@
  * The queues wake the service thread with lws_cancel_service, so the
  * server holds a libwebsockets context that does not listen. */
 #define _DEFAULT_SOURCE
-#include <errno.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 #include "server/internal.h"
 #include "core/alloc.h"
 
 /* An offline session's connection: never handed to libwebsockets (nothing
  * services it); the queues only test wsi against NULL (gone). */
 static char offline_connection;
-
-static void quiet_log(int level, const char *line)
-{
-    (void)level;
-    (void)line;
-}
 
 int sc_srv_offline_create(sc_context *ctx, const sc_server_options *opt,
                           sc_server **out)
@@ -38,14 +30,10 @@ int sc_srv_offline_create(sc_context *ctx, const sc_server_options *opt,
         return SC_ENOMEM;   /* sc_server_destroy cleans up from here on */
     srv->opt.workers = 0;
     srv->opt.mpi = 0;
-    if (opt->data_dir && !realpath(opt->data_dir, srv->data_real)) {
-        rc = sc_error(ctx, SC_EIO, "--data %s: %s", opt->data_dir, strerror(errno));
-        srv->data_real[0] = '\0';
+    if ((rc = sc_srv_data_dir(ctx, srv)) != SC_OK ||
+        (rc = sc_srv_uploads_and_hello(ctx, srv)) != SC_OK)
         goto fail;
-    }
-    if ((rc = sc_srv_uploads_and_hello(ctx, srv)) != SC_OK)
-        goto fail;
-    lws_set_log_level(LLL_ERR | LLL_WARN, quiet_log);
+    sc_srv_quiet_lws();
     memset(&info, 0, sizeof info);
     info.port = CONTEXT_PORT_NO_LISTEN;
     srv->lws = lws_create_context(&info);

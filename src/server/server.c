@@ -814,6 +814,24 @@ static void quiet_log(int level, const char *line)
     (void)line;   /* the library never prints */
 }
 
+void sc_srv_quiet_lws(void)
+{
+    lws_set_log_level(LLL_ERR | LLL_WARN, quiet_log);
+}
+
+int sc_srv_data_dir(sc_context *ctx, sc_server *srv)
+{
+    struct stat st;
+    if (!srv->opt.data_dir)
+        return SC_OK;
+    if (!realpath(srv->opt.data_dir, srv->data_real) ||
+        stat(srv->data_real, &st) || !S_ISDIR(st.st_mode)) {
+        srv->data_real[0] = '\0';
+        return sc_error(ctx, SC_EIO, "--data %s: not a directory", srv->opt.data_dir);
+    }
+    return SC_OK;
+}
+
 static int random_token(sc_context *ctx, char *out)
 {
     unsigned char r[16];
@@ -931,14 +949,8 @@ int sc_server_create(sc_context *ctx, const sc_server_options *opt,
     } else if ((rc = random_token(ctx, srv->token))) {
         goto fail;
     }
-    if (opt->data_dir) {
-        struct stat st;
-        if (!realpath(opt->data_dir, srv->data_real) ||
-            stat(srv->data_real, &st) || !S_ISDIR(st.st_mode)) {
-            rc = sc_error(ctx, SC_EIO, "--data %s: not a directory", opt->data_dir);
-            goto fail;
-        }
-    }
+    if ((rc = sc_srv_data_dir(ctx, srv)) != SC_OK)
+        goto fail;
     web = opt->web_dir ? opt->web_dir : SC_WEB_DIR;
     if (!realpath(web, srv->web_real)) {
         rc = sc_error(ctx, SC_EIO, "--web %s: %s", web, strerror(errno));
@@ -955,7 +967,7 @@ int sc_server_create(sc_context *ctx, const sc_server_options *opt,
         rc = sc_error(ctx, SC_ENOMEM, "server: out of memory");
         goto fail;
     }
-    lws_set_log_level(LLL_ERR | LLL_WARN, quiet_log);
+    sc_srv_quiet_lws();
     memset(&info, 0, sizeof info);
     info.port = opt->port;   /* 0: the system picks one */
     info.iface = srv->opt.listen;
