@@ -58,3 +58,7 @@ add_executable(soak_client soak_client.c)
 target_compile_options(soak_client PRIVATE ${SC_WARNINGS})
 target_link_libraries(soak_client PRIVATE shearcast_client shearcast)
 set_tests_properties(cli_soak PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+
+# The code's shape (issue 11): no source file over 1200 lines, no function
+# over 200 lines (scripts/check-shape says which).
+add_test(NAME code_shape COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-shape)
