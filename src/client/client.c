@@ -82,17 +82,9 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason,
             c->rx_failed = 0;
             c->rx_binary = lws_frame_is_binary(wsi);
         }
-        if (c->rx_len + len + 1 > c->rx_cap) {
-            size_t cap = c->rx_cap ? c->rx_cap : 65536;
-            while (cap < c->rx_len + len + 1)
-                cap *= 2;
-            unsigned char *r = sc_realloc(c->rx, cap);
-            if (!r) {
-                c->rx_failed = 1;
-                break;
-            }
-            c->rx = r;
-            c->rx_cap = cap;
+        if (sc_reserve(&c->rx, &c->rx_cap, c->rx_len + len + 1, 65536)) {
+            c->rx_failed = 1;
+            break;
         }
         memcpy(c->rx + c->rx_len, in, len);
         c->rx_len += len;

@@ -3,6 +3,7 @@
 #include "core/alloc.h"
 
 #include <stdatomic.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -45,4 +46,23 @@ long sc_alloc_fail_at(long n)
     long made = atomic_exchange(&count, 0);
     atomic_store(&fail_at, n > 0 ? n : 0);
     return made;
+}
+
+int sc_reserve(void *bufp, size_t *cap, size_t need, size_t first)
+{
+    size_t c = *cap ? *cap : first ? first : 1;
+    void *old, *p;
+    if (need <= *cap)
+        return 0;
+    while (c < need) {
+        if (c > SIZE_MAX / 2)
+            return -1;
+        c *= 2;
+    }
+    memcpy(&old, bufp, sizeof old);   /* any object pointer type */
+    if (!(p = sc_realloc(old, c)))
+        return -1;
+    memcpy(bufp, &p, sizeof p);
+    *cap = c;
+    return 0;
 }

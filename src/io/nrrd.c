@@ -163,17 +163,8 @@ static int field_of(const char *line, const char **value)
 static int header_append(sc_context *ctx, const char *path, nrrd_header *h,
                          size_t *len, size_t *cap, const char *line, size_t n)
 {
-    if (*len + n + 2 > *cap) {
-        size_t c = *cap ? *cap * 2 : 4096;
-        char *t;
-        while (c < *len + n + 2)
-            c *= 2;
-        if (!(t = sc_realloc(h->text, c)))
-            return sc_error(ctx, SC_ENOMEM, "%s: out of memory for the header",
-                            path);
-        h->text = t;
-        *cap = c;
-    }
+    if (sc_reserve(&h->text, cap, *len + n + 2, 4096))
+        return sc_error(ctx, SC_ENOMEM, "%s: out of memory for the header", path);
     memcpy(h->text + *len, line, n);
     *len += n;
     h->text[(*len)++] = '\n';

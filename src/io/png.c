@@ -50,17 +50,9 @@ static void mem_write(png_structp png, png_bytep data, png_size_t n)
     membuf *mb = png_get_io_ptr(png);
     if (mb->failed)
         return;
-    if (mb->len + n > mb->cap) {
-        size_t cap = mb->cap ? mb->cap : 65536;
-        while (cap < mb->len + n)
-            cap *= 2;
-        uint8_t *d = sc_realloc(mb->data, cap);
-        if (!d) {
-            mb->failed = 1;
-            return;
-        }
-        mb->data = d;
-        mb->cap = cap;
+    if (sc_reserve(&mb->data, &mb->cap, mb->len + n, 65536)) {
+        mb->failed = 1;
+        return;
     }
     memcpy(mb->data + mb->len, data, n);
     mb->len += n;

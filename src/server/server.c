@@ -652,17 +652,9 @@ static void on_receive(session *s, struct lws *wsi, const void *in, size_t len)
         if (s->rx_len + len > limit) {
             s->rx_overflow = 1;
         } else {
-            if (s->rx_len + len + 1 > s->rx_cap) {
-                size_t cap = s->rx_cap ? s->rx_cap : 4096;
-                while (cap < s->rx_len + len + 1)
-                    cap *= 2;
-                unsigned char *r = sc_realloc(s->rx, cap);
-                if (!r) {
-                    s->rx_overflow = 1;
-                    goto check_final;
-                }
-                s->rx = r;
-                s->rx_cap = cap;
+            if (sc_reserve(&s->rx, &s->rx_cap, s->rx_len + len + 1, 4096)) {
+                s->rx_overflow = 1;
+                goto check_final;
             }
             memcpy(s->rx + s->rx_len, in, len);
             s->rx_len += len;
