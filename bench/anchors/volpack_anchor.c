@@ -116,85 +116,86 @@ static void usage(void)
     exit(2);
 }
 
-int main(int argc, char **argv)
-{
-    const char *in = NULL, *out = NULL, *raw = NULL, *save = NULL;
-    const char *mode = "ea";
-    long resize = 0, frames = 10;
-    int W = 512, H = 512;
-    double zoom = 0, max_ray_opacity = 0.99;
-    int use_octree = 0;
-    sc_view view = {0, 0, 0};
-    sc_context ctx = {0};
+/* The command line. */
+typedef struct options {
+    const char *in, *out, *raw, *save, *mode;
+    long resize, frames;
+    int W, H;
+    double zoom, max_ray_opacity;
+    int use_octree;
+    sc_view view;
+} options;
 
+static void parse_args(int argc, char **argv, options *o)
+{
+    sc_context ctx = {0};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *v = (i + 1 < argc) ? argv[i + 1] : NULL;
         if (a[0] != '-') {
-            if (in)
+            if (o->in)
                 usage();
-            in = a;
+            o->in = a;
             continue;
         }
         if (!strcmp(a, "--octree")) {
-            use_octree = 1;
+            o->use_octree = 1;
             continue;
         }
         if (!v)
             die(2, "option %s needs a value", a);
         i++;
         if (!strcmp(a, "--out") || !strcmp(a, "-o"))
-            out = v;
+            o->out = v;
         else if (!strcmp(a, "--raw"))
-            raw = v;
+            o->raw = v;
         else if (!strcmp(a, "--save-volume"))
-            save = v;
+            o->save = v;
         else if (!strcmp(a, "--mode"))
-            mode = v;
+            o->mode = v;
         else if (!strcmp(a, "--resize")) {
-            resize = strtol(v, NULL, 10);
-            if (resize < 2 || resize > VP_MAX_VOLUME_DIM)
+            o->resize = strtol(v, NULL, 10);
+            if (o->resize < 2 || o->resize > VP_MAX_VOLUME_DIM)
                 die(2, "--resize %s: need 2..1024 (VP_MAX_VOLUME_DIM)", v);
         } else if (!strcmp(a, "--frames")) {
-            frames = strtol(v, NULL, 10);
-            if (frames < 1 || frames > 100000)
+            o->frames = strtol(v, NULL, 10);
+            if (o->frames < 1 || o->frames > 100000)
                 die(2, "--frames %s: need 1..100000", v);
         } else if (!strcmp(a, "--size")) {
-            if (sscanf(v, "%dx%d", &W, &H) != 2 || W < 1 || H < 1 ||
-                W > 16384 || H > 16384)
+            if (sscanf(v, "%dx%d", &o->W, &o->H) != 2 || o->W < 1 || o->H < 1 ||
+                o->W > 16384 || o->H > 16384)
                 die(2, "--size %s: need WxH, 1..16384", v);
         } else if (!strcmp(a, "--zoom")) {
-            zoom = strtod(v, NULL);
-            if (!(zoom > 0))
+            o->zoom = strtod(v, NULL);
+            if (!(o->zoom > 0))
                 die(2, "--zoom %s: need a positive number", v);
         } else if (!strcmp(a, "--max-ray-opacity")) {
-            max_ray_opacity = strtod(v, NULL);
-            if (!(max_ray_opacity > 0 && max_ray_opacity <= 1))
+            o->max_ray_opacity = strtod(v, NULL);
+            if (!(o->max_ray_opacity > 0 && o->max_ray_opacity <= 1))
                 die(2, "--max-ray-opacity %s: need 0 < A <= 1", v);
         } else if (!strcmp(a, "--view")) {
-            if (sc_view_parse(&ctx, v, &view) != SC_OK)
+            if (sc_view_parse(&ctx, v, &o->view) != SC_OK)
                 die(2, "--view: %s", ctx.msg);
         } else
             usage();
     }
-    if (!in || !out)
+    if (!o->in || !o->out)
         usage();
-    if (!strcmp(mode, "mip")) {
-        fprintf(stderr, "volpack_anchor: --mode mip: VolPack 1.1 has no "
-                        "maximum-intensity projection (compositing only)\n");
-        return 3;
-    }
-    if (strcmp(mode, "ea"))
-        die(2, "--mode %s: need ea (or mip, which VolPack lacks)", mode);
+}
 
-    /* ---- the volume ------------------------------------------------- */
+/* The volume as VolPack gets it: loaded, resized when asked, spacing
+ * 1,1,1, 8-bit (quantized if it is not), saved with --save-volume.  Sets
+ * dim and, without --zoom, the zoom that fits the box in the image. */
+static unsigned char *load_voxels(options *o, int dim[3])
+{
+    sc_context ctx = {0};
     sc_load_options lo = {0};
-    lo.raw = raw;
+    lo.raw = o->raw;
     sc_volume *vol = NULL;
-    if (sc_volume_load(&ctx, in, &lo, &vol) != SC_OK)
+    if (sc_volume_load(&ctx, o->in, &lo, &vol) != SC_OK)
         die(2, "%s", ctx.msg);
-    if (resize) {
-        int64_t d[3] = {resize, resize, resize};
+    if (o->resize) {
+        int64_t d[3] = {o->resize, o->resize, o->resize};
         sc_volume *r = NULL;
         if (sc_volume_resize(&ctx, vol, d, 0, &r) != SC_OK)
             die(2, "resize: %s", ctx.msg);
@@ -204,10 +205,10 @@ int main(int argc, char **argv)
     for (int a = 0; a < 3; a++) {
         vol->spacing[a] = 1.0;
         if (vol->dim[a] > VP_MAX_VOLUME_DIM)
-            die(2, "%s: an axis exceeds VolPack's VP_MAX_VOLUME_DIM (1024)", in);
+            die(2, "%s: an axis exceeds VolPack's VP_MAX_VOLUME_DIM (1024)", o->in);
+        dim[a] = (int)vol->dim[a];
     }
-    int nx = (int)vol->dim[0], ny = (int)vol->dim[1], nz = (int)vol->dim[2];
-    size_t nvox = (size_t)nx * (size_t)ny * (size_t)nz;
+    size_t nvox = (size_t)dim[0] * (size_t)dim[1] * (size_t)dim[2];
     unsigned char *voxels = malloc(nvox);
     if (!voxels)
         die(1, "%s", "out of memory");
@@ -218,7 +219,7 @@ int main(int argc, char **argv)
          * window); the saved volume is then what both renderers see. */
         double lo_v = vol->vmin, span = vol->vmax - vol->vmin;
         fprintf(stderr, "volpack_anchor: note: %s is %s; quantizing its "
-                "range to 0..255\n", in, sc_dtype_name(vol->type));
+                "range to 0..255\n", o->in, sc_dtype_name(vol->type));
         size_t n = 0;
         for (int64_t k = 0; k < vol->dim[2]; k++)
             for (int64_t j = 0; j < vol->dim[1]; j++)
@@ -228,24 +229,36 @@ int main(int argc, char **argv)
                     voxels[n] = (unsigned char)floor(t * 255.0 + 0.5);
                 }
     }
-    if (save) {
-        FILE *f = fopen(save, "wb");
+    if (o->save) {
+        FILE *f = fopen(o->save, "wb");
         if (!f || fwrite(voxels, 1, nvox, f) != nvox || fclose(f) != 0)
-            die(2, "--save-volume %s: cannot write", save);
+            die(2, "--save-volume %s: cannot write", o->save);
     }
-    int64_t dim[3] = {nx, ny, nz};
+    int64_t d64[3] = {dim[0], dim[1], dim[2]};
     double spacing[3] = {1, 1, 1};
-    if (zoom <= 0)
-        zoom = sc_fit_zoom(dim, spacing, W, H);
+    if (o->zoom <= 0)
+        o->zoom = sc_fit_zoom(d64, spacing, o->W, o->H);
     sc_volume_destroy(&vol);
+    return voxels;
+}
 
-    /* ---- VolPack: a voxel is {uint16 colour index, uint8 density}: the
-     * lookup shader needs a 2-byte index field (VPCheckShader), the
-     * classifier reads the density byte; both hold the value 0..255. */
-    typedef struct {
-        unsigned short colour;
-        unsigned char density;
-    } anchor_voxel;
+/* A VolPack voxel: {uint16 colour index, uint8 density}: the lookup shader
+ * needs a 2-byte index field (VPCheckShader), the classifier reads the
+ * density byte; both hold the value 0..255. */
+typedef struct {
+    unsigned short colour;
+    unsigned char density;
+} anchor_voxel;
+
+/* The context: the voxels, the opacity ramp, the lookup shader, early ray
+ * termination, with --octree the min-max octree; then vpClassifyVolume,
+ * timed (*classify_ms, *octree_ms: -1 without --octree).  *raw_out: the
+ * voxel array VolPack reads, freed by the caller after the context. */
+static vpContext *classify(const options *o, const unsigned char *voxels, const int dim[3],
+                           anchor_voxel **raw_out, double *classify_ms, double *octree_ms)
+{
+    int nx = dim[0], ny = dim[1], nz = dim[2];
+    size_t nvox = (size_t)nx * (size_t)ny * (size_t)nz;
     anchor_voxel *raw_voxels = malloc(nvox * sizeof(anchor_voxel));
     if (!raw_voxels)
         die(1, "%s", "out of memory");
@@ -277,26 +290,32 @@ int main(int argc, char **argv)
     vp_check(vpc, vpSetd(vpc, VP_MIN_VOXEL_OPACITY, 1e-3), "VP_MIN_VOXEL_OPACITY");
     vp_check(vpc, vpSetLookupShader(vpc, 1, 1, 0, colour, sizeof colour, 0,
                                     NULL, 0), "vpSetLookupShader");
-    vp_check(vpc, vpSetd(vpc, VP_MAX_RAY_OPACITY, max_ray_opacity),
+    vp_check(vpc, vpSetd(vpc, VP_MAX_RAY_OPACITY, o->max_ray_opacity),
              "VP_MAX_RAY_OPACITY");
 
-    double octree_ms = -1;
-    if (use_octree) {
+    *octree_ms = -1;
+    if (o->use_octree) {
         /* VolPack's min-max octree (built once from the raw voxels, like
          * its example makeoctree.c: threshold 4, base node 4) lets
          * vpClassifyVolume skip transparent regions. */
         double t = now_ms();
         vp_check(vpc, vpMinMaxOctreeThreshold(vpc, 0, 4), "vpMinMaxOctreeThreshold");
         vp_check(vpc, vpCreateMinMaxOctree(vpc, 0, 4), "vpCreateMinMaxOctree");
-        octree_ms = now_ms() - t;
+        *octree_ms = now_ms() - t;
     }
     double t0 = now_ms();
     vp_check(vpc, vpClassifyVolume(vpc), "vpClassifyVolume");
-    double classify_ms = now_ms() - t0;
+    *classify_ms = now_ms() - t0;
+    *raw_out = raw_voxels;
+    return vpc;
+}
 
-    /* ---- camera: solve PROJECT so the whole product is shearcast's ---- */
+/* Camera: solve PROJECT so the whole product is shearcast's. */
+static void set_camera(vpContext *vpc, const options *o, const int dim[3])
+{
+    int nx = dim[0], ny = dim[1], nz = dim[2], W = o->W, H = o->H;
     double R[9];
-    sc_view_rotation(&view, R);
+    sc_view_rotation(&o->view, R);
     int maxdim = nx > ny ? nx : ny;
     if (nz > maxdim)
         maxdim = nz;
@@ -313,7 +332,7 @@ int main(int argc, char **argv)
                            {0, 0, 1 / s, half[2]},
                            {0, 0, 0, 1}};
     /* target: voxel index -> image (X, Y up, depth growing towards viewer) */
-    double scale_row[3] = {zoom, zoom, 0.5 / radius};
+    double scale_row[3] = {o->zoom, o->zoom, 0.5 / radius};
     double off_row[3] = {W * 0.5 - 0.5, H * 0.5 - 0.5, 0.5};
     double target[4][4] = {{0}};
     for (int r = 0; r < 3; r++) {
@@ -339,37 +358,31 @@ int main(int argc, char **argv)
     vp_check(vpc, vpIdentityMatrix(vpc), "vpIdentityMatrix");
     vp_check(vpc, vpCurrentMatrix(vpc, VP_PROJECT), "vpCurrentMatrix");
     vp_check(vpc, vpSetMatrix(vpc, proj), "vpSetMatrix");
+}
 
-    unsigned char *img = malloc((size_t)W * (size_t)H);
-    double *ms = malloc(sizeof(double) * (size_t)frames);
-    if (!img || !ms)
-        die(1, "%s", "out of memory");
-    vp_check(vpc, vpSetImage(vpc, img, W, H, W, VP_LUMINANCE), "vpSetImage");
+/* VOLPACK_ANCHOR_DEBUG: VolPack's screen matrix and intermediate image. */
+static void debug_dump(vpContext *vpc, const unsigned char *img, int W, int H)
+{
+    vpMatrix4 scr;
+    int iw = 0, ih = 0, axis = -1, mx = 0;
+    vpGetMatrix(vpc, VP_SCREEN, scr);
+    vpGeti(vpc, VP_INTERMEDIATE_WIDTH, &iw);
+    vpGeti(vpc, VP_INTERMEDIATE_HEIGHT, &ih);
+    vpGeti(vpc, VP_VIEW_AXIS, &axis);
+    for (size_t n = 0; n < (size_t)W * (size_t)H; n++)
+        if (img[n] > mx)
+            mx = img[n];
+    fprintf(stderr, "screen matrix:\n");
+    for (int r = 0; r < 4; r++)
+        fprintf(stderr, "  %10.5f %10.5f %10.5f %10.5f\n", scr[r][0], scr[r][1], scr[r][2],
+                scr[r][3]);
+    fprintf(stderr, "intermediate %dx%d axis %d, image max %d\n", iw, ih, axis, mx);
+}
 
-    for (long f = 0; f < frames; f++) {
-        double a = now_ms();
-        vp_check(vpc, vpRenderClassifiedVolume(vpc), "vpRenderClassifiedVolume");
-        ms[f] = now_ms() - a;
-    }
-
-    if (getenv("VOLPACK_ANCHOR_DEBUG")) {
-        vpMatrix4 scr;
-        int iw = 0, ih = 0, axis = -1, mx = 0;
-        vpGetMatrix(vpc, VP_SCREEN, scr);
-        vpGeti(vpc, VP_INTERMEDIATE_WIDTH, &iw);
-        vpGeti(vpc, VP_INTERMEDIATE_HEIGHT, &ih);
-        vpGeti(vpc, VP_VIEW_AXIS, &axis);
-        for (size_t n = 0; n < (size_t)W * (size_t)H; n++)
-            if (img[n] > mx)
-                mx = img[n];
-        fprintf(stderr, "screen matrix:\n");
-        for (int r = 0; r < 4; r++)
-            fprintf(stderr, "  %10.5f %10.5f %10.5f %10.5f\n", scr[r][0], scr[r][1],
-                    scr[r][2], scr[r][3]);
-        fprintf(stderr, "intermediate %dx%d axis %d, image max %d\n", iw, ih, axis, mx);
-    }
-
-    /* ---- the last frame, row 0 at the top ------------------------------ */
+/* The last frame as a PNG, row 0 at the top. */
+static void write_picture(const char *out, const unsigned char *img, int W, int H)
+{
+    sc_context ctx = {0};
     sc_image *pic = NULL;
     if (sc_image_create(&ctx, W, H, &pic) != SC_OK)
         die(1, "%s", ctx.msg);
@@ -382,12 +395,16 @@ int main(int argc, char **argv)
     if (sc_png_write(&ctx, out, pic) != SC_OK)
         die(2, "%s", ctx.msg);
     sc_image_destroy(&pic);
+}
 
-    double *sorted = malloc(sizeof(double) * (size_t)frames);
-    memcpy(sorted, ms, sizeof(double) * (size_t)frames);
-    qsort(sorted, (size_t)frames, sizeof(double), cmp_double);
-    double median = (frames % 2) ? sorted[frames / 2]
-                                 : 0.5 * (sorted[frames / 2 - 1] + sorted[frames / 2]);
+/* The one JSON line (ms: the frame times, sorted here). */
+static void print_result(const options *o, const int dim[3], double *ms,
+                         double classify_ms, double octree_ms)
+{
+    long frames = o->frames;
+    qsort(ms, (size_t)frames, sizeof(double), cmp_double);
+    double median = (frames % 2) ? ms[frames / 2]
+                                 : 0.5 * (ms[frames / 2 - 1] + ms[frames / 2]);
     char octree_buf[32] = "null";
     if (octree_ms >= 0)
         snprintf(octree_buf, sizeof octree_buf, "%.3f", octree_ms);
@@ -396,10 +413,50 @@ int main(int argc, char **argv)
            "\"frames\":%ld,\"size\":[%d,%d],\"view\":[%g,%g,%g],"
            "\"dims\":[%d,%d,%d],\"zoom\":%.6f,\"max_ray_opacity\":%g,"
            "\"octree_ms\":%s}\n",
-           mode, classify_ms, median, sorted[0], sorted[frames - 1], frames, W, H,
-           view.az, view.el, view.roll, nx, ny, nz, zoom, max_ray_opacity, octree_buf);
+           o->mode, classify_ms, median, ms[0], ms[frames - 1], frames, o->W, o->H,
+           o->view.az, o->view.el, o->view.roll, dim[0], dim[1], dim[2], o->zoom,
+           o->max_ray_opacity, octree_buf);
+}
 
-    free(sorted);
+int main(int argc, char **argv)
+{
+    options o = {0};
+    int dim[3];
+    double classify_ms, octree_ms;
+    anchor_voxel *raw_voxels;
+
+    o.mode = "ea";
+    o.frames = 10;
+    o.W = o.H = 512;
+    o.max_ray_opacity = 0.99;
+    parse_args(argc, argv, &o);
+    if (!strcmp(o.mode, "mip")) {
+        fprintf(stderr, "volpack_anchor: --mode mip: VolPack 1.1 has no "
+                        "maximum-intensity projection (compositing only)\n");
+        return 3;
+    }
+    if (strcmp(o.mode, "ea"))
+        die(2, "--mode %s: need ea (or mip, which VolPack lacks)", o.mode);
+
+    unsigned char *voxels = load_voxels(&o, dim);
+    vpContext *vpc = classify(&o, voxels, dim, &raw_voxels, &classify_ms, &octree_ms);
+    set_camera(vpc, &o, dim);
+
+    unsigned char *img = malloc((size_t)o.W * (size_t)o.H);
+    double *ms = malloc(sizeof(double) * (size_t)o.frames);
+    if (!img || !ms)
+        die(1, "%s", "out of memory");
+    vp_check(vpc, vpSetImage(vpc, img, o.W, o.H, o.W, VP_LUMINANCE), "vpSetImage");
+    for (long f = 0; f < o.frames; f++) {
+        double a = now_ms();
+        vp_check(vpc, vpRenderClassifiedVolume(vpc), "vpRenderClassifiedVolume");
+        ms[f] = now_ms() - a;
+    }
+    if (getenv("VOLPACK_ANCHOR_DEBUG"))
+        debug_dump(vpc, img, o.W, o.H);
+    write_picture(o.out, img, o.W, o.H);
+    print_result(&o, dim, ms, classify_ms, octree_ms);
+
     free(ms);
     free(img);
     vpDestroyContext(vpc);
