@@ -116,11 +116,11 @@ set_target_properties(shearcast-cli PROPERTIES OUTPUT_NAME shearcast)
 target_compile_options(shearcast-cli PRIVATE ${SC_WARNINGS})
 target_link_libraries(shearcast-cli PRIVATE shearcast_server shearcast_client shearcast)
 
-# Benchmark anchors (VolPack, VTK) and tools: built only when their
-# packages are present.
-if(EXISTS ${PROJECT_SOURCE_DIR}/bench/CMakeLists.txt)
-  add_subdirectory(bench)
-endif()
+# The benchmark program (bench/: the library shearcast_bench, whose entry
+# `shearcast bench` calls) and its anchors (VolPack, VTK), built only when
+# their packages are present.
+add_subdirectory(bench)
+target_link_libraries(shearcast-cli PRIVATE shearcast_bench)
 
 include(CTest)
 if(BUILD_TESTING)

@@ -1,3 +1,24 @@
+# The benchmark program (bench/README.md): every bench/*.c, by concern
+# (main, options, config, cases, sweep, anchors, goals, mpi, run, stats,
+# report, child), is the static library shearcast_bench; its one entry,
+# bench_main (bench.h), is what `shearcast bench` calls.  A library rather
+# than an executable of its own: `mpirun -n N shearcast bench --mpi` must
+# stay one process per rank that initialises MPI in the CLI's main, and the
+# tests and docs run `build/shearcast bench`.
+#
+# Its data, goals.json (the goals and the paths), is read at every run:
+# from $SC_SOURCE_DIR/bench, else from this source tree
+# (SC_BENCH_SOURCE_DIR), else from the copy made here in the build tree
+# (build/bench/goals.json, next to volpack_anchor).
+file(GLOB SC_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c)
+add_library(shearcast_bench STATIC ${SC_BENCH_SOURCES})
+target_include_directories(shearcast_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(shearcast_bench PRIVATE ${SC_WARNINGS})
+target_compile_definitions(shearcast_bench PRIVATE
+  SC_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(shearcast_bench PUBLIC shearcast)
+configure_file(goals.json ${CMAKE_CURRENT_BINARY_DIR}/goals.json COPYONLY)
+
 # Benchmark anchors (issue 3, bench/anchors/README.md): the renderers users
 # would pick instead of shearcast, built only when their packages are present.
 #

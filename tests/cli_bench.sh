@@ -116,7 +116,15 @@ sys.exit(0 if ok else 1)
 EOF
 fi
 
-# 3. Bad options: exit 2 with one line naming the option.
+# 3. --opt=value is --opt value.
+out="$TMP/eq"
+rm -rf "$out"
+"$SC" bench --tiny --frames=1 --threads-max=1 --no-anchors --no-plot \
+  --cases=tiny/frontal/mip/nearest --out="$out" >"$TMP/eq.log" 2>&1 \
+  || { bad "bench --opt=value exit $?"; cat "$TMP/eq.log"; }
+grep -q "frontal/mip/nearest" "$TMP/eq.log" || bad "--cases=...: no frontal/mip/nearest row"
+
+# 4. Bad options: exit 2 with one line naming the option.
 expect2() {
   local what=$1; shift
   "$SC" bench "$@" >"$TMP/err.out" 2>"$TMP/err.txt"
@@ -132,6 +140,14 @@ expect2 "--frames without value" --tiny --frames
 expect2 "--engines nope" --tiny --engines serial,nope
 expect2 "--size 0x5" --tiny --size 0x5
 expect2 "--out unwritable" --tiny --out /proc/no/such/dir
+expect2 "a flag with a value" --tiny --quick=1
+expect2 "--frames=0" --tiny --frames=0
+
+# 5. bench/goals.json (the goals and paths) is checked before anything runs.
+mkdir -p "$TMP/src/bench"
+echo '{"paths": {}, "goals": {}}' >"$TMP/src/bench/goals.json"
+SC_SOURCE_DIR="$TMP/src" expect2 "goals.json without paths" --tiny --no-plot --out "$TMP/g"
+grep -q "goals.json: paths.ch2" "$TMP/err.txt" || bad "goals.json message '$(cat "$TMP/err.txt")'"
 
 [ $fail = 0 ] && echo "ok: shearcast bench"
 exit $fail
