@@ -142,8 +142,8 @@ static const bopt bench_opts[] = {
          "threaded engine; serial runs once per case)"),
     CALL("--size", "WxH", set_size, "image size (default 512x512)"),
     CALL("--anchor-timeout", "S", set_anchor_timeout,
-         "seconds before an anchor run counts as missing\n"
-         "(default 300)"),
+         "seconds before an anchor run is killed and\n"
+         "reported as timeout (default 300)"),
     FLAG("--no-plot", plot, 0, "do not run bench/plot.py"),
     /* bench_main dispatches on --mpi before this table is read */
     CALL("--mpi", NULL, NULL,
