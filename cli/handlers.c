@@ -23,6 +23,37 @@ static void print_param(const sc_param *p)
            p->help);
 }
 
+static void print_param_table(const sc_param *table)
+{
+    if (!table || !table[0].name)
+        return;
+    printf("\n| parameter | type | default | range | runtime | help |\n"
+           "|---|---|---|---|---|---|\n");
+    for (const sc_param *p = table; p->name; p++) {
+        char def[64], range[96] = "";
+        sc_param_format_default(p, def, sizeof def);
+        if (p->type == SC_PARAM_INT || p->type == SC_PARAM_FLOAT)
+            snprintf(range, sizeof range, "[%g, %g]%s", p->min, p->max,
+                     (p->flags & SC_PARAM_AUTO) ? " or auto" : "");
+        else if (p->type == SC_PARAM_ENUM) {
+            size_t len = 0;
+            for (int i = 0; p->items && p->items[i].name; i++)
+                len += (size_t)snprintf(range + len, sizeof range - len, "%s%s",
+                                        i ? ", " : "", p->items[i].name);
+        }
+        printf("| `%s` | %s | `%s` | %s | %s | %s |\n", p->name,
+               sc_param_type_name(p->type), def, range,
+               (p->flags & SC_PARAM_RUNTIME) ? "yes" : "re-init", p->help);
+    }
+}
+
+static const char *engine_kind(const sc_engine_class *c)
+{
+    return c->flags & SC_ENGINE_DISTRIBUTED ? "MPI ranks (mpirun)"
+           : c->flags & SC_ENGINE_THREADED  ? "threads"
+                                            : "one thread";
+}
+
 /* docs/handlers.md is this output; a test keeps the two equal. */
 static void print_markdown(void)
 {
@@ -38,29 +69,18 @@ static void print_markdown(void)
             if ((int)(*c)->stage != s)
                 continue;
             printf("\n### `%s`\n\n%s.\n", (*c)->name, (*c)->help);
-            if (!(*c)->params || !(*c)->params[0].name)
-                continue;
-            printf("\n| parameter | type | default | range | runtime | help |\n"
-                   "|---|---|---|---|---|---|\n");
-            for (const sc_param *p = (*c)->params; p->name; p++) {
-                char def[64], range[96] = "";
-                sc_param_format_default(p, def, sizeof def);
-                if (p->type == SC_PARAM_INT || p->type == SC_PARAM_FLOAT)
-                    snprintf(range, sizeof range, "[%g, %g]%s", p->min, p->max,
-                             (p->flags & SC_PARAM_AUTO) ? " or auto" : "");
-                else if (p->type == SC_PARAM_ENUM) {
-                    size_t len = 0;
-                    for (int i = 0; p->items && p->items[i].name; i++)
-                        len += (size_t)snprintf(range + len, sizeof range - len,
-                                                "%s%s", i ? ", " : "",
-                                                p->items[i].name);
-                }
-                printf("| `%s` | %s | `%s` | %s | %s | %s |\n", p->name,
-                       sc_param_type_name(p->type), def, range,
-                       (p->flags & SC_PARAM_RUNTIME) ? "yes" : "re-init",
-                       p->help);
-            }
+            print_param_table((*c)->params);
         }
+    }
+    printf("\n## engines\n\n"
+           "`--engine NAME`; the options each engine reads besides the common ones are its "
+           "parameter table (`--threads`, `--generic`, `--ray-step`).\n");
+    for (int e = 0; e < SC_ENGINE_COUNT; e++) {
+        const sc_engine_class *c = sc_engine_class_get((sc_engine)e);
+        printf("\n### `%s`\n\n%s; runs on %s%s%s.\n", c->name, c->help, engine_kind(c),
+               c->flags & SC_ENGINE_SHEAR_WARP ? ", shear-warp" : "",
+               c->flags & SC_ENGINE_REFERENCE ? ", a reference" : "");
+        print_param_table(c->params);
     }
 }
 
@@ -104,6 +124,14 @@ int cli_handlers(int argc, char **argv)
             for (const sc_param *p = (*c)->params; p && p->name; p++)
                 print_param(p);
         }
+    }
+    printf("engines:\n");
+    for (int e = 0; e < SC_ENGINE_COUNT; e++) {
+        const sc_engine_class *c = sc_engine_class_get((sc_engine)e);
+        printf("  %-11s %s (%s)%s\n", c->name, c->help, engine_kind(c),
+               "");
+        for (const sc_param *p = c->params; p && p->name; p++)
+            print_param(p);
     }
     printf("\nSet a parameter with --set HANDLER.PARAM=VALUE (or "
            "STAGE.HANDLER.PARAM=VALUE).\n");

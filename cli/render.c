@@ -246,9 +246,7 @@ int cli_render(int argc, char **argv)
 
     /* mpi-columns, mpi-bricks: rank 0 reads (raw: every rank its own
      * columns or brick) */
-    if (ro.engine == SC_ENGINE_MPI_COLUMNS ? sc_mpi_volume_load(&ctx, in, &lopt, &vol)
-        : ro.engine == SC_ENGINE_MPI_BRICKS ? sc_mpi_bricks_volume_load(&ctx, in, &lopt, &vol)
-                                            : sc_volume_load(&ctx, in, &lopt, &vol))
+    if (sc_engine_volume_load(&ctx, ro.engine, in, &lopt, &vol))
         goto report;
 
     frame_ms = calloc((size_t)repeat, sizeof *frame_ms);

@@ -67,7 +67,7 @@ static int serve_mpi(sc_server_options *o, int engine_given)
     o->mpi = 1;
     if (sc_mpi_rank() == 0)
         rc = sc_server_create(&ctx, o, &g_server);
-    else if (o->engine != SC_ENGINE_MPI_COLUMNS && o->engine != SC_ENGINE_MPI_BRICKS)
+    else if (!(sc_engine_class_get(o->engine)->flags & SC_ENGINE_DISTRIBUTED))
         rc = SC_EINVAL;   /* rank 0 says why */
     if (sc_mpi_agree(&ctx, rc))
         return cli_report(&ctx);
@@ -189,10 +189,12 @@ int cli_serve(int argc, char **argv)
         signal(SIGPIPE, SIG_IGN);
         return serve_mpi(&o, engine_given);
     }
-    if (o.engine != SC_ENGINE_THREADS && o.engine != SC_ENGINE_SERIAL &&
-        o.engine != SC_ENGINE_GRID && o.engine != SC_ENGINE_RAYCAST)
-        return cli_usage_error("serve: --engine %s: the server runs threads, "
-                               "serial, grid or raycast", sc_engine_name(o.engine));
+    if (sc_engine_class_get(o.engine)->flags & SC_ENGINE_DISTRIBUTED) {
+        char names[160];
+        sc_engine_list(0, SC_ENGINE_DISTRIBUTED, names, sizeof names);
+        return cli_usage_error("serve: --engine %s: the server runs %s (the MPI engines "
+                               "under mpirun)", sc_engine_name(o.engine), names);
+    }
     if (sc_server_create(&ctx, &o, &g_server))
         return cli_report(&ctx);
     printf("%s\n", sc_server_url(g_server));

@@ -158,7 +158,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 if ((unsigned)e >= SC_ENGINE_COUNT)
                     fuzz_fail("engine '%s' parsed to %d", arg, (int)e);
                 /* the MPI engines need mpirun: the serial one instead */
-                ro.engine = e == SC_ENGINE_MPI_COLUMNS || e == SC_ENGINE_MPI_BRICKS
+                ro.engine = sc_engine_class_get(e)->flags & SC_ENGINE_DISTRIBUTED
                                 ? SC_ENGINE_SERIAL : e;
             }
         } else if (IS("size")) {

@@ -48,6 +48,11 @@ int sc_mpi_agree(sc_context *ctx, int rc);
  * rank, the same as sc_volume_load. */
 int sc_mpi_volume_load(sc_context *ctx, const char *path,
                        const sc_load_options *opts, sc_volume **out);
+/* The same for mpi-bricks: as sc_mpi_volume_load, except that raw and
+ * uncompressed NIfTI files are read per brick (every rank its own, by file
+ * offset).  sc_engine_volume_load picks the right one. */
+int sc_mpi_bricks_volume_load(sc_context *ctx, const char *path,
+                              const sc_load_options *opts, sc_volume **out);
 
 /* Collective: MPI_Barrier on MPI_COMM_WORLD (nothing without MPI). */
 void sc_mpi_barrier(void);

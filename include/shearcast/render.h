@@ -115,36 +115,66 @@ int sc_render(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
               const sc_render_options *opt, sc_image **out,
               sc_frame_stats *stats);
 
-/* Engine entry points (called by sc_render with the pipeline committed and
- * the output image allocated and zeroed). */
-int sc_engine_serial(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
-                     const sc_render_options *opt, sc_image *out,
-                     sc_frame_stats *stats);
-int sc_engine_raycast(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
-                      const sc_render_options *opt, sc_image *out,
-                      sc_frame_stats *stats);
-int sc_engine_threads(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
-                      const sc_render_options *opt, sc_image *out,
-                      sc_frame_stats *stats);
-int sc_engine_grid(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
-                   const sc_render_options *opt, sc_image *out,
-                   sc_frame_stats *stats);
-/* Collective over MPI_COMM_WORLD (see shearcast/mpi.h): vol is what
- * sc_mpi_volume_load gave this rank; the image lands on rank 0 (the
- * others' out stays black). */
-int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
-                          const sc_render_options *opt, sc_image *out,
-                          sc_frame_stats *stats);
-/* The same contract, sort-last (src/engine/mpi_bricks.c).  Load its volume
- * with sc_mpi_bricks_volume_load: as sc_mpi_volume_load, except that raw
- * and uncompressed NIfTI files are read per brick (every rank its own, by
- * file offset). */
-int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
-                         const sc_render_options *opt, sc_image *out,
-                         sc_frame_stats *stats);
+/* ---- engines as classes --------------------------------------------------
+ * An engine is one file whose only external symbol is a const
+ * sc_engine_class; src/engine/registry.c lists them in sc_engine order.
+ * sc_render commits the pipeline, allocates and clears the image, factors
+ * the view once (SC_ENGINE_SHEAR_WARP) and calls render with an
+ * sc_engine_job.  The CLI, the server's hello, `shearcast handlers` and
+ * the tests walk the table. */
+enum {
+    SC_ENGINE_SHEAR_WARP = 1u << 0,  /* gets the view factored by sc_render */
+    SC_ENGINE_THREADED = 1u << 1,    /* uses sc_render_options.threads */
+    SC_ENGINE_DISTRIBUTED = 1u << 2, /* collective over MPI_COMM_WORLD
+                                        (mpirun): every rank calls sc_render;
+                                        the volume comes from load */
+    SC_ENGINE_REFERENCE = 1u << 3    /* a plain reference the others equal */
+};
+
+/* What sc_render hands an engine: the pipeline committed, out allocated
+ * and black, stats zeroed. */
+typedef struct sc_engine_job {
+    const sc_volume *vol;      /* DISTRIBUTED: what load gave this rank */
+    sc_pipeline *p;
+    const sc_render_options *opt;
+    const sc_factor *f;        /* SHEAR_WARP: the view, factored once for
+                                  the whole volume; NULL otherwise */
+    sc_image *out;             /* DISTRIBUTED: lands on rank 0 only */
+    sc_frame_stats *stats;
+} sc_engine_job;
+
 struct sc_load_options;
-int sc_mpi_bricks_volume_load(sc_context *ctx, const char *path,
-                              const struct sc_load_options *opts, sc_volume **out);
+typedef struct sc_engine_class {
+    const char *name;          /* "--engine NAME" */
+    const char *help;          /* one line */
+    sc_engine id;              /* its index in the registry */
+    unsigned flags;            /* SC_ENGINE_* */
+    /* The render options it reads beyond the common ones, as a parameter
+     * table over sc_render_options (threads, generic, ray_step); NULL: none.
+     * Documentation and listings only: the options are parsed by their
+     * owners. */
+    const sc_param *params;
+    /* DISTRIBUTED: collective; the volume of this rank (rank 0 may hold
+     * the whole volume, the others a header; raw files per rank by
+     * offset).  NULL: sc_volume_load on one process. */
+    int (*load)(sc_context *ctx, const char *path,
+                const struct sc_load_options *opts, sc_volume **out);
+    /* DISTRIBUTED: collective; the whole volume's dimensions and spacing,
+     * the same on every rank, for the factorization.  NULL: vol's own. */
+    int (*geometry)(sc_context *ctx, const sc_volume *vol, int64_t dim[3],
+                    double spacing[3]);
+    int (*render)(sc_context *ctx, const sc_engine_job *job);
+} sc_engine_class;
+
+/* The class of an engine; NULL when e is not one. */
+const sc_engine_class *sc_engine_class_get(sc_engine e);
+/* Writes into buf the names of the engines whose flags have every bit of
+ * with and no bit of without, as "a, b or c" (truncated to size). */
+void sc_engine_list(unsigned with, unsigned without, char *buf, size_t size);
+/* Loads the volume an engine renders: its load hook (collective for the
+ * MPI engines), else sc_volume_load. */
+int sc_engine_volume_load(sc_context *ctx, sc_engine e, const char *path,
+                          const struct sc_load_options *opts, sc_volume **out);
 
 /* Monotonic clock in nanoseconds. */
 uint64_t sc_now_ns(void);

@@ -1,11 +1,12 @@
 /* The handler list as JSON: a generic walk over the registry and the
  * parameter tables (what `shearcast handlers --json` prints and the server
- * sends to clients). */
+ * sends to clients), with the engine classes and their options. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <jansson.h>
 #include <shearcast/handler.h>
+#include <shearcast/render.h>
 
 static json_t *param_json(const sc_param *p)
 {
@@ -83,6 +84,23 @@ int sc_handlers_json(sc_context *ctx, char **out)
         json_array_append_new(stages, st);
     }
     json_object_set_new(root, "stages", stages);
+    /* the engines: what --engine accepts, what runs where, their options */
+    json_t *engines = json_array();
+    for (int e = 0; e < SC_ENGINE_COUNT; e++) {
+        const sc_engine_class *c = sc_engine_class_get((sc_engine)e);
+        json_t *en = json_object(), *ps = json_array();
+        json_object_set_new(en, "name", json_string(c->name));
+        json_object_set_new(en, "help", json_string(c->help));
+        json_object_set_new(en, "distributed", json_boolean(c->flags & SC_ENGINE_DISTRIBUTED));
+        json_object_set_new(en, "threaded", json_boolean(c->flags & SC_ENGINE_THREADED));
+        json_object_set_new(en, "shear_warp", json_boolean(c->flags & SC_ENGINE_SHEAR_WARP));
+        json_object_set_new(en, "reference", json_boolean(c->flags & SC_ENGINE_REFERENCE));
+        for (const sc_param *p = c->params; p && p->name; p++)
+            json_array_append_new(ps, param_json(p));
+        json_object_set_new(en, "params", ps);
+        json_array_append_new(engines, en);
+    }
+    json_object_set_new(root, "engines", engines);
     *out = json_dumps(root, JSON_INDENT(2) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(15));
     json_decref(root);
     if (!*out)

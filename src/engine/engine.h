@@ -7,6 +7,15 @@
 #include "engine/pool.h"
 #include "engine/kernel.h"
 
+/* The engine classes (src/engine/registry.c lists them). */
+extern const sc_engine_class sc_engine_serial_class, sc_engine_raycast_class,
+    sc_engine_threads_class, sc_engine_grid_class, sc_engine_mpi_columns_class,
+    sc_engine_mpi_bricks_class;
+
+/* The options of the threaded shear-warp engines (threads, grid) and of
+ * the MPI engines (per rank). */
+extern const sc_param sc_engine_thread_params[], sc_engine_rank_params[];
+
 /* Slice k (front to back) of a factorization. */
 typedef struct sc_slice {
     int64_t z;             /* permuted slice index */
@@ -88,8 +97,8 @@ typedef struct sc_fast_frame {
     sc_image *inter;
 } sc_fast_frame;
 
-int sc_fast_frame_setup(sc_context *ctx, sc_pipeline *p, const sc_volume *vol,
-                        const sc_render_options *opt, sc_fast_frame *ff);
+/* job->f is the frame's factorization (copied into ff->f). */
+int sc_fast_frame_setup(sc_context *ctx, const sc_engine_job *job, sc_fast_frame *ff);
 void sc_fast_frame_release(sc_fast_frame *ff);
 
 /* Empty-space skipping along a row: starting at sample m of a row whose

@@ -1,4 +1,5 @@
 /* Shared pieces of the shear-warp engines. */
+#include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 #include "engine/engine.h"
@@ -298,17 +299,17 @@ int sc_brick_run(const uint8_t *vrow, int64_t xi, int m, int n, int64_t nx, int 
     return vis;
 }
 
-int sc_fast_frame_setup(sc_context *ctx, sc_pipeline *p, const sc_volume *vol,
-                        const sc_render_options *opt, sc_fast_frame *ff)
+int sc_fast_frame_setup(sc_context *ctx, const sc_engine_job *job, sc_fast_frame *ff)
 {
+    const sc_volume *vol = job->vol;
+    const sc_render_options *opt = job->opt;
+    sc_pipeline *p = job->p;
     const void *layout;
     sc_accel *a;
     int rc;
 
     memset(ff, 0, sizeof *ff);
-    if ((rc = sc_factorize(ctx, vol->dim, vol->spacing, &opt->view, opt->width,
-                           opt->height, opt->zoom, &ff->f)))
-        return rc;
+    ff->f = *job->f;
     if ((rc = sc_accel_get(ctx, p, vol, opt->threads, &a)))
         return rc;
     ff->accel = a;
@@ -372,3 +373,21 @@ void sc_fast_frame_release(sc_fast_frame *ff)
     ff->acc = NULL;
     sc_image_destroy(&ff->inter);
 }
+
+const sc_param sc_engine_thread_params[] = {
+    {"threads", "worker threads (0: all cores)", SC_PARAM_INT,
+     offsetof(sc_render_options, threads), {.i = 0}, 0, 1024, SC_PARAM_RUNTIME, NULL},
+    {"generic", "run the handlers, never a fused kernel (for comparison)", SC_PARAM_BOOL,
+     offsetof(sc_render_options, generic), {.i = 0}, 0, 1, SC_PARAM_RUNTIME | SC_PARAM_ADVANCED,
+     NULL},
+    {NULL},
+};
+
+const sc_param sc_engine_rank_params[] = {
+    {"threads", "worker threads per rank (0: one)", SC_PARAM_INT,
+     offsetof(sc_render_options, threads), {.i = 0}, 0, 1024, SC_PARAM_RUNTIME, NULL},
+    {"generic", "run the handlers, never a fused kernel (for comparison)", SC_PARAM_BOOL,
+     offsetof(sc_render_options, generic), {.i = 0}, 0, 1, SC_PARAM_RUNTIME | SC_PARAM_ADVANCED,
+     NULL},
+    {NULL},
+};

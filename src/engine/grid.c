@@ -305,17 +305,16 @@ void sc_grid_tile_free(sc_grid_tile *t)
     sc_worker_release(&t->wk);
 }
 
-int sc_engine_grid(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
-                   const sc_render_options *opt, sc_image *out,
-                   sc_frame_stats *stats)
+static int grid_render(sc_context *ctx, const sc_engine_job *ej)
 {
+    sc_frame_stats *stats = ej->stats;
     uint64_t t_setup = sc_now_ns();
     sc_fast_frame ff;
     struct grid_job job;
     int rc, nw = 0, ntiles = 0;
 
     memset(&job, 0, sizeof job);
-    if ((rc = sc_fast_frame_setup(ctx, p, vol, opt, &ff)))
+    if ((rc = sc_fast_frame_setup(ctx, ej, &ff)))
         goto done;
     nw = sc_pool_size(ff.accel->pool);
     job.g.f = &ff.f;
@@ -352,7 +351,7 @@ int sc_engine_grid(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     for (int s = 0; s < SC_STAGE_COUNT; s++)
         stats->stage_ms[s] /= ntiles;
     rc = sc_engine_finish(ctx, ff.accel->pool, &ff.fr, ff.h, ff.spanner.need_rgba,
-                          ff.acc, ff.inter, out, stats, opt->timings);
+                          ff.acc, ff.inter, ej->out, stats, ej->opt->timings);
 done:
     for (int w = 0; job.tiles && w < ntiles; w++)
         sc_grid_tile_free(&job.tiles[w]);
@@ -362,3 +361,12 @@ done:
     sc_fast_frame_release(&ff);
     return rc;
 }
+
+const sc_engine_class sc_engine_grid_class = {
+    .name = "grid",
+    .help = "the paper's worker grid: fixed volume tiles, intermediate strips handed to 8 neighbours",
+    .id = SC_ENGINE_GRID,
+    .flags = SC_ENGINE_SHEAR_WARP | SC_ENGINE_THREADED,
+    .params = sc_engine_thread_params,
+    .render = grid_render,
+};

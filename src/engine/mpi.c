@@ -1026,7 +1026,7 @@ static int reduce_acc(float *acc, int64_t npix, int rank)
 
 /* ---- the engine ------------------------------------------------------ */
 
-int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
+static int mpi_columns_render_(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
                           const sc_render_options *opt, sc_image *out,
                           sc_frame_stats *stats)
 {
@@ -1337,7 +1337,7 @@ int sc_mpi_last_frame_report(sc_mpi_frame_report *frame, sc_mpi_rank_report *ran
     return 0;
 }
 
-int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
+static int mpi_columns_render_(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
                           const sc_render_options *opt, sc_image *out,
                           sc_frame_stats *stats)
 {
@@ -1351,3 +1351,18 @@ int sc_engine_mpi_columns(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
 }
 
 #endif
+
+static int mpi_columns_render(sc_context *ctx, const sc_engine_job *job)
+{
+    return mpi_columns_render_(ctx, job->vol, job->p, job->opt, job->out, job->stats);
+}
+
+const sc_engine_class sc_engine_mpi_columns_class = {
+    .name = "mpi-columns",
+    .help = "the worker grid on MPI ranks (mpirun -n N): each rank holds only its volume columns",
+    .id = SC_ENGINE_MPI_COLUMNS,
+    .flags = SC_ENGINE_DISTRIBUTED | SC_ENGINE_THREADED,
+    .params = sc_engine_rank_params,
+    .load = sc_mpi_volume_load,
+    .render = mpi_columns_render,
+};

@@ -719,7 +719,7 @@ static void xfer(MPI_Comm c, int tag, int peer_out, crect out, int peer_in, crec
 
 /* ---- the engine ------------------------------------------------------ */
 
-int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
+static int mpi_bricks_render_(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
                          const sc_render_options *opt, sc_image *out,
                          sc_frame_stats *stats)
 {
@@ -1106,7 +1106,7 @@ int sc_mpi_bricks_volume_load(sc_context *ctx, const char *path,
     return sc_volume_load(ctx, path, opts, out);
 }
 
-int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
+static int mpi_bricks_render_(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
                          const sc_render_options *opt, sc_image *out,
                          sc_frame_stats *stats)
 {
@@ -1120,3 +1120,18 @@ int sc_engine_mpi_bricks(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
 }
 
 #endif
+
+static int mpi_bricks_render(sc_context *ctx, const sc_engine_job *job)
+{
+    return mpi_bricks_render_(ctx, job->vol, job->p, job->opt, job->out, job->stats);
+}
+
+const sc_engine_class sc_engine_mpi_bricks_class = {
+    .name = "mpi-bricks",
+    .help = "sort-last on MPI ranks (mpirun -n N): volume bricks, partial images composited in depth order",
+    .id = SC_ENGINE_MPI_BRICKS,
+    .flags = SC_ENGINE_DISTRIBUTED | SC_ENGINE_THREADED,
+    .params = sc_engine_rank_params,
+    .load = sc_mpi_bricks_volume_load,
+    .render = mpi_bricks_render,
+};

@@ -25,25 +25,23 @@
         }                                                                     \
     } while (0)
 
-int sc_engine_serial(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
-                     const sc_render_options *opt, sc_image *out,
-                     sc_frame_stats *stats)
+static int serial_render(sc_context *ctx, const sc_engine_job *job)
 {
+    const sc_volume *vol = job->vol;
+    const sc_render_options *opt = job->opt;
+    const sc_factor f = *job->f;
+    sc_image *out = job->out;
+    sc_frame_stats *stats = job->stats;
     uint64_t t_setup = sc_now_ns(), ns[SC_STAGE_COUNT] = {0};
     uint64_t calls[SC_STAGE_COUNT] = {0}, samples = 0;
     sc_handler *h[SC_STAGE_COUNT];
-    sc_factor f;
     sc_frame fr;
     sc_image *inter = NULL;
     float *acc = NULL, *value = NULL, *t = NULL, *rgba = NULL, *grad = NULL;
     int rc, timing = opt->timings, need_rgba, need_grad;
     int64_t npix;
 
-    rc = sc_factorize(ctx, vol->dim, vol->spacing, &opt->view, opt->width,
-                      opt->height, opt->zoom, &f);
-    if (rc)
-        return rc;
-    if ((rc = sc_engine_prepare(ctx, p, vol, &f, &fr, h)))
+    if ((rc = sc_engine_prepare(ctx, job->p, vol, &f, &fr, h)))
         return rc;
     need_rgba = (h[SC_INTEGRATE]->cls->flags & SC_HANDLER_NEEDS_RGBA) != 0;
     need_grad = need_rgba && h[SC_SHADE]->cls->shade &&
@@ -111,3 +109,11 @@ done:
     sc_image_destroy(&inter);
     return rc;
 }
+
+const sc_engine_class sc_engine_serial_class = {
+    .name = "serial",
+    .help = "plain shear-warp on one thread: the reference the fast engines equal",
+    .id = SC_ENGINE_SERIAL,
+    .flags = SC_ENGINE_SHEAR_WARP | SC_ENGINE_REFERENCE,
+    .render = serial_render,
+};

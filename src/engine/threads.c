@@ -132,17 +132,16 @@ static void band_worker(void *arg, int wi, int nw)
     }
 }
 
-int sc_engine_threads(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
-                      const sc_render_options *opt, sc_image *out,
-                      sc_frame_stats *stats)
+static int threads_render(sc_context *ctx, const sc_engine_job *ej)
 {
+    sc_frame_stats *stats = ej->stats;
     uint64_t t_setup = sc_now_ns();
     sc_fast_frame ff;
     struct job job;
     int rc, nw = 0;
 
     memset(&job, 0, sizeof job);
-    if ((rc = sc_fast_frame_setup(ctx, p, vol, opt, &ff)))
+    if ((rc = sc_fast_frame_setup(ctx, ej, &ff)))
         goto done;
     nw = sc_pool_size(ff.accel->pool);
     job.ff = &ff;
@@ -168,7 +167,7 @@ int sc_engine_threads(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     sc_pool_run(ff.accel->pool, band_worker, &job);
     sc_workers_stats(job.ws, nw, stats);
     rc = sc_engine_finish(ctx, ff.accel->pool, &ff.fr, ff.h, ff.spanner.need_rgba,
-                          ff.acc, ff.inter, out, stats, opt->timings);
+                          ff.acc, ff.inter, ej->out, stats, ej->opt->timings);
 done:
     for (int i = 0; job.ws && i < nw; i++)
         sc_worker_release(&job.ws[i]);
@@ -179,3 +178,12 @@ done:
     sc_fast_frame_release(&ff);
     return rc;
 }
+
+const sc_engine_class sc_engine_threads_class = {
+    .name = "threads",
+    .help = "shear-warp on all cores: bands of rows, fused SIMD kernels, empty-space skipping (default)",
+    .id = SC_ENGINE_THREADS,
+    .flags = SC_ENGINE_SHEAR_WARP | SC_ENGINE_THREADED,
+    .params = sc_engine_thread_params,
+    .render = threads_render,
+};

@@ -13,6 +13,7 @@
  * spans of samples of one ray, and integrated here, per the contract's
  * mode, from the integrate handler's `mode`.
  */
+#include <stddef.h>
 #include <shearcast/render.h>
 #include <shearcast/view.h>
 #include "core/alloc.h"
@@ -174,10 +175,13 @@ static int rc_clip(const double q0[3], const double dq[3], const double lo[3],
     return 1;
 }
 
-int sc_engine_raycast(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
-                      const sc_render_options *opt, sc_image *out,
-                      sc_frame_stats *stats)
+static int raycast_render(sc_context *ctx, const sc_engine_job *job)
 {
+    const sc_volume *vol = job->vol;
+    sc_pipeline *p = job->p;
+    const sc_render_options *opt = job->opt;
+    sc_image *out = job->out;
+    sc_frame_stats *stats = job->stats;
     uint64_t t_start = sc_now_ns();
     sc_handler *cls, *sh, *integ;
     sc_handler *used[3];
@@ -434,3 +438,19 @@ done:
     }
     return status;
 }
+
+static const sc_param raycast_params[] = {
+    {"ray_step", "step along the ray in object units (0: a quarter of the smallest "
+     "spacing)", SC_PARAM_FLOAT, offsetof(sc_render_options, ray_step), {.d = 0.0}, 0.0,
+     1e30, SC_PARAM_RUNTIME, NULL},
+    {NULL},
+};
+
+const sc_engine_class sc_engine_raycast_class = {
+    .name = "raycast",
+    .help = "brute-force trilinear 3-D ray caster: the slow reference",
+    .id = SC_ENGINE_RAYCAST,
+    .flags = SC_ENGINE_REFERENCE,
+    .params = raycast_params,
+    .render = raycast_render,
+};

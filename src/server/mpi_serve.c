@@ -60,8 +60,7 @@ static int load(sc_context *ctx, sc_engine engine, const char *path,
     lo.max_bytes = max_bytes;
     lo.data_root = root && root[0] ? root : NULL;
     lo.attached_only = attached;
-    return engine == SC_ENGINE_MPI_BRICKS ? sc_mpi_bricks_volume_load(ctx, path, &lo, out)
-                                          : sc_mpi_volume_load(ctx, path, &lo, out);
+    return sc_engine_volume_load(ctx, engine, path, &lo, out);
 }
 
 /* The full state of p: the active handlers, every parameter of every

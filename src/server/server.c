@@ -1014,11 +1014,12 @@ int sc_server_create(sc_context *ctx, const sc_server_options *opt,
         goto fail;
     }
     if (srv->opt.mpi) {
-        if (srv->opt.engine != SC_ENGINE_MPI_COLUMNS &&
-            srv->opt.engine != SC_ENGINE_MPI_BRICKS) {
+        const sc_engine_class *ec = sc_engine_class_get(srv->opt.engine);
+        if (!ec || !(ec->flags & SC_ENGINE_DISTRIBUTED)) {
+            char names[160];
+            sc_engine_list(SC_ENGINE_DISTRIBUTED, 0, names, sizeof names);
             rc = sc_error(ctx, SC_EINVAL, "serve under MPI: the engine must be "
-                          "mpi-columns or mpi-bricks (not %s)",
-                          sc_engine_name(srv->opt.engine));
+                          "%s (not %s)", names, sc_engine_name(srv->opt.engine));
             goto fail;
         }
         srv->opt.workers = 1;   /* sc_server_work is the one */

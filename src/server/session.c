@@ -151,8 +151,8 @@ static int engine_allowed(const sc_server *srv, sc_engine e)
 {
     if (srv->opt.mpi)   /* the ranks load volumes for this one engine */
         return e == srv->opt.engine;
-    return e == SC_ENGINE_THREADS || e == SC_ENGINE_SERIAL ||
-           e == SC_ENGINE_GRID || e == SC_ENGINE_RAYCAST;
+    const sc_engine_class *c = sc_engine_class_get(e);
+    return c && !(c->flags & SC_ENGINE_DISTRIBUTED);
 }
 
 json_t *sc_srv_hello_fixed(sc_context *ctx, sc_server *srv)
