@@ -63,6 +63,8 @@ pkg_check_modules(LWS REQUIRED IMPORTED_TARGET libwebsockets)
 # client library, which add libwebsockets.
 file(GLOB_RECURSE SC_LIB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.c)
 list(FILTER SC_LIB_SOURCES EXCLUDE REGEX "/src/(server|client)/")
+# MPI itself: added below when CMake finds MPI (src/engine/mpi_runtime.h).
+list(FILTER SC_LIB_SOURCES EXCLUDE REGEX "/src/engine/(mpi_world|comm_mpi)\\.c$")
 add_library(shearcast STATIC ${SC_LIB_SOURCES})
 target_include_directories(shearcast
   PUBLIC ${PROJECT_SOURCE_DIR}/include
@@ -82,11 +84,16 @@ target_link_libraries(shearcast
   PUBLIC PNG::PNG ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY} ZLIB::ZLIB BZip2::BZip2 PkgConfig::JANSSON
          ${TEEM_LIBRARY} PkgConfig::TURBOJPEG Threads::Threads m)
 
-# MPI (optional): the mpi-columns engine.  Without it src/engine/mpi.c and
-# comm_mpi.c compile to "not built" errors; -DCMAKE_DISABLE_FIND_PACKAGE_MPI=ON
-# builds without it on a machine that has it.
+# MPI (optional): the MPI engines.  The runtime on MPI is
+# src/engine/mpi_world.c and the grid's Cartesian hand-over comm_mpi.c, the
+# only files that include mpi.h; without them the library runs as one rank
+# (mpi_single.c) and the MPI engines say "not built".
+# -DCMAKE_DISABLE_FIND_PACKAGE_MPI=ON builds without MPI on a machine that
+# has it.
 find_package(MPI COMPONENTS C)
 if(MPI_C_FOUND)
+  target_sources(shearcast PRIVATE ${PROJECT_SOURCE_DIR}/src/engine/mpi_world.c
+                                   ${PROJECT_SOURCE_DIR}/src/engine/comm_mpi.c)
   target_compile_definitions(shearcast PUBLIC SC_HAVE_MPI=1)
   target_link_libraries(shearcast PUBLIC MPI::MPI_C)
   message(STATUS "shearcast: MPI found (${MPI_C_VERSION}): engine mpi-columns built")

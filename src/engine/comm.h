@@ -35,6 +35,8 @@ typedef struct sc_comm_ops {
 struct sc_comm {
     const sc_comm_ops *ops;
     int px, py;                 /* the grid */
+    uint64_t bytes_sent;        /* strip bytes this worker sent, and */
+    uint64_t exchanges;         /* exchanges, since it was made (MPI) */
 };
 
 /* Worker index of the torus neighbour of worker w in direction (dx, dy). */
@@ -50,13 +52,12 @@ static inline int sc_comm_neighbour(const sc_comm *c, int w, int dx, int dy)
 int sc_comm_shm_create(sc_context *ctx, int px, int py, int max_pixels,
                        sc_comm **out);
 
-/* MPI (built with SC_HAVE_MPI): this rank is worker `rank` of a px × py
- * periodic Cartesian communicator made from the MPI communicator *mpi_comm
- * (an MPI_Comm passed by address, so this header needs no mpi.h); ranks at
- * or past px·py get no communicator (*out = NULL, SC_OK).  Strips of at
+/* MPI (comm_mpi.c, only in a build with MPI; reached through the
+ * runtime's grid, src/engine/mpi_runtime.h): this rank is worker `rank` of
+ * a px × py periodic Cartesian communicator made from MPI_COMM_WORLD; ranks
+ * at or past px·py get no communicator (*out = NULL, SC_OK).  Strips of at
  * most max_pixels. */
-int sc_comm_mpi_create(sc_context *ctx, const void *mpi_comm, int px, int py,
-                       int max_pixels, sc_comm **out);
+int sc_comm_mpi_create(sc_context *ctx, int px, int py, int max_pixels, sc_comm **out);
 
 /* The per-worker half of the grid engine, shared by the threaded grid
  * (src/engine/grid.c, one tile per thread) and the MPI columns engine

@@ -12,13 +12,13 @@
  * apart when two directions lead to the same rank (px or py of 1 or 2);
  * MPI's non-overtaking order keeps successive exchanges apart.
  *
- * Without MPI in the build, sc_comm_mpi_create reports that. */
+ * Compiled only with MPI; the runtime's table (mpi_world.c) hands
+ * sc_comm_mpi_create out, and the one-rank runtime has its own 1 × 1 grid. */
 #include <stdlib.h>
 #include <string.h>
 #include "engine/comm.h"
 #include "core/alloc.h"
 
-#ifdef SC_HAVE_MPI
 #include <mpi.h>
 
 typedef struct mpi_comm {
@@ -28,10 +28,6 @@ typedef struct mpi_comm {
     int nb[SC_DIRS];            /* neighbour rank per direction */
     float *rbuf;                /* SC_DIRS × max_pixels × 4 */
 } mpi_comm;
-
-/* Bytes and exchanges of this process since the last reset (mpi.c reads
- * them for its per-frame statistics). */
-unsigned long long sc_comm_mpi_bytes_sent, sc_comm_mpi_exchanges;
 
 static int mpi_exchange(sc_comm *base, int w, const sc_strip send[SC_DIRS],
                         sc_strip recv[SC_DIRS])
@@ -55,11 +51,11 @@ static int mpi_exchange(sc_comm *base, int w, const sc_strip send[SC_DIRS],
             continue;
         MPI_Isend(send[d].px, send[d].count * 4, MPI_FLOAT, c->nb[d], d, c->cart,
                   &req[nreq++]);
-        sc_comm_mpi_bytes_sent += (unsigned long long)send[d].count * 4 * sizeof(float);
+        c->base.bytes_sent += (unsigned long long)send[d].count * 4 * sizeof(float);
     }
     if (MPI_Waitall(nreq, req, st) != MPI_SUCCESS)
         return SC_EINTERNAL;
-    sc_comm_mpi_exchanges++;
+    c->base.exchanges++;
     for (int d = 0; d < SC_DIRS; d++) {
         int n = 0;
         recv[d].count = 0;
@@ -87,10 +83,9 @@ static void mpi_destroy(sc_comm *base)
 
 static const sc_comm_ops mpi_ops = {mpi_exchange, mpi_destroy};
 
-int sc_comm_mpi_create(sc_context *ctx, const void *mpi_comm_ptr, int px, int py,
-                       int max_pixels, sc_comm **out)
+int sc_comm_mpi_create(sc_context *ctx, int px, int py, int max_pixels, sc_comm **out)
 {
-    MPI_Comm world = *(const MPI_Comm *)mpi_comm_ptr, cart = MPI_COMM_NULL;
+    MPI_Comm world = MPI_COMM_WORLD, cart = MPI_COMM_NULL;
     int dims[2] = {py, px}, periods[2] = {1, 1};
     *out = NULL;
     /* collective over world: ranks past px·py get MPI_COMM_NULL */
@@ -125,19 +120,3 @@ int sc_comm_mpi_create(sc_context *ctx, const void *mpi_comm_ptr, int px, int py
     *out = &c->base;
     return SC_OK;
 }
-
-#else
-
-int sc_comm_mpi_create(sc_context *ctx, const void *mpi_comm_ptr, int px, int py,
-                       int max_pixels, sc_comm **out)
-{
-    (void)mpi_comm_ptr;
-    (void)px;
-    (void)py;
-    (void)max_pixels;
-    *out = NULL;
-    return sc_error(ctx, SC_EINVAL, "the MPI hand-over is not built (shearcast was "
-                    "built without MPI)");
-}
-
-#endif

@@ -35,102 +35,14 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
-#include <sys/resource.h>
 #include <unistd.h>
 #include <shearcast/mpi.h>
 #include "engine/accel.h"
 #include "engine/comm.h"
 #include "engine/engine.h"
 #include "engine/mpi_internal.h"
+#include "engine/mpi_runtime.h"
 #include "core/alloc.h"
-
-/* ---- memory of this process (also without MPI) ---------------------- */
-
-int sc_mpi_reset_peak(void)
-{
-    FILE *f = fopen("/proc/self/clear_refs", "w");
-    if (!f)
-        return -1;
-    int ok = fputs("5", f) >= 0;
-    ok = fclose(f) == 0 && ok;
-    return ok ? 0 : -1;
-}
-
-#ifdef SC_HAVE_MPI
-/* VmHWM and VmRSS from /proc/self/status (−1 where missing). */
-static void proc_rss(long *hwm, long *rss)
-{
-    char line[256];
-    FILE *f = fopen("/proc/self/status", "r");
-    *hwm = *rss = -1;
-    if (!f)
-        return;
-    while (fgets(line, sizeof line, f)) {
-        if (!strncmp(line, "VmHWM:", 6))
-            *hwm = strtol(line + 6, NULL, 10);
-        else if (!strncmp(line, "VmRSS:", 6))
-            *rss = strtol(line + 6, NULL, 10);
-    }
-    fclose(f);
-}
-
-static long peak_rss(void)
-{
-    struct rusage ru;
-    if (getrusage(RUSAGE_SELF, &ru))
-        return -1;
-    return ru.ru_maxrss;
-}
-#endif
-
-#ifdef SC_HAVE_MPI
-#include <mpi.h>
-
-extern unsigned long long sc_comm_mpi_bytes_sent, sc_comm_mpi_exchanges;
-
-static int g_inited_here, g_rank, g_size = 1;
-
-int sc_mpi_built(void)
-{
-    return 1;
-}
-
-int sc_mpi_active(void)
-{
-    int a = 0, f = 0;
-    MPI_Initialized(&a);
-    if (a)
-        MPI_Finalized(&f);
-    return a && !f;
-}
-
-int sc_mpi_init(int *argc, char ***argv, int force)
-{
-    int already = 0;
-    MPI_Initialized(&already);
-    if (!already) {
-        if (!force && !getenv("OMPI_COMM_WORLD_SIZE") && !getenv("PMI_SIZE") &&
-            !getenv("PMIX_RANK"))
-            return SC_OK;
-        /* a rank's threads composite; only the thread that called
-         * sc_mpi_init (the pool's worker 0) calls MPI */
-        int provided = MPI_THREAD_SINGLE;
-        if (MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided) != MPI_SUCCESS)
-            return SC_EINTERNAL;
-        g_inited_here = 1;
-    }
-    MPI_Comm_rank(MPI_COMM_WORLD, &g_rank);
-    MPI_Comm_size(MPI_COMM_WORLD, &g_size);
-    return SC_OK;
-}
-
-static void cache_release(void);
-
-void sc_mpi_barrier(void)
-{
-    if (sc_mpi_active())
-        MPI_Barrier(MPI_COMM_WORLD);
-}
 
 /* The last frame's report (rank 0: every rank's entry). */
 static sc_mpi_frame_report g_frame;
@@ -149,30 +61,6 @@ int sc_mpi_last_frame_report(sc_mpi_frame_report *frame, sc_mpi_rank_report *ran
     return g_nranks;
 }
 
-int sc_mpi_memory_report(sc_mpi_rank_report *ranks, int max_ranks)
-{
-    sc_mpi_rank_report me, *all = NULL;
-    int rank = sc_mpi_rank(), n = sc_mpi_size();
-    memset(&me, 0, sizeof me);
-    me.rank = rank;
-    me.peak_rss_kib = peak_rss();
-    proc_rss(&me.hwm_kib, &me.rss_kib);
-    if (!sc_mpi_active()) {
-        if (ranks && max_ranks > 0)
-            ranks[0] = me;
-        return 1;
-    }
-    if (rank == 0 && !(all = sc_calloc((size_t)n, sizeof *all)))
-        n = 0;     /* MPI_Gather still runs; the report is lost */
-    MPI_Gather(&me, (int)sizeof me, MPI_BYTE, all, (int)sizeof me, MPI_BYTE, 0, MPI_COMM_WORLD);
-    if (rank != 0)
-        return 0;
-    for (int r = 0; all && ranks && r < n && r < max_ranks; r++)
-        ranks[r] = all[r];
-    free(all);
-    return n;
-}
-
 /* Threads of this rank (kept across frames; --threads per rank). */
 static sc_pool *g_pool;
 
@@ -189,60 +77,6 @@ int sc_mpi_pool(sc_context *ctx, int nthreads, sc_pool **out)
     }
     *out = g_pool;
     return SC_OK;
-}
-
-void sc_mpi_finalize(void)
-{
-    cache_release();
-    if (g_inited_here && sc_mpi_active())
-        MPI_Finalize();
-    g_inited_here = 0;
-}
-
-int sc_mpi_rank(void)
-{
-    if (!sc_mpi_active())
-        return 0;
-    MPI_Comm_rank(MPI_COMM_WORLD, &g_rank);
-    return g_rank;
-}
-
-int sc_mpi_size(void)
-{
-    if (!sc_mpi_active())
-        return 1;
-    MPI_Comm_size(MPI_COMM_WORLD, &g_size);
-    return g_size;
-}
-
-int sc_mpi_agree(sc_context *ctx, int rc)
-{
-    if (!sc_mpi_active())
-        return rc;
-    int rank = sc_mpi_rank(), size = sc_mpi_size();
-    int mine = rc ? rank : size, first = size;
-    MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
-    if (first == size)
-        return SC_OK;
-    struct {
-        int code;
-        char msg[SC_MSG_MAX];
-    } m;
-    memset(&m, 0, sizeof m);
-    if (rank == first) {
-        m.code = rc;
-        if (size > 1)
-            snprintf(m.msg, sizeof m.msg, "rank %d: %s", rank,
-                     ctx && ctx->code ? ctx->msg : sc_strerror(rc));
-        else
-            snprintf(m.msg, sizeof m.msg, "%s", ctx && ctx->code ? ctx->msg : sc_strerror(rc));
-    }
-    MPI_Bcast(&m, (int)sizeof m, MPI_BYTE, first, MPI_COMM_WORLD);
-    if (ctx) {
-        ctx->code = m.code;
-        snprintf(ctx->msg, sizeof ctx->msg, "%s", m.msg);
-    }
-    return m.code;
 }
 
 /* ---- the volume: header on every rank, data where it lives ---------- */
@@ -299,9 +133,9 @@ int sc_mpi_frame_volume(sc_context *ctx, const char *engine, const char *loader,
     }
     if ((rc = sc_mpi_agree(ctx, rc)))
         return rc;
-    MPI_Bcast(hd, (int)sizeof *hd, MPI_BYTE, 0, MPI_COMM_WORLD);
-    MPI_Bcast(key, 3, MPI_UINT64_T, 0, MPI_COMM_WORLD);
-    MPI_Bcast(raw, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    sc_mpi_bcast(hd, sizeof *hd, 0);
+    sc_mpi_bcast(key, 3 * sizeof key[0], 0);
+    sc_mpi_bcast(raw, sizeof *raw, 0);
     if (*raw && src->vol != vol)
         rc = sc_error(ctx, SC_EINVAL, "engine %s: this rank did not load the raw file (%s on "
                       "every rank)", engine, loader);
@@ -390,7 +224,7 @@ int sc_mpi_offset_load(sc_context *ctx, const char *path, const sc_load_options 
         }
         if ((rc = sc_mpi_agree(ctx, rc)))
             return rc;
-        MPI_Bcast(&m, (int)sizeof m, MPI_BYTE, 0, MPI_COMM_WORLD);
+        sc_mpi_bcast(&m, sizeof m, 0);
         if (m.gz) {
             *gz = 1;
             *vol_bytes = (uint64_t)(m.h.dim[0] * m.h.dim[1] * m.h.dim[2]) *
@@ -480,7 +314,7 @@ int sc_mpi_rank0_load(sc_context *ctx, const char *path, const sc_load_options *
     }
     if (rank == 0)
         sc_mpi_header_of(v, &h);
-    MPI_Bcast(&h, (int)sizeof h, MPI_BYTE, 0, MPI_COMM_WORLD);
+    sc_mpi_bcast(&h, sizeof h, 0);
     if (rank != 0) {
         v = sc_calloc(1, sizeof *v);
         if (v) {
@@ -528,17 +362,6 @@ typedef struct tile_cache {
 } tile_cache;
 
 static tile_cache g_tile;
-
-static void cache_release(void)
-{
-    sc_pool_destroy(&g_pool);
-    free(g_ranks);
-    g_ranks = NULL;
-    g_nranks = 0;
-    free(g_tile.data);
-    memset(&g_tile, 0, sizeof g_tile);
-    sc_mpi_source_clear(&g_raw);
-}
 
 /* The permuted box [x0,x1) × [y0,y1) × [0,n2) of vol's (object-order)
  * data into dst (x fastest). */
@@ -644,7 +467,7 @@ done:
 void sc_mpi_data_range(const void *data, sc_dtype type, int64_t n, double slope,
                        double inter, double *vmin, double *vmax)
 {
-    double lo = INFINITY, hi = -INFINITY, r[2], all[2];
+    double lo = INFINITY, hi = -INFINITY, r[2];
     if (data) {
         sc_volume v;
         memset(&v, 0, sizeof v);
@@ -660,9 +483,9 @@ void sc_mpi_data_range(const void *data, sc_dtype type, int64_t n, double slope,
     }
     r[0] = lo;     /* min and −max in one reduction */
     r[1] = -hi;
-    MPI_Allreduce(r, all, 2, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
-    lo = all[0];
-    hi = -all[1];
+    sc_mpi_allreduce(r, 2, SC_MPI_DOUBLE, SC_MPI_MIN);
+    lo = r[0];
+    hi = -r[1];
     if (lo > hi)
         lo = hi = 0.0;   /* no finite voxel anywhere */
     lo = lo * slope + inter;
@@ -784,7 +607,6 @@ static int transpose_tile(sc_context *ctx, tile_cache *old, const sc_factor *f, 
     const int was = tile_box(old->n, old->perm, old->px, old->py, rank, 0, &mine_old);
     const int is = tile_box(f->n, f->perm, px, py, rank, 1, &mine_new);
     int64_t ns = 0, nr = 0;
-    MPI_Datatype el;
 
     if (!cnt)
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for the transposition's counts");
@@ -834,10 +656,7 @@ static int transpose_tile(sc_context *ctx, tile_cache *old, const sc_factor *f, 
     old->data = NULL;
     if ((rc = sc_mpi_agree(ctx, rc)))
         goto done;
-    MPI_Type_contiguous((int)es, MPI_BYTE, &el);
-    MPI_Type_commit(&el);
-    MPI_Alltoallv(sbuf, scount, sdisp, el, rbuf, rcount, rdisp, el, MPI_COMM_WORLD);
-    MPI_Type_free(&el);
+    sc_mpi_runtime()->alltoallv(sbuf, scount, sdisp, rbuf, rcount, rdisp, es);
     /* each block is a box of the new copy in its own order: rows along x */
     for (int r = 0; is && r < size; r++) {
         if (!rcount[r] || !tile_box(old->n, old->perm, old->px, old->py, r, 0, &b) ||
@@ -871,9 +690,8 @@ static int fetch_tile(sc_context *ctx, const sc_volume *vol, const sc_mpi_header
      * ranks hold (every rank decides alike; agreed to be sure) */
     tile_cache old = g_tile;
     int tr = g_retile == SC_MPI_RETILE_TRANSPOSE && old.valid &&
-             !memcmp(old.key, key, 3 * sizeof key[0]), all = 0;
-    MPI_Allreduce(&tr, &all, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
-    tr = all;
+             !memcmp(old.key, key, 3 * sizeof key[0]);
+    sc_mpi_allreduce(&tr, 1, SC_MPI_INT, SC_MPI_MIN);
     if (!tr) {
         free(old.data);
         old.data = NULL;
@@ -921,9 +739,6 @@ static int fetch_tile(sc_context *ctx, const sc_volume *vol, const sc_mpi_header
     } else {
         g_tile.vmin = h->vmin;
         g_tile.vmax = h->vmax;
-        MPI_Datatype el;
-        MPI_Type_contiguous((int)es, MPI_BYTE, &el);
-        MPI_Type_commit(&el);
         /* rank 0's buffer for the largest tile, agreed before any send so
          * that running out of memory ends the frame on every rank */
         void *buf = NULL;
@@ -945,10 +760,8 @@ static int fetch_tile(sc_context *ctx, const sc_volume *vol, const sc_mpi_header
                 rc = sc_error(ctx, SC_ENOMEM, "out of memory (%zu bytes) cutting the "
                               "ranks' volume columns", cap);
         }
-        if ((rc = sc_mpi_agree(ctx, rc))) {
-            MPI_Type_free(&el);
+        if ((rc = sc_mpi_agree(ctx, rc)))
             goto fail;
-        }
         if (rank == 0) {
             /* cut and send each rank's columns, one rank at a time */
             for (int r = 0; r < ntiles; r++) {
@@ -963,14 +776,12 @@ static int fetch_tile(sc_context *ctx, const sc_volume *vol, const sc_mpi_header
                     continue;
                 }
                 pack_box(vol, f, ax, bx, ay, by, buf);
-                MPI_Send(buf, (int)n, el, r, 100, MPI_COMM_WORLD);
+                sc_mpi_send(buf, (int)n, es, r, 100);
             }
             free(buf);
         } else if (rank < ntiles) {
-            MPI_Recv(g_tile.data, (int)(g_tile.bytes / es), el, 0, 100, MPI_COMM_WORLD,
-                     MPI_STATUS_IGNORE);
+            sc_mpi_recv(g_tile.data, (int)(g_tile.bytes / es), es, 0, 100);
         }
-        MPI_Type_free(&el);
     }
     memcpy(g_tile.key, key, sizeof g_tile.key);
     memcpy(g_tile.perm, f->perm, sizeof g_tile.perm);
@@ -986,44 +797,6 @@ fail:
     return rc;
 }
 
-/* ---- the reduction of the intermediate accumulators ----------------- */
-
-static float g_init[4];
-
-/* Keeps, per pixel, the value that is not the initial one (at most one
- * rank retired each pixel; equal bits either way otherwise). */
-static void keep_retired(void *in, void *inout, int *len, MPI_Datatype *dt)
-{
-    const float *a = in;
-    float *b = inout;
-    (void)dt;
-    for (int i = 0; i < *len; i++)
-        if (memcmp(a + 4 * (size_t)i, g_init, sizeof g_init))
-            memcpy(b + 4 * (size_t)i, a + 4 * (size_t)i, sizeof g_init);
-}
-
-static int reduce_acc(float *acc, int64_t npix, int rank)
-{
-    MPI_Datatype px4;
-    MPI_Op op;
-    MPI_Type_contiguous(4, MPI_FLOAT, &px4);
-    MPI_Type_commit(&px4);
-    MPI_Op_create(keep_retired, 1, &op);
-    /* in chunks: counts are int */
-    const int64_t chunk = 1 << 24;
-    for (int64_t a = 0; a < npix; a += chunk) {
-        int n = (int)(npix - a < chunk ? npix - a : chunk);
-        float *p = acc + 4 * (size_t)a;
-        if (rank == 0)
-            MPI_Reduce(MPI_IN_PLACE, p, n, px4, op, 0, MPI_COMM_WORLD);
-        else
-            MPI_Reduce(p, NULL, n, px4, op, 0, MPI_COMM_WORLD);
-    }
-    MPI_Op_free(&op);
-    MPI_Type_free(&px4);
-    return SC_OK;
-}
-
 /* ---- the engine ------------------------------------------------------ */
 
 static int mpi_columns_render_(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
@@ -1031,7 +804,6 @@ static int mpi_columns_render_(sc_context *ctx, const sc_volume *vol, sc_pipelin
                           sc_frame_stats *stats)
 {
     uint64_t t_setup = sc_now_ns();
-    MPI_Comm world = MPI_COMM_WORLD;
     sc_factor f;
     sc_frame fr;
     sc_handler *h[SC_STAGE_COUNT];
@@ -1053,9 +825,8 @@ static int mpi_columns_render_(sc_context *ctx, const sc_volume *vol, sc_pipelin
     memset(&g, 0, sizeof g);
     memset(&tile, 0, sizeof tile);
     memset(&hd, 0, sizeof hd);
-    if (!sc_mpi_active())
-        return sc_error(ctx, SC_EINVAL, "engine mpi-columns: MPI is not initialised (run "
-                        "under mpirun; a program using the library calls sc_mpi_init)");
+    if ((rc = sc_mpi_engine_check(ctx, "mpi-columns")))
+        return rc;
     const int rank = sc_mpi_rank();
 
     /* 1. rank 0's volume: header, identity, where the data comes from */
@@ -1146,8 +917,7 @@ static int mpi_columns_render_(sc_context *ctx, const sc_volume *vol, sc_pipelin
     if (!rc)
         rc = sc_mpi_pool(ctx, nthreads, &pool);
     if (!rc) {
-        memcpy(g_init, h[SC_INTEGRATE]->cls->acc_init, sizeof g_init);
-        sc_acc_clear(pool, acc, npix, g_init);
+        sc_acc_clear(pool, acc, npix, h[SC_INTEGRATE]->cls->acc_init);
         g.f = &f;
         g.spanner = &sp;
         g.visible = NULL;     /* no empty-space skipping yet: it changes no bit */
@@ -1172,13 +942,12 @@ static int mpi_columns_render_(sc_context *ctx, const sc_volume *vol, sc_pipelin
     if ((rc = sc_mpi_agree(ctx, rc)))
         goto done;
     /* collective over world; idle ranks get no communicator */
-    rc = sc_comm_mpi_create(ctx, &world, px, py, g.maxp, &g.comm);
+    rc = sc_mpi_runtime()->grid(ctx, px, py, g.maxp, &g.comm);
     if ((rc = sc_mpi_agree(ctx, rc)))
         goto done;
     stats->setup_ms = (double)(sc_now_ns() - t_setup) * 1e-6;
 
     /* 5. composite this rank's columns, handing strips to the neighbours */
-    unsigned long long sent0 = sc_comm_mpi_bytes_sent, exch0 = sc_comm_mpi_exchanges;
     uint64_t t_comp = sc_now_ns();
     if (worker && (rc = pool ? sc_grid_tile_run_team(&g, &tile, rank, pool, wks)
                              : sc_grid_tile_run(&g, &tile, rank)) == SC_EINTERNAL)
@@ -1190,13 +959,13 @@ static int mpi_columns_render_(sc_context *ctx, const sc_volume *vol, sc_pipelin
 
     /* 6. the retired rays to rank 0 */
     uint64_t t_red = sc_now_ns();
-    reduce_acc(acc, npix, rank);
+    sc_mpi_runtime()->reduce_retired(acc, npix, h[SC_INTEGRATE]->cls->acc_init);
     double red_ms = (double)(sc_now_ns() - t_red) * 1e-6;
     if (worker)
         sc_workers_stats(pool ? wks : &tile.wk, pool ? nthreads : 1, stats);
-    unsigned long long mine[3] = {sc_comm_mpi_bytes_sent - sent0, stats->samples,
-                                  worker ? g_tile.bytes : 0}, sum[3];
-    MPI_Reduce(mine, sum, 3, MPI_UNSIGNED_LONG_LONG, MPI_SUM, 0, world);
+    const uint64_t sent = g.comm ? g.comm->bytes_sent : 0;
+    uint64_t mine[3] = {sent, stats->samples, worker ? g_tile.bytes : 0}, sum[3];
+    sc_mpi_reduce(mine, sum, 3, SC_MPI_U64, SC_MPI_SUM, 0);
 
     /* what each rank holds and spent, to rank 0 (sc_mpi_last_frame_report) */
     {
@@ -1214,13 +983,11 @@ static int mpi_columns_render_(sc_context *ctx, const sc_volume *vol, sc_pipelin
         me.tile[3] = tile.y1;
         me.tile_bytes = worker ? g_tile.bytes : 0;
         me.whole_bytes = rank == 0 && !raw && vol && vol->data ? whole : 0;
-        me.sent_bytes = sc_comm_mpi_bytes_sent - sent0;
+        me.sent_bytes = sent;
         me.composite_ms = comp_ms;
         me.fetch_ms = fetched ? fetch_ms : 0.0;
-        me.peak_rss_kib = peak_rss();
-        proc_rss(&me.hwm_kib, &me.rss_kib);
-        MPI_Gather(&me, (int)sizeof me, MPI_BYTE, rank == 0 ? (void *)g_ranks : NULL,
-                   (int)sizeof me, MPI_BYTE, 0, world);
+        sc_mpi_proc_memory(&me.peak_rss_kib, &me.hwm_kib, &me.rss_kib);
+        sc_mpi_gather(&me, sizeof me, rank == 0 ? (void *)g_ranks : NULL, 0);
         if (rank == 0) {
             g_nranks = nr;
             memset(&g_frame, 0, sizeof g_frame);
@@ -1231,7 +998,7 @@ static int mpi_columns_render_(sc_context *ctx, const sc_volume *vol, sc_pipelin
             g_frame.axis = f.perm[2];
             g_frame.retiled = fetched;
             g_frame.transposed = fetched && g_tile.transposed;
-            g_frame.exchanges = sc_comm_mpi_exchanges - exch0;
+            g_frame.exchanges = g.comm ? g.comm->exchanges : 0;
             g_frame.strip_bytes = sum[0];
             g_frame.reduce_bytes = (uint64_t)npix * 16;
             g_frame.reduce_ms = red_ms;
@@ -1261,96 +1028,6 @@ done:
     sc_image_destroy(&inter);
     return rc;
 }
-
-#else /* !SC_HAVE_MPI */
-
-int sc_mpi_built(void)
-{
-    return 0;
-}
-
-void sc_mpi_set_retile(sc_mpi_retile how)
-{
-    (void)how;
-}
-
-int sc_mpi_init(int *argc, char ***argv, int force)
-{
-    (void)argc;
-    (void)argv;
-    (void)force;
-    return SC_OK;
-}
-
-void sc_mpi_finalize(void)
-{
-}
-
-int sc_mpi_active(void)
-{
-    return 0;
-}
-
-int sc_mpi_rank(void)
-{
-    return 0;
-}
-
-int sc_mpi_size(void)
-{
-    return 1;
-}
-
-int sc_mpi_agree(sc_context *ctx, int rc)
-{
-    (void)ctx;
-    return rc;
-}
-
-int sc_mpi_volume_load(sc_context *ctx, const char *path,
-                       const sc_load_options *opts, sc_volume **out)
-{
-    return sc_volume_load(ctx, path, opts, out);
-}
-
-void sc_mpi_barrier(void)
-{
-}
-
-int sc_mpi_memory_report(sc_mpi_rank_report *ranks, int max_ranks)
-{
-    if (ranks && max_ranks > 0) {
-        struct rusage ru;
-        memset(ranks, 0, sizeof *ranks);
-        ranks[0].peak_rss_kib = getrusage(RUSAGE_SELF, &ru) ? -1 : ru.ru_maxrss;
-        ranks[0].hwm_kib = ranks[0].rss_kib = -1;
-    }
-    return 1;
-}
-
-int sc_mpi_last_frame_report(sc_mpi_frame_report *frame, sc_mpi_rank_report *ranks,
-                             int max_ranks)
-{
-    (void)frame;
-    (void)ranks;
-    (void)max_ranks;
-    return 0;
-}
-
-static int mpi_columns_render_(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
-                          const sc_render_options *opt, sc_image *out,
-                          sc_frame_stats *stats)
-{
-    (void)vol;
-    (void)p;
-    (void)opt;
-    (void)out;
-    (void)stats;
-    return sc_error(ctx, SC_EINVAL, "engine mpi-columns: not built (shearcast was built "
-                    "without MPI: install libopenmpi-dev and rebuild)");
-}
-
-#endif
 
 static int mpi_columns_render(sc_context *ctx, const sc_engine_job *job)
 {

@@ -55,12 +55,8 @@
 #include <shearcast/mpi.h>
 #include "engine/engine.h"
 #include "engine/mpi_internal.h"
+#include "engine/mpi_runtime.h"
 #include "core/alloc.h"
-
-#ifdef SC_HAVE_MPI
-#include <mpi.h>
-
-/* ---- the header every rank knows ------------------------------------ */
 
 /* ---- raw files: every rank reads its own brick ---------------------- */
 
@@ -262,9 +258,6 @@ static int fetch_brick(sc_context *ctx, const sc_volume *vol, const sc_mpi_heade
     } else {
         g_brick.vmin = h->vmin;
         g_brick.vmax = h->vmax;
-        MPI_Datatype el;
-        MPI_Type_contiguous((int)es, MPI_BYTE, &el);
-        MPI_Type_commit(&el);
         void *buf = NULL;
         size_t cap = 0;
         if (rank == 0) {
@@ -281,10 +274,8 @@ static int fetch_brick(sc_context *ctx, const sc_volume *vol, const sc_mpi_heade
                 rc = sc_error(ctx, SC_ENOMEM, "out of memory (%zu bytes) cutting the "
                               "ranks' bricks", cap);
         }
-        if ((rc = sc_mpi_agree(ctx, rc))) {
-            MPI_Type_free(&el);
+        if ((rc = sc_mpi_agree(ctx, rc)))
             goto fail;
-        }
         if (rank == 0) {
             for (int r = 0; r < nb; r++) {
                 brick k;
@@ -294,14 +285,12 @@ static int fetch_brick(sc_context *ctx, const sc_volume *vol, const sc_mpi_heade
                     continue;
                 }
                 pack_obj_box(vol, &k, buf);
-                MPI_Send(buf, (int)(k.hn[0] * k.hn[1] * k.hn[2]), el, r, 200, MPI_COMM_WORLD);
+                sc_mpi_send(buf, (int)(k.hn[0] * k.hn[1] * k.hn[2]), es, r, 200);
             }
             free(buf);
         } else if (rank < nb) {
-            MPI_Recv(g_brick.data, (int)(g_brick.bytes / es), el, 0, 200, MPI_COMM_WORLD,
-                     MPI_STATUS_IGNORE);
+            sc_mpi_recv(g_brick.data, (int)(g_brick.bytes / es), es, 0, 200);
         }
-        MPI_Type_free(&el);
     }
     memcpy(g_brick.key, key, sizeof g_brick.key);
     g_brick.valid = 1;
@@ -466,16 +455,10 @@ static int oversubscribed(void)
 {
     static int known = -1;
     if (known < 0) {
-        MPI_Comm node;
-        int local = 1, over = 0;
         long cores = sysconf(_SC_NPROCESSORS_ONLN);
-        if (MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL,
-                                &node) == MPI_SUCCESS) {
-            MPI_Comm_size(node, &local);
-            MPI_Comm_free(&node);
-        }
-        over = cores > 0 && local > cores;
-        MPI_Allreduce(&over, &known, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+        int over = cores > 0 && sc_mpi_runtime()->node_ranks() > cores;
+        sc_mpi_allreduce(&over, 1, SC_MPI_INT, SC_MPI_MAX);
+        known = over;
     }
     return known;
 }
@@ -666,7 +649,7 @@ enum { X_BEHIND, X_FRONT, X_COPY };
  * know both rectangles, so they agree on the number of messages).  Each
  * received chunk is folded behind acc's pixels (X_BEHIND: this rank is in
  * front), in front of them (X_FRONT), or copied into dst (X_COPY). */
-static void xfer(MPI_Comm c, int tag, int peer_out, crect out, int peer_in, crect in,
+static void xfer(int tag, int peer_out, crect out, int peer_in, crect in,
                  float *acc, float *dst, int W, float *sbuf, float *rbuf, int64_t cap,
                  int how, sc_mode mode, float stop, unsigned long long *sent)
 {
@@ -692,12 +675,12 @@ static void xfer(MPI_Comm c, int tag, int peer_out, crect out, int peer_in, crec
             si = nr * wi * 4;
         }
         if (so && si)
-            MPI_Sendrecv(sbuf, so, MPI_FLOAT, peer_out, tag, rbuf, si, MPI_FLOAT, peer_in, tag,
-                         c, MPI_STATUS_IGNORE);
+            sc_mpi_runtime()->sendrecv(sbuf, so, peer_out, rbuf, si, peer_in, tag,
+                                       sizeof(float));
         else if (so)
-            MPI_Send(sbuf, so, MPI_FLOAT, peer_out, tag, c);
+            sc_mpi_send(sbuf, so, sizeof(float), peer_out, tag);
         else if (si)
-            MPI_Recv(rbuf, si, MPI_FLOAT, peer_in, tag, c, MPI_STATUS_IGNORE);
+            sc_mpi_recv(rbuf, si, sizeof(float), peer_in, tag);
         if (!si)
             continue;
         const int r0 = k * ri, nr = si / (wi * 4);
@@ -724,7 +707,6 @@ static int mpi_bricks_render_(sc_context *ctx, const sc_volume *vol, sc_pipeline
                          sc_frame_stats *stats)
 {
     uint64_t t_setup = sc_now_ns();
-    MPI_Comm world = MPI_COMM_WORLD;
     sc_factor f;
     sc_frame fr;
     sc_handler *h[SC_STAGE_COUNT];
@@ -749,9 +731,8 @@ static int mpi_bricks_render_(sc_context *ctx, const sc_volume *vol, sc_pipeline
     memset(&kernel, 0, sizeof kernel);
     memset(&wk1, 0, sizeof wk1);
     memset(&hd, 0, sizeof hd);
-    if (!sc_mpi_active())
-        return sc_error(ctx, SC_EINVAL, "engine mpi-bricks: MPI is not initialised (run "
-                        "under mpirun; a program using the library calls sc_mpi_init)");
+    if ((rc = sc_mpi_engine_check(ctx, "mpi-bricks")))
+        return rc;
     const int rank = sc_mpi_rank(), size = sc_mpi_size();
 
     /* 1. rank 0's volume: header, identity, where the data comes from */
@@ -892,7 +873,7 @@ static int mpi_bricks_render_(sc_context *ctx, const sc_volume *vol, sc_pipeline
         if (bu1 >= bu0 && bv1 >= bv0)
             mine = (crect){bu0, bv0, bu1 + 1, bv1 + 1};
     }
-    MPI_Allgather(&mine, 4, MPI_INT, foot, 4, MPI_INT, world);
+    sc_mpi_runtime()->allgather(&mine, sizeof mine, foot);
     {
         int d[3];
         const int64_t zb = f.z_first + (f.n[2] - 1) * f.z_step;
@@ -975,7 +956,7 @@ static int mpi_bricks_render_(sc_context *ctx, const sc_volume *vol, sc_pipeline
         /* 7a. direct-send: each brick's footprint to rank 0, folded there
          * in depth order */
         if (rank != 0 && worker)
-            xfer(world, 202, 0, mine, -1, mine, acc, NULL, W, acc, NULL, cap, X_COPY, mode,
+            xfer(202, 0, mine, -1, mine, acc, NULL, W, acc, NULL, cap, X_COPY, mode,
                  stop, &sent);
         else if (rank == 0)
             for (int i = 0; i < nb; i++) {
@@ -987,7 +968,7 @@ static int mpi_bricks_render_(sc_context *ctx, const sc_volume *vol, sc_pipeline
                     }
                     continue;
                 }
-                xfer(world, 202, -1, foot[b], b, foot[b], res, NULL, W, NULL, tmp, cap,
+                xfer(202, -1, foot[b], b, foot[b], res, NULL, W, NULL, tmp, cap,
                      X_BEHIND, mode, stop, &sent);
             }
     } else if (worker) {
@@ -1000,12 +981,12 @@ static int mpi_bricks_render_(sc_context *ctx, const sc_volume *vol, sc_pipeline
         int v = -1;
         if (pos < 2 * plan.e) {
             if (pos % 2)
-                xfer(world, 210, order[pos - 1].b, mine, -1, mine, acc, NULL, W, sbuf, tmp, cap,
+                xfer(210, order[pos - 1].b, mine, -1, mine, acc, NULL, W, sbuf, tmp, cap,
                      X_BEHIND, mode, stop, &sent);
             else {
                 v = pos / 2;
                 const int from = order[pos + 1].b;
-                xfer(world, 210, -1, mine, from, foot[from], acc, NULL, W, sbuf, tmp, cap,
+                xfer(210, -1, mine, from, foot[from], acc, NULL, W, sbuf, tmp, cap,
                      X_BEHIND, mode, stop, &sent);
             }
         } else {
@@ -1016,12 +997,12 @@ static int mpi_bricks_render_(sc_context *ctx, const sc_volume *vol, sc_pipeline
             crect keep, give;
             swap_region(&plan, W, H, v, r, &keep, &give);
             const crect *t = plan.t + (size_t)r * plan.P;
-            xfer(world, 211 + r, peer, rmeet(t[v], give), peer, rmeet(t[u], keep), acc, NULL,
+            xfer(211 + r, peer, rmeet(t[v], give), peer, rmeet(t[u], keep), acc, NULL,
                  W, sbuf, tmp, cap, (v >> r) & 1 ? X_FRONT : X_BEHIND, mode, stop, &sent);
         }
         const crect *fin = plan.t + (size_t)plan.rounds * plan.P;
         if (v >= 0 && rank != 0)
-            xfer(world, 250, 0, fin[v], -1, fin[v], acc, NULL, W, sbuf, tmp, cap, X_COPY, mode,
+            xfer(250, 0, fin[v], -1, fin[v], acc, NULL, W, sbuf, tmp, cap, X_COPY, mode,
                  stop, &sent);
         if (rank == 0)
             for (int u = 0; u < plan.P; u++) {
@@ -1033,15 +1014,15 @@ static int mpi_bricks_render_(sc_context *ctx, const sc_volume *vol, sc_pipeline
                     }
                     continue;
                 }
-                xfer(world, 250, -1, fin[u], plan.vb[u], fin[u], acc, res, W, sbuf, tmp, cap,
+                xfer(250, -1, fin[u], plan.vb[u], fin[u], acc, res, W, sbuf, tmp, cap,
                      X_COPY, mode, stop, &sent);
             }
     }
     double comp_ms = (double)(sc_now_ns() - t_comp) * 1e-6;
     if (worker)
         sc_workers_stats(wks, nthreads, stats);
-    unsigned long long part[3] = {sent, stats->samples, worker ? g_brick.bytes : 0}, sum[3];
-    MPI_Reduce(part, sum, 3, MPI_UNSIGNED_LONG_LONG, MPI_SUM, 0, world);
+    uint64_t part[3] = {sent, stats->samples, worker ? g_brick.bytes : 0}, sum[3];
+    sc_mpi_reduce(part, sum, 3, SC_MPI_U64, SC_MPI_SUM, 0);
     memset(&g_report, 0, sizeof g_report);
     g_report.scheme = swap ? SC_MPI_COMPOSITE_SWAP : SC_MPI_COMPOSITE_DIRECT;
     g_report.bricks = nb;
@@ -1086,40 +1067,6 @@ done:
     sc_image_destroy(&inter);
     return rc;
 }
-
-#else /* !SC_HAVE_MPI */
-
-void sc_mpi_set_composite(sc_mpi_composite how)
-{
-    (void)how;
-}
-
-int sc_mpi_last_composite(sc_mpi_composite_report *out)
-{
-    (void)out;
-    return 0;
-}
-
-int sc_mpi_bricks_volume_load(sc_context *ctx, const char *path,
-                              const struct sc_load_options *opts, sc_volume **out)
-{
-    return sc_volume_load(ctx, path, opts, out);
-}
-
-static int mpi_bricks_render_(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
-                         const sc_render_options *opt, sc_image *out,
-                         sc_frame_stats *stats)
-{
-    (void)vol;
-    (void)p;
-    (void)opt;
-    (void)out;
-    (void)stats;
-    return sc_error(ctx, SC_EINVAL, "engine mpi-bricks: not built (shearcast was built "
-                    "without MPI: install libopenmpi-dev and rebuild)");
-}
-
-#endif
 
 static int mpi_bricks_render(sc_context *ctx, const sc_engine_job *job)
 {

@@ -1,0 +1,108 @@
+/* The MPI runtime behind one small interface: the collectives and messages
+ * the MPI engines, the distributed volume and the public calls of
+ * include/shearcast/mpi.h use, over the ranks of MPI_COMM_WORLD.
+ *
+ * Two implementations (IceT's communicator, DESIGN.md habit 8):
+ *   - src/engine/mpi_world.c, MPI itself, compiled only when CMake finds
+ *     MPI (the one file of the library that includes mpi.h, besides the
+ *     grid's Cartesian hand-over in comm_mpi.c);
+ *   - src/engine/mpi_single.c, one process as rank 0 of 1: every
+ *     collective is a copy or nothing, no message is ever sent.
+ * sc_mpi_runtime() is MPI's while MPI is initialised, else the one-rank
+ * one, so everything above compiles and runs the same way in both builds
+ * and nothing above says #ifdef SC_HAVE_MPI.  The MPI engines refuse to
+ * run without MPI in the build ("not built") by asking sc_mpi_built(), not
+ * by compiling to a stub. */
+#ifndef SC_MPI_RUNTIME_H
+#define SC_MPI_RUNTIME_H
+
+#include <shearcast/mpi.h>
+#include "core/internal.h"
+
+struct sc_comm;
+
+typedef enum sc_mpi_type { SC_MPI_INT, SC_MPI_DOUBLE, SC_MPI_U64 } sc_mpi_type;
+typedef enum sc_mpi_op { SC_MPI_MIN, SC_MPI_MAX, SC_MPI_SUM } sc_mpi_op;
+
+/* Counts are elements of es bytes (MPI counts are int); every call but
+ * grid is collective over the world or a matched pair of messages. */
+typedef struct sc_mpi_ops {
+    /* the world itself (mpi_world.c only; NULL in the one-rank table) */
+    int (*init)(int *argc, char ***argv, int force);
+    void (*finalize)(void);
+    int (*active)(void);
+    int (*rank)(void);
+    int (*size)(void);
+    void (*barrier)(void);
+    void (*bcast)(void *buf, size_t bytes, int root);
+    /* in place on every rank */
+    void (*allreduce)(void *buf, int n, sc_mpi_type t, sc_mpi_op op);
+    /* in (n values) of every rank into out on root (out unused elsewhere) */
+    void (*reduce)(const void *in, void *out, int n, sc_mpi_type t, sc_mpi_op op, int root);
+    /* bytes of every rank into out on root, rank r's at out + r·bytes */
+    void (*gather)(const void *in, size_t bytes, void *out, int root);
+    void (*allgather)(const void *in, size_t bytes, void *out);
+    /* MPI_Alltoallv with displacements and counts in elements */
+    void (*alltoallv)(const void *sbuf, const int *scount, const int *sdisp, void *rbuf,
+                      const int *rcount, const int *rdisp, size_t es);
+    void (*send)(const void *buf, int n, size_t es, int to, int tag);
+    void (*recv)(void *buf, int n, size_t es, int from, int tag);
+    void (*sendrecv)(const void *sbuf, int sn, int to, void *rbuf, int rn, int from,
+                     int tag, size_t es);
+    /* The intermediate accumulators (npix pixels of 4 floats) of every
+     * rank to rank 0, each pixel the value that is not init (at most one
+     * rank retired it: the mpi-columns engine's gather). */
+    void (*reduce_retired)(float *acc, int64_t npix, const float init[4]);
+    /* Ranks of the world on this node (MPI_COMM_TYPE_SHARED). */
+    int (*node_ranks)(void);
+    /* The px × py torus of the grid (src/engine/comm.h): this rank is
+     * worker `rank`; ranks at or past px·py get *out NULL.  Collective. */
+    int (*grid)(sc_context *ctx, int px, int py, int max_pixels, struct sc_comm **out);
+} sc_mpi_ops;
+
+extern const sc_mpi_ops sc_mpi_single_ops;   /* mpi_single.c */
+
+/* MPI's table while MPI is initialised, else the one-rank table. */
+const sc_mpi_ops *sc_mpi_runtime(void);
+
+static inline void sc_mpi_bcast(void *buf, size_t bytes, int root)
+{
+    sc_mpi_runtime()->bcast(buf, bytes, root);
+}
+
+static inline void sc_mpi_allreduce(void *buf, int n, sc_mpi_type t, sc_mpi_op op)
+{
+    sc_mpi_runtime()->allreduce(buf, n, t, op);
+}
+
+static inline void sc_mpi_reduce(const void *in, void *out, int n, sc_mpi_type t,
+                                 sc_mpi_op op, int root)
+{
+    sc_mpi_runtime()->reduce(in, out, n, t, op, root);
+}
+
+static inline void sc_mpi_gather(const void *in, size_t bytes, void *out, int root)
+{
+    sc_mpi_runtime()->gather(in, bytes, out, root);
+}
+
+static inline void sc_mpi_send(const void *buf, int n, size_t es, int to, int tag)
+{
+    sc_mpi_runtime()->send(buf, n, es, to, tag);
+}
+
+static inline void sc_mpi_recv(void *buf, int n, size_t es, int from, int tag)
+{
+    sc_mpi_runtime()->recv(buf, n, es, from, tag);
+}
+
+/* This process' memory: VmHWM and VmRSS from /proc/self/status and
+ * getrusage's peak (KiB, −1 where unknown). */
+void sc_mpi_proc_memory(long *peak_rss, long *hwm, long *rss);
+
+/* "engine NAME: not built (...)" when MPI is not in the build, "MPI is not
+ * initialised" when it is but nobody started it; SC_OK when the engine
+ * can run.  The first check of both MPI engines' frames. */
+int sc_mpi_engine_check(sc_context *ctx, const char *engine);
+
+#endif
