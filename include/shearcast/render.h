@@ -160,10 +160,16 @@ typedef struct sc_engine_class {
     int (*load)(sc_context *ctx, const char *path,
                 const struct sc_load_options *opts, sc_volume **out);
     /* DISTRIBUTED: collective; the whole volume's dimensions and spacing,
-     * the same on every rank, for the factorization.  NULL: vol's own. */
-    int (*geometry)(sc_context *ctx, const sc_volume *vol, int64_t dim[3],
-                    double spacing[3]);
+     * the same on every rank, for the factorization (under MPI: rank 0's
+     * header, broadcast).  It may keep what it learned in its pipeline
+     * state for render.  NULL: vol's own. */
+    int (*geometry)(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
+                    int64_t dim[3], double spacing[3]);
     int (*render)(sc_context *ctx, const sc_engine_job *job);
+    /* Frees the state the engine keeps in a pipeline across frames (its
+     * slot in the pipeline: parts of the volume, threads, reports), from
+     * sc_pipeline_drop_cache and sc_pipeline_destroy.  NULL: none. */
+    void (*state_free)(void *state);
 } sc_engine_class;
 
 /* The class of an engine; NULL when e is not one. */

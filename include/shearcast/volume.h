@@ -46,6 +46,12 @@ typedef struct sc_volume {
                               struct filled by hand): engines key their
                               caches by it, never only by an address that a
                               later volume may get again */
+    struct sc_volume_source *source;
+                           /* owned, NULL for a volume in memory: where the
+                              MPI loaders (sc_mpi_volume_load) left the data
+                              of the volume of a rank — the file each rank
+                              reads its part of by offset, or the file rank
+                              0 read whole; freed by sc_volume_destroy */
 } sc_volume;
 
 /* Size in bytes of one element of type t; 0 for an invalid type. */

@@ -82,5 +82,10 @@ int sc_factor_ray_hits(const sc_factor *f, double u, double v);
  * layouts, bricks) across frames; free_fn is called on it when the
  * pipeline is destroyed. */
 void **sc_pipeline_cache(sc_pipeline *p, void (*free_fn)(void *));
+/* The slot of engine class c in p (NULL until the engine puts its state
+ * there); c->state_free frees it from sc_pipeline_drop_cache and
+ * sc_pipeline_destroy.  The MPI engines keep their parts of the volume,
+ * their threads and their reports here. */
+void **sc_pipeline_engine_state(sc_pipeline *p, const sc_engine_class *c);
 
 #endif

@@ -22,6 +22,7 @@ struct sc_pipeline {
     int staged[SC_STAGE_COUNT];   /* selected, applied at commit */
     void *cache;                  /* the engines' per-pipeline state */
     void (*cache_free)(void *cache);
+    void *engine_state[SC_ENGINE_COUNT];   /* per engine class, its own */
     int no_files;                 /* refuse parameters that read files */
 };
 
@@ -29,6 +30,21 @@ void **sc_pipeline_cache(sc_pipeline *p, void (*free_fn)(void *))
 {
     p->cache_free = free_fn;
     return &p->cache;
+}
+
+void **sc_pipeline_engine_state(sc_pipeline *p, const sc_engine_class *c)
+{
+    return &p->engine_state[c->id];
+}
+
+static void engine_states_free(sc_pipeline *p)
+{
+    for (int e = 0; e < SC_ENGINE_COUNT; e++) {
+        const sc_engine_class *c = sc_engine_class_get((sc_engine)e);
+        if (p->engine_state[e] && c && c->state_free)
+            c->state_free(p->engine_state[e]);
+        p->engine_state[e] = NULL;
+    }
 }
 
 static int init_instance(sc_context *ctx, instance *in)
@@ -107,6 +123,7 @@ void sc_pipeline_destroy(sc_pipeline **pp)
         return;
     if (p->cache && p->cache_free)
         p->cache_free(p->cache);
+    engine_states_free(p);
     for (int i = 0; i < p->count; i++) {
         instance *in = &p->inst[i];
         terminate_instance(in);
@@ -359,6 +376,7 @@ void sc_pipeline_drop_cache(sc_pipeline *p)
     if (p->cache && p->cache_free)
         p->cache_free(p->cache);
     p->cache = NULL;
+    engine_states_free(p);
 }
 
 /* Sets lo/hi on every classifier, so a switch of classifier keeps them. */

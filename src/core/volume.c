@@ -108,6 +108,7 @@ void sc_volume_destroy(sc_volume **vol)
 {
     if (vol && *vol) {
         free((*vol)->data);
+        free((*vol)->source);   /* one allocation (src/engine/mpi_volume.h) */
         free(*vol);
         *vol = NULL;
     }

@@ -11,14 +11,14 @@
  * agree on the outcome (a rank that fails alone must not leave the others
  * waiting). */
 static int factor_view(sc_context *ctx, const sc_engine_class *c, const sc_volume *vol,
-                       const sc_render_options *opt, sc_factor *f)
+                       sc_pipeline *p, const sc_render_options *opt, sc_factor *f)
 {
     int64_t dim[3];
     double spacing[3];
     int rc = SC_OK;
 
     if (c->geometry)
-        rc = c->geometry(ctx, vol, dim, spacing);
+        rc = c->geometry(ctx, vol, p, dim, spacing);
     else {
         memcpy(dim, vol->dim, sizeof dim);
         memcpy(spacing, vol->spacing, sizeof spacing);
@@ -71,7 +71,7 @@ int sc_render(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     }
     if (c->flags & SC_ENGINE_SHEAR_WARP) {
         uint64_t t1 = sc_now_ns();
-        if ((rc = factor_view(ctx, c, vol, opt, &f)))
+        if ((rc = factor_view(ctx, c, vol, p, opt, &f)))
             return rc;
         t_factor = sc_now_ns() - t1;
     }
