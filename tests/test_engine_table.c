@@ -4,10 +4,13 @@
  * point inside sc_render_options with in-range defaults, the handler JSON
  * lists every engine, sc_render refuses what is not an engine, and every
  * engine that runs in one process renders through the table (the
- * shear-warp ones the serial engine's bits for mip, as before the table). */
+ * shear-warp ones the serial engine's bits for mip, as before the table);
+ * the MPI engines, shear-warp too, refuse outside mpirun from their
+ * geometry hook, before sc_render factors anything. */
 #include <stddef.h>
 #include <string.h>
 #include <jansson.h>
+#include <shearcast/mpi.h>
 #include "testutil.h"
 
 static void check_class(sc_engine e)
@@ -26,9 +29,11 @@ static void check_class(sc_engine e)
              "%s: sc_engine_name/help disagree with the class", c->name);
     TU_OK(&ctx, sc_engine_parse(&ctx, c->name, &back));
     TU_CHECK(back == e, "%s parses to %d", c->name, (int)back);
-    if (c->flags & SC_ENGINE_DISTRIBUTED)
+    if (c->flags & SC_ENGINE_DISTRIBUTED) {
         TU_CHECK(c->load != NULL, "%s: a distributed engine needs its load", c->name);
-    else
+        TU_CHECK(!(c->flags & SC_ENGINE_SHEAR_WARP) || c->geometry != NULL,
+                 "%s: a distributed shear-warp engine needs its geometry", c->name);
+    } else
         TU_CHECK(c->load == NULL && c->geometry == NULL,
                  "%s: load/geometry are for distributed engines", c->name);
     for (const sc_param *p = c->params; p && p->name; p++) {
@@ -116,8 +121,18 @@ static void check_renders(void)
         sc_render_options ro = {0};
         sc_frame_stats st;
         sc_image *img = NULL;
-        if (c->flags & SC_ENGINE_DISTRIBUTED)
-            continue;   /* tests/cli_mpi*.sh run them under mpirun */
+        if (c->flags & SC_ENGINE_DISTRIBUTED) {
+            /* tests/cli_mpi*.sh run them under mpirun; here MPI is not
+             * initialised (or not built), which the geometry hook says */
+            const char *want = sc_mpi_built() ? "MPI is not initialised" : "not built";
+            ro.engine = (sc_engine)e;
+            ro.width = ro.height = 8;
+            TU_CHECK(sc_render(&ctx, vol, p, &ro, &img, NULL) == SC_EINVAL &&
+                         strstr(ctx.msg, c->name) && strstr(ctx.msg, want),
+                     "%s outside mpirun: %s", c->name, ctx.msg);
+            sc_image_destroy(&img);
+            continue;
+        }
         ro.engine = (sc_engine)e;
         ro.width = 40;
         ro.height = 36;
