@@ -14,10 +14,12 @@
  *                                           sc_render with the MPI engine
  *   {"op": "quit"}
  *
- * The MPI engines keep one volume's tiles per process, so the ranks hold
- * one volume at a time: a frame of a session whose volume is not the
+ * The other ranks follow with one pipeline and one volume, so the ranks
+ * hold one volume at a time: a frame of a session whose volume is not the
  * current one reloads it first (a header for raw and uncompressed NIfTI,
- * rank 0's file read for the others). */
+ * rank 0's file read for the others).  The engines keep their parts of
+ * the volume per pipeline and agree on when to fetch them again, so rank
+ * 0's sessions need not match the followers' single pipeline. */
 #include <stdlib.h>
 #include <string.h>
 #include "server/internal.h"
