@@ -645,7 +645,11 @@ static void check_errors(running *r)
     expect_error(c, "upload too large", "{\"type\":\"upload\",\"name\":\"a.raw\","
                  "\"raw\":\"2x2x2:uint8\",\"bytes\":999999999}", "too_large", "limit");
     expect_error(c, "upload format", "{\"type\":\"upload\",\"name\":\"a.exe\","
-                 "\"bytes\":10}", "bad_field", "format");
+                 "\"bytes\":10}", "bad_field", "unknown format: name it .nii, "
+                 ".nii.gz, .nrrd, .den or .raw (with 'raw')");
+    /* a detached header would name a data file that is not uploaded */
+    expect_error(c, "upload .nhdr", "{\"type\":\"upload\",\"name\":\"a.NHDR\","
+                 "\"bytes\":10}", "bad_field", "unknown format");
     send_text(c, "{\"type\":\"upload\",\"id\":9,\"name\":\"a.raw\",\"raw\":\"2x2x2:uint8\","
                  "\"bytes\":8}");
     json_decref(expect(c, "upload_ready"));

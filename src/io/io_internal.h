@@ -38,6 +38,30 @@ static inline int sc_path_inside(const char *root, const char *real)
     return strncmp(real, root, n) == 0 && (real[n] == '/' || real[n] == '\0');
 }
 
+/* The volume file names the library knows, by extension, in one table
+ * (load.c): sc_volume_load's choice of reader and its message, the
+ * server's uploads (session.c) and its folder listing (jail.c). */
+typedef struct sc_volume_ext {
+    const char *ext;       /* with the dot, lower case: ".nii.gz" */
+    /* The reader; NULL for raw data, read only with a raw spec. */
+    int (*load)(sc_context *ctx, const char *path,
+                const sc_load_options *opts, sc_volume **out);
+    unsigned flags;        /* SC_EXT_* */
+} sc_volume_ext;
+
+#define SC_EXT_RAW 1u       /* raw voxels: needs a raw spec to be read */
+#define SC_EXT_DETACHED 2u  /* a header that may name its data file
+                               elsewhere (.nhdr): not for uploads */
+
+/* The entry whose extension ends name, compared case-insensitively,
+ * among those with none of the flags in skip; NULL when none does. */
+const sc_volume_ext *sc_volume_ext_match(const char *name, unsigned skip);
+
+/* The extensions with none of the flags in skip, for messages:
+ * ".nii, .nii.gz, .nrrd or .den" into buf (truncated to size).  Returns
+ * buf. */
+char *sc_volume_ext_list(char *buf, size_t size, unsigned skip);
+
 /* Where a NIfTI file's chosen volume lies (sc_nifti_probe). */
 typedef struct sc_nifti_layout {
     int64_t offset;        /* byte offset of its first voxel in the file */

@@ -1,5 +1,5 @@
 /* sc_volume_load: picks the reader from --raw, "demo..." or the extension. */
-#include <shearcast/io.h>
+#include "io/io_internal.h"
 
 #include <errno.h>
 #include <limits.h>
@@ -27,10 +27,47 @@ size_t sc_default_max_bytes(void)
     return half < MIN_DEFAULT_BYTES ? MIN_DEFAULT_BYTES : (size_t)half;
 }
 
+static const sc_volume_ext volume_exts[] = {
+    {".nii", sc_load_nifti, 0},
+    {".nii.gz", sc_load_nifti, 0},
+    {".nrrd", sc_load_nrrd, 0},
+    {".nhdr", sc_load_nrrd, SC_EXT_DETACHED},
+    {".den", sc_load_den, 0},
+    {".raw", NULL, SC_EXT_RAW},
+};
+#define VOLUME_EXT_COUNT (sizeof volume_exts / sizeof volume_exts[0])
+
 static int ends_with(const char *s, const char *suffix)
 {
     size_t n = strlen(s), m = strlen(suffix);
     return n >= m && strcasecmp(s + n - m, suffix) == 0;
+}
+
+const sc_volume_ext *sc_volume_ext_match(const char *name, unsigned skip)
+{
+    for (size_t i = 0; i < VOLUME_EXT_COUNT; i++)
+        if (!(volume_exts[i].flags & skip) &&
+            ends_with(name, volume_exts[i].ext))
+            return &volume_exts[i];
+    return NULL;
+}
+
+char *sc_volume_ext_list(char *buf, size_t size, unsigned skip)
+{
+    size_t len = 0, n = 0, k = 0;
+    for (size_t i = 0; i < VOLUME_EXT_COUNT; i++)
+        n += !(volume_exts[i].flags & skip);
+    if (size)
+        buf[0] = '\0';
+    for (size_t i = 0; i < VOLUME_EXT_COUNT && len < size; i++) {
+        if (volume_exts[i].flags & skip)
+            continue;
+        k++;
+        len += (size_t)snprintf(buf + len, size - len, "%s%s",
+                                k == 1 ? "" : k == n ? " or " : ", ",
+                                volume_exts[i].ext);
+    }
+    return buf;
 }
 
 /* "demo", "demo:NAME", "demo:NAME:N". */
@@ -79,6 +116,8 @@ int sc_volume_load(sc_context *ctx, const char *path,
                    const sc_load_options *opts, sc_volume **out)
 {
     sc_load_options o = {0};
+    const sc_volume_ext *ext;
+    char list[128];
     int rc;
 
     *out = NULL;
@@ -93,17 +132,13 @@ int sc_volume_load(sc_context *ctx, const char *path,
         rc = sc_load_raw(ctx, path, &o, out);
     else if (strcmp(path, "demo") == 0 || strncmp(path, "demo:", 5) == 0)
         return load_demo(ctx, path, o.max_bytes, out);
-    else if (ends_with(path, ".nii") || ends_with(path, ".nii.gz"))
-        rc = sc_load_nifti(ctx, path, &o, out);
-    else if (ends_with(path, ".nrrd") || ends_with(path, ".nhdr"))
-        rc = sc_load_nrrd(ctx, path, &o, out);
-    else if (ends_with(path, ".den"))
-        rc = sc_load_den(ctx, path, &o, out);
+    else if ((ext = sc_volume_ext_match(path, SC_EXT_RAW)))
+        rc = ext->load(ctx, path, &o, out);
     else
         return sc_error(ctx, SC_EUNSUPPORTED,
-                        "%s: unknown file type (expected .nii, .nii.gz, "
-                        ".nrrd, .nhdr or .den; use --raw "
+                        "%s: unknown file type (expected %s; use --raw "
                         "NXxNYxNZ:TYPE[:ENDIAN] for raw data, or demo[:NAME])",
-                        path);
+                        path, sc_volume_ext_list(list, sizeof list,
+                                                 SC_EXT_RAW));
     return rc;   /* every reader ends with sc_volume_finish */
 }

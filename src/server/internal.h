@@ -9,6 +9,7 @@
 #include <libwebsockets.h>
 #include <shearcast/shearcast.h>
 #include <shearcast/server.h>
+#include "io/io_internal.h"   /* the volume extensions: uploads, listing */
 
 #define SC_PROTOCOL_VERSION 1
 #define SC_PROTOCOL_NAME "shearcast.v1"

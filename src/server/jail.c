@@ -7,7 +7,6 @@
 #include <limits.h>
 #include <stdlib.h>
 #include <string.h>
-#include <strings.h>
 #include <sys/stat.h>
 #include "io/io_internal.h"
 #include "server/internal.h"
@@ -15,22 +14,6 @@
 
 #define LIST_MAX_ENTRIES 10000
 #define LIST_MAX_DEPTH 8
-
-static int ends_with(const char *s, const char *suffix)
-{
-    size_t n = strlen(s), m = strlen(suffix);
-    return n >= m && strcasecmp(s + n - m, suffix) == 0;
-}
-
-static int is_volume_name(const char *name)
-{
-    static const char *const ext[] = {".nii", ".nii.gz", ".nrrd", ".nhdr",
-                                      ".den", ".raw", NULL};
-    for (int i = 0; ext[i]; i++)
-        if (ends_with(name, ext[i]))
-            return 1;
-    return 0;
-}
 
 int sc_jail_resolve(sc_context *ctx, const char *root, const char *name,
                     char *out, size_t size)
@@ -105,7 +88,7 @@ static void walk(lister *l, const char *rel, int depth)
             continue;
         if (S_ISDIR(st.st_mode)) {
             walk(l, r, depth + 1);
-        } else if (S_ISREG(st.st_mode) && is_volume_name(r) &&
+        } else if (S_ISREG(st.st_mode) && sc_volume_ext_match(r, 0) &&
                    strlen(r) <= SC_NAME_MAX) {
             json_t *o = json_pack("{s:s, s:I}", "name", r, "bytes",
                                   (json_int_t)st.st_size);

@@ -237,20 +237,11 @@ static int pending_jobs(session *s)
     return n;
 }
 
-static int ends_with(const char *s, const char *suffix)
-{
-    size_t n = strlen(s), m = strlen(suffix);
-    return n >= m && strcasecmp(s + n - m, suffix) == 0;
-}
-
+/* The extension the stored upload gets, so the loader picks the reader. */
 static const char *volume_ext(const char *name, const char *raw)
 {
-    static const char *const ext[] = {".nii.gz", ".nii", ".nrrd", ".den",
-                                      ".raw", NULL};   /* not .nhdr: detached */
-    for (int i = 0; ext[i]; i++)
-        if (ends_with(name, ext[i]))
-            return ext[i];
-    return raw ? ".raw" : NULL;
+    const sc_volume_ext *e = sc_volume_ext_match(name, SC_EXT_DETACHED);
+    return e ? e->ext : raw ? ".raw" : NULL;
 }
 
 /* Optional string member: 0 ok (*out may be NULL), -1 after an error. */
@@ -346,9 +337,10 @@ static void on_upload(session *s, json_t *msg, json_t *id)
         return;
     }
     if (!(ext = volume_ext(name, raw))) {
+        char list[128];
         sc_srv_send_error(s, "bad_field", id, "upload '%s': unknown format: name "
-                          "it .nii, .nii.gz, .nrrd, .den or .raw (with 'raw')",
-                          name);
+                          "it %s (with 'raw')", name,
+                          sc_volume_ext_list(list, sizeof list, SC_EXT_DETACHED));
         return;
     }
     pthread_mutex_lock(&srv->lock);
