@@ -1,4 +1,6 @@
-/* Volume readers: NIfTI-1/-2, NRRD, VolPack .den, raw and the dispatcher.
+/* Volume readers: NIfTI-1/-2, VolPack .den, raw, the dispatcher and a
+ * truncation/corruption sweep of them all (NRRD's own cases are in
+ * test_nrrd.c; the helpers both use in support/io_check.c).
  *
  * Every file is generated here with known values (so nothing depends on
  * niftilib or teem writing what we expect), except the two real data files
@@ -12,6 +14,7 @@
 #define _DEFAULT_SOURCE   /* realpath, symlink, mkfifo */
 #include <shearcast/shearcast.h>
 #include "testutil.h"
+#include "io_check.h"
 
 #include <bzlib.h>
 #include <zlib.h>
@@ -30,216 +33,6 @@
 #define CH2 "/usr/share/mricron/templates/ch2.nii.gz"
 #define BRAINSMALL "/usr/share/doc/libvolpack1-dev/examples/brainsmall.den"
 
-static int checks, failures;
-
-#define CHECK(cond, ...)                                                     \
-    do {                                                                     \
-        checks++;                                                            \
-        if (!(cond)) {                                                       \
-            failures++;                                                      \
-            printf("FAIL %s:%d: %s: ", __FILE__, __LINE__, #cond);           \
-            printf(__VA_ARGS__);                                             \
-            putchar('\n');                                                   \
-            fflush(stdout);                                                  \
-        }                                                                    \
-    } while (0)
-
-static char tmpdir[1024];
-
-/* ---- scratch files ------------------------------------------------------ */
-
-static int mkdir_p(const char *path)
-{
-    char buf[1024];
-    size_t n = strlen(path);
-    if (n == 0 || n >= sizeof buf)
-        return -1;
-    memcpy(buf, path, n + 1);
-    for (size_t i = 1; i <= n; i++)
-        if (buf[i] == '/' || buf[i] == '\0') {
-            char c = buf[i];
-            buf[i] = '\0';
-            if (mkdir(buf, 0777) != 0 && errno != EEXIST)
-                return -1;
-            buf[i] = c;
-        }
-    return 0;
-}
-
-/* A path in the scratch directory; rotating buffers so a few can be live. */
-static const char *tp(const char *name)
-{
-    static char bufs[8][1200];
-    static int next;
-    char *b = bufs[next++ & 7];
-    snprintf(b, sizeof bufs[0], "%s/%s", tmpdir, name);
-    return b;
-}
-
-static void write_file(const char *path, const void *data, size_t n)
-{
-    FILE *f = fopen(path, "wb");
-    CHECK(f != NULL, "cannot create %s", path);
-    if (!f)
-        return;
-    CHECK(fwrite(data, 1, n, f) == n, "cannot write %s", path);
-    fclose(f);
-}
-
-static void write_gz(const char *path, const void *data, size_t n)
-{
-    size_t gn;
-    unsigned char *g = tu_gzip(data, n, &gn);
-    CHECK(g != NULL, "gzip failed");
-    if (g)
-        write_file(path, g, gn);
-    free(g);
-}
-
-/* ---- values of every type ------------------------------------------- */
-
-static const sc_dtype all_types[] = {SC_U8, SC_I8, SC_U16, SC_I16,
-                                     SC_I32, SC_F32, SC_F64};
-#define NTYPES 7
-
-/* Stored value of voxel i for type t, inside the type's range and with
- * both signs for signed types. */
-static double gen(sc_dtype t, size_t i)
-{
-    switch (t) {
-    case SC_U8: return (double)((i * 37 + 5) % 256);
-    case SC_I8: return (double)((int)((i * 37) % 256) - 128);
-    case SC_U16: return (double)((i * 2731 + 7) % 65536);
-    case SC_I16: return (double)((int)((i * 2731) % 65536) - 32768);
-    case SC_I32: return (double)((int64_t)i * 123456789 - 1500000000);
-    case SC_F32: return (double)i * 0.5 - 3.25;
-    case SC_F64: return (double)i / 3.0 - 2.0;
-    default: return 0.0;
-    }
-}
-
-static void put(void *buf, sc_dtype t, size_t i, double v)
-{
-    switch (t) {
-    case SC_U8: ((uint8_t *)buf)[i] = (uint8_t)v; break;
-    case SC_I8: ((int8_t *)buf)[i] = (int8_t)v; break;
-    case SC_U16: ((uint16_t *)buf)[i] = (uint16_t)v; break;
-    case SC_I16: ((int16_t *)buf)[i] = (int16_t)v; break;
-    case SC_I32: ((int32_t *)buf)[i] = (int32_t)v; break;
-    case SC_F32: ((float *)buf)[i] = (float)v; break;
-    case SC_F64: ((double *)buf)[i] = v; break;
-    default: break;
-    }
-}
-
-static void swap_elems(void *buf, size_t n, size_t es)
-{
-    unsigned char *p = buf;
-    for (size_t i = 0; i < n; i++, p += es)
-        for (size_t a = 0, b = es - 1; a < b; a++, b--) {
-            unsigned char c = p[a];
-            p[a] = p[b];
-            p[b] = c;
-        }
-}
-
-/* n voxels of type t from gen(), optionally offset by `base` per voxel
- * (4-D volumes), byte-swapped when `swap`. */
-static void *make_data(sc_dtype t, size_t n, double base, int swap)
-{
-    size_t es = sc_dtype_size(t);
-    void *buf = malloc(n * es);
-    for (size_t i = 0; i < n; i++)
-        put(buf, t, i, gen(t, i) + base);
-    if (swap)
-        swap_elems(buf, n, es);
-    return buf;
-}
-
-/* Checks a loaded volume's dims, type and every value against gen(). */
-static void check_values(const char *what, const sc_volume *v,
-                         const int64_t dim[3], sc_dtype t, double slope,
-                         double inter, double base)
-{
-    double lo = INFINITY, hi = -INFINITY;
-    int bad = 0;
-    CHECK(v->dim[0] == dim[0] && v->dim[1] == dim[1] && v->dim[2] == dim[2],
-          "%s: dims %lldx%lldx%lld", what, (long long)v->dim[0],
-          (long long)v->dim[1], (long long)v->dim[2]);
-    CHECK(v->type == t, "%s: type %s, expected %s", what,
-          sc_dtype_name(v->type), sc_dtype_name(t));
-    if (v->dim[0] != dim[0] || v->dim[1] != dim[1] || v->dim[2] != dim[2] ||
-        v->type != t)
-        return;
-    for (int64_t k = 0, idx = 0; k < dim[2]; k++)
-        for (int64_t j = 0; j < dim[1]; j++)
-            for (int64_t i = 0; i < dim[0]; i++, idx++) {
-                double s = gen(t, (size_t)idx) + base;
-                double want, got;
-                if (t == SC_F32)
-                    s = (float)s;
-                want = s * slope + inter;
-                got = sc_volume_value(v, i, j, k);
-                if (fabs(got - want) > 1e-9 * (1 + fabs(want)) && !bad++)
-                    CHECK(0, "%s: voxel (%lld,%lld,%lld) = %.17g, expected "
-                          "%.17g", what, (long long)i, (long long)j,
-                          (long long)k, got, want);
-                if (want < lo) lo = want;
-                if (want > hi) hi = want;
-            }
-    CHECK(fabs(v->vmin - lo) <= 1e-9 * (1 + fabs(lo)) &&
-              fabs(v->vmax - hi) <= 1e-9 * (1 + fabs(hi)),
-          "%s: range %.17g..%.17g, expected %.17g..%.17g", what, v->vmin,
-          v->vmax, lo, hi);
-}
-
-static void check_spacing(const char *what, const sc_volume *v, double sx,
-                          double sy, double sz)
-{
-    CHECK(fabs(v->spacing[0] - sx) < 1e-6 && fabs(v->spacing[1] - sy) < 1e-6 &&
-              fabs(v->spacing[2] - sz) < 1e-6,
-          "%s: spacing %g %g %g, expected %g %g %g", what, v->spacing[0],
-          v->spacing[1], v->spacing[2], sx, sy, sz);
-}
-
-/* Loads and expects failure with `code` and a message containing the file
- * name and `sub` (and sub2 when non-NULL), on one line. */
-static void expect_fail_opts(const char *path, const sc_load_options *o,
-                             int code, const char *sub, const char *sub2)
-{
-    sc_context ctx = {0};
-    sc_volume *v = (sc_volume *)&ctx;   /* must be set to NULL */
-    int rc = sc_volume_load(&ctx, path, o, &v);
-    const char *base = strrchr(path, '/') ? strrchr(path, '/') + 1 : path;
-    CHECK(rc == code, "%s: status %d (%s), expected %d (%s): %s", base, rc,
-          sc_strerror(rc), code, sc_strerror(code), ctx.msg);
-    CHECK(ctx.code == rc, "%s: ctx.code %d, returned %d", base, ctx.code, rc);
-    CHECK(v == NULL, "%s: *out not NULL on failure", base);
-    if (rc == SC_OK && v && v != (sc_volume *)&ctx)
-        sc_volume_destroy(&v);
-    CHECK(strstr(ctx.msg, path) != NULL, "%s: message does not name the "
-          "file: '%s'", base, ctx.msg);
-    CHECK(!sub || strstr(ctx.msg, sub) != NULL, "%s: message '%s' lacks "
-          "'%s'", base, ctx.msg, sub);
-    CHECK(!sub2 || strstr(ctx.msg, sub2) != NULL, "%s: message '%s' lacks "
-          "'%s'", base, ctx.msg, sub2);
-    CHECK(strchr(ctx.msg, '\n') == NULL, "%s: message has a newline: '%s'",
-          base, ctx.msg);
-}
-
-static void expect_fail(const char *path, int code, const char *sub)
-{
-    expect_fail_opts(path, NULL, code, sub, NULL);
-}
-
-static sc_volume *load_ok(const char *path, const sc_load_options *o)
-{
-    sc_context ctx = {0};
-    sc_volume *v = NULL;
-    int rc = sc_volume_load(&ctx, path, o, &v);
-    CHECK(rc == SC_OK && v, "%s: load failed: %s", path, ctx.msg);
-    return rc == SC_OK ? v : NULL;
-}
 
 /* ---- NIfTI ---------------------------------------------------------- */
 
@@ -377,7 +170,7 @@ static nii nii_default(int version, sc_dtype t)
     return s;
 }
 
-/* Writes a NIfTI file (gz when the name ends in .gz) with gen() data of
+/* Writes a NIfTI file (gz when the name ends in .gz) with io_gen() data of
  * the header's dims (all volumes), and returns its path. */
 static const char *write_nifti(const char *name, const nii *s, sc_dtype t,
                                int gz)
@@ -390,7 +183,7 @@ static const char *write_nifti(const char *name, const nii *s, sc_dtype t,
         nvox *= (size_t)(s->dim[a] > 0 ? s->dim[a] : 0);
     if (nvox > 1000000)
         nvox = 0;
-    /* volume v of a 4-D file holds gen() + 50*v */
+    /* volume v of a 4-D file holds io_gen() + 50*v */
     {
         size_t per = (size_t)(s->dim[1] > 0 ? s->dim[1] : 0) *
                      (size_t)(s->dim[2] > 0 ? s->dim[2] : 0) *
@@ -398,14 +191,14 @@ static const char *write_nifti(const char *name, const nii *s, sc_dtype t,
         size_t es = sc_dtype_size(t);
         data = malloc(nvox * es + 1);
         for (size_t i = 0; i < nvox; i++) {
-            double val = gen(t, per ? i % per : 0) +
+            double val = io_gen(t, per ? i % per : 0) +
                          (per ? 50.0 * (double)(i / per) : 0);
             if (t == SC_U8)
                 val = fmod(val, 256.0);   /* keep the conversion defined */
-            put(data, t, i, val);
+            io_put(data, t, i, val);
         }
         if (s->swap)
-            swap_elems(data, nvox, es);
+            io_swap(data, nvox, es);
         file = make_nifti(s, data, nvox * es, &n);
     }
     if (gz)
@@ -552,14 +345,14 @@ static void test_nifti_features(void)
                 o.volume_index = vi;
                 snprintf(what, sizeof what, "%s volume %d", name, vi);
                 if ((v = load_ok(p, vi ? &o : NULL))) {
-                    /* gen() + 50*vi, wrapping like the uint8 store did */
+                    /* io_gen() + 50*vi, wrapping like the uint8 store did */
                     sc_volume *w = v;
                     int bad = 0;
                     CHECK(w->dim[0] == 4 && w->dim[1] == 3 && w->dim[2] == 2,
                           "%s: dims", what);
                     for (int64_t i = 0; i < 24 && !bad; i++) {
                         double want =
-                            fmod(gen(SC_U8, (size_t)i) + 50.0 * vi, 256.0);
+                            fmod(io_gen(SC_U8, (size_t)i) + 50.0 * vi, 256.0);
                         double got = sc_volume_value(w, i % 4, (i / 4) % 3,
                                                      i / 12);
                         if (got != want) {
@@ -766,567 +559,6 @@ static void test_nifti_bad(void)
     }
 }
 
-/* ---- NRRD ---------------------------------------------------------- */
-
-static const char *nrrd_type_name(sc_dtype t)
-{
-    static const char *names[] = {"uint8", "int8", "uint16", "int16",
-                                  "int32", "float", "double"};
-    return names[t];
-}
-
-/* Writes "header\n\n" + data (gzip'ed for encoding gzip) and returns the
- * path. */
-static const char *write_nrrd(const char *name, const char *header,
-                              const void *data, size_t n, int gz)
-{
-    const char *path = tp(name);
-    size_t hl = strlen(header), gn = n;
-    unsigned char *g = gz ? tu_gzip(data, n, &gn) : NULL;
-    unsigned char *b = malloc(hl + gn + 1);
-    memcpy(b, header, hl);
-    if (gn)
-        memcpy(b + hl, gz ? g : data, gn);
-    write_file(path, b, hl + gn);
-    free(b);
-    free(g);
-    return path;
-}
-
-static void test_nrrd(void)
-{
-    static const int64_t d3[3] = {4, 3, 2};
-    char hdr[1024], name[64];
-    sc_volume *v;
-    const char *p;
-
-    for (int ti = 0; ti < NTYPES; ti++)
-        for (int mode = 0; mode < 4; mode++) {
-            /* mode 0: raw little, 1: raw big, 2: gzip, 3: detached .nhdr */
-            sc_dtype t = all_types[ti];
-            size_t es = sc_dtype_size(t);
-            void *data = make_data(t, 24, 0, mode == 1 && es > 1);
-            snprintf(hdr, sizeof hdr,
-                     "NRRD0004\n# test\ntype: %s\ndimension: 3\n"
-                     "sizes: 4 3 2\nspacings: 0.5 2 nan\nendian: %s\n"
-                     "encoding: %s\n%s%s%s\n",
-                     nrrd_type_name(t), mode == 1 ? "big" : "little",
-                     mode == 2 ? "gzip" : "raw",
-                     mode == 3 ? "data file: " : "",
-                     mode == 3 ? sc_dtype_name(t) : "",
-                     mode == 3 ? "_detached.raw\n" : "");
-            if (mode == 3) {
-                char dn[64];
-                snprintf(dn, sizeof dn, "%s_detached.raw", sc_dtype_name(t));
-                write_file(tp(dn), data, 24 * es);
-                snprintf(name, sizeof name, "n_%s.nhdr", sc_dtype_name(t));
-                /* detached header: no blank line + data */
-                hdr[strlen(hdr) - 1] = '\0';
-                p = write_nrrd(name, hdr, NULL, 0, 0);
-            } else {
-                snprintf(name, sizeof name, "n%d_%s.nrrd", mode,
-                         sc_dtype_name(t));
-                p = write_nrrd(name, hdr, data, 24 * es, mode == 2);
-            }
-            if ((v = load_ok(p, NULL))) {
-                check_values(name, v, d3, t, 1.0, 0.0, 0.0);
-                check_spacing(name, v, 0.5, 2.0, 1.0);
-                CHECK(strcmp(v->format, "nrrd") == 0, "%s: format %s", name,
-                      v->format);
-                sc_volume_destroy(&v);
-            }
-            free(data);
-        }
-
-    /* space directions give the spacing (vector length) and orientation */
-    {
-        void *data = make_data(SC_I16, 24, 0, 0);
-        p = write_nrrd("dirs.nrrd",
-                       "NRRD0005\ntype: short\ndimension: 3\nsizes: 4 3 2\n"
-                       "space: right-anterior-superior\n"
-                       "space directions: (0.5,0,0) (0,-2,0) (0,0.6,-0.8)\n"
-                       "space origin: (0,0,0)\n"
-                       "endian: little\nencoding: raw\n\n",
-                       data, 48, 0);
-        if ((v = load_ok(p, NULL))) {
-            check_values("dirs", v, d3, SC_I16, 1, 0, 0);
-            check_spacing("dirs", v, 0.5, 2.0, 1.0);
-            CHECK(strcmp(v->orientation, "RPI") == 0, "dirs: orientation "
-                  "'%s', expected RPI", v->orientation);
-            sc_volume_destroy(&v);
-        }
-        /* 2-D and 4-D with a leading axis of 1 */
-        p = write_nrrd("flat.nrrd",
-                       "NRRD0004\ntype: short\ndimension: 2\nsizes: 6 4\n"
-                       "endian: little\nencoding: raw\n\n", data, 48, 0);
-        if ((v = load_ok(p, NULL))) {
-            static const int64_t d2[3] = {6, 4, 1};
-            check_values("2-D nrrd", v, d2, SC_I16, 1, 0, 0);
-            sc_volume_destroy(&v);
-        }
-        p = write_nrrd("comp.nrrd",
-                       "NRRD0004\ntype: short\ndimension: 4\nsizes: 1 4 3 2\n"
-                       "spacings: nan 1 1 3\nendian: little\nencoding: raw\n"
-                       "\n", data, 48, 0);
-        if ((v = load_ok(p, NULL))) {
-            check_values("4-D nrrd", v, d3, SC_I16, 1, 0, 0);
-            check_spacing("4-D nrrd", v, 1, 1, 3);
-            sc_volume_destroy(&v);
-        }
-
-        /* encodings and skips: ascii (read by teem), line/byte skip of a
-         * detached file, byte skip inside gzip, byte skip -1 */
-        {
-            char h[2048];
-            size_t len = (size_t)snprintf(h, sizeof h,
-                "NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 2\n"
-                "encoding: ascii\n\n");
-            for (int i = 0; i < 24; i++)
-                len += (size_t)snprintf(h + len, sizeof h - len, "%d%c",
-                                        (int)gen(SC_I16, (size_t)i),
-                                        i % 4 == 3 ? '\n' : ' ');
-            p = write_nrrd("ascii.nrrd", h, NULL, 0, 0);
-            if ((v = load_ok(p, NULL))) {
-                check_values("ascii", v, d3, SC_I16, 1, 0, 0);
-                sc_volume_destroy(&v);
-            }
-        }
-        {
-            unsigned char buf[16 + 48 + 8];
-            memcpy(buf, "skip this line\nABCD", 19);
-            memcpy(buf + 19, data, 48);
-            write_file(tp("skip.raw"), buf, 19 + 48);
-            p = write_nrrd("skip.nhdr",
-                           "NRRD0004\ntype: short\ndimension: 3\n"
-                           "sizes: 4 3 2\nendian: little\nencoding: raw\n"
-                           "line skip: 1\nbyte skip: 4\n"
-                           "data file: skip.raw\n", NULL, 0, 0);
-            if ((v = load_ok(p, NULL))) {
-                check_values("line/byte skip", v, d3, SC_I16, 1, 0, 0);
-                sc_volume_destroy(&v);
-            }
-            memcpy(buf, "0123456789", 10);
-            memcpy(buf + 10, data, 48);
-            write_file(tp("skipend.raw"), buf, 58);
-            p = write_nrrd("skipend.nhdr",
-                           "NRRD0004\ntype: short\ndimension: 3\n"
-                           "sizes: 4 3 2\nendian: little\nencoding: raw\n"
-                           "byte skip: -1\ndata file: skipend.raw\n", NULL,
-                           0, 0);
-            if ((v = load_ok(p, NULL))) {
-                check_values("byte skip -1", v, d3, SC_I16, 1, 0, 0);
-                sc_volume_destroy(&v);
-            }
-            memcpy(buf, "xy", 2);
-            memcpy(buf + 2, data, 48);
-            p = write_nrrd("gzskip.nrrd",
-                           "NRRD0004\ntype: short\ndimension: 3\n"
-                           "sizes: 4 3 2\nendian: little\nencoding: gzip\n"
-                           "byte skip: 2\n\n", buf, 50, 1);
-            if ((v = load_ok(p, NULL))) {
-                check_values("gzip byte skip", v, d3, SC_I16, 1, 0, 0);
-                sc_volume_destroy(&v);
-            }
-        }
-        /* two concatenated gzip members */
-        {
-            size_t g1n, g2n;
-            const char *h = "NRRD0004\ntype: short\ndimension: 3\n"
-                            "sizes: 4 3 2\nendian: little\nencoding: gzip\n\n";
-            unsigned char *g1 = tu_gzip(data, 20, &g1n);
-            unsigned char *g2 = tu_gzip((unsigned char *)data + 20, 28, &g2n);
-            unsigned char *b = malloc(strlen(h) + g1n + g2n);
-            memcpy(b, h, strlen(h));
-            memcpy(b + strlen(h), g1, g1n);
-            memcpy(b + strlen(h) + g1n, g2, g2n);
-            p = tp("members.nrrd");
-            write_file(p, b, strlen(h) + g1n + g2n);
-            if ((v = load_ok(p, NULL))) {
-                check_values("gzip members", v, d3, SC_I16, 1, 0, 0);
-                sc_volume_destroy(&v);
-            }
-            free(b);
-            free(g1);
-            free(g2);
-        }
-        /* bad ascii data: teem's reader reports it */
-        p = write_nrrd("badascii.nrrd",
-                       "NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 2\n"
-                       "encoding: ascii\n\n1 2 3 x\n", NULL, 0, 0);
-        expect_fail(p, SC_EFORMAT, "cannot read NRRD data");
-        /* corrupt gzip: a valid member header, then a deflate block of
-         * the reserved type 3 */
-        {
-            static const unsigned char bad[] = {
-                0x1f, 0x8b, 8, 0, 0, 0, 0, 0, 0, 3, 0x07, 'g', 'a', 'r',
-                'b', 'a', 'g', 'e'};
-            const char *h = "NRRD0004\ntype: short\ndimension: 3\n"
-                            "sizes: 4 3 2\nendian: little\nencoding: gzip\n\n";
-            p = write_nrrd("corruptgz.nrrd", h, bad, sizeof bad, 0);
-            expect_fail(p, SC_EFORMAT, "gzip data: corrupt stream");
-        }
-
-        /* bad: truncated raw, gzip and detached data */
-        p = write_nrrd("trunc.nrrd",
-                       "NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 2\n"
-                       "endian: little\nencoding: raw\n\n", data, 47, 0);
-        expect_fail(p, SC_EFORMAT, "cannot read NRRD data");
-        {
-            size_t gn;
-            unsigned char *g = tu_gzip(data, 48, &gn);
-            const char *h = "NRRD0004\ntype: short\ndimension: 3\n"
-                            "sizes: 4 3 2\nendian: little\nencoding: gzip\n\n";
-            unsigned char *b = malloc(strlen(h) + gn);
-            memcpy(b, h, strlen(h));
-            memcpy(b + strlen(h), g, gn);
-            p = tp("truncgz.nrrd");
-            write_file(p, b, strlen(h) + gn / 2);
-            expect_fail(p, SC_EFORMAT, "cannot read NRRD data");
-            free(b);
-            free(g);
-            /* gzip of too little data */
-            p = write_nrrd("shortgz.nrrd", h, data, 40, 1);
-            expect_fail(p, SC_EFORMAT, "cannot read NRRD data");
-        }
-        write_file(tp("short_detached.raw"), data, 30);
-        p = write_nrrd("truncdet.nhdr",
-                       "NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 2\n"
-                       "endian: little\nencoding: raw\n"
-                       "data file: short_detached.raw\n", NULL, 0, 0);
-        expect_fail(p, SC_EFORMAT, "cannot read NRRD data");
-        p = write_nrrd("nodet.nhdr",
-                       "NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 2\n"
-                       "endian: little\nencoding: raw\n"
-                       "data file: no_such_file.raw\n", NULL, 0, 0);
-        expect_fail(p, SC_EIO, "cannot open data file 'no_such_file.raw'");
-        free(data);
-    }
-
-    /* bad headers */
-    p = write_nrrd("size0.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\n"
-                   "sizes: 0 3 2\nencoding: raw\n\n", "abc", 3, 0);
-    expect_fail(p, SC_EFORMAT, "bad NRRD header");
-    p = write_nrrd("sizeneg.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\n"
-                   "sizes: -4 3 2\nencoding: raw\n\n", "abc", 3, 0);
-    expect_fail(p, SC_EFORMAT, "bad NRRD header");
-    p = write_nrrd("sizebig.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\n"
-                   "sizes: 70000 1 1\nencoding: raw\n\n", "abc", 3, 0);
-    expect_fail(p, SC_EFORMAT, "sizes[0]=70000, expected 1..65535");
-    p = write_nrrd("overflow.nrrd", "NRRD0004\ntype: double\ndimension: 3\n"
-                   "sizes: 4294967296 4294967296 4294967296\nencoding: raw\n"
-                   "\n", "abc", 3, 0);
-    expect_fail(p, SC_EFORMAT, NULL);
-    p = write_nrrd("uint.nrrd", "NRRD0004\ntype: uint32\ndimension: 3\n"
-                   "sizes: 1 1 1\nendian: little\nencoding: raw\n\n", "abcd",
-                   4, 0);
-    expect_fail(p, SC_EUNSUPPORTED, "unsigned int");
-    p = write_nrrd("badtype.nrrd", "NRRD0004\ntype: quux\ndimension: 3\n"
-                   "sizes: 1 1 1\nencoding: raw\n\n", "a", 1, 0);
-    expect_fail(p, SC_EFORMAT, "bad NRRD header");
-    p = write_nrrd("d5.nrrd", "NRRD0004\ntype: uint8\ndimension: 5\n"
-                   "sizes: 1 1 1 1 1\nencoding: raw\n\n", "a", 1, 0);
-    expect_fail(p, SC_EUNSUPPORTED, "dimension 5");
-    p = write_nrrd("d4.nrrd", "NRRD0004\ntype: uint8\ndimension: 4\n"
-                   "sizes: 2 1 1 2\nencoding: raw\n\n", "abcd", 4, 0);
-    expect_fail(p, SC_EUNSUPPORTED, "sizes 2 1 1 2");
-    p = write_nrrd("d1.nrrd", "NRRD0004\ntype: uint8\ndimension: 1\n"
-                   "sizes: 4\nencoding: raw\n\n", "abcd", 4, 0);
-    expect_fail(p, SC_EUNSUPPORTED, "dimension 1");
-    p = write_nrrd("spinf.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\n"
-                   "sizes: 1 1 1\nspacings: 1 inf 1\nencoding: raw\n\n", "a",
-                   1, 0);
-    expect_fail(p, SC_EFORMAT, NULL);
-    p = write_nrrd("dirinf.nrrd", "NRRD0005\ntype: uint8\ndimension: 3\n"
-                   "sizes: 1 1 1\nspace: RAS\n"
-                   "space directions: (1,0,0) (0,inf,0) (0,0,1)\n"
-                   "encoding: raw\n\n", "a", 1, 0);
-    expect_fail(p, SC_EFORMAT, NULL);
-    p = write_nrrd("big.nrrd", "NRRD0004\ntype: uint16\ndimension: 3\n"
-                   "sizes: 64 64 64\nendian: little\nencoding: raw\n\n", "a",
-                   1, 0);
-    {
-        sc_load_options o = {0};
-        o.max_bytes = 100000;
-        expect_fail_opts(p, &o, SC_ELIMIT, "memory limit", NULL);
-    }
-    p = write_nrrd("notnrrd.nrrd", "P5\n2 2\n255\n", "abcd", 4, 0);
-    expect_fail(p, SC_EFORMAT, "not a NRRD file");
-    expect_fail(tp("missing.nrrd"), SC_EIO, "cannot open");
-    expect_fail(tp("missing.nhdr"), SC_EIO, "cannot open");
-}
-
-/* ---- hostile NRRD: the header screen and the data-file jail ------------ */
-
-/* A header + data under the jail folder tmpdir/jail (or anywhere). */
-static const char *jail_file(const char *name, const char *text, size_t n)
-{
-    const char *p = tp(name);
-    write_file(p, text, n);
-    return p;
-}
-
-static void test_nrrd_hostile(void)
-{
-    static const int64_t d3[3] = {4, 3, 2};
-    char root[PATH_MAX], jail[1200], *big;
-    const char *p;
-    sc_load_options jo = {0}, up = {0};
-    sc_volume *v;
-    size_t n;
-    void *data = make_data(SC_I16, 24, 0, 0);
-    const char *h16 = "NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 2\n"
-                      "endian: little\nencoding: raw\n";
-
-    snprintf(jail, sizeof jail, "%s/jail", tmpdir);
-    mkdir_p(jail);
-    if (!realpath(jail, root)) {
-        CHECK(0, "realpath %s: %s", jail, strerror(errno));
-        free(data);
-        return;
-    }
-    jo.data_root = root;
-    up.attached_only = 1;
-    write_file(tp("jail/in.raw"), data, 48);
-    write_file(tp("outside.raw"), data, 48);
-    write_file(tp("secret.txt"), "0123456789abcdefghijklmnopqrstuvwxyz0123456789ab", 48);
-
-    /* inside the jail: a detached header and its data load */
-    {
-        char h[512];
-        snprintf(h, sizeof h, "%sdata file: in.raw\n", h16);
-        p = jail_file("jail/ok.nhdr", h, strlen(h));
-        if ((v = load_ok(p, &jo))) {
-            check_values("jailed detached", v, d3, SC_I16, 1, 0, 0);
-            sc_volume_destroy(&v);
-        }
-        /* ... but not as an upload */
-        expect_fail_opts(p, &up, SC_EFORBIDDEN, "an uploaded NRRD must hold "
-                         "its data", NULL);
-        /* a subfolder's file, named relatively, is inside */
-        mkdir_p(tp("jail/sub"));
-        snprintf(h, sizeof h, "%sdata file: ../in.raw\n", h16);
-        p = jail_file("jail/sub/up.nhdr", h, strlen(h));
-        if ((v = load_ok(p, &jo)))
-            sc_volume_destroy(&v);
-    }
-    /* every way out: teem's field names are case-insensitive, so is the
-     * suffix; absolute names, '..', a link out, '-' */
-    {
-        static const char *const outs[][2] = {
-            {"DATA FILE: /etc/passwd\nbyte skip: 3\n", "an absolute path"},
-            {"Data File: ../outside.raw\n", "leads out of the data directory"},
-            {"datafile: ../outside.raw\n", "leads out of the data directory"},
-            {"data file: link.raw\n", "leads out of the data directory"},
-            {"data file: -\n", "standard input"},
-            {"data file: LIST\nin.raw\n", "several data files"},
-            {"data file: SKIPLIST 1\n0 in.raw\n", "several data files"},
-            {"data file: in%03d.raw 1 2 1\n", "several data files"},
-            {"data file: /%s%s%s%n %d 1 1 1\n", NULL},
-        };
-        char h[1024], name[64];
-        if (symlink(tp("outside.raw"), tp("jail/link.raw")) != 0 && errno != EEXIST)
-            CHECK(0, "symlink: %s", strerror(errno));
-        for (size_t i = 0; i < sizeof outs / sizeof outs[0]; i++) {
-            snprintf(h, sizeof h, "NRRD0004\ntype: uchar\ndimension: 3\n"
-                     "sizes: 4 3 2\nencoding: raw\n%s", outs[i][0]);
-            snprintf(name, sizeof name, "jail/out%zu.%s", i, i % 2 ? "NHDR" : "nrrd");
-            p = jail_file(name, h, strlen(h));
-            expect_fail_opts(p, &jo, SC_EFORBIDDEN, outs[i][1], "line 6");
-            expect_fail_opts(p, &up, SC_EFORBIDDEN, "must hold its data", NULL);
-        }
-        /* without a jail (the command line) the user's own files are read,
-         * but never several files, nor standard input */
-        p = tp("jail/out0.nrrd");
-        if ((v = load_ok(p, NULL)))
-            sc_volume_destroy(&v);
-        expect_fail(tp("jail/out4.nrrd"), SC_EUNSUPPORTED, "standard input");
-        expect_fail(tp("jail/out5.NHDR"), SC_EUNSUPPORTED, "several data files");
-        expect_fail(tp("jail/out7.NHDR"), SC_EUNSUPPORTED, "several data files");
-        /* teem takes this for one file name: no printf format is used */
-        expect_fail(tp("jail/out8.nrrd"), SC_EIO, "cannot open data file");
-    }
-    /* 4100 comment lines before the data file field: still seen */
-    {
-        size_t cap = 4200 * 16 + 512;
-        big = malloc(cap);
-        n = (size_t)snprintf(big, cap, "%s", "NRRD0004\n");
-        for (int i = 0; i < 4100; i++)
-            n += (size_t)snprintf(big + n, cap - n, "# comment %d\n", i);
-        n += (size_t)snprintf(big + n, cap - n, "type: uchar\ndimension: 3\n"
-                              "sizes: 4 1 1\nencoding: raw\nbyte skip: 3\n"
-                              "data file: /etc/passwd\n");
-        p = jail_file("jail/long.nrrd", big, n);
-        expect_fail_opts(p, &jo, SC_EFORBIDDEN, "an absolute path", "line 4107");
-        free(big);
-    }
-    /* a FIFO as the data file: refused at once, no hang */
-    {
-        char h[512];
-        unlink(tp("jail/fifo.raw"));
-        if (mkfifo(tp("jail/fifo.raw"), 0600) == 0) {
-            snprintf(h, sizeof h, "%sdata file: fifo.raw\n", h16);
-            p = jail_file("jail/fifo.nhdr", h, strlen(h));
-            expect_fail_opts(p, &jo, SC_EIO, "not a regular file", NULL);
-            expect_fail(p, SC_EIO, "not a regular file");
-        }
-    }
-    /* the screen: long lines (teem's message buffer), binary bytes where
-     * the blank line is missing, a header without end, oversized headers */
-    {
-        static const char *const fields[] = {
-            "type: ", "dimension: ", "sizes: ", "spacings: ", "encoding: ",
-            "space: ", "space directions: ", "endian: ", "kinds: ", "# ",
-            "key:=", "data file: ", "content: ", "line skip: ", "byte skip: ",
-            "space origin: ", "measurement frame: ", "centers: ", "labels: ",
-            "units: ", "thicknesses: ", "axis mins: ", "old min: ", "bogus: "};
-        char name[64];
-        size_t cap = 8192;
-        big = malloc(cap);
-        for (size_t f = 0; f < sizeof fields / sizeof fields[0]; f++)
-            for (int len = 400; len <= 1200; len += 400) {
-                /* a value of len letters: the line is over the limit from 448 */
-                size_t fl = strlen(fields[f]);
-                n = (size_t)snprintf(big, cap, "NRRD0005\ndimension: 3\n%s", fields[f]);
-                memset(big + n, len % 800 ? 'a' : '(', (size_t)len);
-                n += (size_t)len;
-                n += (size_t)snprintf(big + n, cap - n, "\ntype: uchar\n"
-                                      "sizes: 1 1 1\nencoding: raw\n\nx");
-                snprintf(name, sizeof name, "long%zu_%d.nrrd", f, len);
-                p = jail_file(name, big, n);
-                if (fl + (size_t)len > SC_NRRD_LINE_MAX)
-                    expect_fail(p, SC_ELIMIT, "line 3 is longer than 448 bytes");
-                else {
-                    /* teem may reject it, but with a message, not a crash */
-                    sc_context c = {0};
-                    v = NULL;
-                    if (sc_volume_load(&c, p, NULL, &v) == SC_OK)
-                        sc_volume_destroy(&v);
-                    CHECK(strchr(c.msg, '\n') == NULL, "%s: '%s'", name, c.msg);
-                }
-            }
-        /* exactly the limit is fine */
-        n = (size_t)snprintf(big, cap, "NRRD0004\n#");
-        memset(big + n, 'c', SC_NRRD_LINE_MAX - 1);
-        n += SC_NRRD_LINE_MAX - 1;
-        n += (size_t)snprintf(big + n, cap - n, "\n%s\n", h16 + 9);
-        memcpy(big + n, data, 48);
-        p = jail_file("limit.nrrd", big, n + 48);
-        if ((v = load_ok(p, NULL))) {
-            check_values("448-byte line", v, d3, SC_I16, 1, 0, 0);
-            sc_volume_destroy(&v);
-        }
-        /* no blank line: the voxel bytes become "header lines" */
-        n = (size_t)snprintf(big, cap, "%s", h16);
-        memcpy(big + n, data, 48);
-        p = jail_file("noblank.nrrd", big, n + 48);
-        expect_fail(p, SC_EFORMAT, "is the blank line before the data missing");
-        /* the header ends with the file and names no data file */
-        p = jail_file("noend.nrrd", h16, strlen(h16));
-        expect_fail(p, SC_EFORMAT, "names no data file");
-        /* a NUL inside a line */
-        p = jail_file("nul.nrrd", "NRRD0004\ntype: uch\0ar\n\n", 23);
-        expect_fail(p, SC_EFORMAT, "holds the byte 0x00");
-        /* CR line ends, as teem takes them */
-        n = (size_t)snprintf(big, cap, "NRRD0004\r\ntype: short\rdimension: 3\r\n"
-                             "sizes: 4 3 2\nendian: little\r\nencoding: raw\r\n\r\n");
-        memcpy(big + n, data, 48);
-        p = jail_file("crlf.nrrd", big, n + 48);
-        if ((v = load_ok(p, NULL))) {
-            check_values("CR line ends", v, d3, SC_I16, 1, 0, 0);
-            sc_volume_destroy(&v);
-        }
-        /* two data file fields */
-        n = (size_t)snprintf(big, cap, "%sdata file: in.raw\nDATAFILE: in.raw\n", h16);
-        p = jail_file("jail/two.nhdr", big, n);
-        expect_fail_opts(p, &jo, SC_EFORMAT, "a second data file field", NULL);
-        free(big);
-        /* over a megabyte of header */
-        cap = SC_NRRD_HEADER_MAX + 4096;
-        big = malloc(cap);
-        n = (size_t)snprintf(big, cap, "NRRD0004\n");
-        while (n < (size_t)SC_NRRD_HEADER_MAX + 100)
-            n += (size_t)snprintf(big + n, cap - n, "# %60d\n", 0);
-        p = jail_file("huge.nrrd", big, n);
-        expect_fail(p, SC_ELIMIT, "longer than 1048576 bytes");
-        free(big);
-    }
-    /* ascii and hex data are read by our code: a long ascii token (teem's
-     * reader fscanf's it into a 1 KiB buffer) is an error */
-    {
-        char h[4096];
-        n = (size_t)snprintf(h, sizeof h, "NRRD0004\ntype: short\ndimension: 3\n"
-                             "sizes: 4 3 2\nencoding: ascii\n\n1 2 ");
-        memset(h + n, '7', 2000);
-        n += 2000;
-        p = jail_file("asciilong.nrrd", h, n);
-        expect_fail(p, SC_EFORMAT, "longer than 64 characters");
-        n = (size_t)snprintf(h, sizeof h, "NRRD0004\ntype: uchar\ndimension: 3\n"
-                             "sizes: 4 3 2\nencoding: ascii\n\n1,2,3 4\n%s",
-                             "5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 300");
-        p = jail_file("asciirange.nrrd", h, n);
-        expect_fail(p, SC_EFORMAT, "value 23 '300' is not a uint8");
-        n = (size_t)snprintf(h, sizeof h, "NRRD0004\ntype: short\ndimension: 3\n"
-                             "sizes: 4 3 2\nendian: big\nencoding: hex\n\n");
-        for (int i = 0; i < 24; i++) {
-            uint16_t x = (uint16_t)((int16_t *)data)[i];
-            n += (size_t)snprintf(h + n, sizeof h - n, "%02X%02x%s", x >> 8,
-                                  x & 255, i % 5 == 4 ? "\n" : " ");
-        }
-        p = jail_file("hex.nrrd", h, n);
-        if ((v = load_ok(p, NULL))) {
-            check_values("hex", v, d3, SC_I16, 1, 0, 0);
-            sc_volume_destroy(&v);
-        }
-        h[n - 3] = 'g';
-        p = jail_file("badhex.nrrd", h, n);
-        expect_fail(p, SC_EFORMAT, "byte 0x67 in hex data");
-        p = jail_file("shorthex.nrrd", h, n - 10);
-        expect_fail(p, SC_EFORMAT, "of 48 bytes of hex data: truncated");
-    }
-    /* per-axis fields before "dimension" (teem's parsers leak then) */
-    p = jail_file("order.nrrd", "NRRD0004\ncenterings: cell\ndimension: 3\n\n", 40);
-    expect_fail(p, SC_EFORMAT, "line 2: 'centerings' before 'dimension'");
-    p = jail_file("order2.nrrd", "NRRD0005\ndimension: 3\nspace origin: (0,0,0)\n"
-                  "space: RAS\n\n", 56);
-    expect_fail(p, SC_EFORMAT, "line 3: 'space origin' before 'space'");
-    /* bzip2, read with libbz2: two streams, a byte skip, then corrupt and
-     * truncated streams (teem's reader leaked 3.6 MB on a corrupt one) */
-    {
-        char src[64], h[1024];
-        unsigned int bl1 = 600, bl2 = 600;
-        char b1[600], b2[600];
-        memcpy(src, "zz", 2);
-        memcpy(src + 2, data, 48);
-        CHECK(BZ2_bzBuffToBuffCompress(b1, &bl1, src, 20, 9, 0, 0) == BZ_OK &&
-              BZ2_bzBuffToBuffCompress(b2, &bl2, src + 20, 30, 9, 0, 0) == BZ_OK,
-              "bzip2 compress");
-        n = (size_t)snprintf(h, sizeof h, "NRRD0004\ntype: short\ndimension: 3\n"
-                             "sizes: 4 3 2\nendian: little\nencoding: bzip2\n"
-                             "byte skip: 2\n\n");
-        memcpy(h + n, b1, bl1);
-        memcpy(h + n + bl1, b2, bl2);
-        p = jail_file("bz.nrrd", h, n + bl1 + bl2);
-        if ((v = load_ok(p, NULL))) {
-            check_values("bzip2", v, d3, SC_I16, 1, 0, 0);
-            sc_volume_destroy(&v);
-        }
-        h[n + bl1 / 2] ^= 0x55;
-        p = jail_file("badbz.nrrd", h, n + bl1 + bl2);
-        expect_fail(p, SC_EFORMAT, "bzip2 data: corrupt stream");
-        h[n + bl1 / 2] ^= 0x55;
-        p = jail_file("shortbz.nrrd", h, n + bl1);
-        expect_fail(p, SC_EFORMAT, "bzip2 data: truncated");
-    }
-    /* a header error after the data file field leaks nothing (ASan) */
-    {
-        const char *late = "NRRD0004\ndata file: in.raw\ntype: short\n"
-                           "dimension: 3\nsizes: 4 x 2\nencoding: raw\n";
-        p = jail_file("jail/late.nhdr", late, strlen(late));
-    }
-    expect_fail_opts(p, &jo, SC_EFORMAT, "bad NRRD header", NULL);
-    free(data);
-}
-
 /* ---- VolPack .den ---------------------------------------------------- */
 
 static size_t make_den(unsigned char *b, int big, int version, int nx,
@@ -1490,7 +722,7 @@ static void test_raw(void)
     o.max_bytes = 0;
     o.raw = "4x3x2:uint8";
     expect_fail_opts(tp("missing.raw"), &o, SC_EIO, "cannot open", NULL);
-    expect_fail_opts(tmpdir, &o, SC_EIO, "directory", NULL);
+    expect_fail_opts(io_tmpdir(), &o, SC_EIO, "directory", NULL);
     /* --raw wins over the extension */
     write_file(tp("raw.nii"), "abcdefghijklmnopqrstuvwx", 24);
     if ((v = load_ok(tp("raw.nii"), &o))) {
@@ -1703,70 +935,33 @@ static int test_real(void)
 
 int main(void)
 {
-    const char *env = getenv("SC_TEST_TMP");
-    char errlog[1200];
-    int saved, fd, missing;
-    struct stat st;
+    int missing;
 
-    snprintf(tmpdir, sizeof tmpdir, "%s/io", env && *env ? env : "/tmp/sc_test");
-    if (mkdir_p(tmpdir) != 0) {
-        printf("FAIL: cannot create %s: %s\n", tmpdir, strerror(errno));
+    if (io_begin("io") != 0)
         return 1;
-    }
-    setvbuf(stdout, NULL, _IONBF, 0);
-
-    /* Libraries must never print: capture fd 2 while they run. */
-    snprintf(errlog, sizeof errlog, "%s/stderr.log", tmpdir);
-    fflush(stderr);
-    saved = dup(2);
-    fd = open(errlog, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (saved < 0 || fd < 0 || dup2(fd, 2) < 0) {
-        printf("FAIL: cannot capture stderr in %s\n", errlog);
-        return 1;
-    }
-    close(fd);
-    printf("(stderr of the loaders goes to %s)\n", errlog);
-
     test_nifti_types();
-    printf("nifti types done (%d checks, %d failures)\n", checks, failures);
+    printf("nifti types done (%d checks, %d failures)\n", io_checks,
+           io_failures);
     test_nifti_features();
-    printf("nifti features done (%d checks, %d failures)\n", checks, failures);
+    printf("nifti features done (%d checks, %d failures)\n", io_checks,
+           io_failures);
     test_nifti_bad();
-    printf("nifti bad inputs done (%d checks, %d failures)\n", checks,
-           failures);
-    test_nrrd();
-    printf("nrrd done (%d checks, %d failures)\n", checks, failures);
-    test_nrrd_hostile();
-    printf("hostile nrrd done (%d checks, %d failures)\n", checks, failures);
+    printf("nifti bad inputs done (%d checks, %d failures)\n", io_checks,
+           io_failures);
     test_den();
-    printf("den done (%d checks, %d failures)\n", checks, failures);
+    printf("den done (%d checks, %d failures)\n", io_checks, io_failures);
     test_raw();
-    printf("raw done (%d checks, %d failures)\n", checks, failures);
+    printf("raw done (%d checks, %d failures)\n", io_checks, io_failures);
     test_dispatch();
-    printf("dispatch done (%d checks, %d failures)\n", checks, failures);
+    printf("dispatch done (%d checks, %d failures)\n", io_checks,
+           io_failures);
     test_sweep();
     printf("truncation/corruption sweep done (%d checks, %d failures)\n",
-           checks, failures);
+           io_checks, io_failures);
     missing = test_real();
-    printf("real data done (%d checks, %d failures)\n", checks, failures);
-
-    fflush(stderr);
-    dup2(saved, 2);
-    close(saved);
-    if (stat(errlog, &st) == 0 && st.st_size > 0) {
-        FILE *f = fopen(errlog, "r");
-        char line[512];
-        failures++;
-        printf("FAIL: the library printed %lld bytes on stderr:\n",
-               (long long)st.st_size);
-        for (int i = 0; f && i < 10 && fgets(line, sizeof line, f); i++)
-            printf("  | %s", line);
-        if (f)
-            fclose(f);
-    }
-
-    printf("%d checks, %d failures\n", checks, failures);
-    if (failures)
+    printf("real data done (%d checks, %d failures)\n", io_checks,
+           io_failures);
+    if (io_end() != 0)
         return 1;
     if (missing) {
         if (getenv("CI")) {
