@@ -6,51 +6,20 @@
  *   eye e = R·p, R = Rz(roll)·Rx(el)·Ry(az)
  *   final pixel (px,py) is the ray e.x = (px+0.5-W/2)/zoom,
  *                                   e.y = (H/2-py-0.5)/zoom
- * and compares the factor's pieces against it.  Exit status is the number
- * of failed checks (capped), 0 when all pass. */
+ * and compares the factor's pieces against it.  Exit status 1 when any
+ * check fails (the first 300 failures are printed). */
 #include <math.h>
-#include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "shearcast/view.h"
+#include "testutil.h"
 
 #define PI 3.14159265358979323846
 
-static int failures;
-static int checks;
-static int printed;
-#define MAX_PRINTED 300
-
-static void fail(const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 1, 2)))
-#endif
-    ;
-static void fail(const char *fmt, ...)
-{
-    failures++;
-    if (printed++ >= MAX_PRINTED) {
-        if (printed == MAX_PRINTED + 1)
-            fprintf(stderr, "... further failures not printed\n");
-        return;
-    }
-    va_list ap;
-    va_start(ap, fmt);
-    fprintf(stderr, "FAIL: ");
-    vfprintf(stderr, fmt, ap);
-    fprintf(stderr, "\n");
-    va_end(ap);
-}
-
-#define CHECK(cond, ...)                                                    \
-    do {                                                                    \
-        checks++;                                                           \
-        if (!(cond))                                                        \
-            fail(__VA_ARGS__);                                              \
-    } while (0)
+#define CHECK(...) TU_COUNT(__VA_ARGS__)
 
 /* ---- small deterministic RNG (xorshift64*) ---- */
 static uint64_t rng_state = 0x9E3779B97F4A7C15ull;
@@ -154,7 +123,7 @@ static int check_factor(const sc_factor *f, const int64_t dim[3],
                         const double sp[3], const sc_view *view, int W,
                         int H, double zoom_req, int nsamples)
 {
-    int f0 = failures;
+    int f0 = tu_failures;
     const char *ctx = vstr(view, dim, sp, W, H, zoom_req);
     double R[9];
     contract_rotation(view->az, view->el, view->roll, R);
@@ -266,7 +235,7 @@ static int check_factor(const sc_factor *f, const int64_t dim[3],
             int64_t z = f->z_first + s * f->z_step;
             if (z < 0 || z >= nz) {
                 bad = 1;
-                fail("%s: slice %lld of walk from z_first %lld step %d is "
+                tu_fail("%s: slice %lld of walk from z_first %lld step %d is "
                      "outside [0,%lld)",
                      ctx, (long long)s, (long long)f->z_first, f->z_step,
                      (long long)nz);
@@ -277,10 +246,10 @@ static int check_factor(const sc_factor *f, const int64_t dim[3],
             double ez = 0;
             for (int c = 0; c < 3; c++)
                 ez += M[6 + c] * (q[c] - cperm[c]);
-            checks++;
+            tu_checks++;
             if (!(ez < prev)) {
                 bad = 1;
-                fail("%s: eye z does not decrease front to back: slice %lld "
+                tu_fail("%s: eye z does not decrease front to back: slice %lld "
                      "e.z=%.17g after %.17g",
                      ctx, (long long)z, ez, prev);
             }
@@ -340,7 +309,7 @@ static int check_factor(const sc_factor *f, const int64_t dim[3],
                     if (!bad && (u < -1e-6 || u > f->inter_w - 1 + 1e-6 ||
                                  v < -1e-6 || v > f->inter_h - 1 + 1e-6)) {
                         bad = 1;
-                        fail("%s: slice %lld corner (%g,%g) lands at "
+                        tu_fail("%s: slice %lld corner (%g,%g) lands at "
                              "intermediate (%.9g,%.9g), outside [0,%d]x[0,%d]",
                              ctx, (long long)z, cx ? f->hi[0] : f->lo[0],
                              cy ? f->hi[1] : f->lo[1], u, v, f->inter_w - 1,
@@ -348,7 +317,7 @@ static int check_factor(const sc_factor *f, const int64_t dim[3],
                     }
                 }
         }
-        checks++;
+        tu_checks++;
         /* not a contract requirement: report wildly oversized buffers */
         if (f->inter_w > (umax - umin) + 6 || f->inter_h > (vmax - vmin) + 6) {
             static int warned;
@@ -391,11 +360,11 @@ static int check_factor(const sc_factor *f, const int64_t dim[3],
                 for (int c = 0; c < 3; c++)
                     em[r] += f->M[r * 3 + c] * (q[c] - cperm[c]);
             }
-            checks++;
+            tu_checks++;
             if (!bad_m && (fabs(em[0] - e[0]) > tol || fabs(em[1] - e[1]) > tol ||
                            fabs(em[2] - e[2]) > tol)) {
                 bad_m = 1;
-                fail("%s: M·(q-c) at q=(%g,%g,%g) gives (%.12g,%.12g,%.12g), "
+                tu_fail("%s: M·(q-c) at q=(%g,%g,%g) gives (%.12g,%.12g,%.12g), "
                      "contract (%.12g,%.12g,%.12g)",
                      ctx, q[0], q[1], q[2], em[0], em[1], em[2], e[0], e[1],
                      e[2]);
@@ -409,10 +378,10 @@ static int check_factor(const sc_factor *f, const int64_t dim[3],
             double py = iw[3] + iw[4] * u + iw[5] * v;
             double ex = (px + 0.5 - W / 2.0) / zoom;
             double ey = (H / 2.0 - py - 0.5) / zoom;
-            checks++;
+            tu_checks++;
             if (!bad_xy && (fabs(ex - e[0]) > tol || fabs(ey - e[1]) > tol)) {
                 bad_xy = 1;
-                fail("%s: q=(%g,%g,%g) -> inter (%.9g,%.9g) -> pixel "
+                tu_fail("%s: q=(%g,%g,%g) -> inter (%.9g,%.9g) -> pixel "
                      "(%.9g,%.9g) -> eye (%.12g,%.12g); contract eye "
                      "(%.12g,%.12g)",
                      ctx, q[0], q[1], q[2], u, v, px, py, ex, ey, e[0], e[1]);
@@ -421,15 +390,15 @@ static int check_factor(const sc_factor *f, const int64_t dim[3],
             double u2 = w[0] + w[1] * px + w[2] * py;
             double v2 = w[3] + w[4] * px + w[5] * py;
             double wt = 1e-9 * (1 + fabs(u) + fabs(v));
-            checks++;
+            tu_checks++;
             if (!bad_w && (fabs(u2 - u) > wt || fabs(v2 - v) > wt)) {
                 bad_w = 1;
-                fail("%s: warp(inv_warp(%.9g,%.9g)) = (%.9g,%.9g)", ctx, u, v,
+                tu_fail("%s: warp(inv_warp(%.9g,%.9g)) = (%.9g,%.9g)", ctx, u, v,
                      u2, v2);
             }
         }
     }
-    return failures != f0;
+    return tu_failures != f0;
 }
 
 /* ------------------------------------------------------------------ */
@@ -1002,6 +971,6 @@ int main(void)
     test_single_slices();
     test_fit_zoom();
     test_view_parse();
-    printf("test_factor: %d checks, %d failed\n", checks, failures);
-    return failures ? 1 : 0;
+    printf("test_factor: %d checks, %d failed\n", tu_checks, tu_failures);
+    return tu_failures ? 1 : 0;
 }

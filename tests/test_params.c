@@ -9,7 +9,6 @@
 #include <ctype.h>
 #include <math.h>
 #include <stddef.h>
-#include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -20,37 +19,9 @@
 #include "shearcast/handler.h"
 #include "shearcast/param.h"
 #include "shearcast/render.h"
+#include "testutil.h"
 
-static int failures;
-static int checks;
-
-static void fail(const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 1, 2)))
-#endif
-    ;
-static void fail(const char *fmt, ...)
-{
-    failures++;
-    if (failures > 400) {
-        if (failures == 401)
-            fprintf(stderr, "... further failures not printed\n");
-        return;
-    }
-    va_list ap;
-    va_start(ap, fmt);
-    fprintf(stderr, "FAIL: ");
-    vfprintf(stderr, fmt, ap);
-    fprintf(stderr, "\n");
-    va_end(ap);
-}
-
-#define CHECK(cond, ...)                                                    \
-    do {                                                                    \
-        checks++;                                                           \
-        if (!(cond))                                                        \
-            fail(__VA_ARGS__);                                              \
-    } while (0)
+#define CHECK(...) TU_COUNT(__VA_ARGS__)
 
 static int verbose_msgs = 1;
 static void show(const char *what, int rc, const sc_context *ctx)
@@ -235,7 +206,7 @@ static void test_registry(void)
         return;
     for (nclasses = 0; reg[nclasses]; nclasses++) {
         if (nclasses == 255) {
-            fail("registry has more than 255 entries (not NULL-terminated?)");
+            tu_fail("registry has more than 255 entries (not NULL-terminated?)");
             break;
         }
         classes[nclasses] = reg[nclasses];
@@ -1222,12 +1193,13 @@ static void test_synthetic(void)
 
 int main(void)
 {
+    tu_fail_print = 400;
     test_registry();
     for (int k = 0; k < nclasses; k++)
         test_param_table(classes[k]);
     test_synthetic();
     test_pipeline();
     test_json();
-    printf("test_params: %d checks, %d failed\n", checks, failures);
-    return failures ? 1 : 0;
+    printf("test_params: %d checks, %d failed\n", tu_checks, tu_failures);
+    return tu_failures ? 1 : 0;
 }

@@ -3,6 +3,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -11,6 +12,23 @@
 #include <zlib.h>
 
 int tu_failures = 0;
+int tu_checks = 0, tu_fail_print = 300;
+
+void tu_fail(const char *fmt, ...)
+{
+    va_list ap;
+    tu_failures++;
+    if (tu_failures > tu_fail_print) {
+        if (tu_failures == tu_fail_print + 1)
+            fprintf(stderr, "... further failures not printed\n");
+        return;
+    }
+    va_start(ap, fmt);
+    fprintf(stderr, "FAIL: ");
+    vfprintf(stderr, fmt, ap);
+    fprintf(stderr, "\n");
+    va_end(ap);
+}
 
 int tu_exit_status(void)
 {

@@ -42,6 +42,23 @@ extern int tu_failures;
         }                                                                    \
     } while (0)
 
+/* Counted checks, for tests that report how many they made (test_params,
+ * test_handlers_json, test_factor): TU_COUNT counts every check in
+ * tu_checks; a failed one counts in tu_failures and prints "FAIL: ..." on
+ * stderr, the first tu_fail_print of them (default 300), then one line
+ * saying the rest are not printed. */
+extern int tu_checks, tu_fail_print;
+#if defined(__GNUC__)
+__attribute__((format(printf, 1, 2)))
+#endif
+void tu_fail(const char *fmt, ...);
+#define TU_COUNT(cond, ...)                                                  \
+    do {                                                                     \
+        tu_checks++;                                                         \
+        if (!(cond))                                                         \
+            tu_fail(__VA_ARGS__);                                            \
+    } while (0)
+
 /* Process exit status from the failure count: 0 or 1. */
 int tu_exit_status(void);
 
