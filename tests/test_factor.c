@@ -117,6 +117,213 @@ static double fit_zoom_reference_radius(const int64_t dim[3],
     return 0.5 * sqrt(s2);
 }
 
+/* Slice order: front to back along the principal axis. */
+static void check_slice_order(const sc_factor *f, const char *ctx)
+{
+    /* slice order */
+    CHECK(f->z_step == 1 || f->z_step == -1, "%s: z_step %d", ctx, f->z_step);
+    CHECK(f->z_first == (f->z_step < 0 ? f->n[2] - 1 : 0),
+          "%s: z_first %lld with z_step %d and n[2]=%lld", ctx,
+          (long long)f->z_first, f->z_step, (long long)f->n[2]);
+    {
+        /* eye z of the permuted voxel sampled by intermediate pixel (u,v)
+         * in slice z must decrease from slice to slice (front to back) */
+        const double *M = f->M;
+        double cperm[3];
+        for (int c = 0; c < 3; c++)
+            cperm[c] = (double)(f->n[c] - 1) / 2;
+        double u = urange(0, f->inter_w - 1), v = urange(0, f->inter_h - 1);
+        double prev = INFINITY;
+        int64_t nz = f->n[2];
+        int64_t steps = nz < 64 ? nz : 64;
+        int bad = 0;
+        for (int64_t s = 0; s < steps && !bad; s++) {
+            int64_t z = f->z_first + s * f->z_step;
+            if (z < 0 || z >= nz) {
+                bad = 1;
+                tu_fail("%s: slice %lld of walk from z_first %lld step %d is "
+                     "outside [0,%lld)",
+                     ctx, (long long)s, (long long)f->z_first, f->z_step,
+                     (long long)nz);
+                break;
+            }
+            double q[3] = {u - sc_factor_offset_x(f, z),
+                           v - sc_factor_offset_y(f, z), (double)z};
+            double ez = 0;
+            for (int c = 0; c < 3; c++)
+                ez += M[6 + c] * (q[c] - cperm[c]);
+            tu_checks++;
+            if (!(ez < prev)) {
+                bad = 1;
+                tu_fail("%s: eye z does not decrease front to back: slice %lld "
+                     "e.z=%.17g after %.17g",
+                     ctx, (long long)z, ez, prev);
+            }
+            prev = ez;
+        }
+    }
+}
+
+/* Delta, and warp ∘ inv_warp = identity. */
+static void check_delta_warp(const sc_factor *f, const double sp[3],
+                             const char *ctx)
+{
+    const int *perm = f->perm;
+
+    /* delta: object distance between samples of adjacent slices along a
+     * ray: permuted step (-s_x, -s_y, 1) mapped to object space */
+    {
+        double stepq[3] = {-f->shear[0], -f->shear[1], 1};
+        double d2 = 0;
+        for (int c = 0; c < 3; c++) {
+            double o = stepq[c] * sp[perm[c]];
+            d2 += o * o;
+        }
+        double d = sqrt(d2);
+        CHECK(fabs(f->delta - d) <= 1e-9 * d,
+              "%s: delta %.17g, object step length %.17g", ctx, f->delta, d);
+    }
+
+    /* warp ∘ inv_warp = identity (both ways), as affine maps */
+    {
+        const double *w = f->warp, *iw = f->inv_warp;
+        /* A = warp linear part, B = inv linear part */
+        double A[4] = {w[1], w[2], w[4], w[5]};
+        double B[4] = {iw[1], iw[2], iw[4], iw[5]};
+        double AB[4] = {A[0] * B[0] + A[1] * B[2], A[0] * B[1] + A[1] * B[3],
+                        A[2] * B[0] + A[3] * B[2], A[2] * B[1] + A[3] * B[3]};
+        double tAB0 = w[0] + A[0] * iw[0] + A[1] * iw[3];
+        double tAB1 = w[3] + A[2] * iw[0] + A[3] * iw[3];
+        double sc = 1 + fabs(w[0]) + fabs(w[3]) + fabs(iw[0]) + fabs(iw[3]);
+        CHECK(fabs(AB[0] - 1) < 1e-9 && fabs(AB[1]) < 1e-9 &&
+                  fabs(AB[2]) < 1e-9 && fabs(AB[3] - 1) < 1e-9 &&
+                  fabs(tAB0) < 1e-9 * sc && fabs(tAB1) < 1e-9 * sc,
+              "%s: warp∘inv_warp != identity: lin (%g,%g,%g,%g) trans (%g,%g)",
+              ctx, AB[0], AB[1], AB[2], AB[3], tAB0, tAB1);
+    }
+}
+
+/* Every slice's footprint lies inside the intermediate image. */
+static void check_footprint(const sc_factor *f, const char *ctx)
+{
+    /* footprint of every slice inside the intermediate image */
+    CHECK(f->inter_w >= 1 && f->inter_h >= 1, "%s: intermediate %dx%d", ctx,
+          f->inter_w, f->inter_h);
+    {
+        int bad = 0;
+        double umin = INFINITY, umax = -INFINITY, vmin = INFINITY,
+               vmax = -INFINITY;
+        for (int64_t z = 0; z < f->n[2]; z++) {
+            double ox = sc_factor_offset_x(f, z), oy = sc_factor_offset_y(f, z);
+            for (int cx = 0; cx < 2; cx++)
+                for (int cy = 0; cy < 2; cy++) {
+                    double u = (cx ? f->hi[0] : f->lo[0]) + ox;
+                    double v = (cy ? f->hi[1] : f->lo[1]) + oy;
+                    if (u < umin) umin = u;
+                    if (u > umax) umax = u;
+                    if (v < vmin) vmin = v;
+                    if (v > vmax) vmax = v;
+                    if (!bad && (u < -1e-6 || u > f->inter_w - 1 + 1e-6 ||
+                                 v < -1e-6 || v > f->inter_h - 1 + 1e-6)) {
+                        bad = 1;
+                        tu_fail("%s: slice %lld corner (%g,%g) lands at "
+                             "intermediate (%.9g,%.9g), outside [0,%d]x[0,%d]",
+                             ctx, (long long)z, cx ? f->hi[0] : f->lo[0],
+                             cy ? f->hi[1] : f->lo[1], u, v, f->inter_w - 1,
+                             f->inter_h - 1);
+                    }
+                }
+        }
+        tu_checks++;
+        /* not a contract requirement: report wildly oversized buffers */
+        if (f->inter_w > (umax - umin) + 6 || f->inter_h > (vmax - vmin) + 6) {
+            static int warned;
+            if (warned++ < 5)
+                fprintf(stderr,
+                        "note: %s: intermediate %dx%d for a footprint of "
+                        "%.3gx%.3g\n",
+                        ctx, f->inter_w, f->inter_h, umax - umin,
+                        vmax - vmin);
+        }
+    }
+}
+
+/* Shear, inv_warp and the pixel's ray give the contract's eye point of
+ * random permuted voxel positions (and of the two corners). */
+static void check_recompose(const sc_factor *f, const double R[9],
+                            const int64_t dim[3], const double sp[3], int W,
+                            int H, double zoom, int nsamples, const char *ctx)
+{
+    const int *perm = f->perm;
+
+    /* recomposition on random permuted voxel positions */
+    double cperm[3];
+    for (int c = 0; c < 3; c++)
+        cperm[c] = (double)(f->n[c] - 1) / 2;
+    double ext = 0;
+    for (int a = 0; a < 3; a++)
+        ext += (double)dim[a] * sp[a];
+    double tol = 1e-9 * (1 + ext);
+    int bad_xy = 0, bad_m = 0, bad_w = 0;
+    for (int k = 0; k < nsamples; k++) {
+        double q[3];
+        for (int c = 0; c < 3; c++)
+            q[c] = urange(f->lo[c], f->hi[c]);
+        if (k == 0)
+            for (int c = 0; c < 3; c++)
+                q[c] = f->lo[c];
+        if (k == 1)
+            for (int c = 0; c < 3; c++)
+                q[c] = f->hi[c];
+        double e[3];
+        eye_direct(R, perm, dim, sp, q, e);
+
+        /* M·(q - c_perm) */
+        double em[3];
+        for (int r = 0; r < 3; r++) {
+            em[r] = 0;
+            for (int c = 0; c < 3; c++)
+                em[r] += f->M[r * 3 + c] * (q[c] - cperm[c]);
+        }
+        tu_checks++;
+        if (!bad_m && (fabs(em[0] - e[0]) > tol || fabs(em[1] - e[1]) > tol ||
+                       fabs(em[2] - e[2]) > tol)) {
+            bad_m = 1;
+            tu_fail("%s: M·(q-c) at q=(%g,%g,%g) gives (%.12g,%.12g,%.12g), "
+                 "contract (%.12g,%.12g,%.12g)",
+                 ctx, q[0], q[1], q[2], em[0], em[1], em[2], e[0], e[1],
+                 e[2]);
+        }
+
+        /* via shear, inv_warp, pixel -> ray */
+        double u = q[0] + f->shear[0] * q[2] + f->trans[0];
+        double v = q[1] + f->shear[1] * q[2] + f->trans[1];
+        const double *iw = f->inv_warp, *w = f->warp;
+        double px = iw[0] + iw[1] * u + iw[2] * v;
+        double py = iw[3] + iw[4] * u + iw[5] * v;
+        double ex = (px + 0.5 - W / 2.0) / zoom;
+        double ey = (H / 2.0 - py - 0.5) / zoom;
+        tu_checks++;
+        if (!bad_xy && (fabs(ex - e[0]) > tol || fabs(ey - e[1]) > tol)) {
+            bad_xy = 1;
+            tu_fail("%s: q=(%g,%g,%g) -> inter (%.9g,%.9g) -> pixel "
+                 "(%.9g,%.9g) -> eye (%.12g,%.12g); contract eye "
+                 "(%.12g,%.12g)",
+                 ctx, q[0], q[1], q[2], u, v, px, py, ex, ey, e[0], e[1]);
+        }
+        /* and the forward warp maps the pixel back */
+        double u2 = w[0] + w[1] * px + w[2] * py;
+        double v2 = w[3] + w[4] * px + w[5] * py;
+        double wt = 1e-9 * (1 + fabs(u) + fabs(v));
+        tu_checks++;
+        if (!bad_w && (fabs(u2 - u) > wt || fabs(v2 - v) > wt)) {
+            bad_w = 1;
+            tu_fail("%s: warp(inv_warp(%.9g,%.9g)) = (%.9g,%.9g)", ctx, u, v,
+                 u2, v2);
+        }
+    }
+}
+
 /* The full set of structural checks on one factorization.  zoom_req is the
  * zoom asked for (<= 0: fit). */
 static int check_factor(const sc_factor *f, const int64_t dim[3],
@@ -214,190 +421,10 @@ static int check_factor(const sc_factor *f, const int64_t dim[3],
               ctx, f->shear[0], f->shear[1], r0, r1);
     }
 
-    /* slice order */
-    CHECK(f->z_step == 1 || f->z_step == -1, "%s: z_step %d", ctx, f->z_step);
-    CHECK(f->z_first == (f->z_step < 0 ? f->n[2] - 1 : 0),
-          "%s: z_first %lld with z_step %d and n[2]=%lld", ctx,
-          (long long)f->z_first, f->z_step, (long long)f->n[2]);
-    {
-        /* eye z of the permuted voxel sampled by intermediate pixel (u,v)
-         * in slice z must decrease from slice to slice (front to back) */
-        const double *M = f->M;
-        double cperm[3];
-        for (int c = 0; c < 3; c++)
-            cperm[c] = (double)(f->n[c] - 1) / 2;
-        double u = urange(0, f->inter_w - 1), v = urange(0, f->inter_h - 1);
-        double prev = INFINITY;
-        int64_t nz = f->n[2];
-        int64_t steps = nz < 64 ? nz : 64;
-        int bad = 0;
-        for (int64_t s = 0; s < steps && !bad; s++) {
-            int64_t z = f->z_first + s * f->z_step;
-            if (z < 0 || z >= nz) {
-                bad = 1;
-                tu_fail("%s: slice %lld of walk from z_first %lld step %d is "
-                     "outside [0,%lld)",
-                     ctx, (long long)s, (long long)f->z_first, f->z_step,
-                     (long long)nz);
-                break;
-            }
-            double q[3] = {u - sc_factor_offset_x(f, z),
-                           v - sc_factor_offset_y(f, z), (double)z};
-            double ez = 0;
-            for (int c = 0; c < 3; c++)
-                ez += M[6 + c] * (q[c] - cperm[c]);
-            tu_checks++;
-            if (!(ez < prev)) {
-                bad = 1;
-                tu_fail("%s: eye z does not decrease front to back: slice %lld "
-                     "e.z=%.17g after %.17g",
-                     ctx, (long long)z, ez, prev);
-            }
-            prev = ez;
-        }
-    }
-
-    /* delta: object distance between samples of adjacent slices along a
-     * ray: permuted step (-s_x, -s_y, 1) mapped to object space */
-    {
-        double stepq[3] = {-f->shear[0], -f->shear[1], 1};
-        double d2 = 0;
-        for (int c = 0; c < 3; c++) {
-            double o = stepq[c] * sp[perm[c]];
-            d2 += o * o;
-        }
-        double d = sqrt(d2);
-        CHECK(fabs(f->delta - d) <= 1e-9 * d,
-              "%s: delta %.17g, object step length %.17g", ctx, f->delta, d);
-    }
-
-    /* warp ∘ inv_warp = identity (both ways), as affine maps */
-    {
-        const double *w = f->warp, *iw = f->inv_warp;
-        /* A = warp linear part, B = inv linear part */
-        double A[4] = {w[1], w[2], w[4], w[5]};
-        double B[4] = {iw[1], iw[2], iw[4], iw[5]};
-        double AB[4] = {A[0] * B[0] + A[1] * B[2], A[0] * B[1] + A[1] * B[3],
-                        A[2] * B[0] + A[3] * B[2], A[2] * B[1] + A[3] * B[3]};
-        double tAB0 = w[0] + A[0] * iw[0] + A[1] * iw[3];
-        double tAB1 = w[3] + A[2] * iw[0] + A[3] * iw[3];
-        double sc = 1 + fabs(w[0]) + fabs(w[3]) + fabs(iw[0]) + fabs(iw[3]);
-        CHECK(fabs(AB[0] - 1) < 1e-9 && fabs(AB[1]) < 1e-9 &&
-                  fabs(AB[2]) < 1e-9 && fabs(AB[3] - 1) < 1e-9 &&
-                  fabs(tAB0) < 1e-9 * sc && fabs(tAB1) < 1e-9 * sc,
-              "%s: warp∘inv_warp != identity: lin (%g,%g,%g,%g) trans (%g,%g)",
-              ctx, AB[0], AB[1], AB[2], AB[3], tAB0, tAB1);
-    }
-
-    /* footprint of every slice inside the intermediate image */
-    CHECK(f->inter_w >= 1 && f->inter_h >= 1, "%s: intermediate %dx%d", ctx,
-          f->inter_w, f->inter_h);
-    {
-        int bad = 0;
-        double umin = INFINITY, umax = -INFINITY, vmin = INFINITY,
-               vmax = -INFINITY;
-        for (int64_t z = 0; z < f->n[2]; z++) {
-            double ox = sc_factor_offset_x(f, z), oy = sc_factor_offset_y(f, z);
-            for (int cx = 0; cx < 2; cx++)
-                for (int cy = 0; cy < 2; cy++) {
-                    double u = (cx ? f->hi[0] : f->lo[0]) + ox;
-                    double v = (cy ? f->hi[1] : f->lo[1]) + oy;
-                    if (u < umin) umin = u;
-                    if (u > umax) umax = u;
-                    if (v < vmin) vmin = v;
-                    if (v > vmax) vmax = v;
-                    if (!bad && (u < -1e-6 || u > f->inter_w - 1 + 1e-6 ||
-                                 v < -1e-6 || v > f->inter_h - 1 + 1e-6)) {
-                        bad = 1;
-                        tu_fail("%s: slice %lld corner (%g,%g) lands at "
-                             "intermediate (%.9g,%.9g), outside [0,%d]x[0,%d]",
-                             ctx, (long long)z, cx ? f->hi[0] : f->lo[0],
-                             cy ? f->hi[1] : f->lo[1], u, v, f->inter_w - 1,
-                             f->inter_h - 1);
-                    }
-                }
-        }
-        tu_checks++;
-        /* not a contract requirement: report wildly oversized buffers */
-        if (f->inter_w > (umax - umin) + 6 || f->inter_h > (vmax - vmin) + 6) {
-            static int warned;
-            if (warned++ < 5)
-                fprintf(stderr,
-                        "note: %s: intermediate %dx%d for a footprint of "
-                        "%.3gx%.3g\n",
-                        ctx, f->inter_w, f->inter_h, umax - umin,
-                        vmax - vmin);
-        }
-    }
-
-    /* recomposition on random permuted voxel positions */
-    {
-        double cperm[3];
-        for (int c = 0; c < 3; c++)
-            cperm[c] = (double)(f->n[c] - 1) / 2;
-        double ext = 0;
-        for (int a = 0; a < 3; a++)
-            ext += (double)dim[a] * sp[a];
-        double tol = 1e-9 * (1 + ext);
-        int bad_xy = 0, bad_m = 0, bad_w = 0;
-        for (int k = 0; k < nsamples; k++) {
-            double q[3];
-            for (int c = 0; c < 3; c++)
-                q[c] = urange(f->lo[c], f->hi[c]);
-            if (k == 0)
-                for (int c = 0; c < 3; c++)
-                    q[c] = f->lo[c];
-            if (k == 1)
-                for (int c = 0; c < 3; c++)
-                    q[c] = f->hi[c];
-            double e[3];
-            eye_direct(R, perm, dim, sp, q, e);
-
-            /* M·(q - c_perm) */
-            double em[3];
-            for (int r = 0; r < 3; r++) {
-                em[r] = 0;
-                for (int c = 0; c < 3; c++)
-                    em[r] += f->M[r * 3 + c] * (q[c] - cperm[c]);
-            }
-            tu_checks++;
-            if (!bad_m && (fabs(em[0] - e[0]) > tol || fabs(em[1] - e[1]) > tol ||
-                           fabs(em[2] - e[2]) > tol)) {
-                bad_m = 1;
-                tu_fail("%s: M·(q-c) at q=(%g,%g,%g) gives (%.12g,%.12g,%.12g), "
-                     "contract (%.12g,%.12g,%.12g)",
-                     ctx, q[0], q[1], q[2], em[0], em[1], em[2], e[0], e[1],
-                     e[2]);
-            }
-
-            /* via shear, inv_warp, pixel -> ray */
-            double u = q[0] + f->shear[0] * q[2] + f->trans[0];
-            double v = q[1] + f->shear[1] * q[2] + f->trans[1];
-            const double *iw = f->inv_warp, *w = f->warp;
-            double px = iw[0] + iw[1] * u + iw[2] * v;
-            double py = iw[3] + iw[4] * u + iw[5] * v;
-            double ex = (px + 0.5 - W / 2.0) / zoom;
-            double ey = (H / 2.0 - py - 0.5) / zoom;
-            tu_checks++;
-            if (!bad_xy && (fabs(ex - e[0]) > tol || fabs(ey - e[1]) > tol)) {
-                bad_xy = 1;
-                tu_fail("%s: q=(%g,%g,%g) -> inter (%.9g,%.9g) -> pixel "
-                     "(%.9g,%.9g) -> eye (%.12g,%.12g); contract eye "
-                     "(%.12g,%.12g)",
-                     ctx, q[0], q[1], q[2], u, v, px, py, ex, ey, e[0], e[1]);
-            }
-            /* and the forward warp maps the pixel back */
-            double u2 = w[0] + w[1] * px + w[2] * py;
-            double v2 = w[3] + w[4] * px + w[5] * py;
-            double wt = 1e-9 * (1 + fabs(u) + fabs(v));
-            tu_checks++;
-            if (!bad_w && (fabs(u2 - u) > wt || fabs(v2 - v) > wt)) {
-                bad_w = 1;
-                tu_fail("%s: warp(inv_warp(%.9g,%.9g)) = (%.9g,%.9g)", ctx, u, v,
-                     u2, v2);
-            }
-        }
-    }
+    check_slice_order(f, ctx);
+    check_delta_warp(f, sp, ctx);
+    check_footprint(f, ctx);
+    check_recompose(f, R, dim, sp, W, H, zoom, nsamples, ctx);
     return tu_failures != f0;
 }
 
