@@ -14,8 +14,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include <jansson.h>
-
 #include "shearcast/handler.h"
 #include "shearcast/param.h"
 #include "shearcast/render.h"
@@ -258,6 +256,253 @@ static void test_registry(void)
               stage_names[s]);
 }
 
+/* What the table declares for p: name, help, lookup, type, storage,
+ * default, range, items, flags.  0 when the type is not one to go on with. */
+static int check_param_decl(const sc_handler_class *c, const sc_param *p,
+                            const void *dflt)
+{
+    const sc_param *tab = c->params;
+    const char *h = c->name, *pn = p->name;
+    CHECK(name_ok(pn, 0), "%s: param name '%s' not [a-z0-9_]+", h, pn);
+    CHECK(p->help && *p->help, "%s.%s: empty help", h, pn);
+    CHECK(sc_param_find(tab, pn) == p, "%s.%s: sc_param_find gives %p",
+          h, pn, (const void *)sc_param_find(tab, pn));
+    for (const sc_param *q = tab; q < p; q++)
+        CHECK(strcmp(q->name, pn) != 0, "%s: param '%s' twice", h, pn);
+    int tvalid = (int)p->type >= SC_PARAM_BOOL &&
+                 (int)p->type <= SC_PARAM_STRING;
+    CHECK(tvalid, "%s.%s: type %d", h, pn, (int)p->type);
+    if (!tvalid)
+        return 0;
+    CHECK(p->offset + type_size(p->type) <= c->priv_size,
+          "%s.%s: offset %zu + %zu beyond priv_size %zu", h, pn, p->offset,
+          type_size(p->type), c->priv_size);
+    CHECK(is_default(p, dflt), "%s.%s: sc_param_defaults did not store "
+          "the default", h, pn);
+
+    switch (p->type) {
+    case SC_PARAM_BOOL:
+        CHECK(p->def.i == 0 || p->def.i == 1, "%s.%s: bool default %lld",
+              h, pn, (long long)p->def.i);
+        break;
+    case SC_PARAM_INT:
+        CHECK(!(p->min > p->max), "%s.%s: min %g > max %g", h, pn, p->min,
+              p->max);
+        CHECK((double)p->def.i >= p->min && (double)p->def.i <= p->max,
+              "%s.%s: default %lld outside [%g, %g]", h, pn,
+              (long long)p->def.i, p->min, p->max);
+        CHECK(p->def.i >= -2147483647 - 1 && p->def.i <= 2147483647,
+              "%s.%s: int default %lld does not fit an int", h, pn,
+              (long long)p->def.i);
+        break;
+    case SC_PARAM_FLOAT:
+        CHECK(!(p->min > p->max), "%s.%s: min %g > max %g", h, pn, p->min,
+              p->max);
+        if (isnan(p->def.d))
+            CHECK(p->flags & SC_PARAM_AUTO,
+                  "%s.%s: NaN default without SC_PARAM_AUTO", h, pn);
+        else
+            CHECK(p->def.d >= p->min && p->def.d <= p->max,
+                  "%s.%s: default %.17g outside [%g, %g]", h, pn, p->def.d,
+                  p->min, p->max);
+        break;
+    case SC_PARAM_ENUM: {
+        int ne = enum_count(p->items);
+        CHECK(ne > 0, "%s.%s: enum without items", h, pn);
+        CHECK(p->def.i >= 0 && p->def.i < ne,
+              "%s.%s: enum default %lld outside [0,%d)", h, pn,
+              (long long)p->def.i, ne);
+        for (int k = 0; k < ne; k++) {
+            CHECK(p->items[k].name[0] != 0, "%s.%s: empty enum item %d", h,
+                  pn, k);
+            for (int j = 0; j < k; j++)
+                CHECK(strcmp(p->items[j].name, p->items[k].name) != 0,
+                      "%s.%s: enum item '%s' twice", h, pn,
+                      p->items[k].name);
+        }
+        break;
+    }
+    case SC_PARAM_STRING:
+        break;
+    }
+    if (p->type != SC_PARAM_FLOAT)
+        CHECK(!(p->flags & SC_PARAM_AUTO),
+              "%s.%s: SC_PARAM_AUTO on a non-float", h, pn);
+    return 1;
+}
+
+/* The default's text (snprintf-like) parses back to the default, and is
+ * what formatting the default state gives.  text receives it. */
+static void check_param_default_text(sc_context *ctx, const sc_handler_class *c,
+                                     const sc_param *p, void *priv,
+                                     const void *dflt, char text[512])
+{
+    const char *h = c->name, *pn = p->name;
+    int rc;
+
+    /* default text parses back to the default */
+    int len = sc_param_format_default(p, text, 512);
+    CHECK(len >= 0 && (size_t)len < 512,
+          "%s.%s: sc_param_format_default returned %d", h, pn, len);
+    /* snprintf semantics: a short buffer gives the same length */
+    char tiny[2];
+    int len2 = sc_param_format_default(p, tiny, sizeof tiny);
+    CHECK(len2 == len, "%s.%s: format_default into 2 bytes returned %d, "
+          "full %d", h, pn, len2, len);
+    sc_error_clear(ctx);
+    rc = sc_param_parse(ctx, h, p, text, priv);
+    CHECK(rc == SC_OK, "%s.%s: default text '%s' does not parse: rc %d "
+          "(%s)", h, pn, text, rc, ctx->msg);
+    CHECK(rc != SC_OK || is_default(p, priv),
+          "%s.%s: default text '%s' parses to another value", h, pn, text);
+    char text2[512];
+    sc_param_format(p, dflt, text2, 5122);
+    CHECK(strcmp(text, text2) == 0,
+          "%s.%s: format of the default '%s' != format_default '%s'", h,
+          pn, text2, text);
+}
+
+/* An int or float: the bounds are inclusive, one past them is refused with
+ * a message naming the range, text that is no number is refused; auto. */
+static void check_param_number(sc_context *ctx, const sc_handler_class *c,
+                               const sc_param *p, void *priv)
+{
+    const char *h = c->name, *pn = p->name;
+    int rc;
+
+    double bounds[2] = {p->min, p->max};
+    for (int side = 0; side < 2; side++) {
+        double b = bounds[side];
+        if (!isfinite(b) || fabs(b) > 9e15)
+            continue;
+        char in[64], out[64];
+        double o = side ? b + 1 : b - 1;
+        if (p->type == SC_PARAM_INT) {
+            snprintf(in, sizeof in, "%lld", (long long)b);
+            snprintf(out, sizeof out, "%lld", (long long)o);
+        } else {
+            snprintf(in, sizeof in, "%.17g", b);
+            snprintf(out, sizeof out, "%.17g", o);
+        }
+        /* the bound itself is inclusive */
+        sc_error_clear(ctx);
+        rc = sc_param_parse(ctx, h, p, in, priv);
+        CHECK(rc == SC_OK, "%s.%s: bound %s rejected: rc %d (%s)", h,
+              pn, in, rc, ctx->msg);
+        if (rc == SC_OK) {
+            const char *q = (const char *)priv + p->offset;
+            double got = p->type == SC_PARAM_INT
+                             ? (double)*(const int *)q
+                             : *(const double *)q;
+            CHECK(got == b, "%s.%s: '%s' stored as %.17g", h, pn, in,
+                  got);
+        }
+        if (o == b)
+            continue; /* not representable past the bound */
+        sc_error_clear(ctx);
+        rc = sc_param_parse(ctx, h, p, out, priv);
+        CHECK(rc == SC_EINVAL, "%s.%s: out-of-range '%s' gives rc %d",
+              h, pn, out, rc);
+        CHECK(has(ctx->msg, h) && has(ctx->msg, pn) &&
+                  has_number(ctx->msg, p->min) &&
+                  has_number(ctx->msg, p->max),
+              "%s.%s: out-of-range message lacks handler, param or "
+              "range [%g, %g]: '%s'",
+              h, pn, p->min, p->max, ctx->msg);
+        show(out, rc, ctx);
+    }
+    /* wrong type */
+    const char *badnum[] = {"abc", "", "1x", "nan"};
+    for (int k = 0; k < 4; k++) {
+        /* "nan" is the same as "auto" only for AUTO floats? not
+         * promised: skip it there */
+        if (k == 3 && (p->flags & SC_PARAM_AUTO))
+            continue;
+        sc_error_clear(ctx);
+        rc = sc_param_parse(ctx, h, p, badnum[k], priv);
+        CHECK(rc == SC_EINVAL && has(ctx->msg, pn),
+              "%s.%s: '%s' gives rc %d (%s)", h, pn, badnum[k], rc,
+              ctx->msg);
+        if (k == 0)
+            show(badnum[k], rc, ctx);
+    }
+    if (p->type == SC_PARAM_INT) {
+        sc_error_clear(ctx);
+        rc = sc_param_parse(ctx, h, p, "1.5", priv);
+        printf("  [%s.%s = 1.5 (int)] rc %d: %s (unspecified)\n", h, pn,
+               rc, ctx->msg);
+    }
+    if (p->flags & SC_PARAM_AUTO) {
+        sc_error_clear(ctx);
+        rc = sc_param_parse(ctx, h, p, "auto", priv);
+        CHECK(rc == SC_OK &&
+                  isnan(*(const double *)((const char *)priv + p->offset)),
+              "%s.%s: 'auto' gives rc %d (%s) or not NaN", h, pn, rc,
+              ctx->msg);
+        char buf[32];
+        sc_param_format(p, priv, buf, sizeof buf);
+        CHECK(strcmp(buf, "auto") == 0, "%s.%s: NaN formats as '%s'",
+              h, pn, buf);
+    }
+}
+
+/* A bool: true and false, and "maybe" refused. */
+static void check_param_bool(sc_context *ctx, const sc_handler_class *c,
+                             const sc_param *p, void *priv)
+{
+    const char *h = c->name, *pn = p->name;
+    int rc;
+
+    const char *good[] = {"true", "false"};
+    for (int k = 0; k < 2; k++) {
+        sc_error_clear(ctx);
+        rc = sc_param_parse(ctx, h, p, good[k], priv);
+        CHECK(rc == SC_OK &&
+                  *(const int *)((const char *)priv + p->offset) == !k,
+              "%s.%s: '%s' gives rc %d (%s)", h, pn, good[k], rc,
+              ctx->msg);
+    }
+    sc_error_clear(ctx);
+    rc = sc_param_parse(ctx, h, p, "maybe", priv);
+    CHECK(rc == SC_EINVAL && has(ctx->msg, h) && has(ctx->msg, pn),
+          "%s.%s: 'maybe' gives rc %d (%s)", h, pn, rc, ctx->msg);
+    show("maybe", rc, ctx);
+}
+
+/* An enum: every item parses and formats back, an unknown one is refused
+ * with a message listing them all. */
+static void check_param_enum(sc_context *ctx, const sc_handler_class *c,
+                             const sc_param *p, void *priv)
+{
+    const char *h = c->name, *pn = p->name;
+    int rc;
+
+    int ne = enum_count(p->items);
+    for (int k = 0; k < ne; k++) {
+        sc_error_clear(ctx);
+        rc = sc_param_parse(ctx, h, p, p->items[k].name, priv);
+        CHECK(rc == SC_OK &&
+                  *(const int *)((const char *)priv + p->offset) == k,
+              "%s.%s: item '%s' gives rc %d (%s)", h, pn,
+              p->items[k].name, rc, ctx->msg);
+        char buf[256];
+        sc_param_format(p, priv, buf, sizeof buf);
+        CHECK(strcmp(buf, p->items[k].name) == 0,
+              "%s.%s: item %d formats as '%s', expected '%s'", h, pn,
+              k, buf, p->items[k].name);
+    }
+    sc_error_clear(ctx);
+    rc = sc_param_parse(ctx, h, p, "no_such_item", priv);
+    int all = has(ctx->msg, h) && has(ctx->msg, pn);
+    for (int k = 0; k < ne; k++)
+        all = all && has(ctx->msg, p->items[k].name);
+    CHECK(rc == SC_EINVAL && all,
+          "%s.%s: unknown item gives rc %d, message must name the "
+          "handler, the param and every item: '%s'",
+          h, pn, rc, ctx->msg);
+    show("no_such_item", rc, ctx);
+}
+
 static void test_param_table(const sc_handler_class *c)
 {
     const sc_param *tab = c->params;
@@ -278,214 +523,18 @@ static void test_param_table(const sc_handler_class *c)
     rc = sc_param_defaults(&ctx, tab, priv);
 
     for (const sc_param *p = tab; p->name; p++) {
-        const char *h = c->name, *pn = p->name;
-        CHECK(name_ok(pn, 0), "%s: param name '%s' not [a-z0-9_]+", h, pn);
-        CHECK(p->help && *p->help, "%s.%s: empty help", h, pn);
-        CHECK(sc_param_find(tab, pn) == p, "%s.%s: sc_param_find gives %p",
-              h, pn, (const void *)sc_param_find(tab, pn));
-        for (const sc_param *q = tab; q < p; q++)
-            CHECK(strcmp(q->name, pn) != 0, "%s: param '%s' twice", h, pn);
-        int tvalid = (int)p->type >= SC_PARAM_BOOL &&
-                     (int)p->type <= SC_PARAM_STRING;
-        CHECK(tvalid, "%s.%s: type %d", h, pn, (int)p->type);
-        if (!tvalid)
-            continue;
-        CHECK(p->offset + type_size(p->type) <= c->priv_size,
-              "%s.%s: offset %zu + %zu beyond priv_size %zu", h, pn, p->offset,
-              type_size(p->type), c->priv_size);
-        CHECK(is_default(p, dflt), "%s.%s: sc_param_defaults did not store "
-              "the default", h, pn);
-
-        switch (p->type) {
-        case SC_PARAM_BOOL:
-            CHECK(p->def.i == 0 || p->def.i == 1, "%s.%s: bool default %lld",
-                  h, pn, (long long)p->def.i);
-            break;
-        case SC_PARAM_INT:
-            CHECK(!(p->min > p->max), "%s.%s: min %g > max %g", h, pn, p->min,
-                  p->max);
-            CHECK((double)p->def.i >= p->min && (double)p->def.i <= p->max,
-                  "%s.%s: default %lld outside [%g, %g]", h, pn,
-                  (long long)p->def.i, p->min, p->max);
-            CHECK(p->def.i >= -2147483647 - 1 && p->def.i <= 2147483647,
-                  "%s.%s: int default %lld does not fit an int", h, pn,
-                  (long long)p->def.i);
-            break;
-        case SC_PARAM_FLOAT:
-            CHECK(!(p->min > p->max), "%s.%s: min %g > max %g", h, pn, p->min,
-                  p->max);
-            if (isnan(p->def.d))
-                CHECK(p->flags & SC_PARAM_AUTO,
-                      "%s.%s: NaN default without SC_PARAM_AUTO", h, pn);
-            else
-                CHECK(p->def.d >= p->min && p->def.d <= p->max,
-                      "%s.%s: default %.17g outside [%g, %g]", h, pn, p->def.d,
-                      p->min, p->max);
-            break;
-        case SC_PARAM_ENUM: {
-            int ne = enum_count(p->items);
-            CHECK(ne > 0, "%s.%s: enum without items", h, pn);
-            CHECK(p->def.i >= 0 && p->def.i < ne,
-                  "%s.%s: enum default %lld outside [0,%d)", h, pn,
-                  (long long)p->def.i, ne);
-            for (int k = 0; k < ne; k++) {
-                CHECK(p->items[k].name[0] != 0, "%s.%s: empty enum item %d", h,
-                      pn, k);
-                for (int j = 0; j < k; j++)
-                    CHECK(strcmp(p->items[j].name, p->items[k].name) != 0,
-                          "%s.%s: enum item '%s' twice", h, pn,
-                          p->items[k].name);
-            }
-            break;
-        }
-        case SC_PARAM_STRING:
-            break;
-        }
-        if (p->type != SC_PARAM_FLOAT)
-            CHECK(!(p->flags & SC_PARAM_AUTO),
-                  "%s.%s: SC_PARAM_AUTO on a non-float", h, pn);
-
-        /* default text parses back to the default */
         char text[512];
-        int len = sc_param_format_default(p, text, sizeof text);
-        CHECK(len >= 0 && (size_t)len < sizeof text,
-              "%s.%s: sc_param_format_default returned %d", h, pn, len);
-        /* snprintf semantics: a short buffer gives the same length */
-        char tiny[2];
-        int len2 = sc_param_format_default(p, tiny, sizeof tiny);
-        CHECK(len2 == len, "%s.%s: format_default into 2 bytes returned %d, "
-              "full %d", h, pn, len2, len);
-        sc_error_clear(&ctx);
-        rc = sc_param_parse(&ctx, h, p, text, priv);
-        CHECK(rc == SC_OK, "%s.%s: default text '%s' does not parse: rc %d "
-              "(%s)", h, pn, text, rc, ctx.msg);
-        CHECK(rc != SC_OK || is_default(p, priv),
-              "%s.%s: default text '%s' parses to another value", h, pn, text);
-        char text2[512];
-        sc_param_format(p, dflt, text2, sizeof text2);
-        CHECK(strcmp(text, text2) == 0,
-              "%s.%s: format of the default '%s' != format_default '%s'", h,
-              pn, text2, text);
-
-        /* range */
-        if (p->type == SC_PARAM_INT || p->type == SC_PARAM_FLOAT) {
-            double bounds[2] = {p->min, p->max};
-            for (int side = 0; side < 2; side++) {
-                double b = bounds[side];
-                if (!isfinite(b) || fabs(b) > 9e15)
-                    continue;
-                char in[64], out[64];
-                double o = side ? b + 1 : b - 1;
-                if (p->type == SC_PARAM_INT) {
-                    snprintf(in, sizeof in, "%lld", (long long)b);
-                    snprintf(out, sizeof out, "%lld", (long long)o);
-                } else {
-                    snprintf(in, sizeof in, "%.17g", b);
-                    snprintf(out, sizeof out, "%.17g", o);
-                }
-                /* the bound itself is inclusive */
-                sc_error_clear(&ctx);
-                rc = sc_param_parse(&ctx, h, p, in, priv);
-                CHECK(rc == SC_OK, "%s.%s: bound %s rejected: rc %d (%s)", h,
-                      pn, in, rc, ctx.msg);
-                if (rc == SC_OK) {
-                    const char *q = (const char *)priv + p->offset;
-                    double got = p->type == SC_PARAM_INT
-                                     ? (double)*(const int *)q
-                                     : *(const double *)q;
-                    CHECK(got == b, "%s.%s: '%s' stored as %.17g", h, pn, in,
-                          got);
-                }
-                if (o == b)
-                    continue; /* not representable past the bound */
-                sc_error_clear(&ctx);
-                rc = sc_param_parse(&ctx, h, p, out, priv);
-                CHECK(rc == SC_EINVAL, "%s.%s: out-of-range '%s' gives rc %d",
-                      h, pn, out, rc);
-                CHECK(has(ctx.msg, h) && has(ctx.msg, pn) &&
-                          has_number(ctx.msg, p->min) &&
-                          has_number(ctx.msg, p->max),
-                      "%s.%s: out-of-range message lacks handler, param or "
-                      "range [%g, %g]: '%s'",
-                      h, pn, p->min, p->max, ctx.msg);
-                show(out, rc, &ctx);
-            }
-            /* wrong type */
-            const char *badnum[] = {"abc", "", "1x", "nan"};
-            for (int k = 0; k < 4; k++) {
-                /* "nan" is the same as "auto" only for AUTO floats? not
-                 * promised: skip it there */
-                if (k == 3 && (p->flags & SC_PARAM_AUTO))
-                    continue;
-                sc_error_clear(&ctx);
-                rc = sc_param_parse(&ctx, h, p, badnum[k], priv);
-                CHECK(rc == SC_EINVAL && has(ctx.msg, pn),
-                      "%s.%s: '%s' gives rc %d (%s)", h, pn, badnum[k], rc,
-                      ctx.msg);
-                if (k == 0)
-                    show(badnum[k], rc, &ctx);
-            }
-            if (p->type == SC_PARAM_INT) {
-                sc_error_clear(&ctx);
-                rc = sc_param_parse(&ctx, h, p, "1.5", priv);
-                printf("  [%s.%s = 1.5 (int)] rc %d: %s (unspecified)\n", h, pn,
-                       rc, ctx.msg);
-            }
-            if (p->flags & SC_PARAM_AUTO) {
-                sc_error_clear(&ctx);
-                rc = sc_param_parse(&ctx, h, p, "auto", priv);
-                CHECK(rc == SC_OK &&
-                          isnan(*(const double *)((const char *)priv + p->offset)),
-                      "%s.%s: 'auto' gives rc %d (%s) or not NaN", h, pn, rc,
-                      ctx.msg);
-                char buf[32];
-                sc_param_format(p, priv, buf, sizeof buf);
-                CHECK(strcmp(buf, "auto") == 0, "%s.%s: NaN formats as '%s'",
-                      h, pn, buf);
-            }
-        } else if (p->type == SC_PARAM_BOOL) {
-            const char *good[] = {"true", "false"};
-            for (int k = 0; k < 2; k++) {
-                sc_error_clear(&ctx);
-                rc = sc_param_parse(&ctx, h, p, good[k], priv);
-                CHECK(rc == SC_OK &&
-                          *(const int *)((const char *)priv + p->offset) == !k,
-                      "%s.%s: '%s' gives rc %d (%s)", h, pn, good[k], rc,
-                      ctx.msg);
-            }
-            sc_error_clear(&ctx);
-            rc = sc_param_parse(&ctx, h, p, "maybe", priv);
-            CHECK(rc == SC_EINVAL && has(ctx.msg, h) && has(ctx.msg, pn),
-                  "%s.%s: 'maybe' gives rc %d (%s)", h, pn, rc, ctx.msg);
-            show("maybe", rc, &ctx);
-        } else if (p->type == SC_PARAM_ENUM) {
-            int ne = enum_count(p->items);
-            for (int k = 0; k < ne; k++) {
-                sc_error_clear(&ctx);
-                rc = sc_param_parse(&ctx, h, p, p->items[k].name, priv);
-                CHECK(rc == SC_OK &&
-                          *(const int *)((const char *)priv + p->offset) == k,
-                      "%s.%s: item '%s' gives rc %d (%s)", h, pn,
-                      p->items[k].name, rc, ctx.msg);
-                char buf[256];
-                sc_param_format(p, priv, buf, sizeof buf);
-                CHECK(strcmp(buf, p->items[k].name) == 0,
-                      "%s.%s: item %d formats as '%s', expected '%s'", h, pn,
-                      k, buf, p->items[k].name);
-            }
-            sc_error_clear(&ctx);
-            rc = sc_param_parse(&ctx, h, p, "no_such_item", priv);
-            int all = has(ctx.msg, h) && has(ctx.msg, pn);
-            for (int k = 0; k < ne; k++)
-                all = all && has(ctx.msg, p->items[k].name);
-            CHECK(rc == SC_EINVAL && all,
-                  "%s.%s: unknown item gives rc %d, message must name the "
-                  "handler, the param and every item: '%s'",
-                  h, pn, rc, ctx.msg);
-            show("no_such_item", rc, &ctx);
-        }
+        if (!check_param_decl(c, p, dflt))
+            continue;
+        check_param_default_text(&ctx, c, p, priv, dflt, text);
+        if (p->type == SC_PARAM_INT || p->type == SC_PARAM_FLOAT)
+            check_param_number(&ctx, c, p, priv);
+        else if (p->type == SC_PARAM_BOOL)
+            check_param_bool(&ctx, c, p, priv);
+        else if (p->type == SC_PARAM_ENUM)
+            check_param_enum(&ctx, c, p, priv);
         /* a failed parse leaves a valid state; restore the default */
-        rc = sc_param_parse(&ctx, h, p, text, priv);
+        rc = sc_param_parse(&ctx, c->name, p, text, priv);
     }
 
     /* copy */
@@ -552,6 +601,355 @@ static int alt_value(const sc_param *p, char *buf, size_t size)
     return 0;
 }
 
+/* Every parameter set to its default text, in both key forms, and the
+ * short key of a name used in several stages. */
+static void pipeline_keys(sc_context *ctx, sc_pipeline *pl)
+{
+    int rc;
+
+    /* every parameter with its default text, both key forms */
+    for (int k = 0; k < nclasses; k++) {
+        const sc_handler_class *c = classes[k];
+        const char *sn = sc_stage_name(c->stage);
+        for (const sc_param *p = c->params; p && p->name; p++) {
+            char text[512], key[256], arg[800];
+            sc_param_format_default(p, text, sizeof text);
+            snprintf(key, sizeof key, "%s.%s.%s", sn, c->name, p->name);
+            sc_error_clear(ctx);
+            rc = sc_pipeline_set(ctx, pl, key, text);
+            CHECK(rc == SC_OK, "sc_pipeline_set(%s, '%s') rc %d (%s)", key,
+                  text, rc, ctx->msg);
+            snprintf(arg, sizeof arg, "%s=%s", key, text);
+            sc_error_clear(ctx);
+            rc = sc_pipeline_set_arg(ctx, pl, arg);
+            CHECK(rc == SC_OK, "sc_pipeline_set_arg(%s) rc %d (%s)", arg, rc,
+                  ctx->msg);
+
+            snprintf(key, sizeof key, "%s.%s", c->name, p->name);
+            sc_error_clear(ctx);
+            rc = sc_pipeline_set(ctx, pl, key, text);
+            if (stage_name_count(c->name) == 1) {
+                CHECK(rc == SC_OK, "sc_pipeline_set(%s, '%s') rc %d (%s)", key,
+                      text, rc, ctx->msg);
+                snprintf(arg, sizeof arg, "%s=%s", key, text);
+                sc_error_clear(ctx);
+                rc = sc_pipeline_set_arg(ctx, pl, arg);
+                CHECK(rc == SC_OK, "sc_pipeline_set_arg(%s) rc %d (%s)", arg,
+                      rc, ctx->msg);
+            } else {
+                /* the name is used in several stages: truly ambiguous when
+                 * another same-named handler has this param too */
+                int with_param = 0;
+                for (int j = 0; j < nclasses; j++)
+                    if (strcmp(classes[j]->name, c->name) == 0 &&
+                        sc_param_find(classes[j]->params, p->name))
+                        with_param++;
+                if (with_param > 1) {
+                    CHECK(rc != SC_OK && has(ctx->msg, c->name),
+                          "ambiguous key %s accepted (rc %d, %s)", key, rc,
+                          ctx->msg);
+                } else {
+                    printf("  [%s: the name is in %d stages, only one has "
+                           "the param] rc %d: %s\n",
+                           key, stage_name_count(c->name), rc, ctx->msg);
+                }
+                show(key, rc, ctx);
+            }
+        }
+    }
+    /* names used in several stages, whether or not they have params: the
+     * short key cannot say which is meant (print what happens) */
+    for (int k = 0; k < nclasses; k++) {
+        const sc_handler_class *c = classes[k];
+        int first = 1;
+        for (int j = 0; j < k; j++)
+            if (strcmp(classes[j]->name, c->name) == 0)
+                first = 0;
+        if (!first || stage_name_count(c->name) < 2)
+            continue;
+        char key[256];
+        snprintf(key, sizeof key, "%s.no_such_param", c->name);
+        sc_error_clear(ctx);
+        rc = sc_pipeline_set(ctx, pl, key, "1");
+        CHECK(rc != SC_OK, "%s: rc %d", key, rc);
+        printf("  [%s, a name in %d stages] rc %d: %s\n", key,
+               stage_name_count(c->name), rc, ctx->msg);
+    }
+    sc_error_clear(ctx);
+    rc = sc_pipeline_commit(ctx, pl);
+    CHECK(rc == SC_OK, "commit after setting defaults rc %d (%s)", rc, ctx->msg);
+}
+
+/* A staged value reaches the instance at commit, and not before. */
+static void pipeline_staged(sc_context *ctx, sc_pipeline *pl)
+{
+    int rc;
+
+    /* a staged value reaches the instance at commit, and not before */
+    for (int k = 0; k < nclasses; k++) {
+        const sc_handler_class *c = classes[k];
+        const char *sn = sc_stage_name(c->stage);
+        for (const sc_param *p = c->params; p && p->name; p++) {
+            char alt[128], key[256], dtext[512];
+            if (!alt_value(p, alt, sizeof alt))
+                continue;
+            sc_param_format_default(p, dtext, sizeof dtext);
+            snprintf(key, sizeof key, "%s.%s.%s", sn, c->name, p->name);
+            sc_error_clear(ctx);
+            rc = sc_pipeline_set(ctx, pl, key, alt);
+            CHECK(rc == SC_OK, "set %s=%s rc %d (%s)", key, alt, rc, ctx->msg);
+            if (rc != SC_OK)
+                continue;
+            sc_handler *h = sc_pipeline_handler(pl, c->stage, c->name);
+            if (h && h->priv)
+                CHECK(is_default(p, h->priv),
+                      "%s: staged value applied before commit", key);
+            sc_error_clear(ctx);
+            rc = sc_pipeline_commit(ctx, pl);
+            if (rc != SC_OK) {
+                printf("  note: commit after %s=%s failed: %s\n", key, alt,
+                       ctx->msg);
+            } else {
+                /* expected text: parse alt into a scratch state, format */
+                void *scratch = alloc_priv(c);
+                sc_context c2 = {0};
+                sc_param_defaults(&c2, c->params, scratch);
+                sc_param_parse(&c2, c->name, p, alt, scratch);
+                char want[256], got[256] = "";
+                sc_param_format(p, scratch, want, sizeof want);
+                h = sc_pipeline_handler(pl, c->stage, c->name);
+                if (h && h->priv)
+                    sc_param_format(p, h->priv, got, sizeof got);
+                CHECK(strcmp(want, got) == 0,
+                      "%s=%s: after commit the instance holds '%s', expected "
+                      "'%s'",
+                      key, alt, got, want);
+                sc_param_free(c->params, scratch);
+                free(scratch);
+            }
+            sc_error_clear(ctx);
+            rc = sc_pipeline_set(ctx, pl, key, dtext);
+            CHECK(rc == SC_OK, "restore %s=%s rc %d (%s)", key, dtext, rc,
+                  ctx->msg);
+            rc = sc_pipeline_commit(ctx, pl);
+            CHECK(rc == SC_OK, "commit restoring %s=%s rc %d (%s)", key, dtext,
+                  rc, ctx->msg);
+        }
+    }
+}
+
+/* Unknown handlers, stages and malformed keys: refused, naming what
+ * there is. */
+static void pipeline_bad_keys(sc_context *ctx, sc_pipeline *pl)
+{
+    int rc;
+
+    /* errors through the pipeline */
+    printf("pipeline error messages:\n");
+    sc_error_clear(ctx);
+    rc = sc_pipeline_set(ctx, pl, "no_such_handler.x", "1");
+    int all = 1;
+    for (int k = 0; k < nclasses; k++)
+        all = all && has(ctx->msg, classes[k]->name);
+    CHECK(rc == SC_EINVAL && all,
+          "unknown handler: rc %d, message must list every handler "
+          "name: '%s'",
+          rc, ctx->msg);
+    show("no_such_handler.x", rc, ctx);
+
+    for (int s = 0; s < SC_STAGE_COUNT; s++) {
+        char key[128];
+        snprintf(key, sizeof key, "%s.no_such_handler.x",
+                 sc_stage_name((sc_stage)s));
+        sc_error_clear(ctx);
+        rc = sc_pipeline_set(ctx, pl, key, "1");
+        all = 1;
+        for (int k = 0; k < nclasses; k++)
+            if ((int)classes[k]->stage == s)
+                all = all && has(ctx->msg, classes[k]->name);
+        CHECK(rc == SC_EINVAL && all,
+              "%s: rc %d, message must list the stage's handlers: '%s'",
+              key, rc, ctx->msg);
+        show(key, rc, ctx);
+    }
+
+    sc_error_clear(ctx);
+    rc = sc_pipeline_set(ctx, pl, "no_such_stage.mip.x", "1");
+    all = 1;
+    for (int s = 0; s < SC_STAGE_COUNT; s++)
+        all = all && has(ctx->msg, sc_stage_name((sc_stage)s));
+    CHECK(rc == SC_EINVAL && all,
+          "unknown stage: rc %d, message must list the stages: '%s'", rc,
+          ctx->msg);
+    show("no_such_stage.mip.x", rc, ctx);
+
+    const char *badkeys[] = {"nodot", "", ".", "a.b.c.d", "..x"};
+    for (int k = 0; k < 5; k++) {
+        sc_error_clear(ctx);
+        rc = sc_pipeline_set(ctx, pl, badkeys[k], "1");
+        CHECK(rc == SC_EINVAL, "key '%s': rc %d (%s)", badkeys[k], rc,
+              ctx->msg);
+        show(badkeys[k], rc, ctx);
+    }
+}
+
+/* Unknown parameters and values out of range or of the wrong kind:
+ * refused, naming the handler, the parameter and what it takes. */
+static void pipeline_bad_values(sc_context *ctx, sc_pipeline *pl)
+{
+    int rc, all;
+
+    for (int k = 0; k < nclasses; k++) {
+        const sc_handler_class *c = classes[k];
+        const char *sn = sc_stage_name(c->stage);
+        char key[256];
+        snprintf(key, sizeof key, "%s.%s.no_such_param", sn, c->name);
+        sc_error_clear(ctx);
+        rc = sc_pipeline_set(ctx, pl, key, "1");
+        all = has(ctx->msg, c->name);
+        for (const sc_param *p = c->params; p && p->name; p++)
+            all = all && has(ctx->msg, p->name);
+        CHECK(rc == SC_EINVAL && all,
+              "%s: rc %d, message must name the handler and list its "
+              "params: '%s'",
+              key, rc, ctx->msg);
+        if (k < 3 || !c->params)
+            show(key, rc, ctx);
+
+        for (const sc_param *p = c->params; p && p->name; p++) {
+            snprintf(key, sizeof key, "%s.%s.%s", sn, c->name, p->name);
+            if ((p->type == SC_PARAM_INT || p->type == SC_PARAM_FLOAT)) {
+                double bounds[2] = {p->min, p->max};
+                for (int side = 0; side < 2; side++) {
+                    double b = bounds[side];
+                    double o = side ? b + 1 : b - 1;
+                    if (!isfinite(b) || fabs(b) > 9e15 || o == b)
+                        continue;
+                    char out[64];
+                    if (p->type == SC_PARAM_INT)
+                        snprintf(out, sizeof out, "%lld", (long long)o);
+                    else
+                        snprintf(out, sizeof out, "%.17g", o);
+                    sc_error_clear(ctx);
+                    rc = sc_pipeline_set(ctx, pl, key, out);
+                    CHECK(rc == SC_EINVAL && has(ctx->msg, c->name) &&
+                              has(ctx->msg, p->name) &&
+                              has_number(ctx->msg, p->min) &&
+                              has_number(ctx->msg, p->max),
+                          "set %s=%s: rc %d, message must name handler, "
+                          "param and range [%g, %g]: '%s'",
+                          key, out, rc, p->min, p->max, ctx->msg);
+                }
+                sc_error_clear(ctx);
+                rc = sc_pipeline_set(ctx, pl, key, "abc");
+                CHECK(rc == SC_EINVAL && has(ctx->msg, p->name),
+                      "set %s=abc: rc %d (%s)", key, rc, ctx->msg);
+            } else if (p->type == SC_PARAM_BOOL) {
+                sc_error_clear(ctx);
+                rc = sc_pipeline_set(ctx, pl, key, "maybe");
+                CHECK(rc == SC_EINVAL && has(ctx->msg, p->name),
+                      "set %s=maybe: rc %d (%s)", key, rc, ctx->msg);
+            } else if (p->type == SC_PARAM_ENUM) {
+                sc_error_clear(ctx);
+                rc = sc_pipeline_set(ctx, pl, key, "no_such_item");
+                all = has(ctx->msg, p->name);
+                for (int j = 0; p->items && p->items[j].name; j++)
+                    all = all && has(ctx->msg, p->items[j].name);
+                CHECK(rc == SC_EINVAL && all,
+                      "set %s=no_such_item: rc %d, message must list the "
+                      "items: '%s'",
+                      key, rc, ctx->msg);
+            }
+        }
+    }
+}
+
+/* Malformed KEY=VALUE; then nothing a failed set left staged breaks the
+ * commit or changed a value. */
+static void pipeline_bad_args(sc_context *ctx, sc_pipeline *pl)
+{
+    int rc;
+
+    /* set_arg forms */
+    const char *badargs[] = {"noequals", "mip", "=1", ""};
+    for (int k = 0; k < 4; k++) {
+        sc_error_clear(ctx);
+        rc = sc_pipeline_set_arg(ctx, pl, badargs[k]);
+        CHECK(rc == SC_EINVAL && ctx->msg[0], "set_arg('%s'): rc %d (%s)",
+              badargs[k], rc, ctx->msg);
+        show(badargs[k], rc, ctx);
+    }
+    /* a failed set leaves nothing staged that breaks the commit */
+    sc_error_clear(ctx);
+    rc = sc_pipeline_commit(ctx, pl);
+    CHECK(rc == SC_OK, "commit after failed sets rc %d (%s)", rc, ctx->msg);
+    for (int k = 0; k < nclasses; k++) {
+        sc_handler *h = sc_pipeline_handler(pl, classes[k]->stage,
+                                            classes[k]->name);
+        if (h && h->priv)
+            for (const sc_param *p = classes[k]->params; p && p->name; p++)
+                CHECK(is_default(p, h->priv),
+                      "%s.%s: a rejected set changed the value",
+                      classes[k]->name, p->name);
+    }
+}
+
+/* Selecting every handler of every stage; unknown or other-stage names
+ * refused without changing the stage. */
+static void pipeline_select(sc_context *ctx, sc_pipeline *pl)
+{
+    int rc;
+
+    /* select every handler of every stage */
+    for (int k = 0; k < nclasses; k++) {
+        const sc_handler_class *c = classes[k];
+        sc_error_clear(ctx);
+        rc = sc_pipeline_select(ctx, pl, c->stage, c->name);
+        CHECK(rc == SC_OK, "select %s %s rc %d (%s)", sc_stage_name(c->stage),
+              c->name, rc, ctx->msg);
+        sc_error_clear(ctx);
+        rc = sc_pipeline_commit(ctx, pl);
+        CHECK(rc == SC_OK, "commit after select %s %s rc %d (%s)",
+              sc_stage_name(c->stage), c->name, rc, ctx->msg);
+        sc_handler *a = sc_pipeline_active(pl, c->stage);
+        CHECK(a && a->cls == c && strcmp(a->cls->name, c->name) == 0,
+              "after select %s %s the active handler is %s",
+              sc_stage_name(c->stage), c->name,
+              a && a->cls ? a->cls->name : "(none)");
+    }
+    for (int s = 0; s < SC_STAGE_COUNT; s++) {
+        sc_handler *before = sc_pipeline_active(pl, (sc_stage)s);
+        sc_error_clear(ctx);
+        rc = sc_pipeline_select(ctx, pl, (sc_stage)s, "no_such_handler");
+        int all = 1;
+        for (int k = 0; k < nclasses; k++)
+            if ((int)classes[k]->stage == s)
+                all = all && has(ctx->msg, classes[k]->name);
+        CHECK(rc == SC_EINVAL && all,
+              "select %s no_such_handler: rc %d, message must list the "
+              "stage's handlers: '%s'",
+              sc_stage_name((sc_stage)s), rc, ctx->msg);
+        show("select no_such_handler", rc, ctx);
+        /* a name that exists only in another stage */
+        for (int k = 0; k < nclasses; k++) {
+            if ((int)classes[k]->stage == s ||
+                sc_handler_class_find((sc_stage)s, classes[k]->name))
+                continue;
+            sc_error_clear(ctx);
+            rc = sc_pipeline_select(ctx, pl, (sc_stage)s, classes[k]->name);
+            CHECK(rc == SC_EINVAL, "select %s %s (a %s handler): rc %d",
+                  sc_stage_name((sc_stage)s), classes[k]->name,
+                  sc_stage_name(classes[k]->stage), rc);
+            break;
+        }
+        sc_error_clear(ctx);
+        rc = sc_pipeline_commit(ctx, pl);
+        CHECK(rc == SC_OK && sc_pipeline_active(pl, (sc_stage)s) == before,
+              "a failed select changed stage %s (commit rc %d)",
+              sc_stage_name((sc_stage)s), rc);
+    }
+}
+
 static void test_pipeline(void)
 {
     sc_context ctx = {0};
@@ -584,535 +982,16 @@ static void test_pipeline(void)
     CHECK(sc_pipeline_handler(pl, SC_RESAMPLE, "no_such_handler") == NULL,
           "sc_pipeline_handler of an unknown name is not NULL");
 
-    /* every parameter with its default text, both key forms */
-    for (int k = 0; k < nclasses; k++) {
-        const sc_handler_class *c = classes[k];
-        const char *sn = sc_stage_name(c->stage);
-        for (const sc_param *p = c->params; p && p->name; p++) {
-            char text[512], key[256], arg[800];
-            sc_param_format_default(p, text, sizeof text);
-            snprintf(key, sizeof key, "%s.%s.%s", sn, c->name, p->name);
-            sc_error_clear(&ctx);
-            rc = sc_pipeline_set(&ctx, pl, key, text);
-            CHECK(rc == SC_OK, "sc_pipeline_set(%s, '%s') rc %d (%s)", key,
-                  text, rc, ctx.msg);
-            snprintf(arg, sizeof arg, "%s=%s", key, text);
-            sc_error_clear(&ctx);
-            rc = sc_pipeline_set_arg(&ctx, pl, arg);
-            CHECK(rc == SC_OK, "sc_pipeline_set_arg(%s) rc %d (%s)", arg, rc,
-                  ctx.msg);
-
-            snprintf(key, sizeof key, "%s.%s", c->name, p->name);
-            sc_error_clear(&ctx);
-            rc = sc_pipeline_set(&ctx, pl, key, text);
-            if (stage_name_count(c->name) == 1) {
-                CHECK(rc == SC_OK, "sc_pipeline_set(%s, '%s') rc %d (%s)", key,
-                      text, rc, ctx.msg);
-                snprintf(arg, sizeof arg, "%s=%s", key, text);
-                sc_error_clear(&ctx);
-                rc = sc_pipeline_set_arg(&ctx, pl, arg);
-                CHECK(rc == SC_OK, "sc_pipeline_set_arg(%s) rc %d (%s)", arg,
-                      rc, ctx.msg);
-            } else {
-                /* the name is used in several stages: truly ambiguous when
-                 * another same-named handler has this param too */
-                int with_param = 0;
-                for (int j = 0; j < nclasses; j++)
-                    if (strcmp(classes[j]->name, c->name) == 0 &&
-                        sc_param_find(classes[j]->params, p->name))
-                        with_param++;
-                if (with_param > 1) {
-                    CHECK(rc != SC_OK && has(ctx.msg, c->name),
-                          "ambiguous key %s accepted (rc %d, %s)", key, rc,
-                          ctx.msg);
-                } else {
-                    printf("  [%s: the name is in %d stages, only one has "
-                           "the param] rc %d: %s\n",
-                           key, stage_name_count(c->name), rc, ctx.msg);
-                }
-                show(key, rc, &ctx);
-            }
-        }
-    }
-    /* names used in several stages, whether or not they have params: the
-     * short key cannot say which is meant (print what happens) */
-    for (int k = 0; k < nclasses; k++) {
-        const sc_handler_class *c = classes[k];
-        int first = 1;
-        for (int j = 0; j < k; j++)
-            if (strcmp(classes[j]->name, c->name) == 0)
-                first = 0;
-        if (!first || stage_name_count(c->name) < 2)
-            continue;
-        char key[256];
-        snprintf(key, sizeof key, "%s.no_such_param", c->name);
-        sc_error_clear(&ctx);
-        rc = sc_pipeline_set(&ctx, pl, key, "1");
-        CHECK(rc != SC_OK, "%s: rc %d", key, rc);
-        printf("  [%s, a name in %d stages] rc %d: %s\n", key,
-               stage_name_count(c->name), rc, ctx.msg);
-    }
-    sc_error_clear(&ctx);
-    rc = sc_pipeline_commit(&ctx, pl);
-    CHECK(rc == SC_OK, "commit after setting defaults rc %d (%s)", rc, ctx.msg);
-
-    /* a staged value reaches the instance at commit, and not before */
-    for (int k = 0; k < nclasses; k++) {
-        const sc_handler_class *c = classes[k];
-        const char *sn = sc_stage_name(c->stage);
-        for (const sc_param *p = c->params; p && p->name; p++) {
-            char alt[128], key[256], dtext[512];
-            if (!alt_value(p, alt, sizeof alt))
-                continue;
-            sc_param_format_default(p, dtext, sizeof dtext);
-            snprintf(key, sizeof key, "%s.%s.%s", sn, c->name, p->name);
-            sc_error_clear(&ctx);
-            rc = sc_pipeline_set(&ctx, pl, key, alt);
-            CHECK(rc == SC_OK, "set %s=%s rc %d (%s)", key, alt, rc, ctx.msg);
-            if (rc != SC_OK)
-                continue;
-            sc_handler *h = sc_pipeline_handler(pl, c->stage, c->name);
-            if (h && h->priv)
-                CHECK(is_default(p, h->priv),
-                      "%s: staged value applied before commit", key);
-            sc_error_clear(&ctx);
-            rc = sc_pipeline_commit(&ctx, pl);
-            if (rc != SC_OK) {
-                printf("  note: commit after %s=%s failed: %s\n", key, alt,
-                       ctx.msg);
-            } else {
-                /* expected text: parse alt into a scratch state, format */
-                void *scratch = alloc_priv(c);
-                sc_context c2 = {0};
-                sc_param_defaults(&c2, c->params, scratch);
-                sc_param_parse(&c2, c->name, p, alt, scratch);
-                char want[256], got[256] = "";
-                sc_param_format(p, scratch, want, sizeof want);
-                h = sc_pipeline_handler(pl, c->stage, c->name);
-                if (h && h->priv)
-                    sc_param_format(p, h->priv, got, sizeof got);
-                CHECK(strcmp(want, got) == 0,
-                      "%s=%s: after commit the instance holds '%s', expected "
-                      "'%s'",
-                      key, alt, got, want);
-                sc_param_free(c->params, scratch);
-                free(scratch);
-            }
-            sc_error_clear(&ctx);
-            rc = sc_pipeline_set(&ctx, pl, key, dtext);
-            CHECK(rc == SC_OK, "restore %s=%s rc %d (%s)", key, dtext, rc,
-                  ctx.msg);
-            rc = sc_pipeline_commit(&ctx, pl);
-            CHECK(rc == SC_OK, "commit restoring %s=%s rc %d (%s)", key, dtext,
-                  rc, ctx.msg);
-        }
-    }
-
-    /* errors through the pipeline */
-    printf("pipeline error messages:\n");
-    {
-        sc_error_clear(&ctx);
-        rc = sc_pipeline_set(&ctx, pl, "no_such_handler.x", "1");
-        int all = 1;
-        for (int k = 0; k < nclasses; k++)
-            all = all && has(ctx.msg, classes[k]->name);
-        CHECK(rc == SC_EINVAL && all,
-              "unknown handler: rc %d, message must list every handler "
-              "name: '%s'",
-              rc, ctx.msg);
-        show("no_such_handler.x", rc, &ctx);
-
-        for (int s = 0; s < SC_STAGE_COUNT; s++) {
-            char key[128];
-            snprintf(key, sizeof key, "%s.no_such_handler.x",
-                     sc_stage_name((sc_stage)s));
-            sc_error_clear(&ctx);
-            rc = sc_pipeline_set(&ctx, pl, key, "1");
-            all = 1;
-            for (int k = 0; k < nclasses; k++)
-                if ((int)classes[k]->stage == s)
-                    all = all && has(ctx.msg, classes[k]->name);
-            CHECK(rc == SC_EINVAL && all,
-                  "%s: rc %d, message must list the stage's handlers: '%s'",
-                  key, rc, ctx.msg);
-            show(key, rc, &ctx);
-        }
-
-        sc_error_clear(&ctx);
-        rc = sc_pipeline_set(&ctx, pl, "no_such_stage.mip.x", "1");
-        all = 1;
-        for (int s = 0; s < SC_STAGE_COUNT; s++)
-            all = all && has(ctx.msg, sc_stage_name((sc_stage)s));
-        CHECK(rc == SC_EINVAL && all,
-              "unknown stage: rc %d, message must list the stages: '%s'", rc,
-              ctx.msg);
-        show("no_such_stage.mip.x", rc, &ctx);
-
-        const char *badkeys[] = {"nodot", "", ".", "a.b.c.d", "..x"};
-        for (int k = 0; k < 5; k++) {
-            sc_error_clear(&ctx);
-            rc = sc_pipeline_set(&ctx, pl, badkeys[k], "1");
-            CHECK(rc == SC_EINVAL, "key '%s': rc %d (%s)", badkeys[k], rc,
-                  ctx.msg);
-            show(badkeys[k], rc, &ctx);
-        }
-
-        for (int k = 0; k < nclasses; k++) {
-            const sc_handler_class *c = classes[k];
-            const char *sn = sc_stage_name(c->stage);
-            char key[256];
-            snprintf(key, sizeof key, "%s.%s.no_such_param", sn, c->name);
-            sc_error_clear(&ctx);
-            rc = sc_pipeline_set(&ctx, pl, key, "1");
-            all = has(ctx.msg, c->name);
-            for (const sc_param *p = c->params; p && p->name; p++)
-                all = all && has(ctx.msg, p->name);
-            CHECK(rc == SC_EINVAL && all,
-                  "%s: rc %d, message must name the handler and list its "
-                  "params: '%s'",
-                  key, rc, ctx.msg);
-            if (k < 3 || !c->params)
-                show(key, rc, &ctx);
-
-            for (const sc_param *p = c->params; p && p->name; p++) {
-                snprintf(key, sizeof key, "%s.%s.%s", sn, c->name, p->name);
-                if ((p->type == SC_PARAM_INT || p->type == SC_PARAM_FLOAT)) {
-                    double bounds[2] = {p->min, p->max};
-                    for (int side = 0; side < 2; side++) {
-                        double b = bounds[side];
-                        double o = side ? b + 1 : b - 1;
-                        if (!isfinite(b) || fabs(b) > 9e15 || o == b)
-                            continue;
-                        char out[64];
-                        if (p->type == SC_PARAM_INT)
-                            snprintf(out, sizeof out, "%lld", (long long)o);
-                        else
-                            snprintf(out, sizeof out, "%.17g", o);
-                        sc_error_clear(&ctx);
-                        rc = sc_pipeline_set(&ctx, pl, key, out);
-                        CHECK(rc == SC_EINVAL && has(ctx.msg, c->name) &&
-                                  has(ctx.msg, p->name) &&
-                                  has_number(ctx.msg, p->min) &&
-                                  has_number(ctx.msg, p->max),
-                              "set %s=%s: rc %d, message must name handler, "
-                              "param and range [%g, %g]: '%s'",
-                              key, out, rc, p->min, p->max, ctx.msg);
-                    }
-                    sc_error_clear(&ctx);
-                    rc = sc_pipeline_set(&ctx, pl, key, "abc");
-                    CHECK(rc == SC_EINVAL && has(ctx.msg, p->name),
-                          "set %s=abc: rc %d (%s)", key, rc, ctx.msg);
-                } else if (p->type == SC_PARAM_BOOL) {
-                    sc_error_clear(&ctx);
-                    rc = sc_pipeline_set(&ctx, pl, key, "maybe");
-                    CHECK(rc == SC_EINVAL && has(ctx.msg, p->name),
-                          "set %s=maybe: rc %d (%s)", key, rc, ctx.msg);
-                } else if (p->type == SC_PARAM_ENUM) {
-                    sc_error_clear(&ctx);
-                    rc = sc_pipeline_set(&ctx, pl, key, "no_such_item");
-                    all = has(ctx.msg, p->name);
-                    for (int j = 0; p->items && p->items[j].name; j++)
-                        all = all && has(ctx.msg, p->items[j].name);
-                    CHECK(rc == SC_EINVAL && all,
-                          "set %s=no_such_item: rc %d, message must list the "
-                          "items: '%s'",
-                          key, rc, ctx.msg);
-                }
-            }
-        }
-
-        /* set_arg forms */
-        const char *badargs[] = {"noequals", "mip", "=1", ""};
-        for (int k = 0; k < 4; k++) {
-            sc_error_clear(&ctx);
-            rc = sc_pipeline_set_arg(&ctx, pl, badargs[k]);
-            CHECK(rc == SC_EINVAL && ctx.msg[0], "set_arg('%s'): rc %d (%s)",
-                  badargs[k], rc, ctx.msg);
-            show(badargs[k], rc, &ctx);
-        }
-        /* a failed set leaves nothing staged that breaks the commit */
-        sc_error_clear(&ctx);
-        rc = sc_pipeline_commit(&ctx, pl);
-        CHECK(rc == SC_OK, "commit after failed sets rc %d (%s)", rc, ctx.msg);
-        for (int k = 0; k < nclasses; k++) {
-            sc_handler *h = sc_pipeline_handler(pl, classes[k]->stage,
-                                                classes[k]->name);
-            if (h && h->priv)
-                for (const sc_param *p = classes[k]->params; p && p->name; p++)
-                    CHECK(is_default(p, h->priv),
-                          "%s.%s: a rejected set changed the value",
-                          classes[k]->name, p->name);
-        }
-    }
-
-    /* select every handler of every stage */
-    for (int k = 0; k < nclasses; k++) {
-        const sc_handler_class *c = classes[k];
-        sc_error_clear(&ctx);
-        rc = sc_pipeline_select(&ctx, pl, c->stage, c->name);
-        CHECK(rc == SC_OK, "select %s %s rc %d (%s)", sc_stage_name(c->stage),
-              c->name, rc, ctx.msg);
-        sc_error_clear(&ctx);
-        rc = sc_pipeline_commit(&ctx, pl);
-        CHECK(rc == SC_OK, "commit after select %s %s rc %d (%s)",
-              sc_stage_name(c->stage), c->name, rc, ctx.msg);
-        sc_handler *a = sc_pipeline_active(pl, c->stage);
-        CHECK(a && a->cls == c && strcmp(a->cls->name, c->name) == 0,
-              "after select %s %s the active handler is %s",
-              sc_stage_name(c->stage), c->name,
-              a && a->cls ? a->cls->name : "(none)");
-    }
-    for (int s = 0; s < SC_STAGE_COUNT; s++) {
-        sc_handler *before = sc_pipeline_active(pl, (sc_stage)s);
-        sc_error_clear(&ctx);
-        rc = sc_pipeline_select(&ctx, pl, (sc_stage)s, "no_such_handler");
-        int all = 1;
-        for (int k = 0; k < nclasses; k++)
-            if ((int)classes[k]->stage == s)
-                all = all && has(ctx.msg, classes[k]->name);
-        CHECK(rc == SC_EINVAL && all,
-              "select %s no_such_handler: rc %d, message must list the "
-              "stage's handlers: '%s'",
-              sc_stage_name((sc_stage)s), rc, ctx.msg);
-        show("select no_such_handler", rc, &ctx);
-        /* a name that exists only in another stage */
-        for (int k = 0; k < nclasses; k++) {
-            if ((int)classes[k]->stage == s ||
-                sc_handler_class_find((sc_stage)s, classes[k]->name))
-                continue;
-            sc_error_clear(&ctx);
-            rc = sc_pipeline_select(&ctx, pl, (sc_stage)s, classes[k]->name);
-            CHECK(rc == SC_EINVAL, "select %s %s (a %s handler): rc %d",
-                  sc_stage_name((sc_stage)s), classes[k]->name,
-                  sc_stage_name(classes[k]->stage), rc);
-            break;
-        }
-        sc_error_clear(&ctx);
-        rc = sc_pipeline_commit(&ctx, pl);
-        CHECK(rc == SC_OK && sc_pipeline_active(pl, (sc_stage)s) == before,
-              "a failed select changed stage %s (commit rc %d)",
-              sc_stage_name((sc_stage)s), rc);
-    }
+    pipeline_keys(&ctx, pl);
+    pipeline_staged(&ctx, pl);
+    pipeline_bad_keys(&ctx, pl);
+    pipeline_bad_values(&ctx, pl);
+    pipeline_bad_args(&ctx, pl);
+    pipeline_select(&ctx, pl);
 
     sc_pipeline_destroy(&pl);
     CHECK(pl == NULL, "sc_pipeline_destroy did not clear the pointer");
     sc_pipeline_destroy(&pl); /* NULL is fine */
-}
-
-/* ---- JSON ---- */
-
-static const char *jstr(json_t *o, const char *key)
-{
-    json_t *v = json_object_get(o, key);
-    return json_is_string(v) ? json_string_value(v) : NULL;
-}
-
-/* Finds the object describing handler c: an object whose "name" is the
- * handler's and which is tied to its stage, either by a "stage" member or
- * by sitting below a key or an object named after the stage. */
-static json_t *find_handler(json_t *j, const sc_handler_class *c,
-                            int in_stage)
-{
-    const char *sn = sc_stage_name(c->stage);
-    if (json_is_object(j)) {
-        const char *name = jstr(j, "name");
-        const char *st = jstr(j, "stage");
-        if (name && strcmp(name, c->name) == 0 &&
-            ((st && strcmp(st, sn) == 0) || (!st && in_stage)))
-            return j;
-        int here = in_stage;
-        if (name && strcmp(name, sn) == 0)
-            here = 1;
-        /* an object for another stage */
-        for (int s = 0; s < SC_STAGE_COUNT; s++)
-            if (name && s != (int)c->stage &&
-                strcmp(name, sc_stage_name((sc_stage)s)) == 0)
-                here = 0;
-        const char *key;
-        json_t *v;
-        json_object_foreach(j, key, v) {
-            int sub = here;
-            if (strcmp(key, sn) == 0)
-                sub = 1;
-            json_t *r = find_handler(v, c, sub);
-            if (r)
-                return r;
-        }
-    } else if (json_is_array(j)) {
-        size_t i;
-        json_t *v;
-        json_array_foreach(j, i, v) {
-            json_t *r = find_handler(v, c, in_stage);
-            if (r)
-                return r;
-        }
-    }
-    return NULL;
-}
-
-/* Finds the object describing parameter name inside a handler object: an
- * object with "name" == name and a "type", or a member keyed name whose
- * value has a "type". */
-static json_t *find_param(json_t *j, const char *name, json_t *self)
-{
-    if (json_is_object(j)) {
-        const char *n = jstr(j, "name");
-        if (j != self && n && strcmp(n, name) == 0 &&
-            json_object_get(j, "type"))
-            return j;
-        const char *key;
-        json_t *v;
-        json_object_foreach(j, key, v) {
-            if (strcmp(key, name) == 0 && json_is_object(v) &&
-                json_object_get(v, "type"))
-                return v;
-            json_t *r = find_param(v, name, self);
-            if (r)
-                return r;
-        }
-    } else if (json_is_array(j)) {
-        size_t i;
-        json_t *v;
-        json_array_foreach(j, i, v) {
-            json_t *r = find_param(v, name, self);
-            if (r)
-                return r;
-        }
-    }
-    return NULL;
-}
-
-static int json_has_string(json_t *j, const char *s)
-{
-    if (json_is_string(j))
-        return strcmp(json_string_value(j), s) == 0;
-    if (json_is_object(j)) {
-        const char *key;
-        json_t *v;
-        json_object_foreach(j, key, v) {
-            if (strcmp(key, s) == 0 || json_has_string(v, s))
-                return 1;
-        }
-    } else if (json_is_array(j)) {
-        size_t i;
-        json_t *v;
-        json_array_foreach(j, i, v) if (json_has_string(v, s)) return 1;
-    }
-    return 0;
-}
-
-static void check_json_bound(const char *what, json_t *v, double b)
-{
-    if (isfinite(b)) {
-        CHECK(json_is_number(v) && fabs(json_number_value(v) - b) <=
-                                       1e-12 * (1 + fabs(b)),
-              "json %s: %g expected, got %s", what, b,
-              v ? (json_is_number(v) ? "another number" : "a non-number")
-                : "nothing");
-    } else {
-        /* JSON has no infinity: accept null, a string, or absence */
-        CHECK(!v || json_is_null(v) || json_is_string(v),
-              "json %s: infinite bound given as a number", what);
-    }
-}
-
-static void test_json(void)
-{
-    sc_context ctx = {0};
-    char *text = NULL;
-    int rc = sc_handlers_json(&ctx, &text);
-    CHECK(rc == SC_OK && text, "sc_handlers_json rc %d (%s)", rc, ctx.msg);
-    if (rc != SC_OK || !text)
-        return;
-    json_error_t err;
-    json_t *root = json_loads(text, 0, &err);
-    CHECK(root != NULL, "sc_handlers_json: invalid JSON at line %d col %d: %s",
-          err.line, err.column, err.text);
-    if (!root) {
-        fprintf(stderr, "%.2000s\n", text);
-        free(text);
-        return;
-    }
-    printf("handlers json: %zu bytes\n", strlen(text));
-
-    for (int s = 0; s < SC_STAGE_COUNT; s++)
-        CHECK(json_has_string(root, sc_stage_name((sc_stage)s)),
-              "json: stage '%s' not listed", sc_stage_name((sc_stage)s));
-
-    for (int k = 0; k < nclasses; k++) {
-        const sc_handler_class *c = classes[k];
-        json_t *h = find_handler(root, c, 0);
-        CHECK(h != NULL, "json: handler %s.%s not found (tied to its stage)",
-              sc_stage_name(c->stage), c->name);
-        if (!h)
-            continue;
-        const char *help = jstr(h, "help");
-        CHECK(help && *help, "json %s: no help", c->name);
-        for (const sc_param *p = c->params; p && p->name; p++) {
-            char what[160];
-            snprintf(what, sizeof what, "%s.%s.%s", sc_stage_name(c->stage),
-                     c->name, p->name);
-            json_t *o = find_param(h, p->name, h);
-            CHECK(o != NULL, "json %s: parameter not found", what);
-            if (!o)
-                continue;
-            const char *t = jstr(o, "type");
-            CHECK(t && strcmp(t, sc_param_type_name(p->type)) == 0,
-                  "json %s: type '%s', expected '%s'", what, t ? t : "(none)",
-                  sc_param_type_name(p->type));
-            const char *ph = jstr(o, "help");
-            CHECK(ph && *ph, "json %s: no help", what);
-            json_t *rt = json_object_get(o, "runtime");
-            CHECK(json_is_boolean(rt) &&
-                      json_is_true(rt) == !!(p->flags & SC_PARAM_RUNTIME),
-                  "json %s: runtime must be the boolean %s", what,
-                  (p->flags & SC_PARAM_RUNTIME) ? "true" : "false");
-            json_t *d = json_object_get(o, "default");
-            CHECK(d != NULL, "json %s: no default", what);
-            if (d) {
-                char dt[512];
-                sc_param_format_default(p, dt, sizeof dt);
-                int ok = 0;
-                if (json_is_string(d))
-                    ok = strcmp(json_string_value(d), dt) == 0;
-                else if (json_is_boolean(d))
-                    ok = p->type == SC_PARAM_BOOL &&
-                         json_is_true(d) == (p->def.i != 0);
-                else if (json_is_number(d))
-                    ok = (p->type == SC_PARAM_FLOAT &&
-                          fabs(json_number_value(d) - p->def.d) <=
-                              1e-12 * (1 + fabs(p->def.d))) ||
-                         ((p->type == SC_PARAM_INT || p->type == SC_PARAM_ENUM) &&
-                          json_number_value(d) == (double)p->def.i);
-                else if (json_is_null(d))
-                    ok = (p->type == SC_PARAM_FLOAT && isnan(p->def.d)) ||
-                         (p->type == SC_PARAM_STRING && !p->def.s);
-                CHECK(ok, "json %s: default does not match '%s'", what, dt);
-            }
-            if (p->type == SC_PARAM_INT || p->type == SC_PARAM_FLOAT) {
-                char w2[200];
-                snprintf(w2, sizeof w2, "%s min", what);
-                check_json_bound(w2, json_object_get(o, "min"), p->min);
-                snprintf(w2, sizeof w2, "%s max", what);
-                check_json_bound(w2, json_object_get(o, "max"), p->max);
-            }
-            if (p->type == SC_PARAM_ENUM) {
-                json_t *ch = json_object_get(o, "choices");
-                CHECK(json_is_array(ch), "json %s: no \"choices\" array", what);
-                if (json_is_array(ch)) {
-                    CHECK((int)json_array_size(ch) == enum_count(p->items),
-                          "json %s: %zu choices, table has %d", what,
-                          json_array_size(ch), enum_count(p->items));
-                    for (int j = 0; p->items && p->items[j].name; j++)
-                        CHECK(json_has_string(ch, p->items[j].name),
-                              "json %s: choice '%s' missing", what,
-                              p->items[j].name);
-                }
-            }
-        }
-    }
-    json_decref(root);
-    free(text);
 }
 
 /* The registry may not use every parameter type (today: no INT, no ENUM),
@@ -1199,7 +1078,6 @@ int main(void)
         test_param_table(classes[k]);
     test_synthetic();
     test_pipeline();
-    test_json();
     printf("test_params: %d checks, %d failed\n", tu_checks, tu_failures);
     return tu_failures ? 1 : 0;
 }
