@@ -49,12 +49,13 @@ add_executable(mpi_views mpi_views.c)
 target_compile_options(mpi_views PRIVATE ${SC_WARNINGS})
 target_link_libraries(mpi_views PRIVATE shearcast)
 
-# tests/soak_client.c: the soak driver (many clients, disconnects, readers
-# that never read, RSS and latency of the server); cli_soak.sh runs it
-# against a real shearcast serve.  It compares latencies with a baseline
+# tests/soak/*.c: the soak driver soak_client (many clients, disconnects,
+# readers that never read, RSS and latency of the server); cli_soak.sh runs
+# it against a real shearcast serve.  It compares latencies with a baseline
 # taken in the same run: alone (RUN_SERIAL), so ctest -j does not start
 # another test in the middle of it.  About 30 s in Release, 60 s under ASan.
-add_executable(soak_client soak_client.c)
+file(GLOB SC_SOAK_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/soak/*.c)
+add_executable(soak_client ${SC_SOAK_SOURCES})
 target_compile_options(soak_client PRIVATE ${SC_WARNINGS})
 target_link_libraries(soak_client PRIVATE shearcast_client shearcast)
 set_tests_properties(cli_soak PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)

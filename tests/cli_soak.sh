@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# A bounded soak of shearcast serve on loopback (tests/soak_client.c does
-# the work, see its header): 32 clients x 200 frames with random sets,
+# A bounded soak of shearcast serve on loopback (soak_client, built from tests/soak/*.c,
+# does the work, see soak/main.c): 32 clients x 200 frames with random sets,
 # opens, uploads, refused messages, disconnects mid-upload and mid-frame,
 # and readers that never read; then the server's RSS, descriptors and
 # threads are back, every session slot is free, the probe's latency stayed
