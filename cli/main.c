@@ -1,4 +1,6 @@
-/* shearcast: the command-line tool.  Dispatches to one file per
+/* cli: the shearcast command, one thin file per subcommand over the library.
+ *
+ * shearcast: the command-line tool.  Dispatches to one file per
  * subcommand. */
 #include <stdio.h>
 #include <string.h>

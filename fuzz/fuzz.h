@@ -1,4 +1,6 @@
-/* shearcast fuzz targets (fuzz/README.md): what every target shares.
+/* fuzz: fuzz targets for every parser of untrusted bytes, corpora, replays.
+ *
+ * shearcast fuzz targets (fuzz/README.md): what every target shares.
  *
  * Each fuzz_*.c defines LLVMFuzzerTestOneInput.  Built with SC_FUZZ=ON
  * (clang) it is linked with libFuzzer; otherwise with replay.c, a main()

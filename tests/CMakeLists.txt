@@ -1,3 +1,5 @@
+# tests: C tests (test_*.c), CLI tests (cli_*.sh), soak and browser drivers.
+#
 # Every tests/test_*.c is one executable and one CTest test; every
 # tests/cli_*.sh is a shell test run with the built shearcast binary.
 # Exit status 77 means "skipped" (a data package is missing outside CI).

@@ -1,3 +1,5 @@
+// web: the browser client (app.js, the panels in js/), served by serve.
+//
 // shearcast browser client: the paper's integrated environment (reader,
 // colour-map editor, options built from the handler list, image display)
 // as one page over the WebSocket protocol of docs/protocol.md.

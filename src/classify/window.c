@@ -1,4 +1,6 @@
-/* classify/window: grey levels, t = window(value); for emission–absorption
+/* src/classify: the classifiers (window, ramp, lut) and colour-map sampling.
+ *
+ * classify/window: grey levels, t = window(value); for emission–absorption
  * the colour is (t,t,t) and the opacity per unit length opacity·t. */
 #include <stddef.h>
 #include "core/internal.h"

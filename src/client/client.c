@@ -1,4 +1,6 @@
-/* The blocking client: a private libwebsockets context per client, serviced
+/* src/client: the blocking WebSocket client library (shearcast/client.h).
+ *
+ * The blocking client: a private libwebsockets context per client, serviced
  * only inside sc_client_send and sc_client_recv (so the caller's thread
  * does all the work, and a timeout is a scheduled lws event). */
 #define _DEFAULT_SOURCE

@@ -1,4 +1,6 @@
-/* The pipeline: one instance of every registered handler, the active one
+/* src/core: errors, memory, volumes, images, parameters, registry, pipeline.
+ *
+ * The pipeline: one instance of every registered handler, the active one
  * per stage, and staged changes applied together at commit (the frame
  * boundary), like OSPRay's set-then-commit. */
 #include <math.h>

@@ -1,4 +1,6 @@
-/* What every shear-warp engine shares: per-slice geometry, the frame and
+/* src/engine: the shear-warp engines, their caches, fused kernels, MPI.
+ *
+ * What every shear-warp engine shares: per-slice geometry, the frame and
  * handler set-up, and the end of a frame (finish, warp, colour, clip). */
 #ifndef SC_ENGINE_H
 #define SC_ENGINE_H

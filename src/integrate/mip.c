@@ -1,4 +1,6 @@
-/* integrate/mip: maximum intensity projection, pixel = max of t. */
+/* src/integrate: the ray integrations (mip, xray, ea, minip, average).
+ *
+ * integrate/mip: maximum intensity projection, pixel = max of t. */
 #include "core/internal.h"
 
 static void mip_integrate(const sc_handler *h, int n, const float *t,

@@ -1,4 +1,6 @@
-/* sc_volume_load: picks the reader from --raw, "demo..." or the extension. */
+/* src/io: reading volumes and ParaView colour maps, writing PNG and JPEG.
+ *
+ * sc_volume_load: picks the reader from --raw, "demo..." or the extension. */
 #include "io/io_internal.h"
 
 #include <errno.h>

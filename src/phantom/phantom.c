@@ -1,4 +1,6 @@
-/* Built-in demo volumes: the 3-D Shepp–Logan head and the Marschner–Lobb
+/* src/phantom: the built-in demo volumes (demo:NAME[:N]).
+ *
+ * Built-in demo volumes: the 3-D Shepp–Logan head and the Marschner–Lobb
  * test signal, both uint8 on n³ voxels.
  *
  * Both are defined on the cube [-1,1]³ with the corner voxel centres on the

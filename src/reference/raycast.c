@@ -1,4 +1,6 @@
-/* The reference engine: a brute-force trilinear 3-D ray caster written from
+/* src/reference: the brute-force ray caster the fast engines answer to.
+ *
+ * The reference engine: a brute-force trilinear 3-D ray caster written from
  * shared/CONTRACT.md alone, independent of the shear-warp code.
  *
  * For every final pixel (u,v) the eye-space ray e.x = (u+0.5-W/2)/zoom,

@@ -1,4 +1,6 @@
-/* resample/bilinear: bilinear interpolation within the slice.  The weights
+/* src/resample: the resamplers (bilinear, nearest): voxel rows to values.
+ *
+ * resample/bilinear: bilinear interpolation within the slice.  The weights
  * are the same for the whole slice (the fractional part of the shear
  * offset), the paper's "posbin". */
 #include "resample/resample_common.h"

@@ -1,4 +1,6 @@
-/* The render server's network side: one libwebsockets context serving HTTP
+/* src/server: the render server: network, sessions, protocol, workers, jail.
+ *
+ * The render server's network side: one libwebsockets context serving HTTP
  * (the browser client's files) and WebSocket (docs/protocol.md) on one
  * port, in one service thread.  The protocol and the rendering are in
  * session.c; render workers hand finished messages back through each

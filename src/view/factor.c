@@ -1,4 +1,6 @@
-/* The shear-warp factorization of the paper's section 3 (eq. 1–2), in the
+/* src/view: the camera and the shear-warp factorization of a view.
+ *
+ * The shear-warp factorization of the paper's section 3 (eq. 1–2), in the
  * conventions of shared/CONTRACT.md.
  *
  * With the volume permuted so that the principal axis is z, the top two

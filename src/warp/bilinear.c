@@ -1,4 +1,6 @@
-/* warp/bilinear: bilinear interpolation of the intermediate image; pixels
+/* src/warp: the warps (bilinear, nearest): intermediate to final image.
+ *
+ * warp/bilinear: bilinear interpolation of the intermediate image; pixels
  * outside it read as black.  Each row is walked with the interior part
  * (all four neighbours inside) taken without bounds checks. */
 #include "core/internal.h"
