@@ -363,7 +363,8 @@ static void test_paraview_bad(void)
                        SC_EFORMAT,
                        "RGBPoints x values decrease: point 1 has x 0 after 1");
     expect_parse_error("{\"RGBPoints\": [0,0,0,0, 1,1,2,1]}", NULL,
-                       SC_EFORMAT, "RGBPoints[6] = 2 is outside [0,1]");
+                       SC_EFORMAT, "RGBPoints[6] = 2 is outside [0,1] (a colour "
+                       "component of point 1)");
     expect_parse_error("{\"RGBPoints\": [0,0,0,0, 1,1,1,-0.5]}", NULL,
                        SC_EFORMAT, "RGBPoints[7] = -0.5 is outside [0,1]");
     expect_parse_error("{\"RGBPoints\": [0,0,0,0, 1e999,1,1,1]}", NULL,
@@ -375,7 +376,8 @@ static void test_paraview_bad(void)
                        NULL, SC_EFORMAT, "Points is empty");
     expect_parse_error("{\"RGBPoints\": [0,0,0,0, 1,1,1,1], "
                        "\"Points\": [0,1.5,0.5,0]}",
-                       NULL, SC_EFORMAT, "Points[1] = 1.5 is outside [0,1]");
+                       NULL, SC_EFORMAT, "Points[1] = 1.5 is outside [0,1] (the "
+                       "opacity of point 0)");
     expect_parse_error("{\"RGBPoints\": [0,0,0,0, 1,1,1,1], "
                        "\"Points\": [1,0,0.5,0, 0,1,0.5,0]}",
                        NULL, SC_EFORMAT, "Points x values decrease");

@@ -278,49 +278,53 @@ static void test_nrrd_bad_data(void)
     free(data);
 }
 
+/* Headers teem or our checks refuse, with the message's key words. */
+static const struct {
+    const char *name, *header, *data;
+    int code;
+    const char *sub;   /* NULL: any message naming the file */
+} bad_headers[] = {
+    {"size0.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\n"
+     "sizes: 0 3 2\nencoding: raw\n\n", "abc", SC_EFORMAT, "bad NRRD header"},
+    {"sizeneg.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\n"
+     "sizes: -4 3 2\nencoding: raw\n\n", "abc", SC_EFORMAT, "bad NRRD header"},
+    {"sizebig.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\n"
+     "sizes: 70000 1 1\nencoding: raw\n\n", "abc", SC_EFORMAT,
+     "sizes[0]=70000, expected 1..65535"},
+    {"overflow.nrrd", "NRRD0004\ntype: double\ndimension: 3\n"
+     "sizes: 4294967296 4294967296 4294967296\nencoding: raw\n\n", "abc",
+     SC_EFORMAT, NULL},
+    {"uint.nrrd", "NRRD0004\ntype: uint32\ndimension: 3\n"
+     "sizes: 1 1 1\nendian: little\nencoding: raw\n\n", "abcd",
+     SC_EUNSUPPORTED, "unsigned int"},
+    {"badtype.nrrd", "NRRD0004\ntype: quux\ndimension: 3\n"
+     "sizes: 1 1 1\nencoding: raw\n\n", "a", SC_EFORMAT, "bad NRRD header"},
+    {"d5.nrrd", "NRRD0004\ntype: uint8\ndimension: 5\n"
+     "sizes: 1 1 1 1 1\nencoding: raw\n\n", "a", SC_EUNSUPPORTED,
+     "dimension 5"},
+    {"d4.nrrd", "NRRD0004\ntype: uint8\ndimension: 4\n"
+     "sizes: 2 1 1 2\nencoding: raw\n\n", "abcd", SC_EUNSUPPORTED,
+     "sizes 2 1 1 2"},
+    {"d1.nrrd", "NRRD0004\ntype: uint8\ndimension: 1\n"
+     "sizes: 4\nencoding: raw\n\n", "abcd", SC_EUNSUPPORTED, "dimension 1"},
+    {"spinf.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\n"
+     "sizes: 1 1 1\nspacings: 1 inf 1\nencoding: raw\n\n", "a", SC_EFORMAT,
+     NULL},
+    {"dirinf.nrrd", "NRRD0005\ntype: uint8\ndimension: 3\n"
+     "sizes: 1 1 1\nspace: RAS\n"
+     "space directions: (1,0,0) (0,inf,0) (0,0,1)\n"
+     "encoding: raw\n\n", "a", SC_EFORMAT, NULL},
+};
+
 static void test_nrrd_bad_headers(void)
 {
     const char *p;
 
-    /* bad headers */
-    p = write_nrrd("size0.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\n"
-                   "sizes: 0 3 2\nencoding: raw\n\n", "abc", 3, 0);
-    expect_fail(p, SC_EFORMAT, "bad NRRD header");
-    p = write_nrrd("sizeneg.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\n"
-                   "sizes: -4 3 2\nencoding: raw\n\n", "abc", 3, 0);
-    expect_fail(p, SC_EFORMAT, "bad NRRD header");
-    p = write_nrrd("sizebig.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\n"
-                   "sizes: 70000 1 1\nencoding: raw\n\n", "abc", 3, 0);
-    expect_fail(p, SC_EFORMAT, "sizes[0]=70000, expected 1..65535");
-    p = write_nrrd("overflow.nrrd", "NRRD0004\ntype: double\ndimension: 3\n"
-                   "sizes: 4294967296 4294967296 4294967296\nencoding: raw\n"
-                   "\n", "abc", 3, 0);
-    expect_fail(p, SC_EFORMAT, NULL);
-    p = write_nrrd("uint.nrrd", "NRRD0004\ntype: uint32\ndimension: 3\n"
-                   "sizes: 1 1 1\nendian: little\nencoding: raw\n\n", "abcd",
-                   4, 0);
-    expect_fail(p, SC_EUNSUPPORTED, "unsigned int");
-    p = write_nrrd("badtype.nrrd", "NRRD0004\ntype: quux\ndimension: 3\n"
-                   "sizes: 1 1 1\nencoding: raw\n\n", "a", 1, 0);
-    expect_fail(p, SC_EFORMAT, "bad NRRD header");
-    p = write_nrrd("d5.nrrd", "NRRD0004\ntype: uint8\ndimension: 5\n"
-                   "sizes: 1 1 1 1 1\nencoding: raw\n\n", "a", 1, 0);
-    expect_fail(p, SC_EUNSUPPORTED, "dimension 5");
-    p = write_nrrd("d4.nrrd", "NRRD0004\ntype: uint8\ndimension: 4\n"
-                   "sizes: 2 1 1 2\nencoding: raw\n\n", "abcd", 4, 0);
-    expect_fail(p, SC_EUNSUPPORTED, "sizes 2 1 1 2");
-    p = write_nrrd("d1.nrrd", "NRRD0004\ntype: uint8\ndimension: 1\n"
-                   "sizes: 4\nencoding: raw\n\n", "abcd", 4, 0);
-    expect_fail(p, SC_EUNSUPPORTED, "dimension 1");
-    p = write_nrrd("spinf.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\n"
-                   "sizes: 1 1 1\nspacings: 1 inf 1\nencoding: raw\n\n", "a",
-                   1, 0);
-    expect_fail(p, SC_EFORMAT, NULL);
-    p = write_nrrd("dirinf.nrrd", "NRRD0005\ntype: uint8\ndimension: 3\n"
-                   "sizes: 1 1 1\nspace: RAS\n"
-                   "space directions: (1,0,0) (0,inf,0) (0,0,1)\n"
-                   "encoding: raw\n\n", "a", 1, 0);
-    expect_fail(p, SC_EFORMAT, NULL);
+    for (size_t i = 0; i < sizeof bad_headers / sizeof bad_headers[0]; i++) {
+        p = write_nrrd(bad_headers[i].name, bad_headers[i].header,
+                       bad_headers[i].data, strlen(bad_headers[i].data), 0);
+        expect_fail(p, bad_headers[i].code, bad_headers[i].sub);
+    }
     p = write_nrrd("big.nrrd", "NRRD0004\ntype: uint16\ndimension: 3\n"
                    "sizes: 64 64 64\nendian: little\nencoding: raw\n\n", "a",
                    1, 0);

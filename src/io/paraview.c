@@ -117,6 +117,26 @@ static int get_numbers(sc_context *ctx, const entry_ctx *ec, json_t *obj,
     return SC_OK;
 }
 
+/* Checks the n points of 4 numbers in v (the field key): x never
+ * decreases and components 1..last lie in [0,1] (`what` names them). */
+static int check_points(sc_context *ctx, const entry_ctx *ec, const char *key,
+                        const double *v, size_t n, int last, const char *what)
+{
+    for (size_t k = 0; k < n; k++) {
+        if (k > 0 && v[4 * k] < v[4 * (k - 1)])
+            return entry_error(ctx, ec, SC_EFORMAT,
+                               "%s x values decrease: point %zu has x %g "
+                               "after %g", key, k, v[4 * k], v[4 * (k - 1)]);
+        for (int c = 1; c <= last; c++)
+            if (v[4 * k + c] < 0.0 || v[4 * k + c] > 1.0)
+                return entry_error(ctx, ec, SC_EFORMAT,
+                                   "%s[%zu] = %g is outside [0,1] (%s of "
+                                   "point %zu)", key, 4 * k + c, v[4 * k + c],
+                                   what, k);
+    }
+    return SC_OK;
+}
+
 /* Checks one entry's points and samples it into out. */
 static int build_entry(sc_context *ctx, const entry_ctx *ec, json_t *obj,
                        sc_colormap *out)
@@ -153,22 +173,9 @@ static int build_entry(sc_context *ctx, const entry_ctx *ec, json_t *obj,
                          nc == 1 ? "" : "s");
         goto done;
     }
-    for (size_t k = 0; k < nc; k++) {
-        if (k > 0 && rgb[4 * k] < rgb[4 * (k - 1)]) {
-            rc = entry_error(ctx, ec, SC_EFORMAT,
-                             "RGBPoints x values decrease: point %zu has x "
-                             "%g after %g", k, rgb[4 * k], rgb[4 * (k - 1)]);
-            goto done;
-        }
-        for (int c = 1; c < 4; c++)
-            if (rgb[4 * k + c] < 0.0 || rgb[4 * k + c] > 1.0) {
-                rc = entry_error(ctx, ec, SC_EFORMAT,
-                                 "RGBPoints[%zu] = %g is outside [0,1] (a "
-                                 "colour component of point %zu)",
-                                 4 * k + c, rgb[4 * k + c], k);
-                goto done;
-            }
-    }
+    rc = check_points(ctx, ec, "RGBPoints", rgb, nc, 3, "a colour component");
+    if (rc)
+        goto done;
     rc = get_numbers(ctx, ec, obj, "Points", &pts, &npts);
     if (rc)
         goto done;
@@ -182,20 +189,9 @@ static int build_entry(sc_context *ctx, const entry_ctx *ec, json_t *obj,
      * are used, interpolated linearly: that is exactly ParaView's curve for
      * the default midpoint 0.5 and sharpness 0, which nearly every preset
      * file uses; other values are accepted and approximated linearly. */
-    for (size_t k = 0; k < na; k++) {
-        if (k > 0 && pts[4 * k] < pts[4 * (k - 1)]) {
-            rc = entry_error(ctx, ec, SC_EFORMAT,
-                             "Points x values decrease: point %zu has x %g "
-                             "after %g", k, pts[4 * k], pts[4 * (k - 1)]);
-            goto done;
-        }
-        if (pts[4 * k + 1] < 0.0 || pts[4 * k + 1] > 1.0) {
-            rc = entry_error(ctx, ec, SC_EFORMAT,
-                             "Points[%zu] = %g is outside [0,1] (the opacity "
-                             "of point %zu)", 4 * k + 1, pts[4 * k + 1], k);
-            goto done;
-        }
-    }
+    rc = check_points(ctx, ec, "Points", pts, na, 1, "the opacity");
+    if (rc)
+        goto done;
 
     /* Split into the x / value arrays sc_colormap_sample takes. */
     cx = sc_malloc(nc * sizeof *cx);
