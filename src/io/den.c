@@ -6,7 +6,7 @@
  * or 0x0100 when the file was written with the other byte order.  Then
  * map_length uint8 densities, x fastest.
  */
-#include <shearcast/io.h>
+#include "io/io_internal.h"
 
 #include <errno.h>
 #include <stdint.h>
@@ -45,14 +45,8 @@ int sc_load_den(sc_context *ctx, const char *path,
     *out = NULL;
     max_bytes = opts && opts->max_bytes ? opts->max_bytes
                                         : sc_default_max_bytes();
-    f = fopen(path, "rb");
-    if (!f)
-        return sc_error(ctx, SC_EIO, "%s: cannot open: %s", path,
-                        strerror(errno));
-    if (fstat(fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {
-        fclose(f);
-        return sc_error(ctx, SC_EIO, "%s: cannot read: is a directory", path);
-    }
+    if ((rc = sc_io_open(ctx, path, &f)) != SC_OK)
+        return rc;
     got = fread(h, 1, sizeof h, f);
     if (got < sizeof h) {
         rc = ferror(f) ? sc_error(ctx, SC_EIO, "%s: read error: %s", path,

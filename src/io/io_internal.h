@@ -3,6 +3,7 @@
 #define SC_IO_INTERNAL_H
 
 #include <stddef.h>
+#include <stdio.h>
 #include <stdint.h>
 #include <string.h>
 #include <shearcast/io.h>
@@ -61,6 +62,10 @@ const sc_volume_ext *sc_volume_ext_match(const char *name, unsigned skip);
  * ".nii, .nii.gz, .nrrd or .den" into buf (truncated to size).  Returns
  * buf. */
 char *sc_volume_ext_list(char *buf, size_t size, unsigned skip);
+
+/* Opens path for reading (load.c): SC_EIO "cannot open" with the reason,
+ * or "is a directory".  *out is the caller's to fclose. */
+int sc_io_open(sc_context *ctx, const char *path, FILE **out);
 
 /* Where a NIfTI file's chosen volume lies (sc_nifti_probe). */
 typedef struct sc_nifti_layout {

@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #define MIN_DEFAULT_BYTES ((size_t)256 << 20)
@@ -70,6 +71,22 @@ char *sc_volume_ext_list(char *buf, size_t size, unsigned skip)
                                 volume_exts[i].ext);
     }
     return buf;
+}
+
+int sc_io_open(sc_context *ctx, const char *path, FILE **out)
+{
+    struct stat st;
+    FILE *f = fopen(path, "rb");
+    *out = NULL;
+    if (!f)
+        return sc_error(ctx, SC_EIO, "%s: cannot open: %s", path,
+                        strerror(errno));
+    if (fstat(fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {
+        fclose(f);
+        return sc_error(ctx, SC_EIO, "%s: cannot read: is a directory", path);
+    }
+    *out = f;
+    return SC_OK;
 }
 
 /* "demo", "demo:NAME", "demo:NAME:N". */

@@ -784,7 +784,6 @@ int sc_load_nrrd(sc_context *ctx, const char *path,
     sc_dtype type;
     size_t max_bytes;
     char magic[5] = {0};
-    struct stat st;
     int rc;
 
     *out = NULL;
@@ -795,14 +794,8 @@ int sc_load_nrrd(sc_context *ctx, const char *path,
 
     /* teem's readers also take PNG, VTK and plain-text tables; a file
      * named .nrrd/.nhdr must really be NRRD. */
-    f = fopen(path, "rb");
-    if (!f)
-        return sc_error(ctx, SC_EIO, "%s: cannot open: %s", path,
-                        strerror(errno));
-    if (fstat(fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {
-        fclose(f);
-        return sc_error(ctx, SC_EIO, "%s: cannot read: is a directory", path);
-    }
+    if ((rc = sc_io_open(ctx, path, &f)) != SC_OK)
+        return rc;
     if (fread(magic, 1, 4, f) != 4 || memcmp(magic, "NRRD", 4) != 0) {
         fclose(f);
         return sc_error(ctx, SC_EFORMAT,
