@@ -50,6 +50,18 @@ static const char *write_nrrd(const char *name, const char *header,
     return path;
 }
 
+/* Loads p and checks it holds make_data's 4x3x2 int16 voxels. */
+static void expect_i16(const char *p, const sc_load_options *o,
+                       const char *what)
+{
+    static const int64_t d[3] = {4, 3, 2};
+    sc_volume *v = load_ok(p, o);
+    if (v) {
+        check_values(what, v, d, SC_I16, 1, 0, 0);
+        sc_volume_destroy(&v);
+    }
+}
+
 /* Every type, raw in both byte orders, gzip and a detached .nhdr. */
 static void test_nrrd_types(void)
 {
@@ -152,10 +164,7 @@ static void test_nrrd_layouts(void)
                                     (int)io_gen(SC_I16, (size_t)i),
                                     i % 4 == 3 ? '\n' : ' ');
         p = write_nrrd("ascii.nrrd", h, NULL, 0, 0);
-        if ((v = load_ok(p, NULL))) {
-            check_values("ascii", v, d3, SC_I16, 1, 0, 0);
-            sc_volume_destroy(&v);
-        }
+        expect_i16(p, NULL, "ascii");
     }
     {
         unsigned char buf[16 + 48 + 8];
@@ -167,10 +176,7 @@ static void test_nrrd_layouts(void)
                        "sizes: 4 3 2\nendian: little\nencoding: raw\n"
                        "line skip: 1\nbyte skip: 4\n"
                        "data file: skip.raw\n", NULL, 0, 0);
-        if ((v = load_ok(p, NULL))) {
-            check_values("line/byte skip", v, d3, SC_I16, 1, 0, 0);
-            sc_volume_destroy(&v);
-        }
+        expect_i16(p, NULL, "line/byte skip");
         memcpy(buf, "0123456789", 10);
         memcpy(buf + 10, data, 48);
         write_file(tp("skipend.raw"), buf, 58);
@@ -179,20 +185,14 @@ static void test_nrrd_layouts(void)
                        "sizes: 4 3 2\nendian: little\nencoding: raw\n"
                        "byte skip: -1\ndata file: skipend.raw\n", NULL,
                        0, 0);
-        if ((v = load_ok(p, NULL))) {
-            check_values("byte skip -1", v, d3, SC_I16, 1, 0, 0);
-            sc_volume_destroy(&v);
-        }
+        expect_i16(p, NULL, "byte skip -1");
         memcpy(buf, "xy", 2);
         memcpy(buf + 2, data, 48);
         p = write_nrrd("gzskip.nrrd",
                        "NRRD0004\ntype: short\ndimension: 3\n"
                        "sizes: 4 3 2\nendian: little\nencoding: gzip\n"
                        "byte skip: 2\n\n", buf, 50, 1);
-        if ((v = load_ok(p, NULL))) {
-            check_values("gzip byte skip", v, d3, SC_I16, 1, 0, 0);
-            sc_volume_destroy(&v);
-        }
+        expect_i16(p, NULL, "gzip byte skip");
     }
     /* two concatenated gzip members */
     {
@@ -207,10 +207,7 @@ static void test_nrrd_layouts(void)
         memcpy(b + strlen(h) + g1n, g2, g2n);
         p = tp("members.nrrd");
         write_file(p, b, strlen(h) + g1n + g2n);
-        if ((v = load_ok(p, NULL))) {
-            check_values("gzip members", v, d3, SC_I16, 1, 0, 0);
-            sc_volume_destroy(&v);
-        }
+        expect_i16(p, NULL, "gzip members");
         free(b);
         free(g1);
         free(g2);
@@ -355,7 +352,6 @@ static sc_load_options jo, up;
 static const char *const h16 =
     "NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 2\n"
     "endian: little\nencoding: raw\n";
-static const int64_t d3[3] = {4, 3, 2};
 
 /* Inside the jail a detached header and its data load; every way out is
  * refused, also after 4100 comment lines, and a FIFO is not read. */
@@ -377,10 +373,7 @@ static void test_nrrd_jail(void *data)
         char h[512];
         snprintf(h, sizeof h, "%sdata file: in.raw\n", h16);
         p = jail_file("jail/ok.nhdr", h, strlen(h));
-        if ((v = load_ok(p, &jo))) {
-            check_values("jailed detached", v, d3, SC_I16, 1, 0, 0);
-            sc_volume_destroy(&v);
-        }
+        expect_i16(p, &jo, "jailed detached");
         /* ... but not as an upload */
         expect_fail_opts(p, &up, SC_EFORBIDDEN, "an uploaded NRRD must hold "
                          "its data", NULL);
@@ -501,10 +494,7 @@ static void test_nrrd_screen(void *data)
     n += (size_t)snprintf(big + n, cap - n, "\n%s\n", h16 + 9);
     memcpy(big + n, data, 48);
     p = jail_file("limit.nrrd", big, n + 48);
-    if ((v = load_ok(p, NULL))) {
-        check_values("448-byte line", v, d3, SC_I16, 1, 0, 0);
-        sc_volume_destroy(&v);
-    }
+    expect_i16(p, NULL, "448-byte line");
     /* no blank line: the voxel bytes become "header lines" */
     n = (size_t)snprintf(big, cap, "%s", h16);
     memcpy(big + n, data, 48);
@@ -521,10 +511,7 @@ static void test_nrrd_screen(void *data)
                          "sizes: 4 3 2\nendian: little\r\nencoding: raw\r\n\r\n");
     memcpy(big + n, data, 48);
     p = jail_file("crlf.nrrd", big, n + 48);
-    if ((v = load_ok(p, NULL))) {
-        check_values("CR line ends", v, d3, SC_I16, 1, 0, 0);
-        sc_volume_destroy(&v);
-    }
+    expect_i16(p, NULL, "CR line ends");
     /* two data file fields */
     n = (size_t)snprintf(big, cap, "%sdata file: in.raw\nDATAFILE: in.raw\n", h16);
     p = jail_file("jail/two.nhdr", big, n);
@@ -547,7 +534,6 @@ static void test_nrrd_screen(void *data)
 static void test_nrrd_encoded(void *data)
 {
     const char *p;
-    sc_volume *v;
     size_t n;
 
     {
@@ -571,10 +557,7 @@ static void test_nrrd_encoded(void *data)
                                   x & 255, i % 5 == 4 ? "\n" : " ");
         }
         p = jail_file("hex.nrrd", h, n);
-        if ((v = load_ok(p, NULL))) {
-            check_values("hex", v, d3, SC_I16, 1, 0, 0);
-            sc_volume_destroy(&v);
-        }
+        expect_i16(p, NULL, "hex");
         h[n - 3] = 'g';
         p = jail_file("badhex.nrrd", h, n);
         expect_fail(p, SC_EFORMAT, "byte 0x67 in hex data");
@@ -604,10 +587,7 @@ static void test_nrrd_encoded(void *data)
         memcpy(h + n, b1, bl1);
         memcpy(h + n + bl1, b2, bl2);
         p = jail_file("bz.nrrd", h, n + bl1 + bl2);
-        if ((v = load_ok(p, NULL))) {
-            check_values("bzip2", v, d3, SC_I16, 1, 0, 0);
-            sc_volume_destroy(&v);
-        }
+        expect_i16(p, NULL, "bzip2");
         h[n + bl1 / 2] ^= 0x55;
         p = jail_file("badbz.nrrd", h, n + bl1 + bl2);
         expect_fail(p, SC_EFORMAT, "bzip2 data: corrupt stream");
