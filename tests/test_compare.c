@@ -303,30 +303,21 @@ int main(void)
                     continue;
 
                 rs.engine = SC_ENGINE_SERIAL;
-                rs.resample = "bilinear";
-                rs.warp = "bilinear";
-                t0 = tu_ms();
-                TU_OK(&ctx, tu_render(&ctx, vc[vi].vol, &rs, &sw, NULL));
-                ms_sw += tu_ms() - t0;
-                if (sw) {
-                    snprintf(label, sizeof label, "%s %s %s bilinear",
-                             vc[vi].name, views[wi].name, modes[mi].name);
-                    tu_compare(label, sw, ref, 16, modes[mi].min_psnr,
-                               modes[mi].max_frac, fringe, NULL, &d);
-                    stat_add(&bil[mi], &d);
-                }
-
-                rs.resample = "nearest";
-                rs.warp = "nearest";
-                t0 = tu_ms();
-                TU_OK(&ctx, tu_render(&ctx, vc[vi].vol, &rs, &sw, NULL));
-                ms_sw += tu_ms() - t0;
-                if (sw) {
-                    snprintf(label, sizeof label, "%s %s %s nearest",
-                             vc[vi].name, views[wi].name, modes[mi].name);
-                    tu_compare(label, sw, ref, 16, modes[mi].near_psnr,
-                               modes[mi].near_frac, fringe, NULL, &d);
-                    stat_add(&near[mi], &d);
+                for (int r = 0; r < 2; r++) {   /* bilinear, then nearest */
+                    const char *how = r ? "nearest" : "bilinear";
+                    rs.resample = rs.warp = how;
+                    t0 = tu_ms();
+                    TU_OK(&ctx, tu_render(&ctx, vc[vi].vol, &rs, &sw, NULL));
+                    ms_sw += tu_ms() - t0;
+                    if (!sw)
+                        continue;
+                    snprintf(label, sizeof label, "%s %s %s %s", vc[vi].name,
+                             views[wi].name, modes[mi].name, how);
+                    tu_compare(label, sw, ref, 16,
+                               r ? modes[mi].near_psnr : modes[mi].min_psnr,
+                               r ? modes[mi].near_frac : modes[mi].max_frac,
+                               fringe, NULL, &d);
+                    stat_add(r ? &near[mi] : &bil[mi], &d);
                 }
                 /* The reference must not be blank, or the comparison is
                  * vacuous. */

@@ -259,6 +259,18 @@ static int http_get(int port, const char *path, const char *cookie, char *resp,
 
 static char g_data[4096], g_raw[4200];
 
+/* Writes text into the file g_data/name. */
+static void put_text(const char *name, const char *text)
+{
+    char p[4400];
+    FILE *f;
+    snprintf(p, sizeof p, "%s/%s", g_data, name);
+    if ((f = fopen(p, "wb"))) {
+        fputs(text, f);
+        fclose(f);
+    }
+}
+
 static void make_data(void)
 {
     char p[4400];
@@ -278,29 +290,21 @@ static void make_data(void)
     snprintf(p, sizeof p, "%s/escape.raw", g_data);
     unlink(p);
     TU_CHECK(symlink("/etc/passwd", p) == 0, "symlink");
-    snprintf(p, sizeof p, "%s/detached.nrrd", g_data);
-    f = fopen(p, "wb");
-    fputs("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n"
-          "data file: /etc/passwd\n\n", f);
-    fclose(f);
+    put_text("detached.nrrd",
+             "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n"
+             "data file: /etc/passwd\n\n");
     /* teem reads field names case-insensitively: so does the jail */
-    snprintf(p, sizeof p, "%s/upper.nrrd", g_data);
-    f = fopen(p, "wb");
-    fputs("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 1 1\nencoding: raw\n"
-          "DATA FILE: /etc/passwd\nbyte skip: 3\n\n", f);
-    fclose(f);
+    put_text("upper.nrrd",
+             "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 1 1\nencoding: raw\n"
+             "DATA FILE: /etc/passwd\nbyte skip: 3\n\n");
     /* an upper-case suffix is a NRRD too; '..' out of the folder */
-    snprintf(p, sizeof p, "%s/sub/x.NHDR", g_data);
-    f = fopen(p, "wb");
-    fputs("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 1 1\nencoding: raw\n"
-          "data file: ../../../../../../../../etc/passwd\n", f);
-    fclose(f);
+    put_text("sub/x.NHDR",
+             "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 1 1\nencoding: raw\n"
+             "data file: ../../../../../../../../etc/passwd\n");
     /* detached data inside the folder is served */
-    snprintf(p, sizeof p, "%s/sub/ramp.NHDR", g_data);
-    f = fopen(p, "wb");
-    fputs("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 20 18 16\nencoding: raw\n"
-          "data file: ramp.raw\n", f);
-    fclose(f);
+    put_text("sub/ramp.NHDR",
+             "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 20 18 16\nencoding: raw\n"
+             "data file: ramp.raw\n");
     /* a header line that overflowed teem's message buffer (a crash) */
     snprintf(p, sizeof p, "%s/longline.nrrd", g_data);
     f = fopen(p, "wb");
