@@ -32,6 +32,18 @@ static void write_bytes(const char *path, const void *b, size_t n)
         fclose(f);
 }
 
+/* Writes the header text, then n bytes of data, into path. */
+static void write_headed(const char *path, const char *hdr, const void *data,
+                         size_t n)
+{
+    size_t hl = strlen(hdr);
+    unsigned char *b = malloc(hl + n);
+    memcpy(b, hdr, hl);
+    memcpy(b + hl, data, n);
+    write_bytes(path, b, hl + n);
+    free(b);
+}
+
 /* Walks N over one load. Returns the allocations a good load makes. */
 static long walk_load(const char *label, const char *path, const sc_load_options *o)
 {
@@ -318,15 +330,10 @@ int main(void)
         size_t nb = sc_volume_bytes(vol);
         const unsigned char *d = vol->data;
         unsigned char *b = malloc(nb + 1024);
-        char hdr[512];
-        int hl;
         /* NRRD raw, ascii; raw */
-        hl = snprintf(hdr, sizeof hdr, "NRRD0004\ntype: uchar\ndimension: 3\n"
-                      "sizes: 24 24 24\nspacings: 1 1 2\nencoding: raw\n\n");
-        memcpy(b, hdr, (size_t)hl);
-        memcpy(b + hl, d, nb);
         snprintf(p, sizeof p, "%s/v.nrrd", dir);
-        write_bytes(p, b, (size_t)hl + nb);
+        write_headed(p, "NRRD0004\ntype: uchar\ndimension: 3\n"
+                     "sizes: 24 24 24\nspacings: 1 1 2\nencoding: raw\n\n", d, nb);
         walk_load("nrrd raw", p, &o);
         {
             size_t at = (size_t)snprintf((char *)b, nb + 1024, "NRRD0004\ntype: uchar\n"
@@ -340,12 +347,9 @@ int main(void)
         {
             size_t gl;
             unsigned char *g = tu_gzip(d, nb, &gl);
-            hl = snprintf(hdr, sizeof hdr, "NRRD0004\ntype: uchar\ndimension: 3\n"
-                          "sizes: 24 24 24\nencoding: gzip\n\n");
-            memcpy(b, hdr, (size_t)hl);
-            memcpy(b + hl, g, gl);
             snprintf(p, sizeof p, "%s/g.nrrd", dir);
-            write_bytes(p, b, (size_t)hl + gl);
+            write_headed(p, "NRRD0004\ntype: uchar\ndimension: 3\n"
+                         "sizes: 24 24 24\nencoding: gzip\n\n", g, gl);
             walk_load("nrrd gzip", p, &o);
             free(g);
         }
