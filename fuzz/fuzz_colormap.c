@@ -1,4 +1,4 @@
-/* ParaView colour-map presets (src/classify/colormap.c): the input up to
+/* ParaView colour-map presets (src/io/paraview.c): the input up to
  * its first NUL byte is the JSON text, the rest (if any) the "Name" to
  * select.  Parsed from memory and, the same bytes, from a file; a table
  * that parses holds colours and opacities in [0,1] (colormap.h), which is
