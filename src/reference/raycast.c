@@ -177,47 +177,57 @@ static int rc_clip(const double q0[3], const double dq[3], const double lo[3],
     return 1;
 }
 
-static int raycast_render(sc_context *ctx, const sc_engine_job *job)
-{
-    const sc_volume *vol = job->vol;
-    sc_pipeline *p = job->p;
-    const sc_render_options *opt = job->opt;
-    sc_image *out = job->out;
-    sc_frame_stats *stats = job->stats;
-    uint64_t t_start = sc_now_ns();
+/* One frame's state: the handlers and mode, the camera, the ray step and
+ * the domain, the float copy of the volume and the sample buffers. */
+typedef struct rc_frame {
+    const sc_volume *vol;
+    const sc_render_options *opt;
     sc_handler *cls, *sh, *integ;
-    sc_handler *used[3];
     sc_mode mode;
-    int need_rgba, need_grad, status = SC_OK;
-    double gain = 1.0, term = 1.0;
-    double R[9], zoom, step, lo[3], hi[3], dq[3], diag = 0.0;
+    int need_rgba, need_grad;
+    double gain, term;
+    double R[9], zoom, step, lo[3], hi[3], dq[3];
     int W, H;
-    uint64_t nsamples = 0;
+    uint64_t nsamples;
     rc_volume rv;
     sc_frame frame;
-    float *value = NULL, *tv = NULL, *rgba = NULL, *grad = NULL;
+    float *value, *tv, *rgba, *grad;
+} rc_frame;
 
-    if (!vol || !p || !opt || !out)
+/* The checks and the camera: handlers, mode, spacing, view, zoom, step. */
+static int rc_setup(sc_context *ctx, const sc_engine_job *job, rc_frame *rf)
+{
+    const sc_volume *vol = job->vol;
+    const sc_render_options *opt = job->opt;
+    sc_handler *integ;
+    double diag = 0.0;
+
+    memset(rf, 0, sizeof *rf);
+    rf->gain = 1.0;
+    rf->term = 1.0;
+    if (!vol || !job->p || !opt || !job->out)
         return sc_error(ctx, SC_EINVAL, "raycast: NULL argument");
-    W = out->width;
-    H = out->height;
-    cls = sc_pipeline_active(p, SC_CLASSIFY);
-    sh = sc_pipeline_active(p, SC_SHADE);
-    integ = sc_pipeline_active(p, SC_INTEGRATE);
-    if (!cls || !cls->cls || !cls->cls->classify)
+    rf->vol = vol;
+    rf->opt = opt;
+    rf->W = job->out->width;
+    rf->H = job->out->height;
+    rf->cls = sc_pipeline_active(job->p, SC_CLASSIFY);
+    rf->sh = sc_pipeline_active(job->p, SC_SHADE);
+    rf->integ = integ = sc_pipeline_active(job->p, SC_INTEGRATE);
+    if (!rf->cls || !rf->cls->cls || !rf->cls->cls->classify)
         return sc_error(ctx, SC_EINTERNAL,
                         "raycast: no active classify handler");
     if (!integ || !integ->cls)
         return sc_error(ctx, SC_EINTERNAL,
                         "raycast: no active integrate handler");
-    mode = integ->cls->mode;
-    switch (mode) {
+    rf->mode = integ->cls->mode;
+    switch (rf->mode) {
     case SC_MODE_XRAY:
-        gain = sc_param_get_float(integ->cls->params, integ->priv, "gain", 1.0);
+        rf->gain = sc_param_get_float(integ->cls->params, integ->priv, "gain", 1.0);
         break;
     case SC_MODE_EA:
-        term = sc_param_get_float(integ->cls->params, integ->priv,
-                                  "termination", 1.0);
+        rf->term = sc_param_get_float(integ->cls->params, integ->priv,
+                                      "termination", 1.0);
         break;
     case SC_MODE_MIP:
     case SC_MODE_MINIP:
@@ -229,9 +239,9 @@ static int raycast_render(sc_context *ctx, const sc_engine_job *job)
                         "the reference ray caster implements",
                         integ->cls->name);
     }
-    need_rgba = mode == SC_MODE_EA;
-    need_grad = need_rgba && sh && sh->cls && sh->cls->shade &&
-                (sh->cls->flags & SC_HANDLER_NEEDS_GRADIENT);
+    rf->need_rgba = rf->mode == SC_MODE_EA;
+    rf->need_grad = rf->need_rgba && rf->sh && rf->sh->cls && rf->sh->cls->shade &&
+                    (rf->sh->cls->flags & SC_HANDLER_NEEDS_GRADIENT);
 
     for (int c = 0; c < 3; c++)
         if (!(vol->spacing[c] > 0.0) || !isfinite(vol->spacing[c]))
@@ -240,203 +250,228 @@ static int raycast_render(sc_context *ctx, const sc_engine_job *job)
     if (!isfinite(opt->view.az) || !isfinite(opt->view.el) ||
         !isfinite(opt->view.roll))
         return sc_error(ctx, SC_EINVAL, "raycast: non-finite view angle");
-    sc_view_rotation(&opt->view, R);
-    zoom = opt->zoom > 0.0 ? opt->zoom
-                           : sc_fit_zoom(vol->dim, vol->spacing, W, H);
-    if (!(zoom > 0.0) || !isfinite(zoom))
-        return sc_error(ctx, SC_EINVAL, "raycast: zoom %g", zoom);
-    step = opt->ray_step;
+    sc_view_rotation(&opt->view, rf->R);
+    rf->zoom = opt->zoom > 0.0 ? opt->zoom
+                               : sc_fit_zoom(vol->dim, vol->spacing, rf->W, rf->H);
+    if (!(rf->zoom > 0.0) || !isfinite(rf->zoom))
+        return sc_error(ctx, SC_EINVAL, "raycast: zoom %g", rf->zoom);
+    double step = opt->ray_step;
     if (!(step > 0.0)) {
         step = vol->spacing[0];
         if (vol->spacing[1] < step) step = vol->spacing[1];
         if (vol->spacing[2] < step) step = vol->spacing[2];
         step *= 0.25;
     }
+    rf->step = step;
     if (!isfinite(step))
         return sc_error(ctx, SC_EINVAL, "raycast: ray step %g", step);
     for (int c = 0; c < 3; c++) {
         double ext;
-        sc_axis_bounds(vol->dim[c], &lo[c], &hi[c]);
-        ext = (hi[c] - lo[c]) * vol->spacing[c];
+        sc_axis_bounds(vol->dim[c], &rf->lo[c], &rf->hi[c]);
+        ext = (rf->hi[c] - rf->lo[c]) * vol->spacing[c];
         diag += ext * ext;
         /* object direction R^T·(0,0,-1), in index units per object unit */
-        dq[c] = -R[6 + c] / vol->spacing[c];
+        rf->dq[c] = -rf->R[6 + c] / vol->spacing[c];
     }
     diag = sqrt(diag);
     if (diag / step > RC_MAX_SAMPLES)
         return sc_error(ctx, SC_EINVAL,
                         "raycast: ray step %g gives more than %.0f samples a "
                         "ray", step, RC_MAX_SAMPLES);
+    return SC_OK;
+}
 
-    status = rc_prepare(ctx, vol, need_grad, &rv);
+/* The float volume (and gradients), the buffers and the handlers' frame. */
+static int rc_begin(sc_context *ctx, rc_frame *rf)
+{
+    const sc_volume *vol = rf->vol;
+    sc_frame *frame = &rf->frame;
+    sc_handler *used[3];
+    int status = rc_prepare(ctx, vol, rf->need_grad, &rf->rv);
     if (status != SC_OK)
-        goto done;
-    value = sc_malloc(RC_CHUNK * sizeof *value);
-    tv = sc_malloc(RC_CHUNK * sizeof *tv);
-    rgba = sc_malloc(RC_CHUNK * 4 * sizeof *rgba);
-    grad = sc_malloc(RC_CHUNK * 3 * sizeof *grad);
-    if (!value || !tv || !rgba || !grad) {
-        status = sc_error(ctx, SC_ENOMEM, "raycast: out of memory");
-        goto done;
-    }
+        return status;
+    rf->value = sc_malloc(RC_CHUNK * sizeof *rf->value);
+    rf->tv = sc_malloc(RC_CHUNK * sizeof *rf->tv);
+    rf->rgba = sc_malloc(RC_CHUNK * 4 * sizeof *rf->rgba);
+    rf->grad = sc_malloc(RC_CHUNK * 3 * sizeof *rf->grad);
+    if (!rf->value || !rf->tv || !rf->rgba || !rf->grad)
+        return sc_error(ctx, SC_ENOMEM, "raycast: out of memory");
 
-    memset(&frame, 0, sizeof frame);
-    frame.vol = vol;
-    frame.factor = NULL;
+    memset(frame, 0, sizeof *frame);
+    frame->vol = vol;
+    frame->factor = NULL;
     for (int c = 0; c < 3; c++) {
-        frame.stride[c] = rv.stride[c];
-        frame.n[c] = rv.n[c];
+        frame->stride[c] = rf->rv.stride[c];
+        frame->n[c] = rf->rv.n[c];
     }
     for (int r = 0; r < 3; r++)
         for (int c = 0; c < 3; c++)
-            frame.grad_to_eye[3 * r + c] = R[3 * r + c] / vol->spacing[c];
+            frame->grad_to_eye[3 * r + c] = rf->R[3 * r + c] / vol->spacing[c];
     /* Δ varies a little per ray (len/N): begin_frame sees the nominal step,
      * shade calls see the ray's own Δ. */
-    frame.delta = step;
+    frame->delta = rf->step;
 
-    used[0] = cls;
-    used[1] = need_grad ? sh : NULL;
-    used[2] = integ;
+    used[0] = rf->cls;
+    used[1] = rf->need_grad ? rf->sh : NULL;
+    used[2] = rf->integ;
     for (int u = 0; u < 3; u++)
         if (used[u] && used[u]->cls->begin_frame) {
-            status = used[u]->cls->begin_frame(used[u], ctx, &frame);
+            status = used[u]->cls->begin_frame(used[u], ctx, frame);
             if (status != SC_OK)
-                goto done;
+                return status;
         }
+    return SC_OK;
+}
 
-    for (int v = 0; v < H; v++) {
-        for (int u = 0; u < W; u++) {
-            double ex = ((double)u + 0.5 - 0.5 * (double)W) / zoom + opt->view.pan[0];
-            double ey = (0.5 * (double)H - (double)v - 0.5) / zoom + opt->view.pan[1];
-            double q0[3], s0, s1, len, delta;
-            float *px = out->px + 3 * ((size_t)v * (size_t)W + (size_t)u);
-            int64_t N;
-            /* accumulators */
-            double sum = 0.0, vmax = -INFINITY, vmin = INFINITY;
-            double C[3] = {0.0, 0.0, 0.0}, A = 0.0, last_a1 = -1.0, last_a = 0.0;
-            int stop = 0;
+/* The ray through the centre of pixel (u, v), integrated into px. */
+static void rc_ray(rc_frame *rf, int u, int v, float *px)
+{
+    const sc_volume *vol = rf->vol;
+    const sc_mode mode = rf->mode;
+    const int need_grad = rf->need_grad;
+    const double *R = rf->R, zoom = rf->zoom, step = rf->step, term = rf->term;
+    sc_handler *cls = rf->cls, *sh = rf->sh;
+    float *value = rf->value, *tv = rf->tv, *rgba = rf->rgba, *grad = rf->grad;
+    const int W = rf->W, H = rf->H;
+    double ex = ((double)u + 0.5 - 0.5 * (double)W) / zoom + rf->opt->view.pan[0];
+    double ey = (0.5 * (double)H - (double)v - 0.5) / zoom + rf->opt->view.pan[1];
+    double q0[3], s0, s1, len, delta;
+    int64_t N;
+    /* accumulators */
+    double sum = 0.0, vmax = -INFINITY, vmin = INFINITY;
+    double C[3] = {0.0, 0.0, 0.0}, A = 0.0, last_a1 = -1.0, last_a = 0.0;
+    int stop = 0;
 
-            for (int c = 0; c < 3; c++) {
-                /* p = R^T·(ex, ey, 0) */
-                double pc = R[c] * ex + R[3 + c] * ey;
-                q0[c] = pc / vol->spacing[c] +
-                        0.5 * (double)(vol->dim[c] - 1);
-            }
-            if (!rc_clip(q0, dq, lo, hi, &s0, &s1)) {
-                px[0] = px[1] = px[2] = 0.0f;
-                continue;
-            }
-            len = s1 - s0;
-            N = (int64_t)ceil(len / step);
-            if (N < 1) N = 1;
-            delta = len / (double)N;
-            frame.delta = delta;
+    for (int c = 0; c < 3; c++) {
+        /* p = R^T·(ex, ey, 0) */
+        double pc = R[c] * ex + R[3 + c] * ey;
+        q0[c] = pc / vol->spacing[c] +
+                0.5 * (double)(vol->dim[c] - 1);
+    }
+    if (!rc_clip(q0, rf->dq, rf->lo, rf->hi, &s0, &s1)) {
+        px[0] = px[1] = px[2] = 0.0f;
+        return;
+    }
+    len = s1 - s0;
+    N = (int64_t)ceil(len / step);
+    if (N < 1) N = 1;
+    delta = len / (double)N;
+    rf->frame.delta = delta;
 
-            for (int64_t m0 = 0; m0 < N && !stop; m0 += RC_CHUNK) {
-                int n = (int)((N - m0) < RC_CHUNK ? (N - m0) : RC_CHUNK);
-                for (int m = 0; m < n; m++) {
-                    double s = s0 + ((double)(m0 + m) + 0.5) * delta;
-                    double q[3];
-                    rc_cell cell;
-                    for (int c = 0; c < 3; c++)
-                        q[c] = q0[c] + s * dq[c];
-                    rc_locate(&rv, q, &cell);
-                    value[m] = (float)rc_interp(rv.val, 1, 0, &cell);
-                    if (need_grad)
-                        for (int c = 0; c < 3; c++)
-                            grad[3 * m + c] =
-                                (float)rc_interp(rv.grad, 3, c, &cell);
+    for (int64_t m0 = 0; m0 < N && !stop; m0 += RC_CHUNK) {
+        int n = (int)((N - m0) < RC_CHUNK ? (N - m0) : RC_CHUNK);
+        for (int m = 0; m < n; m++) {
+            double s = s0 + ((double)(m0 + m) + 0.5) * delta;
+            double q[3];
+            rc_cell cell;
+            for (int c = 0; c < 3; c++)
+                q[c] = q0[c] + s * rf->dq[c];
+            rc_locate(&rf->rv, q, &cell);
+            value[m] = (float)rc_interp(rf->rv.val, 1, 0, &cell);
+            if (need_grad)
+                for (int c = 0; c < 3; c++)
+                    grad[3 * m + c] =
+                        (float)rc_interp(rf->rv.grad, 3, c, &cell);
+        }
+        rf->nsamples += (uint64_t)n;
+        cls->cls->classify(cls, n, value, tv, rf->need_rgba ? rgba : NULL);
+        cls->calls++;
+        if (need_grad) {
+            sh->cls->shade(sh, &rf->frame, n, grad, rgba);
+            sh->calls++;
+        }
+        switch (mode) {
+        case SC_MODE_XRAY:
+        case SC_MODE_AVERAGE:
+            for (int m = 0; m < n; m++)
+                sum += (double)tv[m];
+            break;
+        case SC_MODE_MIP:
+            for (int m = 0; m < n; m++)
+                if ((double)tv[m] > vmax) vmax = tv[m];
+            break;
+        case SC_MODE_MINIP:
+            for (int m = 0; m < n; m++)
+                if ((double)tv[m] < vmin) vmin = tv[m];
+            break;
+        case SC_MODE_EA:
+            for (int m = 0; m < n; m++) {
+                double a1 = rgba[4 * m + 3], a, wgt;
+                if (!(a1 > 0.0))
+                    continue;               /* α = 0: no change */
+                if (a1 > 1.0) a1 = 1.0;
+                if (a1 != last_a1) {        /* runs of equal α₁ */
+                    last_a1 = a1;
+                    last_a = 1.0 - pow(1.0 - a1, delta);
                 }
-                nsamples += (uint64_t)n;
-                cls->cls->classify(cls, n, value, tv, need_rgba ? rgba : NULL);
-                cls->calls++;
-                if (need_grad) {
-                    sh->cls->shade(sh, &frame, n, grad, rgba);
-                    sh->calls++;
-                }
-                switch (mode) {
-                case SC_MODE_XRAY:
-                case SC_MODE_AVERAGE:
-                    for (int m = 0; m < n; m++)
-                        sum += (double)tv[m];
+                a = last_a;
+                wgt = (1.0 - A) * a;
+                for (int c = 0; c < 3; c++)
+                    C[c] += wgt * (double)rgba[4 * m + c];
+                A += wgt;
+                if (term < 1.0 && A >= term) {
+                    stop = 1;
                     break;
-                case SC_MODE_MIP:
-                    for (int m = 0; m < n; m++)
-                        if ((double)tv[m] > vmax) vmax = tv[m];
-                    break;
-                case SC_MODE_MINIP:
-                    for (int m = 0; m < n; m++)
-                        if ((double)tv[m] < vmin) vmin = tv[m];
-                    break;
-                case SC_MODE_EA:
-                    for (int m = 0; m < n; m++) {
-                        double a1 = rgba[4 * m + 3], a, wgt;
-                        if (!(a1 > 0.0))
-                            continue;               /* α = 0: no change */
-                        if (a1 > 1.0) a1 = 1.0;
-                        if (a1 != last_a1) {        /* runs of equal α₁ */
-                            last_a1 = a1;
-                            last_a = 1.0 - pow(1.0 - a1, delta);
-                        }
-                        a = last_a;
-                        wgt = (1.0 - A) * a;
-                        for (int c = 0; c < 3; c++)
-                            C[c] += wgt * (double)rgba[4 * m + c];
-                        A += wgt;
-                        if (term < 1.0 && A >= term) {
-                            stop = 1;
-                            break;
-                        }
-                    }
-                    break;
-                default:
-                    break;
-                }
-            }
-
-            switch (mode) {
-            case SC_MODE_XRAY:
-                px[0] = (float)(1.0 - exp(-gain * sum * delta));
-                break;
-            case SC_MODE_AVERAGE:
-                px[0] = (float)(sum / (double)N);
-                break;
-            case SC_MODE_MIP:
-                px[0] = (float)vmax;
-                break;
-            case SC_MODE_MINIP:
-                px[0] = (float)vmin;
-                break;
-            default:
-                break;
-            }
-            if (mode == SC_MODE_EA) {
-                px[0] = (float)C[0];
-                px[1] = (float)C[1];
-                px[2] = (float)C[2];
-            } else {
-                px[1] = px[2] = px[0];
-                /* a grey mode through the transfer function's colours */
-                if (cls->cls->transfer) {
-                    float rgba4[4];
-                    cls->cls->transfer(cls, 1, px, rgba4);
-                    px[0] = rgba4[0];
-                    px[1] = rgba4[1];
-                    px[2] = rgba4[2];
                 }
             }
+            break;
+        default:
+            break;
         }
     }
 
-done:
-    free(value);
-    free(tv);
-    free(rgba);
-    free(grad);
-    rc_release(&rv);
-    if (stats) {
-        stats->samples = nsamples;
-        stats->frame_ms = (double)(sc_now_ns() - t_start) * 1e-6;
+    switch (mode) {
+    case SC_MODE_XRAY:
+        px[0] = (float)(1.0 - exp(-rf->gain * sum * delta));
+        break;
+    case SC_MODE_AVERAGE:
+        px[0] = (float)(sum / (double)N);
+        break;
+    case SC_MODE_MIP:
+        px[0] = (float)vmax;
+        break;
+    case SC_MODE_MINIP:
+        px[0] = (float)vmin;
+        break;
+    default:
+        break;
+    }
+    if (mode == SC_MODE_EA) {
+        px[0] = (float)C[0];
+        px[1] = (float)C[1];
+        px[2] = (float)C[2];
+    } else {
+        px[1] = px[2] = px[0];
+        /* a grey mode through the transfer function's colours */
+        if (cls->cls->transfer) {
+            float rgba4[4];
+            cls->cls->transfer(cls, 1, px, rgba4);
+            px[0] = rgba4[0];
+            px[1] = rgba4[1];
+            px[2] = rgba4[2];
+        }
+    }
+}
+
+static int raycast_render(sc_context *ctx, const sc_engine_job *job)
+{
+    uint64_t t_start = sc_now_ns();
+    rc_frame rf;
+    int status = rc_setup(ctx, job, &rf);
+    if (status != SC_OK)
+        return status;
+    status = rc_begin(ctx, &rf);
+    for (int v = 0; status == SC_OK && v < rf.H; v++)
+        for (int u = 0; u < rf.W; u++)
+            rc_ray(&rf, u, v, job->out->px + 3 * ((size_t)v * (size_t)rf.W + (size_t)u));
+    free(rf.value);
+    free(rf.tv);
+    free(rf.rgba);
+    free(rf.grad);
+    rc_release(&rf.rv);
+    if (job->stats) {
+        job->stats->samples = rf.nsamples;
+        job->stats->frame_ms = (double)(sc_now_ns() - t_start) * 1e-6;
     }
     return status;
 }
