@@ -1,10 +1,11 @@
 /* Fused span kernels: resample + classify + integrate of one span in one
- * loop, for the common handler combinations, with one template body
- * (kernel_body.h) instantiated per voxel type, resampler and mode, and per
- * instruction set (scalar, SSE2, AVX2, NEON); the best table for the CPU is
- * chosen at run time.  They compute what the handlers compute: bit for bit
- * for mip, xray, minip and average; ea through a tabulated transfer
- * function (within 1/255 of the handlers, tested). */
+ * loop, for the common handler combinations.  One template body
+ * (kernel_body.h) is instantiated for every combination of SC_KERNEL_LIST
+ * below, once per instruction set (kernel_scalar.c, kernel_sse2.c,
+ * kernel_avx2.c, kernel_neon.c); the best table for the CPU is chosen at
+ * run time.  They compute what the handlers
+ * compute: bit for bit for mip, xray, minip and average; ea through a
+ * tabulated transfer function (within 1/255 of the handlers, tested). */
 #ifndef SC_KERNEL_H
 #define SC_KERNEL_H
 
@@ -26,9 +27,47 @@ typedef struct sc_kernel_frame {
 typedef void (*sc_span_fn)(const sc_kernel_frame *kf, const sc_span *sp,
                            float length, float *acc);
 
-enum { SC_KT_U8, SC_KT_U16, SC_KT_I16, SC_KT_F32, SC_KT_COUNT };
-enum { SC_KR_NEAREST, SC_KR_BILINEAR, SC_KR_COUNT };
-enum { SC_KM_MIP, SC_KM_XRAY, SC_KM_MINIP, SC_KM_AVERAGE, SC_KM_EA, SC_KM_COUNT };
+/* The kernels' dimensions, each one list (X-macros) that makes the table
+ * indices SC_KT_*, SC_KR_*, SC_KM_*:
+ *   voxel types  X(name, C type, the volume's sc_dtype)
+ *   resamplers   X(name)
+ *   modes        X(name) */
+#define SC_KERNEL_TYPES(X)                                                    \
+    X(U8, uint8_t, SC_U8) X(U16, uint16_t, SC_U16) X(I16, int16_t, SC_I16)    \
+    X(F32, float, SC_F32)
+#define SC_KERNEL_RESAMPLERS(X) X(NEAREST) X(BILINEAR)
+#define SC_KERNEL_MODES(X) X(MIP) X(XRAY) X(MINIP) X(AVERAGE) X(EA)
+
+/* The combinations that have a kernel, X(type, resampler, mode): every
+ * instruction-set file expands this one list into its kernel functions and
+ * its table; a combination left out has a NULL entry (the handlers run). */
+#define SC_KERNEL_LIST(X)                                                     \
+    X(U8, NEAREST, MIP) X(U8, NEAREST, XRAY) X(U8, NEAREST, MINIP)            \
+    X(U8, NEAREST, AVERAGE) X(U8, NEAREST, EA)                                \
+    X(U8, BILINEAR, MIP) X(U8, BILINEAR, XRAY) X(U8, BILINEAR, MINIP)         \
+    X(U8, BILINEAR, AVERAGE) X(U8, BILINEAR, EA)                              \
+    X(U16, NEAREST, MIP) X(U16, NEAREST, XRAY) X(U16, NEAREST, MINIP)         \
+    X(U16, NEAREST, AVERAGE) X(U16, NEAREST, EA)                              \
+    X(U16, BILINEAR, MIP) X(U16, BILINEAR, XRAY) X(U16, BILINEAR, MINIP)      \
+    X(U16, BILINEAR, AVERAGE) X(U16, BILINEAR, EA)                            \
+    X(I16, NEAREST, MIP) X(I16, NEAREST, XRAY) X(I16, NEAREST, MINIP)         \
+    X(I16, NEAREST, AVERAGE) X(I16, NEAREST, EA)                              \
+    X(I16, BILINEAR, MIP) X(I16, BILINEAR, XRAY) X(I16, BILINEAR, MINIP)      \
+    X(I16, BILINEAR, AVERAGE) X(I16, BILINEAR, EA)                            \
+    X(F32, NEAREST, MIP) X(F32, NEAREST, XRAY) X(F32, NEAREST, MINIP)         \
+    X(F32, NEAREST, AVERAGE) X(F32, NEAREST, EA)                              \
+    X(F32, BILINEAR, MIP) X(F32, BILINEAR, XRAY) X(F32, BILINEAR, MINIP)      \
+    X(F32, BILINEAR, AVERAGE) X(F32, BILINEAR, EA)
+
+#define SC_KT_ENUM_(name, ctype, dtype) SC_KT_##name,
+#define SC_KR_ENUM_(name) SC_KR_##name,
+#define SC_KM_ENUM_(name) SC_KM_##name,
+enum { SC_KERNEL_TYPES(SC_KT_ENUM_) SC_KT_COUNT };
+enum { SC_KERNEL_RESAMPLERS(SC_KR_ENUM_) SC_KR_COUNT };
+enum { SC_KERNEL_MODES(SC_KM_ENUM_) SC_KM_COUNT };
+#undef SC_KT_ENUM_
+#undef SC_KR_ENUM_
+#undef SC_KM_ENUM_
 
 typedef sc_span_fn sc_kernel_table[SC_KT_COUNT][SC_KR_COUNT][SC_KM_COUNT];
 

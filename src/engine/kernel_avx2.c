@@ -1,4 +1,6 @@
-/* Fused span kernels for avx2 (see kernel.h, kernel_body.h). */
+/* The AVX2 fused span kernels: kernel_body.h with 8-float vectors and
+ * AVX2's widening loads (built with -mavx2; x86-64 only, installed when
+ * the CPU has AVX2). */
 #include <string.h>
 #include "engine/kernel.h"
 
@@ -6,17 +8,15 @@
 #include <immintrin.h>
 #define VW 8
 /* widening loads of 8 voxels to 8 floats */
-#define K_LOAD_ISA(name, p) K_LOAD_ISA_(name, p)
-#define K_LOAD_ISA_(name, p) K_LOAD_##name(p)
-#define K_LOAD_u8(p) _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_loadl_epi64((const __m128i *)(const void *)(p))))
-#define K_LOAD_u16(p) _mm256_cvtepi32_ps(_mm256_cvtepu16_epi32(_mm_loadu_si128((const __m128i *)(const void *)(p))))
-#define K_LOAD_i16(p) _mm256_cvtepi32_ps(_mm256_cvtepi16_epi32(_mm_loadu_si128((const __m128i *)(const void *)(p))))
-#define K_LOAD_f32(p) _mm256_loadu_ps((const float *)(p))
-#include "engine/kernel_instances.h"
+#define K_LOAD_U8(p) _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_loadl_epi64((const __m128i *)(const void *)(p))))
+#define K_LOAD_U16(p) _mm256_cvtepi32_ps(_mm256_cvtepu16_epi32(_mm_loadu_si128((const __m128i *)(const void *)(p))))
+#define K_LOAD_I16(p) _mm256_cvtepi32_ps(_mm256_cvtepi16_epi32(_mm_loadu_si128((const __m128i *)(const void *)(p))))
+#define K_LOAD_F32(p) _mm256_loadu_ps((const float *)(p))
+#include "engine/kernel_body.h"
 
 int sc_kernels_avx2(sc_kernel_table t)
 {
-    K_FILL(t);
+    k_fill(t);
     return 1;
 }
 #else

@@ -1,20 +1,14 @@
-/* Fused span kernels for scalar (see kernel.h, kernel_body.h). */
+/* The scalar fused span kernels: kernel_body.h without vectors, the
+ * reference every instruction set is tested against (tests/support/
+ * kernel_check.c), and the kernels of any CPU. */
 #include <string.h>
 #include "engine/kernel.h"
 
-#if 1
 #define VW 0
-#include "engine/kernel_instances.h"
+#include "engine/kernel_body.h"
 
 int sc_kernels_scalar(sc_kernel_table t)
 {
-    K_FILL(t);
+    k_fill(t);
     return 1;
 }
-#else
-int sc_kernels_scalar(sc_kernel_table t)
-{
-    (void)t;
-    return 0;   /* not this architecture */
-}
-#endif

@@ -1,4 +1,5 @@
-/* Fused span kernels for sse2 (see kernel.h, kernel_body.h). */
+/* The SSE2 fused span kernels: kernel_body.h with 4-float vectors and
+ * SSE2's widening loads (built with -msse2; x86 only). */
 #include <string.h>
 #include "engine/kernel.h"
 
@@ -23,17 +24,15 @@ static inline __m128 load4_i16(const int16_t *p)
     __m128i x = _mm_loadl_epi64((const __m128i *)(const void *)p);
     return _mm_cvtepi32_ps(_mm_srai_epi32(_mm_unpacklo_epi16(x, x), 16));
 }
-#define K_LOAD_ISA(name, p) K_LOAD_ISA_(name, p)
-#define K_LOAD_ISA_(name, p) K_LOAD_##name(p)
-#define K_LOAD_u8(p) load4_u8(p)
-#define K_LOAD_u16(p) load4_u16(p)
-#define K_LOAD_i16(p) load4_i16(p)
-#define K_LOAD_f32(p) _mm_loadu_ps(p)
-#include "engine/kernel_instances.h"
+#define K_LOAD_U8(p) load4_u8(p)
+#define K_LOAD_U16(p) load4_u16(p)
+#define K_LOAD_I16(p) load4_i16(p)
+#define K_LOAD_F32(p) _mm_loadu_ps(p)
+#include "engine/kernel_body.h"
 
 int sc_kernels_sse2(sc_kernel_table t)
 {
-    K_FILL(t);
+    k_fill(t);
     return 1;
 }
 #else
