@@ -81,6 +81,58 @@ typedef struct sc_span {
 
 typedef struct sc_handler sc_handler;
 
+/* Fused kernels.  The fast engines (threads, grid, mpi-*) run a span's
+ * resample, classify, shade and integrate as one loop when the active
+ * handler of every stage declares, in its class's `fused`, that it
+ * computes what one stage of the built-in kernels computes.  A class that
+ * leaves `fused` at SC_FUSED_NONE (zero: third-party handlers that know
+ * nothing of kernels) always runs through its callbacks.  A declaration is
+ * a promise, checked by the tests against the callbacks (`--generic`
+ * forces those): the kernel's image is the callbacks' image, bit for bit
+ * for mip, xray, minip and average, and within one 8-bit level for ea
+ * (whose kernel tabulates the classifier's transfer at SC_TF_TABLE
+ * points).  A new kernel capability is a new constant here and, where the
+ * kernel needs the instance's state, a new member of sc_fused_params. */
+typedef enum sc_fused {
+    SC_FUSED_NONE = 0,
+    /* resample: the slice's voxel times the volume's slope plus inter;
+     * nearest: at x + (wx >= 0.5), y + (wy >= 0.5); bilinear: x and x+1,
+     * y and y+1 weighted by wx, wy (top row, bottom row, then between);
+     * indices clamped to the slice */
+    SC_FUSED_NEAREST,
+    SC_FUSED_BILINEAR,
+    /* classify: t = sc_fused_params.window applied to the value; RGBA (ea
+     * only) is transfer(t), so the class must have `transfer` */
+    SC_FUSED_WINDOW,
+    /* shade: colours as classified (no `shade` call, no gradients) */
+    SC_FUSED_UNLIT,
+    /* integrate, on acc as the built-in handlers lay it out: mip acc[0] =
+     * max(acc[0], t); xray acc[0] += t·length; minip acc[0] = min(acc[0],
+     * t), acc[1] = 1; average acc[0] += t·length, acc[1] += length; ea
+     * front-to-back compositing of premultiplied transfer(t) with opacity
+     * 1 − (1 − α)^length, no longer adding once acc[3] reaches the
+     * class's `termination` parameter (none: 1, off) */
+    SC_FUSED_MIP,
+    SC_FUSED_XRAY,
+    SC_FUSED_MINIP,
+    SC_FUSED_AVERAGE,
+    SC_FUSED_EA
+} sc_fused;
+
+/* The window of SC_FUSED_WINDOW, resolved for the frame:
+ * t = clamp((value − lo)·scale, 0, 1) (NaN -> 0), or value >= lo ? 1 : 0
+ * when step. */
+typedef struct sc_fused_window {
+    float lo, scale;
+    int step;
+} sc_fused_window;
+
+/* What a declared capability needs from the instance for one frame, filled
+ * by the class's fused_params; each capability reads only its member. */
+typedef struct sc_fused_params {
+    sc_fused_window window;    /* SC_FUSED_WINDOW */
+} sc_fused_params;
+
 typedef struct sc_handler_class {
     const char *name;          /* [a-z0-9_-], unique within its stage */
     sc_stage stage;
@@ -137,6 +189,15 @@ typedef struct sc_handler_class {
      * through f->factor->warp; pixels outside `in` read as black. */
     void (*warp)(const sc_handler *h, const sc_frame *f, const sc_image *in,
                  sc_image *out);
+
+    /* Fused kernels (see sc_fused): the stage's capability this class
+     * promises, SC_FUSED_NONE by default. */
+    sc_fused fused;
+    /* Required by capabilities that need the instance's state
+     * (SC_FUSED_WINDOW), else optional: fills *out (zeroed by the caller)
+     * for the frame; called after begin_frame, on one thread.  A class
+     * that declares such a capability without it runs its callbacks. */
+    void (*fused_params)(const sc_handler *h, sc_fused_params *out);
 } sc_handler_class;
 
 enum {

@@ -92,6 +92,12 @@ static void lut_classify(const sc_handler *h, int n, const float *value,
         lut_transfer(h, n, t, rgba);
 }
 
+static void lut_fused(const sc_handler *h, sc_fused_params *out)
+{
+    const struct lut_priv *p = h->priv;
+    out->window = sc_window_fused(&p->win);
+}
+
 const sc_handler_class sc_classify_lut = {
     .name = "lut",
     .stage = SC_CLASSIFY,
@@ -104,4 +110,6 @@ const sc_handler_class sc_classify_lut = {
     .begin_frame = lut_begin,
     .classify = lut_classify,
     .transfer = lut_transfer,
+    .fused = SC_FUSED_WINDOW,
+    .fused_params = lut_fused,
 };

@@ -52,6 +52,12 @@ static void ramp_classify(const sc_handler *h, int n, const float *value,
         ramp_transfer(h, n, t, rgba);
 }
 
+static void ramp_fused(const sc_handler *h, sc_fused_params *out)
+{
+    const struct ramp_priv *p = h->priv;
+    out->window = sc_window_fused(&p->win);
+}
+
 const sc_handler_class sc_classify_ramp = {
     .name = "ramp",
     .stage = SC_CLASSIFY,
@@ -62,4 +68,6 @@ const sc_handler_class sc_classify_ramp = {
     .begin_frame = ramp_begin,
     .classify = ramp_classify,
     .transfer = ramp_transfer,
+    .fused = SC_FUSED_WINDOW,
+    .fused_params = ramp_fused,
 };

@@ -44,6 +44,12 @@ static void window_classify(const sc_handler *h, int n, const float *value,
         window_transfer(h, n, t, rgba);
 }
 
+static void window_fused(const sc_handler *h, sc_fused_params *out)
+{
+    const struct window_priv *p = h->priv;
+    out->window = sc_window_fused(&p->win);
+}
+
 const sc_handler_class sc_classify_window = {
     .name = "window",
     .stage = SC_CLASSIFY,
@@ -53,4 +59,6 @@ const sc_handler_class sc_classify_window = {
     .begin_frame = window_begin,
     .classify = window_classify,
     .transfer = window_transfer,
+    .fused = SC_FUSED_WINDOW,
+    .fused_params = window_fused,
 };

@@ -67,6 +67,13 @@ typedef struct sc_window {
 
 void sc_window_resolve(sc_window *w, const sc_volume *vol);
 
+/* The resolved window as a fused kernel takes it (SC_FUSED_WINDOW). */
+static inline sc_fused_window sc_window_fused(const sc_window *w)
+{
+    sc_fused_window f = {w->flo, w->scale, w->step};
+    return f;
+}
+
 static inline float sc_window_apply(const sc_window *w, float v)
 {
     if (w->step)

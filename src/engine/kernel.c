@@ -1,15 +1,12 @@
-/* Choosing a fused kernel: the instruction set of this CPU, the handler
- * combination, and the tabulated transfer function for ea. */
+/* Choosing a fused kernel: the instruction set of this CPU, the kernel
+ * for what the active handlers' classes declare (sc_handler_class.fused:
+ * never a handler's address, so a class that declares nothing runs its
+ * callbacks), and the tabulated transfer function for ea. */
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 #include "engine/kernel.h"
 #include "core/alloc.h"
-
-extern const sc_handler_class sc_resample_nearest, sc_resample_bilinear;
-extern const sc_handler_class sc_classify_window, sc_classify_ramp, sc_classify_lut;
-extern const sc_handler_class sc_integrate_mip, sc_integrate_xray,
-    sc_integrate_minip, sc_integrate_average, sc_integrate_ea;
 
 static sc_kernel_table tables[SC_ISA_COUNT];
 static int available[SC_ISA_COUNT];
@@ -84,37 +81,59 @@ static void tabulate(const sc_handler *cls, float length, float *out)
     }
 }
 
+/* The table index of the volume's type, of what a resampler declares and
+ * of what an integrator declares; -1 for none. */
+static int kernel_type(sc_dtype t)
+{
+    switch (t) {
+#define K_TYPE_(name, ctype, dtype) case dtype: return SC_KT_##name;
+    SC_KERNEL_TYPES(K_TYPE_)
+#undef K_TYPE_
+    default: return -1;
+    }
+}
+
+static int kernel_resampler(sc_fused f)
+{
+    switch (f) {
+#define K_RES_(name) case SC_FUSED_##name: return SC_KR_##name;
+    SC_KERNEL_RESAMPLERS(K_RES_)
+#undef K_RES_
+    default: return -1;
+    }
+}
+
+static int kernel_mode(sc_fused f)
+{
+    switch (f) {
+#define K_MODE_(name) case SC_FUSED_##name: return SC_KM_##name;
+    SC_KERNEL_MODES(K_MODE_)
+#undef K_MODE_
+    default: return -1;
+    }
+}
+
 int sc_kernel_setup(sc_kernel *k, sc_isa isa, const sc_frame *fr,
                     sc_handler *const h[SC_STAGE_COUNT], int need_grad,
                     float stop)
 {
-    const sc_handler_class *rs = h[SC_RESAMPLE]->cls, *cl = h[SC_CLASSIFY]->cls;
-    const sc_handler_class *in = h[SC_INTEGRATE]->cls;
-    int type, res, mode;
+    const sc_handler_class *cl = h[SC_CLASSIFY]->cls;
+    const int type = kernel_type(fr->vol->type);
+    const int res = kernel_resampler(h[SC_RESAMPLE]->cls->fused);
+    const int mode = kernel_mode(h[SC_INTEGRATE]->cls->fused);
+    sc_fused_params fp;
 
     memset(k, 0, sizeof *k);
-    if (rs == &sc_resample_nearest) res = SC_KR_NEAREST;
-    else if (rs == &sc_resample_bilinear) res = SC_KR_BILINEAR;
-    else return 0;
-    /* the three classifiers keep their sc_window first in their state */
-    if (cl != &sc_classify_window && cl != &sc_classify_ramp && cl != &sc_classify_lut)
+    if (type < 0 || res < 0 || mode < 0)
         return 0;
-    if (in == &sc_integrate_mip) mode = SC_KM_MIP;
-    else if (in == &sc_integrate_xray) mode = SC_KM_XRAY;
-    else if (in == &sc_integrate_minip) mode = SC_KM_MINIP;
-    else if (in == &sc_integrate_average) mode = SC_KM_AVERAGE;
-    else if (in == &sc_integrate_ea) mode = SC_KM_EA;
-    else return 0;
-    /* lit colours are per sample: the handlers do that */
-    if (mode == SC_KM_EA && (need_grad || h[SC_SHADE]->cls->shade))
+    if (cl->fused != SC_FUSED_WINDOW || !cl->fused_params)
         return 0;
-    switch (fr->vol->type) {
-    case SC_U8: type = SC_KT_U8; break;
-    case SC_U16: type = SC_KT_U16; break;
-    case SC_I16: type = SC_KT_I16; break;
-    case SC_F32: type = SC_KT_F32; break;
-    default: return 0;
-    }
+    /* ea composites the classified colours, which must be unlit (lit ones
+     * are per sample: the handlers do that), through the classifier's
+     * transfer function tabulated */
+    if (mode == SC_KM_EA &&
+        (need_grad || h[SC_SHADE]->cls->fused != SC_FUSED_UNLIT || !cl->transfer))
+        return 0;
     if (fr->stride[0] != 1 || fr->stride[1] != fr->n[0] ||
         fr->stride[2] != fr->n[0] * fr->n[1])
         return 0;
@@ -126,7 +145,11 @@ int sc_kernel_setup(sc_kernel *k, sc_isa isa, const sc_frame *fr,
     k->kf.n1 = fr->n[1];
     k->kf.slope = (float)fr->vol->slope;
     k->kf.inter = (float)fr->vol->inter;
-    k->kf.win = *(const sc_window *)h[SC_CLASSIFY]->priv;
+    memset(&fp, 0, sizeof fp);
+    cl->fused_params(h[SC_CLASSIFY], &fp);
+    k->kf.win.flo = fp.window.lo;
+    k->kf.win.scale = fp.window.scale;
+    k->kf.win.step = fp.window.step;
     k->kf.stop = stop;
     if (mode == SC_KM_EA) {
         /* the lengths of sc_slice_setup: delta, and half of it at the ends */

@@ -1,9 +1,10 @@
 /* Fused span kernels: resample + classify + integrate of one span in one
- * loop, for the common handler combinations.  One template body
- * (kernel_body.h) is instantiated for every combination of SC_KERNEL_LIST
- * below, once per instruction set (kernel_scalar.c, kernel_sse2.c,
- * kernel_avx2.c, kernel_neon.c); the best table for the CPU is chosen at
- * run time.  They compute what the handlers
+ * loop, for the handler combinations whose classes declare a capability
+ * (sc_handler_class.fused, include/shearcast/handler.h), never chosen by a
+ * handler's address.  One template body (kernel_body.h) is instantiated
+ * for every combination of SC_KERNEL_LIST below, once per instruction set
+ * (kernel_scalar.c, kernel_sse2.c, kernel_avx2.c, kernel_neon.c); the best
+ * table for the CPU is chosen at run time.  They compute what the handlers
  * compute: bit for bit for mip, xray, minip and average; ea through a
  * tabulated transfer function (within 1/255 of the handlers, tested). */
 #ifndef SC_KERNEL_H
@@ -28,10 +29,11 @@ typedef void (*sc_span_fn)(const sc_kernel_frame *kf, const sc_span *sp,
                            float length, float *acc);
 
 /* The kernels' dimensions, each one list (X-macros) that makes the table
- * indices SC_KT_*, SC_KR_*, SC_KM_*:
+ * indices SC_KT_*, SC_KR_*, SC_KM_* and maps what the frame has or a class
+ * declares to them:
  *   voxel types  X(name, C type, the volume's sc_dtype)
- *   resamplers   X(name)
- *   modes        X(name) */
+ *   resamplers   X(name): SC_FUSED_<name> of a resampler
+ *   modes        X(name): SC_FUSED_<name> of an integrator */
 #define SC_KERNEL_TYPES(X)                                                    \
     X(U8, uint8_t, SC_U8) X(U16, uint16_t, SC_U16) X(I16, int16_t, SC_I16)    \
     X(F32, float, SC_F32)
@@ -96,10 +98,12 @@ typedef struct sc_kernel {
     float *tables;          /* owned: 2 × SC_TF_TABLE × 4 floats (ea) */
 } sc_kernel;
 
-/* Picks the fused kernel for the active handlers and the frame (whose
- * vol must be the permuted layout, x contiguous), tabulating the transfer
- * function for ea.  Returns 1 with k filled, 0 when no kernel applies (the
- * engine then runs the handlers), or -1 on out of memory. */
+/* Picks the fused kernel for the active handlers, by what their classes
+ * declare (sc_handler_class.fused, the classifier's window through its
+ * fused_params), and for the frame (whose vol must be the permuted layout,
+ * x contiguous), tabulating the transfer function for ea.  Returns 1 with
+ * k filled, 0 when no kernel applies (the engine then runs the handlers),
+ * or -1 on out of memory. */
 int sc_kernel_setup(sc_kernel *k, sc_isa isa, const sc_frame *fr,
                     sc_handler *const h[SC_STAGE_COUNT], int need_grad,
                     float stop);

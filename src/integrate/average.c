@@ -28,4 +28,5 @@ const sc_handler_class sc_integrate_average = {
     .acc_init = {0, 0, 0, 0},
     .integrate = average_integrate,
     .finish = average_finish,
+    .fused = SC_FUSED_AVERAGE,
 };

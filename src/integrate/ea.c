@@ -58,4 +58,5 @@ const sc_handler_class sc_integrate_ea = {
     .acc_init = {0, 0, 0, 0},
     .integrate = ea_integrate,
     .finish = ea_finish,
+    .fused = SC_FUSED_EA,
 };

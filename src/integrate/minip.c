@@ -29,4 +29,5 @@ const sc_handler_class sc_integrate_minip = {
     .acc_init = {INFINITY, 0, 0, 0},
     .integrate = minip_integrate,
     .finish = minip_finish,
+    .fused = SC_FUSED_MINIP,
 };

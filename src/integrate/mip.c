@@ -24,4 +24,5 @@ const sc_handler_class sc_integrate_mip = {
     .acc_init = {0, 0, 0, 0},
     .integrate = mip_integrate,
     .finish = mip_finish,
+    .fused = SC_FUSED_MIP,
 };

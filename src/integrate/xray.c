@@ -39,4 +39,5 @@ const sc_handler_class sc_integrate_xray = {
     .acc_init = {0, 0, 0, 0},
     .integrate = xray_integrate,
     .finish = xray_finish,
+    .fused = SC_FUSED_XRAY,
 };

@@ -55,4 +55,5 @@ const sc_handler_class sc_resample_bilinear = {
     .help = "bilinear interpolation of the four nearest voxels in the slice",
     .resample = bilinear_resample,
     .gradient = bilinear_gradient,
+    .fused = SC_FUSED_BILINEAR,
 };

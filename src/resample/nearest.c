@@ -42,4 +42,5 @@ const sc_handler_class sc_resample_nearest = {
             "blockier",
     .resample = nearest_resample,
     .gradient = nearest_gradient,
+    .fused = SC_FUSED_NEAREST,
 };

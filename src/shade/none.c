@@ -5,4 +5,5 @@ const sc_handler_class sc_shade_none = {
     .name = "none",
     .stage = SC_SHADE,
     .help = "no lighting: colours as classified",
+    .fused = SC_FUSED_UNLIT,
 };
