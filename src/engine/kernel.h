@@ -82,6 +82,13 @@ int sc_kernels_scalar(sc_kernel_table t);
 int sc_kernels_sse2(sc_kernel_table t);
 int sc_kernels_avx2(sc_kernel_table t);
 int sc_kernels_neon(sc_kernel_table t);
+/* The table function of an instruction set this architecture lacks. */
+#define SC_KERNELS_ABSENT(fn)                                                 \
+    int fn(sc_kernel_table t)                                                 \
+    {                                                                         \
+        (void)t;                                                              \
+        return 0;                                                             \
+    }
 
 /* "scalar", "sse2", "avx2", "neon". */
 const char *sc_isa_name(sc_isa isa);

@@ -12,17 +12,8 @@
 #define K_LOAD_U16(p) _mm256_cvtepi32_ps(_mm256_cvtepu16_epi32(_mm_loadu_si128((const __m128i *)(const void *)(p))))
 #define K_LOAD_I16(p) _mm256_cvtepi32_ps(_mm256_cvtepi16_epi32(_mm_loadu_si128((const __m128i *)(const void *)(p))))
 #define K_LOAD_F32(p) _mm256_loadu_ps((const float *)(p))
+#define SC_KERNELS_FN sc_kernels_avx2
 #include "engine/kernel_body.h"
-
-int sc_kernels_avx2(sc_kernel_table t)
-{
-    k_fill(t);
-    return 1;
-}
 #else
-int sc_kernels_avx2(sc_kernel_table t)
-{
-    (void)t;
-    return 0;   /* not this architecture */
-}
+SC_KERNELS_ABSENT(sc_kernels_avx2)   /* not this architecture */
 #endif

@@ -7,8 +7,9 @@
  *   K_LOAD_<type>  for each SC_KERNEL_TYPES name, the instruction set's
  *                  widening load of VW voxels to VW floats (e.g. vpmovzxbd);
  *                  without them a generic vector conversion is used.
- * It defines k_fill(table), which installs one kernel per combination of
- * SC_KERNEL_LIST.
+ *   SC_KERNELS_FN  the name of the table function to define (sc_kernels_sse2)
+ * It defines SC_KERNELS_FN(table), which installs one kernel per
+ * combination of SC_KERNEL_LIST and returns 1.
  *
  * One body, k_body, computes every combination; its voxel type, resampler
  * and mode are arguments, and each kernel of the list is a function that
@@ -221,11 +222,13 @@ k_body(const sc_kernel_frame *kf, const sc_span *sp, float length, float *acc,
 SC_KERNEL_LIST(K_KERNEL_)
 #undef K_KERNEL_
 
-static void k_fill(sc_kernel_table t)
+/* The including file names its table function (sc_kernels_scalar, ...). */
+int SC_KERNELS_FN(sc_kernel_table t)
 {
 #define K_ENTRY_(type, res, mode)                                             \
     t[SC_KT_##type][SC_KR_##res][SC_KM_##mode] = K_NAME_(type, res, mode);
     SC_KERNEL_LIST(K_ENTRY_)
 #undef K_ENTRY_
+    return 1;
 }
 #undef K_NAME_

@@ -6,17 +6,8 @@
 
 #if defined(__aarch64__)
 #define VW 4
+#define SC_KERNELS_FN sc_kernels_neon
 #include "engine/kernel_body.h"
-
-int sc_kernels_neon(sc_kernel_table t)
-{
-    k_fill(t);
-    return 1;
-}
 #else
-int sc_kernels_neon(sc_kernel_table t)
-{
-    (void)t;
-    return 0;   /* not this architecture */
-}
+SC_KERNELS_ABSENT(sc_kernels_neon)   /* not this architecture */
 #endif

@@ -5,10 +5,5 @@
 #include "engine/kernel.h"
 
 #define VW 0
+#define SC_KERNELS_FN sc_kernels_scalar
 #include "engine/kernel_body.h"
-
-int sc_kernels_scalar(sc_kernel_table t)
-{
-    k_fill(t);
-    return 1;
-}

@@ -28,17 +28,8 @@ static inline __m128 load4_i16(const int16_t *p)
 #define K_LOAD_U16(p) load4_u16(p)
 #define K_LOAD_I16(p) load4_i16(p)
 #define K_LOAD_F32(p) _mm_loadu_ps(p)
+#define SC_KERNELS_FN sc_kernels_sse2
 #include "engine/kernel_body.h"
-
-int sc_kernels_sse2(sc_kernel_table t)
-{
-    k_fill(t);
-    return 1;
-}
 #else
-int sc_kernels_sse2(sc_kernel_table t)
-{
-    (void)t;
-    return 0;   /* not this architecture */
-}
+SC_KERNELS_ABSENT(sc_kernels_sse2)   /* not this architecture */
 #endif
