@@ -374,20 +374,15 @@ void sc_fast_frame_release(sc_fast_frame *ff)
     sc_image_destroy(&ff->inter);
 }
 
-const sc_param sc_engine_thread_params[] = {
-    {"threads", "worker threads (0: all cores)", SC_PARAM_INT,
-     offsetof(sc_render_options, threads), {.i = 0}, 0, 1024, SC_PARAM_RUNTIME, NULL},
-    {"generic", "run the handlers, never a fused kernel (for comparison)", SC_PARAM_BOOL,
-     offsetof(sc_render_options, generic), {.i = 0}, 0, 1, SC_PARAM_RUNTIME | SC_PARAM_ADVANCED,
-     NULL},
-    {NULL},
-};
+/* The threaded engines' options: the worker count (its default differs)
+ * and the handlers-only switch. */
+#define ENGINE_THREAD_PARAMS(threads_help)                                       \
+    {"threads", threads_help, SC_PARAM_INT, offsetof(sc_render_options, threads), \
+     {.i = 0}, 0, 1024, SC_PARAM_RUNTIME, NULL},                                  \
+    {"generic", "run the handlers, never a fused kernel (for comparison)",        \
+     SC_PARAM_BOOL, offsetof(sc_render_options, generic), {.i = 0}, 0, 1,         \
+     SC_PARAM_RUNTIME | SC_PARAM_ADVANCED, NULL},                                 \
+    {NULL}
 
-const sc_param sc_engine_rank_params[] = {
-    {"threads", "worker threads per rank (0: one)", SC_PARAM_INT,
-     offsetof(sc_render_options, threads), {.i = 0}, 0, 1024, SC_PARAM_RUNTIME, NULL},
-    {"generic", "run the handlers, never a fused kernel (for comparison)", SC_PARAM_BOOL,
-     offsetof(sc_render_options, generic), {.i = 0}, 0, 1, SC_PARAM_RUNTIME | SC_PARAM_ADVANCED,
-     NULL},
-    {NULL},
-};
+const sc_param sc_engine_thread_params[] = {ENGINE_THREAD_PARAMS("worker threads (0: all cores)")};
+const sc_param sc_engine_rank_params[] = {ENGINE_THREAD_PARAMS("worker threads per rank (0: one)")};
