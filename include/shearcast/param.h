@@ -72,6 +72,11 @@ int sc_param_copy(sc_context *ctx, const sc_param *table, void *dst,
  * "ea.termination: 2 is out of range [0.99, 1]". */
 int sc_param_parse(sc_context *ctx, const char *owner, const sc_param *p,
                    const char *text, void *priv);
+/* The same, with label naming the value in messages instead of
+ * "owner.name" (the command-line options: "--threads: 0 is out of range
+ * [1, 1024]"). */
+int sc_param_parse_as(sc_context *ctx, const char *label, const sc_param *p,
+                      const char *text, void *priv);
 /* Formats the current value of p in priv ("0.5", "true", "viridis",
  * "auto"); returns the number of characters (snprintf semantics). */
 int sc_param_format(const sc_param *p, const void *priv, char *buf,

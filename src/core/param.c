@@ -113,20 +113,20 @@ int sc_param_copy(sc_context *ctx, const sc_param *table, void *dst,
     return SC_OK;
 }
 
-static int range_error(sc_context *ctx, const char *owner, const sc_param *p,
+static int range_error(sc_context *ctx, const char *label, const sc_param *p,
                        const char *text)
 {
     if (p->type == SC_PARAM_INT)
         return sc_error(ctx, SC_EINVAL,
-                        "%s.%s: %s is out of range [%.0f, %.0f]", owner,
-                        p->name, text, p->min, p->max);
-    return sc_error(ctx, SC_EINVAL, "%s.%s: %s is out of range [%g, %g]%s",
-                    owner, p->name, text, p->min, p->max,
+                        "%s: %s is out of range [%.0f, %.0f]", label,
+                        text, p->min, p->max);
+    return sc_error(ctx, SC_EINVAL, "%s: %s is out of range [%g, %g]%s",
+                    label, text, p->min, p->max,
                     (p->flags & SC_PARAM_AUTO) ? " or auto" : "");
 }
 
-int sc_param_parse(sc_context *ctx, const char *owner, const sc_param *p,
-                   const char *text, void *priv)
+int sc_param_parse_as(sc_context *ctx, const char *label, const sc_param *p,
+                      const char *text, void *priv)
 {
     char *end;
     if (!text)
@@ -146,8 +146,8 @@ int sc_param_parse(sc_context *ctx, const char *owner, const sc_param *p,
             }
         }
         return sc_error(ctx, SC_EINVAL,
-                        "%s.%s: '%s' is not a bool (expected true or false)",
-                        owner, p->name, text);
+                        "%s: '%s' is not a bool (expected true or false)",
+                        label, text);
     }
     case SC_PARAM_INT: {
         long long v;
@@ -155,11 +155,11 @@ int sc_param_parse(sc_context *ctx, const char *owner, const sc_param *p,
         v = strtoll(text, &end, 10);
         if (end == text || *end != '\0' || errno == ERANGE)
             return sc_error(ctx, SC_EINVAL,
-                            "%s.%s: '%s' is not an integer (range [%.0f, %.0f])",
-                            owner, p->name, text, p->min, p->max);
+                            "%s: '%s' is not an integer (range [%.0f, %.0f])",
+                            label, text, p->min, p->max);
         if ((double)v < p->min || (double)v > p->max || v < INT_MIN ||
             v > INT_MAX)
-            return range_error(ctx, owner, p, text);
+            return range_error(ctx, label, p, text);
         *FIELD(priv, p, int) = (int)v;
         return SC_OK;
     }
@@ -172,11 +172,11 @@ int sc_param_parse(sc_context *ctx, const char *owner, const sc_param *p,
         v = strtod(text, &end);
         if (end == text || *end != '\0' || !isfinite(v))
             return sc_error(ctx, SC_EINVAL,
-                            "%s.%s: '%s' is not a finite number (range [%g, %g]%s)",
-                            owner, p->name, text, p->min, p->max,
+                            "%s: '%s' is not a finite number (range [%g, %g]%s)",
+                            label, text, p->min, p->max,
                             (p->flags & SC_PARAM_AUTO) ? " or auto" : "");
         if (v < p->min || v > p->max)
-            return range_error(ctx, owner, p, text);
+            return range_error(ctx, label, p, text);
         *FIELD(priv, p, double) = v;
         return SC_OK;
     }
@@ -193,17 +193,24 @@ int sc_param_parse(sc_context *ctx, const char *owner, const sc_param *p,
             len += (size_t)snprintf(names + len,
                                     len < sizeof names ? sizeof names - len : 0,
                                     "%s%s", i ? ", " : "", p->items[i].name);
-        return sc_error(ctx, SC_EINVAL, "%s.%s: unknown value '%s' (valid: %s)",
-                        owner, p->name, text, names);
+        return sc_error(ctx, SC_EINVAL, "%s: unknown value '%s' (valid: %s)",
+                        label, text, names);
     }
     case SC_PARAM_STRING:
         if (strlen(text) > SC_PARAM_STRING_MAX)
-            return sc_error(ctx, SC_EINVAL, "%s.%s: value longer than %d bytes",
-                            owner, p->name, SC_PARAM_STRING_MAX);
+            return sc_error(ctx, SC_EINVAL, "%s: value longer than %d bytes",
+                            label, SC_PARAM_STRING_MAX);
         return store_string(ctx, p, priv, text);
     }
-    return sc_error(ctx, SC_EINTERNAL, "%s.%s: invalid parameter type", owner,
-                    p->name);
+    return sc_error(ctx, SC_EINTERNAL, "%s: invalid parameter type", label);
+}
+
+int sc_param_parse(sc_context *ctx, const char *owner, const sc_param *p,
+                   const char *text, void *priv)
+{
+    char label[128];
+    snprintf(label, sizeof label, "%s.%s", owner, p->name);
+    return sc_param_parse_as(ctx, label, p, text, priv);
 }
 
 static int format_value(const sc_param *p, int iv, double dv, const char *sv,
