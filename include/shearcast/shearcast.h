@@ -10,6 +10,7 @@
 #include "image.h"
 #include "view.h"
 #include "param.h"
+#include "option.h"
 #include "handler.h"
 #include "colormap.h"
 #include "render.h"
