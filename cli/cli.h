@@ -27,25 +27,55 @@ int cli_usage_error(const char *fmt, ...)
 #endif
     ;
 
-/* Options shared by every subcommand that loads a volume:
- *   --raw DIMxDIMxDIM:TYPE[:ENDIAN]   --raw-offset BYTES
- *   --max-memory SIZE (bytes, or with K/M/G/T suffix)   --volume N (4-D index)
- * If argv[*i] is one of them, consumes it (and its value) and returns 1,
- * leaving *i on the last argument consumed (the caller's loop i++ steps
- * past it); returns 0 if it is not a load option; returns -1 after
- * reporting a bad value (the caller exits CLI_BAD). */
-int cli_load_option(int argc, char **argv, int *i, sc_load_options *opts);
-/* Help text lines for the options above. */
-extern const char cli_load_help[];
+/* Options are sc_option tables (include/shearcast/option.h), walked by
+ * cli_options; the help texts are generated from them. */
 
-/* Parses an image size "WxH" (each 1..SC_MAX_IMAGE): 0 on success. */
+/* Parses argv by the groups.  Returns CLI_GO to go on; CLI_OK after
+ * printing the help (head, the groups' options, then tail() if given) for
+ * -h/--help; CLI_BAD (or CLI_FAIL) after the one-line message. */
+enum { CLI_GO = -1 };
+int cli_options(const char *cmd, int argc, char **argv,
+                const sc_option_group *groups, sc_option_operand operand,
+                void *user, const char *head, void (*tail)(void));
+/* The same without applying the tables' defaults first. */
+int cli_options_given(const char *cmd, int argc, char **argv,
+                      const sc_option_group *groups, sc_option_operand operand,
+                      void *user, const char *head, void (*tail)(void));
+
+/* The options of every subcommand that loads a volume, into an
+ * sc_load_options: --raw, --raw-offset, --max-memory, --volume. */
+extern const sc_option cli_load_options[];
+#define CLI_LOAD_GROUP(opts) {"volume options:", cli_load_options, (opts)}
+
+/* What shearcast render and shearcast client share: the camera, the image
+ * and the pipeline's shorthands, with the same parsers and checks.  "Not
+ * given" stays visible (cli_frame_init) for the client, which sends only
+ * what was given; render applies the tables' defaults over it. */
+typedef struct cli_frame {
+    sc_render_options ro;      /* --zoom, --pan, --engine; engine options */
+    int size[2];               /* --size WxH; 0: not given */
+    sc_option_list views;      /* --view, each checked; render takes the last */
+    double window[2];          /* --window LO,HI; NaN: not given */
+    const char *tf, *gain;     /* NULL: not given */
+    const char *select[SC_STAGE_COUNT];   /* --mode, --resample, ... */
+    sc_option_list sets;       /* --set H.P=V, in order */
+    int composite;             /* --mpi-composite: sc_mpi_composite, -1: not given */
+} cli_frame;
+extern const sc_option cli_frame_options[];
+/* The engines' own options (render only): --ray-step, --threads,
+ * --generic, --mpi-composite, into the same cli_frame. */
+extern const sc_option cli_engine_options[];
+void cli_frame_init(cli_frame *f);
+void cli_frame_free(cli_frame *f);
+/* Applies the shorthands to a pipeline in the render command's order:
+ * selections, --tf, --window, --gain, then every --set, so an explicit
+ * --set wins.  The error names the option. */
+int cli_frame_pipeline(sc_context *ctx, sc_pipeline *p, const cli_frame *f);
+
+/* For cli/bench.c: "WxH" (each 1..SC_MAX_IMAGE): 0 on success. */
 int cli_parse_wxh(const char *text, int *w, int *h);
-
-/* --mpi-composite auto|direct|swap (sc_mpi_set_composite); CLI_BAD after
- * the message. */
+/* For cli/bench.c: --mpi-composite auto|direct|swap (sc_mpi_set_composite);
+ * CLI_BAD after the message. */
 int cli_mpi_composite(const char *v);
-
-/* Parses a memory size ("512M", "2G", "1048576"): SC_EINVAL on bad text. */
-int cli_parse_size(sc_context *ctx, const char *text, size_t *out);
 
 #endif

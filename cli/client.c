@@ -7,6 +7,7 @@
 #include <jansson.h>
 #include <math.h>
 #include <signal.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -16,29 +17,55 @@
 #include <shearcast/client.h>
 #include "cli.h"
 
-static const char client_help[] =
+static const char client_head[] =
     "usage: shearcast client URL|--launch COMMAND [options] -o OUT.png\n"
     "\n"
     "URL is what shearcast serve printed (http://HOST:PORT/?token=T).\n"
-    "  --launch COMMAND      start the server with sh -c COMMAND (e.g. through\n"
-    "                        ssh or mpirun), read the URL from its first line,\n"
-    "                        stop it (SIGTERM) at the end\n"
-    "  --open NAME           a volume of the server's data directory, or\n"
-    "                        demo[:NAME[:N]]\n"
-    "  --upload FILE         send a local volume file (.nii .nii.gz .nrrd .den,\n"
-    "                        or raw with --raw)\n"
-    "  --raw SPEC            NXxNYxNZ:TYPE[:ENDIAN] of a raw volume\n"
-    "  -o, --output FILE     the still frame as PNG; with several --view,\n"
-    "                        FILE-0.png, FILE-1.png, ...\n"
-    "  --view AZ,EL,ROLL     (repeatable) --pan X,Y  --size WxH  --zoom Z  --mode M\n"
-    "  --tf SPEC  --window LO,HI  --gain G  --resample R  --warp W  --shade S\n"
-    "  --classify C  --set H.P=V (repeatable)  --engine E: as shearcast render\n"
-    "  --timings             print each frame's timings (JSON, one line each)\n"
-    "  --latency N           instead of saving: N camera changes, each timed\n"
-    "                        from sending to the decoded frame, for JPEG\n"
-    "                        (interactive) and PNG (still) frames; prints the\n"
-    "                        median and the 95th percentile\n"
-    "  --timeout S           seconds to wait for any answer (default 60)\n";
+    "The camera, image and pipeline options are shearcast render's.\n";
+
+typedef struct client_args {
+    const char *url, *cmd, *open, *up, *raw, *out;
+    cli_frame f;
+    int timings, latency, timeout;
+} client_args;
+
+#define C(f) offsetof(client_args, f)
+static const sc_option client_options[] = {
+    {{"launch", "start the server with sh -c COMMAND (e.g. through\n"
+      "ssh or mpirun), read the URL from its first line,\n"
+      "stop it (SIGTERM) at the end", SC_PARAM_STRING, C(cmd)},
+     .metavar = "COMMAND"},
+    {{"open", "a volume of the server's data directory, or\n"
+      "demo[:NAME[:N]]", SC_PARAM_STRING, C(open)}, .metavar = "NAME"},
+    {{"upload", "send a local volume file (.nii .nii.gz .nrrd .den,\n"
+      "or raw with --raw)", SC_PARAM_STRING, C(up)}, .metavar = "FILE"},
+    {{"raw", "NXxNYxNZ:TYPE[:ENDIAN] of a raw volume", SC_PARAM_STRING, C(raw)},
+     .metavar = "SPEC"},
+    {{"output", "the still frame as PNG; with several --view,\n"
+      "FILE-0.png, FILE-1.png, ...", SC_PARAM_STRING, C(out)},
+     .metavar = "FILE", .short_name = 'o'},
+    {{NULL}}};
+static const sc_option client_run_options[] = {
+    {{"timings", "print each frame's timings (JSON, one line each)", SC_PARAM_BOOL,
+      C(timings)}},
+    {{"latency", "instead of saving: N camera changes, each timed\n"
+      "from sending to the decoded frame, for JPEG\n"
+      "(interactive) and PNG (still) frames; prints the\n"
+      "median and the 95th percentile", SC_PARAM_INT, C(latency), {.i = 0}, 1,
+      100000}, .metavar = "N"},
+    {{"timeout", "seconds to wait for any answer (default 60)", SC_PARAM_INT,
+      C(timeout), {.i = 60}, 1, 100000}, .metavar = "S"},
+    {{NULL}}};
+
+static int client_url(sc_context *ctx, void *user, const char *arg)
+{
+    client_args *a = user;
+    if (a->url)
+        return sc_error(ctx, SC_EINVAL, "client: more than one URL ('%s' and '%s')",
+                        a->url, arg);
+    a->url = arg;
+    return SC_OK;
+}
 
 typedef struct client_run {
     sc_client *c;
@@ -252,114 +279,101 @@ static int latency(sc_context *ctx, client_run *r, int n, json_t *base)
     return SC_OK;
 }
 
+/* The set message of what was given (the server keeps its defaults for
+ * the rest) and the views, one [az, el, roll] each. */
+static int client_set(sc_context *ctx, const cli_frame *f, json_t *set, json_t *views)
+{
+    static const sc_stage staged[] = {SC_RESAMPLE, SC_CLASSIFY, SC_SHADE, SC_WARP};
+    json_t *handlers = json_object(), *params = json_object();
+    double gain;
+    if (f->size[0] > 0)
+        json_object_set_new(set, "size", json_pack("[i,i]", f->size[0], f->size[1]));
+    if (f->ro.zoom > 0)
+        json_object_set_new(set, "zoom", json_real(f->ro.zoom));
+    if (!isnan(f->ro.view.pan[0]))
+        json_object_set_new(set, "pan", json_pack("[f,f]", f->ro.view.pan[0],
+                                                  f->ro.view.pan[1]));
+    if (!isnan(f->window[0]))
+        json_object_set_new(set, "window", json_pack("[f,f]", f->window[0], f->window[1]));
+    if (f->select[SC_INTEGRATE])
+        json_object_set_new(set, "mode", json_string(f->select[SC_INTEGRATE]));
+    if (f->tf)
+        json_object_set_new(set, "tf", json_string(f->tf));
+    if (f->ro.engine != SC_ENGINE_COUNT)
+        json_object_set_new(set, "engine", json_string(sc_engine_name(f->ro.engine)));
+    if (f->gain && sc_parse_numbers(f->gain, &gain, 1) != 1) {
+        json_decref(handlers);
+        json_decref(params);
+        return sc_error(ctx, SC_EINVAL, "--gain '%s': expected a number", f->gain);
+    }
+    if (f->gain)
+        json_object_set_new(set, "gain", json_real(gain));
+    for (size_t k = 0; k < sizeof staged / sizeof staged[0]; k++)
+        if (f->select[staged[k]])
+            json_object_set_new(handlers, sc_stage_name(staged[k]),
+                                json_string(f->select[staged[k]]));
+    for (int i = 0; i < f->sets.n; i++) {
+        const char *v = f->sets.v[i], *eq = strchr(v, '=');
+        char key[256];
+        if (!eq || eq == v) {
+            json_decref(handlers);
+            json_decref(params);
+            return sc_error(ctx, SC_EINVAL, "--set '%s': expected "
+                            "HANDLER.PARAM=VALUE", v);
+        }
+        snprintf(key, sizeof key, "%.*s", (int)(eq - v), v);
+        json_object_set_new(params, key, json_string(eq + 1));
+    }
+    json_object_set_new(set, "handlers", handlers);
+    json_object_set_new(set, "params", params);
+    if (!json_object_size(handlers))
+        json_object_del(set, "handlers");
+    if (!json_object_size(params))
+        json_object_del(set, "params");
+    for (int i = 0; i < f->views.n; i++) {
+        sc_view v;
+        sc_view_parse(ctx, f->views.v[i], &v);   /* checked when given */
+        json_array_append_new(views, json_pack("[f,f,f]", v.az, v.el, v.roll));
+    }
+    return SC_OK;
+}
+
 int cli_client(int argc, char **argv)
 {
     sc_context ctx = {0};
+    client_args a = {0};
+    const sc_option_group groups[] = {
+        {NULL, client_options, &a}, {NULL, cli_frame_options, &a.f},
+        {NULL, client_run_options, &a}, {NULL}};
     client_run r = {NULL, 60000, 0};
-    const char *url = NULL, *cmd = NULL, *open = NULL, *up = NULL, *raw = NULL;
-    const char *out = NULL;
-    json_t *set = json_object(), *params = json_object(), *handlers = json_object();
-    json_t *views = json_array();
+    const char *url, *cmd, *open, *up, *raw, *out;
+    json_t *set = json_object(), *views = json_array();
     char launched_url[1024];
     pid_t pid = -1;
-    int status = CLI_BAD, timings = 0, lat = 0;
+    int status, timings, lat;
 
-    if (!set || !params || !handlers || !views)
+    if (!set || !views)
         return CLI_FAIL;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            fputs(client_help, stdout);
-            status = CLI_OK;
-            goto out;
-        }
-        if (!strcmp(a, "--timings")) {
-            timings = 1;
-            continue;
-        }
-        if (a[0] != '-') {
-            if (url) {
-                cli_usage_error("client: more than one URL ('%s' and '%s')", url, a);
-                goto out;
-            }
-            url = a;
-            continue;
-        }
-        if (i + 1 >= argc) {
-            cli_usage_error("client: %s needs a value (see shearcast client --help)", a);
-            goto out;
-        }
-        v = argv[++i];
-        if (!strcmp(a, "--launch")) cmd = v;
-        else if (!strcmp(a, "--open")) open = v;
-        else if (!strcmp(a, "--upload")) up = v;
-        else if (!strcmp(a, "--raw")) raw = v;
-        else if (!strcmp(a, "-o") || !strcmp(a, "--output")) out = v;
-        else if (!strcmp(a, "--view")) {
-            double d[3] = {0, 0, 0};
-            if (sc_parse_numbers(v, d, 3) < 1) {
-                cli_usage_error("--view '%s': expected AZ[,EL[,ROLL]] in degrees", v);
-                goto out;
-            }
-            json_array_append_new(views, json_pack("[f,f,f]", d[0], d[1], d[2]));
-        } else if (!strcmp(a, "--size")) {
-            int w, h;
-            if (cli_parse_wxh(v, &w, &h)) {
-                cli_usage_error("--size '%s': expected WxH", v);
-                goto out;
-            }
-            json_object_set_new(set, "size", json_pack("[i,i]", w, h));
-        } else if (!strcmp(a, "--zoom") || !strcmp(a, "--gain")) {
-            double d;
-            if (sc_parse_numbers(v, &d, 1) != 1) {
-                cli_usage_error("%s '%s': expected a number", a, v);
-                goto out;
-            }
-            json_object_set_new(set, a + 2, json_real(d));
-        } else if (!strcmp(a, "--pan")) {
-            double d[2];
-            if (sc_parse_numbers(v, d, 2) != 2) {
-                cli_usage_error("--pan '%s': expected X,Y (numbers, object units)", v);
-                goto out;
-            }
-            json_object_set_new(set, "pan", json_pack("[f,f]", d[0], d[1]));
-        } else if (!strcmp(a, "--window")) {
-            double d[2];
-            if (sc_parse_numbers(v, d, 2) != 2) {
-                cli_usage_error("--window '%s': expected LO,HI (numbers)", v);
-                goto out;
-            }
-            json_object_set_new(set, "window", json_pack("[f,f]", d[0], d[1]));
-        } else if (!strcmp(a, "--mode") || !strcmp(a, "--tf") || !strcmp(a, "--engine")) {
-            json_object_set_new(set, a + 2, json_string(v));
-        } else if (!strcmp(a, "--resample") || !strcmp(a, "--warp") ||
-                   !strcmp(a, "--shade") || !strcmp(a, "--classify")) {
-            json_object_set_new(handlers, a + 2, json_string(v));
-        } else if (!strcmp(a, "--set")) {
-            const char *eq = strchr(v, '=');
-            if (!eq || eq == v) {
-                cli_usage_error("--set '%s': expected HANDLER.PARAM=VALUE", v);
-                goto out;
-            }
-            char key[256];
-            snprintf(key, sizeof key, "%.*s", (int)(eq - v), v);
-            json_object_set_new(params, key, json_string(eq + 1));
-        } else if (!strcmp(a, "--latency") || !strcmp(a, "--timeout")) {
-            char *end;
-            long n = strtol(v, &end, 10);
-            if (end == v || *end || n < 1 || n > 100000) {
-                cli_usage_error("%s '%s': expected 1..100000", a, v);
-                goto out;
-            }
-            if (a[2] == 'l')
-                lat = (int)n;
-            else
-                r.timeout_ms = (int)n * 1000;
-        } else {
-            cli_usage_error("client: unknown option '%s' (see shearcast client --help)", a);
-            goto out;
-        }
-    }
+    /* the client sends only what was given: its own defaults, none for
+     * the frame (the server keeps the session's) */
+    cli_frame_init(&a.f);
+    status = sc_option_defaults(&ctx, groups + 2) ? cli_report(&ctx)
+             : cli_options_given("client", argc, argv, groups, client_url, &a,
+                                 client_head, NULL);
+    if (status != CLI_GO)
+        goto out;
+    status = CLI_BAD;
+    url = a.url;
+    cmd = a.cmd;
+    open = a.open;
+    up = a.up;
+    raw = a.raw;
+    out = a.out;
+    timings = a.timings;
+    lat = a.latency;
+    r.timeout_ms = a.timeout * 1000;
+    if (client_set(&ctx, &a.f, set, views))
+        goto report;
     if (!url == !cmd) {
         cli_usage_error("client: give the server's URL or --launch COMMAND (one of them)");
         goto out;
@@ -405,10 +419,6 @@ int cli_client(int argc, char **argv)
             goto report;
         json_decref(vol);
     }
-    if (json_object_size(handlers))
-        json_object_set(set, "handlers", handlers);
-    if (json_object_size(params))
-        json_object_set(set, "params", params);
     if (lat) {
         if (latency(&ctx, &r, lat, set))
             goto report;
@@ -468,8 +478,7 @@ out:
         waitpid(pid, NULL, 0);
     }
     json_decref(set);
-    json_decref(params);
-    json_decref(handlers);
     json_decref(views);
+    cli_frame_free(&a.f);
     return status;
 }

@@ -2,6 +2,7 @@
  * a volume (default: the built-in Shepp–Logan phantom) in every integration
  * mode and say where the images are. */
 #include <errno.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -23,39 +24,52 @@ static const struct job jobs[] = {
     {"average.png", "average", "window", "none", {NULL}},
 };
 
+typedef struct demo_args {
+    const char *in, *dir;
+    int size[2];
+} demo_args;
+
+static const sc_option demo_options[] = {
+    {{"out", "the folder for the images (default out/demo)", SC_PARAM_STRING,
+      offsetof(demo_args, dir), {.s = "out/demo"}}, .metavar = "DIR"},
+    {{"size", "image size (default 512x512)", .offset = offsetof(demo_args, size),
+      .def.s = "512x512", .min = 1, .max = SC_MAX_IMAGE},
+     .metavar = "WxH", .parse = sc_option_wxh},
+    {{NULL}}};
+
+static int demo_input(sc_context *ctx, void *user, const char *arg)
+{
+    ((demo_args *)user)->in = arg;   /* the last one, as before */
+    return SC_OK;
+}
+
 int cli_demo(int argc, char **argv)
 {
     sc_context ctx = {0};
     sc_load_options lopt = {0};
     sc_render_options ro = {0};
-    const char *in = "demo:shepp-logan:128", *dir = "out/demo";
+    demo_args a = {"demo:shepp-logan:128", NULL, {0, 0}};
+    const sc_option_group groups[] = {
+        {NULL, demo_options, &a}, CLI_LOAD_GROUP(&lopt), {NULL}};
+    const char *in, *dir;
     sc_volume *vol = NULL;
     sc_image *img = NULL;
-    int status = CLI_OK;
+    int status = cli_options("demo", argc, argv, groups, demo_input, &a,
+                             "usage: shearcast demo [IN] [options]\n"
+                             "Renders IN (default demo:shepp-logan:128) at view "
+                             "30,20,0 in every integration mode into DIR.\n\n",
+                             NULL);
 
+    if (status != CLI_GO)
+        return status;
+    status = CLI_OK;
+    in = a.in;
+    dir = a.dir;
     ro.engine = SC_ENGINE_THREADS;
-    ro.width = ro.height = 512;
+    ro.width = a.size[0];
+    ro.height = a.size[1];
     ro.view.az = 30;
     ro.view.el = 20;
-    for (int i = 1; i < argc; i++) {
-        int lo = cli_load_option(argc, argv, &i, &lopt);
-        if (lo < 0)
-            return CLI_BAD;
-        if (lo > 0)
-            continue;
-        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
-            printf("usage: shearcast demo [IN] [--out DIR]\n"
-                   "Renders IN (default %s) at view 30,20,0 in every "
-                   "integration mode into DIR (default %s).\n", in, dir);
-            return CLI_OK;
-        }
-        if (!strcmp(argv[i], "--out") && i + 1 < argc)
-            dir = argv[++i];
-        else if (argv[i][0] != '-')
-            in = argv[i];
-        else
-            return cli_usage_error("demo: unknown option '%s'", argv[i]);
-    }
     {
         char path[4096];
         size_t len = strlen(dir);

@@ -1,5 +1,6 @@
 /* shearcast handlers [--json]: the handler list, a generic walk over the
  * registry and the parameter tables. */
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -64,25 +65,35 @@ static void print_markdown(void)
     }
 }
 
+typedef struct handlers_args {
+    int json, markdown;
+} handlers_args;
+
+static const sc_option handlers_options[] = {
+    {{"json", "the list as JSON (what the server sends)", SC_PARAM_BOOL,
+      offsetof(handlers_args, json)}},
+    {{"markdown", "the list as docs/handlers.md", SC_PARAM_BOOL,
+      offsetof(handlers_args, markdown)}},
+    {{NULL}}};
+
 int cli_handlers(int argc, char **argv)
 {
-    int json = 0;
-    for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--json"))
-            json = 1;
-        else if (!strcmp(argv[i], "--markdown")) {
-            print_markdown();
-            return CLI_OK;
-        }
-        else if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
-            printf("usage: shearcast handlers [--json | --markdown]\n"
-                   "Lists every handler of every stage with its parameters "
-                   "(name, type, default, range or choices, help).\n"
-                   "Set one with: shearcast render ... --set HANDLER.PARAM=VALUE\n");
-            return CLI_OK;
-        } else
-            return cli_usage_error("handlers: unknown option '%s'", argv[i]);
+    handlers_args a;
+    const sc_option_group groups[] = {{NULL, handlers_options, &a}, {NULL}};
+    int json, st = cli_options("handlers", argc, argv, groups, NULL, NULL,
+                               "usage: shearcast handlers [--json | --markdown]\n"
+                               "Lists every handler of every stage with its "
+                               "parameters (name, type, default, range or "
+                               "choices, help).\n"
+                               "Set one with: shearcast render ... --set "
+                               "HANDLER.PARAM=VALUE\n\n", NULL);
+    if (st != CLI_GO)
+        return st;
+    if (a.markdown) {
+        print_markdown();
+        return CLI_OK;
     }
+    json = a.json;
     if (json) {
         sc_context ctx = {0};
         char *text;

@@ -1,24 +1,37 @@
 /* shearcast info FILE [load options] [--json]: what the loader made of a
  * volume file. */
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include "cli.h"
 
-static void usage(FILE *out)
+static const char info_head[] =
+    "usage: shearcast info FILE [options]\n"
+    "Prints the file's format, dims, data type, spacing, value range,\n"
+    "scaling, memory size and orientation.  FILE is .nii, .nii.gz, .nrrd,\n"
+    ".nhdr, .den, a raw file with --raw, or demo[:NAME[:N]].\n\n"
+    "options:\n"
+    "  -h, --help            this text\n";
+
+typedef struct info_args {
+    const char *path;
+    int json;
+} info_args;
+
+static const sc_option info_options[] = {
+    {{"json", "one JSON object instead of text", SC_PARAM_BOOL,
+      offsetof(info_args, json)}},
+    {{NULL}}};
+
+static int info_file(sc_context *ctx, void *user, const char *arg)
 {
-    fprintf(out,
-            "usage: shearcast info FILE [options]\n"
-            "Prints the file's format, dims, data type, spacing, value "
-            "range,\n"
-            "scaling, memory size and orientation.  FILE is .nii, .nii.gz, "
-            ".nrrd,\n"
-            ".nhdr, .den, a raw file with --raw, or demo[:NAME[:N]].\n\n"
-            "options:\n"
-            "  --json                one JSON object instead of text\n"
-            "%s"
-            "  -h, --help            this text\n",
-            cli_load_help);
+    info_args *a = user;
+    if (a->path)
+        return sc_error(ctx, SC_EINVAL, "info: more than one file ('%s' and "
+                        "'%s')", a->path, arg);
+    a->path = arg;
+    return SC_OK;
 }
 
 static int print_json(const char *path, const sc_volume *v)
@@ -55,39 +68,20 @@ int cli_info(int argc, char **argv)
     sc_load_options opts = {0};
     sc_context ctx = {0};
     sc_volume *vol = NULL;
-    const char *path = NULL;
-    int json = 0, rc;
+    info_args a = {NULL, 0};
+    const sc_option_group groups[] = {
+        {NULL, info_options, &a}, {NULL, cli_load_options, &opts}, {NULL}};
+    const char *path;
+    int rc = cli_options("info", argc, argv, groups, info_file, &a, info_head, NULL);
 
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        int r;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return CLI_OK;
-        }
-        if (!strcmp(a, "--json")) {
-            json = 1;
-            continue;
-        }
-        r = cli_load_option(argc, argv, &i, &opts);
-        if (r < 0)
-            return CLI_BAD;
-        if (r > 0)
-            continue;
-        if (a[0] == '-' && a[1] != '\0')
-            return cli_usage_error("info: unknown option '%s' (see "
-                                   "shearcast info --help)", a);
-        if (path)
-            return cli_usage_error("info: more than one file ('%s' and "
-                                   "'%s')", path, a);
-        path = a;
-    }
-    if (!path)
+    if (rc != CLI_GO)
+        return rc;
+    if (!(path = a.path))
         return cli_usage_error("info: no FILE given (see shearcast info "
                                "--help)");
     if (sc_volume_load(&ctx, path, &opts, &vol) != SC_OK)
         return cli_report(&ctx);
-    if (json) {
+    if (a.json) {
         rc = print_json(path, vol);
     } else {
         print_text(path, vol);

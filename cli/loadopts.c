@@ -1,27 +1,29 @@
-/* Options shared by the subcommands that load a volume, and the CLI's
- * error reporting. */
-#include <ctype.h>
-#include <errno.h>
+/* The options shared by the subcommands that load a volume, the option
+ * walk every subcommand uses, and the CLI's error reporting. */
 #include <limits.h>
 #include <stdarg.h>
-#include <stdint.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <shearcast/mpi.h>
 #include "cli.h"
 
-const char cli_load_help[] =
-    "  --raw NXxNYxNZ:TYPE[:ENDIAN]  read FILE as raw voxels (TYPE uint8, "
-    "int8,\n"
-    "                        uint16, int16, int32, float32, float64; ENDIAN "
-    "le or be,\n"
-    "                        default le)\n"
-    "  --raw-offset BYTES    bytes to skip at the start of a raw file\n"
-    "  --max-memory SIZE     refuse volumes larger than SIZE (bytes, or with "
-    "K/M/G/T;\n"
-    "                        default half the physical memory)\n"
-    "  --volume N            which volume of a 4-D file to use (default 0)\n";
+#define LOAD(f) offsetof(sc_load_options, f)
+const sc_option cli_load_options[] = {
+    {{"raw", "read FILE as raw voxels (TYPE uint8, int8,\n"
+      "uint16, int16, int32, float32, float64; ENDIAN le or be,\n"
+      "default le)", SC_PARAM_STRING, LOAD(raw)},
+     .metavar = "NXxNYxNZ:TYPE[:ENDIAN]"},
+    {{"raw-offset", "bytes to skip at the start of a raw file",
+      .offset = LOAD(raw_offset), .def.s = "0"},
+     .metavar = "BYTES", .parse = sc_option_offset},
+    {{"max-memory", "refuse volumes larger than SIZE (bytes, or with K/M/G/T;\n"
+      "default half the physical memory)", .offset = LOAD(max_bytes), .min = 1},
+     .metavar = "SIZE", .parse = sc_option_bytes},
+    {{"volume", "which volume of a 4-D file to use (default 0)", SC_PARAM_INT,
+      LOAD(volume_index), {.i = 0}, 0, INT_MAX}, .metavar = "N"},
+    {{NULL}}};
 
 /* Prints one line: a message with a newline in it would break the
  * one-line-per-error rule, so newlines become spaces. */
@@ -54,139 +56,51 @@ int cli_usage_error(const char *fmt, ...)
     return CLI_BAD;
 }
 
-int cli_parse_size(sc_context *ctx, const char *text, size_t *out)
+static int options(const char *cmd, int argc, char **argv,
+                   const sc_option_group *groups, sc_option_operand operand,
+                   void *user, const char *head, void (*tail)(void), int defaults)
 {
-    const char *p = text;
-    unsigned long long v;
-    unsigned shift = 0;
-    char *end;
-
-    if (!text || !isdigit((unsigned char)*p))
-        return sc_error(ctx, SC_EINVAL,
-                        "size '%s': expected a number of bytes, optionally "
-                        "with K, M, G or T (e.g. 512M)", text ? text : "");
-    errno = 0;
-    v = strtoull(p, &end, 10);
-    if (errno == ERANGE)
-        return sc_error(ctx, SC_EINVAL, "size '%s' is too large", text);
-    switch (toupper((unsigned char)*end)) {
-    case 'K': shift = 10; end++; break;
-    case 'M': shift = 20; end++; break;
-    case 'G': shift = 30; end++; break;
-    case 'T': shift = 40; end++; break;
-    default: break;
-    }
-    /* accept "512M", "512MB", "512MiB" and "100B" alike */
-    if (shift && (end[0] == 'i' || end[0] == 'I') &&
-        (end[1] == 'B' || end[1] == 'b'))
-        end += 2;
-    else if (*end == 'B' || *end == 'b')
-        end++;
-    if (*end != '\0')
-        return sc_error(ctx, SC_EINVAL,
-                        "size '%s': expected a number of bytes, optionally "
-                        "with K, M, G or T (e.g. 512M)", text);
-    if (shift && v > (SIZE_MAX >> shift))
-        return sc_error(ctx, SC_EINVAL, "size '%s' is too large", text);
-    if (v > SIZE_MAX)
-        return sc_error(ctx, SC_EINVAL, "size '%s' is too large", text);
-    *out = (size_t)(v << shift);
-    return SC_OK;
-}
-
-/* Matches "--name VALUE" and "--name=VALUE"; sets *value (NULL if the
- * value is missing).  Returns 1 on a match, leaving *i on the last argument
- * consumed: callers loop with `for (i = 1; i < argc; i++)` and `continue`
- * after a load option (the convention of render.c and demo.c). */
-static int match(int argc, char **argv, int *i, const char *name,
-                 const char **value)
-{
-    const char *a = argv[*i];
-    size_t n = strlen(name);
-    if (strncmp(a, name, n) != 0)
-        return 0;
-    if (a[n] == '=') {
-        *value = a + n + 1;
-        return 1;
-    }
-    if (a[n] != '\0')
-        return 0;
-    *value = *i + 1 < argc ? argv[*i + 1] : NULL;
-    /* None of these values starts with a dash and a letter, so "--raw -o
-     * x.png" is a missing value, not the spec "-o" ("-1" is still taken,
-     * to be refused with the option's own message). */
-    if (*value && (*value)[0] == '-' && isalpha((unsigned char)(*value)[1]))
-        *value = NULL;
-    if (*value)
-        (*i)++;
-    return 1;
-}
-
-int cli_load_option(int argc, char **argv, int *i, sc_load_options *opts)
-{
-    const char *v;
     sc_context ctx = {0};
-    size_t size;
+    int help = 0;
+    char *text;
+    if ((defaults && sc_option_defaults(&ctx, groups)) ||
+        sc_option_parse(&ctx, cmd, argc, argv, groups, operand, user, &help))
+        return cli_report(&ctx);
+    if (!help)
+        return CLI_GO;
+    if (!(text = sc_option_help(groups)))
+        return CLI_FAIL;
+    fputs(head, stdout);
+    fputs(text, stdout);
+    free(text);
+    if (tail)
+        tail();
+    return CLI_OK;
+}
 
-    if (match(argc, argv, i, "--raw", &v)) {
-        if (!v || !*v)
-            return cli_usage_error("--raw needs a value "
-                                   "NXxNYxNZ:TYPE[:ENDIAN]"), -1;
-        opts->raw = v;
-        return 1;
-    }
-    if (match(argc, argv, i, "--raw-offset", &v)) {
-        if (!v)
-            return cli_usage_error("--raw-offset needs a value (bytes)"), -1;
-        if (cli_parse_size(&ctx, v, &size) != SC_OK || size > INT64_MAX)
-            return cli_usage_error("--raw-offset '%s': expected a number of "
-                                   "bytes >= 0", v), -1;
-        opts->raw_offset = (int64_t)size;
-        return 1;
-    }
-    if (match(argc, argv, i, "--max-memory", &v)) {
-        if (!v)
-            return cli_usage_error("--max-memory needs a value (e.g. 2G)"), -1;
-        if (cli_parse_size(&ctx, v, &size) != SC_OK) {
-            sc_error_prefix(&ctx, "--max-memory");
-            return cli_report(&ctx), -1;
-        }
-        if (size == 0)
-            return cli_usage_error("--max-memory '%s': expected a size > 0",
-                                   v), -1;
-        opts->max_bytes = size;
-        return 1;
-    }
-    if (match(argc, argv, i, "--volume", &v)) {
-        char *end;
-        long n;
-        if (!v)
-            return cli_usage_error("--volume needs a value (0 = first)"), -1;
-        errno = 0;
-        n = strtol(v, &end, 10);
-        if (!*v || *end || errno == ERANGE || n < 0 || n > INT_MAX)
-            return cli_usage_error("--volume '%s': expected an integer >= 0",
-                                   v), -1;
-        opts->volume_index = (int)n;
-        return 1;
-    }
-    return 0;
+int cli_options(const char *cmd, int argc, char **argv,
+                const sc_option_group *groups, sc_option_operand operand,
+                void *user, const char *head, void (*tail)(void))
+{
+    return options(cmd, argc, argv, groups, operand, user, head, tail, 1);
+}
+
+int cli_options_given(const char *cmd, int argc, char **argv,
+                      const sc_option_group *groups, sc_option_operand operand,
+                      void *user, const char *head, void (*tail)(void))
+{
+    return options(cmd, argc, argv, groups, operand, user, head, tail, 0);
 }
 
 int cli_parse_wxh(const char *text, int *w, int *h)
 {
-    char *end;
-    long a = strtol(text, &end, 10), b;
-    if (end == text || (*end != 'x' && *end != 'X'))
+    static const sc_option size = {{"size", .min = 1, .max = SC_MAX_IMAGE},
+                                   .parse = sc_option_wxh};
+    int wh[2];
+    if (sc_option_wxh(NULL, &size, "--size", text, wh))
         return -1;
-    text = end + 1;
-    b = strtol(text, &end, 10);
-    if (end == text || *end)
-        return -1;
-    if (a < 1 || b < 1 || a > SC_MAX_IMAGE || b > SC_MAX_IMAGE)
-        return -1;
-    *w = (int)a;
-    *h = (int)b;
+    *w = wh[0];
+    *h = wh[1];
     return 0;
 }
 

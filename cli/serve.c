@@ -2,6 +2,7 @@
  * on standard output is the URL to open, token included. */
 #include <pthread.h>
 #include <signal.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -9,37 +10,57 @@
 #include <shearcast/server.h>
 #include "cli.h"
 
-static const char serve_help[] =
+static const char serve_head[] =
     "usage: shearcast serve [options]\n"
     "\n"
     "Serves the browser client at / and the WebSocket protocol at /ws\n"
     "(docs/protocol.md).  Prints the URL to open (with the access token) as\n"
     "the first line; stops cleanly on Ctrl-C (SIGINT) or SIGTERM.\n"
-    "\n"
-    "  --port PORT           TCP port (default 8080; 0 picks a free one)\n"
-    "  --listen ADDR         address to bind (default 127.0.0.1: this machine\n"
-    "                        only; 0.0.0.0 for every interface)\n"
-    "  --data DIR            volumes clients may open (names relative to DIR)\n"
-    "  --open NAME           the volume every new session starts with: a file\n"
-    "                        under --data, or demo[:NAME[:N]]\n"
-    "  --open-raw SPEC       its raw spec NXxNYxNZ:TYPE[:ENDIAN], if raw\n"
-    "  --token T             access token (default: a random one); letters,\n"
-    "                        digits, - _ .; at least 16 characters beyond\n"
-    "                        loopback\n"
-    "  --web DIR             the browser client's files (default: the source\n"
-    "                        tree's web/)\n"
-    "  --cert FILE --key FILE  TLS (https, wss) with this PEM certificate\n"
-    "  --engine E            default engine of a session (threads, serial,\n"
-    "                        grid, raycast; default threads).  Under mpirun\n"
-    "                        rank 0 serves and every rank renders: mpi-columns\n"
-    "                        (default) or mpi-bricks\n"
-    "  --threads N           engine threads per frame (default all cores)\n"
-    "  --workers N           frames rendered at once (default 1)\n"
-    "  --max-sessions N      connections at once (default 32)\n"
-    "  --max-upload SIZE     largest upload (default half the memory)\n"
-    "  --max-memory SIZE     largest volume, voxel bytes (default half the memory)\n"
-    "  --max-message SIZE    largest text message (default 1M)\n"
-    "  --still-ms MS         quiet time before the still frame (default 250)\n";
+    "\n";
+
+#define O(f) offsetof(sc_server_options, f)
+static const sc_option serve_options[] = {
+    {{"port", "TCP port (default 8080; 0 picks a free one)", SC_PARAM_INT, O(port),
+      {.i = 8080}, 0, 65535}, .metavar = "PORT"},
+    {{"listen", "address to bind (default 127.0.0.1: this machine\n"
+      "only; 0.0.0.0 for every interface)", SC_PARAM_STRING, O(listen)},
+     .metavar = "ADDR"},
+    {{"data", "volumes clients may open (names relative to DIR)", SC_PARAM_STRING,
+      O(data_dir)}, .metavar = "DIR"},
+    {{"open", "the volume every new session starts with: a file\n"
+      "under --data, or demo[:NAME[:N]]", SC_PARAM_STRING, O(open)},
+     .metavar = "NAME"},
+    {{"open-raw", "its raw spec NXxNYxNZ:TYPE[:ENDIAN], if raw", SC_PARAM_STRING,
+      O(open_raw)}, .metavar = "SPEC"},
+    {{"token", "access token (default: a random one); letters,\n"
+      "digits, - _ .; at least 16 characters beyond\n"
+      "loopback", SC_PARAM_STRING, O(token)}, .metavar = "T"},
+    {{"web", "the browser client's files (default: the source\n"
+      "tree's web/)", SC_PARAM_STRING, O(web_dir)}, .metavar = "DIR"},
+    {{"cert", "TLS (https, wss) with this PEM certificate", SC_PARAM_STRING,
+      O(cert)}, .metavar = "FILE"},
+    {{"key", "and this PEM private key (both or neither)", SC_PARAM_STRING, O(key)},
+     .metavar = "FILE"},
+    {{"engine", "default engine of a session (threads, serial,\n"
+      "grid, raycast; default threads).  Under mpirun\n"
+      "rank 0 serves and every rank renders: mpi-columns\n"
+      "(default) or mpi-bricks", .offset = O(engine)},
+     .metavar = "E", .parse = sc_option_engine},
+    {{"threads", "engine threads per frame (default all cores)", SC_PARAM_INT,
+      O(threads), {.i = 0}, 1, 1024}, .metavar = "N"},
+    {{"workers", "frames rendered at once (default 1)", SC_PARAM_INT, O(workers),
+      {.i = 0}, 1, 64}, .metavar = "N"},
+    {{"max-sessions", "connections at once (default 32)", SC_PARAM_INT,
+      O(max_sessions), {.i = 0}, 1, 4096}, .metavar = "N"},
+    {{"max-upload", "largest upload (default half the memory)",
+      .offset = O(max_upload)}, .metavar = "SIZE", .parse = sc_option_bytes},
+    {{"max-memory", "largest volume, voxel bytes (default half the memory)",
+      .offset = O(max_volume)}, .metavar = "SIZE", .parse = sc_option_bytes},
+    {{"max-message", "largest text message (default 1M)",
+      .offset = O(max_message)}, .metavar = "SIZE", .parse = sc_option_bytes},
+    {{"still-ms", "quiet time before the still frame (default 250)", SC_PARAM_INT,
+      O(still_ms), {.i = 0}, 1, 60000}, .metavar = "MS"},
+    {{NULL}}};
 
 static sc_server *g_server;
 
@@ -90,90 +111,21 @@ static int serve_mpi(sc_server_options *o, int engine_given)
     return CLI_OK;
 }
 
-static int parse_int(const char *opt, const char *v, long lo, long hi, int *out)
-{
-    char *end;
-    long n = strtol(v, &end, 10);
-    if (end == v || *end || n < lo || n > hi)
-        return cli_usage_error("%s '%s': expected an integer %ld..%ld", opt, v,
-                               lo, hi);
-    *out = (int)n;
-    return CLI_OK;
-}
-
 int cli_serve(int argc, char **argv)
 {
     sc_context ctx = {0};
     sc_server_options o = {0};
+    const sc_option_group groups[] = {{NULL, serve_options, &o}, {NULL}};
     struct sigaction sa;
-    int rc;
+    int rc, engine_given;
 
-    int engine_given = 0;
-    o.port = 8080;
-    o.engine = SC_ENGINE_THREADS;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            fputs(serve_help, stdout);
-            return CLI_OK;
-        }
-        if (i + 1 >= argc)
-            return cli_usage_error("serve: %s needs a value (see shearcast "
-                                   "serve --help)", a);
-        v = argv[++i];
-        if (!strcmp(a, "--port")) {
-            if (parse_int(a, v, 0, 65535, &o.port))
-                return CLI_BAD;
-        } else if (!strcmp(a, "--listen")) {
-            o.listen = v;
-        } else if (!strcmp(a, "--data")) {
-            o.data_dir = v;
-        } else if (!strcmp(a, "--open")) {
-            o.open = v;
-        } else if (!strcmp(a, "--open-raw")) {
-            o.open_raw = v;
-        } else if (!strcmp(a, "--token")) {
-            o.token = v;
-        } else if (!strcmp(a, "--web")) {
-            o.web_dir = v;
-        } else if (!strcmp(a, "--cert")) {
-            o.cert = v;
-        } else if (!strcmp(a, "--key")) {
-            o.key = v;
-        } else if (!strcmp(a, "--engine")) {
-            if (sc_engine_parse(&ctx, v, &o.engine))
-                return cli_report(&ctx);
-            engine_given = 1;
-        } else if (!strcmp(a, "--threads")) {
-            if (parse_int(a, v, 1, 1024, &o.threads))
-                return CLI_BAD;
-        } else if (!strcmp(a, "--workers")) {
-            if (parse_int(a, v, 1, 64, &o.workers))
-                return CLI_BAD;
-        } else if (!strcmp(a, "--max-sessions")) {
-            if (parse_int(a, v, 1, 4096, &o.max_sessions))
-                return CLI_BAD;
-        } else if (!strcmp(a, "--still-ms")) {
-            if (parse_int(a, v, 1, 60000, &o.still_ms))
-                return CLI_BAD;
-        } else if (!strcmp(a, "--max-upload") || !strcmp(a, "--max-memory") ||
-                   !strcmp(a, "--max-message")) {
-            size_t n;
-            if (cli_parse_size(&ctx, v, &n)) {
-                sc_error_prefix(&ctx, a);
-                return cli_report(&ctx);
-            }
-            if (!strcmp(a, "--max-upload"))
-                o.max_upload = n;
-            else if (!strcmp(a, "--max-memory"))
-                o.max_volume = n;
-            else
-                o.max_message = n;
-        } else {
-            return cli_usage_error("serve: unknown option '%s' (see shearcast "
-                                   "serve --help)", a);
-        }
-    }
+    o.engine = SC_ENGINE_COUNT;   /* not given */
+    rc = cli_options("serve", argc, argv, groups, NULL, NULL, serve_head, NULL);
+    if (rc != CLI_GO)
+        return rc;
+    engine_given = o.engine != SC_ENGINE_COUNT;
+    if (!engine_given)
+        o.engine = SC_ENGINE_THREADS;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
     sigemptyset(&sa.sa_mask);

@@ -68,7 +68,7 @@ expect_error "set bad stage" "unknown stage 'paint'" "$bin" render $d -o "$tmp/x
 expect_error "unknown option" "unknown option '--frobnicate'" "$bin" render $d -o "$tmp/x.png" --frobnicate 1
 expect_error "unwritable output" "$tmp/no/such/dir/x.png" "$bin" render $d -o "$tmp/no/such/dir/x.png"
 expect_error "unknown command" "unknown command 'paint'" "$bin" paint
-expect_error "bad repeat" "--repeat '0'" "$bin" render $d -o "$tmp/x.png" --repeat 0
+expect_error "bad repeat" "--repeat: 0 is out of range [1, 100000]" "$bin" render $d -o "$tmp/x.png" --repeat 0
 
 # the demo writes one PNG per mode
 if "$bin" demo demo:shepp-logan:24 --out "$tmp/demo" >/dev/null 2>&1 && [ "$(ls "$tmp/demo"/*.png | wc -l)" -ge 5 ]; then

@@ -1,0 +1,110 @@
+/* The options shearcast render and shearcast client share (the camera, the
+ * image size, the pipeline's shorthands) and the engines' own options:
+ * one table each, so both commands parse and check them alike. */
+#include <math.h>
+#include <stddef.h>
+#include <stdlib.h>
+#include <shearcast/mpi.h>
+#include "cli.h"
+
+/* --view is repeatable (the client saves one image per view); each is
+ * checked when given. */
+static int view_list(sc_context *ctx, const sc_option *o, const char *label,
+                     const char *text, void *field)
+{
+    sc_view v;
+    if (sc_view_parse(ctx, text, &v))
+        return ctx->code;
+    return sc_option_append(ctx, o, label, text, field);
+}
+
+#define F(f) offsetof(cli_frame, f)
+const sc_option cli_frame_options[] = {
+    {{"size", "image size (default 512x512)", .offset = F(size), .def.s = "512x512",
+      .min = 1, .max = SC_MAX_IMAGE}, .metavar = "WxH", .parse = sc_option_wxh},
+    {{"zoom", "pixels per object unit (default: fit the volume's\n"
+      "bounding sphere, the same for every view)", .offset = F(ro.zoom)},
+     .metavar = "Z", .parse = sc_option_positive},
+    {{"view", "degrees (default 0,0,0: +i right, +j up)", .offset = F(views)},
+     .metavar = "AZ,EL,ROLL", .parse = view_list},
+    {{"pan", "the eye-space point (object units) at the image\n"
+      "centre (default 0,0: the volume's centre)", .offset = F(ro.view.pan),
+      .def.s = "0,0"}, .metavar = "X,Y", .parse = sc_option_pair},
+    {{"mode", "integration: mip (default), xray, ea, minip, average",
+      SC_PARAM_STRING, F(select[SC_INTEGRATE])}, .metavar = "M"},
+    {{"window", "data values mapped to t = 0 and 1 (default: data range)",
+      .offset = F(window)}, .metavar = "LO,HI", .parse = sc_option_pair},
+    {{"gain", "xray attenuation per object unit (default 0.02)", SC_PARAM_STRING,
+      F(gain)}, .metavar = "G"},
+    {{"tf", "ea transfer function: ramp:T0,T1,AMAX, a preset name\n"
+      "(grey, hot, viridis, bone, ...) or FILE.json\n"
+      "(ParaView colour-map preset)", SC_PARAM_STRING, F(tf)}, .metavar = "SPEC"},
+    {{"resample", "slice resampling (default bilinear)", SC_PARAM_STRING,
+      F(select[SC_RESAMPLE])}, .metavar = "nearest|bilinear"},
+    {{"warp", "final 2-D warp (default bilinear)", SC_PARAM_STRING,
+      F(select[SC_WARP])}, .metavar = "nearest|bilinear"},
+    {{"shade", "lighting for ea (default none)", SC_PARAM_STRING,
+      F(select[SC_SHADE])}, .metavar = "none|phong"},
+    {{"classify", "classifier: window (default), ramp, lut", SC_PARAM_STRING,
+      F(select[SC_CLASSIFY])}, .metavar = "C"},
+    {{"set", "set any handler parameter (repeatable; see\n"
+      "shearcast handlers)", .offset = F(sets)}, .metavar = "H.P=V",
+     .parse = sc_option_append},
+    {{"engine", "rendering engine (default threads; see below)",
+      .offset = F(ro.engine), .def.s = "threads"}, .metavar = "E",
+     .parse = sc_option_engine},
+    {{NULL}}};
+
+static const sc_enum_item composites[] = {
+    {"auto", "whichever moves fewer bytes on the critical path"},
+    {"direct", "direct-send to rank 0"},
+    {"swap", "binary swap"},
+    {NULL}};
+
+/* What the engine classes will declare for themselves. */
+const sc_option cli_engine_options[] = {
+    {{"ray-step", "raycast engine: step in object units\n"
+      "(default 0.25 x smallest spacing)", .offset = F(ro.ray_step)},
+     .metavar = "S", .parse = sc_option_positive},
+    {{"threads", "worker threads (threads/grid: default all cores;\n"
+      "MPI engines: per rank, default 1)", SC_PARAM_INT, F(ro.threads),
+      {.i = 0}, 1, 1024}, .metavar = "N"},
+    {{"generic", "threads/grid engines: run the handlers, no fused kernels",
+      SC_PARAM_BOOL, F(ro.generic)}},
+    {{"mpi-composite", "mpi-bricks: composite the bricks by\n"
+      "direct-send to rank 0 or binary swap (default auto:\n"
+      "whichever moves fewer bytes on the critical path)", SC_PARAM_ENUM,
+      F(composite), {.i = -1}, .items = composites},
+     .metavar = "auto|direct|swap"},
+    {{NULL}}};
+
+void cli_frame_init(cli_frame *f)
+{
+    *f = (cli_frame){.window = {NAN, NAN}, .composite = -1};
+    f->ro.engine = SC_ENGINE_COUNT;
+    f->ro.view.pan[0] = f->ro.view.pan[1] = NAN;
+}
+
+void cli_frame_free(cli_frame *f)
+{
+    sc_option_list_free(&f->views);
+    sc_option_list_free(&f->sets);
+}
+
+int cli_frame_pipeline(sc_context *ctx, sc_pipeline *p, const cli_frame *f)
+{
+    for (int s = 0; s < SC_STAGE_COUNT; s++)
+        if (f->select[s] && sc_pipeline_select(ctx, p, (sc_stage)s, f->select[s]))
+            return ctx->code;
+    if (f->tf && sc_pipeline_apply_tf(ctx, p, f->tf))
+        return sc_error_prefix(ctx, "--tf");
+    if (!isnan(f->window[0]) &&
+        sc_pipeline_set_window(ctx, p, f->window[0], f->window[1]))
+        return sc_error_prefix(ctx, "--window");
+    if (f->gain && sc_pipeline_set(ctx, p, "xray.gain", f->gain))
+        return sc_error_prefix(ctx, "--gain");
+    for (int i = 0; i < f->sets.n; i++)
+        if (sc_pipeline_set_arg(ctx, p, f->sets.v[i]))
+            return sc_error_prefix(ctx, "--set");
+    return SC_OK;
+}
