@@ -173,6 +173,18 @@ json_t *sc_srv_params_json(sc_pipeline *p, int stage_keys);
 /* A JSON scalar as the text sc_pipeline_set parses (numbers exactly,
  * null as auto); -1 for arrays and objects. */
 int sc_srv_param_text(json_t *v, char *buf, size_t size, const char **out);
+/* The largest image a session may ask for, per side (hello's max_image). */
+#define SC_SERVER_MAX_IMAGE 4096
+
+/* The members of a set message (docs/protocol.md), in the order they are
+ * applied: the i-th name, NULL past the end. */
+const char *sc_srv_set_member(int i);
+/* set.c: a set's shape in the service thread (0, or -1 after the error
+ * went out); applying it in the worker (1 applied, 0 after an error). */
+int sc_srv_check_set(session *s, json_t *msg, json_t *id);
+int sc_session_apply_set(session *s, json_t *msg);
+/* The engines a session of srv may pick. */
+int sc_srv_engine_allowed(const sc_server *srv, sc_engine e);
 void sc_session_text(session *s, const char *text, size_t len);
 void sc_session_binary(session *s, const unsigned char *data, size_t len);
 void sc_session_cancel_upload(session *s);

@@ -13,12 +13,7 @@
 #include "server/internal.h"
 #include "core/alloc.h"
 
-#define SC_SERVER_MAX_IMAGE 4096
 #define MAX_PENDING_JOBS 1024
-
-static const char *const set_members[] = {
-    "type", "id", "view", "pan", "zoom", "size", "engine", "interactive", "still_ms",
-    "jpeg_quality", "mode", "tf", "window", "gain", "handlers", "params", NULL};
 
 /* ---- session state ------------------------------------------------------ */
 
@@ -429,27 +424,6 @@ void sc_session_binary(session *s, const unsigned char *data, size_t len)
     sc_srv_add_job(s, j);
 }
 
-/* The shape of a set: members known, of the right JSON types.  Values are
- * checked by the worker (the pipeline's own checks). */
-static int check_set(session *s, json_t *msg, json_t *id)
-{
-    const char *key;
-    json_t *v;
-    json_object_foreach(msg, key, v) {
-        int known = 0;
-        for (int i = 0; set_members[i]; i++)
-            known |= !strcmp(key, set_members[i]);
-        if (!known) {
-            sc_srv_send_error(s, "bad_field", id, "set: unknown member '%s' "
-                              "(valid: view, pan, zoom, size, engine, interactive, "
-                              "still_ms, jpeg_quality, mode, tf, window, gain, "
-                              "handlers, params)", key);
-            return -1;
-        }
-    }
-    return 0;
-}
-
 void sc_session_text(session *s, const char *text, size_t len)
 {
     json_error_t err;
@@ -499,7 +473,7 @@ void sc_session_text(session *s, const char *text, size_t len)
         if (!had)
             sc_srv_send_error(s, "upload", id, "cancel: no upload in progress");
     } else if (!strcmp(type, "set")) {
-        if (!check_set(s, msg, id) && (j = job_new(JOB_SET, msg)))
+        if (!sc_srv_check_set(s, msg, id) && (j = job_new(JOB_SET, msg)))
             sc_srv_add_job(s, j);
     } else if (!strcmp(type, "render")) {
         const char *q;
@@ -558,224 +532,6 @@ int sc_srv_param_text(json_t *v, char *buf, size_t size, const char **out)
     } else {
         return -1;
     }
-    return 0;
-}
-
-static int number_array(json_t *a, double *out, int min, int max)
-{
-    size_t n;
-    if (!json_is_array(a) || (n = json_array_size(a)) < (size_t)min ||
-        n > (size_t)max)
-        return -1;
-    for (size_t i = 0; i < n; i++) {
-        json_t *x = json_array_get(a, i);
-        if (!json_is_number(x) || !isfinite(json_number_value(x)))
-            return -1;
-        out[i] = json_number_value(x);
-    }
-    return 0;
-}
-
-/* Applies a set atomically: returns 1 when applied, 0 after an error. */
-static int apply_set(session *s, json_t *msg)
-{
-    sc_context ctx = {0};
-    json_t *id = json_object_get(msg, "id"), *v;
-    sc_render_options ro = s->ro;
-    int interactive = s->interactive, still_ms = s->still_ms, jq = s->jpeg_quality;
-    double d[3];
-
-    if ((v = json_object_get(msg, "view"))) {
-        d[0] = d[1] = d[2] = 0;
-        if (number_array(v, d, 1, 3)) {
-            sc_srv_send_error(s, "bad_field", id, "set: 'view' must be [az, el, "
-                              "roll] in degrees (finite numbers)");
-            return 0;
-        }
-        ro.view.az = d[0];
-        ro.view.el = d[1];
-        ro.view.roll = d[2];
-    }
-    if ((v = json_object_get(msg, "pan"))) {
-        if (number_array(v, d, 2, 2) || fabs(d[0]) > 1e9 || fabs(d[1]) > 1e9) {
-            sc_srv_send_error(s, "bad_field", id, "set: 'pan' must be [x, y], "
-                              "object units (finite numbers within +-1e9)");
-            return 0;
-        }
-        ro.view.pan[0] = d[0];
-        ro.view.pan[1] = d[1];
-    }
-    if ((v = json_object_get(msg, "zoom"))) {
-        if (json_is_null(v)) {
-            ro.zoom = 0;
-        } else if (!json_is_number(v) || !isfinite(json_number_value(v)) ||
-                   json_number_value(v) < 0 || json_number_value(v) > 1e6) {
-            sc_srv_send_error(s, "bad_field", id, "set: 'zoom' must be null (fit) "
-                              "or a number 0..1e6 (pixels per object unit)");
-            return 0;
-        } else {
-            ro.zoom = json_number_value(v);
-        }
-    }
-    if ((v = json_object_get(msg, "size"))) {
-        if (number_array(v, d, 2, 2) || d[0] != floor(d[0]) || d[1] != floor(d[1]) ||
-            d[0] < 1 || d[1] < 1) {
-            sc_srv_send_error(s, "bad_field", id, "set: 'size' must be [w, h], "
-                              "integers >= 1");
-            return 0;
-        }
-        if (d[0] > SC_SERVER_MAX_IMAGE || d[1] > SC_SERVER_MAX_IMAGE) {
-            sc_srv_send_error(s, "too_large", id, "set: size %gx%g: over the "
-                              "limit of %d per side", d[0], d[1],
-                              SC_SERVER_MAX_IMAGE);
-            return 0;
-        }
-        ro.width = (int)d[0];
-        ro.height = (int)d[1];
-    }
-    if ((v = json_object_get(msg, "engine"))) {
-        if (!json_is_string(v) || sc_engine_parse(&ctx, json_string_value(v),
-                                                  &ro.engine)) {
-            sc_srv_send_error(s, "bad_field", id, "set: 'engine': %s",
-                              json_is_string(v) ? ctx.msg : "must be a string");
-            return 0;
-        }
-        if (!engine_allowed(s->srv, ro.engine)) {
-            sc_srv_send_error(s, "bad_field", id, "set: engine %s is not "
-                              "available in this server (valid: %s)",
-                              sc_engine_name(ro.engine),
-                              s->srv->opt.mpi ? sc_engine_name(s->srv->opt.engine)
-                                              : "threads, serial, grid, raycast");
-            return 0;
-        }
-    }
-    if ((v = json_object_get(msg, "interactive"))) {
-        if (!json_is_boolean(v)) {
-            sc_srv_send_error(s, "bad_field", id, "set: 'interactive' must be "
-                              "true or false");
-            return 0;
-        }
-        interactive = json_is_true(v);
-    }
-    if ((v = json_object_get(msg, "still_ms"))) {
-        if (!json_is_integer(v) || json_integer_value(v) < 1 ||
-            json_integer_value(v) > 60000) {
-            sc_srv_send_error(s, "bad_field", id, "set: 'still_ms' must be an "
-                              "integer 1..60000");
-            return 0;
-        }
-        still_ms = (int)json_integer_value(v);
-    }
-    if ((v = json_object_get(msg, "jpeg_quality"))) {
-        if (!json_is_integer(v) || json_integer_value(v) < 1 ||
-            json_integer_value(v) > 100) {
-            sc_srv_send_error(s, "bad_field", id, "set: 'jpeg_quality' must be "
-                              "an integer 1..100");
-            return 0;
-        }
-        jq = (int)json_integer_value(v);
-    }
-
-    /* the pipeline: the render command's order, then handlers, then params */
-    if ((v = json_object_get(msg, "mode"))) {
-        if (!json_is_string(v)) {
-            sc_srv_send_error(s, "bad_field", id, "set: 'mode' must be a string");
-            goto discard_quiet;
-        }
-        if (sc_pipeline_select(&ctx, s->pipe, SC_INTEGRATE, json_string_value(v)))
-            goto discard;
-    }
-    if ((v = json_object_get(msg, "tf"))) {
-        if (!json_is_string(v)) {
-            sc_srv_send_error(s, "bad_field", id, "set: 'tf' must be a string");
-            goto discard_quiet;
-        }
-        if (sc_pipeline_apply_tf(&ctx, s->pipe, json_string_value(v))) {
-            sc_error_prefix(&ctx, "tf");
-            goto discard;
-        }
-    }
-    if ((v = json_object_get(msg, "window"))) {
-        if (json_is_null(v)) {
-            d[0] = d[1] = NAN;   /* auto: the data range */
-        } else if (number_array(v, d, 2, 2)) {
-            sc_srv_send_error(s, "bad_field", id, "set: 'window' must be [lo, hi] "
-                              "(finite numbers) or null (the data range)");
-            goto discard_quiet;
-        }
-        if (sc_pipeline_set_window(&ctx, s->pipe, d[0], d[1]))
-            goto discard;
-    }
-    if ((v = json_object_get(msg, "gain"))) {
-        char buf[64];
-        const char *t;
-        if (!json_is_number(v) || sc_srv_param_text(v, buf, sizeof buf, &t)) {
-            sc_srv_send_error(s, "bad_field", id, "set: 'gain' must be a number");
-            goto discard_quiet;
-        }
-        if (sc_pipeline_set(&ctx, s->pipe, "xray.gain", t))
-            goto discard;
-    }
-    if ((v = json_object_get(msg, "handlers"))) {
-        const char *key;
-        json_t *h;
-        if (!json_is_object(v)) {
-            sc_srv_send_error(s, "bad_field", id, "set: 'handlers' must be an "
-                              "object {stage: handler}");
-            goto discard_quiet;
-        }
-        json_object_foreach(v, key, h) {
-            int st = -1;
-            for (int i = 0; i < SC_STAGE_COUNT; i++)
-                if (!strcmp(key, sc_stage_name((sc_stage)i)))
-                    st = i;
-            if (st < 0) {
-                sc_srv_send_error(s, "bad_field", id, "set: handlers: unknown "
-                                  "stage '%s' (valid: resample, classify, "
-                                  "shade, integrate, warp)", key);
-                goto discard_quiet;
-            }
-            if (!json_is_string(h)) {
-                sc_srv_send_error(s, "bad_field", id, "set: handlers.%s must be "
-                                  "a string", key);
-                goto discard_quiet;
-            }
-            if (sc_pipeline_select(&ctx, s->pipe, (sc_stage)st, json_string_value(h)))
-                goto discard;
-        }
-    }
-    if ((v = json_object_get(msg, "params"))) {
-        const char *key;
-        json_t *p;
-        if (!json_is_object(v)) {
-            sc_srv_send_error(s, "bad_field", id, "set: 'params' must be an "
-                              "object {\"HANDLER.PARAM\": value}");
-            goto discard_quiet;
-        }
-        json_object_foreach(v, key, p) {
-            char buf[64];
-            const char *t;
-            if (sc_srv_param_text(p, buf, sizeof buf, &t)) {
-                sc_srv_send_error(s, "bad_field", id, "set: params.%s must be a "
-                                  "number, boolean, string or null", key);
-                goto discard_quiet;
-            }
-            if (sc_pipeline_set(&ctx, s->pipe, key, t))
-                goto discard;
-        }
-    }
-    if (sc_pipeline_commit(&ctx, s->pipe))
-        goto discard;
-
-    s->ro = ro;
-    s->interactive = interactive;
-    s->still_ms = still_ms;
-    s->jpeg_quality = jq;
-    return 1;
-discard:
-    sc_srv_send_error(s, "bad_param", id, "%s", ctx.msg);
-discard_quiet:
-    sc_pipeline_discard(s->pipe);
     return 0;
 }
 
@@ -1043,7 +799,7 @@ void sc_session_process(session *s)
             first = j->t;
         switch (j->kind) {
         case JOB_SET:
-            if (apply_set(s, j->msg)) {
+            if (sc_session_apply_set(s, j->msg)) {
                 int q = s->interactive ? FRAME_INTERACTIVE : FRAME_STILL;
                 need = q > need ? q : need;
                 s->state_seq++;
@@ -1118,4 +874,10 @@ void *sc_worker_main(void *arg)
         sc_srv_done(s);
     }
     return NULL;
+}
+
+/* For set.c: the engines a session may pick. */
+int sc_srv_engine_allowed(const sc_server *srv, sc_engine e)
+{
+    return engine_allowed(srv, e);
 }
