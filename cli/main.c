@@ -59,8 +59,9 @@ static int dispatch(int argc, char **argv)
 int main(int argc, char **argv)
 {
     int force = 0, status;
-    for (int i = 2; i < argc; i++)
-        if (!strcmp(argv[i - 1], "--engine") && !strncmp(argv[i], "mpi-", 4))
+    for (int i = 1; i < argc; i++)   /* --engine mpi-... or --engine=mpi-... */
+        if ((i > 1 && !strcmp(argv[i - 1], "--engine") && !strncmp(argv[i], "mpi-", 4)) ||
+            !strncmp(argv[i], "--engine=mpi-", 13))
             force = 1;
     if (sc_mpi_init(&argc, &argv, force)) {
         fprintf(stderr, "shearcast: MPI_Init failed\n");

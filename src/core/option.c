@@ -265,7 +265,7 @@ static int bytes_at_least(sc_context *ctx, const sc_option *o, const char *label
         return ctx ? ctx->code : SC_EINVAL;
     }
     if ((double)*out < o->p.min)
-        return sc_error(ctx, SC_EINVAL, "%s '%s': expected at least %.0f bytes",
+        return sc_error(ctx, SC_EINVAL, "%s '%s': expected a size >= %.0f",
                         label, text, o->p.min);
     return SC_OK;
 }
