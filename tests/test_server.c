@@ -36,6 +36,7 @@
 #include <shearcast/client.h>
 #include <shearcast/server.h>
 #include "testutil.h"
+#include "server/internal.h"   /* sc_srv_set_member: the set table */
 
 #define TIMEOUT 30000
 
@@ -597,6 +598,17 @@ static void check_errors(running *r)
     expect_error(c, "bad bins", "{\"type\":\"histogram\",\"bins\":0}", "bad_field", "bins");
     expect_error(c, "unknown set member", "{\"type\":\"set\",\"colour\":1}", "bad_field",
                  "colour");
+    expect_error(c, "unknown set member: the table's list", "{\"type\":\"set\",\"colour\":1}",
+                 "bad_field", "(valid: view, pan, zoom, size, engine, interactive, still_ms, "
+                 "jpeg_quality, mode, tf, window, gain, handlers, params)");
+    expect_error(c, "still_ms range", "{\"type\":\"set\",\"still_ms\":0}", "bad_field",
+                 "set: 'still_ms' must be an integer 1..60000");
+    expect_error(c, "jpeg_quality range", "{\"type\":\"set\",\"jpeg_quality\":101}",
+                 "bad_field", "set: 'jpeg_quality' must be an integer 1..100");
+    expect_error(c, "jpeg_quality type", "{\"type\":\"set\",\"jpeg_quality\":\"90\"}",
+                 "bad_field", "jpeg_quality");
+    expect_error(c, "interactive type", "{\"type\":\"set\",\"interactive\":1}", "bad_field",
+                 "set: 'interactive' must be true or false");
     expect_error(c, "view type", "{\"type\":\"set\",\"view\":\"left\"}", "bad_field", "view");
     expect_error(c, "size", "{\"type\":\"set\",\"size\":[100000,10]}", "too_large", "4096");
     expect_error(c, "size type", "{\"type\":\"set\",\"size\":[1.5,10]}", "bad_field", "size");
@@ -936,10 +948,59 @@ static void check_busy_and_shutdown(void)
     }
 }
 
+/* docs/protocol.md's set section names every member of the table, in its
+ * text and its example, and no other. */
+static void check_set_docs(void)
+{
+    char path[4096], *doc, *sec, *end, *ex, *ex_end;
+    const char *src = getenv("SC_SOURCE_DIR") ? getenv("SC_SOURCE_DIR") : ".";
+    FILE *f;
+    long n;
+    snprintf(path, sizeof path, "%s/docs/protocol.md", src);
+    f = fopen(path, "rb");
+    TU_CHECK(f != NULL, "%s", path);
+    if (!f)
+        return;
+    fseek(f, 0, SEEK_END);
+    n = ftell(f);
+    rewind(f);
+    doc = calloc(1, (size_t)n + 1);
+    if (doc && fread(doc, 1, (size_t)n, f) == (size_t)n &&
+        (sec = strstr(doc, "### `set`")) && (end = strstr(sec + 4, "\n### ")) &&
+        (ex = strstr(sec, "```json")) && (ex_end = strstr(ex + 7, "```")) && ex_end < end) {
+        json_t *example;
+        const char *key;
+        json_t *v;
+        *end = '\0';
+        *ex_end = '\0';
+        example = json_loads(ex + 7, 0, NULL);
+        TU_CHECK(example != NULL, "the set example is not JSON");
+        for (int i = 0; sc_srv_set_member(i); i++) {
+            char quoted[64];
+            snprintf(quoted, sizeof quoted, "`%s`", sc_srv_set_member(i));
+            TU_CHECK(strstr(ex_end + 3, quoted) != NULL, "protocol.md: set: no %s", quoted);
+            TU_CHECK(json_object_get(example, sc_srv_set_member(i)) != NULL,
+                     "protocol.md: the set example lacks \"%s\"", sc_srv_set_member(i));
+        }
+        json_object_foreach(example, key, v) {
+            int known = !strcmp(key, "type") || !strcmp(key, "id");
+            for (int i = 0; sc_srv_set_member(i); i++)
+                known |= !strcmp(key, sc_srv_set_member(i));
+            TU_CHECK(known, "protocol.md: the set example has \"%s\", not a member", key);
+        }
+        json_decref(example);
+    } else {
+        TU_CHECK(0, "%s: no set section with a JSON example", path);
+    }
+    free(doc);
+    fclose(f);
+}
+
 int main(void)
 {
     running r;
     sc_server_options o = {0};
+    check_set_docs();
     make_data();
     o.data_dir = g_data;
     o.max_message = 8192;
