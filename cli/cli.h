@@ -42,6 +42,15 @@ int cli_options_given(const char *cmd, int argc, char **argv,
                       const sc_option_group *groups, sc_option_operand operand,
                       void *user, const char *head, void (*tail)(void));
 
+/* The operand of a command that takes one (an input, a file, a URL). */
+typedef struct cli_operand {
+    const char *cmd, *what;   /* "render", "input": "render: more than one
+                                 input ('a' and 'b')" */
+    const char *value;        /* NULL: none given */
+} cli_operand;
+/* An sc_option_operand: user is a cli_operand. */
+int cli_one_operand(sc_context *ctx, void *user, const char *arg);
+
 /* The options of every subcommand that loads a volume, into an
  * sc_load_options: --raw, --raw-offset, --max-memory, --volume. */
 extern const sc_option cli_load_options[];

@@ -24,7 +24,8 @@ static const char client_head[] =
     "The camera, image and pipeline options are shearcast render's.\n";
 
 typedef struct client_args {
-    const char *url, *cmd, *open, *up, *raw, *out;
+    cli_operand url;           /* URL */
+    const char *cmd, *open, *up, *raw, *out;
     cli_frame f;
     int timings, latency, timeout;
 } client_args;
@@ -56,16 +57,6 @@ static const sc_option client_run_options[] = {
     {{"timeout", "seconds to wait for any answer (default 60)", SC_PARAM_INT,
       C(timeout), {.i = 60}, 1, 100000}, .metavar = "S"},
     {{NULL}}};
-
-static int client_url(sc_context *ctx, void *user, const char *arg)
-{
-    client_args *a = user;
-    if (a->url)
-        return sc_error(ctx, SC_EINVAL, "client: more than one URL ('%s' and '%s')",
-                        a->url, arg);
-    a->url = arg;
-    return SC_OK;
-}
 
 typedef struct client_run {
     sc_client *c;
@@ -341,7 +332,7 @@ static int client_set(sc_context *ctx, const cli_frame *f, json_t *set, json_t *
 int cli_client(int argc, char **argv)
 {
     sc_context ctx = {0};
-    client_args a = {0};
+    client_args a = {.url = {"client", "URL", NULL}};
     const sc_option_group groups[] = {
         {NULL, client_options, &a}, {NULL, cli_frame_options, &a.f},
         {NULL, client_run_options, &a}, {NULL}};
@@ -358,12 +349,12 @@ int cli_client(int argc, char **argv)
      * the frame (the server keeps the session's) */
     cli_frame_init(&a.f);
     status = sc_option_defaults(&ctx, groups + 2) ? cli_report(&ctx)
-             : cli_options_given("client", argc, argv, groups, client_url, &a,
+             : cli_options_given("client", argc, argv, groups, cli_one_operand, &a.url,
                                  client_head, NULL);
     if (status != CLI_GO)
         goto out;
     status = CLI_BAD;
-    url = a.url;
+    url = a.url.value;
     cmd = a.cmd;
     open = a.open;
     up = a.up;

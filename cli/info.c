@@ -15,7 +15,6 @@ static const char info_head[] =
     "  -h, --help            this text\n";
 
 typedef struct info_args {
-    const char *path;
     int json;
 } info_args;
 
@@ -23,16 +22,6 @@ static const sc_option info_options[] = {
     {{"json", "one JSON object instead of text", SC_PARAM_BOOL,
       offsetof(info_args, json)}},
     {{NULL}}};
-
-static int info_file(sc_context *ctx, void *user, const char *arg)
-{
-    info_args *a = user;
-    if (a->path)
-        return sc_error(ctx, SC_EINVAL, "info: more than one file ('%s' and "
-                        "'%s')", a->path, arg);
-    a->path = arg;
-    return SC_OK;
-}
 
 static int print_json(const char *path, const sc_volume *v)
 {
@@ -68,15 +57,17 @@ int cli_info(int argc, char **argv)
     sc_load_options opts = {0};
     sc_context ctx = {0};
     sc_volume *vol = NULL;
-    info_args a = {NULL, 0};
+    info_args a = {0};
+    cli_operand file = {"info", "file", NULL};
     const sc_option_group groups[] = {
         {NULL, info_options, &a}, {NULL, cli_load_options, &opts}, {NULL}};
     const char *path;
-    int rc = cli_options("info", argc, argv, groups, info_file, &a, info_head, NULL);
+    int rc = cli_options("info", argc, argv, groups, cli_one_operand, &file,
+                         info_head, NULL);
 
     if (rc != CLI_GO)
         return rc;
-    if (!(path = a.path))
+    if (!(path = file.value))
         return cli_usage_error("info: no FILE given (see shearcast info "
                                "--help)");
     if (sc_volume_load(&ctx, path, &opts, &vol) != SC_OK)

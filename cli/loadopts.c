@@ -56,6 +56,16 @@ int cli_usage_error(const char *fmt, ...)
     return CLI_BAD;
 }
 
+int cli_one_operand(sc_context *ctx, void *user, const char *arg)
+{
+    cli_operand *o = user;
+    if (o->value)
+        return sc_error(ctx, SC_EINVAL, "%s: more than one %s ('%s' and '%s')",
+                        o->cmd, o->what, o->value, arg);
+    o->value = arg;
+    return SC_OK;
+}
+
 static int options(const char *cmd, int argc, char **argv,
                    const sc_option_group *groups, sc_option_operand operand,
                    void *user, const char *head, void (*tail)(void), int defaults)

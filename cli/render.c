@@ -20,7 +20,8 @@ static const char render_head[] =
 typedef struct render_args {
     cli_frame f;
     sc_load_options lopt;
-    const char *in, *out;
+    cli_operand in;            /* IN */
+    const char *out;
     int repeat;
     int timings;               /* -1: none, else an index of timing_formats */
 } render_args;
@@ -41,16 +42,6 @@ static const sc_option render_run[] = {
      .metavar = "[table|json]", .flags = SC_OPTION_OPTIONAL, .implicit = "table"},
     {{NULL}}};
 
-static int render_input(sc_context *ctx, void *user, const char *arg)
-{
-    render_args *a = user;
-    if (a->in)
-        return sc_error(ctx, SC_EINVAL, "render: more than one input ('%s' and "
-                        "'%s')", a->in, arg);
-    a->in = arg;
-    return SC_OK;
-}
-
 static void render_tail(void)
 {
     printf("\nengines:\n");
@@ -68,11 +59,11 @@ static int render_parse(int argc, char **argv, render_args *a)
         {NULL, render_output, a}, {NULL, cli_frame_options, &a->f},
         {NULL, cli_engine_options, &a->f}, {NULL, render_run, a},
         CLI_LOAD_GROUP(&a->lopt), {NULL}};
-    int st = cli_options("render", argc, argv, groups, render_input, a,
+    int st = cli_options("render", argc, argv, groups, cli_one_operand, &a->in,
                          render_head, render_tail);
     if (st != CLI_GO)
         return st;
-    if (!a->in)
+    if (!a->in.value)
         return cli_usage_error("render: no input volume (see shearcast render --help)");
     if (!a->out)
         return cli_usage_error("render: no output file: give -o OUT.png");
@@ -209,7 +200,8 @@ int cli_render(int argc, char **argv)
 
     cli_frame_init(&a.f);
     a.lopt = (sc_load_options){0};
-    a.in = a.out = NULL;
+    a.in = (cli_operand){"render", "input", NULL};
+    a.out = NULL;
     if ((status = render_parse(argc, argv, &a)) != CLI_GO)
         goto out;
     sc_render_options ro = a.f.ro;
@@ -224,7 +216,7 @@ int cli_render(int argc, char **argv)
 
     /* mpi-columns, mpi-bricks: rank 0 reads (raw: every rank its own
      * columns or brick) */
-    const char *in = a.in;
+    const char *in = a.in.value;
     const sc_load_options lopt = a.lopt;
     if (ro.engine == SC_ENGINE_MPI_COLUMNS ? sc_mpi_volume_load(&ctx, in, &lopt, &vol)
         : ro.engine == SC_ENGINE_MPI_BRICKS ? sc_mpi_bricks_volume_load(&ctx, in, &lopt, &vol)

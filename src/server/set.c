@@ -176,16 +176,25 @@ static int set_gain(session *s, set_state *st, sc_context *ctx, json_t *v, json_
     return sc_pipeline_set(ctx, s->pipe, "xray.gain", t) ? SET_REFUSED : SET_OK;
 }
 
+/* handlers and params: an object of named values, refused as bad_field
+ * with its shape otherwise. */
+static int is_object(session *s, json_t *v, json_t *id, const char *name,
+                     const char *shape)
+{
+    if (json_is_object(v))
+        return 1;
+    sc_srv_send_error(s, "bad_field", id, "set: '%s' must be an object %s", name,
+                      shape);
+    return 0;
+}
+
 static int set_handlers(session *s, set_state *st, sc_context *ctx, json_t *v,
                         json_t *id)
 {
     const char *key;
     json_t *h;
-    if (!json_is_object(v)) {
-        sc_srv_send_error(s, "bad_field", id, "set: 'handlers' must be an "
-                          "object {stage: handler}");
+    if (!is_object(s, v, id, "handlers", "{stage: handler}"))
         return SET_SENT;
-    }
     json_object_foreach(v, key, h) {
         int stage = -1;
         for (int i = 0; i < SC_STAGE_COUNT; i++)
@@ -213,11 +222,8 @@ static int set_params(session *s, set_state *st, sc_context *ctx, json_t *v,
 {
     const char *key;
     json_t *p;
-    if (!json_is_object(v)) {
-        sc_srv_send_error(s, "bad_field", id, "set: 'params' must be an "
-                          "object {\"HANDLER.PARAM\": value}");
+    if (!is_object(s, v, id, "params", "{\"HANDLER.PARAM\": value}"))
         return SET_SENT;
-    }
     json_object_foreach(v, key, p) {
         char buf[64];
         const char *t;
