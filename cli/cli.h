@@ -28,7 +28,11 @@ int cli_usage_error(const char *fmt, ...)
     ;
 
 /* Options are sc_option tables (include/shearcast/option.h), walked by
- * cli_options; the help texts are generated from them. */
+ * cli_options; the help texts are generated from them.  A subcommand (the
+ * bench program too) declares a struct for its arguments, a table per
+ * group of options with offsets into it, and calls cli_options with the
+ * groups, their targets and an operand callback (cli_one_operand for one
+ * input). */
 
 /* Parses argv by the groups.  Returns CLI_GO to go on; CLI_OK after
  * printing the help (head, the groups' options, then tail() if given) for
@@ -74,6 +78,8 @@ extern const sc_option cli_frame_options[];
 /* The engines' own options (render only): --ray-step, --threads,
  * --generic, --mpi-composite, into the same cli_frame. */
 extern const sc_option cli_engine_options[];
+/* The end of the help of render and client: the engines. */
+void cli_print_engines(void);
 void cli_frame_init(cli_frame *f);
 void cli_frame_free(cli_frame *f);
 /* Applies the shorthands to a pipeline in the render command's order:

@@ -21,7 +21,8 @@ static const char client_head[] =
     "usage: shearcast client URL|--launch COMMAND [options] -o OUT.png\n"
     "\n"
     "URL is what shearcast serve printed (http://HOST:PORT/?token=T).\n"
-    "The camera, image and pipeline options are shearcast render's.\n";
+    "The camera, image and pipeline options are shearcast render's; those\n"
+    "not given keep the session's (the server's defaults).\n\n";
 
 typedef struct client_args {
     cli_operand url;           /* URL */
@@ -350,7 +351,7 @@ int cli_client(int argc, char **argv)
     cli_frame_init(&a.f);
     status = sc_option_defaults(&ctx, groups + 2) ? cli_report(&ctx)
              : cli_options_given("client", argc, argv, groups, cli_one_operand, &a.url,
-                                 client_head, NULL);
+                                 client_head, cli_print_engines);
     if (status != CLI_GO)
         goto out;
     status = CLI_BAD;

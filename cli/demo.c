@@ -57,7 +57,7 @@ int cli_demo(int argc, char **argv)
     int status = cli_options("demo", argc, argv, groups, demo_input, &a,
                              "usage: shearcast demo [IN] [options]\n"
                              "Renders IN (default demo:shepp-logan:128) at view "
-                             "30,20,0 in every integration mode into DIR.\n\n",
+                             "30,20,0 in every\nintegration mode into DIR.\n\n",
                              NULL);
 
     if (status != CLI_GO)

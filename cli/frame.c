@@ -3,6 +3,7 @@
  * one table each, so both commands parse and check them alike. */
 #include <math.h>
 #include <stddef.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <shearcast/mpi.h>
 #include "cli.h"
@@ -77,6 +78,14 @@ const sc_option cli_engine_options[] = {
       F(composite), {.i = -1}, .items = composites},
      .metavar = "auto|direct|swap"},
     {{NULL}}};
+
+void cli_print_engines(void)
+{
+    printf("\nengines:\n");
+    for (int e = 0; e < SC_ENGINE_COUNT; e++)
+        printf("  %-11s %s\n", sc_engine_name((sc_engine)e),
+               sc_engine_help((sc_engine)e));
+}
 
 void cli_frame_init(cli_frame *f)
 {

@@ -42,14 +42,6 @@ static const sc_option render_run[] = {
      .metavar = "[table|json]", .flags = SC_OPTION_OPTIONAL, .implicit = "table"},
     {{NULL}}};
 
-static void render_tail(void)
-{
-    printf("\nengines:\n");
-    for (int e = 0; e < SC_ENGINE_COUNT; e++)
-        printf("  %-11s %s\n", sc_engine_name((sc_engine)e),
-               sc_engine_help((sc_engine)e));
-}
-
 /* The options into a, the render options into a->f.ro: CLI_GO or the exit
  * status. */
 static int render_parse(int argc, char **argv, render_args *a)
@@ -60,7 +52,7 @@ static int render_parse(int argc, char **argv, render_args *a)
         {NULL, cli_engine_options, &a->f}, {NULL, render_run, a},
         CLI_LOAD_GROUP(&a->lopt), {NULL}};
     int st = cli_options("render", argc, argv, groups, cli_one_operand, &a->in,
-                         render_head, render_tail);
+                         render_head, cli_print_engines);
     if (st != CLI_GO)
         return st;
     if (!a->in.value)

@@ -10,9 +10,13 @@
  *   gain G | mode NAME | select STAGE NAME | engine NAME | size WxH (1..64)
  *   zoom Z | step S (ray step, >= 0.01) | volume 0|1|2 | forbid (as the
  *   server: no file names) | commit | discard | render
+ *   args WORD... (space-separated: a command line walked by sc_option_parse
+ *   over a table with every value parser; its --size, --zoom, --view,
+ *   --pan and --engine then become the frame's, as shearcast render does)
  * and any other line is taken whole as a --set argument.  The end of the
  * input is a commit and a render. */
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -47,6 +51,92 @@ static void make_volumes(void)
     vols[2]->spacing[1] = 1e3;
     vols[2]->spacing[2] = 1.0;
     sc_volume_update_range(vols[2]);
+}
+
+/* The args line: a table with every kind of option. */
+typedef struct fuzz_args {
+    int size[2], count, flag, format;
+    double zoom, pan[2];
+    size_t bytes;
+    int64_t offset;
+    const char *name;
+    sc_view view;
+    sc_engine engine;
+    sc_option_list sets;
+    int operands;
+} fuzz_args;
+
+static const sc_enum_item formats[] = {{"table", "t"}, {"json", "j"}, {NULL}};
+
+#define FA(f) offsetof(fuzz_args, f)
+static const sc_option arg_table[] = {
+    {{"size", "WxH", .offset = FA(size), .def.s = "16x12", .min = 1, .max = 64},
+     .metavar = "WxH", .parse = sc_option_wxh},
+    {{"count", "N", SC_PARAM_INT, FA(count), {.i = 1}, 1, 100}, .metavar = "N"},
+    {{"flag", "a flag", SC_PARAM_BOOL, FA(flag)}},
+    {{"format", "optional", SC_PARAM_ENUM, FA(format), {.i = -1}, .items = formats},
+     .metavar = "[table|json]", .flags = SC_OPTION_OPTIONAL, .implicit = "table"},
+    {{"zoom", "Z", .offset = FA(zoom)}, .metavar = "Z", .parse = sc_option_positive},
+    {{"pan", "X,Y", .offset = FA(pan), .def.s = "0,0"}, .metavar = "X,Y",
+     .parse = sc_option_pair},
+    {{"bytes", "SIZE", .offset = FA(bytes), .min = 1}, .metavar = "SIZE",
+     .parse = sc_option_bytes},
+    {{"offset", "BYTES", .offset = FA(offset)}, .metavar = "BYTES",
+     .parse = sc_option_offset},
+    {{"name", "NAME", SC_PARAM_STRING, FA(name)}, .metavar = "NAME", .short_name = 'n'},
+    {{"view", "AZ,EL,ROLL", .offset = FA(view)}, .metavar = "AZ,EL,ROLL",
+     .parse = sc_option_view},
+    {{"engine", "E", .offset = FA(engine), .def.s = "serial"}, .metavar = "E",
+     .parse = sc_option_engine},
+    {{"set", "H.P=V", .offset = FA(sets)}, .metavar = "H.P=V", .parse = sc_option_append},
+    {{NULL}}};
+
+static int count_operand(sc_context *ctx, void *user, const char *arg)
+{
+    ((fuzz_args *)user)->operands++;
+    return SC_OK;
+}
+
+static int parse_args(sc_context *ctx, char *line, sc_render_options *ro)
+{
+    fuzz_args a = {0};
+    const sc_option_group groups[] = {{NULL, arg_table, &a}, {NULL}};
+    char *argv[MAX_LINES] = {"args"}, *save = NULL;
+    int argc = 1, help = 0, rc;
+    for (char *w = strtok_r(line, " ", &save); w && argc < MAX_LINES;
+         w = strtok_r(NULL, " ", &save))
+        argv[argc++] = w;
+    if (sc_option_defaults(ctx, groups))
+        fuzz_fail("option defaults: %s", ctx->msg);
+    rc = sc_option_parse(ctx, "args", argc, argv, groups, count_operand, &a, &help);
+    if (rc != SC_OK && (!ctx->code || !ctx->msg[0] || strchr(ctx->msg, '\n')))
+        fuzz_fail("sc_option_parse failed (%d) without a one-line message", rc);
+    if (rc == SC_OK) {
+        if (a.size[0] < 1 || a.size[0] > 64 || a.size[1] < 1 || a.size[1] > 64 ||
+            a.count < 1 || a.count > 100 || !(a.zoom == 0 || a.zoom > 0) ||
+            !isfinite(a.pan[0]) || !isfinite(a.pan[1]) || a.offset < 0 ||
+            (unsigned)a.engine >= SC_ENGINE_COUNT || a.sets.n > argc)
+            fuzz_fail("sc_option_parse accepted a value outside its table's range");
+        ro->width = a.size[0];
+        ro->height = a.size[1];
+        ro->zoom = a.zoom;
+        ro->view.az = a.view.az;
+        ro->view.el = a.view.el;
+        ro->view.roll = a.view.roll;
+        ro->view.pan[0] = a.pan[0];
+        ro->view.pan[1] = a.pan[1];
+        /* the MPI engines need mpirun: the serial one instead */
+        ro->engine = a.engine == SC_ENGINE_MPI_COLUMNS || a.engine == SC_ENGINE_MPI_BRICKS
+                         ? SC_ENGINE_SERIAL : a.engine;
+    }
+    if (help) {
+        char *text = sc_option_help(groups);
+        if (!text)
+            fuzz_fail("sc_option_help: out of memory");
+        free(text);
+    }
+    sc_option_list_free(&a.sets);
+    return rc;
 }
 
 static int stage_of(const char *name)
@@ -185,6 +275,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             rc = sc_pipeline_commit(&ctx, p);
         } else if (IS("discard")) {
             sc_pipeline_discard(p);
+        } else if (IS("args")) {
+            rc = parse_args(&ctx, arg, &ro);
         } else if (IS("render")) {
             render(p, vol, &ro);
         } else {

@@ -795,6 +795,10 @@ static void options_seeds(void)
               "discard\ncommit\nrender\n");
     seed_text("options", "bare-set", "mip.foo=1\nlut.colormap=hot\n=x\nnoequals\n");
     seed_text("options", "forbid", "forbid\ntf /tmp/x.json\nlut.colormap=a.json\n");
+    seed_text("options", "args", "args --size=32x24 --zoom 2 --view=30,20,0 --pan -0.5,1 "
+              "--engine=threads -n x --set a.b=1 --format --flag in -- --size\n"
+              "args --count=0\nargs --bytes 4K --offset=1G --format json --bogus\n"
+              "args --size\nargs -h\nrender\n");
 }
 
 /* ---- server messages -------------------------------------------------------- */
