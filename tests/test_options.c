@@ -159,6 +159,7 @@ static void test_parse(void)
     expect_error(WORDS("--size"), "test: --size needs a value (WxH)");
     expect_error(WORDS("--name", "--flag"), "test: --name needs a value (NAME)");
     expect_error(WORDS("--name", "-n", "x"), "test: --name needs a value");
+    expect_error(WORDS("--name="), "test: --name needs a value (NAME)");
     expect_error(WORDS("--threads", "0"), "--threads: 0 is out of range [1, 64]");
     expect_error(WORDS("--threads=65"), "--threads: 65 is out of range [1, 64]");
     expect_error(WORDS("--threads", "two"), "--threads: 'two' is not an integer (range [1, 64])");

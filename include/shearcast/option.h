@@ -87,7 +87,7 @@ int sc_option_defaults(sc_context *ctx, const sc_option_group *groups);
  * next argument, unless that starts with "--" or is a short option of the
  * tables.  Errors, recorded in ctx (SC_EINVAL), one line each:
  *   "CMD: unknown option '--x' (see shearcast CMD --help)"
- *   "CMD: --size needs a value (WxH)"
+ *   "CMD: --size needs a value (WxH)"   (also "--name=" for a STRING)
  *   "CMD: unexpected argument 'x'"   (an operand while operand is NULL)
  * and the value parsers' messages, which name the option ("--threads: 0 is
  * out of range [1, 1024]").  Options are applied in the order given, so a

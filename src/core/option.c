@@ -159,6 +159,9 @@ int sc_option_parse(sc_context *ctx, const char *cmd, int argc, char **argv,
                                 cmd, label, o->metavar);
             value = argv[++i];
         }
+        if (!*value && o->p.type == SC_PARAM_STRING && !o->parse)   /* "--raw=" */
+            return sc_error(ctx, SC_EINVAL, "%s: %s needs a value (%s)", cmd, label,
+                            o->metavar);
         if (sc_option_set(ctx, o, label, value, g->target))
             return ctx ? ctx->code : SC_EINVAL;
     }
