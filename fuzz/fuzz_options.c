@@ -53,6 +53,12 @@ static void make_volumes(void)
     sc_volume_update_range(vols[2]);
 }
 
+/* The MPI engines need mpirun: the serial one instead. */
+static sc_engine local_engine(sc_engine e)
+{
+    return e == SC_ENGINE_MPI_COLUMNS || e == SC_ENGINE_MPI_BRICKS ? SC_ENGINE_SERIAL : e;
+}
+
 /* The args line: a table with every kind of option. */
 typedef struct fuzz_args {
     int size[2], count, flag, format;
@@ -125,9 +131,7 @@ static int parse_args(sc_context *ctx, char *line, sc_render_options *ro)
         ro->view.roll = a.view.roll;
         ro->view.pan[0] = a.pan[0];
         ro->view.pan[1] = a.pan[1];
-        /* the MPI engines need mpirun: the serial one instead */
-        ro->engine = a.engine == SC_ENGINE_MPI_COLUMNS || a.engine == SC_ENGINE_MPI_BRICKS
-                         ? SC_ENGINE_SERIAL : a.engine;
+        ro->engine = local_engine(a.engine);
     }
     if (help) {
         char *text = sc_option_help(groups);
@@ -247,9 +251,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             if (rc == SC_OK) {
                 if ((unsigned)e >= SC_ENGINE_COUNT)
                     fuzz_fail("engine '%s' parsed to %d", arg, (int)e);
-                /* the MPI engines need mpirun: the serial one instead */
-                ro.engine = e == SC_ENGINE_MPI_COLUMNS || e == SC_ENGINE_MPI_BRICKS
-                                ? SC_ENGINE_SERIAL : e;
+                ro.engine = local_engine(e);
             }
         } else if (IS("size")) {
             int w, h;
