@@ -56,7 +56,7 @@ static void make_volumes(void)
 /* The MPI engines need mpirun: the serial one instead. */
 static sc_engine local_engine(sc_engine e)
 {
-    return e == SC_ENGINE_MPI_COLUMNS || e == SC_ENGINE_MPI_BRICKS ? SC_ENGINE_SERIAL : e;
+    return sc_engine_class_get(e)->flags & SC_ENGINE_DISTRIBUTED ? SC_ENGINE_SERIAL : e;
 }
 
 /* The args line: a table with every kind of option. */

@@ -1,4 +1,6 @@
-/* The blocking client: a private libwebsockets context per client, serviced
+/* src/client: the blocking WebSocket client library (shearcast/client.h).
+ *
+ * The blocking client: a private libwebsockets context per client, serviced
  * only inside sc_client_send and sc_client_recv (so the caller's thread
  * does all the work, and a timeout is a scheduled lws event). */
 #define _DEFAULT_SOURCE
@@ -82,17 +84,9 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason,
             c->rx_failed = 0;
             c->rx_binary = lws_frame_is_binary(wsi);
         }
-        if (c->rx_len + len + 1 > c->rx_cap) {
-            size_t cap = c->rx_cap ? c->rx_cap : 65536;
-            while (cap < c->rx_len + len + 1)
-                cap *= 2;
-            unsigned char *r = sc_realloc(c->rx, cap);
-            if (!r) {
-                c->rx_failed = 1;
-                break;
-            }
-            c->rx = r;
-            c->rx_cap = cap;
+        if (sc_reserve(&c->rx, &c->rx_cap, c->rx_len + len + 1, 65536)) {
+            c->rx_failed = 1;
+            break;
         }
         memcpy(c->rx + c->rx_len, in, len);
         c->rx_len += len;

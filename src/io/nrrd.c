@@ -163,17 +163,8 @@ static int field_of(const char *line, const char **value)
 static int header_append(sc_context *ctx, const char *path, nrrd_header *h,
                          size_t *len, size_t *cap, const char *line, size_t n)
 {
-    if (*len + n + 2 > *cap) {
-        size_t c = *cap ? *cap * 2 : 4096;
-        char *t;
-        while (c < *len + n + 2)
-            c *= 2;
-        if (!(t = sc_realloc(h->text, c)))
-            return sc_error(ctx, SC_ENOMEM, "%s: out of memory for the header",
-                            path);
-        h->text = t;
-        *cap = c;
-    }
+    if (sc_reserve(&h->text, cap, *len + n + 2, 4096))
+        return sc_error(ctx, SC_ENOMEM, "%s: out of memory for the header", path);
     memcpy(h->text + *len, line, n);
     *len += n;
     h->text[(*len)++] = '\n';
@@ -784,7 +775,6 @@ int sc_load_nrrd(sc_context *ctx, const char *path,
     sc_dtype type;
     size_t max_bytes;
     char magic[5] = {0};
-    struct stat st;
     int rc;
 
     *out = NULL;
@@ -795,14 +785,8 @@ int sc_load_nrrd(sc_context *ctx, const char *path,
 
     /* teem's readers also take PNG, VTK and plain-text tables; a file
      * named .nrrd/.nhdr must really be NRRD. */
-    f = fopen(path, "rb");
-    if (!f)
-        return sc_error(ctx, SC_EIO, "%s: cannot open: %s", path,
-                        strerror(errno));
-    if (fstat(fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {
-        fclose(f);
-        return sc_error(ctx, SC_EIO, "%s: cannot read: is a directory", path);
-    }
+    if ((rc = sc_io_open(ctx, path, &f)) != SC_OK)
+        return rc;
     if (fread(magic, 1, 4, f) != 4 || memcmp(magic, "NRRD", 4) != 0) {
         fclose(f);
         return sc_error(ctx, SC_EFORMAT,

@@ -1,4 +1,6 @@
-/* The render server's network side: one libwebsockets context serving HTTP
+/* src/server: the render server: network, sessions, protocol, workers, jail.
+ *
+ * The render server's network side: one libwebsockets context serving HTTP
  * (the browser client's files) and WebSocket (docs/protocol.md) on one
  * port, in one service thread.  The protocol and the rendering are in
  * session.c; render workers hand finished messages back through each
@@ -652,17 +654,9 @@ static void on_receive(session *s, struct lws *wsi, const void *in, size_t len)
         if (s->rx_len + len > limit) {
             s->rx_overflow = 1;
         } else {
-            if (s->rx_len + len + 1 > s->rx_cap) {
-                size_t cap = s->rx_cap ? s->rx_cap : 4096;
-                while (cap < s->rx_len + len + 1)
-                    cap *= 2;
-                unsigned char *r = sc_realloc(s->rx, cap);
-                if (!r) {
-                    s->rx_overflow = 1;
-                    goto check_final;
-                }
-                s->rx = r;
-                s->rx_cap = cap;
+            if (sc_reserve(&s->rx, &s->rx_cap, s->rx_len + len + 1, 4096)) {
+                s->rx_overflow = 1;
+                goto check_final;
             }
             memcpy(s->rx + s->rx_len, in, len);
             s->rx_len += len;
@@ -1014,11 +1008,12 @@ int sc_server_create(sc_context *ctx, const sc_server_options *opt,
         goto fail;
     }
     if (srv->opt.mpi) {
-        if (srv->opt.engine != SC_ENGINE_MPI_COLUMNS &&
-            srv->opt.engine != SC_ENGINE_MPI_BRICKS) {
+        const sc_engine_class *ec = sc_engine_class_get(srv->opt.engine);
+        if (!ec || !(ec->flags & SC_ENGINE_DISTRIBUTED)) {
+            char names[160];
+            sc_engine_list(SC_ENGINE_DISTRIBUTED, 0, names, sizeof names);
             rc = sc_error(ctx, SC_EINVAL, "serve under MPI: the engine must be "
-                          "mpi-columns or mpi-bricks (not %s)",
-                          sc_engine_name(srv->opt.engine));
+                          "%s (not %s)", names, sc_engine_name(srv->opt.engine));
             goto fail;
         }
         srv->opt.workers = 1;   /* sc_server_work is the one */

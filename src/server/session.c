@@ -146,8 +146,8 @@ static int engine_allowed(const sc_server *srv, sc_engine e)
 {
     if (srv->opt.mpi)   /* the ranks load volumes for this one engine */
         return e == srv->opt.engine;
-    return e == SC_ENGINE_THREADS || e == SC_ENGINE_SERIAL ||
-           e == SC_ENGINE_GRID || e == SC_ENGINE_RAYCAST;
+    const sc_engine_class *c = sc_engine_class_get(e);
+    return c && !(c->flags & SC_ENGINE_DISTRIBUTED);
 }
 
 json_t *sc_srv_hello_fixed(sc_context *ctx, sc_server *srv)
@@ -232,20 +232,11 @@ static int pending_jobs(session *s)
     return n;
 }
 
-static int ends_with(const char *s, const char *suffix)
-{
-    size_t n = strlen(s), m = strlen(suffix);
-    return n >= m && strcasecmp(s + n - m, suffix) == 0;
-}
-
+/* The extension the stored upload gets, so the loader picks the reader. */
 static const char *volume_ext(const char *name, const char *raw)
 {
-    static const char *const ext[] = {".nii.gz", ".nii", ".nrrd", ".den",
-                                      ".raw", NULL};   /* not .nhdr: detached */
-    for (int i = 0; ext[i]; i++)
-        if (ends_with(name, ext[i]))
-            return ext[i];
-    return raw ? ".raw" : NULL;
+    const sc_volume_ext *e = sc_volume_ext_match(name, SC_EXT_DETACHED);
+    return e ? e->ext : raw ? ".raw" : NULL;
 }
 
 /* Optional string member: 0 ok (*out may be NULL), -1 after an error. */
@@ -341,9 +332,10 @@ static void on_upload(session *s, json_t *msg, json_t *id)
         return;
     }
     if (!(ext = volume_ext(name, raw))) {
+        char list[128];
         sc_srv_send_error(s, "bad_field", id, "upload '%s': unknown format: name "
-                          "it .nii, .nii.gz, .nrrd, .den or .raw (with 'raw')",
-                          name);
+                          "it %s (with 'raw')", name,
+                          sc_volume_ext_list(list, sizeof list, SC_EXT_DETACHED));
         return;
     }
     pthread_mutex_lock(&srv->lock);
