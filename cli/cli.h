@@ -87,10 +87,4 @@ void cli_frame_free(cli_frame *f);
  * --set wins.  The error names the option. */
 int cli_frame_pipeline(sc_context *ctx, sc_pipeline *p, const cli_frame *f);
 
-/* For cli/bench.c: "WxH" (each 1..SC_MAX_IMAGE): 0 on success. */
-int cli_parse_wxh(const char *text, int *w, int *h);
-/* For cli/bench.c: --mpi-composite auto|direct|swap (sc_mpi_set_composite);
- * CLI_BAD after the message. */
-int cli_mpi_composite(const char *v);
-
 #endif

@@ -6,7 +6,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <shearcast/mpi.h>
 #include "cli.h"
 
 #define LOAD(f) offsetof(sc_load_options, f)
@@ -100,30 +99,4 @@ int cli_options_given(const char *cmd, int argc, char **argv,
                       void *user, const char *head, void (*tail)(void))
 {
     return options(cmd, argc, argv, groups, operand, user, head, tail, 0);
-}
-
-int cli_parse_wxh(const char *text, int *w, int *h)
-{
-    static const sc_option size = {{"size", .min = 1, .max = SC_MAX_IMAGE},
-                                   .parse = sc_option_wxh};
-    int wh[2];
-    if (sc_option_wxh(NULL, &size, "--size", text, wh))
-        return -1;
-    *w = wh[0];
-    *h = wh[1];
-    return 0;
-}
-
-
-int cli_mpi_composite(const char *v)
-{
-    if (!strcmp(v, "auto"))
-        sc_mpi_set_composite(SC_MPI_COMPOSITE_AUTO);
-    else if (!strcmp(v, "direct"))
-        sc_mpi_set_composite(SC_MPI_COMPOSITE_DIRECT);
-    else if (!strcmp(v, "swap"))
-        sc_mpi_set_composite(SC_MPI_COMPOSITE_SWAP);
-    else
-        return cli_usage_error("--mpi-composite '%s': expected auto, direct or swap", v);
-    return CLI_OK;
 }

@@ -116,11 +116,12 @@ static int set_engine(session *s, set_state *st, sc_context *ctx, json_t *v, jso
         return SET_SENT;
     }
     if (!sc_srv_engine_allowed(s->srv, st->ro.engine)) {
+        char names[160];
+        sc_engine_list(0, SC_ENGINE_DISTRIBUTED, names, sizeof names);
         sc_srv_send_error(s, "bad_field", id, "set: engine %s is not "
                           "available in this server (valid: %s)",
                           sc_engine_name(st->ro.engine),
-                          s->srv->opt.mpi ? sc_engine_name(s->srv->opt.engine)
-                                          : "threads, serial, grid, raycast");
+                          s->srv->opt.mpi ? sc_engine_name(s->srv->opt.engine) : names);
         return SET_SENT;
     }
     return SET_OK;
