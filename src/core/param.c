@@ -58,24 +58,30 @@ static int store_string(sc_context *ctx, const sc_param *p, void *priv,
     return SC_OK;
 }
 
+/* Stores a value of p's type into priv: the default (from NULL) or src's
+ * field; strings are copied. */
+static int store(sc_context *ctx, const sc_param *p, void *priv, const void *src)
+{
+    switch (p->type) {
+    case SC_PARAM_BOOL:
+    case SC_PARAM_INT:
+    case SC_PARAM_ENUM:
+        *FIELD(priv, p, int) = src ? *CFIELD(src, p, int) : (int)p->def.i;
+        break;
+    case SC_PARAM_FLOAT:
+        *FIELD(priv, p, double) = src ? *CFIELD(src, p, double) : p->def.d;
+        break;
+    case SC_PARAM_STRING:
+        return store_string(ctx, p, priv, src ? *CFIELD(src, p, char *) : p->def.s);
+    }
+    return SC_OK;
+}
+
 int sc_param_defaults(sc_context *ctx, const sc_param *table, void *priv)
 {
-    for (const sc_param *p = table; p && p->name; p++) {
-        switch (p->type) {
-        case SC_PARAM_BOOL:
-        case SC_PARAM_INT:
-        case SC_PARAM_ENUM:
-            *FIELD(priv, p, int) = (int)p->def.i;
-            break;
-        case SC_PARAM_FLOAT:
-            *FIELD(priv, p, double) = p->def.d;
-            break;
-        case SC_PARAM_STRING:
-            if (store_string(ctx, p, priv, p->def.s))
-                return ctx ? ctx->code : SC_ENOMEM;
-            break;
-        }
-    }
+    for (const sc_param *p = table; p && p->name; p++)
+        if (store(ctx, p, priv, NULL))
+            return ctx ? ctx->code : SC_ENOMEM;
     return SC_OK;
 }
 
@@ -93,22 +99,9 @@ int sc_param_copy(sc_context *ctx, const sc_param *table, void *dst,
                   const void *src)
 {
     for (const sc_param *p = table; p && p->name; p++) {
-        switch (p->type) {
-        case SC_PARAM_BOOL:
-        case SC_PARAM_INT:
-        case SC_PARAM_ENUM:
-            *FIELD(dst, p, int) = *CFIELD(src, p, int);
-            break;
-        case SC_PARAM_FLOAT:
-            *FIELD(dst, p, double) = *CFIELD(src, p, double);
-            break;
-        case SC_PARAM_STRING: {
-            int rc = store_string(ctx, p, dst, *CFIELD(src, p, char *));
-            if (rc)
-                return rc;
-            break;
-        }
-        }
+        int rc = store(ctx, p, dst, src);
+        if (rc)
+            return rc;
     }
     return SC_OK;
 }

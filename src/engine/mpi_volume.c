@@ -24,31 +24,30 @@
 #include "engine/mpi_volume.h"
 #include "core/alloc.h"
 
+/* The fields a header carries, copied the same way in both directions. */
+#define HEADER_COPY(to, from)                                                 \
+    do {                                                                      \
+        memcpy((to)->dim, (from)->dim, sizeof (to)->dim);                     \
+        memcpy((to)->spacing, (from)->spacing, sizeof (to)->spacing);         \
+        (to)->slope = (from)->slope;                                          \
+        (to)->inter = (from)->inter;                                          \
+        (to)->vmin = (from)->vmin;                                            \
+        (to)->vmax = (from)->vmax;                                            \
+        memcpy((to)->orientation, (from)->orientation, sizeof (to)->orientation); \
+        memcpy((to)->format, (from)->format, sizeof (to)->format);            \
+    } while (0)
+
 void sc_mpi_header_of(const sc_volume *v, sc_mpi_header *h)
 {
     memset(h, 0, sizeof *h);
-    memcpy(h->dim, v->dim, sizeof h->dim);
+    HEADER_COPY(h, v);
     h->type = (int)v->type;
-    memcpy(h->spacing, v->spacing, sizeof h->spacing);
-    h->slope = v->slope;
-    h->inter = v->inter;
-    h->vmin = v->vmin;
-    h->vmax = v->vmax;
-    memcpy(h->orientation, v->orientation, sizeof h->orientation);
-    memcpy(h->format, v->format, sizeof h->format);
 }
 
 void sc_mpi_header_to(const sc_mpi_header *h, sc_volume *v)
 {
-    memcpy(v->dim, h->dim, sizeof v->dim);
+    HEADER_COPY(v, h);
     v->type = (sc_dtype)h->type;
-    memcpy(v->spacing, h->spacing, sizeof v->spacing);
-    v->slope = h->slope;
-    v->inter = h->inter;
-    v->vmin = h->vmin;
-    v->vmax = h->vmax;
-    memcpy(v->orientation, h->orientation, sizeof v->orientation);
-    memcpy(v->format, h->format, sizeof v->format);
     v->orientation[sizeof v->orientation - 1] = '\0';
     v->format[sizeof v->format - 1] = '\0';
 }
