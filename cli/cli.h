@@ -75,9 +75,11 @@ typedef struct cli_frame {
     int composite;             /* --mpi-composite: sc_mpi_composite, -1: not given */
 } cli_frame;
 extern const sc_option cli_frame_options[];
-/* The engines' own options (render only): --ray-step, --threads,
- * --generic, --mpi-composite, into the same cli_frame. */
-extern const sc_option cli_engine_options[];
+/* The engines' own options (render only), from the engine classes'
+ * parameter tables (--ray-step, --threads, --generic), and
+ * --mpi-composite, into the same cli_frame. */
+const sc_option *cli_engine_options(void);
+extern const sc_option cli_composite_options[];
 /* The end of the help of render and client: the engines. */
 void cli_print_engines(void);
 void cli_frame_init(cli_frame *f);

@@ -5,6 +5,7 @@
 #include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <shearcast/mpi.h>
 #include "cli.h"
 
@@ -62,22 +63,84 @@ static const sc_enum_item composites[] = {
     {"swap", "binary swap"},
     {NULL}};
 
-/* What the engine classes will declare for themselves. */
-const sc_option cli_engine_options[] = {
-    {{"ray-step", "raycast engine: step in object units\n"
-      "(default 0.25 x smallest spacing)", .offset = F(ro.ray_step)},
-     .metavar = "S", .parse = sc_option_positive},
-    {{"threads", "worker threads (threads/grid: default all cores;\n"
-      "MPI engines: per rank, default 1)", SC_PARAM_INT, F(ro.threads),
-      {.i = 0}, 1, 1024}, .metavar = "N"},
-    {{"generic", "threads/grid engines: run the handlers, no fused kernels",
-      SC_PARAM_BOOL, F(ro.generic)}},
+/* --mpi-composite: a process-wide setting of the mpi-bricks engine
+ * (sc_mpi_set_composite), not a render option. */
+const sc_option cli_composite_options[] = {
     {{"mpi-composite", "mpi-bricks: composite the bricks by\n"
       "direct-send to rank 0 or binary swap (default auto:\n"
       "whichever moves fewer bytes on the critical path)", SC_PARAM_ENUM,
       F(composite), {.i = -1}, .items = composites},
      .metavar = "auto|direct|swap"},
     {{NULL}}};
+
+/* The engines' own options, walked out of their classes' parameter
+ * tables (over sc_render_options): one option per name ("ray_step" is
+ * --ray-step) with the class's type, default and range, its help each
+ * distinct help prefixed by the engines that read it. */
+#define MAX_ENGINE_OPTIONS 8
+#define MAX_HELPS 4
+static struct engine_option {
+    char name[32], help[512];
+    struct { const char *text; char engines[96]; } helps[MAX_HELPS];
+    int nhelps;
+} engine_meta[MAX_ENGINE_OPTIONS];
+static sc_option engine_options[MAX_ENGINE_OPTIONS + 1];
+
+static void add_engine_param(int *n, const sc_engine_class *c, const sc_param *p)
+{
+    struct engine_option *m;
+    char name[32];
+    int k, h;
+    snprintf(name, sizeof name, "%s", p->name);
+    for (char *q = name; *q; q++)
+        if (*q == '_')
+            *q = '-';
+    for (k = 0; k < *n && strcmp(engine_meta[k].name, name); k++)
+        ;
+    if (k == MAX_ENGINE_OPTIONS)
+        return;   /* tests/test_engine_table.c keeps the classes below it */
+    m = &engine_meta[k];
+    if (k == *n) {
+        (*n)++;
+        memcpy(m->name, name, sizeof name);
+        engine_options[k].p = *p;
+        engine_options[k].p.name = m->name;
+        engine_options[k].p.help = m->help;
+        engine_options[k].p.offset += offsetof(cli_frame, ro);
+        engine_options[k].metavar = p->type == SC_PARAM_BOOL  ? NULL
+                                    : p->type == SC_PARAM_INT ? "N"
+                                                              : "X";
+    }
+    for (h = 0; h < m->nhelps && strcmp(m->helps[h].text, p->help); h++)
+        ;
+    if (h == MAX_HELPS)
+        return;
+    if (h == m->nhelps)
+        m->helps[m->nhelps++].text = p->help;
+    size_t len = strlen(m->helps[h].engines);
+    snprintf(m->helps[h].engines + len, sizeof m->helps[h].engines - len, "%s%s",
+             len ? ", " : "", c->name);
+}
+
+const sc_option *cli_engine_options(void)
+{
+    int n = 0;
+    if (engine_options[0].p.name)
+        return engine_options;
+    for (int e = 0; e < SC_ENGINE_COUNT; e++) {
+        const sc_engine_class *c = sc_engine_class_get((sc_engine)e);
+        for (const sc_param *p = c->params; p && p->name; p++)
+            add_engine_param(&n, c, p);
+    }
+    for (int k = 0; k < n; k++) {
+        struct engine_option *m = &engine_meta[k];
+        size_t len = 0;
+        for (int h = 0; h < m->nhelps && len < sizeof m->help; h++)
+            len += (size_t)snprintf(m->help + len, sizeof m->help - len, "%s%s: %s",
+                                    h ? "\n" : "", m->helps[h].engines, m->helps[h].text);
+    }
+    return engine_options;
+}
 
 void cli_print_engines(void)
 {

@@ -49,7 +49,8 @@ static int render_parse(int argc, char **argv, render_args *a)
     sc_context ctx = {0};
     const sc_option_group groups[] = {
         {NULL, render_output, a}, {NULL, cli_frame_options, &a->f},
-        {NULL, cli_engine_options, &a->f}, {NULL, render_run, a},
+        {NULL, cli_engine_options(), &a->f}, {NULL, cli_composite_options, &a->f},
+        {NULL, render_run, a},
         CLI_LOAD_GROUP(&a->lopt), {NULL}};
     int st = cli_options("render", argc, argv, groups, cli_one_operand, &a->in,
                          render_head, cli_print_engines);

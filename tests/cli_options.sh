@@ -78,11 +78,11 @@ expect_error "serve --port last" "serve: --port needs a value (PORT)" "$bin" ser
 expect_error "serve --port --data" "serve: --port needs a value" "$bin" serve --port --data "$tmp"
 
 # --- ranges: the option and the range in the message, both spellings
-expect_error "render --threads 0" "--threads: 0 is out of range [1, 1024]" "$bin" render $d -o "$tmp/x.png" --threads 0
-expect_error "render --threads=x" "--threads: 'x' is not an integer (range [1, 1024])" "$bin" render $d -o "$tmp/x.png" --threads=x
+expect_error "render --threads 2000" "--threads: 2000 is out of range [0, 1024]" "$bin" render $d -o "$tmp/x.png" --threads 2000
+expect_error "render --threads=x" "--threads: 'x' is not an integer (range [0, 1024])" "$bin" render $d -o "$tmp/x.png" --threads=x
 expect_error "render --size=0x5" "--size '0x5': expected WxH, each 1..16384" "$bin" render $d -o "$tmp/x.png" --size=0x5
 expect_error "render --size 99999x5" "--size '99999x5': expected WxH, each 1..16384" "$bin" render $d -o "$tmp/x.png" --size 99999x5
-expect_error "render --ray-step 0" "--ray-step '0': expected a number > 0" "$bin" render $d -o "$tmp/x.png" --ray-step 0
+expect_error "render --ray-step -1" "--ray-step: -1 is out of range [0, 1e+30]" "$bin" render $d -o "$tmp/x.png" --ray-step -1
 expect_error "render --mpi-composite" "--mpi-composite: unknown value 'ring' (valid: auto, direct, swap)" \
   "$bin" render $d -o "$tmp/x.png" --mpi-composite ring
 expect_error "render --timings=csv" "--timings: unknown value 'csv' (valid: table, json)" "$bin" render $d -o "$tmp/x.png" --timings=csv
@@ -112,6 +112,21 @@ for opt in $(grep -oh -- '--[a-z][a-z0-9-]*' "$src/docs/protocol.md" "$src/READM
 done
 [ -z "$missing" ] && pass "docs/protocol.md and README.md name only options the help lists" ||
   fail "options in the docs that no --help lists:$missing"
+# the engine options are the engine classes' parameter tables: each
+# engine's every parameter is an option of render's help (ray_step as
+# --ray-step) that names the engine
+eng_missing=$("$bin" handlers --json | python3 -c '
+import json, sys
+help = open(sys.argv[1]).read().split("\n")
+for e in json.load(sys.stdin)["engines"]:
+    for p in e["params"]:
+        opt = "--" + p["name"].replace("_", "-")
+        lines = [i for i, l in enumerate(help) if l.strip().startswith(opt + " ") or l.strip() == opt]
+        if not lines or not any(e["name"] in l for l in help[lines[0]:lines[0] + 3]):
+            print(e["name"], opt)
+' "$tmp/help-render.txt")
+[ -z "$eng_missing" ] && pass "render --help lists every engine parameter with its engines" ||
+  fail "engine parameters missing from render --help: $eng_missing"
 
 if [ $fails -ne 0 ]; then echo "cli_options: $fails failed"; exit 1; fi
 echo "cli_options: all passed"
