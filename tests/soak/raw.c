@@ -5,11 +5,12 @@
 
 /* ---- raw WebSocket over TCP ---------------------------------------------- */
 
-static int write_all(int fd, const void *p, size_t n)
+/* Sends (send != 0) or receives exactly n bytes; -1 on an error or EOF. */
+static int xfer_all(int fd, void *p, size_t n, int send_)
 {
-    const unsigned char *b = p;
+    unsigned char *b = p;
     while (n) {
-        ssize_t k = send(fd, b, n, MSG_NOSIGNAL);
+        ssize_t k = send_ ? send(fd, b, n, MSG_NOSIGNAL) : recv(fd, b, n, 0);
         if (k < 0 && errno == EINTR)
             continue;
         if (k <= 0)
@@ -20,19 +21,14 @@ static int write_all(int fd, const void *p, size_t n)
     return 0;
 }
 
+static int write_all(int fd, const void *p, size_t n)
+{
+    return xfer_all(fd, (void *)p, n, 1);
+}
+
 static int read_exact(int fd, void *p, size_t n)
 {
-    unsigned char *b = p;
-    while (n) {
-        ssize_t k = recv(fd, b, n, 0);
-        if (k < 0 && errno == EINTR)
-            continue;
-        if (k <= 0)
-            return -1;
-        b += k;
-        n -= (size_t)k;
-    }
-    return 0;
+    return xfer_all(fd, p, n, 0);
 }
 
 /* A WebSocket upgrade on a new socket (rcvbuf: SO_RCVBUF before connect,
