@@ -198,6 +198,19 @@ done:
     sc_volume_destroy(&vj);
 }
 
+/* The block's centre (object (0,0,0): the pixel centre of (W/2, H/2))
+ * against the slab's value; frees img. */
+static void check_block(sc_image *img, sc_engine eng, const char *mode, const char *what,
+                        const char *formula, double expect, double tol)
+{
+    float got = img->px[3 * ((size_t)(img->height / 2) * img->width + img->width / 2)];
+    printf("nz=1 %s %s at the block: %.4f, expected %.4f\n", sc_engine_name(eng), mode,
+           got, expect);
+    TU_CHECK(fabs(got - expect) <= tol, "%s: slab %s %.4f, expected %s = %.4f "
+             "(tolerance %.2f)", sc_engine_name(eng), what, got, formula, expect, tol);
+    sc_image_destroy(&img);
+}
+
 /* --pan (sc_view.pan): the image centre looks at eye point (px, py), so
  * the picture moves by (−zoom·px, +zoom·py) pixels, in every engine. */
 static void pan_tests(sc_context *ctx)
@@ -299,14 +312,7 @@ static void slab_tests(sc_context *ctx)
             TU_OK(ctx, tu_render(ctx, vol, &rs, &img, NULL));
             if (!img)
                 continue;
-            float got = img->px[3 * ((size_t)(H / 2) * W + W / 2)];
-            printf("nz=1 %s ea at the block: %.4f, expected %.4f\n",
-                   sc_engine_name(eng), got, expect);
-            TU_CHECK(fabs(got - expect) <= tol,
-                     "%s: slab ea %.4f, expected 1-(1-amax)^sz = %.4f "
-                     "(tolerance %.2f)", sc_engine_name(eng), got, expect,
-                     tol);
-            sc_image_destroy(&img);
+            check_block(img, eng, "ea", "ea", "1-(1-amax)^sz", expect, tol);
         }
     }
 
@@ -321,15 +327,7 @@ static void slab_tests(sc_context *ctx)
                                    xray_kv);
             if (!img)
                 continue;
-            /* block centre: object (0,0,0) -> pixel centre of (W/2, H/2) */
-            float got = img->px[3 * ((size_t)(H / 2) * W + W / 2)];
-            printf("nz=1 %s xray at the block: %.4f, expected %.4f\n",
-                   sc_engine_name(eng), got, expect);
-            TU_CHECK(fabs(got - expect) <= tol,
-                     "%s: slab X-ray %.4f, expected 1-exp(-gain*sz) = %.4f "
-                     "(tolerance %.2f)", sc_engine_name(eng), got, expect,
-                     tol);
-            sc_image_destroy(&img);
+            check_block(img, eng, "xray", "X-ray", "1-exp(-gain*sz)", expect, tol);
         }
     }
     sc_volume_destroy(&vol);
