@@ -116,16 +116,6 @@ int sc_load_den(sc_context *ctx, const char *path,
                                   "truncated", path, got, (long long)nvox);
         goto fail;
     }
-    fclose(f);
-    f = NULL;
-    if ((rc = sc_volume_finish(ctx, vol, path, "den")) != SC_OK)
-        goto fail;
-    *out = vol;
-    return SC_OK;
-
 fail:
-    if (f)
-        fclose(f);
-    sc_volume_destroy(&vol);
-    return rc;
+    return sc_io_end(ctx, f, rc, &vol, path, "den", out);
 }

@@ -67,6 +67,12 @@ char *sc_volume_ext_list(char *buf, size_t size, unsigned skip);
  * or "is a directory".  *out is the caller's to fclose. */
 int sc_io_open(sc_context *ctx, const char *path, FILE **out);
 
+/* The end of a reader that read vol's voxels from f: closes f (may be
+ * NULL); with rc == SC_OK finishes vol (sc_volume_finish with format) into
+ * *out, else (or when that fails) destroys it.  Returns the status. */
+int sc_io_end(sc_context *ctx, FILE *f, int rc, sc_volume **vol, const char *path,
+              const char *format, sc_volume **out);
+
 /* Where a NIfTI file's chosen volume lies (sc_nifti_probe). */
 typedef struct sc_nifti_layout {
     int64_t offset;        /* byte offset of its first voxel in the file */

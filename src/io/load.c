@@ -89,6 +89,20 @@ int sc_io_open(sc_context *ctx, const char *path, FILE **out)
     return SC_OK;
 }
 
+int sc_io_end(sc_context *ctx, FILE *f, int rc, sc_volume **vol, const char *path,
+              const char *format, sc_volume **out)
+{
+    if (f)
+        fclose(f);
+    if (rc == SC_OK && (rc = sc_volume_finish(ctx, *vol, path, format)) == SC_OK) {
+        *out = *vol;
+        *vol = NULL;
+        return SC_OK;
+    }
+    sc_volume_destroy(vol);
+    return rc;
+}
+
 /* "demo", "demo:NAME", "demo:NAME:N". */
 static int load_demo(sc_context *ctx, const char *spec, size_t max_bytes,
                      sc_volume **out)

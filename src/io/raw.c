@@ -150,19 +150,8 @@ int sc_load_raw(sc_context *ctx, const char *path,
                             "(truncated)", path, (long long)bytes);
         goto fail;
     }
-    fclose(f);
-    f = NULL;
     if (big != sc_host_is_big_endian())
         sc_swap_bytes(vol->data, nvox, esize);
-
-    if ((rc = sc_volume_finish(ctx, vol, path, "raw")) != SC_OK)
-        goto fail;
-    *out = vol;
-    return SC_OK;
-
 fail:
-    if (f)
-        fclose(f);
-    sc_volume_destroy(&vol);
-    return rc;
+    return sc_io_end(ctx, f, rc, &vol, path, "raw", out);
 }
