@@ -411,42 +411,35 @@ static void test_nifti_bad(void)
         free(data);
     }
 
-    /* zero and negative dims */
-    s = nii_default(1, SC_U8);
-    s.dim[1] = 0;
-    expect_fail(write_nifti("dim0.nii", &s, SC_U8, 0), SC_EFORMAT,
-                "dim[1]=0, expected 1..65535");
-    s = nii_default(2, SC_U8);
-    s.dim[2] = -3;
-    expect_fail(write_nifti("dimneg.nii", &s, SC_U8, 0), SC_EFORMAT,
-                "dim[2]=-3, expected 1..65535");
-    s = nii_default(1, SC_U8);
-    s.dim[0] = 9;
-    expect_fail(write_nifti("ndim9.nii", &s, SC_U8, 0), SC_EFORMAT,
-                "dim[0]=9, expected 1..7");
-    s = nii_default(2, SC_U8);
-    s.dim[1] = 70000;
-    expect_fail(write_nifti("dimbig.nii", &s, SC_U8, 0), SC_EFORMAT,
-                "dim[1]=70000, expected 1..65535");
-    s = nii_default(2, SC_U8);
-    s.dim[0] = 4;
-    s.dim[4] = 0;
-    expect_fail(write_nifti("dim4zero.nii", &s, SC_U8, 0), SC_EFORMAT,
-                "dim[4]=0");
-    /* dims whose product overflows 64 bits */
-    s = nii_default(2, SC_F64);
-    s.dim[0] = 7;
-    s.dim[1] = s.dim[2] = s.dim[3] = 65535;
-    s.dim[4] = s.dim[5] = (int64_t)1 << 20;
-    s.dim[6] = s.dim[7] = 1;
-    expect_fail(write_nifti("overflow.nii", &s, SC_F64, 0), SC_EFORMAT,
-                "overflows");
-    /* 5-D */
-    s = nii_default(1, SC_U8);
-    s.dim[0] = 5;
-    s.dim[5] = 2;
-    expect_fail(write_nifti("five.nii", &s, SC_U8, 0), SC_EUNSUPPORTED,
-                "dim[5]=2");
+    /* bad dims, each on a file that is otherwise the default: zero and
+     * negative, too many, too large, a zero 4th, a product that overflows
+     * 64 bits, and 5-D */
+    static const struct {
+        const char *file;
+        int version;
+        sc_dtype type;
+        int64_t dim[8];    /* 0 keeps the default, -9 writes 0 */
+        int code;
+        const char *msg;
+    } bad_dims[] = {
+        {"dim0.nii", 1, SC_U8, {0, -9}, SC_EFORMAT, "dim[1]=0, expected 1..65535"},
+        {"dimneg.nii", 2, SC_U8, {0, 0, -3}, SC_EFORMAT, "dim[2]=-3, expected 1..65535"},
+        {"ndim9.nii", 1, SC_U8, {9}, SC_EFORMAT, "dim[0]=9, expected 1..7"},
+        {"dimbig.nii", 2, SC_U8, {0, 70000}, SC_EFORMAT, "dim[1]=70000, expected 1..65535"},
+        {"dim4zero.nii", 2, SC_U8, {4, 0, 0, 0, -9}, SC_EFORMAT, "dim[4]=0"},
+        {"overflow.nii", 2, SC_F64,
+         {7, 65535, 65535, 65535, (int64_t)1 << 20, (int64_t)1 << 20, 1, 1}, SC_EFORMAT,
+         "overflows"},
+        {"five.nii", 1, SC_U8, {5, 0, 0, 0, 0, 2}, SC_EUNSUPPORTED, "dim[5]=2"},
+    };
+    for (size_t c = 0; c < sizeof bad_dims / sizeof bad_dims[0]; c++) {
+        s = nii_default(bad_dims[c].version, bad_dims[c].type);
+        for (int d = 0; d < 8; d++)
+            if (bad_dims[c].dim[d])
+                s.dim[d] = bad_dims[c].dim[d] == -9 ? 0 : bad_dims[c].dim[d];
+        expect_fail(write_nifti(bad_dims[c].file, &s, bad_dims[c].type, 0), bad_dims[c].code,
+                    bad_dims[c].msg);
+    }
 
     /* over the memory limit (checked before reading: no data needed) */
     s = nii_default(1, SC_U16);
