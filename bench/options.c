@@ -1,160 +1,173 @@
-/* The options of `shearcast bench` and `bench --mpi`: one table each,
- * walked by one parser (--opt value and --opt=value) and by the help. */
-#include <errno.h>
-#include <math.h>
+/* The options of `shearcast bench` and `bench --mpi`: one sc_option table
+ * each (include/shearcast/option.h), parsed by sc_option_parse and listed
+ * by sc_option_help like every other command's.  The defaults stay where
+ * each mode sets up its state (main.c, mpi.c); the tables carry the names,
+ * types, ranges and help. */
 #include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 #include <shearcast/mpi.h>
+#include <shearcast/option.h>
 #include "suite.h"
 
-typedef enum { OPT_FLAG, OPT_TEXT, OPT_CALL } bopt_kind;
+#define B(f) offsetof(bench, f)
 
-typedef struct bopt {
-    const char *name;      /* "--frames" */
-    const char *alias;     /* "-h", or NULL */
-    const char *arg;       /* the value's name in the help; NULL: a flag */
-    bopt_kind kind;
-    size_t offset;         /* in bench: OPT_FLAG's int, OPT_TEXT's const char * */
-    int value;             /* OPT_FLAG: what it stores */
-    int (*set)(bench *b, const char *opt, const char *v);  /* OPT_CALL; NULL: nothing */
-    const char *help;      /* lines; NULL: not listed */
-} bopt;
-
-#define FLAG(name, field, v, help) {name, NULL, NULL, OPT_FLAG, offsetof(bench, field), v, NULL, help}
-#define TEXT(name, arg, field, help) {name, NULL, arg, OPT_TEXT, offsetof(bench, field), 0, NULL, help}
-#define CALL(name, arg, fn, help) {name, NULL, arg, OPT_CALL, 0, 0, fn, help}
-
-typedef struct boptset {
-    const bopt *opts;
-    int width;             /* of the option column in the help */
-    const char *head, *tail;
-    const char *unknown;   /* the message, with %s for the option */
-} boptset;
-
-static int parse_int(const char *opt, const char *v, long lo, long hi, int *out)
+/* --engines LIST into b->eng; errors name the option by label. */
+static int engines_set(sc_context *ctx, bench *b, const char *label,
+                       const char *list)
 {
-    char *end;
-    errno = 0;
-    long n = strtol(v, &end, 10);
-    if (end == v || *end || errno || n < lo || n > hi)
-        return bench_fail("bench: %s '%s': expected an integer %ld..%ld", opt, v, lo, hi);
-    *out = (int)n;
-    return BENCH_OK;
-}
-
-static int set_help(bench *b, const char *opt, const char *v)
-{
-    return BENCH_HELP;
-}
-
-static int set_out(bench *b, const char *opt, const char *v)
-{
-    if (!*v)
-        return bench_fail("bench: --out: empty folder name");
-    b->outdir = v;
-    return BENCH_OK;
-}
-
-static int set_frames(bench *b, const char *opt, const char *v)
-{
-    return parse_int(opt, v, 1, 100000, &b->frames);
-}
-
-static int set_threads_max(bench *b, const char *opt, const char *v)
-{
-    return parse_int(opt, v, 1, MAX_THREADS, &b->threads_max);
-}
-
-static int set_threads(bench *b, const char *opt, const char *v)
-{
-    return parse_int(opt, v, 1, 1024, &b->mpi_threads);
-}
-
-static int set_engines(bench *b, const char *opt, const char *v)
-{
-    return parse_engines(b, v);
-}
-
-static int set_size(bench *b, const char *opt, const char *v)
-{
-    char *x, *end;
-    long w = strtol(v, &x, 10), h = 0;
-    int ok = x != v && (*x == 'x' || *x == 'X');
-    if (ok) {
-        h = strtol(x + 1, &end, 10);
-        ok = end != x + 1 && !*end && w >= 1 && h >= 1 && w <= SC_MAX_IMAGE &&
-             h <= SC_MAX_IMAGE;
+    const char *s = list;
+    b->neng = 0;
+    while (*s) {
+        char name[64];
+        size_t n = strcspn(s, ",");
+        if (n == 0 || n >= sizeof name)
+            return sc_error(ctx, SC_EINVAL, "%s '%s': expected comma-separated "
+                            "engine names", label, list);
+        memcpy(name, s, n);
+        name[n] = 0;
+        sc_engine e;
+        if (sc_engine_parse(ctx, name, &e))
+            return sc_error_prefix(ctx, label);
+        if (b->neng >= MAX_ENGINES)
+            return sc_error(ctx, SC_EINVAL, "%s: at most %d", label, MAX_ENGINES);
+        b->eng[b->neng].id = e;
+        b->eng[b->neng].name = sc_engine_name(e);
+        b->eng[b->neng].threaded = strcmp(name, "serial") && strcmp(name, "raycast");
+        b->neng++;
+        s += n;
+        if (*s == ',')
+            s++;
     }
-    if (!ok)
-        return bench_fail("bench: --size '%s': expected WxH, each 1..%d", v, SC_MAX_IMAGE);
-    b->width = (int)w;
-    b->height = (int)h;
+    if (b->neng == 0)
+        return sc_error(ctx, SC_EINVAL, "%s '%s': no engine", label, list);
+    return SC_OK;
+}
+
+/* Value parsers.  Those that fill more than one field have offset 0: their
+ * field is the bench itself. */
+
+static int set_engines(sc_context *ctx, const sc_option *o, const char *label,
+                       const char *text, void *field)
+{
+    return engines_set(ctx, field, label, text);
+}
+
+static int set_size(sc_context *ctx, const sc_option *o, const char *label,
+                    const char *text, void *field)
+{
+    bench *b = field;
+    int wh[2];
+    if (sc_option_wxh(ctx, o, label, text, wh))
+        return ctx->code;
+    b->width = wh[0];
+    b->height = wh[1];
     b->size_given = 1;
-    return BENCH_OK;
+    return SC_OK;
 }
 
-static int set_anchor_timeout(bench *b, const char *opt, const char *v)
+/* Seconds in (0, p.max]. */
+static int set_seconds(sc_context *ctx, const sc_option *o, const char *label,
+                       const char *text, void *field)
 {
-    char *end;
-    double s = strtod(v, &end);
-    if (end == v || *end || !isfinite(s) || s <= 0 || s > 86400)
-        return bench_fail("bench: --anchor-timeout '%s': expected seconds (0..86400]", v);
-    b->anchor_timeout = s;
-    return BENCH_OK;
+    double s;
+    if (sc_option_positive(ctx, o, label, text, &s) || s > o->p.max)
+        return sc_error(ctx, SC_EINVAL, "%s '%s': expected seconds (0..%.0f]",
+                        label, text, o->p.max);
+    *(double *)field = s;
+    return SC_OK;
 }
 
-static int set_composite(bench *b, const char *opt, const char *v)
+/* o's text parsed as an int-valued sc_param type (BOOL, ENUM: p.items)
+ * into *out. */
+static int parse_int_as(sc_context *ctx, const sc_option *o, const char *label,
+                        sc_param_type type, const char *text, int *out)
 {
-    static const struct {
-        const char *name;
-        sc_mpi_composite how;
-    } how[] = {{"auto", SC_MPI_COMPOSITE_AUTO},
-               {"direct", SC_MPI_COMPOSITE_DIRECT},
-               {"swap", SC_MPI_COMPOSITE_SWAP}};
-    for (size_t i = 0; i < sizeof how / sizeof how[0]; i++)
-        if (!strcmp(v, how[i].name)) {
-            sc_mpi_set_composite(how[i].how);
-            return BENCH_OK;
-        }
-    return bench_fail("--mpi-composite '%s': expected auto, direct or swap", v);
+    sc_param p = o->p;
+    p.type = type;
+    p.offset = 0;
+    return sc_param_parse_as(ctx, label, &p, text, out);
 }
 
-static const bopt bench_opts[] = {
-    CALL("--out", "DIR", set_out, "output folder (default out/bench)"),
-    FLAG("--quick", quick, 1, "skip the 512^3 phantom"),
-    FLAG("--tiny", tiny, 1, NULL),   /* hidden: 48^3 phantom only (tests) */
-    CALL("--frames", "N", set_frames,
-         "timed frames per run (default 10; the 512^3\n"
-         "phantom and the sweep use about half)"),
-    CALL("--threads-max", "N", set_threads_max, "thread counts 1..N (default: all cores)"),
-    FLAG("--anchors", anchors, 1,
-         "run the VolPack and VTK anchors (default when\n"
-         "either is available), 3 rounds alternating with ours"),
-    FLAG("--no-anchors", anchors, 0, "do not run them"),
-    TEXT("--cases", "FILTER", filter,
-         "only cases whose id matches: comma-separated\n"
-         "patterns, each a substring or a glob with * ? [\n"
-         "(ids: VOLUME/VIEW/MODE/RESAMPLE, VOLUME/sweep/MODE,\n"
-         "VOLUME/VIEW/MODE/anchor; e.g. ch2-256/frontal/ea)"),
-    CALL("--engines", "LIST", set_engines,
-         "engines to time (default: serial and every\n"
-         "threaded engine; serial runs once per case)"),
-    CALL("--size", "WxH", set_size, "image size (default 512x512)"),
-    CALL("--anchor-timeout", "S", set_anchor_timeout,
-         "seconds before an anchor run is killed and\n"
-         "reported as timeout (default 300)"),
-    FLAG("--no-plot", plot, 0, "do not run bench/plot.py"),
-    /* bench_main dispatches on --mpi before this table is read */
-    CALL("--mpi", NULL, NULL,
-         "the MPI table instead (mpirun -n N shearcast bench\n"
-         "--mpi; see shearcast bench --mpi --help)"),
-    {"--help", "-h", NULL, OPT_CALL, 0, 0, set_help, "this text"},
-    {NULL, NULL, NULL, OPT_FLAG, 0, 0, NULL, NULL},
-};
+/* --no-X: a flag that stores the negation of its bool into an int. */
+static int set_negated(sc_context *ctx, const sc_option *o, const char *label,
+                       const char *text, void *field)
+{
+    int on;
+    if (parse_int_as(ctx, o, label, SC_PARAM_BOOL, text, &on))
+        return ctx->code;
+    *(int *)field = !on;
+    return SC_OK;
+}
 
-static const boptset bench_set = {
-    bench_opts, 21,
+/* --mpi-composite: one of p.items, in sc_mpi_composite's order. */
+static int set_composite(sc_context *ctx, const sc_option *o, const char *label,
+                         const char *text, void *field)
+{
+    int how;
+    if (parse_int_as(ctx, o, label, SC_PARAM_ENUM, text, &how))
+        return ctx->code;
+    sc_mpi_set_composite((sc_mpi_composite)how);
+    return SC_OK;
+}
+
+/* --mpi: bench_main dispatches on it before any table is read. */
+static int set_nothing(sc_context *ctx, const sc_option *o, const char *label,
+                       const char *text, void *field)
+{
+    return SC_OK;
+}
+
+/* The help's own entry: sc_option_parse takes -h and --help before the
+ * tables, so only "--help=VALUE" gets here. */
+static int set_help(sc_context *ctx, const sc_option *o, const char *label,
+                    const char *text, void *field)
+{
+    return sc_error(ctx, SC_EINVAL, "%s takes no value", label);
+}
+
+static const sc_enum_item composites[] = {
+    {"auto", "whichever moves fewer bytes on the critical path"},
+    {"direct", "direct-send to rank 0"},
+    {"swap", "binary swap"},
+    {NULL}};
+
+static const sc_option bench_table[] = {
+    {{"out", "output folder (default out/bench)", SC_PARAM_STRING, B(outdir)},
+     .metavar = "DIR"},
+    {{"quick", "skip the 512^3 phantom", SC_PARAM_BOOL, B(quick)}},
+    {{"tiny", "48^3 phantom only (tests)", SC_PARAM_BOOL, B(tiny),
+      .flags = SC_PARAM_ADVANCED}},
+    {{"frames", "timed frames per run (default 10; the 512^3\n"
+      "phantom and the sweep use about half)", SC_PARAM_INT, B(frames), {0}, 1,
+      100000}, .metavar = "N"},
+    {{"threads-max", "thread counts 1..N (default: all cores)", SC_PARAM_INT,
+      B(threads_max), {0}, 1, MAX_THREADS}, .metavar = "N"},
+    {{"anchors", "run the VolPack and VTK anchors (default when\n"
+      "either is available), 3 rounds alternating with ours", SC_PARAM_BOOL,
+      B(anchors)}},
+    {{"no-anchors", "do not run them", .offset = B(anchors)}, .parse = set_negated},
+    {{"cases", "only cases whose id matches: comma-separated\n"
+      "patterns, each a substring or a glob with * ? [\n"
+      "(ids: VOLUME/VIEW/MODE/RESAMPLE, VOLUME/sweep/MODE,\n"
+      "VOLUME/VIEW/MODE/anchor; e.g. ch2-256/frontal/ea)", SC_PARAM_STRING,
+      B(filter)}, .metavar = "FILTER"},
+    {{"engines", "engines to time (default: serial and every\n"
+      "threaded engine; serial runs once per case)"}, .metavar = "LIST",
+     .parse = set_engines},
+    {{"size", "image size (default 512x512)", .min = 1, .max = SC_MAX_IMAGE},
+     .metavar = "WxH", .parse = set_size},
+    {{"anchor-timeout", "seconds before an anchor run is killed and\n"
+      "reported as timeout (default 300)", .offset = B(anchor_timeout),
+      .max = 86400}, .metavar = "S", .parse = set_seconds},
+    {{"no-plot", "do not run bench/plot.py", .offset = B(plot)},
+     .parse = set_negated},
+    {{"mpi", "the MPI table instead (mpirun -n N shearcast bench\n"
+      "--mpi; see shearcast bench --mpi --help)"}, .parse = set_nothing},
+    {{"help", "this text"}, .short_name = 'h', .parse = set_help},
+    {{NULL}}};
+
+static const char bench_head[] =
     "usage: shearcast bench [options]\n"
     "\n"
     "Runs the benchmark suite: the real brain ch2.nii.gz as is and resized to\n"
@@ -165,31 +178,34 @@ static const boptset bench_set = {
     "threaded engine at 1..N threads.  Writes DIR/bench.json, DIR/bench.txt,\n"
     "DIR/ch2_256.raw (the anchors' volume) and, with python3-matplotlib,\n"
     "DIR/sweep.png and DIR/threads.png.  Fields: bench/README.md.\n"
-    "\n",
+    "\n";
+
+static const char bench_tail[] =
     "\n"
     "The goals and the paths (the brain, python3, the anchors, bench/plot.py)\n"
     "are data, in bench/goals.json: read from $SC_SOURCE_DIR/bench/, else the\n"
-    "source tree shearcast was built from, else DIR_OF_BINARY/bench/.\n",
-    "bench: unknown option '%s' (see shearcast bench --help)",
-};
+    "source tree shearcast was built from, else DIR_OF_BINARY/bench/.\n";
 
-static const bopt mpi_opts[] = {
-    CALL("--mpi", NULL, NULL, NULL),
-    CALL("--out", "DIR", set_out, "output folder (default out/bench)"),
-    CALL("--frames", "N", set_frames, "timed frames per case (default 5)"),
-    CALL("--threads", "N", set_threads, "threads per rank (default 1)"),
-    CALL("--size", "WxH", set_size, "image size (default 512x512)"),
-    TEXT("--engines", "LIST", mpi_engines, "MPI engines (default: every mpi-* engine)"),
-    FLAG("--full", mpi_full, 1, "add the 512^3 phantom"),
-    FLAG("--tiny", tiny, 1, "only a 48^3 phantom, 128x128, 2 frames (tests)"),
-    CALL("--mpi-composite", "auto|direct|swap", set_composite,
-         "mpi-bricks' compositing (default auto)"),
-    {"--help", "-h", NULL, OPT_CALL, 0, 0, set_help, NULL},
-    {NULL, NULL, NULL, OPT_FLAG, 0, 0, NULL, NULL},
-};
+static const sc_option mpi_table[] = {
+    {{"mpi", "this mode", .flags = SC_PARAM_ADVANCED}, .parse = set_nothing},
+    {{"out", "output folder (default out/bench)", SC_PARAM_STRING, B(outdir)},
+     .metavar = "DIR"},
+    {{"frames", "timed frames per case (default 5)", SC_PARAM_INT, B(frames),
+      {0}, 1, 100000}, .metavar = "N"},
+    {{"threads", "threads per rank (default 1)", SC_PARAM_INT, B(mpi_threads),
+      {0}, 1, 1024}, .metavar = "N"},
+    {{"size", "image size (default 512x512)", .min = 1, .max = SC_MAX_IMAGE},
+     .metavar = "WxH", .parse = set_size},
+    {{"engines", "MPI engines (default: every mpi-* engine)", SC_PARAM_STRING,
+      B(mpi_engines)}, .metavar = "LIST"},
+    {{"full", "add the 512^3 phantom", SC_PARAM_BOOL, B(mpi_full)}},
+    {{"tiny", "only a 48^3 phantom, 128x128, 2 frames (tests)", SC_PARAM_BOOL,
+      B(tiny)}},
+    {{"mpi-composite", "mpi-bricks' compositing (default auto)",
+      .items = composites}, .metavar = "auto|direct|swap", .parse = set_composite},
+    {{NULL}}};
 
-static const boptset mpi_set = {
-    mpi_opts, 16,
+static const char mpi_head[] =
     "usage: mpirun -n N shearcast bench --mpi [options]\n"
     "\n"
     "The paper's table 1 for this machine: the MPI engines (default every\n"
@@ -206,116 +222,53 @@ static const boptset mpi_set = {
     "and compare the files.  With more ranks than cores (mpirun\n"
     "--oversubscribe) the times are communication and oversubscription cost,\n"
     "not speed-ups.\n"
-    "\n",
-    "",
-    "bench --mpi: unknown option '%s' (see shearcast bench --mpi --help)",
-};
+    "\n";
 
-static void print_help(const boptset *set)
+/* One mode's options into b: BENCH_OK, BENCH_HELP after printing the help,
+ * or the exit status after printing the error (one line, "bench: ..."). */
+static int parse(bench *b, const char *cmd, const sc_option *table,
+                 const char *head, const char *tail, int argc, char **argv)
 {
-    fputs(set->head, stdout);
-    for (const bopt *o = set->opts; o->name; o++) {
-        char left[64];
-        if (!o->help)
-            continue;
-        snprintf(left, sizeof left, "%s%s%s%s%s", o->alias ? o->alias : "",
-                 o->alias ? ", " : "", o->name, o->arg ? " " : "", o->arg ? o->arg : "");
-        printf("  %-*s%s", set->width, left, (int)strlen(left) <= set->width ? " " : "   ");
-        for (const char *s = o->help;;) {
-            size_t n = strcspn(s, "\n");
-            printf("%.*s\n", (int)n, s);
-            s += n;
-            if (!*s++)
-                break;
-            printf("%*s", set->width + 3, "");
-        }
+    const sc_option_group groups[] = {{NULL, table, b}, {NULL}};
+    size_t n = strlen(cmd);
+    int help = 0;
+    char *text;
+    if (sc_option_parse(&b->ctx, cmd, argc, argv, groups, NULL, NULL, &help)) {
+        if (strncmp(b->ctx.msg, cmd, n) || b->ctx.msg[n] != ':')
+            sc_error_prefix(&b->ctx, cmd);
+        return bench_report(&b->ctx);
     }
-    fputs(set->tail, stdout);
-}
-
-static const bopt *find_option(const bopt *opts, const char *a, size_t n)
-{
-    for (const bopt *o = opts; o->name; o++)
-        if ((strlen(o->name) == n && !strncmp(o->name, a, n)) ||
-            (o->alias && strlen(o->alias) == n && !strncmp(o->alias, a, n)))
-            return o;
-    return NULL;
-}
-
-/* Walks argv[1..]: --opt VALUE, --opt=VALUE, flags. */
-static int parse(bench *b, const boptset *set, int argc, char **argv)
-{
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = NULL;
-        const char *eq = strncmp(a, "--", 2) ? NULL : strchr(a, '=');
-        size_t n = eq ? (size_t)(eq - a) : strlen(a);
-        const bopt *o = find_option(set->opts, a, n);
-        int rc;
-        if (!o)
-            return bench_fail(set->unknown, a);
-        if (o->arg && eq)
-            v = eq + 1;
-        else if (o->arg && i + 1 < argc)
-            v = argv[++i];
-        else if (o->arg)
-            return bench_fail("bench: option %s needs a value", a);
-        else if (eq)
-            return bench_fail("bench: option %.*s takes no value", (int)n, a);
-        if (o->kind == OPT_FLAG)
-            *(int *)((char *)b + o->offset) = o->value;
-        else if (o->kind == OPT_TEXT)
-            *(const char **)((char *)b + o->offset) = v;
-        else if (o->set && (rc = o->set(b, o->name, v))) {
-            if (rc == BENCH_HELP)
-                print_help(set);
-            return rc;
-        }
+    if (!help)
+        return BENCH_OK;
+    if (!(text = sc_option_help(groups))) {
+        sc_error(&b->ctx, SC_ENOMEM, "%s: out of memory", cmd);
+        return bench_report(&b->ctx);
     }
-    return BENCH_OK;
+    fputs(head, stdout);
+    fputs(text, stdout);
+    fputs(tail, stdout);
+    free(text);
+    return BENCH_HELP;
 }
 
 int bench_options(bench *b, int argc, char **argv)
 {
-    return parse(b, &bench_set, argc, argv);
+    return parse(b, "bench", bench_table, bench_head, bench_tail, argc, argv);
 }
 
 int bench_mpi_options(bench *b, int argc, char **argv)
 {
-    return parse(b, &mpi_set, argc, argv);
+    return parse(b, "bench --mpi", mpi_table, mpi_head, "", argc, argv);
 }
 
 int parse_engines(bench *b, const char *list)
 {
-    const char *s = list;
-    b->neng = 0;
-    while (*s) {
-        char name[64];
-        size_t n = strcspn(s, ",");
-        if (n == 0 || n >= sizeof name)
-            return bench_fail("bench: --engines '%s': expected comma-separated "
-                              "engine names", list);
-        memcpy(name, s, n);
-        name[n] = 0;
-        sc_engine e;
-        if (sc_engine_parse(&b->ctx, name, &e)) {
-            sc_error_prefix(&b->ctx, "bench: --engines");
-            return bench_report(&b->ctx);
-        }
-        if (b->neng >= MAX_ENGINES)
-            return bench_fail("bench: --engines: at most %d", MAX_ENGINES);
-        b->eng[b->neng].id = e;
-        b->eng[b->neng].name = sc_engine_name(e);
-        b->eng[b->neng].threaded = strcmp(name, "serial") && strcmp(name, "raycast");
-        b->neng++;
-        s += n;
-        if (*s == ',')
-            s++;
+    if (engines_set(&b->ctx, b, "--engines", list)) {
+        sc_error_prefix(&b->ctx, "bench");
+        return bench_report(&b->ctx);
     }
-    if (b->neng == 0)
-        return bench_fail("bench: --engines '%s': no engine", list);
     return BENCH_OK;
 }
-
 /* Every engine that `keep` accepts, threaded unless it is serial. */
 static void engines_where(bench *b, int (*keep)(const char *name))
 {

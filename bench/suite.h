@@ -167,11 +167,12 @@ int bench_config(bench *b);
 
 /* ---- options.c -------------------------------------------------------- */
 
-/* The options of `shearcast bench` and of `bench --mpi` (BENCH_HELP after
- * printing the help). */
+/* The options of `shearcast bench` and of `bench --mpi`, one sc_option
+ * table each: BENCH_OK, BENCH_HELP after printing the help, or the exit
+ * status after printing the error. */
 int bench_options(bench *b, int argc, char **argv);
 int bench_mpi_options(bench *b, int argc, char **argv);
-/* --engines LIST into b->eng. */
+/* --engines LIST into b->eng (the exit status after printing an error). */
 int parse_engines(bench *b, const char *list);
 /* serial and every threaded engine but the reference and the MPI ones. */
 void default_engines(bench *b);

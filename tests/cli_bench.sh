@@ -124,7 +124,8 @@ rm -rf "$out"
   || { bad "bench --opt=value exit $?"; cat "$TMP/eq.log"; }
 grep -q "frontal/mip/nearest" "$TMP/eq.log" || bad "--cases=...: no frontal/mip/nearest row"
 
-# 4. Bad options: exit 2 with one line naming the option.
+# 4. Bad options: exit 2 with one line naming the option.  Flags take the
+# project's bool values like every command's (--quick=false), nothing else.
 expect2() {
   local what=$1; shift
   "$SC" bench "$@" >"$TMP/err.out" 2>"$TMP/err.txt"
@@ -140,8 +141,18 @@ expect2 "--frames without value" --tiny --frames
 expect2 "--engines nope" --tiny --engines serial,nope
 expect2 "--size 0x5" --tiny --size 0x5
 expect2 "--out unwritable" --tiny --out /proc/no/such/dir
-expect2 "a flag with a value" --tiny --quick=1
+expect2 "a flag with a non-bool value" --tiny --quick=maybe
 expect2 "--frames=0" --tiny --frames=0
+expect2 "--out without value" --tiny --out --frames 1
+expect2 "--anchor-timeout 0" --tiny --anchor-timeout 0
+expect2 "an operand" --tiny extra
+
+# 4b. The help: exit 0, the options listed (sc_option_help), --tiny hidden.
+"$SC" bench --help >"$TMP/help.txt" 2>&1 || bad "bench --help exit $?"
+grep -q -- "--threads-max N" "$TMP/help.txt" || bad "bench --help: no --threads-max"
+grep -q -- "--tiny" "$TMP/help.txt" && bad "bench --help lists the hidden --tiny"
+"$SC" bench --mpi --help >"$TMP/help.txt" 2>&1 || bad "bench --mpi --help exit $?"
+grep -q -- "--mpi-composite auto|direct|swap" "$TMP/help.txt" || bad "bench --mpi --help: no --mpi-composite"
 
 # 5. bench/goals.json (the goals and paths) is checked before anything runs.
 mkdir -p "$TMP/src/bench"
