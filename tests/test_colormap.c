@@ -425,10 +425,7 @@ int main(void)
     test_preset_export();
     test_paraview_good();
     test_paraview_bad();
-    if (tu_failures) {
-        fprintf(stderr, "test_colormap: %d check(s) failed\n", tu_failures);
-        return 1;
-    }
-    printf("test_colormap: all checks passed\n");
-    return 0;
+    if (!tu_failures)
+        printf("test_colormap: all checks passed\n");
+    return tu_exit_status();
 }

@@ -8,18 +8,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <shearcast/shearcast.h>
+#include "testutil.h"
 
-static int failures;
-
-#define CHECK(cond, ...)                                                   \
-    do {                                                                   \
-        if (!(cond)) {                                                     \
-            fprintf(stderr, "FAIL %s:%d: ", __FILE__, __LINE__);           \
-            fprintf(stderr, __VA_ARGS__);                                  \
-            fputc('\n', stderr);                                           \
-            failures++;                                                    \
-        }                                                                  \
-    } while (0)
 
 typedef struct args {
     int size[2], threads, flag, format;
@@ -94,8 +84,8 @@ static void expect_error(const char *const *words, const char *want)
     args a = {0};
     int help = 0;
     int rc = parse(&ctx, &a, &help, words);
-    CHECK(rc == SC_EINVAL, "'%s ...': status %d, expected SC_EINVAL", words[0], rc);
-    CHECK(strstr(ctx.msg, want) != NULL, "'%s ...': message '%s' lacks '%s'", words[0],
+    TU_CHECK(rc == SC_EINVAL, "'%s ...': status %d, expected SC_EINVAL", words[0], rc);
+    TU_CHECK(strstr(ctx.msg, want) != NULL, "'%s ...': message '%s' lacks '%s'", words[0],
           ctx.msg, want);
     sc_option_list_free(&a.sets);
 }
@@ -106,46 +96,46 @@ static void test_parse(void)
     args a = {0};
     int help = 0;
 
-    CHECK(parse(&ctx, &a, &help, WORDS("in")) == SC_OK, "%s", ctx.msg);
-    CHECK(a.size[0] == 8 && a.size[1] == 6 && a.threads == 3 && a.format == -1 &&
+    TU_CHECK(parse(&ctx, &a, &help, WORDS("in")) == SC_OK, "%s", ctx.msg);
+    TU_CHECK(a.size[0] == 8 && a.size[1] == 6 && a.threads == 3 && a.format == -1 &&
           !strcmp(a.name, "none") && a.engine == SC_ENGINE_SERIAL && a.noperands == 1,
           "defaults");
 
     /* both spellings, short names, flags, optional values, lists */
-    CHECK(parse(&ctx, &a, &help, WORDS("--size=64x32", "--threads", "7", "--flag",
+    TU_CHECK(parse(&ctx, &a, &help, WORDS("--size=64x32", "--threads", "7", "--flag",
                                        "-n", "x", "--format", "in", "--set", "a.b=1",
                                        "--set=c.d=2", "--zoom=2.5", "--pair", "-1,2",
                                        "--bytes=2K", "--offset", "16", "--view=30,20,10",
                                        "--engine=threads")) == SC_OK, "%s", ctx.msg);
-    CHECK(a.size[0] == 64 && a.size[1] == 32, "--size=64x32");
-    CHECK(a.threads == 7 && a.flag == 1 && !strcmp(a.name, "x"), "--threads, --flag, -n");
-    CHECK(a.format == 0 && a.noperands == 1 && !strcmp(a.operands[0], "in"),
+    TU_CHECK(a.size[0] == 64 && a.size[1] == 32, "--size=64x32");
+    TU_CHECK(a.threads == 7 && a.flag == 1 && !strcmp(a.name, "x"), "--threads, --flag, -n");
+    TU_CHECK(a.format == 0 && a.noperands == 1 && !strcmp(a.operands[0], "in"),
           "--format without a value takes 'table' and leaves the operand");
-    CHECK(a.sets.n == 2 && !strcmp(a.sets.v[0], "a.b=1") && !strcmp(a.sets.v[1], "c.d=2"),
+    TU_CHECK(a.sets.n == 2 && !strcmp(a.sets.v[0], "a.b=1") && !strcmp(a.sets.v[1], "c.d=2"),
           "--set twice");
-    CHECK(a.zoom == 2.5 && a.pair[0] == -1 && a.pair[1] == 2, "--zoom, --pair -1,2");
-    CHECK(a.bytes == 2048 && a.offset == 16, "--bytes, --offset");
-    CHECK(a.view.az == 30 && a.view.el == 20 && a.view.roll == 10, "--view");
-    CHECK(a.engine == SC_ENGINE_THREADS, "--engine");
-    CHECK(parse(&ctx, &a, &help, WORDS("--format", "json", "--flag=false")) == SC_OK &&
+    TU_CHECK(a.zoom == 2.5 && a.pair[0] == -1 && a.pair[1] == 2, "--zoom, --pair -1,2");
+    TU_CHECK(a.bytes == 2048 && a.offset == 16, "--bytes, --offset");
+    TU_CHECK(a.view.az == 30 && a.view.el == 20 && a.view.roll == 10, "--view");
+    TU_CHECK(a.engine == SC_ENGINE_THREADS, "--engine");
+    TU_CHECK(parse(&ctx, &a, &help, WORDS("--format", "json", "--flag=false")) == SC_OK &&
           a.format == 1 && a.flag == 0 && a.noperands == 0, "--format json --flag=false");
-    CHECK(parse(&ctx, &a, &help, WORDS("--threads", "2", "--threads=5")) == SC_OK &&
+    TU_CHECK(parse(&ctx, &a, &help, WORDS("--threads", "2", "--threads=5")) == SC_OK &&
           a.threads == 5, "the later option wins");
 
     /* "--" ends the options */
-    CHECK(parse(&ctx, &a, &help, WORDS("--flag", "--", "--size", "-", "-n")) == SC_OK &&
+    TU_CHECK(parse(&ctx, &a, &help, WORDS("--flag", "--", "--size", "-", "-n")) == SC_OK &&
           a.noperands == 3 && !strcmp(a.operands[0], "--size") &&
           !strcmp(a.operands[2], "-n") && a.size[0] == 8, "-- ends the options");
-    CHECK(parse(&ctx, &a, &help, WORDS("-")) == SC_OK && a.noperands == 1, "- is an operand");
+    TU_CHECK(parse(&ctx, &a, &help, WORDS("-")) == SC_OK && a.noperands == 1, "- is an operand");
 
     /* help stops the walk; without a help pointer it is unknown */
-    CHECK(parse(&ctx, &a, &help, WORDS("--threads", "2", "--help", "--bogus")) == SC_OK &&
+    TU_CHECK(parse(&ctx, &a, &help, WORDS("--threads", "2", "--help", "--bogus")) == SC_OK &&
           help == 1, "--help");
     {
         const sc_option_group groups[] = {{NULL, table, &a}, {NULL}};
         char *argv[] = {"test", "-h", NULL};
         memset(&ctx, 0, sizeof ctx);
-        CHECK(sc_option_parse(&ctx, "test", 2, argv, groups, NULL, NULL, NULL) == SC_EINVAL &&
+        TU_CHECK(sc_option_parse(&ctx, "test", 2, argv, groups, NULL, NULL, NULL) == SC_EINVAL &&
               strstr(ctx.msg, "unknown option '-h'"), "-h without help: %s", ctx.msg);
     }
     sc_option_list_free(&a.sets);
@@ -182,10 +172,10 @@ static void test_parse(void)
         const sc_option_group groups[] = {{NULL, table, &a}, {NULL}};
         char *argv[] = {"test", "x", NULL};
         memset(&ctx, 0, sizeof ctx);
-        CHECK(sc_option_parse(&ctx, "test", 2, argv, groups, NULL, NULL, NULL) == SC_EINVAL &&
+        TU_CHECK(sc_option_parse(&ctx, "test", 2, argv, groups, NULL, NULL, NULL) == SC_EINVAL &&
               strstr(ctx.msg, "test: unexpected argument 'x'"), "no operands: %s", ctx.msg);
     }
-    CHECK(sc_option_find(table, "zoom") == &table[4] && !sc_option_find(table, "zo"),
+    TU_CHECK(sc_option_find(table, "zoom") == &table[4] && !sc_option_find(table, "zo"),
           "sc_option_find");
 }
 
@@ -216,7 +206,7 @@ static void test_help(void)
         "more:\n"
         "  --very-long-option-name N  help after two spaces\n";
     char *text = sc_option_help(groups);
-    CHECK(text && !strcmp(text, want), "help text:\n%s\nexpected:\n%s", text ? text : "(null)",
+    TU_CHECK(text && !strcmp(text, want), "help text:\n%s\nexpected:\n%s", text ? text : "(null)",
           want);
     free(text);
 }
@@ -233,7 +223,7 @@ static void test_bytes(void)
         sc_context ctx = {0};
         size_t v = 7;
         int rc = sc_parse_bytes(&ctx, cases[i].text, &v);
-        CHECK(cases[i].ok ? rc == SC_OK && v == cases[i].want : rc == SC_EINVAL && ctx.msg[0],
+        TU_CHECK(cases[i].ok ? rc == SC_OK && v == cases[i].want : rc == SC_EINVAL && ctx.msg[0],
               "sc_parse_bytes('%s'): rc %d, %zu", cases[i].text, rc, v);
     }
 }
@@ -243,10 +233,7 @@ int main(void)
     test_parse();
     test_help();
     test_bytes();
-    if (failures) {
-        fprintf(stderr, "test_options: %d failed\n", failures);
-        return 1;
-    }
-    printf("test_options: all passed\n");
-    return 0;
+    if (!tu_failures)
+        printf("test_options: all passed\n");
+    return tu_exit_status();
 }

@@ -287,10 +287,7 @@ int main(void)
         sc_volume_destroy(&v);
     }
 
-    if (tu_failures) {
-        fprintf(stderr, "test_phantom: %d check(s) failed\n", tu_failures);
-        return 1;
-    }
-    printf("test_phantom: all checks passed\n");
-    return 0;
+    if (!tu_failures)
+        printf("test_phantom: all checks passed\n");
+    return tu_exit_status();
 }

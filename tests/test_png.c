@@ -390,10 +390,7 @@ int main(void)
     test_palette(0);
     test_palette(1);
     test_errors();
-    if (tu_failures) {
-        fprintf(stderr, "test_png: %d check(s) failed\n", tu_failures);
-        return 1;
-    }
-    printf("test_png: all checks passed\n");
-    return 0;
+    if (!tu_failures)
+        printf("test_png: all checks passed\n");
+    return tu_exit_status();
 }
