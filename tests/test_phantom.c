@@ -110,16 +110,25 @@ static void check_common(const sc_volume *v, int64_t n, const char *name)
     TU_CHECK(sc_volume_validate(NULL, v) == SC_OK, "%s: validate", name);
 }
 
-static void test_shepp_logan(int64_t n)
+/* The phantom name at n³ with the checks every phantom passes; NULL (a
+ * failed check) when it cannot be made. */
+static sc_volume *make_checked(const char *name, int64_t n)
 {
     sc_context ctx = {0};
     sc_volume *v = NULL;
-    int rc = sc_phantom_create(&ctx, "shepp-logan", n, 0, &v);
-    TU_CHECK(rc == SC_OK, "shepp-logan %lld: rc %d: %s", (long long)n, rc,
-          ctx.msg);
+    int rc = sc_phantom_create(&ctx, name, n, 0, &v);
+    TU_CHECK(rc == SC_OK, "%s %lld: rc %d: %s", name, (long long)n, rc, ctx.msg);
     if (rc)
+        return NULL;
+    check_common(v, n, name);
+    return v;
+}
+
+static void test_shepp_logan(int64_t n)
+{
+    sc_volume *v = make_checked("shepp-logan", n);
+    if (!v)
         return;
-    check_common(v, n, "shepp-logan");
     /* Corners are outside the head. */
     TU_CHECK(at(v, 0, 0, 0) == 0 && at(v, n - 1, n - 1, n - 1) == 0,
           "corners %d %d", at(v, 0, 0, 0), at(v, n - 1, n - 1, n - 1));
@@ -166,15 +175,10 @@ static void test_shepp_logan(int64_t n)
 
 static void test_marschner_lobb(int64_t n)
 {
-    sc_context ctx = {0};
-    sc_volume *v = NULL;
     long asym = 0, mirror = 0, off = 0;
-    int rc = sc_phantom_create(&ctx, "marschner-lobb", n, 0, &v);
-    TU_CHECK(rc == SC_OK, "marschner-lobb %lld: rc %d: %s", (long long)n, rc,
-          ctx.msg);
-    if (rc)
+    sc_volume *v = make_checked("marschner-lobb", n);
+    if (!v)
         return;
-    check_common(v, n, "marschner-lobb");
     for (int64_t k = 0; k < n; k++)
         for (int64_t j = 0; j < n; j++)
             for (int64_t i = 0; i < n; i++) {
