@@ -80,7 +80,8 @@ echo "ok: $pass images equal the serial engine's"
 # every change of principal axis re-tiles the ranks' columns, by default
 # with the MPI_Alltoallv transposition (--refetch: by reading or scattering
 # them again); every frame must equal the serial image, and the frames'
-# report must say which way they were re-tiled.
+# report must say which way they were re-tiled (--sessions: rank 0 renders
+# with two pipelines in turn, as serve does with two sessions).
 MV=${SC_MPI_VIEWS:-$(dirname "$SC")/tests/mpi_views}
 SEQ=(0,0,0 89,0,0 20,70,0 30,20,0 0,0,0 20,70,0 89,0,0)
 #    axes z    x      y      z      z(kept) y      x
@@ -104,7 +105,11 @@ views_check() {   # NAME RANKS MODE [mpi_views options] -- INPUT [load options]
       { bad "views $name -n $n ${opts[*]}: frame $i (${SEQ[$i]}) differs from serial"; return; }
   done
   # frame 0 fetches, 4 keeps its columns, the others re-tile
-  case " ${opts[*]} " in *" --refetch "*) want="0 0 0 0 0 0 0" ;; *) want="0 1 1 1 0 1 1" ;; esac
+  case " ${opts[*]} " in
+    *" --sessions "*) pass=$((pass + 1)); return ;;   # rank 0's caches alternate
+    *" --refetch "*) want="0 0 0 0 0 0 0" ;;
+    *) want="0 1 1 1 0 1 1" ;;
+  esac
   local got
   got=$(echo $(awk '{print $8}' vlog.txt))
   [ "$got" = "$want" ] || { bad "views $name -n $n ${opts[*]}: transposed flags $got, expected $want"; return; }
@@ -117,6 +122,10 @@ if [ -x "$MV" ]; then
   views_check nii 4 ea -- v.nii
   views_check nii 6 ea --refetch -- v.nii
   views_check ml37 3 ea --threads 2 -- demo:marschner-lobb:37
+  # rank 0 with two pipelines (two serve sessions), the others with one:
+  # the ranks' cached columns differ, and the images must not
+  views_check ml37 4 ea --sessions -- demo:marschner-lobb:37
+  views_check raw 3 mip --sessions -- v.raw "${RAW[@]}"
 else
   bad "views: $MV not built"
 fi

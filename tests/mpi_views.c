@@ -3,8 +3,12 @@
  * the principal axis changes (by default with the MPI_Alltoallv
  * transposition), which `shearcast render` (one view a run) never does.
  *
- *   mpirun -n N mpi_views [--refetch] [--raw SPEC [--raw-offset B]]
+ *   mpirun -n N mpi_views [--refetch] [--sessions] [--raw SPEC [--raw-offset B]]
  *       [--mode M] [--size WxH] [--threads T] INPUT PREFIX VIEW...
+ *
+ * --sessions: rank 0 renders the frames with two pipelines in turn (as
+ * serve does with two sessions) while the other ranks use one, so the
+ * ranks' cached columns can come from different frames.
  *
  * Rank 0 writes PREFIX-<i>.png for the i-th VIEW and prints one line a
  * frame: "frame I axis A retiled R transposed T fetch_ms MS".  Exit 2 with
@@ -28,7 +32,8 @@ int main(int argc, char **argv)
     sc_context ctx = {0};
     sc_load_options lo = {0};
     sc_render_options ro;
-    sc_pipeline *p = NULL;
+    sc_pipeline *pipes[2] = {NULL, NULL};
+    int sessions = 0;
     sc_volume *vol = NULL;
     sc_image *img = NULL;
     const char *mode = "mip";
@@ -47,6 +52,10 @@ int main(int argc, char **argv)
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : "";
         if (!strcmp(a, "--refetch")) {
             sc_mpi_set_retile(SC_MPI_RETILE_REFETCH);
+            continue;
+        }
+        if (!strcmp(a, "--sessions")) {
+            sessions = sc_mpi_rank() == 0;
             continue;
         }
         if (!strcmp(a, "--raw"))
@@ -70,14 +79,19 @@ int main(int argc, char **argv)
         return fail(&ctx);
     }
     const char *input = argv[i], *prefix = argv[i + 1];
-    if (sc_mpi_volume_load(&ctx, input, &lo, &vol) || sc_pipeline_create(&ctx, &p) ||
-        sc_pipeline_select(&ctx, p, SC_INTEGRATE, mode) || sc_pipeline_commit(&ctx, p))
+    if (sc_mpi_volume_load(&ctx, input, &lo, &vol))
         return fail(&ctx);
+    for (int q = 0; q < 2; q++)
+        if (sc_pipeline_create(&ctx, &pipes[q]) ||
+            sc_pipeline_select(&ctx, pipes[q], SC_INTEGRATE, mode) ||
+            sc_pipeline_commit(&ctx, pipes[q]))
+            return fail(&ctx);
     for (int k = i + 2, frame = 0; k < argc; k++, frame++) {
         sc_frame_stats st;
         sc_mpi_frame_report fr;
         sc_mpi_rank_report rr[64];
         char path[4096];
+        sc_pipeline *p = pipes[sessions ? frame % 2 : 0];
         if (sc_view_parse(&ctx, argv[k], &ro.view) || sc_render(&ctx, vol, p, &ro, &img, &st))
             return fail(&ctx);
         int n = sc_mpi_last_frame_report(&fr, rr, 64);
@@ -94,7 +108,8 @@ int main(int argc, char **argv)
                fr.retiled, fr.transposed, fetch);
     }
     sc_image_destroy(&img);
-    sc_pipeline_destroy(&p);
+    sc_pipeline_destroy(&pipes[0]);
+    sc_pipeline_destroy(&pipes[1]);
     sc_volume_destroy(&vol);
     sc_mpi_finalize();
     return 0;

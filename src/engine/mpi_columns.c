@@ -296,10 +296,19 @@ static int fetch_tile(sc_context *ctx, columns_state *st, const sc_volume *vol,
     int rc = SC_OK;
 
     /* the same volume with another axis or grid: transpose the copies the
-     * ranks hold (every rank decides alike; agreed to be sure) */
+     * ranks hold.  Only when every rank holds the same old tiling: the
+     * caches live in pipelines, and under serve rank 0 has one per session
+     * while the other ranks have one, so their histories can differ (the
+     * send and receive counts would not match) */
     tile_cache old = *nt;
     int tr = g_retile == SC_MPI_RETILE_TRANSPOSE && old.valid &&
              !memcmp(old.key, key, 3 * sizeof key[0]);
+    uint64_t held[2][6];
+    for (int q = 0; q < 6; q++)
+        held[0][q] = held[1][q] = old.valid ? old.key[q] : UINT64_MAX;
+    sc_mpi_allreduce(held[0], 6, SC_MPI_U64, SC_MPI_MIN);
+    sc_mpi_allreduce(held[1], 6, SC_MPI_U64, SC_MPI_MAX);
+    tr = tr && !memcmp(held[0], held[1], sizeof held[0]);
     sc_mpi_allreduce(&tr, 1, SC_MPI_INT, SC_MPI_MIN);
     if (!tr) {
         free(old.data);
