@@ -46,8 +46,8 @@ static const sc_option serve_options[] = {
       "rank 0 serves and every rank renders: mpi-columns\n"
       "(default) or mpi-bricks", .offset = O(engine)},
      .metavar = "E", .parse = sc_option_engine},
-    {{"threads", "engine threads per frame (default all cores)", SC_PARAM_INT,
-      O(threads), {.i = 0}, 1, 1024}, .metavar = "N"},
+    {{"threads", "engine threads per frame (0, the default: all cores)",
+      SC_PARAM_INT, O(threads), {.i = 0}, 0, 1024}, .metavar = "N"},
     {{"workers", "frames rendered at once (default 1)", SC_PARAM_INT, O(workers),
       {.i = 0}, 1, 64}, .metavar = "N"},
     {{"max-sessions", "connections at once (default 32)", SC_PARAM_INT,

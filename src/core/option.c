@@ -10,6 +10,7 @@
 #include <ctype.h>
 #include <errno.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -170,7 +171,34 @@ int sc_option_parse(sc_context *ctx, const char *cmd, int argc, char **argv,
 
 /* ---- the help text ---------------------------------------------------- */
 
-static void help_entry(FILE *f, const sc_option *o)
+/* The help text grows in one buffer through sc_reserve (so that an
+ * allocation failure is an error like any other: NULL). */
+typedef struct help_buf {
+    char *s;
+    size_t len, cap;
+    int failed;
+} help_buf;
+
+static void help_add(help_buf *b, const char *fmt, ...)
+{
+    va_list ap;
+    int n;
+    if (b->failed)
+        return;
+    va_start(ap, fmt);
+    n = vsnprintf(NULL, 0, fmt, ap);
+    va_end(ap);
+    if (n < 0 || sc_reserve(&b->s, &b->cap, b->len + (size_t)n + 1, 1024)) {
+        b->failed = 1;
+        return;
+    }
+    va_start(ap, fmt);
+    vsnprintf(b->s + b->len, (size_t)n + 1, fmt, ap);
+    va_end(ap);
+    b->len += (size_t)n;
+}
+
+static void help_entry(help_buf *b, const sc_option *o)
 {
     char head[96];
     int n;
@@ -182,35 +210,32 @@ static void help_entry(FILE *f, const sc_option *o)
     if (o->metavar && n > 0 && (size_t)n < sizeof head)
         n += snprintf(head + n, sizeof head - (size_t)n, " %s", o->metavar);
     /* a head too long for its column keeps two spaces before the help */
-    fprintf(f, "  %-*s %s", HELP_COLUMN - 3, head, n > HELP_COLUMN - 3 ? " " : "");
+    help_add(b, "  %-*s %s", HELP_COLUMN - 3, head, n > HELP_COLUMN - 3 ? " " : "");
     for (const char *s = h; *s; s++) {
-        fputc(*s, f);
+        help_add(b, "%c", *s);
         if (*s == '\n' && s[1])
-            fprintf(f, "%*s", HELP_COLUMN, "");
+            help_add(b, "%*s", HELP_COLUMN, "");
     }
     if (!*h || h[strlen(h) - 1] != '\n')
-        fputc('\n', f);
+        help_add(b, "\n");
 }
 
 char *sc_option_help(const sc_option_group *groups)
 {
-    char *text = NULL;
-    size_t len = 0;
-    FILE *f = open_memstream(&text, &len);
-    if (!f)
-        return NULL;
+    help_buf b = {0};
+    help_add(&b, "%s", "");   /* an empty help is "" */
     for (const sc_option_group *g = groups; g->table; g++) {
         if (g->title)
-            fprintf(f, "%s%s\n", g == groups ? "" : "\n", g->title);
+            help_add(&b, "%s%s\n", g == groups ? "" : "\n", g->title);
         for (const sc_option *o = g->table; o->p.name; o++)
             if (!(o->p.flags & SC_PARAM_ADVANCED))
-                help_entry(f, o);
+                help_entry(&b, o);
     }
-    if (fclose(f)) {
-        free(text);
+    if (b.failed) {
+        free(b.s);
         return NULL;
     }
-    return text;
+    return b.s;
 }
 
 /* ---- value parsers ---------------------------------------------------- */
