@@ -134,10 +134,13 @@ const sc_option *cli_engine_options(void)
     }
     for (int k = 0; k < n; k++) {
         struct engine_option *m = &engine_meta[k];
+        char help[sizeof m->help];   /* built apart: the parts live in engine_meta too */
         size_t len = 0;
-        for (int h = 0; h < m->nhelps && len < sizeof m->help; h++)
-            len += (size_t)snprintf(m->help + len, sizeof m->help - len, "%s%s: %s",
+        help[0] = '\0';
+        for (int h = 0; h < m->nhelps && len < sizeof help; h++)
+            len += (size_t)snprintf(help + len, sizeof help - len, "%s%s: %s",
                                     h ? "\n" : "", m->helps[h].engines, m->helps[h].text);
+        memcpy(m->help, help, sizeof help);
     }
     return engine_options;
 }
