@@ -1,4 +1,6 @@
-/* shearcast bench: the reproducible benchmark suite (issue 3, items 6-7;
+/* bench/: the benchmark program, its goals and paths (goals.json).
+ *
+ * shearcast bench: the reproducible benchmark suite (issue 3, items 6-7;
  * bench/README.md).  Volumes (the real brain ch2 as is, it resized to 256³
  * with spacing 1, a 512³ Shepp–Logan phantom), views, modes and engines
  * through the public API; tables on the console and in DIR/bench.txt,
