@@ -33,7 +33,24 @@ check() {
   if cmp -s ref.png mpi.png; then pass=$((pass + 1)); else bad "$name -n $n: image differs from serial"; fi
 }
 
+# lit ea runs the lit kernel on every rank's copy (its own gradients,
+# src/engine/gradient.h): the threads engine's image, bit for bit
+check_lit() {
+  local name=$1 n=$2; shift 3
+  "$SC" render "$@" -o "ref.png" 2>err.txt || { bad "$name: threads: $(cat err.txt)"; return; }
+  if ! $MPIRUN -n "$n" "$SC" render "$@" -o "mpi.png" --engine mpi-columns >out.txt 2>err.txt; then
+    bad "$name -n $n: $(head -3 err.txt)"; return
+  fi
+  if cmp -s ref.png mpi.png; then pass=$((pass + 1)); else bad "$name -n $n: lit image differs from threads"; fi
+}
+
 SIZE=(--size 97x83)
+for n in 2 3; do
+  for view in 0,0,0 89,0,0 20,70,0; do
+    check_lit "ml37 $view ea phong" $n -- demo:marschner-lobb:37 "${SIZE[@]}" --view $view \
+      --mode ea --shade phong
+  done
+done
 for n in 1 2 3 4 6 9; do
   for view in 0,0,0 89,0,0 20,70,0; do
     check "ml37 $view mip" $n -- demo:marschner-lobb:37 "${SIZE[@]}" --view $view --mode mip

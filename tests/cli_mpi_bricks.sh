@@ -75,6 +75,12 @@ for n in 1 2 3 4 6 8; do
     done
   done
 done
+# lit ea (the lit kernel on every rank's brick, with its own gradients)
+for n in 3 8; do
+  for view in 89,0,0 30,20,40; do
+    check "ml37-lit" $n $view ea -- "${ML[@]}" --shade phong
+  done
+done
 # the raw file, read per brick by offset: ea everywhere on 3 and 6 ranks,
 # every mode on 8 on the two sheared views
 for n in 3 6 8; do

@@ -115,23 +115,44 @@ static void by_declaration(const sc_volume *vol, const char *mode, const char *c
     sc_pipeline_destroy(&p);
 }
 
-/* A lit ea frame (phong declares nothing) runs the handlers; a grey mode
- * ignores the shader and keeps its kernel. */
+/* A lit ea frame gets the lit kernel (phong declares SC_FUSED_PHONG),
+ * within a few levels of the handlers (the kernel reads 16-bit gradients
+ * and a tabulated specular term); --generic runs the handlers, and an
+ * undeclared copy of phong runs them too; a grey mode ignores the shader
+ * and keeps its kernel. */
 static void lit(const sc_volume *vol)
 {
     sc_context ctx = {0};
-    sc_image *img = NULL;
+    sc_image *img = NULL, *generic = NULL;
     for (int grey = 0; grey < 2; grey++) {
         sc_pipeline *p = make_pipeline(grey ? "mip" : "ea", grey ? "window" : "ramp");
         if (!p)
             continue;
         TU_OK(&ctx, sc_pipeline_select(&ctx, p, SC_SHADE, "phong"));
         TU_OK(&ctx, sc_pipeline_commit(&ctx, p));
-        TU_CHECK(render(vol, p, 0, &img) == grey, "%s with phong: kernel %s",
-                 grey ? "mip" : "ea", grey ? "missing" : "chosen");
+        TU_CHECK(render(vol, p, 0, &img), "%s with phong: no kernel", grey ? "mip" : "ea");
+        if (!grey) {
+            TU_CHECK(!render(vol, p, 1, &generic), "ea with phong --generic: a kernel ran");
+            tu_diff d = tu_image_diff(img, generic, 16, NULL);
+            TU_CHECK(d.max_diff <= 3 && d.psnr >= 50.0, "ea with phong: the lit kernel "
+                     "is %d levels (PSNR %.1f) from the handlers, more than 3 (50 dB)",
+                     d.max_diff, d.psnr);
+            printf("kernels: lit ea kernel vs handlers: max %d levels, PSNR %.1f dB\n",
+                   d.max_diff, d.psnr);
+            sc_handler *h = sc_pipeline_active(p, SC_SHADE);
+            const sc_handler_class *builtin = h->cls;
+            sc_handler_class third = *builtin;
+            third.fused = SC_FUSED_NONE;
+            third.fused_params = NULL;
+            h->cls = &third;
+            TU_CHECK(!render(vol, p, 0, &img), "an undeclared phong got the lit kernel");
+            TU_CHECK(same_bits(img, generic), "an undeclared phong: not the handlers' image");
+            h->cls = builtin;
+        }
         sc_pipeline_destroy(&p);
     }
     sc_image_destroy(&img);
+    sc_image_destroy(&generic);
 }
 
 int main(void)

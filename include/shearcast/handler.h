@@ -106,6 +106,15 @@ typedef enum sc_fused {
     SC_FUSED_WINDOW,
     /* shade: colours as classified (no `shade` call, no gradients) */
     SC_FUSED_UNLIT,
+    /* shade: Phong from the gradient as shade/phong computes it, with
+     * sc_fused_params.phong: e = grad_to_eye·g (g the bilinear or nearest
+     * sample of the per-voxel central differences), n = −e/|e|,
+     * nl = n·l, nh = n·hv (|·| when two_sided; both 1 where |e|² <= 1e-20),
+     * colour·(ambient + diffuse·max(nl, 0)) + specular·nh^shininess
+     * (0 for nh <= 0); the kernels read the gradients encoded per voxel
+     * (src/engine/gradient.h) and nh^shininess from a table, so lit images
+     * are within a few 8-bit levels of the callbacks', not bit for bit */
+    SC_FUSED_PHONG,
     /* integrate, on acc as the built-in handlers lay it out: mip acc[0] =
      * max(acc[0], t); xray acc[0] += t·length; minip acc[0] = min(acc[0],
      * t), acc[1] = 1; average acc[0] += t·length, acc[1] += length; ea
@@ -127,10 +136,19 @@ typedef struct sc_fused_window {
     int step;
 } sc_fused_window;
 
+/* The lighting of SC_FUSED_PHONG for the frame, in eye space (viewer at
+ * +z): the light direction l and the half vector hv, unit length. */
+typedef struct sc_fused_phong {
+    float ambient, diffuse, specular, shininess;
+    float l[3], hv[3];
+    int two_sided;
+} sc_fused_phong;
+
 /* What a declared capability needs from the instance for one frame, filled
  * by the class's fused_params; each capability reads only its member. */
 typedef struct sc_fused_params {
     sc_fused_window window;    /* SC_FUSED_WINDOW */
+    sc_fused_phong phong;      /* SC_FUSED_PHONG */
 } sc_fused_params;
 
 typedef struct sc_handler_class {

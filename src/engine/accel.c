@@ -22,6 +22,8 @@ static void layouts_free(sc_accel *a)
         a->layout[i] = NULL;
     }
     a->layout[2] = NULL;
+    for (int i = 0; i < 3; i++)
+        sc_gradients_free(&a->grad[i]);
 }
 
 static void accel_free(void *p)

@@ -2,12 +2,15 @@
  * the layout of each principal axis (permuted x contiguous, made once when
  * the axis is first used — the paper's transposition), and the min/max of
  * every brick of raw values (made once per volume), from which empty-space
- * skipping is re-derived for each transfer function in microseconds. */
+ * skipping is re-derived for each transfer function in microseconds, and
+ * the encoded gradients of each axis' layout once a lit frame needs them
+ * (4 bytes per voxel per axis used, src/engine/gradient.h). */
 #ifndef SC_ACCEL_H
 #define SC_ACCEL_H
 
 #include "core/internal.h"
 #include "engine/pool.h"
+#include "engine/gradient.h"
 
 #define SC_BRICK 8   /* brick edge in voxels */
 
@@ -26,6 +29,7 @@ typedef struct sc_accel {
     int64_t dim[3];
     sc_dtype type;
     void *layout[3];        /* per principal axis; layout[2] is vol->data */
+    sc_gradients grad[3];   /* per principal axis, made when lit first */
     sc_bricks bricks;
     int have_bricks;
     /* per frame: visibility of the bricks in permuted order */

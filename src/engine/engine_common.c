@@ -348,8 +348,15 @@ int sc_fast_frame_setup(sc_context *ctx, const sc_engine_job *job, sc_fast_frame
         ff->visible = a->visible;
     }
     if (!opt->generic) {
+        const sc_gradients *g = NULL;
+        if (sc_kernel_wants_gradients(ff->h, sp->need_grad)) {
+            g = &a->grad[ff->f.axis];
+            if ((rc = sc_gradients_get(ctx, &a->grad[ff->f.axis], a->pool, &ff->view,
+                                       ff->f.n)))
+                return rc;
+        }
         int k = sc_kernel_setup(&ff->kernel, sc_isa_best(), &ff->fr, ff->h, sp->need_grad,
-                                ff->stop);
+                                ff->stop, g ? g->plane : NULL, g ? g->scale : 1.0);
         if (k < 0)
             return sc_error(ctx, SC_ENOMEM, "out of memory for the transfer-function table");
         sp->kernel = ff->kernel.span;

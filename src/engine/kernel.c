@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "engine/kernel.h"
+#include "engine/gradient.h"
 #include "core/alloc.h"
 
 static sc_kernel_table tables[SC_ISA_COUNT];
@@ -106,21 +107,67 @@ static int kernel_resampler(sc_fused f)
 static int kernel_mode(sc_fused f)
 {
     switch (f) {
-#define K_MODE_(name) case SC_FUSED_##name: return SC_KM_##name;
-    SC_KERNEL_MODES(K_MODE_)
-#undef K_MODE_
+    case SC_FUSED_MIP: return SC_KM_MIP;
+    case SC_FUSED_XRAY: return SC_KM_XRAY;
+    case SC_FUSED_MINIP: return SC_KM_MINIP;
+    case SC_FUSED_AVERAGE: return SC_KM_AVERAGE;
+    case SC_FUSED_EA: return SC_KM_EA;
     default: return -1;
     }
 }
 
+int sc_kernel_wants_gradients(sc_handler *const h[SC_STAGE_COUNT], int need_grad)
+{
+    return need_grad && h[SC_INTEGRATE]->cls->fused == SC_FUSED_EA &&
+           h[SC_SHADE]->cls->fused == SC_FUSED_PHONG && h[SC_SHADE]->cls->fused_params;
+}
+
+/* The lit part of the frame: the shader's lighting, the gradients, the
+ * specular table (into spec, SC_SPEC_TABLE floats). */
+static void lit_setup(sc_kernel_frame *kf, const sc_frame *fr, const sc_handler *shade,
+                      int16_t *const grad[3], double grad_scale, float *spec)
+{
+    const double *M = fr->grad_to_eye;
+    sc_fused_params fp;
+    memset(&fp, 0, sizeof fp);
+    shade->cls->fused_params(shade, &fp);
+    for (int q = 0; q < 3; q++) {
+        double d = 0.0, l = 0.0, h = 0.0;
+        for (int r = 0; r < 3; r++) {
+            d += M[3 * r + q] * M[3 * r + q];
+            l += M[3 * r + q] * fp.phong.l[r];
+            h += M[3 * r + q] * fp.phong.hv[r];
+        }
+        kf->grad[q] = grad[q];
+        kf->gd[q] = (float)d;
+        kf->l[q] = (float)l;
+        kf->hv[q] = (float)h;
+    }
+    kf->ambient = fp.phong.ambient;
+    kf->diffuse = fp.phong.diffuse;
+    kf->two_sided = fp.phong.two_sided;
+    /* the shader's 1e-20 on |e|², in the encoded units (SC_GRAD_UNIT /
+     * scale per value unit per index) */
+    double u = SC_GRAD_UNIT / grad_scale;
+    kf->tiny = (float)(1e-20 * u * u);
+    for (int k = 0; k < SC_SPEC_TABLE; k++) {
+        float nh = (float)k / (float)(SC_SPEC_TABLE - 1);
+        float v = k ? fp.phong.specular * powf(nh, fp.phong.shininess) : 0.0f;
+        /* no subnormals: they would cost the kernel a microcode assist
+         * per sample, for an invisible 1e-30 */
+        spec[k] = v < 1e-30f ? 0.0f : v;
+    }
+    kf->spec = spec;
+}
+
 int sc_kernel_setup(sc_kernel *k, sc_isa isa, const sc_frame *fr,
                     sc_handler *const h[SC_STAGE_COUNT], int need_grad,
-                    float stop)
+                    float stop, int16_t *const grad[3], double grad_scale)
 {
     const sc_handler_class *cl = h[SC_CLASSIFY]->cls;
     const int type = kernel_type(fr->vol->type);
     const int res = kernel_resampler(h[SC_RESAMPLE]->cls->fused);
-    const int mode = kernel_mode(h[SC_INTEGRATE]->cls->fused);
+    int mode = kernel_mode(h[SC_INTEGRATE]->cls->fused);
     sc_fused_params fp;
 
     memset(k, 0, sizeof *k);
@@ -128,12 +175,20 @@ int sc_kernel_setup(sc_kernel *k, sc_isa isa, const sc_frame *fr,
         return 0;
     if (cl->fused != SC_FUSED_WINDOW || !cl->fused_params)
         return 0;
-    /* ea composites the classified colours, which must be unlit (lit ones
-     * are per sample: the handlers do that), through the classifier's
-     * transfer function tabulated */
-    if (mode == SC_KM_EA &&
-        (need_grad || h[SC_SHADE]->cls->fused != SC_FUSED_UNLIT || !cl->transfer))
-        return 0;
+    /* ea composites the classified colours through the classifier's
+     * transfer function tabulated, unlit or lit by Phong from the encoded
+     * gradients */
+    if (mode == SC_KM_EA) {
+        if (!cl->transfer)
+            return 0;
+        if (sc_kernel_wants_gradients(h, need_grad)) {
+            if (!grad)
+                return 0;
+            mode = SC_KM_EA_LIT;
+        } else if (need_grad || h[SC_SHADE]->cls->fused != SC_FUSED_UNLIT) {
+            return 0;
+        }
+    }
     if (fr->stride[0] != 1 || fr->stride[1] != fr->n[0] ||
         fr->stride[2] != fr->n[0] * fr->n[1])
         return 0;
@@ -151,15 +206,30 @@ int sc_kernel_setup(sc_kernel *k, sc_isa isa, const sc_frame *fr,
     k->kf.win.scale = fp.window.scale;
     k->kf.win.step = fp.window.step;
     k->kf.stop = stop;
-    if (mode == SC_KM_EA) {
+    if (mode == SC_KM_EA || mode == SC_KM_EA_LIT) {
         /* the lengths of sc_slice_setup: delta, and half of it at the ends */
         float full = (float)fr->delta, half = (float)(0.5 * fr->delta);
-        k->tables = sc_malloc(sizeof(float) * 8 * SC_TF_TABLE);
+        k->tables = sc_malloc(sizeof(float) * (8 * SC_TF_TABLE + SC_SPEC_TABLE));
         if (!k->tables)
             return -1;
+        if (mode == SC_KM_EA_LIT)
+            lit_setup(&k->kf, fr, h[SC_SHADE], grad, grad_scale,
+                      k->tables + 8 * SC_TF_TABLE);
         tabulate(h[SC_CLASSIFY], full, k->tables);
         tabulate(h[SC_CLASSIFY], half, k->tables + 4 * SC_TF_TABLE);
         k->kf.full_length = full;
+        if (mode == SC_KM_EA_LIT) {
+            /* the t whose two table entries are not both transparent */
+            int first = SC_TF_TABLE, last = -1;
+            for (int i = 0; i < SC_TF_TABLE; i++)
+                if (k->tables[4 * i + 3] > 0.0f) {
+                    if (first == SC_TF_TABLE)
+                        first = i;
+                    last = i;
+                }
+            k->kf.t_vis[0] = last < 0 ? 2.0f : (float)(first - 1) / (float)(SC_TF_TABLE - 1);
+            k->kf.t_vis[1] = last < 0 ? -1.0f : (float)(last + 1) / (float)(SC_TF_TABLE - 1);
+        }
         k->kf.table[0] = k->tables;
         k->kf.table[1] = k->tables + 4 * SC_TF_TABLE;
     }

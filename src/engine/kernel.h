@@ -13,6 +13,7 @@
 #include "core/internal.h"
 
 #define SC_TF_TABLE 4096   /* entries of the tabulated ea transfer function */
+#define SC_SPEC_TABLE 1024 /* entries of the tabulated specular term */
 
 typedef struct sc_kernel_frame {
     const void *data;       /* permuted layout: (x,y,z) at x + n0·(y + n1·z) */
@@ -23,6 +24,17 @@ typedef struct sc_kernel_frame {
     float full_length;      /* ea: the length table[0] is for */
     const float *table[2];  /* ea: premultiplied (α·r, α·g, α·b, α) over t
                                for the full and the half length */
+    /* lit (SC_FUSED_PHONG): */
+    const int16_t *grad[3]; /* gradient planes in the data's layout */
+    float gd[3];            /* |e|² = Σ gd[q]·g_q² (grad_to_eye is a rotation
+                               times diag(1/spacing): its Mᵀ·M is diagonal) */
+    float l[3], hv[3];      /* Mᵀ·light and Mᵀ·half vector: n·l = g·l/|e| */
+    float ambient, diffuse;
+    float tiny;             /* |e|² at or below which there is no gradient */
+    int two_sided;
+    const float *spec;      /* specular·nh^shininess at nh = k/(SC_SPEC_TABLE−1) */
+    float t_vis[2];         /* t outside [t_vis[0], t_vis[1]] reads only
+                               transparent table entries: no light needed */
 } sc_kernel_frame;
 
 typedef void (*sc_span_fn)(const sc_kernel_frame *kf, const sc_span *sp,
@@ -33,33 +45,34 @@ typedef void (*sc_span_fn)(const sc_kernel_frame *kf, const sc_span *sp,
  * declares to them:
  *   voxel types  X(name, C type, the volume's sc_dtype)
  *   resamplers   X(name): SC_FUSED_<name> of a resampler
- *   modes        X(name): SC_FUSED_<name> of an integrator */
+ *   modes        X(name): SC_FUSED_<name> of an integrator; EA_LIT is ea
+ *                with SC_FUSED_PHONG shading */
 #define SC_KERNEL_TYPES(X)                                                    \
     X(U8, uint8_t, SC_U8) X(U16, uint16_t, SC_U16) X(I16, int16_t, SC_I16)    \
     X(F32, float, SC_F32)
 #define SC_KERNEL_RESAMPLERS(X) X(NEAREST) X(BILINEAR)
-#define SC_KERNEL_MODES(X) X(MIP) X(XRAY) X(MINIP) X(AVERAGE) X(EA)
+#define SC_KERNEL_MODES(X) X(MIP) X(XRAY) X(MINIP) X(AVERAGE) X(EA) X(EA_LIT)
 
 /* The combinations that have a kernel, X(type, resampler, mode): every
  * instruction-set file expands this one list into its kernel functions and
  * its table; a combination left out has a NULL entry (the handlers run). */
 #define SC_KERNEL_LIST(X)                                                     \
     X(U8, NEAREST, MIP) X(U8, NEAREST, XRAY) X(U8, NEAREST, MINIP)            \
-    X(U8, NEAREST, AVERAGE) X(U8, NEAREST, EA)                                \
+    X(U8, NEAREST, AVERAGE) X(U8, NEAREST, EA) X(U8, NEAREST, EA_LIT)                                \
     X(U8, BILINEAR, MIP) X(U8, BILINEAR, XRAY) X(U8, BILINEAR, MINIP)         \
-    X(U8, BILINEAR, AVERAGE) X(U8, BILINEAR, EA)                              \
+    X(U8, BILINEAR, AVERAGE) X(U8, BILINEAR, EA) X(U8, BILINEAR, EA_LIT)                              \
     X(U16, NEAREST, MIP) X(U16, NEAREST, XRAY) X(U16, NEAREST, MINIP)         \
-    X(U16, NEAREST, AVERAGE) X(U16, NEAREST, EA)                              \
+    X(U16, NEAREST, AVERAGE) X(U16, NEAREST, EA) X(U16, NEAREST, EA_LIT)                              \
     X(U16, BILINEAR, MIP) X(U16, BILINEAR, XRAY) X(U16, BILINEAR, MINIP)      \
-    X(U16, BILINEAR, AVERAGE) X(U16, BILINEAR, EA)                            \
+    X(U16, BILINEAR, AVERAGE) X(U16, BILINEAR, EA) X(U16, BILINEAR, EA_LIT)                            \
     X(I16, NEAREST, MIP) X(I16, NEAREST, XRAY) X(I16, NEAREST, MINIP)         \
-    X(I16, NEAREST, AVERAGE) X(I16, NEAREST, EA)                              \
+    X(I16, NEAREST, AVERAGE) X(I16, NEAREST, EA) X(I16, NEAREST, EA_LIT)                              \
     X(I16, BILINEAR, MIP) X(I16, BILINEAR, XRAY) X(I16, BILINEAR, MINIP)      \
-    X(I16, BILINEAR, AVERAGE) X(I16, BILINEAR, EA)                            \
+    X(I16, BILINEAR, AVERAGE) X(I16, BILINEAR, EA) X(I16, BILINEAR, EA_LIT)                            \
     X(F32, NEAREST, MIP) X(F32, NEAREST, XRAY) X(F32, NEAREST, MINIP)         \
-    X(F32, NEAREST, AVERAGE) X(F32, NEAREST, EA)                              \
+    X(F32, NEAREST, AVERAGE) X(F32, NEAREST, EA) X(F32, NEAREST, EA_LIT)                              \
     X(F32, BILINEAR, MIP) X(F32, BILINEAR, XRAY) X(F32, BILINEAR, MINIP)      \
-    X(F32, BILINEAR, AVERAGE) X(F32, BILINEAR, EA)
+    X(F32, BILINEAR, AVERAGE) X(F32, BILINEAR, EA) X(F32, BILINEAR, EA_LIT)
 
 #define SC_KT_ENUM_(name, ctype, dtype) SC_KT_##name,
 #define SC_KR_ENUM_(name) SC_KR_##name,
@@ -102,18 +115,25 @@ sc_span_fn sc_kernel_get(sc_isa isa, int type, int resample, int mode);
 typedef struct sc_kernel {
     sc_span_fn span;
     sc_kernel_frame kf;
-    float *tables;          /* owned: 2 × SC_TF_TABLE × 4 floats (ea) */
+    float *tables;          /* owned: 2 × SC_TF_TABLE × 4 floats (ea), then
+                               SC_SPEC_TABLE floats (lit) */
 } sc_kernel;
 
+/* Whether the active handlers are lit ea that a kernel can run, so that
+ * the engine should hand sc_kernel_setup the encoded gradients. */
+int sc_kernel_wants_gradients(sc_handler *const h[SC_STAGE_COUNT], int need_grad);
+
 /* Picks the fused kernel for the active handlers, by what their classes
- * declare (sc_handler_class.fused, the classifier's window through its
- * fused_params), and for the frame (whose vol must be the permuted layout,
- * x contiguous), tabulating the transfer function for ea.  Returns 1 with
- * k filled, 0 when no kernel applies (the engine then runs the handlers),
- * or -1 on out of memory. */
+ * declare (sc_handler_class.fused, the classifier's window and the
+ * shader's lighting through their fused_params), and for the frame (whose
+ * vol must be the permuted layout, x contiguous), tabulating the transfer
+ * function for ea.  grad: the frame's encoded gradients (gradient.h) with
+ * their scale, for lit ea; NULL runs lit ea through the handlers.  Returns
+ * 1 with k filled, 0 when no kernel applies (the engine then runs the
+ * handlers), or -1 on out of memory. */
 int sc_kernel_setup(sc_kernel *k, sc_isa isa, const sc_frame *fr,
                     sc_handler *const h[SC_STAGE_COUNT], int need_grad,
-                    float stop);
+                    float stop, int16_t *const grad[3], double grad_scale);
 void sc_kernel_release(sc_kernel *k);
 
 #endif

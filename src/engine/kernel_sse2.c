@@ -28,6 +28,8 @@ static inline __m128 load4_i16(const int16_t *p)
 #define K_LOAD_U16(p) load4_u16(p)
 #define K_LOAD_I16(p) load4_i16(p)
 #define K_LOAD_F32(p) _mm_loadu_ps(p)
+#define K_SQRT(v) ((k_vf)_mm_sqrt_ps((__m128)(v)))
+#define K_ANY(m) (_mm_movemask_ps((__m128)(m)) != 0)
 #define SC_KERNELS_FN sc_kernels_sse2
 #include "engine/kernel_body.h"
 #else

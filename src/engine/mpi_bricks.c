@@ -364,7 +364,7 @@ static int frame_setup(sc_context *ctx, bricks_state *st, sc_pipeline *p,
 {
     const int rank = sc_mpi_rank(), size = sc_mpi_size();
     const int64_t npix = (int64_t)f->inter_w * f->inter_h;
-    int rc = sc_mpi_local_setup(ctx, p, opt, f, 1, &bf->l);
+    int rc = sc_mpi_local_setup(ctx, p, opt, f, 1, &st->base, &bf->l);
     if (!rc && !(bf->acc = sc_malloc(sizeof(float) * 4 * (size_t)npix)))
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for a %dx%d intermediate image",
                       f->inter_w, f->inter_h);

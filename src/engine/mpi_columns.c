@@ -402,7 +402,7 @@ static int frame_setup(sc_context *ctx, columns_state *st, sc_pipeline *p,
         cf->l.lv.data = (void *)none;
         cf->l.lv.dim[0] = cf->l.lv.dim[1] = cf->l.lv.dim[2] = 1;
     }
-    rc = sc_mpi_local_setup(ctx, p, opt, f, 0, &cf->l);
+    rc = sc_mpi_local_setup(ctx, p, opt, f, 0, &st->base, &cf->l);
     cf->npix = (int64_t)f->inter_w * f->inter_h;
     if (!rc && !(cf->acc = sc_malloc(sizeof(float) * 4 * (size_t)cf->npix)))
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for a %dx%d intermediate image",

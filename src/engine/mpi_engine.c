@@ -29,6 +29,7 @@ int sc_mpi_engine_geometry(sc_context *ctx, const sc_engine_class *c, size_t sta
 void sc_mpi_engine_state_release(sc_mpi_engine_state *st)
 {
     sc_pool_destroy(&st->pool);
+    sc_gradients_free(&st->grad);
 }
 
 int sc_mpi_rank_pool(sc_context *ctx, sc_mpi_engine_state *st, int nthreads, sc_pool **out)
@@ -47,7 +48,8 @@ int sc_mpi_rank_pool(sc_context *ctx, sc_mpi_engine_state *st, int nthreads, sc_
 }
 
 int sc_mpi_local_setup(sc_context *ctx, sc_pipeline *p, const sc_render_options *opt,
-                       const sc_factor *f, int sort_last, sc_mpi_local *l)
+                       const sc_factor *f, int sort_last, sc_mpi_engine_state *st,
+                       sc_mpi_local *l)
 {
     sc_handler **h = l->h;
     int rc = sc_engine_prepare(ctx, p, &l->lv, f, &l->fr, h);
@@ -79,8 +81,14 @@ int sc_mpi_local_setup(sc_context *ctx, sc_pipeline *p, const sc_render_options 
                         "compositing rule (ea, mip, minip, xray, average)",
                         h[SC_INTEGRATE]->cls->name);
     if (!opt->generic) {
+        const sc_gradients *g = NULL;
+        if (sc_kernel_wants_gradients(h, l->sp.need_grad)) {
+            if ((rc = sc_gradients_get(ctx, &st->grad, st->pool, &l->lv, l->lv.dim)))
+                return rc;
+            g = &st->grad;
+        }
         int k = sc_kernel_setup(&l->kernel, sc_isa_best(), &l->fr, h, l->sp.need_grad,
-                                l->stop);
+                                l->stop, g ? g->plane : NULL, g ? g->scale : 1.0);
         if (k < 0)
             return sc_error(ctx, SC_ENOMEM, "out of memory for the transfer-function table");
         if (k > 0) {

@@ -6,12 +6,14 @@
 
 #include "engine/engine.h"
 #include "engine/mpi_volume.h"
+#include "engine/gradient.h"
 
 /* The first member of each MPI engine's state (its pipeline slot, made by
  * sc_mpi_engine_geometry, zeroed). */
 typedef struct sc_mpi_engine_state {
     sc_mpi_frame_volume fv;    /* this frame's volume (the geometry hook) */
     sc_pool *pool;             /* this rank's threads (--threads per rank) */
+    sc_gradients grad;         /* the local copy's encoded gradients (lit) */
 } sc_mpi_engine_state;
 
 /* The geometry hook of both: checks that the engine can run (built, MPI
@@ -48,8 +50,10 @@ typedef struct sc_mpi_local {
 } sc_mpi_local;
 
 /* Fills l for lv (set by the caller) and f; sort_last: the integrator
- * needs a compositing rule (mpi-bricks).  Not collective. */
+ * needs a compositing rule (mpi-bricks); st keeps the local copy's
+ * gradients for the lit kernel.  Not collective. */
 int sc_mpi_local_setup(sc_context *ctx, sc_pipeline *p, const sc_render_options *opt,
-                       const sc_factor *f, int sort_last, sc_mpi_local *l);
+                       const sc_factor *f, int sort_last, sc_mpi_engine_state *st,
+                       sc_mpi_local *l);
 
 #endif

@@ -1,7 +1,8 @@
 /* shade/phong: Phong lighting from the gradient of the data value,
  * computed on the fly from central differences (the volume is not moved,
- * so the neighbours are at hand — the paper's section 4; no normal volume
- * is precomputed).  Headlight by default: the light comes from the viewer,
+ * so the neighbours are at hand — the paper's section 4).  The fast
+ * engines' fused kernels compute the same from gradients encoded once per
+ * volume (SC_FUSED_PHONG, src/engine/gradient.h).  Headlight by default: the light comes from the viewer,
  * turned by light_az/light_el.  The normal is −∇v/|∇v|; two-sided lighting
  * uses |n·l| so surfaces seen from inside are lit too. */
 #include <stddef.h>
@@ -86,13 +87,29 @@ static void phong_shade(const sc_handler *h, const sc_frame *f, int n,
     }
 }
 
+static void phong_fused(const sc_handler *h, sc_fused_params *out)
+{
+    const struct phong_priv *p = h->priv;
+    out->phong.ambient = (float)p->ambient;
+    out->phong.diffuse = (float)p->diffuse;
+    out->phong.specular = (float)p->specular;
+    out->phong.shininess = (float)p->shininess;
+    for (int i = 0; i < 3; i++) {
+        out->phong.l[i] = p->l[i];
+        out->phong.hv[i] = p->hv[i];
+    }
+    out->phong.two_sided = p->two_sided;
+}
+
 const sc_handler_class sc_shade_phong = {
     .name = "phong",
     .stage = SC_SHADE,
-    .help = "Phong lighting from on-the-fly central-difference gradients",
+    .help = "Phong lighting from central-difference gradients (the fast engines encode them once per volume)",
     .priv_size = sizeof(struct phong_priv),
     .params = phong_params,
     .flags = SC_HANDLER_NEEDS_GRADIENT,
     .begin_frame = phong_begin,
     .shade = phong_shade,
+    .fused = SC_FUSED_PHONG,
+    .fused_params = phong_fused,
 };

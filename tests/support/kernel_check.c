@@ -1,6 +1,7 @@
 /* Every SIMD kernel against the scalar kernel on random spans of odd
  * lengths, edges included: the same bits are expected.  Needs only the
  * kernels, so it also runs on its own (scripts/check-neon, under qemu). */
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 #include "kernel_check.h"
@@ -12,7 +13,8 @@ int sc_check_kernels(int trials, int *compared_out, FILE *log)
     static uint16_t d16[NX * NY * NZ];
     static int16_t di16[NX * NY * NZ];
     static float df[NX * NY * NZ];
-    static float tables[8 * SC_TF_TABLE];
+    static float tables[8 * SC_TF_TABLE], spec[SC_SPEC_TABLE];
+    static int16_t grad[3][NX * NY * NZ];
     const void *data[SC_KT_COUNT] = {d8, d16, di16, df};
     unsigned seed = 12345;
     int compared = 0, bad = 0;
@@ -23,10 +25,25 @@ int sc_check_kernels(int trials, int *compared_out, FILE *log)
         di16[i] = (int16_t)(seed >> 16);
         df[i] = (float)((seed >> 8) & 0xffff) / 300.0f - 50.0f;
     }
+    for (int q = 0; q < 3; q++)
+        for (int i = 0; i < NX * NY * NZ; i++) {
+            seed = seed * 1103515245u + 12345u;
+            /* some voxels without a gradient, some with huge ones */
+            grad[q][i] = i % 11 == 0 ? 0 : (int16_t)(seed >> 16);
+        }
+    for (int k = 0; k < SC_SPEC_TABLE; k++)
+        spec[k] = 0.3f * powf((float)k / (SC_SPEC_TABLE - 1), 20.0f);
     for (int i = 0; i < 8 * SC_TF_TABLE; i += 4) {
         float a = (float)(i % 97) / 200.0f;
         tables[i] = a * 0.3f; tables[i + 1] = a * 0.6f; tables[i + 2] = a; tables[i + 3] = a;
+        /* transparent below t 0.2 and above 0.8, as a lit kernel's t_vis
+         * says (kernel.c computes it so from the table) */
+        int k = (i / 4) % SC_TF_TABLE;
+        if (k < SC_TF_TABLE / 5 || k > 4 * SC_TF_TABLE / 5)
+            tables[i] = tables[i + 1] = tables[i + 2] = tables[i + 3] = 0.0f;
     }
+    const float t_lo = (float)(SC_TF_TABLE / 5 - 1) / (SC_TF_TABLE - 1);
+    const float t_hi = (float)(4 * SC_TF_TABLE / 5 + 1) / (SC_TF_TABLE - 1);
     for (int isa = SC_ISA_SSE2; isa < SC_ISA_COUNT; isa++)
         for (int type = 0; type < SC_KT_COUNT; type++)
             for (int res = 0; res < SC_KR_COUNT; res++)
@@ -56,6 +73,19 @@ int sc_check_kernels(int trials, int *compared_out, FILE *log)
                         kf.full_length = 1.0f;
                         kf.table[0] = tables;
                         kf.table[1] = tables + 4 * SC_TF_TABLE;
+                        for (int q = 0; q < 3; q++) {
+                            kf.grad[q] = grad[q];
+                            kf.gd[q] = 0.5f + 0.25f * (float)q;
+                            kf.l[q] = q == 2 ? 0.8f : -0.3f;
+                            kf.hv[q] = q == 1 ? 0.7f : 0.2f;
+                        }
+                        kf.ambient = 0.3f;
+                        kf.diffuse = 0.7f;
+                        kf.tiny = trial % 3 ? 1e4f : 0.0f;
+                        kf.two_sided = trial % 2;
+                        kf.spec = spec;
+                        kf.t_vis[0] = trial % 5 ? t_lo : -1.0f;
+                        kf.t_vis[1] = trial % 5 ? t_hi : 2.0f;
                         sp.z = (int64_t)(seed % NZ);
                         sp.yi = (int64_t)((seed >> 4) % (NY + 1)) - 1;
                         sp.xi = (int64_t)((seed >> 8) % 40) - 1;   /* edges too */
