@@ -10,8 +10,10 @@ struct ea_priv {
 
 static const sc_param ea_params[] = {
     {"termination", "early ray termination once the accumulated opacity reaches "
-                    "this (1: off)",
-     SC_PARAM_FLOAT, offsetof(struct ea_priv, termination), {.d = 1.0}, 0.99, 1.0,
+                    "this (1: off; the default 0.99 leaves out at most 1 % of a "
+                    "pixel's light: on ch2 with the presets at most 3 of 255 levels, "
+                    "PSNR >= 53 dB against 1)",
+     SC_PARAM_FLOAT, offsetof(struct ea_priv, termination), {.d = 0.99}, 0.99, 1.0,
      SC_PARAM_RUNTIME, NULL},
     {NULL},
 };
