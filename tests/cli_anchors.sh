@@ -48,6 +48,27 @@ echo "$out" | grep -q '"renderer":"volpack".*"classify_ms":.*"frame_ms":{"median
 [ -s "$TMP/vp.png" ] || bad "volpack_anchor wrote no image"
 psnr_at_least "$TMP/vp.png" "$TMP/sc.png" 35 "volpack ea $VIEW"
 
+# VolPack shaded (--shade: vpVolumeNormals + vpShadeTable): its JSON line
+# says so and times the shade table; its colours are VolPack's own (the
+# header of volpack_anchor.c), so the check is the footprint: the pixels it
+# covers are those of the unlit picture (a wrong MODEL/PROJECT split moves
+# them).
+out=$("$VP" "$DEN" --view $VIEW --size 128x128 --frames 2 --shade \
+      --out "$TMP/vps.png") || bad "volpack_anchor --shade exit $?"
+echo "$out" | grep -q '"shade":true.*"frame_ms":{"median":[0-9.]*,.*"normals_ms":[0-9.]*,"shade_table_ms":[0-9.]*}' \
+  || bad "volpack_anchor --shade JSON: $out"
+[ -s "$TMP/vps.png" ] || bad "volpack_anchor --shade wrote no image"
+if [ $have_compare = 1 ] && command -v convert >/dev/null 2>&1 && [ -s "$TMP/vps.png" ]; then
+  convert "$TMP/vps.png" -threshold 0 "$TMP/vps_mask.png"
+  convert "$TMP/vp.png" -threshold 0 "$TMP/vp_mask.png"
+  ae=$(compare -metric AE "$TMP/vps_mask.png" "$TMP/vp_mask.png" null: 2>&1 >/dev/null)
+  if awk -v a="$ae" 'BEGIN { exit !(a + 0 <= 164) }'; then
+    echo "ok: volpack --shade covers the unlit picture's pixels ($ae of 16384 differ)"
+  else
+    bad "volpack --shade footprint: $ae of 16384 pixels differ from the unlit one, want <= 164"
+  fi
+fi
+
 # VolPack has no MIP: a clear refusal, status 3.
 "$VP" "$DEN" --mode mip --out "$TMP/vpmip.png" 2>"$TMP/err"; rc=$?
 [ $rc = 3 ] && grep -q "maximum-intensity" "$TMP/err" || bad "volpack mip: exit $rc, $(cat "$TMP/err")"

@@ -4,7 +4,7 @@
  *
  *   volpack_anchor IN [--raw NXxNYxNZ:TYPE[:ENDIAN]] [--resize N]
  *       [--view AZ,EL,ROLL] [--size WxH] [--zoom Z] [--frames F]
- *       [--mode ea|mip] [--max-ray-opacity A] [--octree]
+ *       [--mode ea|mip] [--max-ray-opacity A] [--octree] [--shade]
  *       [--save-volume FILE.raw] --out IMG.png
  *
  * The volume is loaded with sc_volume_load, resized to N³ with
@@ -25,12 +25,44 @@
  * Camera: VolPack's view matrix is viewport·PROJECT·VIEW·MODEL·prematrix,
  * where prematrix maps voxel index q to (q − n/2)/max(n) and viewport maps
  * clip [-1,1]² to image pixels whose centres are integers, row 0 at the
- * bottom, with the image depth increasing towards the viewer.  MODEL and
- * VIEW are left identity and PROJECT is solved so that the whole product is
- * shearcast's camera (shared/CONTRACT.md): voxel q → p = q − (n−1)/2 →
+ * bottom, with the image depth increasing towards the viewer.  MODEL is
+ * the view rotation R (what vpShadeTable needs to place the viewer and the
+ * lights), VIEW the identity, and PROJECT is solved so that the whole
+ * product is shearcast's camera (shared/CONTRACT.md): voxel q → p = q − (n−1)/2 →
  * e = R·p, R = Rz(roll)·Rx(el)·Ry(az) → pixel centre column
  * zoom·e.x + W/2 − 0.5, row (from the bottom) zoom·e.y + H/2 − 0.5; the
  * image is flipped to row 0 at the top when written.
+ *
+ * Shading (--shade): VolPack's shaded default, as its examples
+ * (makevolume.c, rendervolume.c) do it: vpVolumeNormals computes encoded
+ * normals (13 bits, VP_NORM_MAX) and gradient magnitudes from the voxels
+ * into the voxel's normal and gradient fields (timed: normals_ms); the
+ * lookup shader's colour field is the normal, its table filled by
+ * vpShadeTable before every frame, as rendervolume.c does (timed inside
+ * the frame and apart: shade_table_ms).  One material, both sides:
+ * ambient 0.3, diffuse 0.7, specular 0.3, shininess 20 (shearcast's phong
+ * defaults); one white light, VP_DIRECTION 0,0,1 — towards the viewer, a
+ * headlight: it is set while MODEL is the identity, and MODEL carries the
+ * view rotation (set_camera), so vpShadeTable sees the light and the
+ * viewer along the eye's +z; VP_LIGHT_BOTH_SIDES, the |n·l|, |n·h| of
+ * phong.two_sided.  No depth cueing (rendervolume.c has it; shearcast has
+ * none).  Where VolPack's model differs from shearcast's phong:
+ *   - colour: VolPack's one-material colour is the shade alone,
+ *     255·(ka + kd|n·l| + ks|n·h|^20), the same for every density (with one
+ *     material VolPack ignores the weight table); shearcast's is
+ *     t·(ka + kd|n·l|) + ks|n·h|^20, the grey value t times the light plus
+ *     white highlights.  Matching it needs two materials weighted by the
+ *     density, which VolPack composites with its generic N-material loop
+ *     (VPCompAC1NB) instead of the one-material VPCompAC11B: not its shaded
+ *     default, so the pictures differ in brightness, not in what is done
+ *     per voxel;
+ *   - where: VolPack shades voxels (pre-classified, normals from central
+ *     differences at the voxels, quantized to 7924 directions) and
+ *     interpolates the shaded colours; shearcast shades the resampled
+ *     samples with gradients at the sample;
+ *   - clamping: each shade-table entry is clamped to 255 (ka+kd+ks = 1.3
+ *     can exceed it); a zero gradient gets the ambient term only (shearcast
+ *     lights it as if facing the light).
  *
  * MIP: VolPack 1.1 has no maximum-intensity projection (no option in
  * volpack.h; its compositing is over-operator only): --mode mip exits with
@@ -42,8 +74,9 @@
  * VolPack's min-max octree before classifying (octree_ms).
  *
  * Timing: vpClassifyVolume once (classify_ms: builds the three RLE
- * encodings), then F calls of vpRenderClassifiedVolume at the same view
- * (VolPack re-composites and re-warps every call; only the factorization is
+ * encodings), then F frames at the same view, each one call of
+ * vpRenderClassifiedVolume, preceded with --shade by vpShadeTable (VolPack
+ * re-composites and re-warps every call; only the factorization is
  * cached).  One JSON line on stdout.
  */
 #include <errno.h>
@@ -112,7 +145,7 @@ static void usage(void)
             "usage: volpack_anchor IN --out IMG.png [--raw NXxNYxNZ:TYPE[:ENDIAN]]\n"
             "       [--resize N] [--view AZ,EL,ROLL] [--size WxH] [--zoom Z]\n"
             "       [--frames F] [--mode ea|mip] [--max-ray-opacity A] [--octree]\n"
-            "       [--save-volume FILE.raw]\n");
+            "       [--shade] [--save-volume FILE.raw]\n");
     exit(2);
 }
 
@@ -122,7 +155,7 @@ typedef struct options {
     long resize, frames;
     int W, H;
     double zoom, max_ray_opacity;
-    int use_octree;
+    int use_octree, shade;
     sc_view view;
 } options;
 
@@ -140,6 +173,10 @@ static void parse_args(int argc, char **argv, options *o)
         }
         if (!strcmp(a, "--octree")) {
             o->use_octree = 1;
+            continue;
+        }
+        if (!strcmp(a, "--shade")) {
+            o->shade = 1;
             continue;
         }
         if (!v)
@@ -242,20 +279,64 @@ static unsigned char *load_voxels(options *o, int dim[3])
     return voxels;
 }
 
-/* A VolPack voxel: {uint16 colour index, uint8 density}: the lookup shader
- * needs a 2-byte index field (VPCheckShader), the classifier reads the
- * density byte; both hold the value 0..255. */
+/* A VolPack voxel, the layout of VolPack's examples (volume.h): a 2-byte
+ * shading field first — the lookup shader needs a 2-byte index
+ * (VPCheckShader) — then the density the classifier reads and the gradient
+ * magnitude vpVolumeNormals writes.  Unlit, the shading field is the value
+ * 0..255 (the colour index); with --shade it is the encoded normal. */
 typedef struct {
-    unsigned short colour;
+    unsigned short shade;
     unsigned char density;
+    unsigned char gradient;
 } anchor_voxel;
 
-/* The context: the voxels, the opacity ramp, the lookup shader, early ray
+enum { SHADE_FIELD, DENSITY_FIELD, GRADIENT_FIELD, VOXEL_FIELDS };
+
+/* shearcast's phong defaults (src/shade/phong.c). */
+#define PHONG_AMBIENT 0.3
+#define PHONG_DIFFUSE 0.7
+#define PHONG_SPECULAR 0.3
+#define PHONG_SHININESS 20.0
+
+/* The shade table: one grey entry per encoded normal, one material. */
+static float shade_table[VP_NORM_MAX + 1];
+
+/* VolPack's shaded default (the header): normals into the voxels, the
+ * lookup shader on them, the material and the headlight (MODEL is still
+ * the identity here, so the direction is the eye's +z). */
+static void set_shading(vpContext *vpc, const unsigned char *voxels, size_t nvox,
+                        double *normals_ms)
+{
+    double t = now_ms();
+    vp_check(vpc, vpVolumeNormals(vpc, (unsigned char *)voxels, (int)nvox, DENSITY_FIELD,
+                                  GRADIENT_FIELD, SHADE_FIELD),
+             "vpVolumeNormals");
+    *normals_ms = now_ms() - t;
+    vp_check(vpc, vpSetLookupShader(vpc, 1, 1, SHADE_FIELD, shade_table, sizeof shade_table,
+                                    0, NULL, 0),
+             "vpSetLookupShader");
+    vp_check(vpc, vpSetMaterial(vpc, VP_MATERIAL0, VP_AMBIENT, VP_BOTH_SIDES, PHONG_AMBIENT,
+                                PHONG_AMBIENT, PHONG_AMBIENT), "vpSetMaterial");
+    vp_check(vpc, vpSetMaterial(vpc, VP_MATERIAL0, VP_DIFFUSE, VP_BOTH_SIDES, PHONG_DIFFUSE,
+                                PHONG_DIFFUSE, PHONG_DIFFUSE), "vpSetMaterial");
+    vp_check(vpc, vpSetMaterial(vpc, VP_MATERIAL0, VP_SPECULAR, VP_BOTH_SIDES, PHONG_SPECULAR,
+                                PHONG_SPECULAR, PHONG_SPECULAR), "vpSetMaterial");
+    vp_check(vpc, vpSetMaterial(vpc, VP_MATERIAL0, VP_SHINYNESS, VP_BOTH_SIDES,
+                                PHONG_SHININESS, 0, 0), "vpSetMaterial");
+    vp_check(vpc, vpSetLight(vpc, VP_LIGHT0, VP_DIRECTION, 0, 0, 1), "vpSetLight");
+    vp_check(vpc, vpSetLight(vpc, VP_LIGHT0, VP_COLOR, 1, 1, 1), "vpSetLight");
+    vp_check(vpc, vpEnable(vpc, VP_LIGHT0, 1), "vpEnable");
+    vp_check(vpc, vpEnable(vpc, VP_LIGHT_BOTH_SIDES, 1), "vpEnable");
+}
+
+/* The context: the voxels, the opacity ramp, the lookup shader (with
+ * --shade the normals, material and light: *normals_ms, else -1), early ray
  * termination, with --octree the min-max octree; then vpClassifyVolume,
  * timed (*classify_ms, *octree_ms: -1 without --octree).  *raw_out: the
  * voxel array VolPack reads, freed by the caller after the context. */
 static vpContext *classify(const options *o, const unsigned char *voxels, const int dim[3],
-                           anchor_voxel **raw_out, double *classify_ms, double *octree_ms)
+                           anchor_voxel **raw_out, double *classify_ms, double *octree_ms,
+                           double *normals_ms)
 {
     int nx = dim[0], ny = dim[1], nz = dim[2];
     size_t nvox = (size_t)nx * (size_t)ny * (size_t)nz;
@@ -263,16 +344,22 @@ static vpContext *classify(const options *o, const unsigned char *voxels, const 
     if (!raw_voxels)
         die(1, "%s", "out of memory");
     for (size_t n = 0; n < nvox; n++) {
-        raw_voxels[n].colour = voxels[n];
+        raw_voxels[n].shade = voxels[n];
         raw_voxels[n].density = voxels[n];
+        raw_voxels[n].gradient = 0;
     }
     int vsize = (int)sizeof(anchor_voxel);
     vpContext *vpc = vpCreateContext();
     vp_check(vpc, vpSetVolumeSize(vpc, nx, ny, nz), "vpSetVolumeSize");
-    vp_check(vpc, vpSetVoxelSize(vpc, vsize, 2, 1, 1), "vpSetVoxelSize");
-    vp_check(vpc, vpSetVoxelField(vpc, 0, 2, (int)offsetof(anchor_voxel, colour), 255),
+    vp_check(vpc, vpSetVoxelSize(vpc, vsize, VOXEL_FIELDS, 1, 1), "vpSetVoxelSize");
+    vp_check(vpc, vpSetVoxelField(vpc, SHADE_FIELD, 2, (int)offsetof(anchor_voxel, shade),
+                                  o->shade ? VP_NORM_MAX : 255),
              "vpSetVoxelField");
-    vp_check(vpc, vpSetVoxelField(vpc, 1, 1, (int)offsetof(anchor_voxel, density), 255),
+    vp_check(vpc, vpSetVoxelField(vpc, DENSITY_FIELD, 1, (int)offsetof(anchor_voxel, density),
+                                  255),
+             "vpSetVoxelField");
+    vp_check(vpc, vpSetVoxelField(vpc, GRADIENT_FIELD, 1,
+                                  (int)offsetof(anchor_voxel, gradient), VP_GRAD_MAX),
              "vpSetVoxelField");
     vp_check(vpc, vpSetRawVoxels(vpc, raw_voxels, (int)(nvox * sizeof(anchor_voxel)),
                                  vsize, nx * vsize, nx * ny * vsize),
@@ -284,12 +371,16 @@ static vpContext *classify(const options *o, const unsigned char *voxels, const 
         opacity[v] = (float)(a < 0 ? 0 : a > 1 ? 1 : a);
         colour[v] = (float)v; /* VolPack colours are on 0..255 */
     }
-    vp_check(vpc, vpSetClassifierTable(vpc, 0, 1, opacity, sizeof opacity),
+    vp_check(vpc, vpSetClassifierTable(vpc, 0, DENSITY_FIELD, opacity, sizeof opacity),
              "vpSetClassifierTable");
     /* keep every voxel with a non-zero ramp opacity (value >= 41) */
     vp_check(vpc, vpSetd(vpc, VP_MIN_VOXEL_OPACITY, 1e-3), "VP_MIN_VOXEL_OPACITY");
-    vp_check(vpc, vpSetLookupShader(vpc, 1, 1, 0, colour, sizeof colour, 0,
-                                    NULL, 0), "vpSetLookupShader");
+    *normals_ms = -1;
+    if (o->shade)
+        set_shading(vpc, voxels, nvox, normals_ms);
+    else
+        vp_check(vpc, vpSetLookupShader(vpc, 1, 1, SHADE_FIELD, colour, sizeof colour, 0,
+                                        NULL, 0), "vpSetLookupShader");
     vp_check(vpc, vpSetd(vpc, VP_MAX_RAY_OPACITY, o->max_ray_opacity),
              "VP_MAX_RAY_OPACITY");
 
@@ -310,7 +401,8 @@ static vpContext *classify(const options *o, const unsigned char *voxels, const 
     return vpc;
 }
 
-/* Camera: solve PROJECT so the whole product is shearcast's. */
+/* Camera: MODEL the view rotation, PROJECT solved so the whole product is
+ * shearcast's. */
 static void set_camera(vpContext *vpc, const options *o, const int dim[3])
 {
     int nx = dim[0], ny = dim[1], nz = dim[2], W = o->W, H = o->H;
@@ -349,11 +441,23 @@ static void set_camera(vpContext *vpc, const options *o, const int dim[3])
                           {0, 2.0 / H, 0, -1},
                           {0, 0, -2, 1},
                           {0, 0, 0, 1}};
+    /* MODEL: the rotation alone (about the unit cube's origin), so that
+     * vpShadeTable, which takes the viewer and the lights back to object
+     * space through MODEL only, sees the eye's +z as the viewer; PROJECT
+     * undoes it: PROJECT·MODEL·prematrix = viewport⁻¹·target. */
+    double model[4][4] = {{0}}, model_inv[4][4] = {{0}};
+    for (int r = 0; r < 3; r++)
+        for (int k = 0; k < 3; k++) {
+            model[r][k] = R[3 * r + k];
+            model_inv[k][r] = R[3 * r + k];
+        }
+    model[3][3] = model_inv[3][3] = 1;
     double proj[4][4];
-    mat4_mul(proj, target, preinv);
+    mat4_mul(proj, preinv, model_inv);
+    mat4_mul(proj, target, proj);
     mat4_mul(proj, vpinv, proj);
     vp_check(vpc, vpCurrentMatrix(vpc, VP_MODEL), "vpCurrentMatrix");
-    vp_check(vpc, vpIdentityMatrix(vpc), "vpIdentityMatrix");
+    vp_check(vpc, vpSetMatrix(vpc, model), "vpSetMatrix");
     vp_check(vpc, vpCurrentMatrix(vpc, VP_VIEW), "vpCurrentMatrix");
     vp_check(vpc, vpIdentityMatrix(vpc), "vpIdentityMatrix");
     vp_check(vpc, vpCurrentMatrix(vpc, VP_PROJECT), "vpCurrentMatrix");
@@ -397,32 +501,47 @@ static void write_picture(const char *out, const unsigned char *img, int W, int 
     sc_image_destroy(&pic);
 }
 
-/* The one JSON line (ms: the frame times, sorted here). */
-static void print_result(const options *o, const int dim[3], double *ms,
-                         double classify_ms, double octree_ms)
+/* A non-negative time as JSON, null when negative (not measured). */
+static void json_ms(char *buf, size_t n, double ms)
+{
+    if (ms >= 0)
+        snprintf(buf, n, "%.3f", ms);
+    else
+        snprintf(buf, n, "null");
+}
+
+static double median_sorted(double *v, long n)
+{
+    qsort(v, (size_t)n, sizeof(double), cmp_double);
+    return (n % 2) ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/* The one JSON line (ms: the frame times, sorted here; table_ms: the
+ * vpShadeTable part of each, --shade only). */
+static void print_result(const options *o, const int dim[3], double *ms, double *table_ms,
+                         double classify_ms, double octree_ms, double normals_ms)
 {
     long frames = o->frames;
-    qsort(ms, (size_t)frames, sizeof(double), cmp_double);
-    double median = (frames % 2) ? ms[frames / 2]
-                                 : 0.5 * (ms[frames / 2 - 1] + ms[frames / 2]);
-    char octree_buf[32] = "null";
-    if (octree_ms >= 0)
-        snprintf(octree_buf, sizeof octree_buf, "%.3f", octree_ms);
-    printf("{\"renderer\":\"volpack\",\"mode\":\"%s\",\"classify_ms\":%.3f,"
+    double median = median_sorted(ms, frames);
+    char octree_buf[32], normals_buf[32], table_buf[32];
+    json_ms(octree_buf, sizeof octree_buf, octree_ms);
+    json_ms(normals_buf, sizeof normals_buf, normals_ms);
+    json_ms(table_buf, sizeof table_buf, o->shade ? median_sorted(table_ms, frames) : -1);
+    printf("{\"renderer\":\"volpack\",\"mode\":\"%s\",\"shade\":%s,\"classify_ms\":%.3f,"
            "\"frame_ms\":{\"median\":%.3f,\"min\":%.3f,\"max\":%.3f},"
            "\"frames\":%ld,\"size\":[%d,%d],\"view\":[%g,%g,%g],"
            "\"dims\":[%d,%d,%d],\"zoom\":%.6f,\"max_ray_opacity\":%g,"
-           "\"octree_ms\":%s}\n",
-           o->mode, classify_ms, median, ms[0], ms[frames - 1], frames, o->W, o->H,
-           o->view.az, o->view.el, o->view.roll, dim[0], dim[1], dim[2], o->zoom,
-           o->max_ray_opacity, octree_buf);
+           "\"octree_ms\":%s,\"normals_ms\":%s,\"shade_table_ms\":%s}\n",
+           o->mode, o->shade ? "true" : "false", classify_ms, median, ms[0], ms[frames - 1],
+           frames, o->W, o->H, o->view.az, o->view.el, o->view.roll, dim[0], dim[1], dim[2],
+           o->zoom, o->max_ray_opacity, octree_buf, normals_buf, table_buf);
 }
 
 int main(int argc, char **argv)
 {
     options o = {0};
     int dim[3];
-    double classify_ms, octree_ms;
+    double classify_ms, octree_ms, normals_ms;
     anchor_voxel *raw_voxels;
 
     o.mode = "ea";
@@ -439,24 +558,30 @@ int main(int argc, char **argv)
         die(2, "--mode %s: need ea (or mip, which VolPack lacks)", o.mode);
 
     unsigned char *voxels = load_voxels(&o, dim);
-    vpContext *vpc = classify(&o, voxels, dim, &raw_voxels, &classify_ms, &octree_ms);
+    vpContext *vpc = classify(&o, voxels, dim, &raw_voxels, &classify_ms, &octree_ms,
+                              &normals_ms);
     set_camera(vpc, &o, dim);
 
     unsigned char *img = malloc((size_t)o.W * (size_t)o.H);
     double *ms = malloc(sizeof(double) * (size_t)o.frames);
-    if (!img || !ms)
+    double *table_ms = malloc(sizeof(double) * (size_t)o.frames);
+    if (!img || !ms || !table_ms)
         die(1, "%s", "out of memory");
     vp_check(vpc, vpSetImage(vpc, img, o.W, o.H, o.W, VP_LUMINANCE), "vpSetImage");
     for (long f = 0; f < o.frames; f++) {
         double a = now_ms();
+        if (o.shade)
+            vp_check(vpc, vpShadeTable(vpc), "vpShadeTable");
+        table_ms[f] = now_ms() - a;
         vp_check(vpc, vpRenderClassifiedVolume(vpc), "vpRenderClassifiedVolume");
         ms[f] = now_ms() - a;
     }
     if (getenv("VOLPACK_ANCHOR_DEBUG"))
         debug_dump(vpc, img, o.W, o.H);
     write_picture(o.out, img, o.W, o.H);
-    print_result(&o, dim, ms, classify_ms, octree_ms);
+    print_result(&o, dim, ms, table_ms, classify_ms, octree_ms, normals_ms);
 
+    free(table_ms);
     free(ms);
     free(img);
     vpDestroyContext(vpc);
