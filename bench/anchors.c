@@ -146,14 +146,15 @@ static int anchor_rounds(bench *b, const bvol *v, const bengine *e, sc_pipeline 
 {
     const bviewdef *vw = c->vw;
     const bmode *bm = c->bm;
-    char viewtxt[64], frames[16], size[32], png[PATH_MAX + 96];
+    char viewtxt[64], frames[16], size[32], ert[32], png[PATH_MAX + 96];
     int rc = SC_OK;
+    snprintf(ert, sizeof ert, "%g", bm->termination);
     snprintf(viewtxt, sizeof viewtxt, "%g,%g,%g", vw->view.az, vw->view.el, vw->view.roll);
     snprintf(frames, sizeof frames, "%d", v->frames);
     snprintf(size, sizeof size, "%dx%d", b->width, b->height);
     for (int r = 0; r < ROUNDS && !rc; r++) {
         brun run;
-        if ((rc = measure(b, v->vol, p, e, b->threads_max, &vw->view, v->frames, bm->ea, 0,
+        if ((rc = measure(b, v->vol, p, e, b->threads_max, &vw->view, v->frames, bm, 0,
                           &run)))
             break;
         c->ours[r] = run.ms.med;
@@ -165,19 +166,20 @@ static int anchor_rounds(bench *b, const bvol *v, const bengine *e, sc_pipeline 
                 break;
         }
         if (b->threads_max > 1 && e->threaded &&
-            (rc = measure(b, v->vol, p, e, 1, &vw->view, v->frames, bm->ea, 0, &run)))
+            (rc = measure(b, v->vol, p, e, 1, &vw->view, v->frames, bm, 0, &run)))
             break;
         c->ours1[r] = run.ms.med;
         c->tf1[r] = run.have_tf ? run.tf.med : NAN;
-        if (bm->ea && b->have_volpack) {
+        if (!bm->no_volpack && b->have_volpack) {
             snprintf(png, sizeof png, "%s/anchors/volpack_%s_%s.png", b->outdir, vw->name,
                      bm->name);
             char *argv[] = {b->volpack, b->raw256, "--raw", "256x256x256:uint8", "--view",
                             viewtxt, "--size", size, "--frames", frames,
-                            "--max-ray-opacity", "0.99", "--out", png, NULL};
+                            "--max-ray-opacity", ert, "--out", png,
+                            (char *)bm->volpack_arg, NULL};
             anchor_round(b, &c->vp, argv);
         }
-        if (b->have_vtk) {
+        if (!bm->no_vtk && b->have_vtk) {
             snprintf(png, sizeof png, "%s/anchors/vtk_%s_%s.png", b->outdir, vw->name,
                      bm->name);
             char *argv[] = {b->python, b->vtk, b->raw256, "--dims", "256x256x256", "--view",
@@ -227,7 +229,7 @@ static json_t *jratios(acase *c, double tfm)
                       jnum(1.0 / c->rat[k]), "ours_1thread_over_theirs", jnum(rat1)));
     }
     c->tfr = NAN;
-    if (c->vp.n > 0 && c->bm->ea) {
+    if (c->vp.n > 0 && c->bm->tf_key) {
         double cl[ROUNDS], fm[ROUNDS];
         int ncl = 0;
         for (int i = 0; i < c->vp.n; i++)
@@ -248,17 +250,20 @@ static json_t *janchor_case(bench *b, const bvol *v, const bengine *e, const cha
     double tf_s[ROUNDS], tf1_s[ROUNDS];
     memcpy(tf_s, c->tf, sizeof tf_s);
     memcpy(tf1_s, c->tf1, sizeof tf1_s);
-    double tfm = bm->ea ? median_of(tf_s, ROUNDS) : NAN;
+    double tfm = bm->tf_key ? median_of(tf_s, ROUNDS) : NAN;
     json_t *ja = json_object();
     json_object_set_new(ja, "id", json_string(id));
     json_object_set_new(ja, "volume", json_string(v->name));
     json_object_set_new(ja, "view_name", json_string(c->vw->name));
     json_object_set_new(ja, "view", jview(&c->vw->view));
     json_object_set_new(ja, "mode", json_string(bm->integrate));
-    json_object_set_new(ja, "termination", bm->ea ? json_real(ERT) : json_null());
+    json_object_set_new(ja, "variant", json_string(bm->name));
+    json_object_set_new(ja, "shade", json_string(bm->shade ? bm->shade : "none"));
+    json_object_set_new(ja, "tf", bm->tf ? json_string(bm->tf) : json_null());
+    json_object_set_new(ja, "termination", bm->ea ? json_real(bm->termination) : json_null());
     json_object_set_new(ja, "ours", jours(e, b->threads_max, c->ours, tfm));
     json_object_set_new(ja, "ours_1thread",
-                        jours(e, 1, c->ours1, bm->ea ? median_of(tf1_s, ROUNDS) : NAN));
+                        jours(e, 1, c->ours1, bm->tf_key ? median_of(tf1_s, ROUNDS) : NAN));
     json_object_set_new(ja, "volpack", janchor(&c->vp));
     json_object_set_new(ja, "vtk", janchor(&c->vtk));
     json_object_set_new(ja, "ratio", jratios(c, tfm));
@@ -276,12 +281,13 @@ static void print_anchor_case(bench *b, const acase *c)
     if (b->threads_max > 1)
         say(b, "  %-16s %-22s %-9s %9.2f %9.2f %9.2f\n", "", "shearcast 1 thread", "ok",
             c->ours1[0], c->ours1[1], c->ours1[2]);
-    if (bm->ea)
+    if (bm->tf_key)
         say(b, "  %-16s %-22s %-9s %9.2f %9.2f %9.2f   (TF change -> frame, ours)\n", "", "",
             "", c->tf[0], c->tf[1], c->tf[2]);
     for (int k = 0; k < 2; k++) {
         const anchor_res *a = an[k];
-        say(b, "  %-16s %-22s %-9s", "", k ? "VTK fixed-point" : "VolPack classified",
+        say(b, "  %-16s %-22s %-9s", "",
+            k ? "VTK fixed-point" : bm->shade ? "VolPack shaded" : "VolPack classified",
             a->status);
         for (int r = 0; r < ROUNDS; r++) {
             if (r < a->n)
@@ -318,7 +324,7 @@ static void print_anchor_header(bench *b, const bvol *v)
 }
 
 /* One view and mode: the rounds, the JSON entry, the table rows. */
-static int anchor_case(bench *b, const bvol *v, const bengine *e, size_t iv, int m,
+static int anchor_case(bench *b, const bvol *v, const bengine *e, size_t iv, size_t m,
                        const char *id)
 {
     acase c;
@@ -326,27 +332,28 @@ static int anchor_case(bench *b, const bvol *v, const bengine *e, size_t iv, int
     int rc;
     memset(&c, 0, sizeof c);
     c.vw = &bviews[iv];
-    c.bm = m ? &bmodes[0] : &bmodes[2];
+    c.bm = &bmodes[m];
     if ((rc = make_pipeline(&b->ctx, c.bm, "bilinear", &p)))
         return rc;
-    if (c.bm->ea)
+    if (c.bm->no_volpack)
+        anchor_init(&c.vp, "absent", c.bm->no_volpack);
+    else
         anchor_init(&c.vp, b->have_volpack ? "failed" : "missing",
                     b->have_volpack ? "" : "volpack_anchor not built (libvolpack1-dev)");
+    if (c.bm->no_vtk)
+        anchor_init(&c.vtk, "absent", c.bm->no_vtk);
     else
-        anchor_init(&c.vp, "absent", "VolPack 1.1 has no MIP");
-    anchor_init(&c.vtk, b->have_vtk ? "failed" : "missing",
-                b->have_vtk ? "" : "vtk_anchor.py or python3-vtk9 not found "
-                                   "(scripts/setup-bench)");
+        anchor_init(&c.vtk, b->have_vtk ? "failed" : "missing",
+                    b->have_vtk ? "" : "vtk_anchor.py or python3-vtk9 not found "
+                                       "(scripts/setup-bench)");
     rc = anchor_rounds(b, v, e, p, &c);
     sc_pipeline_destroy(&p);
     if (!rc) {
         json_array_append_new(b->janchors, janchor_case(b, v, e, id, &c));
         print_anchor_case(b, &c);
-        b->ratio_vtk[iv][m ? 1 : 0] = c.rat[1];
-        if (c.bm->ea) {
-            b->ratio_vp[iv] = c.rat[0];
-            b->ratio_tf_vp[iv] = c.tfr;
-        }
+        b->ratio_vp[iv][m] = c.rat[0];
+        b->ratio_vtk[iv][m] = c.rat[1];
+        b->ratio_tf_vp[iv][m] = c.tfr;
     }
     anchor_free(&c.vp);
     anchor_free(&c.vtk);
@@ -360,10 +367,12 @@ int run_anchors(bench *b, const bvol *v)
     if (!e)
         return SC_OK;
     for (size_t iv = 0; iv < 2 && !rc; iv++)
-        for (int m = 0; m < 2 && !rc; m++) {
+        for (size_t m = 0; m < BM_COUNT && !rc; m++) {
             char id[128];
+            if (!bmodes[m].anchor)
+                continue;
             snprintf(id, sizeof id, "%s/%s/%s/anchor", v->name, bviews[iv].name,
-                     m ? bmodes[0].name : bmodes[2].name);
+                     bmodes[m].name);
             if (!case_wanted(b, id))
                 continue;
             if (!header) {

@@ -7,12 +7,28 @@
 #include <string.h>
 #include "suite.h"
 
-const bmode bmodes[3] = {
-    {"mip", "mip", 0, 1.0},
-    {"xray", "xray", 0, 1.0},
-    {"ea", "ea", 1, ERT},
+/* Every mode, one row each.  The ea rows: VolPack's ramp (TF_SPEC), lit
+ * with phong's defaults (issue 12's lit case, VolPack's shaded default as
+ * its anchor), and the sharp transfer functions one sample per slice
+ * under-samples: the mr-default colour map (its TF change scales the
+ * opacity curve: lut has no ramp) and a near-isosurface ramp. */
+const bmode bmodes[BM_COUNT] = {
+    [BM_MIP] = {"mip", "mip", 0, 1.0, NULL, NULL, BM_EVERY, NULL, 0, 0,
+                1, NULL, "VolPack 1.1 has no MIP", NULL},
+    [BM_XRAY] = {"xray", "xray", 0, 1.0, NULL, NULL, BM_EVERY, NULL, 0, 0, 0, NULL, NULL, NULL},
+    [BM_EA] = {"ea", "ea", 1, ERT, TF_SPEC, NULL, BM_EVERY, "ramp.t0", TF_T0, TF_STEP,
+               1, NULL, NULL, NULL},
+    [BM_EA_T1] = {"ea-t1", "ea", 1, 1.0, TF_SPEC, NULL, BM_HEADLINE, "ramp.t0", TF_T0, TF_STEP,
+                  0, NULL, NULL, NULL},
+    [BM_EA_LIT] = {"ea-lit", "ea", 1, ERT, TF_SPEC, "phong", BM_LIT, "ramp.t0", TF_T0, TF_STEP,
+                   1, "--shade", NULL, "vtk_anchor.py renders unshaded only"},
+    [BM_EA_MR] = {"ea-mr", "ea", 1, ERT, TF_PRESET, NULL, BM_LIT, "lut.max_opacity", 1.0,
+                  -TF_STEP, 0, NULL, NULL, NULL},
+    [BM_EA_MR_LIT] = {"ea-mr-lit", "ea", 1, ERT, TF_PRESET, "phong", BM_LIT, "lut.max_opacity",
+                      1.0, -TF_STEP, 0, NULL, NULL, NULL},
+    [BM_EA_ISO] = {"ea-iso", "ea", 1, ERT, TF_ISO, NULL, BM_LIT, "ramp.t0", TF_ISO_T0, TF_STEP,
+                   0, NULL, NULL, NULL},
 };
-const bmode bmode_t1 = {"ea-t1", "ea", 1, 1.0};
 
 const bviewdef bviews[2] = {
     {"frontal", {0, 0, 0}},
@@ -42,22 +58,34 @@ int case_wanted(const bench *b, const char *id)
     return 0;
 }
 
+int mode_runs(const bvol *v, const bmode *m, size_t iv, size_t rs)
+{
+    switch (m->where) {
+    case BM_HEADLINE:
+        return v->headline && iv == 0 && rs == 1;
+    case BM_LIT:
+        return v->lit && rs == 1;
+    default:
+        return 1;
+    }
+}
+
 int any_wanted(const bench *b, const bvol *v)
 {
     char id[160];
     for (size_t iv = 0; iv < 2; iv++)
-        for (size_t m = 0; m < 4; m++)
+        for (size_t m = 0; m < BM_COUNT; m++) {
+            const bmode *bm = &bmodes[m];
             for (size_t rs = 0; rs < 2; rs++) {
-                const bmode *bm = m < 3 ? &bmodes[m] : &bmode_t1;
                 snprintf(id, sizeof id, "%s/%s/%s/%s", v->name, bviews[iv].name, bm->name,
                          bresample[rs]);
-                if ((m < 3 || v->headline) && case_wanted(b, id))
-                    return 1;
-                snprintf(id, sizeof id, "%s/%s/%s/anchor", v->name, bviews[iv].name,
-                         bm->name);
-                if (v->anchors && m != 1 && m < 3 && case_wanted(b, id))
+                if (mode_runs(v, bm, iv, rs) && case_wanted(b, id))
                     return 1;
             }
+            snprintf(id, sizeof id, "%s/%s/%s/anchor", v->name, bviews[iv].name, bm->name);
+            if (v->anchors && bm->anchor && case_wanted(b, id))
+                return 1;
+        }
     for (size_t m = 0; m < 2; m++) {
         snprintf(id, sizeof id, "%s/sweep/%s", v->name, m ? "mip" : "ea");
         if (v->sweep && case_wanted(b, id))
@@ -86,14 +114,14 @@ static void print_handlers(bench *b, const bvol *v, const hrow *rows, int n)
     say(b, "\n  Per-handler breakdown, %s (the paper's table 2; median of %d frames with\n"
            "  handler clocks on, ms and %% of that frame; nearest cases in bench.json):\n",
         v->name, rows[0].r.h_frame.n);
-    say(b, "  %-22s %-8s %3s", "case", "engine", "thr");
+    say(b, "  %-28s %-8s %3s", "case", "engine", "thr");
     for (int s = 0; s < SC_STAGE_COUNT; s++)
         say(b, " %12s", sc_stage_name((sc_stage)s));
     say(b, " %12s %12s %8s\n", "setup", "overhead", "frame");
     for (int i = 0; i < n; i++) {
         const brun *r = &rows[i].r;
         double t = r->h_frame.med;
-        say(b, "  %-22s %-8s %3d", rows[i].label, r->e->name, r->threads);
+        say(b, "  %-28s %-8s %3d", rows[i].label, r->e->name, r->threads);
         for (int s = 0; s < SC_STAGE_COUNT; s++)
             say(b, " %7.2f %3.0f%%", r->h_stage[s], 100.0 * r->h_stage[s] / t);
         say(b, " %7.2f %3.0f%% %7.2f %3.0f%% %8.2f\n", r->h_setup, 100.0 * r->h_setup / t,
@@ -102,44 +130,30 @@ static void print_handlers(bench *b, const bvol *v, const hrow *rows, int n)
 }
 
 /* The headline numbers of the summary: serial and the first threaded
- * engine at 1 and N threads, bilinear mip and ea of the volume with the
- * handler breakdown, and the termination=1 case (m == 3). */
+ * engine at 1 and N threads, every bilinear case of the volume with the
+ * handler breakdown. */
 static void record_headline(bench *b, const bvol *v, size_t iv, size_t m, size_t rs,
                             const brun *r, int t)
 {
     const bengine *e = r->e, *ours = first_threaded(b);
-    if (v->handlers && rs == 1 && (m == 0 || m == 2)) {
-        int ea = m == 2;
-        int slots[2] = {-1, -1};
-        if (!strcmp(e->name, "serial"))
-            slots[0] = 0;
-        else if (e == ours) {
-            if (t == 1)
-                slots[0] = 1;
-            if (t == b->threads_max)
-                slots[1] = 2;
-        }
-        for (int k = 0; k < 2; k++)
-            if (slots[k] >= 0) {
-                b->head_ms[iv][ea][slots[k]] = r->ms.med;
-                if (slots[k] == 2)
-                    b->head_min[iv][ea] = r->ms.min;
-                if (ea)
-                    b->head_tf[iv][slots[k]] = r->tf.med;
-            }
-        if (ea && iv == 0 && e == ours) {
-            if (t == 1)
-                b->head_t1_ert[0] = r->ms.med;
-            if (t == b->threads_max)
-                b->head_t1_ert[1] = r->ms.med;
-        }
-    }
-    if (m == 3 && e == ours) {
+    int slots[2] = {-1, -1};
+    if (!v->handlers || rs != 1)
+        return;
+    if (!strcmp(e->name, "serial"))
+        slots[0] = 0;
+    else if (e == ours) {
         if (t == 1)
-            b->head_t1_ms[0] = r->ms.med;
+            slots[0] = 1;
         if (t == b->threads_max)
-            b->head_t1_ms[1] = r->ms.med;
+            slots[1] = 2;
     }
+    for (int k = 0; k < 2; k++)
+        if (slots[k] >= 0) {
+            b->head_ms[iv][m][slots[k]] = r->ms.med;
+            b->head_tf[iv][m][slots[k]] = r->have_tf ? r->tf.med : NAN;
+            if (slots[k] == 2)
+                b->head_min[iv][m] = r->ms.min;
+        }
 }
 
 /* The case's entry of bench.json's cases[]; its runs[] is `runs`. */
@@ -156,7 +170,8 @@ static json_t *jcase(const char *id, const bvol *v, const bviewdef *vw, const bm
     json_object_set_new(jc, "resample", json_string(resample));
     json_object_set_new(jc, "warp", json_string(resample));
     json_object_set_new(jc, "termination", bm->ea ? json_real(bm->termination) : json_null());
-    json_object_set_new(jc, "tf", bm->ea ? json_string(TF_SPEC) : json_null());
+    json_object_set_new(jc, "tf", bm->tf ? json_string(bm->tf) : json_null());
+    json_object_set_new(jc, "shade", json_string(bm->shade ? bm->shade : "none"));
     json_object_set_new(jc, "window", json_pack("[f,f]", 0.0, 255.0));
     json_object_set_new(jc, "runs", runs);
     return jc;
@@ -172,7 +187,7 @@ typedef struct caseacc {
 static int run_case(bench *b, const bvol *v, size_t iv, size_t m, size_t rs,
                     const char *label, sc_pipeline *p, json_t *jr, caseacc *acc)
 {
-    const bmode *bm = m < 3 ? &bmodes[m] : &bmode_t1;
+    const bmode *bm = &bmodes[m];
     const bviewdef *vw = &bviews[iv];
     int nr = 0, rc = SC_OK;
     double serial_ms = NAN;
@@ -182,7 +197,7 @@ static int run_case(bench *b, const bvol *v, size_t iv, size_t m, size_t rs,
         double one_ms = NAN;
         for (int t = 1; t <= tmax && !rc; t++) {
             brun *r = &acc->runs[nr++];
-            rc = measure(b, v->vol, p, e, t, &vw->view, v->frames, bm->ea, v->handlers, r);
+            rc = measure(b, v->vol, p, e, t, &vw->view, v->frames, bm, v->handlers, r);
             if (rc)
                 break;
             if (!strcmp(e->name, "serial"))
@@ -207,7 +222,7 @@ static int run_cases(bench *b, const bvol *v)
 {
     int rc = SC_OK, printed = 0;
     caseacc acc = {0};
-    acc.maxh = 2 * 4 * (1 + MAX_ENGINES * 8);
+    acc.maxh = 2 * BM_COUNT * (1 + MAX_ENGINES * 8);
     acc.hrows = calloc((size_t)acc.maxh, sizeof *acc.hrows);
     acc.runs = calloc((size_t)(MAX_ENGINES * MAX_THREADS), sizeof *acc.runs);
     if (!acc.hrows || !acc.runs) {
@@ -216,13 +231,13 @@ static int run_cases(bench *b, const bvol *v)
         return sc_error(&b->ctx, SC_ENOMEM, "bench: out of memory");
     }
     for (size_t iv = 0; iv < 2 && !rc; iv++)
-        for (size_t m = 0; m < 4 && !rc; m++)
+        for (size_t m = 0; m < BM_COUNT && !rc; m++)
             for (size_t rs = 0; rs < 2 && !rc; rs++) {
-                const bmode *bm = m < 3 ? &bmodes[m] : &bmode_t1;
+                const bmode *bm = &bmodes[m];
                 char id[160], label[96];
                 sc_pipeline *p = NULL;
-                if (m == 3 && (!v->headline || iv != 0 || rs != 1))
-                    continue;   /* termination=1: one case */
+                if (!mode_runs(v, bm, iv, rs))
+                    continue;
                 snprintf(label, sizeof label, "%s/%s/%s", bviews[iv].name, bm->name,
                          bresample[rs]);
                 snprintf(id, sizeof id, "%s/%s", v->name, label);

@@ -13,65 +13,89 @@ typedef struct gmeasure {
     double (*value)(const bench *b, int iv);
 } gmeasure;
 
+/* At N threads, the first threaded engine, bilinear. */
+static double median_ms(const bench *b, int iv, int m)
+{
+    return b->head_ms[iv][m][2];
+}
+
 static double ea_median(const bench *b, int iv)
 {
-    return b->head_ms[iv][1][2];
+    return median_ms(b, iv, BM_EA);
 }
 
 static double mip_median(const bench *b, int iv)
 {
-    return b->head_ms[iv][0][2];
+    return median_ms(b, iv, BM_MIP);
+}
+
+static double lit_median(const bench *b, int iv)
+{
+    return median_ms(b, iv, BM_EA_LIT);
+}
+
+static double lit_over_unlit(const bench *b, int iv)
+{
+    return median_ms(b, iv, BM_EA_LIT) / median_ms(b, iv, BM_EA);
 }
 
 static double ea_volpack_over_ours(const bench *b, int iv)
 {
-    return 1.0 / b->ratio_vp[iv];
+    return 1.0 / b->ratio_vp[iv][BM_EA];
+}
+
+static double lit_volpack_over_ours(const bench *b, int iv)
+{
+    return 1.0 / b->ratio_vp[iv][BM_EA_LIT];
 }
 
 static double ea_vtk_over_ours(const bench *b, int iv)
 {
-    return 1.0 / b->ratio_vtk[iv][0];
+    return 1.0 / b->ratio_vtk[iv][BM_EA];
 }
 
 static double mip_vtk_over_ours(const bench *b, int iv)
 {
-    return 1.0 / b->ratio_vtk[iv][1];
+    return 1.0 / b->ratio_vtk[iv][BM_MIP];
 }
 
 static double ea_tf_change(const bench *b, int iv)
 {
-    return b->head_tf[iv][2];
+    return b->head_tf[iv][BM_EA][2];
 }
 
 static double ea_volpack_tf_over_ours(const bench *b, int iv)
 {
-    return b->ratio_tf_vp[iv];
+    return b->ratio_tf_vp[iv][BM_EA];
 }
 
 static double ea_thread_speedup(const bench *b, int iv)
 {
-    return b->head_ms[iv][1][1] / b->head_ms[iv][1][2];
+    return b->head_ms[iv][BM_EA][1] / b->head_ms[iv][BM_EA][2];
 }
 
 static double mip_thread_speedup(const bench *b, int iv)
 {
-    return b->head_ms[iv][0][1] / b->head_ms[iv][0][2];
+    return b->head_ms[iv][BM_MIP][1] / b->head_ms[iv][BM_MIP][2];
 }
 
 static double ea_diagonal_over_frontal(const bench *b, int iv)
 {
-    return b->head_ms[1][1][2] / b->head_ms[0][1][2];
+    return median_ms(b, 1, BM_EA) / median_ms(b, 0, BM_EA);
 }
 
 static double mip_diagonal_over_frontal(const bench *b, int iv)
 {
-    return b->head_ms[1][0][2] / b->head_ms[0][0][2];
+    return median_ms(b, 1, BM_MIP) / median_ms(b, 0, BM_MIP);
 }
 
 static const gmeasure measures[] = {
     {"ea_median_ms", 1, 0, ea_median},
     {"mip_median_ms", 1, 0, mip_median},
+    {"lit_median_ms", 1, 0, lit_median},
+    {"lit_over_unlit_ea", 1, 0, lit_over_unlit},
     {"ea_volpack_over_ours", 1, 0, ea_volpack_over_ours},
+    {"lit_volpack_over_ours", 1, 0, lit_volpack_over_ours},
     {"ea_vtk_over_ours", 1, 0, ea_vtk_over_ours},
     {"mip_vtk_over_ours", 1, 0, mip_vtk_over_ours},
     {"ea_tf_change_ms", 1, 0, ea_tf_change},
@@ -177,21 +201,25 @@ static void goals_of(bench *b, json_t *out, int per_view, int iv)
     }
 }
 
+/* A row per bilinear mode measured (ea-t1 has its own line below). */
 static void print_headline(bench *b, const char *vname, const bengine *e)
 {
     char name[128], c[5][32];
     say(b, "\n== headline: %s, %dx%d, bilinear (ms per frame, median) ==\n", vname, b->width,
         b->height);
-    say(b, "  %-14s %9s %9s %9s %9s %9s\n", "case", "serial", "1 thread", "N thread", "N min",
+    say(b, "  %-20s %9s %9s %9s %9s %9s\n", "case", "serial", "1 thread", "N thread", "N min",
         "TF->frm");
     for (int iv = 0; iv < 2; iv++)
-        for (int ea = 1; ea >= 0; ea--) {
-            snprintf(name, sizeof name, "%s/%s", bviews[iv].name, ea ? "ea" : "mip");
+        for (int m = 0; m < BM_COUNT; m++) {
+            const double *ms = b->head_ms[iv][m];
+            if (m == BM_EA_T1 || !(isfinite(ms[0]) || isfinite(ms[1]) || isfinite(ms[2])))
+                continue;
+            snprintf(name, sizeof name, "%s/%s", bviews[iv].name, bmodes[m].name);
             for (int k = 0; k < 3; k++)
-                fmt_num(c[k], sizeof c[k], b->head_ms[iv][ea][k]);
-            fmt_num(c[3], sizeof c[3], ea ? b->head_tf[iv][2] : NAN);
-            fmt_num(c[4], sizeof c[4], b->head_min[iv][ea]);
-            say(b, "  %-14s %9s %9s %9s %9s %9s\n", name, c[0], c[1], c[2], c[4], c[3]);
+                fmt_num(c[k], sizeof c[k], ms[k]);
+            fmt_num(c[3], sizeof c[3], b->head_tf[iv][m][2]);
+            fmt_num(c[4], sizeof c[4], b->head_min[iv][m]);
+            say(b, "  %-20s %9s %9s %9s %9s %9s\n", name, c[0], c[1], c[2], c[4], c[3]);
         }
     say(b, "  (N = %d threads, %s engine; N min = fastest frame at N threads, the least\n"
            "  disturbed by other work; TF->frm = transfer-function change to the next "
@@ -205,16 +233,16 @@ void summary(bench *b, const char *vname)
     json_t *goals = json_array();
     int N = b->threads_max;
     print_headline(b, vname, e);
-    if (isfinite(b->head_t1_ms[1]))
+    const double *t1 = b->head_ms[0][BM_EA_T1], *ert = b->head_ms[0][BM_EA];
+    if (isfinite(t1[2]))
         say(b, "  frontal ea with ea.termination=1 (no early termination): %.2f ms at %d "
                "threads vs %.2f ms at 0.99 (x%.2f); 1 thread %.2f vs %.2f ms\n",
-            b->head_t1_ms[1], N, b->head_t1_ert[1], b->head_t1_ms[1] / b->head_t1_ert[1],
-            b->head_t1_ms[0], b->head_t1_ert[0]);
+            t1[2], N, ert[2], t1[2] / ert[2], t1[1], ert[1]);
     if (isfinite(b->sweep_ratio[0]) || isfinite(b->sweep_ratio[1]))
         say(b, "  sweep, slowest / fastest azimuth at %d threads: ea %.2f, mip %.2f\n", N,
             b->sweep_ratio[0], b->sweep_ratio[1]);
     if (!strcmp(vname, "ch2-256")) {
-        say(b, "\n== goals (issue 3, \"What it must show\"; %s engine, %d threads) ==\n",
+        say(b, "\n== goals (issues 3 and 12; %s engine, %d threads) ==\n",
             e ? e->name : "-", N);
         for (int iv = 0; iv < 2; iv++)
             goals_of(b, goals, 1, iv);

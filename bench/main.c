@@ -30,15 +30,13 @@ static void defaults(bench *b)
     b->width = b->height = 512;
     b->anchor_timeout = 300;
     for (int iv = 0; iv < 2; iv++) {
-        b->ratio_vp[iv] = b->ratio_tf_vp[iv] = NAN;
-        b->ratio_vtk[iv][0] = b->ratio_vtk[iv][1] = NAN;
-        b->head_t1_ms[iv] = b->head_t1_ert[iv] = NAN;
         b->sweep_ratio[iv] = NAN;
-        for (int k = 0; k < 3; k++) {
-            b->head_ms[iv][0][k] = b->head_ms[iv][1][k] = NAN;
-            b->head_tf[iv][k] = NAN;
+        for (int m = 0; m < BM_COUNT; m++) {
+            b->ratio_vp[iv][m] = b->ratio_vtk[iv][m] = b->ratio_tf_vp[iv][m] = NAN;
+            b->head_min[iv][m] = NAN;
+            for (int k = 0; k < 3; k++)
+                b->head_ms[iv][m][k] = b->head_tf[iv][m][k] = NAN;
         }
-        b->head_min[iv][0] = b->head_min[iv][1] = NAN;
     }
     default_engines(b);
 }
@@ -180,11 +178,11 @@ out:
 /* The real brain as is and resized; the 512³ phantom unless --quick. */
 static int run_volumes(bench *b)
 {
-    bvol vn = {"ch2", "real brain ch2.nii.gz as is", NULL, b->frames, 0, 0, 0, 0};
+    bvol vn = {"ch2", "real brain ch2.nii.gz as is", NULL, b->frames, 0, 0, 0, 0, 1};
     bvol v256 = {"ch2-256", "ch2 resized to 256^3, spacing 1 (the anchors' volume)", NULL,
-                 b->frames, 1, 1, 1, 1};
+                 b->frames, 1, 1, 1, 1, 1};
     int flarge = b->frames > 2 ? (b->frames + 1) / 2 : b->frames;
-    bvol vp = {"phantom-512", "Shepp-Logan phantom 512^3", NULL, flarge, 0, 0, 0, 0};
+    bvol vp = {"phantom-512", "Shepp-Logan phantom 512^3", NULL, flarge, 0, 0, 0, 0, 0};
     int want_n = any_wanted(b, &vn), want_256 = any_wanted(b, &v256), rc = SC_OK;
     if ((want_n || want_256) && access(b->ch2, R_OK)) {
         say(b, "\nskip: %s missing (Debian mricron-data): no brain cases\n", b->ch2);
@@ -235,7 +233,8 @@ static int run_suite(bench *b, char **argv, uint64_t t_start)
     start_document(b, argv);
     print_intro(b);
     if (b->tiny) {
-        bvol v = {"tiny", "Shepp-Logan phantom 48^3 (test mode)", NULL, b->frames, 1, 1, 0, 1};
+        bvol v = {"tiny", "Shepp-Logan phantom 48^3 (test mode)", NULL, b->frames, 1, 1, 0, 1,
+                  1};
         rc = run_phantom(b, &v, 48, "demo:shepp-logan:48");
     } else {
         rc = run_volumes(b);

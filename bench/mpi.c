@@ -200,7 +200,7 @@ static int run_retile(mrun *m, const bengine *e)
         double fetch[3][2] = {{NAN, NAN}, {NAN, NAN}, {NAN, NAN}};
         int nrep = 2;
         sc_mpi_set_retile(how ? SC_MPI_RETILE_REFETCH : SC_MPI_RETILE_TRANSPOSE);
-        rc = sc_mpi_agree(&b->ctx, make_pipeline(&b->ctx, &bmodes[0], "bilinear", &p));
+        rc = sc_mpi_agree(&b->ctx, make_pipeline(&b->ctx, &bmodes[BM_MIP], "bilinear", &p));
         ro.engine = e->id;
         ro.width = b->width;
         ro.height = b->height;
@@ -248,7 +248,7 @@ static int run_retile(mrun *m, const bengine *e)
  * of the raw file; the peaks are from there on), then runs its cases. */
 static int run_engines(mrun *m)
 {
-    static const bmode *const modes[2] = {&bmodes[0], &bmodes[2]};   /* mip, ea */
+    static const bmode *const modes[2] = {&bmodes[BM_MIP], &bmodes[BM_EA]};   /* mip, ea */
     bench *b = m->b;
     int rc = SC_OK;
     for (int ie = 0; ie < b->neng && !rc; ie++) {

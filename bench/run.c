@@ -18,16 +18,14 @@ int make_pipeline(sc_context *ctx, const bmode *m, const char *resample, sc_pipe
     if (sc_pipeline_create(ctx, &p) ||
         sc_pipeline_select(ctx, p, SC_INTEGRATE, m->integrate) ||
         sc_pipeline_select(ctx, p, SC_RESAMPLE, resample) ||
-        sc_pipeline_select(ctx, p, SC_WARP, resample) ||
-        sc_pipeline_set_window(ctx, p, 0, 255))
+        sc_pipeline_select(ctx, p, SC_WARP, resample))
         goto fail;
-    if (m->ea && (sc_pipeline_select(ctx, p, SC_CLASSIFY, "ramp") ||
-                  set_double(ctx, p, "ramp.t0", TF_T0) ||
-                  set_double(ctx, p, "ramp.t1", TF_T1) ||
-                  set_double(ctx, p, "ramp.max_opacity", TF_AMAX) ||
+    if (m->tf && (sc_pipeline_apply_tf(ctx, p, m->tf) ||
                   set_double(ctx, p, "ea.termination", m->termination)))
         goto fail;
-    if (sc_pipeline_commit(ctx, p))
+    if (m->shade && sc_pipeline_select(ctx, p, SC_SHADE, m->shade))
+        goto fail;
+    if (sc_pipeline_set_window(ctx, p, 0, 255) || sc_pipeline_commit(ctx, p))
         goto fail;
     *out = p;
     return SC_OK;
@@ -46,23 +44,24 @@ int render_one(bench *b, const sc_volume *vol, sc_pipeline *p, const sc_render_o
     return SC_OK;
 }
 
-/* `frames` frames each after staging ramp.t0 a little higher, timed from
- * the change to the finished frame; then back to the case's t0. */
+/* `frames` frames each after staging the mode's TF parameter a step
+ * further, timed from the change to the finished frame; then back. */
 static int measure_tf(bench *b, const sc_volume *vol, sc_pipeline *p,
-                      const sc_render_options *ro, int frames, double *v, brun *r)
+                      const sc_render_options *ro, const bmode *m, int frames, double *v,
+                      brun *r)
 {
     sc_frame_stats st;
     int rc;
     for (int k = 0; k < frames; k++) {
         uint64_t t0 = sc_now_ns();
-        if (set_double(&b->ctx, p, "ramp.t0", TF_T0 + TF_STEP * (k + 1)) ||
+        if (set_double(&b->ctx, p, m->tf_key, m->tf_base + m->tf_step * (k + 1)) ||
             sc_render(&b->ctx, vol, p, ro, &b->img, &st))
             return b->ctx.code;
         v[k] = (double)(sc_now_ns() - t0) * 1e-6;
     }
     r->tf = stats_of(v, frames);
     r->have_tf = 1;
-    if ((rc = set_double(&b->ctx, p, "ramp.t0", TF_T0)) ||
+    if ((rc = set_double(&b->ctx, p, m->tf_key, m->tf_base)) ||
         (rc = sc_pipeline_commit(&b->ctx, p)))
         return rc;
     return SC_OK;
@@ -107,7 +106,7 @@ out:
 }
 
 int measure(bench *b, const sc_volume *vol, sc_pipeline *p, const bengine *e, int threads,
-            const sc_view *view, int frames, int want_tf, int want_h, brun *r)
+            const sc_view *view, int frames, const bmode *tf, int want_h, brun *r)
 {
     sc_render_options ro = {0};
     sc_frame_stats st;
@@ -136,7 +135,7 @@ int measure(bench *b, const sc_volume *vol, sc_pipeline *p, const bengine *e, in
     r->samples = st.samples;
     r->ms = stats_of(v, frames);
     r->sps = r->ms.med > 0 ? (double)r->samples / (r->ms.med * 1e-3) : NAN;
-    if (want_tf && (rc = measure_tf(b, vol, p, &ro, frames, v, r)))
+    if (tf && tf->tf_key && (rc = measure_tf(b, vol, p, &ro, tf, frames, v, r)))
         goto out;
     if (want_h)
         rc = measure_handlers(b, vol, p, ro, frames, v, r);
@@ -184,7 +183,7 @@ json_t *jrun(const brun *r, double serial_ms, double one_ms)
 
 void print_run_header(bench *b)
 {
-    say(b, "  %-22s %-8s %3s %9s %9s %9s %7s %9s %9s %7s %6s\n", "case", "engine", "thr",
+    say(b, "  %-28s %-8s %3s %9s %9s %9s %7s %9s %9s %7s %6s\n", "case", "engine", "thr",
         "median", "min", "max", "IQR", "Msamp/s", "TF->frm", "xserial", "x1thr");
 }
 
@@ -197,7 +196,7 @@ void print_run(bench *b, const char *label, const brun *r, double serial_ms, dou
         snprintf(tf, sizeof tf, "-");
     fmt_num(xs, sizeof xs, r->e->threaded ? serial_ms / r->ms.med : NAN);
     fmt_num(x1, sizeof x1, r->e->threaded && r->threads > 1 ? one_ms / r->ms.med : NAN);
-    say(b, "  %-22s %-8s %3d %9.2f %9.2f %9.2f %7.2f %9.1f %9s %7s %6s\n", label, r->e->name,
+    say(b, "  %-28s %-8s %3d %9.2f %9.2f %9.2f %7.2f %9.1f %9s %7s %6s\n", label, r->e->name,
         r->threads, r->ms.med, r->ms.min, r->ms.max, r->ms.q3 - r->ms.q1, r->sps * 1e-6, tf,
         xs, x1);
 }

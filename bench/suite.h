@@ -20,10 +20,13 @@ enum { BENCH_OK = 0, BENCH_FAIL = 1, BENCH_BAD = 2, BENCH_HELP = -1 };
 /* VolPack's opacity ramp, 0 below 40 and 1 above 200 on 0..255, per voxel
  * length (bench/anchors/README.md). */
 #define TF_T0 0.156863
-#define TF_T1 0.784314
-#define TF_AMAX 1.0
 #define TF_SPEC "ramp:0.156863,0.784314,1"
-#define TF_STEP 0.0005  /* ramp.t0 change per TF-change frame */
+/* The sharp transfer functions of issue 12, which one sample per slice
+ * under-samples: the colour-map preset and a near-isosurface ramp. */
+#define TF_PRESET "mr-default"
+#define TF_ISO_T0 0.3
+#define TF_ISO "ramp:0.3,0.45,1"
+#define TF_STEP 0.0005  /* TF-change step per frame (bmode.tf_key) */
 #define ERT 0.99        /* ea.termination, VolPack's VP_MAX_RAY_OPACITY */
 
 /* ---- the suite's tables (cases.c) ------------------------------------ */
@@ -42,23 +45,50 @@ typedef struct bvol {
     int handlers;          /* per-handler breakdown for frontal/diagonal */
     int sweep;             /* 36-azimuth sweep */
     int anchors;           /* the anchors run on this volume */
-    int headline;          /* the ea termination=1 case */
+    int headline;          /* the BM_HEADLINE modes (ea termination=1) */
+    int lit;               /* the BM_LIT modes (lit and sharp) */
 } bvol;
 
+/* Which cases of a volume a mode has (bmode.where). */
+enum {
+    BM_EVERY,              /* every volume, both views, nearest and bilinear */
+    BM_HEADLINE,           /* volumes with `headline`: frontal, bilinear */
+    BM_LIT,                /* volumes with `lit`: both views, bilinear */
+};
+
+/* One mode of the suite: a row of bmodes[], the only place a mode is
+ * described; cases, the headline, the anchors and the goals read it. */
 typedef struct bmode {
     const char *name;      /* in case ids */
     const char *integrate; /* handler */
     int ea;
-    double termination;
+    double termination;    /* ea.termination */
+    const char *tf;        /* ea: sc_pipeline_apply_tf's SPEC (ramp or preset) */
+    const char *shade;     /* shade handler; NULL: the default (none) */
+    int where;             /* BM_EVERY, BM_HEADLINE, BM_LIT */
+    /* the TF change: parameter staged before each frame, its value at
+     * frame k is tf_base + tf_step·(k+1), then tf_base again */
+    const char *tf_key;
+    double tf_base, tf_step;
+    /* anchors: an anchor case on volumes with `anchors` (frontal and
+     * diagonal, bilinear); an extra volpack_anchor argument; non-NULL
+     * no_volpack / no_vtk: that anchor is "absent", for this reason */
+    int anchor;
+    const char *volpack_arg;
+    const char *no_volpack, *no_vtk;
 } bmode;
+
+enum {
+    BM_MIP, BM_XRAY, BM_EA, BM_EA_T1, BM_EA_LIT, BM_EA_MR, BM_EA_MR_LIT, BM_EA_ISO,
+    BM_COUNT
+};
 
 typedef struct bviewdef {
     const char *name;
     sc_view view;
 } bviewdef;
 
-extern const bmode bmodes[3];          /* mip, xray, ea */
-extern const bmode bmode_t1;           /* ea with termination 1 */
+extern const bmode bmodes[BM_COUNT];
 extern const bviewdef bviews[2];       /* frontal, diagonal */
 extern const char *const bresample[2]; /* nearest, bilinear */
 
@@ -87,13 +117,14 @@ typedef struct bench {
     json_t *root, *jcases, *jsweep, *janchors;
     char raw256[PATH_MAX + 64];
     int have_volpack, have_vtk;
-    /* headline numbers for the summary (NaN when not measured) */
-    double head_ms[2][2][3];   /* [view][ea?][serial, 1 thread, N threads] */
-    double head_tf[2][3];      /* ea TF change [view][serial, 1, N] */
-    double head_min[2][2];     /* fastest frame at N threads [view][ea?] */
-    double head_t1_ms[2];      /* frontal ea termination=1 [1 thread, N] */
-    double head_t1_ert[2];     /* the same case at 0.99 */
-    double ratio_vp[2], ratio_vtk[2][2], ratio_tf_vp[2]; /* [view][mode] */
+    /* headline numbers for the summary (NaN when not measured), bilinear,
+     * of the volume with the handler breakdown; [view][bmodes index] */
+    double head_ms[2][BM_COUNT][3];  /* [serial, 1 thread, N threads] */
+    double head_tf[2][BM_COUNT][3];  /* TF change, the same */
+    double head_min[2][BM_COUNT];    /* fastest frame at N threads */
+    /* ours / anchor (median of the rounds); VolPack classify + frame over
+     * our TF change */
+    double ratio_vp[2][BM_COUNT], ratio_vtk[2][BM_COUNT], ratio_tf_vp[2][BM_COUNT];
     double sweep_ratio[2];     /* max/min over azimuths, [ea, mip], N threads */
 } bench;
 
@@ -197,17 +228,18 @@ typedef struct brun {
 } brun;
 
 int set_double(sc_context *ctx, sc_pipeline *p, const char *key, double v);
-/* The pipeline of one case: mode, resample = warp, window 0,255, for ea
- * the ramp and ea.termination. */
+/* The pipeline of one case: mode, resample = warp, for ea the transfer
+ * function and ea.termination, the shade handler, window 0,255. */
 int make_pipeline(sc_context *ctx, const bmode *m, const char *resample,
                   sc_pipeline **out);
 /* One sc_render into b->img, timed. */
 int render_one(bench *b, const sc_volume *vol, sc_pipeline *p,
                const sc_render_options *ro, sc_frame_stats *st, double *ms);
-/* A warm-up frame, `frames` timed frames, with want_tf as many TF-change
- * frames, with want_h as many frames with handler clocks. */
+/* A warm-up frame, `frames` timed frames, with tf (its tf_key; NULL or no
+ * key: none) as many TF-change frames, with want_h as many frames with
+ * handler clocks. */
 int measure(bench *b, const sc_volume *vol, sc_pipeline *p, const bengine *e,
-            int threads, const sc_view *view, int frames, int want_tf, int want_h,
+            int threads, const sc_view *view, int frames, const bmode *tf, int want_h,
             brun *r);
 json_t *jrun(const brun *r, double serial_ms, double one_ms);
 void print_run_header(bench *b);
@@ -221,6 +253,8 @@ void print_run(bench *b, const char *label, const brun *r, double serial_ms,
 int case_wanted(const bench *b, const char *id);
 /* Any case of the volume is wanted. */
 int any_wanted(const bench *b, const bvol *v);
+/* Mode m has a case on v at view iv with resampler rs (bmode.where). */
+int mode_runs(const bvol *v, const bmode *m, size_t iv, size_t rs);
 /* The first threaded engine (the sweep's and the anchors' "ours"). */
 const bengine *first_threaded(const bench *b);
 /* The volume's cases, sweep and anchors. */

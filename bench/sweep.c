@@ -24,7 +24,7 @@ static double max_over_min(const double *med, int m, int t)
 static int sweep_mode(bench *b, const bvol *v, const bengine *e, int m, int tmax,
                       int frames, double *med)
 {
-    const bmode *bm = m ? &bmodes[0] : &bmodes[2];
+    const bmode *bm = m ? &bmodes[BM_MIP] : &bmodes[BM_EA];
     char id[128];
     sc_pipeline *p = NULL;
     int rc;
@@ -55,7 +55,7 @@ static int sweep_mode(bench *b, const bvol *v, const bengine *e, int m, int tmax
         sc_view view = {10.0 * a, 0, 0};
         for (int t = 1; t <= tmax && !rc; t++) {
             brun r;
-            rc = measure(b, v->vol, p, e, t, &view, frames, 0, 0, &r);
+            rc = measure(b, v->vol, p, e, t, &view, frames, NULL, 0, &r);
             if (rc)
                 break;
             med[(m * MAX_THREADS + (t - 1)) * NAZ + a] = r.ms.med;

@@ -20,6 +20,8 @@ rm -rf "$out"
 [ -s "$out/bench.json" ] || bad "no $out/bench.json"
 [ -s "$out/bench.txt" ] || bad "no $out/bench.txt"
 grep -q "Per-handler breakdown" "$TMP/all.log" || bad "no per-handler table on the console"
+grep -Eq "^  frontal/ea-lit +[0-9.]+ +[0-9.]+ +[0-9.]+ " "$TMP/all.log" \
+  || bad "no frontal/ea-lit row with numbers in the headline"
 grep -q "sweep of 36 azimuths" "$TMP/all.log" || bad "no sweep table on the console"
 grep -q "bench.json" "$TMP/all.log" || bad "the console does not say where the JSON is"
 
@@ -41,9 +43,33 @@ need(d["settings"], ["frames", "threads_max", "image", "engines", "tf", "termina
 if [v["name"] for v in d["volumes"]] != ["tiny"]:
     errs.append("volumes %r" % [v["name"] for v in d["volumes"]])
 ids = [c["id"] for c in d["cases"]]
-# 2 views x 3 modes x 2 resamplers, plus the termination=1 case
-if len(ids) != 13 or len(set(ids)) != 13:
+# 2 views x 3 modes x 2 resamplers, the termination=1 case, and the lit and
+# sharp modes (ea-lit, ea-mr, ea-mr-lit, ea-iso) at 2 views, bilinear
+if len(ids) != 21 or len(set(ids)) != 21:
     errs.append("%d cases: %r" % (len(ids), ids))
+byid = {c["id"]: c for c in d["cases"]}
+want_modes = {"ea-lit": ("phong", "ramp:0.156863,0.784314,1"), "ea-mr": ("none", "mr-default"),
+              "ea-mr-lit": ("phong", "mr-default"), "ea-iso": ("none", "ramp:0.3,0.45,1")}
+for view in ("frontal", "diagonal"):
+    for variant, (shade, tf) in want_modes.items():
+        cid = "tiny/%s/%s/bilinear" % (view, variant)
+        c = byid.get(cid)
+        if not c:
+            errs.append("no case " + cid)
+            continue
+        if (c.get("mode"), c.get("variant"), c.get("shade"), c.get("tf")) != ("ea", variant, shade, tf):
+            errs.append("%s: mode %r variant %r shade %r tf %r" % (cid, c.get("mode"),
+                        c.get("variant"), c.get("shade"), c.get("tf")))
+        for r in c["runs"]:
+            med = r.get("frame_ms", {}).get("median")
+            if not isinstance(med, (int, float)) or not med > 0:
+                errs.append("%s %s: frame_ms.median %r" % (cid, r.get("engine"), med))
+            if shade == "phong" and r.get("handlers") and \
+                    r["handlers"]["stages"]["shade"]["handler"] != "phong":
+                errs.append("%s %s: the shade stage is %r, not phong" % (cid, r.get("engine"),
+                            r["handlers"]["stages"]["shade"]["handler"]))
+    if "tiny/%s/ea-lit/nearest" % view in byid:
+        errs.append("ea-lit runs nearest too; it is bilinear only")
 engines = [e["name"] for e in d["settings"]["engines"]]
 threaded = [e["name"] for e in d["settings"]["engines"] if e["threaded"]]
 if "serial" not in engines or "threads" not in engines:
