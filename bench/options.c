@@ -174,8 +174,10 @@ static const char bench_head[] =
     "256^3 (spacing 1), a 512^3 Shepp-Logan phantom; 512x512 images; views\n"
     "frontal 0,0,0, diagonal 45,30,0 and a sweep of 36 azimuths (256^3 brain);\n"
     "modes mip, xray, ea (" TF_SPEC ", ea.termination=0.99), each with\n"
-    "nearest and bilinear resample+warp; the serial engine once and every\n"
-    "threaded engine at 1..N threads.  Writes DIR/bench.json, DIR/bench.txt,\n"
+    "nearest and bilinear resample+warp; on the brain, bilinear only, ea-lit\n"
+    "(ea with shade phong), ea-mr (" TF_PRESET "), ea-mr-lit and ea-iso\n"
+    "(" TF_ISO "); the serial engine once and every threaded engine at\n"
+    "1..N threads.  Writes DIR/bench.json, DIR/bench.txt,\n"
     "DIR/ch2_256.raw (the anchors' volume) and, with python3-matplotlib,\n"
     "DIR/sweep.png and DIR/threads.png.  Fields: bench/README.md.\n"
     "\n";

@@ -186,5 +186,59 @@ echo '{"paths": {}, "goals": {}}' >"$TMP/src/bench/goals.json"
 SC_SOURCE_DIR="$TMP/src" expect2 "goals.json without paths" --tiny --no-plot --out "$TMP/g"
 grep -q "goals.json: paths.ch2" "$TMP/err.txt" || bad "goals.json message '$(cat "$TMP/err.txt")'"
 
+# 6. The lit anchor case on the real brain (skipped without it): ours has a
+# finite median, VolPack shaded reports a time (or "missing" when
+# volpack_anchor is not built), VTK is "absent" (vtk_anchor.py is unshaded).
+CH2=/usr/share/mricron/templates/ch2.nii.gz
+if [ -r "$CH2" ] && [ -n "$PY" ]; then
+  out="$TMP/lit"
+  rm -rf "$out"
+  "$SC" bench --quick --frames 1 --threads-max 1 --engines threads --no-plot \
+    --cases ch2-256/frontal/ea-lit/anchor --out "$out" >"$TMP/lit.log" 2>&1 \
+    || { bad "bench lit anchor exit $?"; cat "$TMP/lit.log"; }
+  grep -q "VolPack shaded" "$TMP/lit.log" || bad "no 'VolPack shaded' row on the console"
+  if [ -s "$out/bench.json" ]; then
+    "$PY" - "$out/bench.json" <<'EOF' || bad "lit anchor case (above)"
+import json, math, sys
+d = json.load(open(sys.argv[1]))
+errs = []
+def finite(x):
+    return isinstance(x, (int, float)) and math.isfinite(x) and x > 0
+cs = d["anchors"]["cases"]
+if [c["id"] for c in cs] != ["ch2-256/frontal/ea-lit/anchor"] or d["cases"]:
+    errs.append("anchor cases %r, cases %d" % ([c["id"] for c in cs], len(d["cases"])))
+for c in cs:
+    if (c.get("variant"), c.get("shade")) != ("ea-lit", "phong"):
+        errs.append("variant %r shade %r" % (c.get("variant"), c.get("shade")))
+    if not finite(c["ours"]["frame_ms"]["median"]):
+        errs.append("ours: frame_ms.median %r" % c["ours"]["frame_ms"]["median"])
+    vp = c["volpack"]
+    if vp["status"] == "ok":
+        if not finite(vp["frame_ms"]["median"]) or not vp["rounds"] or \
+                not all(r.get("shade") is True for r in vp["rounds"]):
+            errs.append("volpack ok without a shaded time: %r" % vp)
+        if not finite(c["ratio"]["volpack"]["ours_over_theirs"]):
+            errs.append("no ours/VolPack ratio: %r" % c["ratio"])
+    elif vp["status"] != "missing":
+        errs.append("volpack status %r: %r" % (vp["status"], vp.get("why")))
+    if c["vtk"]["status"] != "absent":
+        errs.append("vtk status %r, want absent" % c["vtk"]["status"])
+names = [g["goal"] for g in d["goals"]]
+for want in ("frontal lit ea frame / unlit ea frame", "frontal lit: VolPack shaded frame / ours"):
+    if want not in names:
+        errs.append("no goal %r" % want)
+for g in d["goals"]:
+    if g["goal"] == "frontal lit: VolPack shaded frame / ours" and cs and \
+            cs[0]["volpack"]["status"] == "ok" and not finite(g["value"]):
+        errs.append("goal %r not measured" % g["goal"])
+for e in errs:
+    print("  " + e)
+sys.exit(1 if errs else 0)
+EOF
+  fi
+else
+  echo "note: $CH2 or python3 missing; the lit anchor case not tested"
+fi
+
 [ $fail = 0 ] && echo "ok: shearcast bench"
 exit $fail
