@@ -12,22 +12,30 @@
  * its anchor), and the sharp transfer functions one sample per slice
  * under-samples: the mr-default colour map (its TF change scales the
  * opacity curve: lut has no ramp) and a near-isosurface ramp. */
+
+/* The TF change of the ramps: ramp.t0 up from T0. */
+#define RAMP_TF(t0) .tf_key = "ramp.t0", .tf_base = (t0), .tf_step = TF_STEP
+/* The colour map has no ramp: its opacity curve scaled down from 1. */
+#define LUT_TF .tf_key = "lut.max_opacity", .tf_base = 1.0, .tf_step = -TF_STEP
+
 const bmode bmodes[BM_COUNT] = {
-    [BM_MIP] = {"mip", "mip", 0, 1.0, NULL, NULL, BM_EVERY, NULL, 0, 0,
-                1, NULL, "VolPack 1.1 has no MIP", NULL},
-    [BM_XRAY] = {"xray", "xray", 0, 1.0, NULL, NULL, BM_EVERY, NULL, 0, 0, 0, NULL, NULL, NULL},
-    [BM_EA] = {"ea", "ea", 1, ERT, TF_SPEC, NULL, BM_EVERY, "ramp.t0", TF_T0, TF_STEP,
-               1, NULL, NULL, NULL},
-    [BM_EA_T1] = {"ea-t1", "ea", 1, 1.0, TF_SPEC, NULL, BM_HEADLINE, "ramp.t0", TF_T0, TF_STEP,
-                  0, NULL, NULL, NULL},
-    [BM_EA_LIT] = {"ea-lit", "ea", 1, ERT, TF_SPEC, "phong", BM_LIT, "ramp.t0", TF_T0, TF_STEP,
-                   1, "--shade", NULL, "vtk_anchor.py renders unshaded only"},
-    [BM_EA_MR] = {"ea-mr", "ea", 1, ERT, TF_PRESET, NULL, BM_LIT, "lut.max_opacity", 1.0,
-                  -TF_STEP, 0, NULL, NULL, NULL},
-    [BM_EA_MR_LIT] = {"ea-mr-lit", "ea", 1, ERT, TF_PRESET, "phong", BM_LIT, "lut.max_opacity",
-                      1.0, -TF_STEP, 0, NULL, NULL, NULL},
-    [BM_EA_ISO] = {"ea-iso", "ea", 1, ERT, TF_ISO, NULL, BM_LIT, "ramp.t0", TF_ISO_T0, TF_STEP,
-                   0, NULL, NULL, NULL},
+    [BM_MIP] = {.name = "mip", .integrate = "mip", .termination = 1.0, .where = BM_EVERY,
+                .anchor = 1, .no_volpack = "VolPack 1.1 has no MIP"},
+    [BM_XRAY] = {.name = "xray", .integrate = "xray", .termination = 1.0, .where = BM_EVERY},
+    [BM_EA] = {.name = "ea", .integrate = "ea", .ea = 1, .termination = ERT, .tf = TF_SPEC,
+               .where = BM_EVERY, RAMP_TF(TF_T0), .anchor = 1},
+    [BM_EA_T1] = {.name = "ea-t1", .integrate = "ea", .ea = 1, .termination = 1.0,
+                  .tf = TF_SPEC, .where = BM_HEADLINE, RAMP_TF(TF_T0)},
+    [BM_EA_LIT] = {.name = "ea-lit", .integrate = "ea", .ea = 1, .termination = ERT,
+                   .tf = TF_SPEC, .shade = "phong", .where = BM_LIT, RAMP_TF(TF_T0),
+                   .anchor = 1, .volpack_arg = "--shade",
+                   .no_vtk = "vtk_anchor.py renders unshaded only"},
+    [BM_EA_MR] = {.name = "ea-mr", .integrate = "ea", .ea = 1, .termination = ERT,
+                  .tf = TF_PRESET, .where = BM_LIT, LUT_TF},
+    [BM_EA_MR_LIT] = {.name = "ea-mr-lit", .integrate = "ea", .ea = 1, .termination = ERT,
+                      .tf = TF_PRESET, .shade = "phong", .where = BM_LIT, LUT_TF},
+    [BM_EA_ISO] = {.name = "ea-iso", .integrate = "ea", .ea = 1, .termination = ERT,
+                   .tf = TF_ISO, .where = BM_LIT, RAMP_TF(TF_ISO_T0)},
 };
 
 const bviewdef bviews[2] = {
