@@ -20,6 +20,8 @@ rm -rf "$out"
 [ -s "$out/bench.json" ] || bad "no $out/bench.json"
 [ -s "$out/bench.txt" ] || bad "no $out/bench.txt"
 grep -q "Per-handler breakdown" "$TMP/all.log" || bad "no per-handler table on the console"
+grep -Eq "^  frontal/ea-lit +[0-9.]+ +[0-9.]+ +[0-9.]+ " "$TMP/all.log" \
+  || bad "no frontal/ea-lit row with numbers in the headline"
 grep -q "sweep of 36 azimuths" "$TMP/all.log" || bad "no sweep table on the console"
 grep -q "bench.json" "$TMP/all.log" || bad "the console does not say where the JSON is"
 
@@ -41,9 +43,33 @@ need(d["settings"], ["frames", "threads_max", "image", "engines", "tf", "termina
 if [v["name"] for v in d["volumes"]] != ["tiny"]:
     errs.append("volumes %r" % [v["name"] for v in d["volumes"]])
 ids = [c["id"] for c in d["cases"]]
-# 2 views x 3 modes x 2 resamplers, plus the termination=1 case
-if len(ids) != 13 or len(set(ids)) != 13:
+# 2 views x 3 modes x 2 resamplers, the termination=1 case, and the lit and
+# sharp modes (ea-lit, ea-mr, ea-mr-lit, ea-iso) at 2 views, bilinear
+if len(ids) != 21 or len(set(ids)) != 21:
     errs.append("%d cases: %r" % (len(ids), ids))
+byid = {c["id"]: c for c in d["cases"]}
+want_modes = {"ea-lit": ("phong", "ramp:0.156863,0.784314,1"), "ea-mr": ("none", "mr-default"),
+              "ea-mr-lit": ("phong", "mr-default"), "ea-iso": ("none", "ramp:0.3,0.45,1")}
+for view in ("frontal", "diagonal"):
+    for variant, (shade, tf) in want_modes.items():
+        cid = "tiny/%s/%s/bilinear" % (view, variant)
+        c = byid.get(cid)
+        if not c:
+            errs.append("no case " + cid)
+            continue
+        if (c.get("mode"), c.get("variant"), c.get("shade"), c.get("tf")) != ("ea", variant, shade, tf):
+            errs.append("%s: mode %r variant %r shade %r tf %r" % (cid, c.get("mode"),
+                        c.get("variant"), c.get("shade"), c.get("tf")))
+        for r in c["runs"]:
+            med = r.get("frame_ms", {}).get("median")
+            if not isinstance(med, (int, float)) or not med > 0:
+                errs.append("%s %s: frame_ms.median %r" % (cid, r.get("engine"), med))
+            if shade == "phong" and r.get("handlers") and \
+                    r["handlers"]["stages"]["shade"]["handler"] != "phong":
+                errs.append("%s %s: the shade stage is %r, not phong" % (cid, r.get("engine"),
+                            r["handlers"]["stages"]["shade"]["handler"]))
+    if "tiny/%s/ea-lit/nearest" % view in byid:
+        errs.append("ea-lit runs nearest too; it is bilinear only")
 engines = [e["name"] for e in d["settings"]["engines"]]
 threaded = [e["name"] for e in d["settings"]["engines"] if e["threaded"]]
 if "serial" not in engines or "threads" not in engines:
@@ -159,6 +185,60 @@ mkdir -p "$TMP/src/bench"
 echo '{"paths": {}, "goals": {}}' >"$TMP/src/bench/goals.json"
 SC_SOURCE_DIR="$TMP/src" expect2 "goals.json without paths" --tiny --no-plot --out "$TMP/g"
 grep -q "goals.json: paths.ch2" "$TMP/err.txt" || bad "goals.json message '$(cat "$TMP/err.txt")'"
+
+# 6. The lit anchor case on the real brain (skipped without it): ours has a
+# finite median, VolPack shaded reports a time (or "missing" when
+# volpack_anchor is not built), VTK is "absent" (vtk_anchor.py is unshaded).
+CH2=/usr/share/mricron/templates/ch2.nii.gz
+if [ -r "$CH2" ] && [ -n "$PY" ]; then
+  out="$TMP/lit"
+  rm -rf "$out"
+  "$SC" bench --quick --frames 1 --threads-max 1 --engines threads --no-plot \
+    --cases ch2-256/frontal/ea-lit/anchor --out "$out" >"$TMP/lit.log" 2>&1 \
+    || { bad "bench lit anchor exit $?"; cat "$TMP/lit.log"; }
+  grep -q "VolPack shaded" "$TMP/lit.log" || bad "no 'VolPack shaded' row on the console"
+  if [ -s "$out/bench.json" ]; then
+    "$PY" - "$out/bench.json" <<'EOF' || bad "lit anchor case (above)"
+import json, math, sys
+d = json.load(open(sys.argv[1]))
+errs = []
+def finite(x):
+    return isinstance(x, (int, float)) and math.isfinite(x) and x > 0
+cs = d["anchors"]["cases"]
+if [c["id"] for c in cs] != ["ch2-256/frontal/ea-lit/anchor"] or d["cases"]:
+    errs.append("anchor cases %r, cases %d" % ([c["id"] for c in cs], len(d["cases"])))
+for c in cs:
+    if (c.get("variant"), c.get("shade")) != ("ea-lit", "phong"):
+        errs.append("variant %r shade %r" % (c.get("variant"), c.get("shade")))
+    if not finite(c["ours"]["frame_ms"]["median"]):
+        errs.append("ours: frame_ms.median %r" % c["ours"]["frame_ms"]["median"])
+    vp = c["volpack"]
+    if vp["status"] == "ok":
+        if not finite(vp["frame_ms"]["median"]) or not vp["rounds"] or \
+                not all(r.get("shade") is True for r in vp["rounds"]):
+            errs.append("volpack ok without a shaded time: %r" % vp)
+        if not finite(c["ratio"]["volpack"]["ours_over_theirs"]):
+            errs.append("no ours/VolPack ratio: %r" % c["ratio"])
+    elif vp["status"] != "missing":
+        errs.append("volpack status %r: %r" % (vp["status"], vp.get("why")))
+    if c["vtk"]["status"] != "absent":
+        errs.append("vtk status %r, want absent" % c["vtk"]["status"])
+names = [g["goal"] for g in d["goals"]]
+for want in ("frontal lit ea frame / unlit ea frame", "frontal lit: VolPack shaded frame / ours"):
+    if want not in names:
+        errs.append("no goal %r" % want)
+for g in d["goals"]:
+    if g["goal"] == "frontal lit: VolPack shaded frame / ours" and cs and \
+            cs[0]["volpack"]["status"] == "ok" and not finite(g["value"]):
+        errs.append("goal %r not measured" % g["goal"])
+for e in errs:
+    print("  " + e)
+sys.exit(1 if errs else 0)
+EOF
+  fi
+else
+  echo "note: $CH2 or python3 missing; the lit anchor case not tested"
+fi
 
 [ $fail = 0 ] && echo "ok: shearcast bench"
 exit $fail
