@@ -66,6 +66,17 @@ void sc_pipeline_discard(sc_pipeline *p);
  * one's address.  Handlers and their parameters stay. */
 void sc_pipeline_drop_cache(sc_pipeline *p);
 
+/* Makes dst's committed state src's: the active handler of every stage
+ * and every handler's parameters (src's committed values; its staged
+ * changes are not copied, dst's are dropped).  A handler whose
+ * non-runtime parameter differs is re-initialised, as by a commit; one
+ * whose parameters are equal is left alone, so copying every frame costs
+ * a comparison.  dst keeps its own engine caches: the way to render the
+ * same picture from another volume (sc_render_coarse) without
+ * rebuilding either volume's caches.  A failed re-initialisation leaves
+ * that handler at its defaults and returns its error. */
+int sc_pipeline_copy(sc_context *ctx, sc_pipeline *dst, const sc_pipeline *src);
+
 /* The render command's shorthands, staged like sc_pipeline_set:
  * the window LO,HI on every classifier that has one (so switching the
  * classifier keeps it; both NaN: auto, the data range), and a transfer function "ramp:T0,T1,AMAX" (selects
@@ -114,6 +125,19 @@ typedef struct sc_render_options {
 int sc_render(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
               const sc_render_options *opt, sc_image **out,
               sc_frame_stats *stats);
+
+/* Level of detail: renders the picture sc_render(full, p, opt) gives,
+ * from coarse, a copy of full downsampled by sc_volume_downsample (once
+ * per level: 2× per axis, about 1/8 of the samples, per level), with the
+ * same image size, zoom (fit: full's) and camera; the half-voxel shift of
+ * the box filter at odd dims is taken out through the pan.  p is
+ * committed and its handlers and parameters copied into pc
+ * (sc_pipeline_copy), a pipeline kept for this coarse volume, so that its
+ * engine caches (per-axis copies, brick tables) belong to coarse and p's
+ * stay full's.  Works with every shear-warp engine and the ray caster. */
+int sc_render_coarse(sc_context *ctx, const sc_volume *full, const sc_volume *coarse,
+                     sc_pipeline *p, sc_pipeline *pc, const sc_render_options *opt,
+                     sc_image **out, sc_frame_stats *stats);
 
 /* ---- engines as classes --------------------------------------------------
  * An engine is one file whose only external symbol is a const

@@ -98,6 +98,21 @@ int sc_volume_finish(sc_context *ctx, sc_volume *vol, const char *source,
 int sc_volume_resize(sc_context *ctx, const sc_volume *vol,
                      const int64_t dim[3], size_t max_bytes, sc_volume **out);
 
+/* vol at half the resolution, for a level of detail: the mean of each
+ * block of 2×2×2 voxels (a box filter; at odd dims the last block holds
+ * the voxels that exist, an axis of 1 voxel stays 1), so dims are
+ * ceil(n/2) and the spacing doubles on every axis of more than one voxel.
+ * Integer types round the mean half up; floats average their finite
+ * values.  Type, slope, inter, orientation and format are vol's, and so is
+ * the value range vmin..vmax (the means lie inside it): windows and
+ * transfer functions derived from the data are the same as vol's.  Voxel
+ * I of an axis of n stands for vol's voxels 2I and 2I+1, so the coarse box
+ * of voxel centres is centred (2·ceil(n/2) − n)/2 of vol's voxels further
+ * along that axis than vol's (half a voxel at odd n; see the server's
+ * level of detail for the correction).  *out owned by the caller. */
+int sc_volume_downsample(sc_context *ctx, const sc_volume *vol, size_t max_bytes,
+                         sc_volume **out);
+
 /* The JSON object of `shearcast info --json` for a volume read from name:
  * file, format, dims, type, spacing, range, scaling, bytes, mib,
  * orientation.  *out is malloc'ed (free it). */

@@ -373,6 +373,78 @@ void sc_pipeline_discard(sc_pipeline *p)
     memcpy(p->staged, p->active, sizeof p->staged);
 }
 
+/* Whether a and b (two private states of one class) differ in a
+ * parameter; *reinit is set when one of those is not SC_PARAM_RUNTIME. */
+static int params_differ(const sc_param *table, const void *a, const void *b,
+                         int *reinit)
+{
+    int differ = 0;
+    for (const sc_param *p = table; p && p->name; p++) {
+        const char *fa = (const char *)a + p->offset, *fb = (const char *)b + p->offset;
+        int same = 1;
+        switch (p->type) {
+        case SC_PARAM_BOOL:
+        case SC_PARAM_INT:
+        case SC_PARAM_ENUM:
+            same = *(const int *)fa == *(const int *)fb;
+            break;
+        case SC_PARAM_FLOAT: {
+            double x = *(const double *)fa, y = *(const double *)fb;
+            same = x == y || (isnan(x) && isnan(y));   /* NaN: auto */
+            break;
+        }
+        case SC_PARAM_STRING: {
+            const char *x = *(char *const *)fa, *y = *(char *const *)fb;
+            same = x == y || (x && y && !strcmp(x, y));
+            break;
+        }
+        }
+        if (!same) {
+            differ = 1;
+            if (!(p->flags & SC_PARAM_RUNTIME))
+                *reinit = 1;
+        }
+    }
+    return differ;
+}
+
+int sc_pipeline_copy(sc_context *ctx, sc_pipeline *dst, const sc_pipeline *src)
+{
+    sc_pipeline_discard(dst);
+    for (int i = 0; i < dst->count && i < src->count; i++) {
+        instance *d = &dst->inst[i];
+        const instance *s = &src->inst[i];
+        int reinit = 0, rc;
+        if (!params_differ(d->h.cls->params, d->h.priv, s->h.priv, &reinit) &&
+            d->h.initialised)
+            continue;
+        if (reinit)
+            terminate_instance(d);
+        rc = sc_param_copy(ctx, d->h.cls->params, d->h.priv, s->h.priv);
+        if (!rc && (reinit || !d->h.initialised))
+            rc = init_instance(ctx, d);
+        if (rc) {
+            /* as a failed commit: the handler back at its defaults */
+            int err = ctx ? ctx->code : rc;
+            char msg[SC_MSG_MAX];
+            if (ctx)
+                memcpy(msg, ctx->msg, sizeof msg);
+            terminate_instance(d);
+            sc_param_free(d->h.cls->params, d->h.priv);
+            sc_param_defaults(NULL, d->h.cls->params, d->h.priv);
+            init_instance(NULL, d);
+            if (ctx) {
+                memcpy(ctx->msg, msg, sizeof msg);
+                ctx->code = err;
+            }
+            return err;
+        }
+    }
+    memcpy(dst->active, src->active, sizeof dst->active);
+    memcpy(dst->staged, src->active, sizeof dst->staged);
+    return SC_OK;
+}
+
 void sc_pipeline_drop_cache(sc_pipeline *p)
 {
     if (p->cache && p->cache_free)

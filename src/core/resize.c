@@ -1,4 +1,5 @@
-/* Trilinear resizing of a volume (the benchmark's 256³ brain). */
+/* Resizing a volume: trilinear (the benchmark's 256³ brain) and the 2×
+ * box filter of the render server's level of detail. */
 #include <math.h>
 #include <string.h>
 #include "core/internal.h"
@@ -48,6 +49,65 @@ int sc_volume_resize(sc_context *ctx, const sc_volume *vol,
     })
 #undef V
     sc_volume_update_range(r);
+    *out = r;
+    return SC_OK;
+}
+
+int sc_volume_downsample(sc_context *ctx, const sc_volume *vol, size_t max_bytes,
+                         sc_volume **out)
+{
+    sc_volume *r;
+    int64_t dim[3];
+    int rc;
+    *out = NULL;
+    if (!vol || !vol->data)
+        return sc_error(ctx, SC_EINVAL, "downsample: the volume has no voxels "
+                        "in memory");
+    for (int a = 0; a < 3; a++)
+        dim[a] = (vol->dim[a] + 1) / 2;
+    if ((rc = sc_volume_create(ctx, dim, vol->type, max_bytes, &r)))
+        return rc;
+    for (int a = 0; a < 3; a++)   /* a 1-voxel axis keeps its slab */
+        r->spacing[a] = vol->dim[a] > 1 ? 2.0 * vol->spacing[a] : vol->spacing[a];
+    r->slope = vol->slope;
+    r->inter = vol->inter;
+    memcpy(r->orientation, vol->orientation, sizeof r->orientation);
+    memcpy(r->format, vol->format, sizeof r->format);
+    const int64_t nx = vol->dim[0], ny = vol->dim[1], nz = vol->dim[2];
+    const int is_int = vol->type != SC_F32 && vol->type != SC_F64;
+    SC_FOR_EACH_TYPE(vol->type, T, {
+        const T *src = (const T *)vol->data;
+        T *dst = (T *)r->data;
+        for (int64_t k = 0; k < dim[2]; k++) {
+            int64_t k0 = 2 * k, k1 = k0 + 2 < nz ? k0 + 2 : nz;
+            for (int64_t j = 0; j < dim[1]; j++) {
+                int64_t j0 = 2 * j, j1 = j0 + 2 < ny ? j0 + 2 : ny;
+                T *drow = dst + dim[0] * (j + dim[1] * k);
+                for (int64_t i = 0; i < dim[0]; i++) {
+                    int64_t i0 = 2 * i, i1 = i0 + 2 < nx ? i0 + 2 : nx;
+                    double sum = 0.0, m;
+                    int n = 0;
+                    for (int64_t z = k0; z < k1; z++)
+                        for (int64_t y = j0; y < j1; y++)
+                            for (int64_t x = i0; x < i1; x++) {
+                                double v = (double)src[x + nx * (y + ny * z)];
+                                if (isfinite(v)) {   /* floats: NaN, inf */
+                                    sum += v;
+                                    n++;
+                                }
+                            }
+                    m = n ? sum / n : NAN;
+                    /* integer means round half up; they stay in T's range */
+                    drow[i] = is_int ? (T)(isfinite(m) ? floor(m + 0.5) : 0) : (T)m;
+                }
+            }
+        }
+    })
+    /* the source's range, not the means' (which is narrower): an auto
+     * window and the transfer function's data range stay the same, so the
+     * coarse picture has the same brightness and colours */
+    r->vmin = vol->vmin;
+    r->vmax = vol->vmax;
     *out = r;
     return SC_OK;
 }

@@ -1,0 +1,46 @@
+/* Level of detail: the picture of a volume rendered from a downsampled copy
+ * (sc_volume_downsample), for frames that must be fast (the render
+ * server's interactive frames under a frame-time budget).  In shear-warp
+ * the intermediate image has one pixel per voxel and one slice per voxel,
+ * so a copy at half the resolution costs about an eighth of the samples,
+ * in every shear-warp engine alike: nothing here knows an engine. */
+#include <math.h>
+#include <string.h>
+#include "core/internal.h"
+
+int sc_render_coarse(sc_context *ctx, const sc_volume *full, const sc_volume *coarse,
+                     sc_pipeline *p, sc_pipeline *pc, const sc_render_options *opt,
+                     sc_image **out, sc_frame_stats *stats)
+{
+    sc_render_options o = *opt;
+    double R[9], c[3];
+    int rc;
+
+    if (!full || !coarse || !p || !pc || !opt)
+        return sc_error(ctx, SC_EINVAL, "sc_render_coarse: a volume, both "
+                        "pipelines and the options are required");
+    if (p == pc)
+        return sc_error(ctx, SC_EINVAL, "sc_render_coarse: the coarse volume "
+                        "needs a pipeline of its own (its engine caches)");
+    /* commit p first: what is copied is what sc_render(full, p) would use */
+    if ((rc = sc_pipeline_commit(ctx, p)) || (rc = sc_pipeline_copy(ctx, pc, p)))
+        return rc;
+    /* the same scale as the full volume's picture: fit zoom from its box */
+    if (!(o.zoom > 0))
+        o.zoom = sc_fit_zoom(full->dim, full->spacing, o.width, o.height);
+    /* Coarse voxel I along an axis of n stands for full voxels f·I ..
+     * f·I + f − 1 (f the spacing ratio, 2 per level), centred at full index
+     * f·I + (f−1)/2; rendered centred, its box lies c = (f·m − n)/2 full
+     * voxels short of where it belongs (m its dims: half a voxel per odd
+     * halving).  The camera moves with it: pan − (R·c).xy. */
+    for (int a = 0; a < 3; a++) {
+        double f = coarse->spacing[a] / full->spacing[a];
+        c[a] = 0.5 * (f * (double)coarse->dim[a] - (double)full->dim[a]) * full->spacing[a];
+        if (full->dim[a] == 1 || !isfinite(c[a]))
+            c[a] = 0.0;
+    }
+    sc_view_rotation(&o.view, R);
+    o.view.pan[0] -= R[0] * c[0] + R[1] * c[1] + R[2] * c[2];
+    o.view.pan[1] -= R[3] * c[0] + R[4] * c[1] + R[5] * c[2];
+    return sc_render(ctx, coarse, pc, &o, out, stats);
+}
