@@ -60,6 +60,12 @@ static const sc_option serve_options[] = {
       .offset = O(max_message)}, .metavar = "SIZE", .parse = sc_option_bytes},
     {{"still-ms", "quiet time before the still frame (default 250)", SC_PARAM_INT,
       O(still_ms), {.i = 0}, 1, 60000}, .metavar = "MS"},
+    {{"frame-budget", "time budget of an interactive frame: one that\n"
+      "takes longer makes the next ones render from a\n"
+      "copy of the volume at half (then a quarter) the\n"
+      "resolution until they fit; the still frame is\n"
+      "always full (default 50; 0: always full)", SC_PARAM_INT,
+      O(frame_budget_ms), {.i = 50}, 0, 60000}, .metavar = "MS"},
     {{NULL}}};
 
 static sc_server *g_server;

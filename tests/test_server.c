@@ -20,7 +20,10 @@
  * - 16 clients rendering at once, each its own volume and view, bounded
  *   time, no errors (and no leaks under the ASan build's LeakSanitizer);
  * - shutdown: clients get a close frame (1001), the upload directory is
- *   removed. */
+ *   removed;
+ * - level of detail: the rule case by case; with a 1 ms budget the
+ *   interactive frames go to levels 1 and 2 at the session's size and the
+ *   still frame is level 0; with none, every frame is level 0. */
 #define _DEFAULT_SOURCE
 #include <arpa/inet.h>
 #include <dirent.h>
@@ -604,7 +607,7 @@ static void check_errors(running *r)
                  "colour");
     expect_error(c, "unknown set member: the table's list", "{\"type\":\"set\",\"colour\":1}",
                  "bad_field", "(valid: view, pan, zoom, size, engine, interactive, still_ms, "
-                 "jpeg_quality, mode, tf, window, gain, handlers, params)");
+                 "jpeg_quality, frame_budget_ms, mode, tf, window, gain, handlers, params)");
     expect_error(c, "still_ms range", "{\"type\":\"set\",\"still_ms\":0}", "bad_field",
                  "set: 'still_ms' must be an integer 1..60000");
     expect_error(c, "jpeg_quality range", "{\"type\":\"set\",\"jpeg_quality\":101}",
@@ -956,6 +959,125 @@ static void check_busy_and_shutdown(void)
     }
 }
 
+/* The level-of-detail rule (docs/protocol.md, "Level of detail"), case by
+ * case. */
+static void check_lod_rule(void)
+{
+    double last[SC_LOD_MAX + 1] = {0};
+    TU_CHECK(sc_srv_lod_next(0, 1, 60, 50, last) == 1 && last[0] == 60,
+             "over the budget: one level coarser");
+    TU_CHECK(sc_srv_lod_next(1, 0, 999, 50, last) == 1 && last[1] == 0,
+             "a cold level is not measured");
+    TU_CHECK(sc_srv_lod_next(1, 1, 20, 50, last) == 1 && last[1] == 20,
+             "level 0 took 60 last time: stay at 1");
+    last[0] = 0;
+    TU_CHECK(sc_srv_lod_next(1, 1, 20, 50, last) == 1, "8 x 20 > 50: stay at 1");
+    TU_CHECK(sc_srv_lod_next(1, 1, 5, 50, last) == 0, "8 x 5 < 50: finer");
+    last[1] = 23;
+    TU_CHECK(sc_srv_lod_next(2, 1, 8, 50, last) == 1,
+             "8 x 8 > 50, but level 1 took 23 last time: finer");
+    TU_CHECK(sc_srv_lod_next(2, 1, 60, 50, last) == 2, "the coarsest level stays");
+    TU_CHECK(sc_srv_lod_next(0, 1, 49, 50, last) == 0, "under the budget at 0: stay");
+}
+
+/* A server with a tiny budget: interactive frames go coarser (same size,
+ * nearest resampling, the session's warp), the still frame is level 0 at
+ * the same size; with the budget 0 every frame is level 0. */
+static void check_lod(int budget)
+{
+    running r;
+    sc_server_options o = {0};
+    sc_client *c;
+    sc_client_msg m;
+    const unsigned char *img;
+    size_t len;
+    json_t *h;
+    int levels[6], coarsest = 0;
+    o.frame_budget_ms = budget;
+    if (start(&r, &o))
+        return;
+    if (!(c = connect_ok(r.url))) {
+        stop(&r);
+        return;
+    }
+    h = expect(c, "hello");
+    TU_CHECK(h && json_integer_value(json_object_get(json_object_get(h, "state"),
+                                                     "frame_budget_ms")) == budget,
+             "hello's state has the server's frame_budget_ms %d", budget);
+    json_decref(h);
+    /* ea + phong on a 96^3 phantom: several ms a frame, far over 1 ms */
+    send_text(c, "{\"type\":\"set\",\"id\":1,\"size\":[120,90],\"mode\":\"ea\","
+                 "\"tf\":\"ramp:0.1,0.9,0.5\",\"handlers\":{\"shade\":\"phong\"},"
+                 "\"interactive\":false,\"still_ms\":400}");
+    send_text(c, "{\"type\":\"open\",\"id\":2,\"name\":\"demo:shepp-logan:96\"}");
+    json_decref(expect_frame(c, 2, "still", &m, &img, &len));
+    sc_client_msg_free(&m);
+    send_text(c, "{\"type\":\"set\",\"id\":3,\"interactive\":true}");
+    for (int i = 0; i < 6; i++) {
+        char t[128];
+        json_int_t id = i ? 10 + i : 3;
+        if (i) {
+            snprintf(t, sizeof t, "{\"type\":\"set\",\"id\":%lld,\"view\":[%d,15,0]}",
+                     (long long)id, 10 * i);
+            send_text(c, t);
+        }
+        h = expect_frame(c, id, "interactive", &m, &img, &len);
+        levels[i] = h ? (int)json_integer_value(json_object_get(h, "lod")) : -1;
+        TU_CHECK(h && json_is_integer(json_object_get(h, "lod")), "an interactive frame has its lod");
+        TU_CHECK(h && json_integer_value(json_object_get(h, "width")) == 120 &&
+                 json_integer_value(json_object_get(h, "height")) == 90,
+                 "an interactive frame of level %d has the session's size", levels[i]);
+        if (h && levels[i] > 0) {
+            json_t *hs = json_object_get(h, "handlers");
+            TU_CHECK(!strcmp(json_string_value(json_object_get(hs, "resample")), "nearest") &&
+                     !strcmp(json_string_value(json_object_get(hs, "warp")), "bilinear"),
+                     "a coarse frame resamples nearest and warps with the session's bilinear");
+        }
+        if (levels[i] > coarsest)
+            coarsest = levels[i];
+        json_decref(h);
+        if (h)
+            sc_client_msg_free(&m);
+    }
+    printf("frame budget %d ms: interactive levels %d %d %d %d %d %d\n", budget, levels[0],
+           levels[1], levels[2], levels[3], levels[4], levels[5]);
+    if (budget) {
+        /* 0 (measured, over) -> 1 (cold, not measured) -> 1 (over) -> 2 ... */
+        TU_CHECK(levels[0] == 0 && levels[1] == 1 && levels[2] == 1 && levels[3] == 2 &&
+                 levels[4] == 2 && levels[5] == 2,
+                 "with a 1 ms budget the levels are 0 1 1 2 2 2");
+    } else {
+        TU_CHECK(coarsest == 0, "without a budget every frame is level 0");
+    }
+    h = expect_frame(c, 15, "still", &m, &img, &len);
+    TU_CHECK(h && json_integer_value(json_object_get(h, "lod")) == 0 &&
+             json_integer_value(json_object_get(h, "width")) == 120 &&
+             json_integer_value(json_object_get(h, "height")) == 90 &&
+             !strcmp(json_string_value(json_object_get(json_object_get(h, "handlers"),
+                                                       "warp")), "bilinear"),
+             "the still frame after the drag is level 0 at the same size");
+    json_decref(h);
+    if (h)
+        sc_client_msg_free(&m);
+    /* the budget per session: 0 turns it off at once */
+    send_text(c, "{\"type\":\"set\",\"id\":20,\"view\":[5,5,0],\"frame_budget_ms\":0}");
+    h = expect_frame(c, 20, "interactive", &m, &img, &len);
+    TU_CHECK(h && json_integer_value(json_object_get(h, "lod")) == 0,
+             "frame_budget_ms 0: level 0");
+    json_decref(h);
+    if (h)
+        sc_client_msg_free(&m);
+    send_text(c, "{\"type\":\"get\",\"id\":21}");
+    h = expect(c, "state");
+    TU_CHECK(h && json_integer_value(json_object_get(h, "frame_budget_ms")) == 0,
+             "the state has the session's frame_budget_ms");
+    json_decref(h);
+    expect_error(c, "frame_budget_ms range", "{\"type\":\"set\",\"frame_budget_ms\":-1}",
+                 "bad_field", "set: 'frame_budget_ms' must be an integer 0..60000");
+    sc_client_destroy(&c);
+    stop(&r);
+}
+
 /* docs/protocol.md's set section names every member of the table, in its
  * text and its example, and no other. */
 static void check_set_docs(void)
@@ -1027,5 +1149,8 @@ int main(void)
     check_slow_client(&r);
     stop(&r);
     check_busy_and_shutdown();
+    check_lod_rule();
+    check_lod(1);
+    check_lod(0);
     return tu_exit_status();
 }

@@ -31,6 +31,13 @@ typedef struct sc_server_options {
     sc_engine engine;      /* default engine of a session (SERIAL, THREADS,
                               GRID, RAYCAST) */
     int still_ms;          /* still frame after this much quiet; 0: 250 */
+    int frame_budget_ms;   /* interactive frames' time budget (render and
+                              encode): a session whose interactive frame
+                              took longer renders the next ones from a
+                              downsampled copy of the volume (a level of
+                              detail), still frames never; 0: no level of
+                              detail (`shearcast serve` defaults to 50);
+                              not under opt.mpi */
     int mpi;               /* render with every MPI rank (engine must be
                               MPI_COLUMNS or MPI_BRICKS): no worker threads
                               are started; the thread that initialised MPI

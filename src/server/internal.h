@@ -45,6 +45,10 @@ typedef struct job {
 
 enum { FRAME_NONE = 0, FRAME_INTERACTIVE = 1, FRAME_STILL = 2 };
 
+/* Levels of detail of interactive frames: level L renders a copy of the
+ * volume downsampled L times (2× per axis each, sc_volume_downsample). */
+#define SC_LOD_MAX 2
+
 /* A volume shared by the sessions that opened the same file. */
 typedef struct vol_ref {
     struct vol_ref *next;
@@ -53,6 +57,9 @@ typedef struct vol_ref {
     int refs;
     char *path, *raw;      /* where it came from (MPI: reloaded from there) */
     int upload;            /* path is an upload to remove with the volume */
+    sc_volume *lod[SC_LOD_MAX + 1];
+                           /* under srv->lock: the downsampled copies of
+                              levels 1.., made on first need (lod[0] unused) */
 } vol_ref;
 
 typedef struct session session;
@@ -119,6 +126,14 @@ struct session {
     char *vol_name;
     sc_render_options ro;
     int interactive, still_ms, jpeg_quality;
+    int frame_budget_ms;   /* interactive frames' budget; 0: no level of detail */
+    int lod;               /* the level of the next interactive frame */
+    unsigned lod_warm;     /* bit L: a frame of level L ran since the volume
+                              was opened (its copy and caches exist) */
+    double lod_ms[SC_LOD_MAX + 1];   /* last time measured per level; 0: none */
+    sc_pipeline *lod_pipe[SC_LOD_MAX + 1];
+                           /* the pipelines of levels 1.. (their engine
+                              caches are the coarse volumes'); NULL until used */
     uint64_t seq, state_seq;
     json_t *last_id;
     sc_image *img;
@@ -176,6 +191,18 @@ json_t *sc_srv_params_json(sc_pipeline *p, int stage_keys);
 int sc_srv_param_text(json_t *v, char *buf, size_t size, const char **out);
 /* The largest image a session may ask for, per side (hello's max_image). */
 #define SC_SERVER_MAX_IMAGE 4096
+
+/* The level of the next interactive frame after one of level `level` that
+ * took ms (render and encode), under a budget of budget_ms (> 0); last[]
+ * holds the last time measured at each level and is updated.  A frame
+ * whose level was cold (warm 0: its copy and caches were just built) is
+ * not measured.  Over the budget: one level coarser.  At a coarse level:
+ * one level finer when the finer level's predicted time is under the
+ * budget, the prediction being 8 × ms (8 times the samples) or the time
+ * last measured there, whichever is less.  docs/protocol.md, "Level of
+ * detail". */
+int sc_srv_lod_next(int level, int warm, double ms, double budget_ms,
+                    double last[SC_LOD_MAX + 1]);
 
 /* The members of a set message (docs/protocol.md), in the order they are
  * applied: the i-th name, NULL past the end. */

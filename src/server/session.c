@@ -29,6 +29,7 @@ int sc_session_init(session *s)
     s->interactive = 1;
     s->still_ms = s->srv->opt.still_ms;
     s->jpeg_quality = 85;
+    s->frame_budget_ms = s->srv->opt.frame_budget_ms;
     return 0;
 }
 
@@ -48,6 +49,8 @@ static void vol_release(sc_server *srv, vol_ref *v)
 void sc_srv_vol_free(vol_ref *v)
 {
     sc_volume_destroy(&v->vol);
+    for (int l = 1; l <= SC_LOD_MAX; l++)
+        sc_volume_destroy(&v->lod[l]);
     if (v->upload && v->path)
         unlink(v->path);
     free(v->key);
@@ -60,6 +63,8 @@ void sc_srv_vol_free(vol_ref *v)
 void sc_session_fini(session *s)
 {
     sc_pipeline_destroy(&s->pipe);
+    for (int l = 1; l <= SC_LOD_MAX; l++)
+        sc_pipeline_destroy(&s->lod_pipe[l]);
     vol_release(s->srv, s->vol);
     s->vol = NULL;
     free(s->vol_name);
@@ -129,7 +134,7 @@ static json_t *state_json(session *s)
     json_t *handlers = sc_srv_handlers_json(s->pipe);
     json_t *params = sc_srv_params_json(s->pipe, 0);
     return json_pack("{s:s, s:o?, s:[f,f,f], s:[f,f], s:o, s:[i,i], s:s, s:o, s:o, "
-                     "s:b, s:i, s:i}",
+                     "s:b, s:i, s:i, s:i}",
                      "type", "state",
                      "volume", s->vol_name ? json_string(s->vol_name) : json_null(),
                      "view", s->ro.view.az, s->ro.view.el, s->ro.view.roll,
@@ -139,7 +144,8 @@ static json_t *state_json(session *s)
                      "engine", sc_engine_name(s->ro.engine),
                      "handlers", handlers, "params", params,
                      "interactive", s->interactive, "still_ms", s->still_ms,
-                     "jpeg_quality", s->jpeg_quality);
+                     "jpeg_quality", s->jpeg_quality,
+                     "frame_budget_ms", s->frame_budget_ms);
 }
 
 static int engine_allowed(const sc_server *srv, sc_engine e)
@@ -644,6 +650,12 @@ static int open_volume(session *s, job *j)
     pthread_mutex_unlock(&srv->lock);
     s->vol = v;
     sc_pipeline_drop_cache(s->pipe);   /* the old volume's copies */
+    for (int l = 1; l <= SC_LOD_MAX; l++)
+        if (s->lod_pipe[l])
+            sc_pipeline_drop_cache(s->lod_pipe[l]);
+    s->lod = 0;   /* a new volume: measure again from full resolution */
+    s->lod_warm = 0;
+    memset(s->lod_ms, 0, sizeof s->lod_ms);
     free(s->vol_name);
     s->vol_name = sc_strdup(j->name);
     if (sc_volume_info_json(&ctx, v->vol, j->name, &text) ||
@@ -669,6 +681,65 @@ static void put_u32le(unsigned char *p, uint32_t v)
     p[3] = (unsigned char)(v >> 24);
 }
 
+/* ---- level of detail (docs/protocol.md) -------------------------------- */
+
+int sc_srv_lod_next(int level, int warm, double ms, double budget_ms,
+                    double last[SC_LOD_MAX + 1])
+{
+    double finer;
+    if (level < 0 || level > SC_LOD_MAX)
+        return 0;
+    if (!warm)   /* it paid for building the level: not its cost */
+        return level;
+    last[level] = ms;
+    if (ms > budget_ms)
+        return level < SC_LOD_MAX ? level + 1 : level;
+    if (level == 0)
+        return 0;
+    /* a level finer has 8 times the samples; what it took last time is a
+     * better guess when it was less (fixed costs: warp, encoding) and is
+     * corrected by one frame when the picture got dearer since */
+    finer = 8.0 * ms;
+    if (last[level - 1] > 0 && last[level - 1] < finer)
+        finer = last[level - 1];
+    return finer < budget_ms ? level - 1 : level;
+}
+
+/* The volume of level `level` of the session's volume: made on first need
+ * (from the level above) and kept with the volume, shared by every session
+ * that has it open; NULL with ctx's message when it cannot be made. */
+static const sc_volume *level_volume(sc_context *ctx, session *s, int level)
+{
+    sc_server *srv = s->srv;
+    vol_ref *v = s->vol;
+    const sc_volume *have;
+    for (int l = 1; l <= level; l++) {
+        const sc_volume *from;
+        sc_volume *made = NULL;
+        pthread_mutex_lock(&srv->lock);
+        have = v->lod[l];
+        from = l == 1 ? v->vol : v->lod[l - 1];
+        pthread_mutex_unlock(&srv->lock);
+        if (have)
+            continue;
+        /* outside the lock (milliseconds); a worker that made it meanwhile
+         * wins and this copy goes */
+        if (sc_volume_downsample(ctx, from, srv->opt.max_volume, &made))
+            return NULL;
+        pthread_mutex_lock(&srv->lock);
+        if (!v->lod[l]) {
+            v->lod[l] = made;
+            made = NULL;
+        }
+        pthread_mutex_unlock(&srv->lock);
+        sc_volume_destroy(&made);
+    }
+    pthread_mutex_lock(&srv->lock);
+    have = v->lod[level];
+    pthread_mutex_unlock(&srv->lock);
+    return have;
+}
+
 static void render_frame(session *s, int quality, double wait_ms)
 {
     sc_context ctx = {0};
@@ -679,21 +750,42 @@ static void render_frame(session *s, int quality, double wait_ms)
     size_t len = 0;
     uint64_t t0;
     json_t *hdr, *handlers, *times = json_object();
+    const sc_volume *coarse = NULL;
     char *htext;
-    int rc;
+    int rc, level = 0, warm;
+    double frame_ms;
 
     ro.timings = 1;
+    /* under MPI the ranks hold the volume, not its copies: no levels */
+    if (quality == FRAME_INTERACTIVE && s->frame_budget_ms > 0 && !s->srv->opt.mpi)
+        level = s->lod;
+    if (level > 0) {
+        if (!s->lod_pipe[level] && !sc_pipeline_create(&ctx, &s->lod_pipe[level]))
+            sc_pipeline_forbid_files(s->lod_pipe[level], 1);
+        if (!s->lod_pipe[level] || !(coarse = level_volume(&ctx, s, level))) {
+            level = 0;   /* out of memory for the copy: full resolution */
+            ctx.code = SC_OK;
+        }
+    }
+    warm = (s->lod_warm >> level) & 1u;
     if (quality == FRAME_INTERACTIVE) {
-        /* the paper's section 6: nearest while interacting */
+        /* the paper's section 6: nearest while interacting; from level 1
+         * the session's warp, since a coarse intermediate pixel covers
+         * 2^level voxels and nearest would show them as blocks */
         keep[SC_RESAMPLE] = sc_pipeline_active(s->pipe, SC_RESAMPLE)->cls->name;
         keep[SC_WARP] = sc_pipeline_active(s->pipe, SC_WARP)->cls->name;
         sc_pipeline_select(NULL, s->pipe, SC_RESAMPLE, "nearest");
-        sc_pipeline_select(NULL, s->pipe, SC_WARP, "nearest");
+        if (level == 0)
+            sc_pipeline_select(NULL, s->pipe, SC_WARP, "nearest");
         sc_pipeline_commit(NULL, s->pipe);
     }
     handlers = sc_srv_handlers_json(s->pipe);   /* what this frame uses */
     rc = s->srv->opt.mpi ? sc_srv_mpi_render(&ctx, s, &ro, &st)
-                         : sc_render(&ctx, s->vol->vol, s->pipe, &ro, &s->img, &st);
+         : level > 0 ? sc_render_coarse(&ctx, s->vol->vol, coarse, s->pipe,
+                                        s->lod_pipe[level], &ro, &s->img, &st)
+                     : sc_render(&ctx, s->vol->vol, s->pipe, &ro, &s->img, &st);
+    if (!rc)
+        s->lod_warm |= 1u << level;
     if (quality == FRAME_INTERACTIVE) {
         sc_pipeline_select(NULL, s->pipe, SC_RESAMPLE, keep[SC_RESAMPLE]);
         sc_pipeline_select(NULL, s->pipe, SC_WARP, keep[SC_WARP]);
@@ -714,6 +806,9 @@ static void render_frame(session *s, int quality, double wait_ms)
         sc_srv_send_error(s, "render", s->last_id, "%s", ctx.msg);
         return;
     }
+    frame_ms = st.frame_ms + (double)(sc_now_ns() - t0) / 1e6;
+    if (quality == FRAME_INTERACTIVE && s->frame_budget_ms > 0 && !s->srv->opt.mpi)
+        s->lod = sc_srv_lod_next(level, warm, frame_ms, s->frame_budget_ms, s->lod_ms);
     for (int i = 0; i < SC_STAGE_COUNT; i++) {
         char k[96];
         snprintf(k, sizeof k, "%s.%s", sc_stage_name((sc_stage)i),
@@ -721,11 +816,12 @@ static void render_frame(session *s, int quality, double wait_ms)
         json_object_set_new(times, k, json_real(st.stage_ms[i]));
     }
     s->seq++;
-    hdr = json_pack("{s:s, s:I, s:s, s:s, s:i, s:i, s:O?, s:I, s:[f,f,f], s:[f,f], "
+    hdr = json_pack("{s:s, s:I, s:s, s:s, s:i, s:i, s:i, s:O?, s:I, s:[f,f,f], s:[f,f], "
                     "s:f, s:f, s:s, s:o, s:{s:f, s:f, s:f, s:o, s:f, s:f, s:I}}",
                     "type", "frame", "seq", (json_int_t)s->seq,
                     "format", quality == FRAME_STILL ? "png" : "jpeg",
                     "quality", quality == FRAME_STILL ? "still" : "interactive",
+                    "lod", level,
                     "width", ro.width, "height", ro.height, "id", s->last_id,
                     "state", (json_int_t)s->state_seq,
                     "view", ro.view.az, ro.view.el, ro.view.roll,

@@ -31,7 +31,7 @@ static int number_array(json_t *a, double *out, int min, int max)
  * pipeline's message is in ctx: bad_param). */
 typedef struct set_state {
     sc_render_options ro;
-    int interactive, still_ms, jpeg_quality;
+    int interactive, still_ms, jpeg_quality, frame_budget_ms;
 } set_state;
 
 enum { SET_OK = 0, SET_SENT = -1, SET_REFUSED = -2 };
@@ -252,6 +252,8 @@ static const set_member set_members[] = {
       {.i = 250}, 1, 60000}},
     {{"jpeg_quality", "quality of the interactive frames", SC_PARAM_INT,
       ST(jpeg_quality), {.i = 85}, 1, 100}},
+    {{"frame_budget_ms", "interactive frames' time budget (level of detail); 0: none",
+      SC_PARAM_INT, ST(frame_budget_ms), {.i = 50}, 0, 60000}},
     {{"mode", "integration handler (--mode)"}, set_mode},
     {{"tf", "transfer function (--tf)"}, set_tf},
     {{"window", "[lo, hi] or null: the data range (--window)"}, set_window},
@@ -294,7 +296,8 @@ int sc_session_apply_set(session *s, json_t *msg)
 {
     sc_context ctx = {0};
     json_t *id = json_object_get(msg, "id");
-    set_state st = {s->ro, s->interactive, s->still_ms, s->jpeg_quality};
+    set_state st = {s->ro, s->interactive, s->still_ms, s->jpeg_quality,
+                    s->frame_budget_ms};
     int rc = SET_OK;
 
     for (const set_member *m = set_members; m->p.name && rc == SET_OK; m++) {
@@ -314,6 +317,9 @@ int sc_session_apply_set(session *s, json_t *msg)
     s->interactive = st.interactive;
     s->still_ms = st.still_ms;
     s->jpeg_quality = st.jpeg_quality;
+    if (st.frame_budget_ms != s->frame_budget_ms)
+        s->lod = 0;   /* a new budget: measure again from full resolution */
+    s->frame_budget_ms = st.frame_budget_ms;
     return 1;
 }
 
