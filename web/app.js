@@ -531,7 +531,29 @@ conn.on('frame', async ({ header, image }) => {
   const ms = header.timings?.frame_ms;
   $('#frame-time').value = `${Number.isFinite(ms) ? `${ms.toFixed(1)} ms render` : '–'}${t0 ? ` · ${(performance.now() - t0).toFixed(0)} ms round trip` : ''}`;
   $('#frame-quality').value = `${header.quality || ''} ${header.width}×${header.height} ${header.format || ''}`;
+  showLevel(header);
 });
+
+// Which picture this is (docs/protocol.md, "Level of detail"): the still at
+// full quality, or a preview while dragging, at full resolution (lod 0,
+// nearest sampling) or from the volume at ½ or ¼ of its resolution. Text,
+// not only a colour; set only when it changes, so a screen reader hears
+// "preview ½" once when dragging gets coarse and "full quality" at the end.
+const LEVELS = [['preview', 'interactive frame: nearest sampling at full resolution'],
+  ['preview ½', 'interactive frame rendered from the volume at half its resolution per axis (about 1/8 of the samples) to stay within the frame budget'],
+  ['preview ¼', 'interactive frame rendered from the volume at a quarter of its resolution per axis (about 1/64 of the samples) to stay within the frame budget']];
+function showLevel(header) {
+  const out = $('#frame-lod');
+  const still = header.quality === 'still';
+  const lod = Number.isInteger(header.lod) ? header.lod : 0;
+  const [text, title] = still ? ['full quality', 'the full-quality still frame, rendered with your handlers once the view stopped moving']
+    : LEVELS[Math.min(lod, LEVELS.length - 1)];
+  const level = still ? 'full' : String(lod);
+  if (out.dataset.level === level) return;
+  out.dataset.level = level;
+  out.value = text;
+  out.title = title;
+}
 
 setInterval(() => { $('#fps').value = `${viewer.fps()} fps`; }, 500);
 

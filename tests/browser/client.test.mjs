@@ -519,6 +519,48 @@ test('dragging rotates (interactive frames while dragging, a still after)', asyn
   await shot(page, 'brain-rotated');
 });
 
+test('under a frame budget a drag shows a coarser preview, then "full quality" with the still', async () => {
+  // A 1 ms budget for this session (docs/protocol.md, "Level of detail"):
+  // every interactive frame is over it, so the drag goes to level 1 and 2.
+  await page.evaluate(() => {
+    const out = document.getElementById('frame-lod');
+    window.__lodSeen = [];
+    window.__lodObserver = new MutationObserver(() => window.__lodSeen.push(out.textContent));
+    window.__lodObserver.observe(out, { childList: true, characterData: true, subtree: true });
+    window.shearcast.conn.send({ type: 'set', frame_budget_ms: 1 });
+  });
+  const since = await frameCount(page);
+  const box = await page.locator('#viewer-canvas').boundingBox();
+  const cx = box.x + box.width / 2, cy = box.y + box.height / 2;
+  await page.mouse.move(cx, cy);
+  await page.mouse.down();
+  let coarse = null;
+  for (let i = 1; i <= 200 && !coarse; i++) {
+    await page.mouse.move(cx + 3 * (i % 40), cy + 2 * (i % 25));
+    await new Promise((r) => setTimeout(r, 40));
+    coarse = await page.evaluate(() => {
+      const h = window.shearcast.lastHeader;
+      return h && h.quality === 'interactive' && h.lod > 0
+        ? { lod: h.lod, w: h.width, h: h.height, text: document.getElementById('frame-lod').textContent } : null;
+    });
+  }
+  assert.ok(coarse, 'an interactive frame of level 1 or 2 while dragging under a 1 ms budget');
+  assert.equal(coarse.text, coarse.lod === 1 ? 'preview ½' : 'preview ¼', 'the badge names the level in text');
+  await page.mouse.up();
+  await settled(page, { since });
+  const end = await page.evaluate(() => ({ h: window.shearcast.lastHeader, text: document.getElementById('frame-lod').textContent,
+    title: document.getElementById('frame-lod').title, seen: window.__lodSeen }));
+  assert.equal(end.h.lod, 0, 'the still frame is level 0');
+  assert.deepEqual([end.h.width, end.h.height], [coarse.w, coarse.h], 'the still has the preview\'s size');
+  assert.equal(end.text, 'full quality', `the badge after the still (seen: ${end.seen})`);
+  assert.match(end.title, /full-quality still/, 'the badge explains itself');
+  assert.ok(end.seen.some((t) => t.startsWith('preview')), `the badge showed a preview: ${end.seen}`);
+  await shot(page, 'lod-full-after-drag');
+  // Back to the server's default budget for the tests that follow.
+  const id = await page.evaluate(() => { window.__lodObserver.disconnect(); return window.shearcast.conn.send({ type: 'set', frame_budget_ms: 50 }); });
+  await page.waitForFunction((id) => { const h = window.shearcast.lastHeader; return h?.quality === 'still' && h.id >= id; }, id, { timeout: 30000, polling: 50 });
+});
+
 // The last still frame is byte for byte the PNG `shearcast render` writes
 // for the session's state (docs/protocol.md), and the canvas shows exactly
 // its pixels (tolerance: 2 levels for a colour-managed canvas; 0 expected).
