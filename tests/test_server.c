@@ -1005,11 +1005,12 @@ static void check_lod(int budget)
                                                      "frame_budget_ms")) == budget,
              "hello's state has the server's frame_budget_ms %d", budget);
     json_decref(h);
-    /* ea + phong on a 96^3 phantom: several ms a frame, far over 1 ms */
-    send_text(c, "{\"type\":\"set\",\"id\":1,\"size\":[120,90],\"mode\":\"ea\","
+    /* ea + phong on a 128^3 phantom at 320x240: even level 2 (32^3) takes
+     * millions of samples, well over 1 ms */
+    send_text(c, "{\"type\":\"set\",\"id\":1,\"size\":[320,240],\"mode\":\"ea\","
                  "\"tf\":\"ramp:0.1,0.9,0.5\",\"handlers\":{\"shade\":\"phong\"},"
                  "\"interactive\":false,\"still_ms\":400}");
-    send_text(c, "{\"type\":\"open\",\"id\":2,\"name\":\"demo:shepp-logan:96\"}");
+    send_text(c, "{\"type\":\"open\",\"id\":2,\"name\":\"demo:shepp-logan:128\"}");
     json_decref(expect_frame(c, 2, "still", &m, &img, &len));
     sc_client_msg_free(&m);
     send_text(c, "{\"type\":\"set\",\"id\":3,\"interactive\":true}");
@@ -1024,8 +1025,8 @@ static void check_lod(int budget)
         h = expect_frame(c, id, "interactive", &m, &img, &len);
         levels[i] = h ? (int)json_integer_value(json_object_get(h, "lod")) : -1;
         TU_CHECK(h && json_is_integer(json_object_get(h, "lod")), "an interactive frame has its lod");
-        TU_CHECK(h && json_integer_value(json_object_get(h, "width")) == 120 &&
-                 json_integer_value(json_object_get(h, "height")) == 90,
+        TU_CHECK(h && json_integer_value(json_object_get(h, "width")) == 320 &&
+                 json_integer_value(json_object_get(h, "height")) == 240,
                  "an interactive frame of level %d has the session's size", levels[i]);
         if (h && levels[i] > 0) {
             json_t *hs = json_object_get(h, "handlers");
@@ -1051,8 +1052,8 @@ static void check_lod(int budget)
     }
     h = expect_frame(c, 15, "still", &m, &img, &len);
     TU_CHECK(h && json_integer_value(json_object_get(h, "lod")) == 0 &&
-             json_integer_value(json_object_get(h, "width")) == 120 &&
-             json_integer_value(json_object_get(h, "height")) == 90 &&
+             json_integer_value(json_object_get(h, "width")) == 320 &&
+             json_integer_value(json_object_get(h, "height")) == 240 &&
              !strcmp(json_string_value(json_object_get(json_object_get(h, "handlers"),
                                                        "warp")), "bilinear"),
              "the still frame after the drag is level 0 at the same size");
