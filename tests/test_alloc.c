@@ -5,6 +5,8 @@
  *  - a render with every shear-warp engine and the ray caster, in each of
  *    mip / ea+phong, and a pipeline's handler and parameter changes,
  *  - a PNG and a JPEG encoding,
+ *  - the level of detail: a downsampled copy and a coarse render through
+ *    a pipeline of its own (sc_pipeline_copy),
  *  - one server session without a network (src/server/offline.c): hello,
  *    open, sets, a render, a histogram, an upload, a bad message.
  * Each failure must be an error with a message (the function returns
@@ -179,6 +181,69 @@ static void walk_pipeline(void)
     }
     TU_CHECK(n < N_MAX, "pipeline: the walk did not end");
     printf("  pipeline edits   %4ld allocations\n", n - 1);
+}
+
+/* Walks N over the level of detail: sc_volume_downsample, a pipeline for
+ * the copy and sc_render_coarse (which copies p into it); the reference is
+ * the same never failing. */
+static void walk_coarse(const sc_volume *vol)
+{
+    static const char *const params[] = {"ea.termination=0.995", NULL};
+    tu_render_spec spec = {.engine = SC_ENGINE_THREADS, .mode = "ea", .shade = "phong",
+                           .params = params, .view = {30, 20, 0}, .width = 40, .height = 32};
+    sc_context ctx = {0};
+    sc_pipeline *p = NULL, *pc = NULL;
+    sc_volume *d = NULL;
+    sc_image *ref = NULL, *img = NULL;
+    sc_render_options ro = {0};
+    long n;
+    int failures = 0;
+    ro.engine = spec.engine;
+    ro.width = spec.width;
+    ro.height = spec.height;
+    ro.view = spec.view;
+    ro.threads = 2;
+    if (tu_pipeline(&ctx, &spec, &p) || sc_volume_downsample(&ctx, vol, 0, &d) ||
+        sc_pipeline_create(&ctx, &pc) ||
+        sc_render_coarse(&ctx, vol, d, p, pc, &ro, &ref, NULL)) {
+        TU_CHECK(0, "coarse: reference: %s", ctx.msg);
+        goto out;
+    }
+    sc_volume_destroy(&d);
+    sc_pipeline_destroy(&pc);
+    for (n = 1; n < N_MAX; n++) {
+        long made;
+        int rc;
+        sc_alloc_fail_at(n);
+        rc = sc_volume_downsample(&ctx, vol, 0, &d);
+        if (rc == SC_OK)
+            rc = sc_pipeline_create(&ctx, &pc);
+        if (rc == SC_OK)
+            rc = sc_render_coarse(&ctx, vol, d, p, pc, &ro, &img, NULL);
+        made = sc_alloc_fail_at(0);
+        if (rc == SC_OK && made < n)
+            break;
+        if (rc == SC_OK) {
+            TU_CHECK(0, "coarse: allocation %ld failed but the render succeeded", n);
+        } else {
+            failures++;
+            TU_CHECK(ctx.msg[0] && ctx.code == rc, "coarse: N=%ld: failure %d without "
+                     "a message", n, rc);
+            sc_error_clear(&ctx);
+        }
+        sc_volume_destroy(&d);
+        sc_pipeline_destroy(&pc);
+        sc_image_destroy(&img);
+    }
+    TU_CHECK(n < N_MAX, "coarse: the walk did not end");
+    TU_CHECK(same_image(img, ref), "coarse: the last render differs");
+    printf("  coarse render    %4ld allocations, %d failures handled\n", n - 1, failures);
+out:
+    sc_volume_destroy(&d);
+    sc_pipeline_destroy(&pc);
+    sc_pipeline_destroy(&p);
+    sc_image_destroy(&img);
+    sc_image_destroy(&ref);
 }
 
 static void walk_encode(const sc_volume *vol)
@@ -393,6 +458,7 @@ int main(void)
             }
     }
     walk_encode(vol);
+    walk_coarse(vol);
     walk_session();
     sc_volume_destroy(&vol);
     return tu_exit_status();
