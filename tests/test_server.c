@@ -971,11 +971,13 @@ static void check_lod_rule(void)
     TU_CHECK(sc_srv_lod_next(1, 1, 20, 50, last) == 1 && last[1] == 20,
              "level 0 took 60 last time: stay at 1");
     last[0] = 0;
-    TU_CHECK(sc_srv_lod_next(1, 1, 20, 50, last) == 1, "8 x 20 > 50: stay at 1");
-    TU_CHECK(sc_srv_lod_next(1, 1, 5, 50, last) == 0, "8 x 5 < 50: finer");
+    TU_CHECK(sc_srv_lod_next(1, 1, 20, 50, last) == 1, "4 x 20 > 50: stay at 1");
+    TU_CHECK(sc_srv_lod_next(1, 1, 12, 50, last) == 0, "4 x 12 < 50: finer");
     last[1] = 23;
-    TU_CHECK(sc_srv_lod_next(2, 1, 8, 50, last) == 1,
-             "8 x 8 > 50, but level 1 took 23 last time: finer");
+    TU_CHECK(sc_srv_lod_next(2, 1, 15, 50, last) == 1,
+             "4 x 15 > 50, but level 1 took 23 last time: finer");
+    last[1] = 0;
+    TU_CHECK(sc_srv_lod_next(2, 1, 15, 50, last) == 2, "4 x 15 > 50: stay at 2");
     TU_CHECK(sc_srv_lod_next(2, 1, 60, 50, last) == 2, "the coarsest level stays");
     TU_CHECK(sc_srv_lod_next(0, 1, 49, 50, last) == 0, "under the budget at 0: stay");
 }
@@ -1057,6 +1059,14 @@ static void check_lod(int budget)
              !strcmp(json_string_value(json_object_get(json_object_get(h, "handlers"),
                                                        "warp")), "bilinear"),
              "the still frame after the drag is level 0 at the same size");
+    json_decref(h);
+    if (h)
+        sc_client_msg_free(&m);
+    /* the next drag starts where the last one ended */
+    send_text(c, "{\"type\":\"set\",\"id\":16,\"view\":[70,15,0]}");
+    h = expect_frame(c, 16, "interactive", &m, &img, &len);
+    TU_CHECK(h && json_integer_value(json_object_get(h, "lod")) == (budget ? 2 : 0),
+             "after the still the next interactive frame keeps the level");
     json_decref(h);
     if (h)
         sc_client_msg_free(&m);

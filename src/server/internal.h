@@ -48,6 +48,9 @@ enum { FRAME_NONE = 0, FRAME_INTERACTIVE = 1, FRAME_STILL = 2 };
 /* Levels of detail of interactive frames: level L renders a copy of the
  * volume downsampled L times (2× per axis each, sc_volume_downsample). */
 #define SC_LOD_MAX 2
+/* The predicted cost of one level finer, in times this level's
+ * (sc_srv_lod_next). */
+#define SC_LOD_STEP 4.0
 
 /* A volume shared by the sessions that opened the same file. */
 typedef struct vol_ref {
@@ -198,9 +201,9 @@ int sc_srv_param_text(json_t *v, char *buf, size_t size, const char **out);
  * whose level was cold (warm 0: its copy and caches were just built) is
  * not measured.  Over the budget: one level coarser.  At a coarse level:
  * one level finer when the finer level's predicted time is under the
- * budget, the prediction being 8 × ms (8 times the samples) or the time
- * last measured there, whichever is less.  docs/protocol.md, "Level of
- * detail". */
+ * budget, the prediction being SC_LOD_STEP × ms or the time last measured
+ * there, whichever is less (the session forgets last[] at each still
+ * frame).  docs/protocol.md, "Level of detail". */
 int sc_srv_lod_next(int level, int warm, double ms, double budget_ms,
                     double last[SC_LOD_MAX + 1]);
 

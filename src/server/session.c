@@ -696,10 +696,12 @@ int sc_srv_lod_next(int level, int warm, double ms, double budget_ms,
         return level < SC_LOD_MAX ? level + 1 : level;
     if (level == 0)
         return 0;
-    /* a level finer has 8 times the samples; what it took last time is a
-     * better guess when it was less (fixed costs: warp, encoding) and is
-     * corrected by one frame when the picture got dearer since */
-    finer = 8.0 * ms;
+    /* a level finer has 8 times the samples but costs less than 8 times
+     * as much: the warp, the encoding and the per-row work do not shrink
+     * with the volume (ch2, ea + Phong, 748x788: 5.3x from level 1 to 0,
+     * 2.8x from 2 to 1), so 4x; what it took when last measured in this
+     * drag is the better guess when it is less */
+    finer = SC_LOD_STEP * ms;
     if (last[level - 1] > 0 && last[level - 1] < finer)
         finer = last[level - 1];
     return finer < budget_ms ? level - 1 : level;
@@ -786,6 +788,8 @@ static void render_frame(session *s, int quality, double wait_ms)
                      : sc_render(&ctx, s->vol->vol, s->pipe, &ro, &s->img, &st);
     if (!rc)
         s->lod_warm |= 1u << level;
+    if (quality == FRAME_STILL)   /* a drag ended: the next one measures afresh */
+        memset(s->lod_ms, 0, sizeof s->lod_ms);
     if (quality == FRAME_INTERACTIVE) {
         sc_pipeline_select(NULL, s->pipe, SC_RESAMPLE, keep[SC_RESAMPLE]);
         sc_pipeline_select(NULL, s->pipe, SC_WARP, keep[SC_WARP]);
