@@ -13,7 +13,7 @@
 //   node tests/browser/measure-drag.mjs [build/shearcast] [BUDGET_MS ...]
 //
 // One server per budget (`serve --frame-budget B`; default: 50 then 0, the
-// budget off), one JSON line per drag on stdout.  SECONDS (default 4) is
+// budget off), one JSON line per drag on stdout.  DRAG_SECONDS (default 4) is
 // the length of a drag, SC_BRAIN the volume, CHROMIUM the browser.
 
 import { spawn } from 'node:child_process';
@@ -28,7 +28,7 @@ const root = path.resolve(here, '../..');
 const args = process.argv.slice(2);
 const bin = path.resolve(args[0] && !/^\d+$/.test(args[0]) ? args.shift() : path.join(root, 'build/shearcast'));
 const budgets = args.length ? args.map(Number) : [50, 0];
-const seconds = Number(process.env.SECONDS_PER_DRAG || process.env.SECONDS || 4);
+const seconds = Number(process.env.DRAG_SECONDS || 4);
 const brain = process.env.SC_BRAIN || '/usr/share/mricron/templates/ch2.nii.gz';
 const { chromium } = createRequire(import.meta.url)('playwright-core');
 
