@@ -93,12 +93,17 @@ static int cases, exact, close_ones;
 
 static void compare_engines(const char *label, const sc_volume *vol)
 {
+    /* ea one sample per slice, the serial engine's algorithm (pre-
+     * integration, the threads engine's default, is tested against the
+     * ray caster in test_quality.c) */
     static const char *const ea_ramp[] = {"ramp.t0=0.25", "ramp.t1=0.7",
-                                          "ramp.max_opacity=0.3", NULL};
+                                          "ramp.max_opacity=0.3", "ea.sampling=slice",
+                                          "ea.termination=1", NULL};
     static const char *const ea_term[] = {"ramp.t0=0.25", "ramp.t1=0.7",
-                                          "ramp.max_opacity=0.6",
+                                          "ramp.max_opacity=0.6", "ea.sampling=slice",
                                           "ea.termination=0.99", NULL};
-    static const char *const lut[] = {"lut.colormap=viridis", "lut.max_opacity=0.2", NULL};
+    static const char *const lut[] = {"lut.colormap=viridis", "lut.max_opacity=0.2",
+                                      "ea.sampling=slice", NULL};
     for (size_t vi = 0; vi < sizeof views / sizeof views[0]; vi++)
         for (int r = 0; r < 2; r++)
             for (int mi = 0; mi < 5; mi++) {

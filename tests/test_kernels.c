@@ -52,6 +52,8 @@ static sc_pipeline *make_pipeline(const char *mode, const char *cls)
     TU_OK(&ctx, sc_pipeline_select(&ctx, p, SC_CLASSIFY, cls));
     TU_OK(&ctx, sc_pipeline_select(&ctx, p, SC_RESAMPLE, "bilinear"));
     TU_OK(&ctx, sc_pipeline_set(&ctx, p, "ramp.max_opacity", "0.3"));
+    /* the handlers sample once per slice: so does the kernel compared */
+    TU_OK(&ctx, sc_pipeline_set(&ctx, p, "ea.sampling", "slice"));
     TU_OK(&ctx, sc_pipeline_commit(&ctx, p));
     return p;
 }

@@ -144,11 +144,20 @@ typedef struct sc_fused_phong {
     int two_sided;
 } sc_fused_phong;
 
+/* How SC_FUSED_EA integrates between slices: preintegrated, each pair of
+ * consecutive slices is one segment looked up in a table over (front,
+ * back) t (kernels that can: the threads engine); else one sample per
+ * slice, as the callbacks do. */
+typedef struct sc_fused_ea {
+    int preintegrated;
+} sc_fused_ea;
+
 /* What a declared capability needs from the instance for one frame, filled
  * by the class's fused_params; each capability reads only its member. */
 typedef struct sc_fused_params {
     sc_fused_window window;    /* SC_FUSED_WINDOW */
     sc_fused_phong phong;      /* SC_FUSED_PHONG */
+    sc_fused_ea ea;            /* SC_FUSED_EA (optional: none, one sample per slice) */
 } sc_fused_params;
 
 typedef struct sc_handler_class {

@@ -34,6 +34,7 @@ static void accel_free(void *p)
     sc_pool_destroy(&a->pool);
     layouts_free(a);
     bricks_free(&a->bricks);
+    sc_pre_table_free(&a->pre);
     free(a->visible);
     free(a);
 }
@@ -203,7 +204,7 @@ sc_skip_rule sc_skip_rule_for(const sc_handler *integrate)
 
 int sc_accel_visibility(sc_context *ctx, sc_accel *a, const sc_volume *vol,
                         const sc_factor *f, sc_handler *cls, sc_skip_rule rule,
-                        int64_t nb_out[3])
+                        int grow, int64_t nb_out[3])
 {
     const sc_bricks *b = &a->bricks;
     size_t count = (size_t)b->nb[0] * (size_t)b->nb[1] * (size_t)b->nb[2];
@@ -264,7 +265,19 @@ int sc_accel_visibility(sc_context *ctx, sc_accel *a, const sc_volume *vol,
                 size_t out = (size_t)(bx + nb_out[0] * (by + nb_out[1] * bz));
                 /* the data values a sample can take, computed as the
                  * resamplers do (monotonic in float) */
-                float e0 = b->vmin[i] * slope + inter, e1 = b->vmax[i] * slope + inter;
+                float smin = b->vmin[i], smax = b->vmax[i];
+                if (grow)
+                    for (int64_t z = o[2] - 1; z <= o[2] + 1; z++)
+                        for (int64_t y = o[1] - 1; y <= o[1] + 1; y++)
+                            for (int64_t x = o[0] - 1; x <= o[0] + 1; x++) {
+                                if (x < 0 || y < 0 || z < 0 || x >= b->nb[0] ||
+                                    y >= b->nb[1] || z >= b->nb[2])
+                                    continue;
+                                size_t k = (size_t)(x + b->nb[0] * (y + b->nb[1] * z));
+                                if (b->vmin[k] < smin) smin = b->vmin[k];
+                                if (b->vmax[k] > smax) smax = b->vmax[k];
+                            }
+                float e0 = smin * slope + inter, e1 = smax * slope + inter;
                 float lo = e0 < e1 ? e0 : e1, hi = e0 < e1 ? e1 : e0;
                 int vis = 1;
                 if (!isfinite(lo) || !isfinite(hi)) {

@@ -11,6 +11,7 @@
 #include "core/internal.h"
 #include "engine/pool.h"
 #include "engine/gradient.h"
+#include "engine/kernel.h"
 
 #define SC_BRICK 8   /* brick edge in voxels */
 
@@ -30,6 +31,7 @@ typedef struct sc_accel {
     sc_dtype type;
     void *layout[3];        /* per principal axis; layout[2] is vol->data */
     sc_gradients grad[3];   /* per principal axis, made when lit first */
+    sc_pre_table pre;       /* pre-integrated ea's table, per TF and delta */
     sc_bricks bricks;
     int have_bricks;
     /* per frame: visibility of the bricks in permuted order */
@@ -59,9 +61,11 @@ sc_skip_rule sc_skip_rule_for(const sc_handler *integrate);
 /* Fills a->visible for factor f: one byte per brick in permuted order
  * (bx fastest), 1 where a sample may contribute.  Uses the committed,
  * begin_frame'd classifier.  *nb_out receives the permuted brick counts.
- * With SC_SKIP_NONE every brick is visible. */
+ * With SC_SKIP_NONE every brick is visible.  grow: a brick's values are
+ * taken over it and its 26 neighbours (for pre-integrated segments, whose
+ * front sample lies up to two voxels away). */
 int sc_accel_visibility(sc_context *ctx, sc_accel *a, const sc_volume *vol,
                         const sc_factor *f, sc_handler *classify,
-                        sc_skip_rule rule, int64_t nb_out[3]);
+                        sc_skip_rule rule, int grow, int64_t nb_out[3]);
 
 #endif

@@ -99,8 +99,11 @@ typedef struct sc_fast_frame {
     sc_image *inter;
 } sc_fast_frame;
 
-/* job->f is the frame's factorization (copied into ff->f). */
-int sc_fast_frame_setup(sc_context *ctx, const sc_engine_job *job, sc_fast_frame *ff);
+/* job->f is the frame's factorization (copied into ff->f).  segments: the
+ * engine runs spans over the whole layout, so ea may be pre-integrated
+ * (sc_kernel_setup). */
+int sc_fast_frame_setup(sc_context *ctx, const sc_engine_job *job, int segments,
+                        sc_fast_frame *ff);
 void sc_fast_frame_release(sc_fast_frame *ff);
 
 /* Empty-space skipping along a row: starting at sample m of a row whose

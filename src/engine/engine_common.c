@@ -299,7 +299,8 @@ int sc_brick_run(const uint8_t *vrow, int64_t xi, int m, int n, int64_t nx, int 
     return vis;
 }
 
-int sc_fast_frame_setup(sc_context *ctx, const sc_engine_job *job, sc_fast_frame *ff)
+int sc_fast_frame_setup(sc_context *ctx, const sc_engine_job *job, int segments,
+                        sc_fast_frame *ff)
 {
     const sc_volume *vol = job->vol;
     const sc_render_options *opt = job->opt;
@@ -343,7 +344,11 @@ int sc_fast_frame_setup(sc_context *ctx, const sc_engine_job *job, sc_fast_frame
     /* empty-space skipping for this transfer function */
     sc_skip_rule rule = sc_skip_rule_for(ff->h[SC_INTEGRATE]);
     if (rule != SC_SKIP_NONE) {
-        if ((rc = sc_accel_visibility(ctx, a, vol, &ff->f, ff->h[SC_CLASSIFY], rule, ff->nb)))
+        /* a pre-integrated segment reads the front slice too: a brick
+         * stays visible where its neighbours' values may be */
+        int grow = segments && !opt->generic && sc_kernel_preintegrated(ff->h);
+        if ((rc = sc_accel_visibility(ctx, a, vol, &ff->f, ff->h[SC_CLASSIFY], rule, grow,
+                                      ff->nb)))
             return rc;
         ff->visible = a->visible;
     }
@@ -356,7 +361,8 @@ int sc_fast_frame_setup(sc_context *ctx, const sc_engine_job *job, sc_fast_frame
                 return rc;
         }
         int k = sc_kernel_setup(&ff->kernel, sc_isa_best(), &ff->fr, ff->h, sp->need_grad,
-                                ff->stop, g ? g->plane : NULL, g ? g->scale : 1.0);
+                                ff->stop, g ? g->plane : NULL, g ? g->scale : 1.0,
+                                segments ? &a->pre : NULL);
         if (k < 0)
             return sc_error(ctx, SC_ENOMEM, "out of memory for the transfer-function table");
         sp->kernel = ff->kernel.span;

@@ -314,7 +314,7 @@ static int grid_render(sc_context *ctx, const sc_engine_job *ej)
     int rc, nw = 0, ntiles = 0;
 
     memset(&job, 0, sizeof job);
-    if ((rc = sc_fast_frame_setup(ctx, ej, &ff)))
+    if ((rc = sc_fast_frame_setup(ctx, ej, 0, &ff)))
         goto done;
     nw = sc_pool_size(ff.accel->pool);
     job.g.f = &ff.f;

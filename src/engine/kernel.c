@@ -122,6 +122,96 @@ int sc_kernel_wants_gradients(sc_handler *const h[SC_STAGE_COUNT], int need_grad
            h[SC_SHADE]->cls->fused == SC_FUSED_PHONG && h[SC_SHADE]->cls->fused_params;
 }
 
+int sc_kernel_preintegrated(sc_handler *const h[SC_STAGE_COUNT])
+{
+    const sc_handler *in = h[SC_INTEGRATE];
+    sc_fused_params fp;
+    if (in->cls->fused != SC_FUSED_EA || !in->cls->fused_params)
+        return 0;
+    memset(&fp, 0, sizeof fp);
+    in->cls->fused_params(in, &fp);
+    return fp.ea.preintegrated != 0;
+}
+
+/* τ = −ln(1 − α₁) per unit length; α₁ = 1 is opaque within any segment */
+static double extinction(double a1)
+{
+    const double tau_max = 1e4;
+    double tau = !(a1 > 0.0) ? 0.0 : a1 >= 1.0 ? tau_max : -log1p(-a1);
+    return tau > tau_max ? tau_max : tau;
+}
+
+int sc_pre_table_get(sc_pre_table *pt, const sc_handler *cls, double delta)
+{
+    enum { M = SC_TF_TABLE, N = SC_PRE_TABLE, CHUNK = 256 };
+    float t[CHUNK];
+    float *tf = sc_malloc(sizeof(float) * 4 * M);
+    if (!tf)
+        return -1;
+    for (int k0 = 0; k0 < M; k0 += CHUNK) {
+        int n = M - k0 < CHUNK ? M - k0 : CHUNK;
+        for (int m = 0; m < n; m++)
+            t[m] = (float)(k0 + m) / (float)(M - 1);
+        cls->cls->transfer(cls, n, t, tf + 4 * k0);
+    }
+    if (pt->table && pt->tf && pt->delta == delta &&
+        !memcmp(pt->tf, tf, sizeof(float) * 4 * M)) {
+        free(tf);
+        return 0;            /* the same transfer function and length */
+    }
+    if (!pt->table && !(pt->table = sc_malloc(sizeof(float) * 4 * (size_t)N * N))) {
+        free(tf);
+        return -1;
+    }
+    free(pt->tf);
+    pt->tf = tf;
+    pt->delta = delta;
+    /* τ and the colour on the fine points */
+    double *tau = sc_malloc(sizeof(double) * M);
+    if (!tau)
+        return -1;
+    for (int k = 0; k < M; k++)
+        tau[k] = extinction(tf[4 * k + 3]);
+    for (int i = 0; i < N; i++)
+        for (int j = 0; j < N; j++) {
+            /* t linear from i/(N−1) to j/(N−1) along the segment, composited
+             * front to back in max(1, |j − i|) steps at their midpoints */
+            int ns = i > j ? i - j : j - i;
+            if (ns < 1)
+                ns = 1;
+            double tf0 = (double)i / (N - 1), tb = (double)j / (N - 1);
+            double h = delta / ns, C[3] = {0, 0, 0}, A = 0.0;
+            for (int q = 0; q < ns; q++) {
+                double tt = tf0 + (tb - tf0) * (q + 0.5) / ns;
+                double p = tt * (M - 1);
+                int k = (int)p;
+                if (k > M - 2) k = M - 2;
+                double w = p - k;
+                double ta = tau[k] + w * (tau[k + 1] - tau[k]);
+                double alpha = ta > 0.0 ? -expm1(-ta * h) : 0.0;
+                double g = (1.0 - A) * alpha;
+                for (int c = 0; c < 3; c++)
+                    C[c] += g * (tf[4 * k + c] + w * (tf[4 * (k + 1) + c] - tf[4 * k + c]));
+                A += g;
+            }
+            if (!(A > 1e-12))
+                A = C[0] = C[1] = C[2] = 0.0;   /* a clean zero to skip */
+            float *o = pt->table + 4 * ((size_t)i * N + j);
+            for (int c = 0; c < 3; c++)
+                o[c] = (float)C[c];
+            o[3] = (float)A;
+        }
+    free(tau);
+    return 0;
+}
+
+void sc_pre_table_free(sc_pre_table *pt)
+{
+    free(pt->tf);
+    free(pt->table);
+    memset(pt, 0, sizeof *pt);
+}
+
 /* The lit part of the frame: the shader's lighting, the gradients, the
  * specular table (into spec, SC_SPEC_TABLE floats). */
 static void lit_setup(sc_kernel_frame *kf, const sc_frame *fr, const sc_handler *shade,
@@ -162,7 +252,8 @@ static void lit_setup(sc_kernel_frame *kf, const sc_frame *fr, const sc_handler 
 
 int sc_kernel_setup(sc_kernel *k, sc_isa isa, const sc_frame *fr,
                     sc_handler *const h[SC_STAGE_COUNT], int need_grad,
-                    float stop, int16_t *const grad[3], double grad_scale)
+                    float stop, int16_t *const grad[3], double grad_scale,
+                    sc_pre_table *pre_cache)
 {
     const sc_handler_class *cl = h[SC_CLASSIFY]->cls;
     const int type = kernel_type(fr->vol->type);
@@ -188,6 +279,8 @@ int sc_kernel_setup(sc_kernel *k, sc_isa isa, const sc_frame *fr,
         } else if (need_grad || h[SC_SHADE]->cls->fused != SC_FUSED_UNLIT) {
             return 0;
         }
+        if (pre_cache && mode == SC_KM_EA && sc_kernel_preintegrated(h))
+            mode = SC_KM_EA_PRE;
     }
     if (fr->stride[0] != 1 || fr->stride[1] != fr->n[0] ||
         fr->stride[2] != fr->n[0] * fr->n[1])
@@ -206,15 +299,29 @@ int sc_kernel_setup(sc_kernel *k, sc_isa isa, const sc_frame *fr,
     k->kf.win.scale = fp.window.scale;
     k->kf.win.step = fp.window.step;
     k->kf.stop = stop;
-    if (mode == SC_KM_EA || mode == SC_KM_EA_LIT) {
+    if (mode >= SC_KM_EA) {
         /* the lengths of sc_slice_setup: delta, and half of it at the ends */
         float full = (float)fr->delta, half = (float)(0.5 * fr->delta);
+        const int pre = mode == SC_KM_EA_PRE;
         k->tables = sc_malloc(sizeof(float) * (8 * SC_TF_TABLE + SC_SPEC_TABLE));
         if (!k->tables)
             return -1;
         if (mode == SC_KM_EA_LIT)
             lit_setup(&k->kf, fr, h[SC_SHADE], grad, grad_scale,
                       k->tables + 8 * SC_TF_TABLE);
+        if (pre) {
+            const sc_factor *f = fr->factor;
+            if (sc_pre_table_get(pre_cache, h[SC_CLASSIFY], fr->delta))
+                return -1;
+            k->kf.pre = pre_cache->table;
+            for (int q = 0; q < 2; q++) {
+                k->kf.shear[q] = f->shear[q];
+                k->kf.trans[q] = f->trans[q];
+            }
+            k->kf.z_first = f->z_first;
+            k->kf.z_step = f->z_step;
+            k->kf.nz = f->n[2];
+        }
         tabulate(h[SC_CLASSIFY], full, k->tables);
         tabulate(h[SC_CLASSIFY], half, k->tables + 4 * SC_TF_TABLE);
         k->kf.full_length = full;

@@ -14,6 +14,7 @@
 
 #define SC_TF_TABLE 4096   /* entries of the tabulated ea transfer function */
 #define SC_SPEC_TABLE 1024 /* entries of the tabulated specular term */
+#define SC_PRE_TABLE 128   /* front and back t of the pre-integration table */
 
 typedef struct sc_kernel_frame {
     const void *data;       /* permuted layout: (x,y,z) at x + n0·(y + n1·z) */
@@ -35,6 +36,11 @@ typedef struct sc_kernel_frame {
     const float *spec;      /* specular·nh^shininess at nh = k/(SC_SPEC_TABLE−1) */
     float t_vis[2];         /* t outside [t_vis[0], t_vis[1]] reads only
                                transparent table entries: no light needed */
+    /* pre-integrated (EA_PRE): */
+    const float *pre;       /* sc_pre_table.table: segment (i, j) at 4·(N·i + j) */
+    double shear[2], trans[2];   /* the factorization's slice offsets */
+    int64_t z_first, nz;
+    int z_step;
 } sc_kernel_frame;
 
 typedef void (*sc_span_fn)(const sc_kernel_frame *kf, const sc_span *sp,
@@ -46,33 +52,36 @@ typedef void (*sc_span_fn)(const sc_kernel_frame *kf, const sc_span *sp,
  *   voxel types  X(name, C type, the volume's sc_dtype)
  *   resamplers   X(name): SC_FUSED_<name> of a resampler
  *   modes        X(name): SC_FUSED_<name> of an integrator; EA_LIT is ea
- *                with SC_FUSED_PHONG shading */
+ *                with SC_FUSED_PHONG shading, EA_PRE unlit ea
+ *                pre-integrated (sc_fused_ea); lit ea samples once per
+ *                slice (lighting a segment from its back end alone
+ *                measured 1-4 dB worse than that) */
 #define SC_KERNEL_TYPES(X)                                                    \
     X(U8, uint8_t, SC_U8) X(U16, uint16_t, SC_U16) X(I16, int16_t, SC_I16)    \
     X(F32, float, SC_F32)
 #define SC_KERNEL_RESAMPLERS(X) X(NEAREST) X(BILINEAR)
-#define SC_KERNEL_MODES(X) X(MIP) X(XRAY) X(MINIP) X(AVERAGE) X(EA) X(EA_LIT)
+#define SC_KERNEL_MODES(X) X(MIP) X(XRAY) X(MINIP) X(AVERAGE) X(EA) X(EA_LIT) X(EA_PRE)
 
 /* The combinations that have a kernel, X(type, resampler, mode): every
  * instruction-set file expands this one list into its kernel functions and
  * its table; a combination left out has a NULL entry (the handlers run). */
 #define SC_KERNEL_LIST(X)                                                     \
     X(U8, NEAREST, MIP) X(U8, NEAREST, XRAY) X(U8, NEAREST, MINIP)            \
-    X(U8, NEAREST, AVERAGE) X(U8, NEAREST, EA) X(U8, NEAREST, EA_LIT)                                \
+    X(U8, NEAREST, AVERAGE) X(U8, NEAREST, EA) X(U8, NEAREST, EA_LIT) X(U8, NEAREST, EA_PRE)                                \
     X(U8, BILINEAR, MIP) X(U8, BILINEAR, XRAY) X(U8, BILINEAR, MINIP)         \
-    X(U8, BILINEAR, AVERAGE) X(U8, BILINEAR, EA) X(U8, BILINEAR, EA_LIT)                              \
+    X(U8, BILINEAR, AVERAGE) X(U8, BILINEAR, EA) X(U8, BILINEAR, EA_LIT) X(U8, BILINEAR, EA_PRE)                              \
     X(U16, NEAREST, MIP) X(U16, NEAREST, XRAY) X(U16, NEAREST, MINIP)         \
-    X(U16, NEAREST, AVERAGE) X(U16, NEAREST, EA) X(U16, NEAREST, EA_LIT)                              \
+    X(U16, NEAREST, AVERAGE) X(U16, NEAREST, EA) X(U16, NEAREST, EA_LIT) X(U16, NEAREST, EA_PRE)                              \
     X(U16, BILINEAR, MIP) X(U16, BILINEAR, XRAY) X(U16, BILINEAR, MINIP)      \
-    X(U16, BILINEAR, AVERAGE) X(U16, BILINEAR, EA) X(U16, BILINEAR, EA_LIT)                            \
+    X(U16, BILINEAR, AVERAGE) X(U16, BILINEAR, EA) X(U16, BILINEAR, EA_LIT) X(U16, BILINEAR, EA_PRE)                            \
     X(I16, NEAREST, MIP) X(I16, NEAREST, XRAY) X(I16, NEAREST, MINIP)         \
-    X(I16, NEAREST, AVERAGE) X(I16, NEAREST, EA) X(I16, NEAREST, EA_LIT)                              \
+    X(I16, NEAREST, AVERAGE) X(I16, NEAREST, EA) X(I16, NEAREST, EA_LIT) X(I16, NEAREST, EA_PRE)                              \
     X(I16, BILINEAR, MIP) X(I16, BILINEAR, XRAY) X(I16, BILINEAR, MINIP)      \
-    X(I16, BILINEAR, AVERAGE) X(I16, BILINEAR, EA) X(I16, BILINEAR, EA_LIT)                            \
+    X(I16, BILINEAR, AVERAGE) X(I16, BILINEAR, EA) X(I16, BILINEAR, EA_LIT) X(I16, BILINEAR, EA_PRE)                            \
     X(F32, NEAREST, MIP) X(F32, NEAREST, XRAY) X(F32, NEAREST, MINIP)         \
-    X(F32, NEAREST, AVERAGE) X(F32, NEAREST, EA) X(F32, NEAREST, EA_LIT)                              \
+    X(F32, NEAREST, AVERAGE) X(F32, NEAREST, EA) X(F32, NEAREST, EA_LIT) X(F32, NEAREST, EA_PRE)                              \
     X(F32, BILINEAR, MIP) X(F32, BILINEAR, XRAY) X(F32, BILINEAR, MINIP)      \
-    X(F32, BILINEAR, AVERAGE) X(F32, BILINEAR, EA) X(F32, BILINEAR, EA_LIT)
+    X(F32, BILINEAR, AVERAGE) X(F32, BILINEAR, EA) X(F32, BILINEAR, EA_LIT) X(F32, BILINEAR, EA_PRE)
 
 #define SC_KT_ENUM_(name, ctype, dtype) SC_KT_##name,
 #define SC_KR_ENUM_(name) SC_KR_##name,
@@ -116,24 +125,50 @@ typedef struct sc_kernel {
     sc_span_fn span;
     sc_kernel_frame kf;
     float *tables;          /* owned: 2 × SC_TF_TABLE × 4 floats (ea), then
-                               SC_SPEC_TABLE floats (lit) */
+                               SC_SPEC_TABLE floats (lit), then
+                               SC_PRE_TABLE² × 4 floats (pre-integrated) */
 } sc_kernel;
 
 /* Whether the active handlers are lit ea that a kernel can run, so that
  * the engine should hand sc_kernel_setup the encoded gradients. */
 int sc_kernel_wants_gradients(sc_handler *const h[SC_STAGE_COUNT], int need_grad);
 
+/* Whether the integrator asks for pre-integrated ea (sc_fused_ea). */
+int sc_kernel_preintegrated(sc_handler *const h[SC_STAGE_COUNT]);
+
+/* The pre-integration table (kept by an engine across frames): for front
+ * t = i/(N−1) and back t = j/(N−1), N = SC_PRE_TABLE, the premultiplied
+ * RGBA of a ray segment of length delta along which t is linear,
+ * composited front to back from the classifier's transfer function (in
+ * 2·|j − i| steps, at least one): opacity and colour attenuated in order,
+ * = the contract's 1 − (1 − α₁)^Δ where front == back.  Rebuilt only when
+ * the transfer function (sampled at SC_TF_TABLE points) or delta changed. */
+typedef struct sc_pre_table {
+    float *tf;              /* the transfer function it was made from */
+    double delta;
+    float *table;           /* SC_PRE_TABLE² × 4 floats */
+} sc_pre_table;
+
+/* Makes pt current for cls and delta; -1 when out of memory. */
+int sc_pre_table_get(sc_pre_table *pt, const sc_handler *classify, double delta);
+void sc_pre_table_free(sc_pre_table *pt);
+
 /* Picks the fused kernel for the active handlers, by what their classes
  * declare (sc_handler_class.fused, the classifier's window and the
  * shader's lighting through their fused_params), and for the frame (whose
  * vol must be the permuted layout, x contiguous), tabulating the transfer
  * function for ea.  grad: the frame's encoded gradients (gradient.h) with
- * their scale, for lit ea; NULL runs lit ea through the handlers.  Returns
+ * their scale, for lit ea; NULL runs lit ea through the handlers.
+ * pre_cache: non-NULL where the engine's spans read the whole layout in
+ * the frame's own slice numbering (fr->factor's), so a pre-integrated ea
+ * (sc_fused_ea) can resample the front slice, with the engine's table;
+ * NULL: ea samples once per slice.  Returns
  * 1 with k filled, 0 when no kernel applies (the engine then runs the
  * handlers), or -1 on out of memory. */
 int sc_kernel_setup(sc_kernel *k, sc_isa isa, const sc_frame *fr,
                     sc_handler *const h[SC_STAGE_COUNT], int need_grad,
-                    float stop, int16_t *const grad[3], double grad_scale);
+                    float stop, int16_t *const grad[3], double grad_scale,
+                    sc_pre_table *pre_cache);
 void sc_kernel_release(sc_kernel *k);
 
 #endif

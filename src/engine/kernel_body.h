@@ -145,228 +145,338 @@ k_phong(const sc_kernel_frame *kf, const float g[3], float *light, float *spec)
     *spec = h > 0.0f ? k_spec(kf, h) : 0.0f;
 }
 
-static inline __attribute__((always_inline)) void
-k_body(const sc_kernel_frame *kf, const sc_span *sp, float length, float *acc,
-       const int type, const int res, const int mode)
+#define K_INLINE static inline __attribute__((always_inline))
+
+/* Where one slice's samples of a span read: the row (bilinear: the two
+ * rows), the voxel of the first sample and the slice's weights. */
+typedef struct k_rows {
+    int64_t row0, row1, xi;
+    float wx, wy;
+} k_rows;
+
+K_INLINE k_rows k_rows_at(int64_t nx, int64_t ny, int64_t z, int64_t yi, int64_t xi,
+                          float wx, float wy, int bilinear)
+{
+    k_rows r = {0, 0, xi, wx, wy};
+    if (bilinear) {
+        r.row0 = (sc_clamp_i64(yi, 0, ny - 1) + ny * z) * nx;
+        r.row1 = (sc_clamp_i64(yi + 1, 0, ny - 1) + ny * z) * nx;
+    } else {
+        r.row0 = r.row1 = (sc_clamp_i64(yi + (wy >= 0.5f), 0, ny - 1) + ny * z) * nx;
+        r.xi = xi + (wx >= 0.5f);
+    }
+    return r;
+}
+
+/* The t of the sample reading voxel x of r (indices clamped). */
+K_INLINE float k_sample(const sc_kernel_frame *kf, int type, const k_rows *r, int64_t x,
+                        int bilinear)
 {
     const void *d = kf->data;
-    const int64_t nx = kf->n0, ny = kf->n1;
-    const float slope = kf->slope, inter = kf->inter;
-    const sc_window win = kf->win;
-    const float wx = sp->wx, wy = sp->wy;
-    const int bilinear = res == SC_KR_BILINEAR;
-    float tb[K_CHUNK + 16];   /* room for a last vector past the span */
-    const int lit = mode == SC_KM_EA_LIT;
-    float lb[K_CHUNK + 16], hb[K_CHUNK + 16];   /* lit: light factor, specular */
-    const int16_t *const *gr = kf->grad;
-    /* the first voxel of the row (rows: bilinear's two) and of the span */
-    int64_t row0, row1, xi;
+    const int64_t nx = kf->n0, x0 = sc_clamp_i64(x, 0, nx - 1);
+    float v;
     if (bilinear) {
-        row0 = (sc_clamp_i64(sp->yi, 0, ny - 1) + ny * sp->z) * nx;
-        row1 = (sc_clamp_i64(sp->yi + 1, 0, ny - 1) + ny * sp->z) * nx;
-        xi = sp->xi;
+        const int64_t x1 = sc_clamp_i64(x + 1, 0, nx - 1);
+        const float a = k_voxel(type, d, r->row0 + x0), b = k_voxel(type, d, r->row0 + x1);
+        const float c = k_voxel(type, d, r->row1 + x0), e = k_voxel(type, d, r->row1 + x1);
+        const float top = a + r->wx * (b - a), bot = c + r->wx * (e - c);
+        v = (top + r->wy * (bot - top)) * kf->slope + kf->inter;
     } else {
-        row0 = row1 = (sc_clamp_i64(sp->yi + (wy >= 0.5f), 0, ny - 1) + ny * sp->z) * nx;
-        xi = sp->xi + (wx >= 0.5f);
+        v = k_voxel(type, d, r->row0 + x0) * kf->slope + kf->inter;
     }
+    return sc_window_apply(&kf->win, v);
+}
+
+/* Lit: the light factor and specular term of the sample reading voxel x
+ * of r (indices clamped), 1 and 0 where its t reads only transparent
+ * table entries. */
+K_INLINE void k_light(const sc_kernel_frame *kf, const k_rows *r, int64_t x, float t,
+                      int bilinear, float *light, float *spec)
+{
+    const int64_t nx = kf->n0, x0 = sc_clamp_i64(x, 0, nx - 1);
+    const int64_t x1 = sc_clamp_i64(x + 1, 0, nx - 1);
+    float g[3];
+    if (!(t >= kf->t_vis[0] && t <= kf->t_vis[1])) {
+        *light = 1.0f;
+        *spec = 0.0f;
+        return;
+    }
+    for (int c = 0; c < 3; c++) {
+        const int16_t *gp = kf->grad[c];
+        g[c] = (float)gp[r->row0 + x0];
+        if (bilinear) {
+            const float gb = (float)gp[r->row0 + x1], gc = (float)gp[r->row1 + x0];
+            const float ge = (float)gp[r->row1 + x1];
+            const float top = g[c] + r->wx * (gb - g[c]), bot = gc + r->wx * (ge - gc);
+            g[c] = top + r->wy * (bot - top);
+        }
+    }
+    k_phong(kf, g, light, spec);
+}
+
 #if VW > 0
-    /* the largest voxel a vector lane may read without clamping */
-    const int64_t last = bilinear ? nx - 2 : nx - 1;
+/* k_sample for the VW samples reading voxels x .. x+VW−1 (no clamping). */
+K_INLINE k_vf k_vsample(const sc_kernel_frame *kf, int type, const k_rows *r, int64_t x,
+                        int bilinear)
+{
+    const void *d = kf->data;
+    const k_vf vzero = {0}, vone = vzero + 1.0f;
+    const k_vf vflo = vzero + kf->win.flo, vscale = vzero + kf->win.scale;
+    const k_vf vwx = vzero + r->wx, vwy = vzero + r->wy;
+    k_vf a = k_vload(type, d, r->row0 + x), v;
+    if (bilinear) {
+        k_vf b = k_vload(type, d, r->row0 + x + 1);
+        k_vf c = k_vload(type, d, r->row1 + x);
+        k_vf e = k_vload(type, d, r->row1 + x + 1);
+        k_vf top = a + vwx * (b - a), bot = c + vwx * (e - c);
+        v = (top + vwy * (bot - top)) * (vzero + kf->slope) + (vzero + kf->inter);
+    } else {
+        v = a * (vzero + kf->slope) + (vzero + kf->inter);
+    }
+    if (kf->win.step) {
+        k_vi ge = v >= vflo;
+        return (k_vf)((k_vi)vone & ge);
+    }
+    k_vf xx = (v - vflo) * vscale;
+    k_vi pos = xx > vzero;
+    xx = (k_vf)((k_vi)xx & pos);
+    k_vi lt = xx < vone;
+    return (k_vf)(((k_vi)xx & lt) | ((k_vi)vone & ~lt));
+}
+
+/* k_light for VW samples (no clamping), into light[0..VW) and spec[0..VW):
+ * the same operations per lane. */
+K_INLINE void k_vlight(const sc_kernel_frame *kf, const k_rows *r, int64_t x, k_vf t,
+                       int bilinear, float *light_out, float *spec_out)
+{
+    const k_vf vzero = {0}, vone = vzero + 1.0f;
+    const k_vf vwx = vzero + r->wx, vwy = vzero + r->wy;
+    /* no light where no lane is visible */
+    if (!K_ANY((t >= vzero + kf->t_vis[0]) & (t <= vzero + kf->t_vis[1]))) {
+        memcpy(light_out, &vone, sizeof vone);
+        memcpy(spec_out, &vzero, sizeof vzero);
+        return;
+    }
+    /* the gradient resampled as the value is */
+    k_vf g[3];
+    for (int c = 0; c < 3; c++) {
+        const int16_t *gp = kf->grad[c];
+        k_vf ga = k_vload(SC_KT_I16, gp, r->row0 + x);
+        if (bilinear) {
+            k_vf gb = k_vload(SC_KT_I16, gp, r->row0 + x + 1);
+            k_vf gc = k_vload(SC_KT_I16, gp, r->row1 + x);
+            k_vf ge = k_vload(SC_KT_I16, gp, r->row1 + x + 1);
+            k_vf top = ga + vwx * (gb - ga), bot = gc + vwx * (ge - gc);
+            ga = top + vwy * (bot - top);
+        }
+        g[c] = ga;
+    }
+    k_vf len2 = kf->gd[0] * (g[0] * g[0]) + kf->gd[1] * (g[1] * g[1]) +
+                kf->gd[2] * (g[2] * g[2]);
+    k_vi has = len2 > vzero + kf->tiny;
+    /* lanes without a gradient divide 1 by sqrt(1) */
+    k_vf safe = (k_vf)(((k_vi)len2 & has) | ((k_vi)vone & ~has));
+    k_vf inv = (vzero - 1.0f) / K_SQRT(safe);
+    k_vf nl = (g[0] * kf->l[0] + g[1] * kf->l[1] + g[2] * kf->l[2]) * inv;
+    k_vf h = (g[0] * kf->hv[0] + g[1] * kf->hv[1] + g[2] * kf->hv[2]) * inv;
+    if (kf->two_sided) {
+        const k_vi abs_mask = (k_vi){0} + 0x7fffffff;
+        nl = (k_vf)((k_vi)nl & abs_mask);
+        h = (k_vf)((k_vi)h & abs_mask);
+    }
+    nl = (k_vf)(((k_vi)nl & has) | ((k_vi)vone & ~has));
+    h = (k_vf)(((k_vi)h & has) | ((k_vi)vone & ~has));
+    k_vi pos = nl > vzero;
+    k_vf light = kf->ambient + kf->diffuse * (k_vf)((k_vi)nl & pos);
+    /* the specular table at h, 0 where h <= 0 */
+    k_vi hpos = h > vzero;
+    k_vf fs = h * (float)(SC_SPEC_TABLE - 1);
+    k_vi j = __builtin_convertvector(fs, k_vi);
+    j = (k_vi)((j & (j <= SC_SPEC_TABLE - 2)) |
+               ((j > SC_SPEC_TABLE - 2) & (SC_SPEC_TABLE - 2)));
+    j &= hpos;   /* lanes with h <= 0 (or NaN) read entry 0 */
+    k_vf ws = fs - __builtin_convertvector(j, k_vf);
+    k_vf s0 = K_GATHER(kf->spec, j), s1 = K_GATHER(kf->spec + 1, j);
+    k_vf spec = (k_vf)((k_vi)(s0 + ws * (s1 - s0)) & hpos);
+    memcpy(light_out, &light, sizeof light);
+    memcpy(spec_out, &spec, sizeof spec);
+}
 #endif
+
+/* Integrates cn samples of t (pre: fb, the front t; lit: lb, hb, the
+ * light and the specular term) into the pixels ac, as the integrate
+ * handlers do. */
+K_INLINE void k_composite(const sc_kernel_frame *kf, int mode, int cn, const float *tb,
+                          const float *fb, const float *lb, const float *hb,
+                          float length, float *ac)
+{
     /* ea: the table for this sample length */
     const float *tab = length < kf->full_length ? kf->table[1] : kf->table[0];
     const float stop = kf->stop;
+    for (int m = 0; m < cn; m++) {
+        float *p = ac + 4 * m;
+        const float t = tb[m];
+        switch (mode) {
+        case SC_KM_MIP:
+            p[0] = t > p[0] ? t : p[0];
+            break;
+        case SC_KM_XRAY:
+            p[0] += t * length;
+            break;
+        case SC_KM_MINIP:
+            p[0] = t < p[0] ? t : p[0];
+            p[1] = 1.0f;
+            break;
+        case SC_KM_AVERAGE:
+            p[0] += t * length;
+            p[1] += length;
+            break;
+        case SC_KM_EA_PRE: {
+            /* the segment (front, back) from the table, bilinearly */
+            enum { N = SC_PRE_TABLE };
+            const float ff = fb[m] * (float)(N - 1), bb = t * (float)(N - 1);
+            int i = (int)ff, j = (int)bb;
+            i = i > N - 2 ? N - 2 : i;
+            j = j > N - 2 ? N - 2 : j;
+            const float wf = ff - (float)i, wb = bb - (float)j;
+            const float *q = kf->pre + 4 * ((size_t)i * N + (size_t)j);
+            const float g = p[3] < stop ? 1.0f - p[3] : 0.0f;
+#if VW > 0
+            typedef float v4 __attribute__((vector_size(16)));
+            v4 q00, q01, q10, q11, pv;
+            memcpy(&q00, q, 16);
+            memcpy(&q01, q + 4, 16);
+            memcpy(&q10, q + 4 * N, 16);
+            memcpy(&q11, q + 4 * N + 4, 16);
+            memcpy(&pv, p, 16);
+            v4 c0 = q00 + wb * (q01 - q00), c1 = q10 + wb * (q11 - q10);
+            v4 c = c0 + wf * (c1 - c0);
+            pv += g * c;
+            memcpy(p, &pv, 16);
+#else
+            for (int k = 0; k < 4; k++) {
+                const float c0 = q[k] + wb * (q[4 + k] - q[k]);
+                const float c1 = q[4 * N + k] + wb * (q[4 * N + 4 + k] - q[4 * N + k]);
+                p[k] += g * (c0 + wf * (c1 - c0));
+            }
+#endif
+            break;
+        }
+        case SC_KM_EA:
+        case SC_KM_EA_LIT: {
+            /* branch-free: an opaque pixel (p[3] >= stop) or a
+             * transparent sample adds exactly nothing */
+            const float fi = t * (float)(SC_TF_TABLE - 1);
+            int i = (int)fi;
+            i = i > SC_TF_TABLE - 2 ? SC_TF_TABLE - 2 : i;
+            const float w = fi - (float)i;
+            const float *q = tab + 4 * i;
+            const float g = p[3] < stop ? 1.0f - p[3] : 0.0f;
+            /* lit: premultiplied colour·light + α·specular */
+            const int lit = mode == SC_KM_EA_LIT;
+            const float light = lit ? lb[m] : 1.0f, spec = lit ? hb[m] : 0.0f;
+#if VW > 0
+            /* one pixel's RGBA as a 4-vector: the same operations */
+            typedef float v4 __attribute__((vector_size(16)));
+            v4 q0, q1, pv;
+            memcpy(&q0, q, 16);
+            memcpy(&q1, q + 4, 16);
+            memcpy(&pv, p, 16);
+            v4 c = q0 + w * (q1 - q0);
+            if (lit) {
+                /* colour·light + α·specular; α as it is */
+                const float a = c[3];
+                c = c * light + a * spec;
+                c[3] = a;
+            }
+            pv += g * c;
+            memcpy(p, &pv, 16);
+#else
+            float c0 = q[0] + w * (q[4] - q[0]), c1 = q[1] + w * (q[5] - q[1]);
+            float c2 = q[2] + w * (q[6] - q[2]), c3 = q[3] + w * (q[7] - q[3]);
+            if (lit) {
+                const float s = c3 * spec;
+                c0 = c0 * light + s;
+                c1 = c1 * light + s;
+                c2 = c2 * light + s;
+            }
+            p[0] += g * c0;
+            p[1] += g * c1;
+            p[2] += g * c2;
+            p[3] += g * c3;
+#endif
+            break;
+        }
+        }
+    }
+}
 
+/* pre: where the same ray samples the front slice (the slice before in
+ * front-to-back order), from the factorization's offsets as
+ * sc_slice_setup computes them; 0 when the ray starts on this slice (no
+ * segment ends here). */
+K_INLINE int k_front(const sc_kernel_frame *kf, const sc_span *sp, int bilinear, k_rows *fr)
+{
+    if (kf->nz > 1 && sp->z == kf->z_first)
+        return 0;
+    const int64_t zf = kf->nz > 1 ? sp->z - kf->z_step : sp->z;
+    const double ox = kf->shear[0] * (double)sp->z + kf->trans[0];
+    const double oy = kf->shear[1] * (double)sp->z + kf->trans[1];
+    const double fox = kf->shear[0] * (double)zf + kf->trans[0];
+    const double foy = kf->shear[1] * (double)zf + kf->trans[1];
+    const double bx = floor(-ox), by = floor(-oy), fbx = floor(-fox), fby = floor(-foy);
+    *fr = k_rows_at(kf->n0, kf->n1, zf, sp->yi - (int64_t)by + (int64_t)fby,
+                    sp->xi - (int64_t)bx + (int64_t)fbx, (float)(-fox - fbx),
+                    (float)(-foy - fby), bilinear);
+    return 1;
+}
+
+K_INLINE void k_body(const sc_kernel_frame *kf, const sc_span *sp, float length, float *acc,
+                     const int type, const int res, const int mode)
+{
+    const int bilinear = res == SC_KR_BILINEAR;
+    const int lit = mode == SC_KM_EA_LIT, pre = mode == SC_KM_EA_PRE;
+    /* room for a last vector past the span; fb: pre's front t; lb, hb:
+     * lit's light factor and specular term */
+    float tb[K_CHUNK + 16], fb[K_CHUNK + 16], lb[K_CHUNK + 16], hb[K_CHUNK + 16];
+    const k_rows r = k_rows_at(kf->n0, kf->n1, sp->z, sp->yi, sp->xi, sp->wx, sp->wy, bilinear);
+    k_rows fr = r;
+    if (pre && !k_front(kf, sp, bilinear, &fr))
+        return;
+#if VW > 0
+    /* the largest voxel a vector lane may read without clamping */
+    const int64_t last = bilinear ? kf->n0 - 2 : kf->n0 - 1;
+#endif
     for (int m0 = 0; m0 < sp->n; m0 += K_CHUNK) {
         const int cn = sp->n - m0 < K_CHUNK ? sp->n - m0 : K_CHUNK;
-        const int64_t xb = xi + m0;   /* voxel of sample m0 */
+        const int64_t xb = r.xi + m0, fxb = fr.xi + m0;   /* voxels of sample m0 */
         int m = 0;
 #if VW > 0
-        {
-            const k_vf vzero = {0}, vone = vzero + 1.0f;
-            const k_vf vslope = vzero + slope, vinter = vzero + inter;
-            const k_vf vflo = vzero + win.flo, vscale = vzero + win.scale;
-            const k_vf vwx = vzero + wx, vwy = vzero + wy;
-            /* vectors only where no index needs clamping (a first voxel
-             * below 0 comes from rounding at the edge: scalar code) */
-            if (xb >= 0) {
-                /* the last vector may run past the span (not past the
-                 * row): its extra lanes are computed and never used */
-                for (; m < cn && xb + m + VW - 1 <= last; m += VW) {
-                    k_vf a = k_vload(type, d, row0 + xb + m), v;
-                    if (bilinear) {
-                        k_vf b = k_vload(type, d, row0 + xb + m + 1);
-                        k_vf c = k_vload(type, d, row1 + xb + m);
-                        k_vf e = k_vload(type, d, row1 + xb + m + 1);
-                        k_vf top = a + vwx * (b - a), bot = c + vwx * (e - c);
-                        v = (top + vwy * (bot - top)) * vslope + vinter;
-                    } else {
-                        v = a * vslope + vinter;
-                    }
-                    k_vf t;
-                    if (win.step) {
-                        k_vi ge = v >= vflo;
-                        t = (k_vf)((k_vi)vone & ge);
-                    } else {
-                        k_vf x = (v - vflo) * vscale;
-                        k_vi pos = x > vzero;
-                        x = (k_vf)((k_vi)x & pos);
-                        k_vi lt = x < vone;
-                        t = (k_vf)(((k_vi)x & lt) | ((k_vi)vone & ~lt));
-                    }
-                    memcpy(tb + m, &t, sizeof t);
-                    /* lit: no light where no lane is visible */
-                    if (lit && !K_ANY((t >= vzero + kf->t_vis[0]) & (t <= vzero + kf->t_vis[1]))) {
-                        memcpy(lb + m, &vone, sizeof vone);
-                        memcpy(hb + m, &vzero, sizeof vzero);
-                    } else if (lit) {
-                        /* the gradient resampled as the value is */
-                        k_vf g[3];
-                        for (int c = 0; c < 3; c++) {
-                            const int16_t *gp = gr[c];
-                            k_vf ga = k_vload(SC_KT_I16, gp, row0 + xb + m);
-                            if (bilinear) {
-                                k_vf gb = k_vload(SC_KT_I16, gp, row0 + xb + m + 1);
-                                k_vf gc = k_vload(SC_KT_I16, gp, row1 + xb + m);
-                                k_vf ge = k_vload(SC_KT_I16, gp, row1 + xb + m + 1);
-                                k_vf top = ga + vwx * (gb - ga), bot = gc + vwx * (ge - gc);
-                                ga = top + vwy * (bot - top);
-                            }
-                            g[c] = ga;
-                        }
-                        k_vf len2 = kf->gd[0] * (g[0] * g[0]) + kf->gd[1] * (g[1] * g[1]) +
-                                    kf->gd[2] * (g[2] * g[2]);
-                        k_vi has = len2 > vzero + kf->tiny;
-                        /* lanes without a gradient divide 1 by sqrt(1) */
-                        k_vf safe = (k_vf)(((k_vi)len2 & has) | ((k_vi)vone & ~has));
-                        k_vf inv = (vzero - 1.0f) / K_SQRT(safe);
-                        k_vf nl = (g[0] * kf->l[0] + g[1] * kf->l[1] + g[2] * kf->l[2]) * inv;
-                        k_vf h = (g[0] * kf->hv[0] + g[1] * kf->hv[1] + g[2] * kf->hv[2]) * inv;
-                        if (kf->two_sided) {
-                            const k_vi abs_mask = (k_vi){0} + 0x7fffffff;
-                            nl = (k_vf)((k_vi)nl & abs_mask);
-                            h = (k_vf)((k_vi)h & abs_mask);
-                        }
-                        nl = (k_vf)(((k_vi)nl & has) | ((k_vi)vone & ~has));
-                        h = (k_vf)(((k_vi)h & has) | ((k_vi)vone & ~has));
-                        k_vi pos = nl > vzero;
-                        k_vf light = kf->ambient + kf->diffuse * (k_vf)((k_vi)nl & pos);
-                        /* the specular table at h, 0 where h <= 0 */
-                        k_vi hpos = h > vzero;
-                        k_vf fs = h * (float)(SC_SPEC_TABLE - 1);
-                        k_vi j = __builtin_convertvector(fs, k_vi);
-                        j = (k_vi)((j & (j <= SC_SPEC_TABLE - 2)) |
-                                   ((j > SC_SPEC_TABLE - 2) & (SC_SPEC_TABLE - 2)));
-                        j &= hpos;   /* lanes with h <= 0 (or NaN) read entry 0 */
-                        k_vf ws = fs - __builtin_convertvector(j, k_vf);
-                        k_vf s0 = K_GATHER(kf->spec, j), s1 = K_GATHER(kf->spec + 1, j);
-                        k_vf spec = (k_vf)((k_vi)(s0 + ws * (s1 - s0)) & hpos);
-                        memcpy(lb + m, &light, sizeof light);
-                        memcpy(hb + m, &spec, sizeof spec);
-                    }
+        /* vectors only where no index needs clamping (a first voxel below
+         * 0 comes from rounding at the edge: scalar code); the last vector
+         * may run past the span (not past the row): its extra lanes are
+         * computed and never used */
+        if (xb >= 0 && (!pre || fxb >= 0))
+            for (; m < cn && xb + m + VW - 1 <= last && (!pre || fxb + m + VW - 1 <= last);
+                 m += VW) {
+                k_vf t = k_vsample(kf, type, &r, xb + m, bilinear);
+                memcpy(tb + m, &t, sizeof t);
+                if (pre) {
+                    k_vf ft = k_vsample(kf, type, &fr, fxb + m, bilinear);
+                    memcpy(fb + m, &ft, sizeof ft);
                 }
+                if (lit)
+                    k_vlight(kf, &r, xb + m, t, bilinear, lb + m, hb + m);
             }
-        }
 #endif
         for (; m < cn; m++) {
-            const int64_t x0 = sc_clamp_i64(xb + m, 0, nx - 1);
-            float v;
-            if (bilinear) {
-                const int64_t x1 = sc_clamp_i64(xb + m + 1, 0, nx - 1);
-                const float a = k_voxel(type, d, row0 + x0), b = k_voxel(type, d, row0 + x1);
-                const float c = k_voxel(type, d, row1 + x0), e = k_voxel(type, d, row1 + x1);
-                const float top = a + wx * (b - a), bot = c + wx * (e - c);
-                v = (top + wy * (bot - top)) * slope + inter;
-            } else {
-                v = k_voxel(type, d, row0 + x0) * slope + inter;
-            }
-            tb[m] = sc_window_apply(&win, v);
-            if (lit) {
-                float g[3];
-                for (int c = 0; c < 3; c++) {
-                    const int16_t *gp = gr[c];
-                    g[c] = (float)gp[row0 + x0];
-                    if (bilinear) {
-                        const int64_t x1 = sc_clamp_i64(xb + m + 1, 0, nx - 1);
-                        const float gb = (float)gp[row0 + x1], gc = (float)gp[row1 + x0];
-                        const float ge = (float)gp[row1 + x1];
-                        const float top = g[c] + wx * (gb - g[c]), bot = gc + wx * (ge - gc);
-                        g[c] = top + wy * (bot - top);
-                    }
-                }
-                if (tb[m] >= kf->t_vis[0] && tb[m] <= kf->t_vis[1])
-                    k_phong(kf, g, lb + m, hb + m);
-                else
-                    lb[m] = 1.0f, hb[m] = 0.0f;
-            }
+            tb[m] = k_sample(kf, type, &r, xb + m, bilinear);
+            if (pre)
+                fb[m] = k_sample(kf, type, &fr, fxb + m, bilinear);
+            if (lit)
+                k_light(kf, &r, xb + m, tb[m], bilinear, lb + m, hb + m);
         }
-
-        /* integrate the chunk, as the integrate handlers do */
-        float *ac = acc + 4 * (size_t)m0;
-        for (m = 0; m < cn; m++) {
-            float *p = ac + 4 * m;
-            const float t = tb[m];
-            switch (mode) {
-            case SC_KM_MIP:
-                p[0] = t > p[0] ? t : p[0];
-                break;
-            case SC_KM_XRAY:
-                p[0] += t * length;
-                break;
-            case SC_KM_MINIP:
-                p[0] = t < p[0] ? t : p[0];
-                p[1] = 1.0f;
-                break;
-            case SC_KM_AVERAGE:
-                p[0] += t * length;
-                p[1] += length;
-                break;
-            case SC_KM_EA:
-            case SC_KM_EA_LIT: {
-                /* branch-free: an opaque pixel (p[3] >= stop) or a
-                 * transparent sample adds exactly nothing */
-                const float fi = t * (float)(SC_TF_TABLE - 1);
-                int i = (int)fi;
-                i = i > SC_TF_TABLE - 2 ? SC_TF_TABLE - 2 : i;
-                const float w = fi - (float)i;
-                const float *q = tab + 4 * i;
-                const float g = p[3] < stop ? 1.0f - p[3] : 0.0f;
-                /* lit: premultiplied colour·light + α·specular */
-                const float light = lit ? lb[m] : 1.0f, spec = lit ? hb[m] : 0.0f;
-#if VW > 0
-                /* one pixel's RGBA as a 4-vector: the same operations */
-                typedef float v4 __attribute__((vector_size(16)));
-                v4 q0, q1, pv;
-                memcpy(&q0, q, 16);
-                memcpy(&q1, q + 4, 16);
-                memcpy(&pv, p, 16);
-                v4 c = q0 + w * (q1 - q0);
-                if (mode == SC_KM_EA_LIT) {
-                    /* colour·light + α·specular; α as it is */
-                    const float a = c[3];
-                    c = c * light + a * spec;
-                    c[3] = a;
-                }
-                pv += g * c;
-                memcpy(p, &pv, 16);
-#else
-                float c0 = q[0] + w * (q[4] - q[0]), c1 = q[1] + w * (q[5] - q[1]);
-                float c2 = q[2] + w * (q[6] - q[2]), c3 = q[3] + w * (q[7] - q[3]);
-                if (mode == SC_KM_EA_LIT) {
-                    const float s = c3 * spec;
-                    c0 = c0 * light + s;
-                    c1 = c1 * light + s;
-                    c2 = c2 * light + s;
-                }
-                p[0] += g * c0;
-                p[1] += g * c1;
-                p[2] += g * c2;
-                p[3] += g * c3;
-#endif
-                break;
-            }
-            }
-        }
+        k_composite(kf, mode, cn, tb, fb, lb, hb, length, acc + 4 * (size_t)m0);
     }
 }
 

@@ -88,7 +88,7 @@ int sc_mpi_local_setup(sc_context *ctx, sc_pipeline *p, const sc_render_options 
             g = &st->grad;
         }
         int k = sc_kernel_setup(&l->kernel, sc_isa_best(), &l->fr, h, l->sp.need_grad,
-                                l->stop, g ? g->plane : NULL, g ? g->scale : 1.0);
+                                l->stop, g ? g->plane : NULL, g ? g->scale : 1.0, NULL);
         if (k < 0)
             return sc_error(ctx, SC_ENOMEM, "out of memory for the transfer-function table");
         if (k > 0) {

@@ -141,7 +141,7 @@ static int threads_render(sc_context *ctx, const sc_engine_job *ej)
     int rc, nw = 0;
 
     memset(&job, 0, sizeof job);
-    if ((rc = sc_fast_frame_setup(ctx, ej, &ff)))
+    if ((rc = sc_fast_frame_setup(ctx, ej, 1, &ff)))
         goto done;
     nw = sc_pool_size(ff.accel->pool);
     job.ff = &ff;

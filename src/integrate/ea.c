@@ -6,6 +6,18 @@
 
 struct ea_priv {
     double termination;
+    int sampling;
+};
+
+static const sc_enum_item ea_samplings[] = {
+    {"preintegrated", "each pair of consecutive slices is one ray segment whose colour "
+                      "and opacity come from a table over (front, back) values, the "
+                      "transfer function integrated between them (Engel et al. 2001): "
+                      "thin shells and sharp ramps are not missed (unlit, threads "
+                      "engine; lit ea samples once per slice)"},
+    {"slice", "one sample per slice, as the paper and VolPack (the serial, raycast, grid "
+              "and MPI engines and the handlers always do this)"},
+    {NULL, NULL},
 };
 
 static const sc_param ea_params[] = {
@@ -15,6 +27,8 @@ static const sc_param ea_params[] = {
                     "PSNR >= 53 dB against 1)",
      SC_PARAM_FLOAT, offsetof(struct ea_priv, termination), {.d = 0.99}, 0.99, 1.0,
      SC_PARAM_RUNTIME, NULL},
+    {"sampling", "how the ray between slices is integrated", SC_PARAM_ENUM,
+     offsetof(struct ea_priv, sampling), {.i = 0}, 0, 1, SC_PARAM_RUNTIME, ea_samplings},
     {NULL},
 };
 
@@ -48,6 +62,12 @@ static void ea_finish(const sc_handler *h, int64_t n, const float *acc,
     }
 }
 
+static void ea_fused(const sc_handler *h, sc_fused_params *out)
+{
+    const struct ea_priv *p = h->priv;
+    out->ea.preintegrated = p->sampling == 0;
+}
+
 const sc_handler_class sc_integrate_ea = {
     .name = "ea",
     .stage = SC_INTEGRATE,
@@ -61,4 +81,5 @@ const sc_handler_class sc_integrate_ea = {
     .integrate = ea_integrate,
     .finish = ea_finish,
     .fused = SC_FUSED_EA,
+    .fused_params = ea_fused,
 };

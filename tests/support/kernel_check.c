@@ -14,6 +14,7 @@ int sc_check_kernels(int trials, int *compared_out, FILE *log)
     static int16_t di16[NX * NY * NZ];
     static float df[NX * NY * NZ];
     static float tables[8 * SC_TF_TABLE], spec[SC_SPEC_TABLE];
+    static float pre[4 * SC_PRE_TABLE * SC_PRE_TABLE];
     static int16_t grad[3][NX * NY * NZ];
     const void *data[SC_KT_COUNT] = {d8, d16, di16, df};
     unsigned seed = 12345;
@@ -31,6 +32,8 @@ int sc_check_kernels(int trials, int *compared_out, FILE *log)
             /* some voxels without a gradient, some with huge ones */
             grad[q][i] = i % 11 == 0 ? 0 : (int16_t)(seed >> 16);
         }
+    for (int i = 0; i < 4 * SC_PRE_TABLE * SC_PRE_TABLE; i++)
+        pre[i] = (float)(i % 89) / 300.0f;
     for (int k = 0; k < SC_SPEC_TABLE; k++)
         spec[k] = 0.3f * powf((float)k / (SC_SPEC_TABLE - 1), 20.0f);
     for (int i = 0; i < 8 * SC_TF_TABLE; i += 4) {
@@ -84,6 +87,16 @@ int sc_check_kernels(int trials, int *compared_out, FILE *log)
                         kf.tiny = trial % 3 ? 1e4f : 0.0f;
                         kf.two_sided = trial % 2;
                         kf.spec = spec;
+                        /* pre-integrated: a shear whose front slice is up
+                         * to a voxel off, either direction */
+                        kf.pre = pre;
+                        kf.shear[0] = (double)((seed >> 5) % 200) / 100.0 - 1.0;
+                        kf.shear[1] = (double)((seed >> 9) % 200) / 100.0 - 1.0;
+                        kf.trans[0] = 0.37;
+                        kf.trans[1] = -0.61;
+                        kf.nz = NZ;
+                        kf.z_step = trial % 2 ? 1 : -1;
+                        kf.z_first = kf.z_step > 0 ? 0 : NZ - 1;
                         kf.t_vis[0] = trial % 5 ? t_lo : -1.0f;
                         kf.t_vis[1] = trial % 5 ? t_hi : 2.0f;
                         sp.z = (int64_t)(seed % NZ);
