@@ -25,7 +25,7 @@ tail -c +8 v.raw > data/v.raw   # without mpi_setup's 7-byte header
 
 cases=(
   "v.nii|--mode mip --size 97x83"
-  "v.raw|--raw 29x23x17:uint16:be --mode ea --tf ramp:0.2,0.9,0.3 --view 30,20,0 --size 64x50"
+  "v.raw|--raw 29x23x17:uint16:be --mode ea --tf ramp:0.2,0.9,0.3 --set ea.sampling=slice --view 30,20,0 --size 64x50"
   "v.nii|--mode xray --view 89,0,0 --size 61x61"
   "demo:marschner-lobb:37|--mode mip --view 20,70,0 --size 70x70"
   "v.raw|--raw 29x23x17:uint16:be --mode minip --view 0,90,0 --size 50x40"

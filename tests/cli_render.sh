@@ -61,7 +61,7 @@ expect_error "set range" "ea.termination: 0.5 is out of range [0.99, 1]" "$bin" 
 expect_error "set type" "is not a finite number" "$bin" render $d -o "$tmp/x.png" --set xray.gain=abc
 expect_error "set bool" "is not a bool" "$bin" render $d -o "$tmp/x.png" --set phong.two_sided=maybe
 expect_error "set unknown handler" "unknown handler 'foo' (valid: resample.bilinear" "$bin" render $d -o "$tmp/x.png" --set foo.x=1
-expect_error "set unknown param" "ea has no parameter 'max_opacity' (valid: termination)" "$bin" render $d -o "$tmp/x.png" --set ea.max_opacity=0.9
+expect_error "set unknown param" "ea has no parameter 'max_opacity' (valid: termination, sampling)" "$bin" render $d -o "$tmp/x.png" --set ea.max_opacity=0.9
 expect_error "set no params" "has no parameters" "$bin" render $d -o "$tmp/x.png" --set mip.gain=1
 expect_error "set no '='" "expected HANDLER.PARAM=VALUE" "$bin" render $d -o "$tmp/x.png" --set ea.termination
 expect_error "set bad stage" "unknown stage 'paint'" "$bin" render $d -o "$tmp/x.png" --set paint.ea.termination=1
