@@ -327,6 +327,37 @@ int sc_pipeline_set_arg(sc_context *ctx, sc_pipeline *p, const char *arg)
     return sc_pipeline_set(ctx, p, key, eq + 1);
 }
 
+/* Gives instance in the parameter values of values (a private state of
+ * its class): terminated first and initialised again when reinit (a
+ * non-runtime parameter changed), initialised when it never was.  On a
+ * failure the handler is left usable, back at its defaults, and the
+ * failure's code and message are returned. */
+static int apply_params(sc_context *ctx, instance *in, const void *values, int reinit)
+{
+    int rc;
+    if (reinit)
+        terminate_instance(in);
+    rc = sc_param_copy(ctx, in->h.cls->params, in->h.priv, values);
+    if (!rc && (reinit || !in->h.initialised))
+        rc = init_instance(ctx, in);
+    if (rc) {
+        int err = ctx ? ctx->code : rc;
+        char msg[SC_MSG_MAX];
+        if (ctx)
+            memcpy(msg, ctx->msg, sizeof msg);
+        terminate_instance(in);
+        sc_param_free(in->h.cls->params, in->h.priv);
+        sc_param_defaults(NULL, in->h.cls->params, in->h.priv);
+        init_instance(NULL, in);
+        if (ctx) {
+            memcpy(ctx->msg, msg, sizeof msg);
+            ctx->code = err;
+        }
+        return err;
+    }
+    return SC_OK;
+}
+
 int sc_pipeline_commit(sc_context *ctx, sc_pipeline *p)
 {
     for (int i = 0; i < p->count; i++) {
@@ -334,28 +365,10 @@ int sc_pipeline_commit(sc_context *ctx, sc_pipeline *p)
         int rc;
         if (!in->pending)
             continue;
-        if (in->reinit)
-            terminate_instance(in);
-        rc = sc_param_copy(ctx, in->h.cls->params, in->h.priv, in->pending);
-        if (!rc && (in->reinit || !in->h.initialised))
-            rc = init_instance(ctx, in);
+        rc = apply_params(ctx, in, in->pending, in->reinit);
         drop_pending(in);
-        if (rc) {
-            /* keep the handler usable: back to its defaults */
-            int err = ctx ? ctx->code : rc;
-            char msg[SC_MSG_MAX];
-            if (ctx)
-                memcpy(msg, ctx->msg, sizeof msg);
-            terminate_instance(in);
-            sc_param_free(in->h.cls->params, in->h.priv);
-            sc_param_defaults(NULL, in->h.cls->params, in->h.priv);
-            init_instance(NULL, in);
-            if (ctx) {
-                memcpy(ctx->msg, msg, sizeof msg);
-                ctx->code = err;
-            }
-            return err;
-        }
+        if (rc)
+            return rc;
     }
     memcpy(p->active, p->staged, sizeof p->active);
     return SC_OK;
@@ -418,27 +431,8 @@ int sc_pipeline_copy(sc_context *ctx, sc_pipeline *dst, const sc_pipeline *src)
         if (!params_differ(d->h.cls->params, d->h.priv, s->h.priv, &reinit) &&
             d->h.initialised)
             continue;
-        if (reinit)
-            terminate_instance(d);
-        rc = sc_param_copy(ctx, d->h.cls->params, d->h.priv, s->h.priv);
-        if (!rc && (reinit || !d->h.initialised))
-            rc = init_instance(ctx, d);
-        if (rc) {
-            /* as a failed commit: the handler back at its defaults */
-            int err = ctx ? ctx->code : rc;
-            char msg[SC_MSG_MAX];
-            if (ctx)
-                memcpy(msg, ctx->msg, sizeof msg);
-            terminate_instance(d);
-            sc_param_free(d->h.cls->params, d->h.priv);
-            sc_param_defaults(NULL, d->h.cls->params, d->h.priv);
-            init_instance(NULL, d);
-            if (ctx) {
-                memcpy(ctx->msg, msg, sizeof msg);
-                ctx->code = err;
-            }
-            return err;
-        }
+        if ((rc = apply_params(ctx, d, s->h.priv, reinit)))
+            return rc;
     }
     memcpy(dst->active, src->active, sizeof dst->active);
     memcpy(dst->staged, src->active, sizeof dst->staged);
