@@ -107,10 +107,7 @@ static void clear_worker(void *arg, int w, int n)
 void sc_acc_clear(sc_pool *pool, float *acc, int64_t npix, const float init[4])
 {
     struct clear_job j = {acc, npix, init};
-    if (pool)
-        sc_pool_run(pool, clear_worker, &j);
-    else
-        clear_worker(&j, 0, 1);
+    sc_pool_run(pool, clear_worker, &j);
 }
 
 /* The end of a frame, on rows [a, b) of the intermediate and final images
@@ -196,13 +193,8 @@ int sc_engine_finish(sc_context *ctx, sc_pool *pool, const sc_frame *fr,
     j.wns = sc_calloc((size_t)n * SC_STAGE_COUNT, sizeof(uint64_t));
     if (!j.wns)
         return sc_error(ctx, SC_ENOMEM, "out of memory");
-    if (pool) {
-        sc_pool_run(pool, finish_rows_worker, &j);
-        sc_pool_run(pool, warp_rows_worker, &j);
-    } else {
-        finish_rows_worker(&j, 0, 1);
-        warp_rows_worker(&j, 0, 1);
-    }
+    sc_pool_run(pool, finish_rows_worker, &j);
+    sc_pool_run(pool, warp_rows_worker, &j);
     for (int w = 0; w < n; w++)
         for (int s = 0; s < SC_STAGE_COUNT; s++) {
             uint64_t ns = j.wns[(size_t)w * SC_STAGE_COUNT + s];
@@ -341,23 +333,11 @@ int sc_fast_frame_setup(sc_context *ctx, const sc_engine_job *job, int segments,
         if (term < 1.0)
             ff->stop = (float)term;
     }
-    /* empty-space skipping for this transfer function */
-    sc_skip_rule rule = sc_skip_rule_for(ff->h[SC_INTEGRATE]);
-    if (rule != SC_SKIP_NONE) {
-        /* a pre-integrated segment reads the front slice too: a brick
-         * stays visible where its neighbours' values may be */
-        int grow = segments && !opt->generic && sc_kernel_preintegrated(ff->h);
-        if ((rc = sc_accel_visibility(ctx, a, vol, &ff->f, ff->h[SC_CLASSIFY], rule, grow,
-                                      ff->nb)))
-            return rc;
-        ff->visible = a->visible;
-    }
     if (!opt->generic) {
-        const sc_gradients *g = NULL;
+        sc_gradients *g = NULL;
         if (sc_kernel_wants_gradients(ff->h, sp->need_grad)) {
             g = &a->grad[ff->f.axis];
-            if ((rc = sc_gradients_get(ctx, &a->grad[ff->f.axis], a->pool, &ff->view,
-                                       ff->f.n)))
+            if ((rc = sc_gradients_get(ctx, g, a->pool, &ff->view, ff->f.n)))
                 return rc;
         }
         int k = sc_kernel_setup(&ff->kernel, sc_isa_best(), &ff->fr, ff->h, sp->need_grad,
@@ -367,6 +347,17 @@ int sc_fast_frame_setup(sc_context *ctx, const sc_engine_job *job, int segments,
             return sc_error(ctx, SC_ENOMEM, "out of memory for the transfer-function table");
         sp->kernel = ff->kernel.span;
         sp->kernel_frame = &ff->kernel.kf;
+    }
+    /* empty-space skipping for this transfer function; a pre-integrated
+     * segment (the kernel chosen above) reads the front slice too: a brick
+     * stays visible where its neighbours' values may be */
+    sc_skip_rule rule = sc_skip_rule_for(ff->h[SC_INTEGRATE]);
+    if (rule != SC_SKIP_NONE) {
+        int grow = ff->kernel.kf.pre != NULL;
+        if ((rc = sc_accel_visibility(ctx, a, vol, &ff->f, ff->h[SC_CLASSIFY], rule, grow,
+                                      ff->nb)))
+            return rc;
+        ff->visible = a->visible;
     }
     if ((rc = sc_image_create(ctx, ff->f.inter_w, ff->f.inter_h, &ff->inter)))
         return rc;

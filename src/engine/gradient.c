@@ -3,6 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "engine/gradient.h"
+#include "resample/resample_common.h"
 #include "core/alloc.h"
 
 struct grad_job {
@@ -25,36 +26,22 @@ static void grad_worker(void *arg, int w, int nw)
 {
     struct grad_job *j = arg;
     const int64_t nx = j->n[0], ny = j->n[1], nz = j->n[2];
-    const int64_t st[3] = {1, nx, nx * ny};
-    const double slope = j->vol->slope;
+    /* the layout as a frame: the resamplers' central differences */
+    sc_frame fr;
+    memset(&fr, 0, sizeof fr);
+    fr.vol = j->vol;
+    for (int q = 0; q < 3; q++)
+        fr.n[q] = j->n[q];
+    fr.stride[0] = 1;
+    fr.stride[1] = nx;
+    fr.stride[2] = nx * ny;
     for (int64_t z = w; z < nz; z += nw)
         for (int64_t y = 0; y < ny; y++)
             for (int64_t x = 0; x < nx; x++) {
-                const int64_t pos[3] = {x, y, z}, i = x + st[1] * y + st[2] * z;
-                for (int q = 0; q < 3; q++) {
-                    /* sc_voxel_diff: central, one-sided at the edges, 0 on
-                     * an axis of length 1 */
-                    int64_t len = j->n[q], a, b;
-                    if (len < 2) {
-                        j->out[q][i] = 0;
-                        continue;
-                    }
-                    a = pos[q] > 0 ? pos[q] - 1 : 0;
-                    b = pos[q] < len - 1 ? pos[q] + 1 : len - 1;
-                    double g = (sc_stored(j->vol, i + (b - pos[q]) * st[q]) -
-                                sc_stored(j->vol, i + (a - pos[q]) * st[q])) *
-                               slope / (double)(b - a);
-                    j->out[q][i] = encode(g, j->unit);
-                }
+                const int64_t i = x + nx * (y + ny * z);
+                for (int q = 0; q < 3; q++)
+                    j->out[q][i] = encode(sc_voxel_diff(&fr, x, y, z, q), j->unit);
             }
-}
-
-static void pool_or_inline(sc_pool *pool, void (*fn)(void *, int, int), void *arg)
-{
-    if (pool)
-        sc_pool_run(pool, fn, arg);
-    else
-        fn(arg, 0, 1);
 }
 
 int sc_gradients_get(sc_context *ctx, sc_gradients *g, sc_pool *pool,
@@ -76,7 +63,7 @@ int sc_gradients_get(sc_context *ctx, sc_gradients *g, sc_pool *pool,
         scale = 1.0;
     struct grad_job job = {vol, {n[0], n[1], n[2]}, SC_GRAD_UNIT / scale,
                            {g->plane[0], g->plane[1], g->plane[2]}};
-    pool_or_inline(pool, grad_worker, &job);
+    sc_pool_run(pool, grad_worker, &job);
     g->data = vol->data;
     g->serial = vol->serial;
     g->type = vol->type;

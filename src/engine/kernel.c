@@ -55,30 +55,37 @@ sc_span_fn sc_kernel_get(sc_isa isa, int type, int resample, int mode)
     return tables[isa][type][resample][mode];
 }
 
-/* Premultiplied (α·r, α·g, α·b, α) at t = k/(N−1) for a sample standing
- * for `length`, with the ea integrator's opacity correction. */
-static void tabulate(const sc_handler *cls, float length, float *out)
+/* The classifier's transfer function at t = k/(SC_TF_TABLE−1): RGBA into
+ * out (4 × SC_TF_TABLE floats), from which every ea table is made. */
+static void sample_transfer(const sc_handler *cls, float *out)
 {
     enum { CHUNK = 256 };
-    float t[CHUNK], rgba[4 * CHUNK];
+    float t[CHUNK];
     for (int k0 = 0; k0 < SC_TF_TABLE; k0 += CHUNK) {
         int n = SC_TF_TABLE - k0 < CHUNK ? SC_TF_TABLE - k0 : CHUNK;
         for (int m = 0; m < n; m++)
             t[m] = (float)(k0 + m) / (float)(SC_TF_TABLE - 1);
-        cls->cls->transfer(cls, n, t, rgba);
-        for (int m = 0; m < n; m++) {
-            const float *c = rgba + 4 * m;
-            float *o = out + 4 * (size_t)(k0 + m);
-            float a1 = c[3], alpha;
-            if (!(a1 > 0.0f))
-                alpha = 0.0f;
-            else
-                alpha = a1 >= 1.0f ? 1.0f : -expm1f(length * log1pf(-a1));
-            o[0] = alpha * c[0];
-            o[1] = alpha * c[1];
-            o[2] = alpha * c[2];
-            o[3] = alpha;
-        }
+        cls->cls->transfer(cls, n, t, out + 4 * (size_t)k0);
+    }
+}
+
+/* Premultiplied (α·r, α·g, α·b, α) of the sampled transfer function for a
+ * sample standing for `length`, with the ea integrator's opacity
+ * correction. */
+static void tabulate(const float *rgba, float length, float *out)
+{
+    for (int k = 0; k < SC_TF_TABLE; k++) {
+        const float *c = rgba + 4 * (size_t)k;
+        float *o = out + 4 * (size_t)k;
+        float a1 = c[3], alpha;
+        if (!(a1 > 0.0f))
+            alpha = 0.0f;
+        else
+            alpha = a1 >= 1.0f ? 1.0f : -expm1f(length * log1pf(-a1));
+        o[0] = alpha * c[0];
+        o[1] = alpha * c[1];
+        o[2] = alpha * c[2];
+        o[3] = alpha;
     }
 }
 
@@ -122,7 +129,8 @@ int sc_kernel_wants_gradients(sc_handler *const h[SC_STAGE_COUNT], int need_grad
            h[SC_SHADE]->cls->fused == SC_FUSED_PHONG && h[SC_SHADE]->cls->fused_params;
 }
 
-int sc_kernel_preintegrated(sc_handler *const h[SC_STAGE_COUNT])
+/* Whether the integrator asks for pre-integrated ea (sc_fused_ea). */
+static int kernel_preintegrated(sc_handler *const h[SC_STAGE_COUNT])
 {
     const sc_handler *in = h[SC_INTEGRATE];
     sc_fused_params fp;
@@ -141,35 +149,22 @@ static double extinction(double a1)
     return tau > tau_max ? tau_max : tau;
 }
 
-int sc_pre_table_get(sc_pre_table *pt, const sc_handler *cls, double delta)
+int sc_pre_table_get(sc_pre_table *pt, const float *tf, double delta)
 {
-    enum { M = SC_TF_TABLE, N = SC_PRE_TABLE, CHUNK = 256 };
-    float t[CHUNK];
-    float *tf = sc_malloc(sizeof(float) * 4 * M);
-    if (!tf)
-        return -1;
-    for (int k0 = 0; k0 < M; k0 += CHUNK) {
-        int n = M - k0 < CHUNK ? M - k0 : CHUNK;
-        for (int m = 0; m < n; m++)
-            t[m] = (float)(k0 + m) / (float)(M - 1);
-        cls->cls->transfer(cls, n, t, tf + 4 * k0);
-    }
-    if (pt->table && pt->tf && pt->delta == delta &&
-        !memcmp(pt->tf, tf, sizeof(float) * 4 * M)) {
-        free(tf);
+    enum { M = SC_TF_TABLE, N = SC_PRE_TABLE };
+    const size_t tf_bytes = sizeof(float) * 4 * M;
+    if (pt->table && pt->tf && pt->delta == delta && !memcmp(pt->tf, tf, tf_bytes))
         return 0;            /* the same transfer function and length */
-    }
-    if (!pt->table && !(pt->table = sc_malloc(sizeof(float) * 4 * (size_t)N * N))) {
-        free(tf);
+    if (!pt->tf && !(pt->tf = sc_malloc(tf_bytes)))
         return -1;
-    }
-    free(pt->tf);
-    pt->tf = tf;
-    pt->delta = delta;
-    /* τ and the colour on the fine points */
+    if (!pt->table && !(pt->table = sc_malloc(sizeof(float) * 4 * (size_t)N * N)))
+        return -1;
+    /* τ on the fine points */
     double *tau = sc_malloc(sizeof(double) * M);
     if (!tau)
-        return -1;
+        return -1;           /* pt->tf unchanged: the old table stays its own */
+    memcpy(pt->tf, tf, tf_bytes);
+    pt->delta = delta;
     for (int k = 0; k < M; k++)
         tau[k] = extinction(tf[4 * k + 3]);
     for (int i = 0; i < N; i++)
@@ -279,7 +274,7 @@ int sc_kernel_setup(sc_kernel *k, sc_isa isa, const sc_frame *fr,
         } else if (need_grad || h[SC_SHADE]->cls->fused != SC_FUSED_UNLIT) {
             return 0;
         }
-        if (pre_cache && mode == SC_KM_EA && sc_kernel_preintegrated(h))
+        if (pre_cache && mode == SC_KM_EA && kernel_preintegrated(h))
             mode = SC_KM_EA_PRE;
     }
     if (fr->stride[0] != 1 || fr->stride[1] != fr->n[0] ||
@@ -303,15 +298,21 @@ int sc_kernel_setup(sc_kernel *k, sc_isa isa, const sc_frame *fr,
         /* the lengths of sc_slice_setup: delta, and half of it at the ends */
         float full = (float)fr->delta, half = (float)(0.5 * fr->delta);
         const int pre = mode == SC_KM_EA_PRE;
-        k->tables = sc_malloc(sizeof(float) * (8 * SC_TF_TABLE + SC_SPEC_TABLE));
+        /* the sampled transfer function, then the per-length tables
+         * (one sample per slice) and the specular table (lit) */
+        k->tables = sc_malloc(sizeof(float) * (12 * SC_TF_TABLE + SC_SPEC_TABLE));
         if (!k->tables)
             return -1;
+        float *rgba = k->tables + 8 * SC_TF_TABLE;
+        sample_transfer(h[SC_CLASSIFY], rgba);
         if (mode == SC_KM_EA_LIT)
             lit_setup(&k->kf, fr, h[SC_SHADE], grad, grad_scale,
-                      k->tables + 8 * SC_TF_TABLE);
+                      k->tables + 12 * SC_TF_TABLE);
         if (pre) {
+            /* one segment per pair of slices: the pre-integration table
+             * alone (the per-length tables stay unmade, unread) */
             const sc_factor *f = fr->factor;
-            if (sc_pre_table_get(pre_cache, h[SC_CLASSIFY], fr->delta))
+            if (sc_pre_table_get(pre_cache, rgba, fr->delta))
                 return -1;
             k->kf.pre = pre_cache->table;
             for (int q = 0; q < 2; q++) {
@@ -321,9 +322,10 @@ int sc_kernel_setup(sc_kernel *k, sc_isa isa, const sc_frame *fr,
             k->kf.z_first = f->z_first;
             k->kf.z_step = f->z_step;
             k->kf.nz = f->n[2];
+            return 1;
         }
-        tabulate(h[SC_CLASSIFY], full, k->tables);
-        tabulate(h[SC_CLASSIFY], half, k->tables + 4 * SC_TF_TABLE);
+        tabulate(rgba, full, k->tables);
+        tabulate(rgba, half, k->tables + 4 * SC_TF_TABLE);
         k->kf.full_length = full;
         if (mode == SC_KM_EA_LIT) {
             /* the t whose two table entries are not both transparent */

@@ -124,17 +124,16 @@ sc_span_fn sc_kernel_get(sc_isa isa, int type, int resample, int mode);
 typedef struct sc_kernel {
     sc_span_fn span;
     sc_kernel_frame kf;
-    float *tables;          /* owned: 2 × SC_TF_TABLE × 4 floats (ea), then
-                               SC_SPEC_TABLE floats (lit), then
-                               SC_PRE_TABLE² × 4 floats (pre-integrated) */
+    float *tables;          /* owned: 2 × SC_TF_TABLE × 4 floats (ea, the
+                               full and half length), the transfer function
+                               sampled (SC_TF_TABLE × 4), then SC_SPEC_TABLE
+                               floats (lit) */
 } sc_kernel;
 
 /* Whether the active handlers are lit ea that a kernel can run, so that
  * the engine should hand sc_kernel_setup the encoded gradients. */
 int sc_kernel_wants_gradients(sc_handler *const h[SC_STAGE_COUNT], int need_grad);
 
-/* Whether the integrator asks for pre-integrated ea (sc_fused_ea). */
-int sc_kernel_preintegrated(sc_handler *const h[SC_STAGE_COUNT]);
 
 /* The pre-integration table (kept by an engine across frames): for front
  * t = i/(N−1) and back t = j/(N−1), N = SC_PRE_TABLE, the premultiplied
@@ -149,8 +148,10 @@ typedef struct sc_pre_table {
     float *table;           /* SC_PRE_TABLE² × 4 floats */
 } sc_pre_table;
 
-/* Makes pt current for cls and delta; -1 when out of memory. */
-int sc_pre_table_get(sc_pre_table *pt, const sc_handler *classify, double delta);
+/* Makes pt current for the transfer function tf (RGBA at t =
+ * k/(SC_TF_TABLE−1), 4 × SC_TF_TABLE floats) and delta; -1 when out of
+ * memory. */
+int sc_pre_table_get(sc_pre_table *pt, const float *tf, double delta);
 void sc_pre_table_free(sc_pre_table *pt);
 
 /* Picks the fused kernel for the active handlers, by what their classes

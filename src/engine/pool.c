@@ -136,7 +136,7 @@ int sc_pool_size(const sc_pool *pool)
 
 void sc_pool_run(sc_pool *pool, sc_pool_fn fn, void *arg)
 {
-    if (pool->n == 1) {
+    if (!pool || pool->n == 1) {
         fn(arg, 0, 1);
         return;
     }

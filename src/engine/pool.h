@@ -12,7 +12,8 @@ typedef void (*sc_pool_fn)(void *arg, int worker, int nworkers);
 int sc_pool_create(sc_context *ctx, int nworkers, sc_pool **out);
 void sc_pool_destroy(sc_pool **pool);
 int sc_pool_size(const sc_pool *pool);
-/* Runs fn(arg, w, n) for w = 0..n-1 concurrently; returns when all end. */
+/* Runs fn(arg, w, n) for w = 0..n-1 concurrently; returns when all end.
+ * A NULL pool is the caller alone: fn(arg, 0, 1). */
 void sc_pool_run(sc_pool *pool, sc_pool_fn fn, void *arg);
 /* Inside a job: waits until every worker of the pool has arrived.  Spins
  * briefly, then yields (the machine may be oversubscribed). */
