@@ -16,12 +16,11 @@
 // budget off), one JSON line per drag on stdout.  DRAG_SECONDS (default 4) is
 // the length of a drag, SC_BRAIN the volume, CHROMIUM the browser.
 
-import { spawn } from 'node:child_process';
-import fs from 'node:fs';
 import os from 'node:os';
+import fs from 'node:fs';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { createRequire } from 'node:module';
+import { brainFolder, serve as serveData, launch, openLitBrain } from './brain-page.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const root = path.resolve(here, '../..');
@@ -30,22 +29,9 @@ const bin = path.resolve(args[0] && !/^\d+$/.test(args[0]) ? args.shift() : path
 const budgets = args.length ? args.map(Number) : [50, 0];
 const seconds = Number(process.env.DRAG_SECONDS || 4);
 const brain = process.env.SC_BRAIN || '/usr/share/mricron/templates/ch2.nii.gz';
-const { chromium } = createRequire(import.meta.url)('playwright-core');
 
-const data = fs.mkdtempSync(path.join(os.tmpdir(), 'sc-drag-'));
-const name = path.basename(brain);
-fs.copyFileSync(brain, path.join(data, name));
-
-function serve(budget) {
-  const server = spawn(bin, ['serve', '--port', '0', '--data', data, '--frame-budget', String(budget)],
-    { stdio: ['ignore', 'pipe', 'inherit'] });
-  const url = new Promise((resolve, reject) => {
-    let buf = '';
-    server.stdout.on('data', (d) => { buf += d; if (buf.includes('\n')) resolve(buf.split('\n')[0].trim()); });
-    server.on('exit', (c) => reject(new Error(`shearcast serve exited ${c}`)));
-  });
-  return { server, url };
-}
+const { data, name } = brainFolder(brain, 'sc-drag-');
+const serve = (budget) => serveData(bin, data, ['--frame-budget', String(budget)]);
 
 const median = (a) => { const s = [...a].sort((x, y) => x - y); return s.length ? s[s.length >> 1] : null; };
 const round = (x, d = 1) => (x === null || x === undefined ? null : Number(x.toFixed(d)));
@@ -84,24 +70,13 @@ async function drag(page, budget, n) {
   };
 }
 
-const browser = await chromium.launch({
-  executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
-  args: ['--headless', '--no-sandbox', '--disable-background-networking', '--disable-component-update',
-    '--no-first-run', '--disable-gpu', '--force-color-profile=srgb'],
-});
+const browser = await launch(['--disable-gpu']);
 try {
   for (const budget of budgets) {
     const { server, url } = serve(budget);
     try {
       const page = await (await browser.newContext({ viewport: { width: 1280, height: 800 }, deviceScaleFactor: 1 })).newPage();
-      await page.goto(await url);
-      await page.waitForFunction(() => window.shearcast?.hello);
-      await page.selectOption('#volume-select', name);
-      await page.click('#volume-open');
-      await page.waitForFunction(() => window.shearcast.volumeOpen);
-      await page.selectOption('select[data-stage="integrate"]', 'ea');
-      await page.selectOption('select[data-stage="shade"]', 'phong');
-      await page.selectOption('#tf-preset', 'mr-default');
+      await openLitBrain(page, await url, name);
       // Every frame's arrival (before decoding) and the first animation
       // frame after a still has been shown.
       await page.evaluate(() => {
