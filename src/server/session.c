@@ -758,8 +758,11 @@ static void render_frame(session *s, int quality, double wait_ms)
     double frame_ms;
 
     ro.timings = 1;
-    /* under MPI the ranks hold the volume, not its copies: no levels */
-    if (quality == FRAME_INTERACTIVE && s->frame_budget_ms > 0 && !s->srv->opt.mpi)
+    /* interactive frames under a budget choose their level; under MPI the
+     * ranks hold the volume, not its copies: no levels */
+    const int adaptive = quality == FRAME_INTERACTIVE && s->frame_budget_ms > 0 &&
+                         !s->srv->opt.mpi;
+    if (adaptive)
         level = s->lod;
     if (level > 0) {
         if (!s->lod_pipe[level] && !sc_pipeline_create(&ctx, &s->lod_pipe[level]))
@@ -811,7 +814,7 @@ static void render_frame(session *s, int quality, double wait_ms)
         return;
     }
     frame_ms = st.frame_ms + (double)(sc_now_ns() - t0) / 1e6;
-    if (quality == FRAME_INTERACTIVE && s->frame_budget_ms > 0 && !s->srv->opt.mpi)
+    if (adaptive)
         s->lod = sc_srv_lod_next(level, warm, frame_ms, s->frame_budget_ms, s->lod_ms);
     for (int i = 0; i < SC_STAGE_COUNT; i++) {
         char k[96];
