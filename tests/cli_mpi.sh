@@ -49,6 +49,8 @@ for n in 2 3; do
   for view in 0,0,0 89,0,0 20,70,0; do
     check_lit "ml37 $view ea phong" $n -- demo:marschner-lobb:37 "${SIZE[@]}" --view $view \
       --mode ea --shade phong
+    check_lit "ml37 $view ea phong gradient opacity" $n -- demo:marschner-lobb:37 "${SIZE[@]}" \
+      --view $view --mode ea --shade phong --set phong.gradient_lo=0.01 --set phong.gradient_hi=0.2
   done
 done
 for n in 1 2 3 4 6 9; do

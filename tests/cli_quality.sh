@@ -3,7 +3,8 @@
 # own ray caster at 1/16 voxel (--engine raycast --ray-step 0.0625), for
 # sharp transfer functions (a near-isosurface ramp 0.3 -> 0.45 and the
 # mr-default colour map) on the real brains ch2 and ch2bet (mricron-data),
-# at the lateral and an oblique view, unlit and lit, 128x128.  The threads
+# at the lateral and an oblique view, unlit and lit (and lit with gradient
+# opacity), 128x128.  The threads
 # engine at its defaults (ea.sampling=preintegrated) is checked against
 # floors set just under what it measured here, and against one sample per
 # slice (ea.sampling=slice, the paper's and VolPack's way): on the sharp
@@ -32,10 +33,10 @@ over16() {
 }
 ge() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a == "inf" || a + 0 >= b) }'; }
 
-# case: FILE VIEW TF SHADE MIN_DB (default sampling)
+# case: FILE VIEW TF SHADE MIN_DB [OPTION...] (default sampling)
 check() {
-  local f=$1 view=$2 tf=$3 shade=$4 min=$5 name="$1 $2 $3 $4"
-  local args=("$DIR/$f.nii.gz" --size 128x128 --view "$view" --mode ea --tf "$tf" --shade "$shade")
+  local f=$1 view=$2 tf=$3 shade=$4 min=$5 name="$1 $2 $3 $4${6:+ ${*:6}}"
+  local args=("$DIR/$f.nii.gz" --size 128x128 --view "$view" --mode ea --tf "$tf" --shade "$shade" "${@:6}")
   "$SC" render "${args[@]}" --engine raycast --ray-step 0.0625 -o ref.png 2>err.txt ||
     { bad "$name: raycast: $(cat err.txt)"; return; }
   "$SC" render "${args[@]}" -o pre.png 2>err.txt || { bad "$name: $(cat err.txt)"; return; }
@@ -59,6 +60,8 @@ for view in 90,0,0 45,30,0; do
   check ch2 $view mr-default none 46
   check ch2bet $view mr-default phong 28
   check ch2 $view ramp:0.3,0.45,1 phong 32
+  # gradient opacity: a translucent head whose boundaries stand out
+  check ch2 $view ramp:0.15,0.9,0.2 phong 42 --set phong.gradient_hi=0.1
 done
 [ $fail = 0 ] && echo "quality: all cases at or above their floors"
 exit $fail

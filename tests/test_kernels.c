@@ -117,6 +117,32 @@ static void by_declaration(const sc_volume *vol, const char *mode, const char *c
     sc_pipeline_destroy(&p);
 }
 
+/* Gradient opacity (phong.gradient_lo/hi) in the lit kernel: within the
+ * lit kernel's few levels of the handlers, and visibly not the picture
+ * without it (plain: the lit image without gradient opacity). */
+static void gradient_opacity(const sc_volume *vol, sc_pipeline *p, const sc_image *plain)
+{
+    sc_context ctx = {0};
+    sc_image *img = NULL, *generic = NULL;
+    TU_OK(&ctx, sc_pipeline_set(&ctx, p, "phong.gradient_lo", "0.01"));
+    TU_OK(&ctx, sc_pipeline_set(&ctx, p, "phong.gradient_hi", "0.2"));
+    TU_OK(&ctx, sc_pipeline_commit(&ctx, p));
+    TU_CHECK(render(vol, p, 0, &img), "ea with gradient opacity: no kernel");
+    TU_CHECK(!render(vol, p, 1, &generic), "gradient opacity --generic: a kernel ran");
+    tu_diff d = tu_image_diff(img, generic, 16, NULL);
+    TU_CHECK(d.max_diff <= 3 && d.psnr >= 50.0, "gradient opacity: the lit kernel is %d "
+             "levels (PSNR %.1f) from the handlers, more than 3 (50 dB)", d.max_diff, d.psnr);
+    tu_diff off = tu_image_diff(img, plain, 16, NULL);
+    TU_CHECK(off.max_diff >= 32, "gradient opacity changed the image by only %d levels",
+             off.max_diff);
+    printf("kernels: gradient opacity kernel vs handlers: max %d levels, PSNR %.1f dB "
+           "(%d levels from the image without it)\n", d.max_diff, d.psnr, off.max_diff);
+    TU_OK(&ctx, sc_pipeline_set(&ctx, p, "phong.gradient_hi", "0"));
+    TU_OK(&ctx, sc_pipeline_commit(&ctx, p));
+    sc_image_destroy(&img);
+    sc_image_destroy(&generic);
+}
+
 /* A lit ea frame gets the lit kernel (phong declares SC_FUSED_PHONG),
  * within a few levels of the handlers (the kernel reads 16-bit gradients
  * and a tabulated specular term); --generic runs the handlers, and an
@@ -141,6 +167,7 @@ static void lit(const sc_volume *vol)
                      d.max_diff, d.psnr);
             printf("kernels: lit ea kernel vs handlers: max %d levels, PSNR %.1f dB\n",
                    d.max_diff, d.psnr);
+            gradient_opacity(vol, p, img);
             sc_handler *h = sc_pipeline_active(p, SC_SHADE);
             const sc_handler_class *builtin = h->cls;
             sc_handler_class third = *builtin;

@@ -142,6 +142,11 @@ typedef struct sc_fused_phong {
     float ambient, diffuse, specular, shininess;
     float l[3], hv[3];
     int two_sided;
+    /* gradient opacity (shade/phong): where gradient_opacity, a sample's α
+     * becomes 1 − (1 − α)^go with go = clamp((|e|·gnorm − gradient_lo)·
+     * gradient_k, 0, 1) (|e| 0 where there is no gradient) */
+    int gradient_opacity;
+    float gradient_lo, gradient_k, gnorm;
 } sc_fused_phong;
 
 /* How SC_FUSED_EA integrates between slices: preintegrated, each pair of

@@ -231,10 +231,14 @@ static void lit_setup(sc_kernel_frame *kf, const sc_frame *fr, const sc_handler 
     kf->ambient = fp.phong.ambient;
     kf->diffuse = fp.phong.diffuse;
     kf->two_sided = fp.phong.two_sided;
+    kf->gop = fp.phong.gradient_opacity;
+    kf->go_lo = fp.phong.gradient_lo;
+    kf->go_k = fp.phong.gradient_k;
     /* the shader's 1e-20 on |e|², in the encoded units (SC_GRAD_UNIT /
      * scale per value unit per index) */
     double u = SC_GRAD_UNIT / grad_scale;
     kf->tiny = (float)(1e-20 * u * u);
+    kf->go_norm = (float)(fp.phong.gnorm / u);
     for (int k = 0; k < SC_SPEC_TABLE; k++) {
         float nh = (float)k / (float)(SC_SPEC_TABLE - 1);
         float v = k ? fp.phong.specular * powf(nh, fp.phong.shininess) : 0.0f;

@@ -36,6 +36,9 @@ typedef struct sc_kernel_frame {
     const float *spec;      /* specular·nh^shininess at nh = k/(SC_SPEC_TABLE−1) */
     float t_vis[2];         /* t outside [t_vis[0], t_vis[1]] reads only
                                transparent table entries: no light needed */
+    int gop;                /* gradient opacity on (sc_fused_phong) */
+    float go_lo, go_k;      /* its ramp: go = clamp((|e|·go_norm − go_lo)·go_k, 0, 1) */
+    float go_norm;          /* gnorm per encoded unit of |e| */
     /* pre-integrated (EA_PRE): */
     const float *pre;       /* sc_pre_table.table: segment (i, j) at 4·(N·i + j) */
     double shear[2], trans[2];   /* the factorization's slice offsets */

@@ -123,17 +123,27 @@ static inline __attribute__((always_inline)) float k_spec(const sc_kernel_frame 
     return kf->spec[j] + ws * (kf->spec[j + 1] - kf->spec[j]);
 }
 
+/* The gradient opacity at |e| = mag (encoded units; 0: no gradient). */
+static inline __attribute__((always_inline)) float k_gop(const sc_kernel_frame *kf, float mag)
+{
+    float go = (mag * kf->go_norm - kf->go_lo) * kf->go_k;
+    go = go > 0.0f ? go : 0.0f;
+    return go < 1.0f ? go : 1.0f;
+}
+
 /* Phong of one sample from its gradient g (encoded units): the light
- * factor ambient + diffuse·max(n·l, 0) and the specular term (shade/phong's
- * order of operations; the vector loop below does the same per lane). */
+ * factor ambient + diffuse·max(n·l, 0), the specular term and the
+ * gradient opacity (shade/phong's order of operations; the vector loop
+ * below does the same per lane). */
 static inline __attribute__((always_inline)) void
-k_phong(const sc_kernel_frame *kf, const float g[3], float *light, float *spec)
+k_phong(const sc_kernel_frame *kf, const float g[3], float *light, float *spec, float *gop)
 {
     const float len2 = kf->gd[0] * (g[0] * g[0]) + kf->gd[1] * (g[1] * g[1]) +
                        kf->gd[2] * (g[2] * g[2]);
-    float nl = 1.0f, h = 1.0f;
+    float nl = 1.0f, h = 1.0f, mag = 0.0f;
     if (len2 > kf->tiny) {
-        const float inv = -1.0f / sqrtf(len2);
+        mag = sqrtf(len2);
+        const float inv = -1.0f / mag;
         nl = (g[0] * kf->l[0] + g[1] * kf->l[1] + g[2] * kf->l[2]) * inv;
         h = (g[0] * kf->hv[0] + g[1] * kf->hv[1] + g[2] * kf->hv[2]) * inv;
         if (kf->two_sided) {
@@ -143,6 +153,7 @@ k_phong(const sc_kernel_frame *kf, const float g[3], float *light, float *spec)
     }
     *light = kf->ambient + kf->diffuse * (nl > 0.0f ? nl : 0.0f);
     *spec = h > 0.0f ? k_spec(kf, h) : 0.0f;
+    *gop = kf->gop ? k_gop(kf, mag) : 1.0f;
 }
 
 #define K_INLINE static inline __attribute__((always_inline))
@@ -187,11 +198,11 @@ K_INLINE float k_sample(const sc_kernel_frame *kf, int type, const k_rows *r, in
     return sc_window_apply(&kf->win, v);
 }
 
-/* Lit: the light factor and specular term of the sample reading voxel x
- * of r (indices clamped), 1 and 0 where its t reads only transparent
- * table entries. */
+/* Lit: the light factor, specular term and gradient opacity of the
+ * sample reading voxel x of r (indices clamped), 1, 0 and 1 where its t
+ * reads only transparent table entries. */
 K_INLINE void k_light(const sc_kernel_frame *kf, const k_rows *r, int64_t x, float t,
-                      int bilinear, float *light, float *spec)
+                      int bilinear, float *light, float *spec, float *gop)
 {
     const int64_t nx = kf->n0, x0 = sc_clamp_i64(x, 0, nx - 1);
     const int64_t x1 = sc_clamp_i64(x + 1, 0, nx - 1);
@@ -199,6 +210,7 @@ K_INLINE void k_light(const sc_kernel_frame *kf, const k_rows *r, int64_t x, flo
     if (!(t >= kf->t_vis[0] && t <= kf->t_vis[1])) {
         *light = 1.0f;
         *spec = 0.0f;
+        *gop = 1.0f;
         return;
     }
     for (int c = 0; c < 3; c++) {
@@ -211,7 +223,7 @@ K_INLINE void k_light(const sc_kernel_frame *kf, const k_rows *r, int64_t x, flo
             g[c] = top + r->wy * (bot - top);
         }
     }
-    k_phong(kf, g, light, spec);
+    k_phong(kf, g, light, spec, gop);
 }
 
 #if VW > 0
@@ -244,10 +256,10 @@ K_INLINE k_vf k_vsample(const sc_kernel_frame *kf, int type, const k_rows *r, in
     return (k_vf)(((k_vi)xx & lt) | ((k_vi)vone & ~lt));
 }
 
-/* k_light for VW samples (no clamping), into light[0..VW) and spec[0..VW):
- * the same operations per lane. */
+/* k_light for VW samples (no clamping), into light[0..VW), spec[0..VW)
+ * and gop[0..VW): the same operations per lane. */
 K_INLINE void k_vlight(const sc_kernel_frame *kf, const k_rows *r, int64_t x, k_vf t,
-                       int bilinear, float *light_out, float *spec_out)
+                       int bilinear, float *light_out, float *spec_out, float *gop_out)
 {
     const k_vf vzero = {0}, vone = vzero + 1.0f;
     const k_vf vwx = vzero + r->wx, vwy = vzero + r->wy;
@@ -255,6 +267,7 @@ K_INLINE void k_vlight(const sc_kernel_frame *kf, const k_rows *r, int64_t x, k_
     if (!K_ANY((t >= vzero + kf->t_vis[0]) & (t <= vzero + kf->t_vis[1]))) {
         memcpy(light_out, &vone, sizeof vone);
         memcpy(spec_out, &vzero, sizeof vzero);
+        memcpy(gop_out, &vone, sizeof vone);
         return;
     }
     /* the gradient resampled as the value is */
@@ -276,7 +289,8 @@ K_INLINE void k_vlight(const sc_kernel_frame *kf, const k_rows *r, int64_t x, k_
     k_vi has = len2 > vzero + kf->tiny;
     /* lanes without a gradient divide 1 by sqrt(1) */
     k_vf safe = (k_vf)(((k_vi)len2 & has) | ((k_vi)vone & ~has));
-    k_vf inv = (vzero - 1.0f) / K_SQRT(safe);
+    k_vf mag = K_SQRT(safe);
+    k_vf inv = (vzero - 1.0f) / mag;
     k_vf nl = (g[0] * kf->l[0] + g[1] * kf->l[1] + g[2] * kf->l[2]) * inv;
     k_vf h = (g[0] * kf->hv[0] + g[1] * kf->hv[1] + g[2] * kf->hv[2]) * inv;
     if (kf->two_sided) {
@@ -300,15 +314,27 @@ K_INLINE void k_vlight(const sc_kernel_frame *kf, const k_rows *r, int64_t x, k_
     k_vf spec = (k_vf)((k_vi)(s0 + ws * (s1 - s0)) & hpos);
     memcpy(light_out, &light, sizeof light);
     memcpy(spec_out, &spec, sizeof spec);
+    if (kf->gop) {
+        /* k_gop per lane, |e| 0 where there is no gradient */
+        mag = (k_vf)((k_vi)mag & has);
+        k_vf go = (mag * kf->go_norm - kf->go_lo) * kf->go_k;
+        k_vi gpos = go > vzero;
+        go = (k_vf)((k_vi)go & gpos);
+        k_vi glt = go < vone;
+        go = (k_vf)(((k_vi)go & glt) | ((k_vi)vone & ~glt));
+        memcpy(gop_out, &go, sizeof go);
+    } else {
+        memcpy(gop_out, &vone, sizeof vone);
+    }
 }
 #endif
 
-/* Integrates cn samples of t (pre: fb, the front t; lit: lb, hb, the
- * light and the specular term) into the pixels ac, as the integrate
- * handlers do. */
+/* Integrates cn samples of t (pre: fb, the front t; lit: lb, hb, gb, the
+ * light, the specular term and the gradient opacity) into the pixels ac,
+ * as the integrate handlers do. */
 K_INLINE void k_composite(const sc_kernel_frame *kf, int mode, int cn, const float *tb,
                           const float *fb, const float *lb, const float *hb,
-                          float length, float *ac)
+                          const float *gb, float length, float *ac)
 {
     /* ea: the table for this sample length */
     const float *tab = length < kf->full_length ? kf->table[1] : kf->table[0];
@@ -375,6 +401,17 @@ K_INLINE void k_composite(const sc_kernel_frame *kf, int mode, int cn, const flo
             /* lit: premultiplied colour·light + α·specular */
             const int lit = mode == SC_KM_EA_LIT;
             const float light = lit ? lb[m] : 1.0f, spec = lit ? hb[m] : 0.0f;
+            /* gradient opacity: α_L (the table's, for this length) becomes
+             * 1 − (1 − α_L)^go, the colour scaled with it; go 0 adds
+             * nothing */
+            float gs = 1.0f, ga = 0.0f;
+            if (lit && kf->gop && gb[m] < 1.0f) {
+                const float a = q[3] + w * (q[7] - q[3]);
+                if (!(gb[m] > 0.0f) || !(a > 0.0f))
+                    continue;
+                ga = -expm1f(gb[m] * log1pf(-a));
+                gs = ga / a;
+            }
 #if VW > 0
             /* one pixel's RGBA as a 4-vector: the same operations */
             typedef float v4 __attribute__((vector_size(16)));
@@ -388,6 +425,10 @@ K_INLINE void k_composite(const sc_kernel_frame *kf, int mode, int cn, const flo
                 const float a = c[3];
                 c = c * light + a * spec;
                 c[3] = a;
+                if (gs != 1.0f) {
+                    c = c * gs;
+                    c[3] = ga;
+                }
             }
             pv += g * c;
             memcpy(p, &pv, 16);
@@ -399,6 +440,12 @@ K_INLINE void k_composite(const sc_kernel_frame *kf, int mode, int cn, const flo
                 c0 = c0 * light + s;
                 c1 = c1 * light + s;
                 c2 = c2 * light + s;
+                if (gs != 1.0f) {
+                    c0 *= gs;
+                    c1 *= gs;
+                    c2 *= gs;
+                    c3 = ga;
+                }
             }
             p[0] += g * c0;
             p[1] += g * c1;
@@ -437,8 +484,9 @@ K_INLINE void k_body(const sc_kernel_frame *kf, const sc_span *sp, float length,
     const int bilinear = res == SC_KR_BILINEAR;
     const int lit = mode == SC_KM_EA_LIT, pre = mode == SC_KM_EA_PRE;
     /* room for a last vector past the span; fb: pre's front t; lb, hb:
-     * lit's light factor and specular term */
+     * lit's light factor, specular term and gradient opacity */
     float tb[K_CHUNK + 16], fb[K_CHUNK + 16], lb[K_CHUNK + 16], hb[K_CHUNK + 16];
+    float gb[K_CHUNK + 16];
     const k_rows r = k_rows_at(kf->n0, kf->n1, sp->z, sp->yi, sp->xi, sp->wx, sp->wy, bilinear);
     k_rows fr = r;
     if (pre && !k_front(kf, sp, bilinear, &fr))
@@ -466,7 +514,7 @@ K_INLINE void k_body(const sc_kernel_frame *kf, const sc_span *sp, float length,
                     memcpy(fb + m, &ft, sizeof ft);
                 }
                 if (lit)
-                    k_vlight(kf, &r, xb + m, t, bilinear, lb + m, hb + m);
+                    k_vlight(kf, &r, xb + m, t, bilinear, lb + m, hb + m, gb + m);
             }
 #endif
         for (; m < cn; m++) {
@@ -474,9 +522,9 @@ K_INLINE void k_body(const sc_kernel_frame *kf, const sc_span *sp, float length,
             if (pre)
                 fb[m] = k_sample(kf, type, &fr, fxb + m, bilinear);
             if (lit)
-                k_light(kf, &r, xb + m, tb[m], bilinear, lb + m, hb + m);
+                k_light(kf, &r, xb + m, tb[m], bilinear, lb + m, hb + m, gb + m);
         }
-        k_composite(kf, mode, cn, tb, fb, lb, hb, length, acc + 4 * (size_t)m0);
+        k_composite(kf, mode, cn, tb, fb, lb, hb, gb, length, acc + 4 * (size_t)m0);
     }
 }
 

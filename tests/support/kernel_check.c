@@ -87,6 +87,12 @@ int sc_check_kernels(int trials, int *compared_out, FILE *log)
                         kf.tiny = trial % 3 ? 1e4f : 0.0f;
                         kf.two_sided = trial % 2;
                         kf.spec = spec;
+                        /* gradient opacity on a third of the trials, with
+                         * lanes below, inside and above its ramp */
+                        kf.gop = trial % 3 == 1;
+                        kf.go_lo = 0.1f;
+                        kf.go_k = 2.5f;
+                        kf.go_norm = 1.0f / 20000.0f;
                         /* pre-integrated: a shear whose front slice is up
                          * to a voxel off, either direction */
                         kf.pre = pre;
