@@ -50,6 +50,14 @@ static void print_text(const char *path, const sc_volume *v)
            (double)bytes / 1048576.0);
     printf("orientation: %s\n", v->orientation[0] ? v->orientation
                                                   : "unknown");
+    if (v->has_patient) {
+        const double *m = v->to_patient;
+        for (int r = 0; r < 3; r++)
+            printf("%s [%.10g %.10g %.10g %.10g]\n", r ? "           " : "to patient:",
+                   m[4 * r], m[4 * r + 1], m[4 * r + 2], m[4 * r + 3]);
+    } else {
+        printf("to patient:  none (voxel space)\n");
+    }
 }
 
 int cli_info(int argc, char **argv)

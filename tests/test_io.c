@@ -51,6 +51,15 @@ typedef struct nii {
 enum { DT_U8 = 2, DT_I16 = 4, DT_I32 = 8, DT_F32 = 16, DT_C64 = 32,
        DT_F64 = 64, DT_RGB = 128, DT_I8 = 256, DT_U16 = 512 };
 
+/* Two 3x4 transforms equal element by element (-0 == 0). */
+static int mat_eq(const double *a, const double *b)
+{
+    for (int i = 0; i < 12; i++)
+        if (a[i] != b[i])
+            return 0;
+    return 1;
+}
+
 static int nifti_code(sc_dtype t)
 {
     static const int codes[] = {DT_U8, DT_I8, DT_U16, DT_I16,
@@ -313,6 +322,25 @@ static void test_nifti_features(void)
     if ((v = load_ok(p, NULL))) {
         CHECK(strcmp(v->orientation, "LPS") == 0, "orientation '%s', "
               "expected LPS", v->orientation);
+        /* the sform is the voxel-to-patient transform, as written */
+        static const double lps[12] = {-1, 0, 0, 0, 0, -1, 0, 0, 0, 0, 1, 0};
+        CHECK(v->has_patient && mat_eq(v->to_patient, lps),
+              "lps.nii: to_patient [%g %g %g %g / %g %g %g %g / %g %g %g %g], "
+              "expected the sform diag(-1,-1,1)", v->to_patient[0], v->to_patient[1],
+              v->to_patient[2], v->to_patient[3], v->to_patient[4], v->to_patient[5],
+              v->to_patient[6], v->to_patient[7], v->to_patient[8], v->to_patient[9],
+              v->to_patient[10], v->to_patient[11]);
+        sc_volume_destroy(&v);
+    }
+    /* no sform, no qform: voxel space */
+    s.sform = 0;
+    p = write_nifti("noform.nii", &s, SC_U8, 0);
+    if ((v = load_ok(p, NULL))) {
+        double m[12];
+        CHECK(!v->has_patient && !sc_volume_patient(v, m) && m[0] == v->spacing[0] &&
+              m[5] == v->spacing[1] && m[10] == v->spacing[2] && m[3] == 0.0,
+              "noform.nii: has_patient %d, expected voxel space diag(spacing)",
+              v->has_patient);
         sc_volume_destroy(&v);
     }
 

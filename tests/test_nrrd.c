@@ -25,6 +25,15 @@
 
 /* ---- NRRD ---------------------------------------------------------- */
 
+/* Two 3x4 transforms equal element by element (-0 == 0). */
+static int mat_eq(const double *a, const double *b)
+{
+    for (int i = 0; i < 12; i++)
+        if (a[i] != b[i])
+            return 0;
+    return 1;
+}
+
 static const char *nrrd_type_name(sc_dtype t)
 {
     static const char *names[] = {"uint8", "int8", "uint16", "int16",
@@ -131,6 +140,29 @@ static void test_nrrd_layouts(void)
         check_spacing("dirs", v, 0.5, 2.0, 1.0);
         CHECK(strcmp(v->orientation, "RPI") == 0, "dirs: orientation "
               "'%s', expected RPI", v->orientation);
+        static const double ras[12] = {0.5, 0, 0, 0, 0, -2, 0.6, 0, 0, 0, -0.8, 0};
+        CHECK(v->has_patient && mat_eq(v->to_patient, ras),
+              "dirs: to_patient row 2 [%g %g %g %g], expected the directions as columns",
+              v->to_patient[4], v->to_patient[5], v->to_patient[6], v->to_patient[7]);
+        sc_volume_destroy(&v);
+    }
+    /* LPS directions and origin turn to RAS: x and y negated */
+    p = write_nrrd("lps.nrrd",
+                   "NRRD0005\ntype: short\ndimension: 3\nsizes: 4 3 2\n"
+                   "space: left-posterior-superior\n"
+                   "space directions: (2,0,0) (0,3,0) (0,0,4)\n"
+                   "space origin: (10,20,30)\n"
+                   "endian: little\nencoding: raw\n\n",
+                   data, 48, 0);
+    if ((v = load_ok(p, NULL))) {
+        static const double ras[12] = {-2, 0, 0, -10, 0, -3, 0, -20, 0, 0, 4, 30};
+        CHECK(strcmp(v->orientation, "LPS") == 0, "lps: orientation '%s'", v->orientation);
+        CHECK(v->has_patient && mat_eq(v->to_patient, ras),
+              "lps: to_patient [%g %g %g %g / %g %g %g %g / %g %g %g %g], expected "
+              "diag(-2,-3,4) origin (-10,-20,30)", v->to_patient[0], v->to_patient[1],
+              v->to_patient[2], v->to_patient[3], v->to_patient[4], v->to_patient[5],
+              v->to_patient[6], v->to_patient[7], v->to_patient[8], v->to_patient[9],
+              v->to_patient[10], v->to_patient[11]);
         sc_volume_destroy(&v);
     }
     /* 2-D and 4-D with a leading axis of 1 */

@@ -40,6 +40,18 @@ typedef struct sc_volume {
     double vmin, vmax;     /* range of the data values (finite voxels) */
     void *data;            /* owned: dim[0]*dim[1]*dim[2] elements of type */
     char orientation[4];   /* e.g. "RAS" from sform/qform; "" when unknown */
+    /* Patient space (RAS millimetres: +x towards the patient's right, +y
+     * anterior, +z superior, as NIfTI and 3D Slicer): the voxel at index
+     * (i, j, k) has its centre at
+     *   p_r = to_patient[4r]·i + to_patient[4r+1]·j + to_patient[4r+2]·k
+     *         + to_patient[4r+3]      (r = 0, 1, 2: a row-major 3×4)
+     * from the file (NIfTI sform when sform_code > 0, else qform when
+     * qform_code > 0; NRRD space directions and origin; DICOM position and
+     * orientation), finite and with an invertible 3×3 part.  has_patient
+     * 0: the file has none and to_patient is not read (the renderer works
+     * in voxel space; sc_volume_patient gives diag(spacing) then). */
+    double to_patient[12];
+    int has_patient;
     char format[16];       /* "nifti1", "nifti2", "nrrd", "den", "raw", "demo" */
     uint64_t serial;       /* unique per volume made in this process
                               (sc_volume_create, the MPI loaders; 0 for a
@@ -76,6 +88,11 @@ size_t sc_volume_bytes(const sc_volume *vol);
 
 /* Data value (scaled) of voxel (i,j,k); no bounds check. */
 double sc_volume_value(const sc_volume *vol, int64_t i, int64_t j, int64_t k);
+
+/* The voxel-to-patient matrix of vol (row-major 3×4, as to_patient):
+ * the file's when has_patient, else diag(spacing) with origin 0.
+ * Returns has_patient. */
+int sc_volume_patient(const sc_volume *vol, double m[12]);
 
 /* Recomputes vmin/vmax over the finite data values. */
 void sc_volume_update_range(sc_volume *vol);

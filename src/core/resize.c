@@ -22,6 +22,11 @@ int sc_volume_resize(sc_context *ctx, const sc_volume *vol,
     r->inter = vol->inter;
     memcpy(r->orientation, vol->orientation, sizeof r->orientation);
     memcpy(r->format, vol->format, sizeof r->format);
+    /* voxel i' is at old index i'·scale (the same corners) */
+    r->has_patient = vol->has_patient;
+    for (int q = 0; q < 12; q++)
+        r->to_patient[q] = vol->to_patient[q] *
+                           (q % 4 < 3 ? r->spacing[q % 4] / vol->spacing[q % 4] : 1.0);
     const int64_t nx = vol->dim[0], ny = vol->dim[1], nz = vol->dim[2];
     int is_int = vol->type != SC_F32 && vol->type != SC_F64;
 #define V(a, b, c) sc_stored(vol, (a) + nx * ((b) + ny * (c)))
@@ -73,6 +78,16 @@ int sc_volume_downsample(sc_context *ctx, const sc_volume *vol, size_t max_bytes
     r->inter = vol->inter;
     memcpy(r->orientation, vol->orientation, sizeof r->orientation);
     memcpy(r->format, vol->format, sizeof r->format);
+    /* voxel k' averages old 2k' and 2k'+1: its centre is old index
+     * 2k' + 0.5 (a 1-voxel axis keeps its index) */
+    r->has_patient = vol->has_patient;
+    memcpy(r->to_patient, vol->to_patient, sizeof r->to_patient);
+    for (int row = 0; row < 3; row++)
+        for (int a = 0; a < 3; a++)
+            if (vol->dim[a] > 1) {
+                r->to_patient[4 * row + 3] += 0.5 * vol->to_patient[4 * row + a];
+                r->to_patient[4 * row + a] *= 2.0;
+            }
     const int64_t nx = vol->dim[0], ny = vol->dim[1], nz = vol->dim[2];
     const int is_int = vol->type != SC_F32 && vol->type != SC_F64;
     SC_FOR_EACH_TYPE(vol->type, T, {

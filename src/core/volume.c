@@ -130,6 +130,18 @@ double sc_volume_value(const sc_volume *vol, int64_t i, int64_t j, int64_t k)
     return sc_stored(vol, idx) * vol->slope + vol->inter;
 }
 
+int sc_volume_patient(const sc_volume *vol, double m[12])
+{
+    if (vol->has_patient) {
+        memcpy(m, vol->to_patient, 12 * sizeof *m);
+        return 1;
+    }
+    memset(m, 0, 12 * sizeof *m);
+    for (int r = 0; r < 3; r++)
+        m[4 * r + r] = vol->spacing[r];
+    return 0;
+}
+
 void sc_volume_update_range(sc_volume *vol)
 {
     int64_t n = sc_volume_voxels(vol);
@@ -175,6 +187,20 @@ int sc_volume_validate(sc_context *ctx, const sc_volume *vol)
     /* finite slope and intercept can still take finite voxels out of the
      * doubles (NIfTI scl_slope 9e307 on int8 data): the range, the
      * histogram and the classifiers need finite values */
+    if (vol->has_patient) {
+        const double *m = vol->to_patient;
+        for (int i = 0; i < 12; i++)
+            if (!isfinite(m[i]))
+                return sc_error(ctx, SC_EFORMAT, "voxel-to-patient transform: "
+                                "element (%d,%d) is %g, expected finite", i / 4 + 1,
+                                i % 4 + 1, m[i]);
+        double det = m[0] * (m[5] * m[10] - m[6] * m[9]) -
+                     m[1] * (m[4] * m[10] - m[6] * m[8]) +
+                     m[2] * (m[4] * m[9] - m[5] * m[8]);
+        if (!(fabs(det) > 1e-12))
+            return sc_error(ctx, SC_EFORMAT, "voxel-to-patient transform: "
+                            "determinant %g, expected an invertible 3x3 part", det);
+    }
     if (!isfinite(vol->vmin) || !isfinite(vol->vmax))
         return sc_error(ctx, SC_EFORMAT,
                         "scale slope=%g, intercept=%g: the data values overflow "

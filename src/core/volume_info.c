@@ -24,6 +24,19 @@ int sc_volume_info_json(sc_context *ctx, const sc_volume *v, const char *name,
                   v->slope, "inter", v->inter, "bytes", (json_int_t)bytes,
                   "mib", (double)bytes / 1048576.0, "orientation",
                   v->orientation);
+    if (o) {
+        /* voxel index to RAS millimetres, rows of a 3x4; null: voxel space */
+        json_t *m = v->has_patient ? json_array() : json_null();
+        for (int r = 0; v->has_patient && m && r < 3; r++)
+            json_array_append_new(m, json_pack("[f,f,f,f]", v->to_patient[4 * r],
+                                               v->to_patient[4 * r + 1],
+                                               v->to_patient[4 * r + 2],
+                                               v->to_patient[4 * r + 3]));
+        if (json_object_set_new(o, "to_patient", m)) {
+            json_decref(o);
+            o = NULL;
+        }
+    }
     if (!o)
         return sc_error(ctx, SC_ENOMEM, "volume info: cannot build the JSON "
                         "object (the name is not UTF-8, or out of memory)");

@@ -35,6 +35,8 @@
         (to)->vmax = (from)->vmax;                                            \
         memcpy((to)->orientation, (from)->orientation, sizeof (to)->orientation); \
         memcpy((to)->format, (from)->format, sizeof (to)->format);            \
+        memcpy((to)->to_patient, (from)->to_patient, sizeof (to)->to_patient); \
+        (to)->has_patient = (from)->has_patient;                              \
     } while (0)
 
 void sc_mpi_header_of(const sc_volume *v, sc_mpi_header *h)

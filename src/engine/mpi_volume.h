@@ -16,6 +16,8 @@ typedef struct sc_mpi_header {
     int type;
     double spacing[3], slope, inter, vmin, vmax;
     char orientation[4], format[16];
+    double to_patient[12];
+    int has_patient;
 } sc_mpi_header;
 
 void sc_mpi_header_of(const sc_volume *v, sc_mpi_header *h);

@@ -202,8 +202,13 @@ static char orient_letter(int code)
     }
 }
 
-static void set_orientation(const nifti_image *nim, char out[4])
+/* The orientation code and the voxel-to-patient transform (NIfTI's
+ * sform when sform_code > 0, else its qform when qform_code > 0 — niftilib
+ * has made qto_xyz from the quaternion, qfac and offsets; both map to RAS
+ * millimetres as sc_volume's to_patient does). */
+static void set_orientation(const nifti_image *nim, sc_volume *vol)
 {
+    char *out = vol->orientation;
     const nifti_dmat44 *m = NULL;
     int c[3] = {0, 0, 0};
     out[0] = '\0';
@@ -217,6 +222,10 @@ static void set_orientation(const nifti_image *nim, char out[4])
         for (int k = 0; k < 4; k++)
             if (!isfinite(m->m[r][k]))
                 return;
+    for (int r = 0; r < 3; r++)
+        for (int k = 0; k < 4; k++)
+            vol->to_patient[4 * r + k] = m->m[r][k];
+    vol->has_patient = 1;
     nifti_dmat44_to_orientation(*m, &c[0], &c[1], &c[2]);
     for (int a = 0; a < 3; a++) {
         char l = orient_letter(c[a]);
@@ -463,7 +472,7 @@ static void fill_header(const hdr *h, const nifti_image *nim, sc_volume *vol)
         vol->slope = 1.0;
         vol->inter = 0.0;
     }
-    set_orientation(nim, vol->orientation);
+    set_orientation(nim, vol);
     snprintf(vol->format, sizeof vol->format, "nifti%d", h->version);
 }
 

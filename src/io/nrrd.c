@@ -762,6 +762,24 @@ static char dir_letter(int space, const double v[3])
     return v[c] > 0 ? pos[s][c] : neg[s][c];
 }
 
+/* The voxel-to-patient transform from the space directions and the space
+ * origin (absent: 0), turned from the file's space to RAS (a named space
+ * whose directions dir_letter has read). */
+static void set_patient(const Nrrd *n, const unsigned ax[3], sc_volume *vol)
+{
+    /* RAS, LAS, LPS: the signs that take x and y to RAS */
+    const double sx = n->space == nrrdSpaceRightAnteriorSuperior ? 1.0 : -1.0;
+    const double sy = n->space == nrrdSpaceLeftPosteriorSuperior ? -1.0 : 1.0;
+    const double sign[3] = {sx, sy, 1.0};
+    for (int r = 0; r < 3; r++) {
+        double t = n->spaceOrigin[r];
+        for (int a = 0; a < 3; a++)
+            vol->to_patient[4 * r + a] = sign[r] * n->axis[ax[a]].spaceDirection[r];
+        vol->to_patient[4 * r + 3] = isfinite(t) ? sign[r] * t : 0.0;
+    }
+    vol->has_patient = 1;
+}
+
 int sc_load_nrrd(sc_context *ctx, const char *path,
                  const sc_load_options *opts, sc_volume **out)
 {
@@ -913,6 +931,8 @@ int sc_load_nrrd(sc_context *ctx, const char *path,
             }
         }
         memcpy(vol->orientation, o, sizeof o);
+        if (o[0])
+            set_patient(n, ax, vol);
     }
     rc = read_data(ctx, path, n, nio, data_file ? data_file : f, vol);
     if (rc == SC_OK)
