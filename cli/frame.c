@@ -20,6 +20,11 @@ static int view_list(sc_context *ctx, const sc_option *o, const char *label,
     return sc_option_append(ctx, o, label, text, field);
 }
 
+static const sc_enum_item spaces[] = {
+    {"patient", "the file's patient space (RAS millimetres)"},
+    {"voxel", "voxel index space times the spacing"},
+    {NULL}};
+
 #define F(f) offsetof(cli_frame, f)
 const sc_option cli_frame_options[] = {
     {{"size", "image size (default 512x512)", .offset = F(size), .def.s = "512x512",
@@ -27,8 +32,15 @@ const sc_option cli_frame_options[] = {
     {{"zoom", "pixels per object unit (default: fit the volume's\n"
       "bounding sphere, the same for every view)", .offset = F(ro.zoom)},
      .metavar = "Z", .parse = sc_option_positive},
-    {{"view", "degrees (default 0,0,0: +i right, +j up)", .offset = F(views)},
-     .metavar = "AZ,EL,ROLL", .parse = view_list},
+    {{"view", "degrees (default 0,0,0: +i right, +j up), or a\n"
+      "named view in patient space: anterior, posterior, left,\n"
+      "right, superior, inferior", .offset = F(views)},
+     .metavar = "AZ,EL,ROLL|NAME", .parse = view_list},
+    {{"space", "patient (default: the file's orientation, RAS mm;\n"
+      "voxel space for a file without one) or voxel (index\n"
+      "axes times the spacing, ignoring the orientation)", SC_PARAM_ENUM,
+      F(ro.space), {.i = SC_SPACE_PATIENT}, .items = spaces},
+     .metavar = "patient|voxel"},
     {{"pan", "the eye-space point (object units) at the image\n"
       "centre (default 0,0: the volume's centre)", .offset = F(ro.view.pan),
       .def.s = "0,0"}, .metavar = "X,Y", .parse = sc_option_pair},

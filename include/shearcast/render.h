@@ -118,6 +118,9 @@ typedef struct sc_render_options {
     int threads;           /* threaded engines: workers (0: all cores) */
     int generic;           /* threaded engines: always run the handlers,
                               never a fused kernel (for comparison) */
+    sc_space space;        /* patient (0, the default): object space is the
+                              file's patient space when it has one; voxel:
+                              diag(spacing) always (sc_volume_axes) */
 } sc_render_options;
 
 /* Renders one frame.  *out is created (owned by the caller) or, when it is
@@ -183,12 +186,13 @@ typedef struct sc_engine_class {
      * offset).  NULL: sc_volume_load on one process. */
     int (*load)(sc_context *ctx, const char *path,
                 const struct sc_load_options *opts, sc_volume **out);
-    /* DISTRIBUTED: collective; the whole volume's dimensions and spacing,
-     * the same on every rank, for the factorization (under MPI: rank 0's
-     * header, broadcast).  It may keep what it learned in its pipeline
-     * state for render.  NULL: vol's own. */
+    /* DISTRIBUTED: collective; the whole volume's header (dims, spacing,
+     * voxel-to-patient transform; no data), the same on every rank, for
+     * the factorization (under MPI: rank 0's header, broadcast).  It may
+     * keep what it learned in its pipeline state for render.  NULL: vol's
+     * own. */
     int (*geometry)(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
-                    int64_t dim[3], double spacing[3]);
+                    sc_volume *header);
     int (*render)(sc_context *ctx, const sc_engine_job *job);
     /* Frees the state the engine keeps in a pipeline across frames (its
      * slot in the pipeline: parts of the volume, threads, reports), from

@@ -33,6 +33,14 @@ void sc_view_rotation(const sc_view *view, double R[9]);
 double sc_fit_zoom(const int64_t dim[3], const double spacing[3], int width,
                    int height);
 
+/* The same for voxel axes (sc_factorize_axes): the box's extent along
+ * each axis is its length times the column's length. */
+double sc_fit_zoom_axes(const int64_t dim[3], const double axes[9], int width,
+                        int height);
+
+/* axes = diag(spacing): voxel space. */
+void sc_axes_diag(const double spacing[3], double axes[9]);
+
 /* Lower and upper bounds of the contract's domain along one axis in voxel
  * index units: [0, n-1], or [-0.5, 0.5] for an axis of length 1. */
 void sc_axis_bounds(int64_t n, double *lo, double *hi);
@@ -53,7 +61,8 @@ typedef struct sc_factor {
     int64_t n[3];          /* permuted dims */
     double lo[3], hi[3];   /* permuted domain bounds (sc_axis_bounds) */
     double R[9];           /* the view rotation */
-    double M[9];           /* permuted voxel offset -> eye: R·diag(spacing)·P */
+    double M[9];           /* permuted voxel offset -> eye: R·A·P (A the
+                              voxel axes: diag(spacing) in voxel space) */
     double shear[2];       /* s_x, s_y: intermediate offset per slice (|s| <= 1
                               in voxel units of x,y) */
     double trans[2];       /* t: offset of slice 0 */
@@ -64,7 +73,7 @@ typedef struct sc_factor {
     double warp[6];        /* final pixel -> intermediate coordinates */
     double inv_warp[6];    /* intermediate coordinates -> final pixel */
     double grad_to_eye[9]; /* permuted index-space gradient -> eye space
-                              gradient: R·diag(1/spacing)·P */
+                              gradient: R·A⁻ᵀ·P */
     int width, height;     /* final image */
     double zoom;           /* pixels per object unit */
 } sc_factor;
@@ -74,6 +83,16 @@ typedef struct sc_factor {
 int sc_factorize(sc_context *ctx, const int64_t dim[3],
                  const double spacing[3], const sc_view *view, int width,
                  int height, double zoom, sc_factor *out);
+
+/* The same with general voxel axes: axes (row-major 3×3) maps a step of
+ * one voxel index to object space, column a for index axis a — patient
+ * space is the voxel-to-patient transform's 3×3 part (any invertible
+ * matrix: flips, permutations, oblique and sheared acquisitions), voxel
+ * space diag(spacing) (what sc_factorize passes, bit for bit the same
+ * factorization).  Object space is centred on the voxel box as before. */
+int sc_factorize_axes(sc_context *ctx, const int64_t dim[3], const double axes[9],
+                      const sc_view *view, int width, int height, double zoom,
+                      sc_factor *out);
 
 /* Offset o(z) of slice z in the intermediate image. */
 static inline double sc_factor_offset_x(const sc_factor *f, int64_t z)
@@ -85,8 +104,14 @@ static inline double sc_factor_offset_y(const sc_factor *f, int64_t z)
     return f->shear[1] * (double)z + f->trans[1];
 }
 
-/* Parses "AZ,EL,ROLL" (missing parts 0). SC_EINVAL on bad text. */
+/* Parses "AZ,EL,ROLL" (missing parts 0) or a named view in patient space
+ * (anterior, posterior, left, right, superior, inferior: the viewer at
+ * that side of the patient, looking at it, with superior up — anterior up
+ * for superior and inferior; docs/rendering.md has the table).  The pan
+ * is left as it is.  SC_EINVAL on bad text. */
 int sc_view_parse(sc_context *ctx, const char *text, sc_view *out);
+/* The i-th named view's name (0..5), NULL past the last. */
+const char *sc_view_name(int i);
 
 #ifdef __cplusplus
 }

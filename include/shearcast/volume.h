@@ -89,6 +89,16 @@ size_t sc_volume_bytes(const sc_volume *vol);
 /* Data value (scaled) of voxel (i,j,k); no bounds check. */
 double sc_volume_value(const sc_volume *vol, int64_t i, int64_t j, int64_t k);
 
+/* The space a volume is rendered in: patient (the file's voxel-to-patient
+ * transform when it has one, else voxel space) or voxel (diag(spacing),
+ * shared/CONTRACT.md's index space). */
+typedef enum sc_space { SC_SPACE_PATIENT = 0, SC_SPACE_VOXEL } sc_space;
+
+/* The voxel axes of vol in space (row-major 3×3, column a the object-space
+ * step of index axis a): the 3×3 part of to_patient when space is patient
+ * and vol has_patient, else diag(spacing).  Returns 1 for patient axes. */
+int sc_volume_axes(const sc_volume *vol, sc_space space, double axes[9]);
+
 /* The voxel-to-patient matrix of vol (row-major 3×4, as to_patient):
  * the file's when has_patient, else diag(spacing) with origin 0.
  * Returns has_patient. */

@@ -130,6 +130,17 @@ double sc_volume_value(const sc_volume *vol, int64_t i, int64_t j, int64_t k)
     return sc_stored(vol, idx) * vol->slope + vol->inter;
 }
 
+int sc_volume_axes(const sc_volume *vol, sc_space space, double axes[9])
+{
+    const int patient = space == SC_SPACE_PATIENT && vol->has_patient;
+    memset(axes, 0, 9 * sizeof *axes);
+    for (int r = 0; r < 3; r++)
+        for (int a = 0; a < 3; a++)
+            axes[3 * r + a] = patient ? vol->to_patient[4 * r + a]
+                                      : r == a ? vol->spacing[a] : 0.0;
+    return patient;
+}
+
 int sc_volume_patient(const sc_volume *vol, double m[12])
 {
     if (vol->has_patient) {

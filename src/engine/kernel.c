@@ -249,6 +249,24 @@ static void lit_setup(sc_kernel_frame *kf, const sc_frame *fr, const sc_handler 
     kf->spec = spec;
 }
 
+/* The lit kernel's |e|² is Σ gd[q]·g_q², the diagonal of Mᵀ·M: exact when
+ * the voxel axes are orthogonal (voxel space; patient space of every
+ * acquisition but a sheared one, e.g. a tilted gantry, whose frames the
+ * handlers light). */
+static int gradient_diagonal(const double M[9])
+{
+    double d = 0.0, off = 0.0;
+    for (int p = 0; p < 3; p++)
+        for (int q = 0; q < 3; q++) {
+            double v = M[p] * M[q] + M[3 + p] * M[3 + q] + M[6 + p] * M[6 + q];
+            if (p == q)
+                d = v > d ? v : d;
+            else
+                off = fabs(v) > off ? fabs(v) : off;
+        }
+    return off <= 1e-9 * d;
+}
+
 int sc_kernel_setup(sc_kernel *k, sc_isa isa, const sc_frame *fr,
                     sc_handler *const h[SC_STAGE_COUNT], int need_grad,
                     float stop, int16_t *const grad[3], double grad_scale,
@@ -272,7 +290,7 @@ int sc_kernel_setup(sc_kernel *k, sc_isa isa, const sc_frame *fr,
         if (!cl->transfer)
             return 0;
         if (sc_kernel_wants_gradients(h, need_grad)) {
-            if (!grad)
+            if (!grad || !gradient_diagonal(fr->grad_to_eye))
                 return 0;
             mode = SC_KM_EA_LIT;
         } else if (need_grad || h[SC_SHADE]->cls->fused != SC_FUSED_UNLIT) {

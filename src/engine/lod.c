@@ -13,7 +13,7 @@ int sc_render_coarse(sc_context *ctx, const sc_volume *full, const sc_volume *co
                      sc_image **out, sc_frame_stats *stats)
 {
     sc_render_options o = *opt;
-    double R[9], c[3];
+    double R[9], c[3], axes[9], shift[3];
     int rc;
 
     if (!full || !coarse || !p || !pc || !opt)
@@ -26,18 +26,31 @@ int sc_render_coarse(sc_context *ctx, const sc_volume *full, const sc_volume *co
     if ((rc = sc_pipeline_commit(ctx, p)) || (rc = sc_pipeline_copy(ctx, pc, p)))
         return rc;
     /* the same scale as the full volume's picture: fit zoom from its box */
+    sc_volume_axes(full, o.space, axes);
     if (!(o.zoom > 0))
-        o.zoom = sc_fit_zoom(full->dim, full->spacing, o.width, o.height);
+        o.zoom = sc_fit_zoom_axes(full->dim, axes, o.width, o.height);
     /* Coarse voxel I along an axis of n stands for full voxels f·I ..
      * f·I + f − 1 (f the spacing ratio, 2 per level), centred at full index
      * f·I + (f−1)/2; rendered centred, its box lies c = (f·m − n)/2 full
      * voxels short of where it belongs (m its dims: half a voxel per odd
-     * halving).  The camera moves with it: pan − (R·c).xy. */
+     * halving).  The camera moves with it: pan − (R·A·c).xy, A the voxel
+     * axes. */
     for (int a = 0; a < 3; a++) {
         double f = coarse->spacing[a] / full->spacing[a];
-        c[a] = 0.5 * (f * (double)coarse->dim[a] - (double)full->dim[a]) * full->spacing[a];
-        if (full->dim[a] == 1 || !isfinite(c[a]))
-            c[a] = 0.0;
+        shift[a] = 0.5 * (f * (double)coarse->dim[a] - (double)full->dim[a]);
+        if (full->dim[a] == 1 || !isfinite(shift[a]))
+            shift[a] = 0.0;
+    }
+    /* in object units: the voxel axes times the shift (voxel space:
+     * spacing times the shift, the one product) */
+    for (int r = 0; r < 3; r++) {
+        int any = 0;
+        c[r] = 0.0;
+        for (int a = 0; a < 3; a++)
+            if (axes[3 * r + a] != 0.0 && shift[a] != 0.0) {
+                c[r] = any ? c[r] + shift[a] * axes[3 * r + a] : shift[a] * axes[3 * r + a];
+                any = 1;
+            }
     }
     sc_view_rotation(&o.view, R);
     o.view.pan[0] -= R[0] * c[0] + R[1] * c[1] + R[2] * c[2];

@@ -452,12 +452,12 @@ static void depth_order(const sc_factor *f, const int64_t dim[3], const int pg[3
  * factors the whole volume's view with it, the same sc_factor on every
  * rank), kept in the pipeline for render. */
 static int bricks_geometry(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
-                           int64_t dim[3], double spacing[3])
+                           sc_volume *header)
 {
     return sc_mpi_engine_geometry(ctx, &sc_engine_mpi_bricks_class, sizeof(bricks_state),
                                   "sc_mpi_bricks_volume_load",
                                   " (raw files: load with sc_mpi_bricks_volume_load)", vol, p,
-                                  dim, spacing);
+                                  header);
 }
 
 static int bricks_render(sc_context *ctx, const sc_engine_job *job)

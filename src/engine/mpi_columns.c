@@ -514,10 +514,10 @@ static void frame_report(columns_state *st, const columns_frame *cf, const sc_fa
 /* The geometry hook: rank 0's volume header on every rank (sc_render
  * factors the view with it), kept in the pipeline for render. */
 static int columns_geometry(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
-                            int64_t dim[3], double spacing[3])
+                            sc_volume *header)
 {
     return sc_mpi_engine_geometry(ctx, &sc_engine_mpi_columns_class, sizeof(columns_state),
-                                  "sc_mpi_volume_load", "", vol, p, dim, spacing);
+                                  "sc_mpi_volume_load", "", vol, p, header);
 }
 
 static int columns_render(sc_context *ctx, const sc_engine_job *job)

@@ -6,7 +6,7 @@
 
 int sc_mpi_engine_geometry(sc_context *ctx, const sc_engine_class *c, size_t state_size,
                            const char *loader, const char *hint, const sc_volume *vol,
-                           sc_pipeline *p, int64_t dim[3], double spacing[3])
+                           sc_pipeline *p, sc_volume *header)
 {
     void **slot;
     int rc;
@@ -21,8 +21,7 @@ int sc_mpi_engine_geometry(sc_context *ctx, const sc_engine_class *c, size_t sta
     /* rank 0's volume: header, identity, where the data comes from */
     if ((rc = sc_mpi_frame_volume_get(ctx, c->name, loader, hint, vol, &st->fv)))
         return rc;
-    memcpy(dim, st->fv.h.dim, sizeof st->fv.h.dim);
-    memcpy(spacing, st->fv.h.spacing, sizeof st->fv.h.spacing);
+    sc_mpi_header_to(&st->fv.h, header);
     return SC_OK;
 }
 

@@ -19,11 +19,11 @@ typedef struct sc_mpi_engine_state {
 /* The geometry hook of both: checks that the engine can run (built, MPI
  * initialised), makes the engine's state of state_size bytes on first use,
  * and learns rank 0's volume (sc_mpi_frame_volume_get, with loader and
- * hint for its messages) into it; dim and spacing are its header's.
+ * hint for its messages) into it; header gets its header (no data).
  * Collective; failures agreed. */
 int sc_mpi_engine_geometry(sc_context *ctx, const sc_engine_class *c, size_t state_size,
                            const char *loader, const char *hint, const sc_volume *vol,
-                           sc_pipeline *p, int64_t dim[3], double spacing[3]);
+                           sc_pipeline *p, sc_volume *header);
 
 /* The engine's state in p (made by its geometry hook). */
 static inline void *sc_mpi_engine_state_of(sc_pipeline *p, const sc_engine_class *c)

@@ -13,19 +13,20 @@
 static int factor_view(sc_context *ctx, const sc_engine_class *c, const sc_volume *vol,
                        sc_pipeline *p, const sc_render_options *opt, sc_factor *f)
 {
-    int64_t dim[3];
-    double spacing[3];
+    sc_volume hdr;
+    double axes[9];
     int rc = SC_OK;
 
+    memset(&hdr, 0, sizeof hdr);
     if (c->geometry)
-        rc = c->geometry(ctx, vol, p, dim, spacing);
-    else {
-        memcpy(dim, vol->dim, sizeof dim);
-        memcpy(spacing, vol->spacing, sizeof spacing);
+        rc = c->geometry(ctx, vol, p, &hdr);
+    else
+        hdr = *vol;
+    if (!rc) {
+        sc_volume_axes(&hdr, opt->space, axes);
+        rc = sc_factorize_axes(ctx, hdr.dim, axes, &opt->view, opt->width, opt->height,
+                               opt->zoom, f);
     }
-    if (!rc)
-        rc = sc_factorize(ctx, dim, spacing, &opt->view, opt->width, opt->height,
-                          opt->zoom, f);
     return c->flags & SC_ENGINE_DISTRIBUTED ? sc_mpi_agree(ctx, rc) : rc;
 }
 

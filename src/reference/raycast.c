@@ -187,12 +187,45 @@ typedef struct rc_frame {
     int need_rgba, need_grad;
     double gain, term;
     double R[9], zoom, step, lo[3], hi[3], dq[3];
+    /* the voxel axes (sc_volume_axes) and their inverse: object offset
+     * -> index offset; diag: voxel space, divided by the spacing */
+    double axes[9], Ai[9], len[3];   /* len: the columns' lengths */
+    int diag;
     int W, H;
     uint64_t nsamples;
     rc_volume rv;
     sc_frame frame;
     float *value, *tv, *rgba, *grad;
 } rc_frame;
+
+/* The voxel axes of the space the options ask for and their inverse. */
+static int rc_axes(sc_context *ctx, const sc_volume *vol, sc_space space, rc_frame *rf)
+{
+    double *A = rf->axes, *I = rf->Ai;
+    sc_volume_axes(vol, space, A);
+    rf->diag = !A[1] && !A[2] && !A[3] && !A[5] && !A[6] && !A[7] && A[0] > 0 && A[4] > 0 &&
+               A[8] > 0;
+    for (int c = 0; c < 3; c++)
+        rf->len[c] = rf->diag ? fabs(A[4 * c])
+                              : sqrt(A[c] * A[c] + A[3 + c] * A[3 + c] + A[6 + c] * A[6 + c]);
+    if (rf->diag)
+        return SC_OK;
+    double det = A[0] * (A[4] * A[8] - A[5] * A[7]) - A[1] * (A[3] * A[8] - A[5] * A[6]) +
+                 A[2] * (A[3] * A[7] - A[4] * A[6]);
+    if (!(fabs(det) > 1e-300) || !isfinite(det))
+        return sc_error(ctx, SC_EINVAL, "raycast: the voxel-to-patient transform is "
+                        "not invertible (determinant %g)", det);
+    I[0] = (A[4] * A[8] - A[5] * A[7]) / det;
+    I[1] = (A[2] * A[7] - A[1] * A[8]) / det;
+    I[2] = (A[1] * A[5] - A[2] * A[4]) / det;
+    I[3] = (A[5] * A[6] - A[3] * A[8]) / det;
+    I[4] = (A[0] * A[8] - A[2] * A[6]) / det;
+    I[5] = (A[2] * A[3] - A[0] * A[5]) / det;
+    I[6] = (A[3] * A[7] - A[4] * A[6]) / det;
+    I[7] = (A[1] * A[6] - A[0] * A[7]) / det;
+    I[8] = (A[0] * A[4] - A[1] * A[3]) / det;
+    return SC_OK;
+}
 
 /* The checks and the camera: handlers, mode, spacing, view, zoom, step. */
 static int rc_setup(sc_context *ctx, const sc_engine_job *job, rc_frame *rf)
@@ -201,6 +234,7 @@ static int rc_setup(sc_context *ctx, const sc_engine_job *job, rc_frame *rf)
     const sc_render_options *opt = job->opt;
     sc_handler *integ;
     double diag = 0.0;
+    int status;
 
     memset(rf, 0, sizeof *rf);
     rf->gain = 1.0;
@@ -251,15 +285,17 @@ static int rc_setup(sc_context *ctx, const sc_engine_job *job, rc_frame *rf)
         !isfinite(opt->view.roll))
         return sc_error(ctx, SC_EINVAL, "raycast: non-finite view angle");
     sc_view_rotation(&opt->view, rf->R);
+    if ((status = rc_axes(ctx, vol, opt->space, rf)))
+        return status;
     rf->zoom = opt->zoom > 0.0 ? opt->zoom
-                               : sc_fit_zoom(vol->dim, vol->spacing, rf->W, rf->H);
+                               : sc_fit_zoom_axes(vol->dim, rf->axes, rf->W, rf->H);
     if (!(rf->zoom > 0.0) || !isfinite(rf->zoom))
         return sc_error(ctx, SC_EINVAL, "raycast: zoom %g", rf->zoom);
     double step = opt->ray_step;
     if (!(step > 0.0)) {
-        step = vol->spacing[0];
-        if (vol->spacing[1] < step) step = vol->spacing[1];
-        if (vol->spacing[2] < step) step = vol->spacing[2];
+        step = rf->len[0];
+        if (rf->len[1] < step) step = rf->len[1];
+        if (rf->len[2] < step) step = rf->len[2];
         step *= 0.25;
     }
     rf->step = step;
@@ -268,10 +304,12 @@ static int rc_setup(sc_context *ctx, const sc_engine_job *job, rc_frame *rf)
     for (int c = 0; c < 3; c++) {
         double ext;
         sc_axis_bounds(vol->dim[c], &rf->lo[c], &rf->hi[c]);
-        ext = (rf->hi[c] - rf->lo[c]) * vol->spacing[c];
+        ext = (rf->hi[c] - rf->lo[c]) * rf->len[c];
         diag += ext * ext;
         /* object direction R^T·(0,0,-1), in index units per object unit */
-        rf->dq[c] = -rf->R[6 + c] / vol->spacing[c];
+        rf->dq[c] = rf->diag ? -rf->R[6 + c] / rf->axes[4 * c]
+                             : -(rf->Ai[3 * c] * rf->R[6] + rf->Ai[3 * c + 1] * rf->R[7] +
+                                 rf->Ai[3 * c + 2] * rf->R[8]);
     }
     diag = sqrt(diag);
     if (diag / step > RC_MAX_SAMPLES)
@@ -306,7 +344,10 @@ static int rc_begin(sc_context *ctx, rc_frame *rf)
     }
     for (int r = 0; r < 3; r++)
         for (int c = 0; c < 3; c++)
-            frame->grad_to_eye[3 * r + c] = rf->R[3 * r + c] / vol->spacing[c];
+            frame->grad_to_eye[3 * r + c] =
+                rf->diag ? rf->R[3 * r + c] / rf->axes[4 * c]
+                         : rf->R[3 * r] * rf->Ai[3 * c] + rf->R[3 * r + 1] * rf->Ai[3 * c + 1] +
+                               rf->R[3 * r + 2] * rf->Ai[3 * c + 2];
     /* Δ varies a little per ray (len/N): begin_frame sees the nominal step,
      * shade calls see the ray's own Δ. */
     frame->delta = rf->step;
@@ -345,9 +386,18 @@ static void rc_ray(rc_frame *rf, int u, int v, float *px)
     for (int c = 0; c < 3; c++) {
         /* p = R^T·(ex, ey, 0) */
         double pc = R[c] * ex + R[3 + c] * ey;
-        q0[c] = pc / vol->spacing[c] +
-                0.5 * (double)(vol->dim[c] - 1);
+        q0[c] = rf->diag ? pc / rf->axes[4 * c] : 0.0;
     }
+    if (!rf->diag) {
+        /* q = A⁻¹·p: p's components again, from R^T·(ex, ey, 0) */
+        double p[3];
+        for (int c = 0; c < 3; c++)
+            p[c] = R[c] * ex + R[3 + c] * ey;
+        for (int c = 0; c < 3; c++)
+            q0[c] = rf->Ai[3 * c] * p[0] + rf->Ai[3 * c + 1] * p[1] + rf->Ai[3 * c + 2] * p[2];
+    }
+    for (int c = 0; c < 3; c++)
+        q0[c] += 0.5 * (double)(vol->dim[c] - 1);
     if (!rc_clip(q0, rf->dq, rf->lo, rf->hi, &s0, &s1)) {
         px[0] = px[1] = px[2] = 0.0f;
         return;

@@ -53,14 +53,64 @@ void sc_axis_bounds(int64_t n, double *lo, double *hi)
     }
 }
 
+void sc_axes_diag(const double spacing[3], double axes[9])
+{
+    memset(axes, 0, 9 * sizeof *axes);
+    for (int a = 0; a < 3; a++)
+        axes[4 * a] = spacing[a];
+}
+
+/* Only the nonzero terms of A·B: a product with a diagonal factor is then
+ * the single product, bit for bit what the voxel-space formulas computed
+ * before axes were general. */
+static double dot3(const double *row, const double *B, int c)
+{
+    double s = 0.0;
+    int any = 0;
+    for (int k = 0; k < 3; k++)
+        if (row[k] != 0.0 && B[3 * k + c] != 0.0) {
+            s = any ? s + row[k] * B[3 * k + c] : row[k] * B[3 * k + c];
+            any = 1;
+        }
+    return s;
+}
+
+/* The length of column a of axes (one index step along axis a). */
+static double axis_length(const double axes[9], int a)
+{
+    int nz = 0, last = 0;
+    for (int r = 0; r < 3; r++)
+        if (axes[3 * r + a] != 0.0) {
+            nz++;
+            last = r;
+        }
+    if (nz <= 1)
+        return fabs(axes[3 * last + a]);
+    return sqrt(axes[a] * axes[a] + axes[3 + a] * axes[3 + a] + axes[6 + a] * axes[6 + a]);
+}
+
+/* diag(spacing): voxel space, or a patient space that is (RAS order). */
+static int axes_diagonal(const double axes[9])
+{
+    return axes[1] == 0 && axes[2] == 0 && axes[3] == 0 && axes[5] == 0 && axes[6] == 0 &&
+           axes[7] == 0 && axes[0] > 0 && axes[4] > 0 && axes[8] > 0;
+}
+
 double sc_fit_zoom(const int64_t dim[3], const double spacing[3], int width,
                    int height)
+{
+    double axes[9];
+    sc_axes_diag(spacing, axes);
+    return sc_fit_zoom_axes(dim, axes, width, height);
+}
+
+double sc_fit_zoom_axes(const int64_t dim[3], const double axes[9], int width, int height)
 {
     double d2 = 0.0;
     for (int a = 0; a < 3; a++) {
         double lo, hi, ext;
         sc_axis_bounds(dim[a], &lo, &hi);
-        ext = (hi - lo) * spacing[a];
+        ext = (hi - lo) * axis_length(axes, a);
         d2 += ext * ext;
     }
     int side = width < height ? width : height;
@@ -72,7 +122,42 @@ int sc_factorize(sc_context *ctx, const int64_t dim[3],
                  const double spacing[3], const sc_view *view, int width,
                  int height, double zoom, sc_factor *f)
 {
-    double R[9], M[9], c[3];
+    double axes[9];
+    memset(f, 0, sizeof *f);
+    for (int a = 0; a < 3; a++)
+        if (!isfinite(spacing[a]) || spacing[a] <= 0.0)
+            return sc_error(ctx, SC_EINVAL,
+                            "spacing[%d]=%g, expected a finite value > 0",
+                            a + 1, spacing[a]);
+    sc_axes_diag(spacing, axes);
+    return sc_factorize_axes(ctx, dim, axes, view, width, height, zoom, f);
+}
+
+/* The inverse of a 3×3 (NULL result: not invertible). */
+static int invert3(const double A[9], double I[9])
+{
+    double det = A[0] * (A[4] * A[8] - A[5] * A[7]) - A[1] * (A[3] * A[8] - A[5] * A[6]) +
+                 A[2] * (A[3] * A[7] - A[4] * A[6]);
+    if (!(fabs(det) > 1e-300) || !isfinite(det))
+        return 0;
+    I[0] = (A[4] * A[8] - A[5] * A[7]) / det;
+    I[1] = (A[2] * A[7] - A[1] * A[8]) / det;
+    I[2] = (A[1] * A[5] - A[2] * A[4]) / det;
+    I[3] = (A[5] * A[6] - A[3] * A[8]) / det;
+    I[4] = (A[0] * A[8] - A[2] * A[6]) / det;
+    I[5] = (A[2] * A[3] - A[0] * A[5]) / det;
+    I[6] = (A[3] * A[7] - A[4] * A[6]) / det;
+    I[7] = (A[1] * A[6] - A[0] * A[7]) / det;
+    I[8] = (A[0] * A[4] - A[1] * A[3]) / det;
+    return 1;
+}
+
+int sc_factorize_axes(sc_context *ctx, const int64_t dim[3], const double axes[9],
+                      const sc_view *view, int width, int height, double zoom,
+                      sc_factor *f)
+{
+    double R[9], M[9], c[3], Ai[9];
+    const int diag = axes_diagonal(axes);
     int axis = 2;
 
     memset(f, 0, sizeof *f);
@@ -88,13 +173,17 @@ int sc_factorize(sc_context *ctx, const int64_t dim[3],
         if (dim[a] < 1 || dim[a] > 65535)
             return sc_error(ctx, SC_EINVAL, "dim[%d]=%lld, expected 1..65535",
                             a + 1, (long long)dim[a]);
-        if (!isfinite(spacing[a]) || spacing[a] <= 0.0)
-            return sc_error(ctx, SC_EINVAL,
-                            "spacing[%d]=%g, expected a finite value > 0",
-                            a + 1, spacing[a]);
+    }
+    for (int i = 0; i < 9; i++)
+        if (!isfinite(axes[i]))
+            return sc_error(ctx, SC_EINVAL, "voxel axes: element (%d,%d) is %g, "
+                            "expected finite", i / 3 + 1, i % 3 + 1, axes[i]);
+    if (!diag && !invert3(axes, Ai)) {
+        return sc_error(ctx, SC_EINVAL, "voxel axes: not invertible (the "
+                        "voxel-to-patient transform is degenerate)");
     }
     if (!(zoom > 0.0))
-        zoom = sc_fit_zoom(dim, spacing, width, height);
+        zoom = sc_fit_zoom_axes(dim, axes, width, height);
     if (!isfinite(zoom))
         return sc_error(ctx, SC_EINVAL, "zoom %g must be finite", zoom);
     if (!isfinite(view->pan[0]) || !isfinite(view->pan[1]) ||
@@ -102,17 +191,23 @@ int sc_factorize(sc_context *ctx, const int64_t dim[3],
         return sc_error(ctx, SC_EINVAL, "pan %g,%g: expected finite numbers "
                         "within +-1e9", view->pan[0], view->pan[1]);
 
-    /* 1. Transform the axes: voxel index offsets to eye space, M = R·S. */
+    /* 1. Transform the axes: voxel index offsets to eye space, M = R·A
+     * (A = diag(spacing) in voxel space, the voxel-to-patient 3×3 in
+     * patient space). */
     sc_view_rotation(view, R);
 
     /* 2. Choose the principal axis: the largest component of the viewing
-     * direction in voxel index space, d = S⁻¹·Rᵀ·(0,0,1), so that the shear
+     * direction in voxel index space, d = A⁻¹·Rᵀ·(0,0,1), so that the shear
      * per slice is at most one voxel. */
     {
-        double best = fabs(R[8] / spacing[2]);
+        double dv[3];
+        for (int a = 0; a < 3; a++)
+            dv[a] = diag ? R[6 + a] / axes[4 * a]
+                         : Ai[3 * a] * R[6] + Ai[3 * a + 1] * R[7] + Ai[3 * a + 2] * R[8];
+        double best = fabs(dv[2]);
         /* On an exact tie (45°) k stays principal; either choice is valid. */
         for (int a = 0; a < 2; a++) {
-            double d = fabs(R[6 + a] / spacing[a]);
+            double d = fabs(dv[a]);
             if (d > best * (1.0 + 1e-12)) {
                 best = d;
                 axis = a;
@@ -132,7 +227,7 @@ int sc_factorize(sc_context *ctx, const int64_t dim[3],
         sc_axis_bounds(dim[a], &f->lo[q], &f->hi[q]);
         c[q] = 0.5 * (double)(dim[a] - 1);
         for (int r = 0; r < 3; r++)
-            M[3 * r + q] = R[3 * r + a] * spacing[a];
+            M[3 * r + q] = dot3(R + 3 * r, axes, a);
     }
     memcpy(f->R, R, sizeof f->R);
     memcpy(f->M, M, sizeof f->M);
@@ -212,11 +307,15 @@ int sc_factorize(sc_context *ctx, const int64_t dim[3],
         f->inv_warp[5] = -zoom * A3;
     }
 
-    /* Gradients in permuted index space -> eye space: R·diag(1/s)·P. */
+    /* Gradients in permuted index space -> eye space: R·A⁻ᵀ·P
+     * (R·diag(1/s)·P in voxel space). */
     for (int r = 0; r < 3; r++)
         for (int q = 0; q < 3; q++) {
             int a = f->perm[q];
-            f->grad_to_eye[3 * r + q] = R[3 * r + a] / spacing[a];
+            f->grad_to_eye[3 * r + q] =
+                diag ? R[3 * r + a] / axes[4 * a]
+                     : R[3 * r] * Ai[3 * a] + R[3 * r + 1] * Ai[3 * a + 1] +
+                           R[3 * r + 2] * Ai[3 * a + 2];
         }
     f->width = width;
     f->height = height;
@@ -228,6 +327,28 @@ int sc_factorize(sc_context *ctx, const int64_t dim[3],
     return SC_OK;
 }
 
+/* The named views (docs/rendering.md): the viewer at that side of the
+ * patient looking at it, up superior (anterior for superior/inferior);
+ * R = Rz(roll)·Rx(el)·Ry(az) of these angles has the rows (screen right,
+ * screen up, towards the viewer) in RAS. */
+static const struct {
+    const char *name;
+    double az, el, roll;
+} named_views[] = {
+    {"anterior", 180, 90, 0},    /* rows (-1,0,0) (0,0,1) (0,1,0) */
+    {"posterior", 0, -90, 0},    /* rows (1,0,0) (0,0,1) (0,-1,0) */
+    {"left", 90, 0, 90},         /* rows (0,-1,0) (0,0,1) (-1,0,0) */
+    {"right", -90, 0, -90},      /* rows (0,1,0) (0,0,1) (1,0,0) */
+    {"superior", 0, 0, 0},       /* rows (1,0,0) (0,1,0) (0,0,1) */
+    {"inferior", 180, 0, 0},     /* rows (-1,0,0) (0,1,0) (0,0,-1) */
+};
+
+const char *sc_view_name(int i)
+{
+    return i >= 0 && i < (int)(sizeof named_views / sizeof named_views[0])
+               ? named_views[i].name : NULL;
+}
+
 int sc_view_parse(sc_context *ctx, const char *text, sc_view *out)
 {
     double v[3] = {0, 0, 0};
@@ -235,6 +356,17 @@ int sc_view_parse(sc_context *ctx, const char *text, sc_view *out)
     int n = 0;
     if (!text || !*text)
         return sc_error(ctx, SC_EINVAL, "--view: empty, expected AZ,EL,ROLL");
+    for (size_t i = 0; i < sizeof named_views / sizeof named_views[0]; i++)
+        if (!strcmp(text, named_views[i].name)) {
+            out->az = named_views[i].az;
+            out->el = named_views[i].el;
+            out->roll = named_views[i].roll;
+            return SC_OK;
+        }
+    if ((*text >= 'a' && *text <= 'z') || (*text >= 'A' && *text <= 'Z'))
+        return sc_error(ctx, SC_EINVAL, "--view '%s': not a named view (anterior, "
+                        "posterior, left, right, superior, inferior) nor AZ,EL,ROLL",
+                        text);
     while (1) {
         char *end;
         if (n == 3)
