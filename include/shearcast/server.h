@@ -31,6 +31,11 @@ typedef struct sc_server_options {
     sc_engine engine;      /* default engine of a session (SERIAL, THREADS,
                               GRID, RAYCAST) */
     int still_ms;          /* still frame after this much quiet; 0: 250 */
+    int max_in_flight;     /* frames a client that acknowledges them may
+                              have unacknowledged (1..8); 0: 3 */
+    int ack_timeout_ms;    /* a frame unacknowledged this long turns flow
+                              control off until the client's next ack; 0:
+                              10000 (docs/protocol.md, "Flow control") */
     int frame_budget_ms;   /* interactive frames' time budget (render and
                               encode): a session whose interactive frame
                               took longer renders the next ones from a

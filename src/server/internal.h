@@ -23,6 +23,9 @@ typedef struct sc_msg {
     struct sc_msg *next;
     size_t len;
     int binary;
+    uint64_t seq;          /* a frame's seq; 0: not a frame */
+    int link;              /* a frame's link level (flow.c); -1: a still */
+    int pixels;            /* a frame's width x height */
     unsigned char buf[];   /* LWS_PRE bytes, then len bytes of payload */
 } sc_msg;
 
@@ -51,6 +54,52 @@ enum { FRAME_NONE = 0, FRAME_INTERACTIVE = 1, FRAME_STILL = 2 };
 /* The predicted cost of one level finer, in times this level's
  * (sc_srv_lod_next). */
 #define SC_LOD_STEP 4.0
+
+/* Flow control (flow.c, docs/protocol.md "Flow control"): a client that
+ * acknowledges frames has at most max_in_flight of them sent (or queued,
+ * or rendering) and not acknowledged; the server remembers the last
+ * SC_FLOW_TRACK frames it sent, so that an ack can be checked. */
+#define SC_FLOW_IN_FLIGHT 3        /* default max_in_flight */
+#define SC_FLOW_IN_FLIGHT_MAX 8
+#define SC_FLOW_TRACK 16
+#define SC_FLOW_ACK_TIMEOUT_MS 10000   /* default: no ack for this long, and
+                                          flow control is off until the next */
+#define SC_FLOW_TARGET_FPS 8.0     /* interactive frames a second it aims at */
+/* Link levels of interactive frames: image scale and JPEG quality, level 0
+ * the session's size and jpeg_quality (flow.c, sc_srv_link_levels). */
+#define SC_LINK_LEVELS 6
+#define SC_LINK_SAMPLES 8          /* delivery-rate samples kept */
+#define SC_LINK_RTTS 16            /* round trips kept */
+
+/* A frame sent (or queued) and not acknowledged. */
+typedef struct sc_flight {
+    uint64_t seq;
+    uint64_t sent;         /* ns; 0: queued, not handed to the socket yet */
+    size_t bytes;
+    int link, pixels;      /* as in its sc_msg */
+    /* for its delivery-rate sample (as TCP BBR's): at its sending, the
+     * bytes acknowledged so far, when the last of them was, and when the
+     * frame acknowledged last had been sent */
+    uint64_t prior_delivered, prior_time, first_sent;
+    int app_limited;       /* nothing else was in flight when it was sent */
+} sc_flight;
+
+/* What a session knows of its link, from its acks. */
+typedef struct sc_link {
+    double rate[SC_LINK_SAMPLES];   /* bytes/s: delivery-rate samples */
+    int nrate;                      /* samples taken (newest at nrate-1 mod) */
+    double rtt[SC_LINK_RTTS];       /* s: send to ack of a frame */
+    double rtt_bytes[SC_LINK_RTTS]; /* that frame's bytes */
+    int nrtt;
+    double bpp[SC_LINK_LEVELS];     /* bytes per pixel measured at each link
+                                       level in this drag; 0: none */
+    double last_bpp;                /* the newest measure (any drag) ... */
+    int last_level;                 /* ... and its level; -1: none */
+    uint64_t delivered;             /* bytes acknowledged */
+    uint64_t delivered_time;        /* ns: the last ack */
+    uint64_t delivered_sent;        /* ns: when the frame acked last was sent */
+    int level;                      /* link level of the last interactive frame */
+} sc_link;
 
 /* A volume shared by the sessions that opened the same file. */
 typedef struct vol_ref {
@@ -112,6 +161,15 @@ struct session {
     size_t nout_bytes;
     int not_reading;       /* its queue overflowed: the connection is cut */
     sc_msg *frame;         /* newest unsent frame */
+    /* flow control (flow.c), under srv->lock too */
+    int acks;              /* the client acknowledges frames (it sent an ack
+                              and none timed out since) */
+    sc_flight flight[SC_FLOW_TRACK];   /* unacknowledged frames, oldest first */
+    int nflight;
+    int rendering;         /* a worker renders a frame: it holds a slot */
+    int deferred;          /* FRAME_*: a frame held back for a free slot */
+    sc_link link;
+    double render_s;       /* the last interactive frame's render + encoding */
     int queued;            /* in the ready queue or with a worker */
     uint64_t still_at;     /* ns: render the still frame then; 0: none */
     session *next_ready, *next_all;
@@ -172,6 +230,7 @@ void sc_srv_send_error(session *s, const char *code, json_t *id,
 #endif
     ;
 void sc_srv_session_unref(session *s);             /* under srv->lock */
+void sc_srv_make_ready(session *s);                /* under srv->lock */
 void sc_srv_add_job(session *s, job *j);
 void job_free(job *j);
 void job_discard(job *j);   /* job_free, and an unread upload's file goes */
@@ -222,6 +281,54 @@ void sc_session_cancel_upload(session *s);
 void sc_session_process(session *s);               /* a dequeued session's work */
 void *sc_worker_main(void *arg);
 
+/* flow.c: flow control and the link's measure (docs/protocol.md, "Flow
+ * control").  Everything on a session under srv->lock, except on_ack
+ * (the service thread, it locks). */
+int sc_srv_max_in_flight(const sc_server *srv);
+int sc_srv_ack_timeout_ms(const sc_server *srv);
+json_t *sc_srv_flow_hello(const sc_server *srv);
+void sc_srv_flow_init(session *s);
+/* 1 when s may not start another frame now (its acks hold every slot). */
+int sc_srv_flow_blocked(const session *s);
+/* Frame m goes into s->frame in place of old (unsent, or NULL). */
+void sc_srv_flow_queued(session *s, const sc_msg *old, const sc_msg *m);
+/* Frame m was handed to the connection. */
+void sc_srv_flow_sent(session *s, const sc_msg *m, uint64_t now);
+/* The service thread: an ack message (0, or -1 after the error went out). */
+int sc_srv_on_ack(session *s, json_t *msg, json_t *id);
+/* When s's oldest unacknowledged frame times out while a frame waits for
+ * its slot (ns), or 0; sc_srv_flow_expire turns flow control off until
+ * the client's next ack. */
+uint64_t sc_srv_flow_deadline(const session *s);
+void sc_srv_flow_expire(session *s);
+/* The link levels: scale of the image (per side) and JPEG quality (0: the
+ * session's jpeg_quality). */
+typedef struct sc_link_level {
+    double scale;
+    int quality;
+    double bpp;            /* bytes per pixel, relative to level 0's: the
+                              prediction for a level not measured yet */
+} sc_link_level;
+extern const sc_link_level sc_srv_link_levels[SC_LINK_LEVELS];
+/* Measures one acknowledged frame f (rtt_s its round trip, rate a
+ * delivery-rate sample in bytes/s, 0: none). */
+void sc_srv_link_measure(sc_link *l, const sc_flight *f, double rtt_s, double rate);
+/* The estimates: bandwidth (bytes/s, 0: none yet), base round trip (s). */
+double sc_srv_link_rate(const sc_link *l);
+double sc_srv_link_base_rtt(const sc_link *l);
+/* The link level of the next interactive frame of w x h pixels, for a
+ * target of fps frames a second with in_flight frames in flight, render_s
+ * the last interactive frame's render and encoding time, coming from level
+ * `current`: the finest whose predicted bytes fit rate x min(1/fps,
+ * in_flight/fps - base round trip - render_s); a level finer than current
+ * only under 0.8 of that; 0 while the link is not measured. */
+int sc_srv_link_choose(const sc_link *l, int w, int h, int in_flight, double fps,
+                       double render_s, int current);
+/* Level `level` applied to a frame's options and JPEG quality. */
+void sc_srv_link_apply(int level, sc_render_options *ro, int *quality);
+/* A drag ended (a still frame): the levels are measured afresh. */
+void sc_srv_link_forget(sc_link *l);
+
 /* mpi_serve.c: rank 0's side of rendering with the other ranks */
 /* upload: the file was uploaded (a NRRD must hold its data); a NRRD's
  * detached data must lie inside srv->data_real. */
@@ -240,7 +347,8 @@ session *sc_srv_offline_session(sc_server *srv);   /* connected; hello queued */
 void sc_srv_offline_text(session *s, const char *text, size_t len);
 void sc_srv_offline_binary(session *s, const unsigned char *data, size_t len);
 /* Runs every ready session's work now; with stills, also the still frames
- * that are still waiting for their quiet time.  Returns the sessions run. */
+ * that are still waiting for their quiet time; and those whose frame
+ * waits behind an ack that timed out.  Returns the sessions run. */
 int sc_srv_offline_work(sc_server *srv, int stills);
 /* The next message the session would send (control messages first, then
  * the newest frame; payload at m->buf + LWS_PRE), or NULL; free() it. */

@@ -83,11 +83,15 @@ int sc_srv_offline_work(sc_server *srv, int stills)
         int have;
         pthread_mutex_lock(&srv->lock);
         have = srv->ready != NULL;
-        for (session *x = srv->all; x && !have && stills; x = x->next_all)
-            if (x->still_at && !x->queued && x->wsi) {
+        for (session *x = srv->all; x && !have; x = x->next_all) {
+            uint64_t ack_due = sc_srv_flow_deadline(x);
+            if (ack_due && ack_due <= sc_now_ns() && !x->queued && x->wsi)
+                have = 1;   /* sc_srv_next_ready turns its flow control off */
+            else if (stills && x->still_at && !x->queued && x->wsi) {
                 x->still_at = 1;   /* due now: sc_srv_next_ready queues it */
                 have = 1;
             }
+        }
         pthread_mutex_unlock(&srv->lock);
         /* with work ready, sc_srv_next_ready returns at once */
         if (!have || !(s = sc_srv_next_ready(srv)))

@@ -41,6 +41,9 @@ sc_msg *sc_srv_msg_new(const void *data, size_t len, int binary)
     m->next = NULL;
     m->len = len;
     m->binary = binary;
+    m->seq = 0;
+    m->link = -1;
+    m->pixels = 0;
     if (data)
         memcpy(m->buf + LWS_PRE, data, len);
     return m;
@@ -85,6 +88,8 @@ void sc_srv_queue_frame(session *s, sc_msg *m)
     if (!m)
         return;
     pthread_mutex_lock(&srv->lock);
+    if (s->wsi)
+        sc_srv_flow_queued(s, s->frame, m);
     free(s->frame);   /* latest wins: an unsent older frame is dropped */
     s->frame = s->wsi ? m : NULL;
     if (!s->wsi)
@@ -145,8 +150,7 @@ void job_free(job *j)
     free(j);
 }
 
-/* Under srv->lock. */
-static void make_ready(session *s)
+void sc_srv_make_ready(session *s)
 {
     sc_server *srv = s->srv;
     if (s->queued || !s->wsi)
@@ -167,7 +171,7 @@ void sc_srv_add_job(session *s, job *j)
     j->next = NULL;
     *s->jobs_tail = j;
     s->jobs_tail = &j->next;
-    make_ready(s);
+    sc_srv_make_ready(s);
     pthread_mutex_unlock(&srv->lock);
 }
 
@@ -220,16 +224,29 @@ session *sc_srv_next_ready(sc_server *srv)
             pthread_mutex_unlock(&srv->lock);
             return s;
         }
-        for (session *x = srv->all; x; x = x->next_all)
-            if (x->still_at && !x->queued && x->wsi) {
+        for (session *x = srv->all; x; x = x->next_all) {
+            uint64_t ack_due;
+            if (x->queued || !x->wsi)
+                continue;
+            if ((ack_due = sc_srv_flow_deadline(x)) && ack_due <= t) {
+                /* a frame waits behind an ack that does not come */
+                sc_srv_flow_expire(x);
+                sc_srv_make_ready(x);
+                soonest = 0;
+                break;
+            }
+            if (ack_due && (!soonest || ack_due < soonest))
+                soonest = ack_due;
+            if (x->still_at) {
                 if (x->still_at <= t) {
-                    make_ready(x);
+                    sc_srv_make_ready(x);
                     soonest = 0;
                     break;
                 }
                 if (!soonest || x->still_at < soonest)
                     soonest = x->still_at;
             }
+        }
         if (srv->ready)
             continue;
         if (soonest) {
@@ -256,7 +273,7 @@ void sc_srv_done(session *s)
     pthread_mutex_lock(&srv->lock);
     s->queued = 0;
     if (s->jobs)
-        make_ready(s);
+        sc_srv_make_ready(s);
     sc_srv_session_unref(s);
     pthread_mutex_unlock(&srv->lock);
 }
@@ -602,6 +619,7 @@ sc_msg *sc_srv_next_out(session *s)
         m->next = NULL;
     } else if ((m = s->frame)) {
         s->frame = NULL;
+        sc_srv_flow_sent(s, m, sc_now_ns());
     }
     return m;
 }

@@ -30,6 +30,7 @@ int sc_session_init(session *s)
     s->still_ms = s->srv->opt.still_ms;
     s->jpeg_quality = 85;
     s->frame_budget_ms = s->srv->opt.frame_budget_ms;
+    sc_srv_flow_init(s);
     return 0;
 }
 
@@ -199,7 +200,7 @@ json_t *sc_session_hello(session *s)
     json_t *state = state_json(s), *o;
     json_object_del(state, "type");
     o = json_pack("{s:s, s:i, s:s, s:i, s:s, s:o, "
-                  "s:{s:I, s:I, s:I, s:I, s:i, s:i}, s:o}",
+                  "s:{s:I, s:I, s:I, s:I, s:i, s:i}, s:o, s:o}",
                   "type", "hello", "protocol", SC_PROTOCOL_VERSION,
                   "server", "shearcast " SC_VERSION, "session", s->id,
                   "engine", sc_engine_name(s->ro.engine),
@@ -209,7 +210,7 @@ json_t *sc_session_hello(session *s)
                   "max_upload", (json_int_t)srv->opt.max_upload,
                   "max_volume", (json_int_t)srv->opt.max_volume,
                   "max_image", SC_SERVER_MAX_IMAGE, "still_ms", srv->opt.still_ms,
-                  "state", state);
+                  "flow", sc_srv_flow_hello(srv), "state", state);
     /* the parts that never change: shared, read only */
     if (o)
         json_object_update(o, srv->hello_fixed);
@@ -450,6 +451,10 @@ void sc_session_text(session *s, const char *text, size_t len)
         goto out;
     }
     type = json_string_value(t);
+    if (!strcmp(type, "ack")) {   /* no job: never refused for a backlog */
+        sc_srv_on_ack(s, msg, id);
+        goto out;
+    }
     if (pending_jobs(s) >= MAX_PENDING_JOBS) {
         sc_srv_send_error(s, "too_large", id, "more than %d requests pending: "
                           "%s dropped", MAX_PENDING_JOBS, type);
@@ -505,7 +510,7 @@ void sc_session_text(session *s, const char *text, size_t len)
     } else {
         sc_srv_send_error(s, "unknown_type", id, "unknown message type '%.64s' "
                           "(valid: open, upload, cancel, set, render, "
-                          "histogram, list, get, ping)", type);
+                          "histogram, list, get, ping, ack)", type);
     }
 out:
     json_decref(msg);
@@ -754,10 +759,20 @@ static void render_frame(session *s, int quality, double wait_ms)
     json_t *hdr, *handlers, *times = json_object();
     const sc_volume *coarse = NULL;
     char *htext;
-    int rc, level = 0, warm;
+    int rc, level = 0, warm, link = 0, jpeg_q = s->jpeg_quality;
     double frame_ms;
 
     ro.timings = 1;
+    if (quality == FRAME_INTERACTIVE) {
+        /* the link's level: image scale and JPEG quality (flow.c) */
+        pthread_mutex_lock(&s->srv->lock);
+        link = s->link.level = sc_srv_link_choose(&s->link, ro.width, ro.height,
+                                                  sc_srv_max_in_flight(s->srv),
+                                                  SC_FLOW_TARGET_FPS, s->render_s,
+                                                  s->link.level);
+        pthread_mutex_unlock(&s->srv->lock);
+        sc_srv_link_apply(link, &ro, &jpeg_q);
+    }
     /* interactive frames under a budget choose their level; under MPI the
      * ranks hold the volume, not its copies: no levels */
     const int adaptive = quality == FRAME_INTERACTIVE && s->frame_budget_ms > 0 &&
@@ -791,8 +806,12 @@ static void render_frame(session *s, int quality, double wait_ms)
                      : sc_render(&ctx, s->vol->vol, s->pipe, &ro, &s->img, &st);
     if (!rc)
         s->lod_warm |= 1u << level;
-    if (quality == FRAME_STILL)   /* a drag ended: the next one measures afresh */
+    if (quality == FRAME_STILL) {   /* a drag ended: the next one measures afresh */
         memset(s->lod_ms, 0, sizeof s->lod_ms);
+        pthread_mutex_lock(&s->srv->lock);
+        sc_srv_link_forget(&s->link);
+        pthread_mutex_unlock(&s->srv->lock);
+    }
     if (quality == FRAME_INTERACTIVE) {
         sc_pipeline_select(NULL, s->pipe, SC_RESAMPLE, keep[SC_RESAMPLE]);
         sc_pipeline_select(NULL, s->pipe, SC_WARP, keep[SC_WARP]);
@@ -806,7 +825,7 @@ static void render_frame(session *s, int quality, double wait_ms)
     }
     t0 = sc_now_ns();
     rc = quality == FRAME_STILL ? sc_png_encode(&ctx, s->img, &img, &len)
-                                : sc_jpeg_encode(&ctx, s->img, s->jpeg_quality, &img, &len);
+                                : sc_jpeg_encode(&ctx, s->img, jpeg_q, &img, &len);
     if (rc) {
         json_decref(handlers);
         json_decref(times);
@@ -814,6 +833,8 @@ static void render_frame(session *s, int quality, double wait_ms)
         return;
     }
     frame_ms = st.frame_ms + (double)(sc_now_ns() - t0) / 1e6;
+    if (quality == FRAME_INTERACTIVE)
+        s->render_s = frame_ms / 1e3;
     if (adaptive)
         s->lod = sc_srv_lod_next(level, warm, frame_ms, s->frame_budget_ms, s->lod_ms);
     for (int i = 0; i < SC_STAGE_COUNT; i++) {
@@ -823,12 +844,16 @@ static void render_frame(session *s, int quality, double wait_ms)
         json_object_set_new(times, k, json_real(st.stage_ms[i]));
     }
     s->seq++;
-    hdr = json_pack("{s:s, s:I, s:s, s:s, s:i, s:i, s:i, s:O?, s:I, s:[f,f,f], s:[f,f], "
+    hdr = json_pack("{s:s, s:I, s:s, s:s, s:i, s:i, s:f, s:o, s:[i,i], s:i, s:i, s:O?, "
+                    "s:I, s:[f,f,f], s:[f,f], "
                     "s:f, s:f, s:s, s:o, s:{s:f, s:f, s:f, s:o, s:f, s:f, s:I}}",
                     "type", "frame", "seq", (json_int_t)s->seq,
                     "format", quality == FRAME_STILL ? "png" : "jpeg",
                     "quality", quality == FRAME_STILL ? "still" : "interactive",
-                    "lod", level,
+                    "lod", level, "link", link,
+                    "scale", sc_srv_link_levels[link].scale,
+                    "jpeg_quality", quality == FRAME_STILL ? json_null() : json_integer(jpeg_q),
+                    "size", s->ro.width, s->ro.height,
                     "width", ro.width, "height", ro.height, "id", s->last_id,
                     "state", (json_int_t)s->state_seq,
                     "view", ro.view.az, ro.view.el, ro.view.roll,
@@ -854,6 +879,9 @@ static void render_frame(session *s, int quality, double wait_ms)
             put_u32le(p + 4, (uint32_t)hl);
             memcpy(p + 8, htext, hl);
             memcpy(p + 8 + hl, img, len);
+            m->seq = s->seq;
+            m->link = quality == FRAME_STILL ? -1 : link;
+            m->pixels = ro.width * ro.height;
             sc_srv_queue_frame(s, m);
         }
     }
@@ -929,8 +957,23 @@ void sc_session_process(session *s)
         }
         job_free(j);
     }
+    pthread_mutex_lock(&srv->lock);
     if (need == FRAME_NONE && still_due)
-        need = FRAME_STILL;
+        need = FRAME_STILL;   /* of the latest state: also for one held back */
+    else if (s->deferred > need)
+        need = s->deferred;
+    s->deferred = FRAME_NONE;
+    if (need != FRAME_NONE && s->vol && sc_srv_flow_blocked(s)) {
+        /* every slot waits for an ack (flow.c): the ack that frees one
+         * brings the session back, and its frame is of the state then */
+        s->deferred = need;
+        s->still_at = need == FRAME_INTERACTIVE
+                          ? sc_now_ns() + (uint64_t)s->still_ms * 1000000u : 0;
+        pthread_mutex_unlock(&srv->lock);
+        return;
+    }
+    s->rendering = need != FRAME_NONE && s->vol;
+    pthread_mutex_unlock(&srv->lock);
     if (need == FRAME_NONE)
         return;
     if (!s->vol) {
@@ -941,6 +984,7 @@ void sc_session_process(session *s)
     }
     render_frame(s, need, first ? (double)(sc_now_ns() - first) / 1e6 : 0.0);
     pthread_mutex_lock(&srv->lock);
+    s->rendering = 0;
     s->still_at = need == FRAME_INTERACTIVE
                       ? sc_now_ns() + (uint64_t)s->still_ms * 1000000u : 0;
     pthread_mutex_unlock(&srv->lock);
