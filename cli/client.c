@@ -63,6 +63,7 @@ typedef struct client_run {
     sc_client *c;
     int timeout_ms;
     int next_id;
+    int acks;              /* the server's hello offers flow control */
 } client_run;
 
 static int send_json(sc_context *ctx, client_run *r, json_t *o)
@@ -75,6 +76,16 @@ static int send_json(sc_context *ctx, client_run *r, json_t *o)
     rc = sc_client_send(ctx, r->c, t, strlen(t), 0);
     free(t);
     return rc;
+}
+
+/* Acknowledges a frame that has been dealt with (docs/protocol.md, "Flow
+ * control"), if the server takes acks. */
+static int ack_frame(sc_context *ctx, client_run *r, json_t *hdr)
+{
+    json_t *seq = json_object_get(hdr, "seq");
+    if (!r->acks || !json_is_integer(seq))
+        return SC_OK;
+    return send_json(ctx, r, json_pack("{s:s, s:O}", "type", "ack", "seq", seq));
 }
 
 /* Waits for the message that answers request id: a frame whose header has
@@ -100,12 +111,16 @@ static int wait_for(sc_context *ctx, client_run *r, int id, const char *want_typ
             mid = o ? json_object_get(o, "id") : NULL;
             if (!want_type && o && json_integer_value(mid) == id &&
                 (!want_still || !strcmp(json_string_value(json_object_get(o, "quality")), "still"))) {
-                *out = m;
+                *out = m;   /* the caller acknowledges it */
                 *hdr_out = o;
                 return SC_OK;
             }
-            json_decref(o);
             sc_client_msg_free(&m);
+            if (o && ack_frame(ctx, r, o)) {   /* a frame passed over is done */
+                json_decref(o);
+                return ctx->code;
+            }
+            json_decref(o);
             continue;
         }
         o = json_loadb((const char *)m.data, m.len, 0, NULL);
@@ -246,6 +261,8 @@ static int latency(sc_context *ctx, client_run *r, int n, json_t *base)
             double t = (double)(sc_now_ns() - t0) / 1e6;
             sc_image_destroy(&img);
             sc_client_msg_free(&m);
+            if (!rc)
+                rc = ack_frame(ctx, r, hdr);
             json_decref(hdr);
             if (rc)
                 goto fail;
@@ -391,6 +408,7 @@ int cli_client(int argc, char **argv)
         /* the hello (id-less) comes first */
         if (wait_for(&ctx, &r, 0, "hello", 0, &none, &hello))
             goto report;
+        r.acks = json_is_true(json_object_get(json_object_get(hello, "flow"), "ack"));
         json_decref(hello);
     }
     if (up) {
@@ -457,6 +475,10 @@ int cli_client(int argc, char **argv)
             free(t);
         }
         sc_client_msg_free(&m);
+        if (ack_frame(&ctx, &r, hdr)) {
+            json_decref(hdr);
+            goto report;
+        }
         json_decref(hdr);
     }
     status = CLI_OK;

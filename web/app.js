@@ -35,7 +35,7 @@ let uploadName = null;
 
 const conn = new Connection({ url: socketUrl() });
 const debug = {
-  conn, model, frames: 0, stills: 0, interactive: 0, lastHeader: null, lastStill: null, lastStillHeader: null,
+  conn, model, frames: 0, stills: 0, interactive: 0, acks: 0, lastHeader: null, lastStill: null, lastStillHeader: null,
   errors: [], messages: 0, hello: null,
   get lastSetId() { return lastSetId; },
   get volumeOpen() { return volumeOpen; },
@@ -365,6 +365,7 @@ conn.on('message', (msg) => {
 function onHello(msg) {
   hello = msg;
   shownSeq = -1; // a new session counts its frames from the start
+  ackedSeq = 0;
   debug.hello = msg;
   if (msg.protocol !== 1) toast(`the server speaks protocol ${msg.protocol}; this page was written for 1`, { kind: 'info' });
   status.textContent = `connected · ${msg.server || 'shearcast'}`;
@@ -497,7 +498,18 @@ function onError(msg) {
 
 // ---- frames ----------------------------------------------------------------
 let shownSeq = -1;
+let ackedSeq = 0;
 let saveWaiter = null;
+
+// Flow control (docs/protocol.md): each frame is acknowledged once it is
+// decoded (or failed to decode), so the server keeps only a few frames on
+// their way and renders the latest state when one arrives.  Acks are
+// cumulative: one for a newer frame covers an older one decoded later.
+function ackFrame(seq) {
+  if (!hello?.flow?.ack || !Number.isFinite(seq) || seq <= ackedSeq) return;
+  ackedSeq = seq;
+  if (conn.send({ type: 'ack', seq }) !== null) debug.acks++;
+}
 
 conn.on('frame', async ({ header, image }) => {
   debug.frames++;
@@ -515,12 +527,17 @@ conn.on('frame', async ({ header, image }) => {
   try {
     bitmap = await createImageBitmap(new Blob([image], { type }), { colorSpaceConversion: 'none', premultiplyAlpha: 'none' });
   } catch (e) {
+    ackFrame(header.seq);
     toast(`a frame could not be decoded (${type}, ${image.length} bytes)`);
     return;
   }
+  ackFrame(header.seq);
   if (seq < shownSeq) { bitmap.close(); return; }
   shownSeq = seq;
-  viewer.show(bitmap);
+  // A frame the server made smaller for the link (header.scale < 1) fills
+  // the canvas it was asked for.
+  const [sw, sh] = Array.isArray(header.size) ? header.size : [];
+  viewer.show(bitmap, header.scale < 1 && sw === viewer.size[0] && sh === viewer.size[1]);
   debug.lastHeader = header;
   if (header.quality === 'still') debug.stills++;
   else debug.interactive++;
@@ -530,7 +547,13 @@ conn.on('frame', async ({ header, image }) => {
   const t0 = sentAt.get(header.id);
   const ms = header.timings?.frame_ms;
   $('#frame-time').value = `${Number.isFinite(ms) ? `${ms.toFixed(1)} ms render` : '–'}${t0 ? ` · ${(performance.now() - t0).toFixed(0)} ms round trip` : ''}`;
-  $('#frame-quality').value = `${header.quality || ''} ${header.width}×${header.height} ${header.format || ''}`;
+  const fq = $('#frame-quality');
+  fq.value = `${header.quality || ''} ${header.width}×${header.height} ${header.format || ''}`;
+  // made smaller or coarser for a slow link (docs/protocol.md, "Flow
+  // control"): said in the tooltip, so that the status line keeps its length
+  fq.title = header.link > 0
+    ? `rendered at ${header.scale} of the size asked for (${header.size?.join('×')}), JPEG quality ${header.jpeg_quality}, to keep the frame rate on this link`
+    : 'the last frame: quality, size in pixels, format';
   showLevel(header);
 });
 

@@ -136,10 +136,10 @@ export class Connection {
     if (this.ws) this.ws.close(1000, 'client closed');
   }
 
-  // Sends a message and returns its id.
+  // Sends a message and returns its id (none for cancel and ack).
   send(msg) {
     if (!this.connected) return null;
-    if (msg.id === undefined && msg.type !== 'cancel') msg = { ...msg, id: this.nextId++ };
+    if (msg.id === undefined && msg.type !== 'cancel' && msg.type !== 'ack') msg = { ...msg, id: this.nextId++ };
     this.ws.send(JSON.stringify(msg));
     return msg.id;
   }

@@ -60,11 +60,13 @@ export class Viewer {
   }
 
   // Draws a decoded frame.  Frames of the current size go 1:1 (the exact
-  // pixels of the server's image); others (a resize in flight) are scaled
-  // to fit.
-  show(bitmap) {
+  // pixels of the server's image); with fill (a frame the server rendered
+  // smaller for a slow link) it is stretched over the whole canvas; others
+  // (a resize in flight) are scaled to fit.
+  show(bitmap, fill = false) {
     if (this.lastBitmap && this.lastBitmap !== bitmap) this.lastBitmap.close?.();
     this.lastBitmap = bitmap;
+    this.lastFill = fill;
     const now = performance.now();
     this.frameTimes.push(now);
     while (this.frameTimes.length && this.frameTimes[0] < now - 1000) this.frameTimes.shift();
@@ -86,10 +88,14 @@ export class Viewer {
       ctx.drawImage(b, 0, 0);
       return;
     }
+    ctx.imageSmoothingEnabled = true;
+    if (this.lastFill) {
+      ctx.drawImage(b, 0, 0, canvas.width, canvas.height);
+      return;
+    }
     ctx.fillRect(0, 0, canvas.width, canvas.height);
     const s = Math.min(canvas.width / b.width, canvas.height / b.height);
     const w = b.width * s, h = b.height * s;
-    ctx.imageSmoothingEnabled = true;
     ctx.drawImage(b, (canvas.width - w) / 2, (canvas.height - h) / 2, w, h);
   }
 
