@@ -21,7 +21,7 @@ foreach(src ${SC_TEST_SOURCES})
   else()
     target_link_libraries(${name} PRIVATE shearcast)
   endif()
-  if(name STREQUAL "test_server" OR name STREQUAL "test_alloc")
+  if(name STREQUAL "test_server" OR name STREQUAL "test_alloc" OR name STREQUAL "test_flow")
     target_link_libraries(${name} PRIVATE shearcast_server shearcast_client)
   endif()
   add_test(NAME ${name} COMMAND ${name})
@@ -44,6 +44,15 @@ add_test(NAME browser_client COMMAND sh -c
   "command -v node >/dev/null || { echo 'node missing'; [ -n \"$CI\" ] && exit 1; exit 77; }; exec node \"$0\" \"$1\""
   ${CMAKE_CURRENT_SOURCE_DIR}/browser/client.test.mjs $<TARGET_FILE:shearcast-cli>)
 set_tests_properties(browser_client PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+
+# Dragging in the page through a slow link (tests/support/slowlink.py: 180
+# kB/s, 280 ms, small buffers; issue 15): the still within 4 s of the last
+# change, at most 3 stale frames after it, 3 frames a second while dragging.
+# About 25 s; alone (RUN_SERIAL), since it measures time.
+add_test(NAME browser_slowlink COMMAND sh -c
+  "command -v node >/dev/null || { echo 'node missing'; [ -n \"$CI\" ] && exit 1; exit 77; }; exec node \"$0\" \"$1\" --assert"
+  ${CMAKE_CURRENT_SOURCE_DIR}/browser/slowlink.mjs $<TARGET_FILE:shearcast-cli>)
+set_tests_properties(browser_slowlink PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL TRUE)
 
 # tests/mpi_views.c: several views in one MPI job (the mpi-columns engine's
 # re-tiling between frames); cli_mpi.sh runs it under mpirun.
