@@ -405,14 +405,16 @@ static void check_rule(void)
              "not measured: level 0");
     /* loopback: 50 MB/s, 5 ms */
     f.bytes = 22000;
+    f.image = 21300;   /* and a header of 700 bytes */
     f.link = 0;
     f.pixels = 628 * 686;
     sc_srv_link_measure(&l, &f, 0.005, 50e6);
     TU_CHECK(sc_srv_link_rate(&l) == 50e6, "the rate is the largest sample");
     TU_CHECK(sc_srv_link_choose(&l, 628, 686, 3, 8, 0.03, 0) == 0, "loopback: level 0");
     /* the slow link: 180 kB/s, 290 ms; the budget is 180k x (3/8 - 0.29 -
-     * 0.03) = 9.9 kB; level 0 (22 kB) and 1 (13 kB) do not fit, level 2
-     * (0.051 x 1.2 x 314 x 343 = 6.6 kB) does */
+     * 0.03) = 9.9 kB; level 0 (22 kB) and 1 (0.7 + 0.0494 x 0.6 x 628 x
+     * 686 = 13.5 kB) do not fit, level 2 (0.7 + 0.0494 x 0.95 x 314 x 343
+     * = 5.8 kB) does */
     memset(&l, 0, sizeof l);
     l.last_level = -1;
     for (int i = 0; i < 4; i++)
@@ -422,12 +424,15 @@ static void check_rule(void)
              sc_srv_link_base_rtt(&l));
     TU_CHECK(sc_srv_link_choose(&l, 628, 686, 3, 8, 0.03, 0) == 2, "slow link: level 2, "
              "got %d", sc_srv_link_choose(&l, 628, 686, 3, 8, 0.03, 0));
-    /* coming from a coarser level, finer only with a fifth to spare:
-     * 6.6 kB > 0.8 x 7.5 kB */
-    TU_CHECK(sc_srv_link_choose(&l, 628, 686, 3, 8, 0.04, 3) == 3, "no see-saw: stay at 3");
-    TU_CHECK(sc_srv_link_choose(&l, 628, 686, 3, 8, 0.04, 2) == 2, "at 2: stay at 2");
+    /* coming from a coarser level, finer only with a fifth to spare: with
+     * 50 ms of render the budget is 6.3 kB, and 5.8 kB > 0.8 x 6.3 kB */
+    TU_CHECK(sc_srv_link_choose(&l, 628, 686, 3, 8, 0.05, 3) == 3, "no see-saw: stay at 3");
+    TU_CHECK(sc_srv_link_choose(&l, 628, 686, 3, 8, 0.05, 2) == 2, "at 2: stay at 2");
+    TU_CHECK(sc_srv_link_choose(&l, 628, 686, 3, 8, 0.04, 3) == 2, "at 3 with room "
+             "(5.8 kB <= 0.8 x 8.1 kB): finer");
     /* a measured level counts, not the prediction: level 2 was 12 kB */
     f.bytes = 12000;
+    f.image = 11300;
     f.link = 2;
     f.pixels = 314 * 343;
     sc_srv_link_measure(&l, &f, 0.29 + 12000 / 180e3, 0);

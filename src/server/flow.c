@@ -27,20 +27,24 @@
 #include "server/internal.h"
 
 /* Bytes per pixel relative to level 0 (JPEG at the session's quality, 85 by
- * default), measured on the lit brain (ch2, ea + Phong, 748x788): a
- * smaller image keeps its edges and so has more bytes per pixel. */
+ * default), measured on the lit brain (ch2, ea + Phong + mr-default,
+ * 628x686 as the page asks for in a 1280x800 window, three views; the
+ * spread was 0.05): a smaller image keeps its edges and so has more bytes
+ * per pixel. */
 const sc_link_level sc_srv_link_levels[SC_LINK_LEVELS] = {
     {1.0, 0, 1.0},
     {1.0, 60, 0.6},
-    {0.5, 75, 1.2},
-    {0.5, 50, 0.8},
-    {0.25, 65, 1.56},
-    {0.25, 50, 1.2},
+    {0.5, 75, 0.95},
+    {0.5, 50, 0.68},
+    {0.25, 65, 1.2},
+    {0.25, 50, 1.05},
 };
 
-/* Bytes per pixel of level 0 before anything was measured: a guess that
- * only matters when the link is known but no interactive frame was. */
-#define SC_LINK_PRIOR_BPP 0.15
+/* Before anything was measured (the link is known but no interactive
+ * frame was): level 0's bytes per pixel there (0.068-0.082) and a frame
+ * header's bytes. */
+#define SC_LINK_PRIOR_BPP 0.08
+#define SC_LINK_PRIOR_OVERHEAD 800.0
 
 int sc_srv_max_in_flight(const sc_server *srv)
 {
@@ -92,6 +96,7 @@ void sc_srv_flow_queued(session *s, const sc_msg *old, const sc_msg *m)
     memset(f, 0, sizeof *f);
     f->seq = m->seq;
     f->bytes = m->len;
+    f->image = m->image;
     f->link = m->link;
     f->pixels = m->pixels;
 }
@@ -206,10 +211,12 @@ void sc_srv_link_measure(sc_link *l, const sc_flight *f, double rtt_s, double ra
     l->rtt[l->nrtt % SC_LINK_RTTS] = rtt_s;
     l->rtt_bytes[l->nrtt % SC_LINK_RTTS] = (double)f->bytes;
     l->nrtt++;
-    if (f->link >= 0 && f->link < SC_LINK_LEVELS && f->pixels > 0) {
-        double bpp = (double)f->bytes / f->pixels;
+    if (f->link >= 0 && f->link < SC_LINK_LEVELS && f->pixels > 0 &&
+        f->image <= f->bytes) {
+        double bpp = (double)f->image / f->pixels;
         l->bpp[f->link] = bpp;
         l->last_bpp = bpp;
+        l->overhead = (double)(f->bytes - f->image);
         l->last_level = f->link;
     }
 }
@@ -262,8 +269,10 @@ int sc_srv_link_choose(const sc_link *l, int w, int h, int in_flight, double fps
                       ? l->last_bpp * sc_srv_link_levels[j].bpp /
                             sc_srv_link_levels[l->last_level].bpp
                       : SC_LINK_PRIOR_BPP * sc_srv_link_levels[j].bpp;
+        double need = (l->last_level >= 0 ? l->overhead : SC_LINK_PRIOR_OVERHEAD) +
+                      bpp * level_pixels(j, w, h);
         /* finer than now only with room to spare: no see-saw between two */
-        if (bpp * level_pixels(j, w, h) <= (j < current ? 0.8 : 1.0) * budget)
+        if (need <= (j < current ? 0.8 : 1.0) * budget)
             return j;
     }
     return SC_LINK_LEVELS - 1;

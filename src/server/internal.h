@@ -26,6 +26,7 @@ typedef struct sc_msg {
     uint64_t seq;          /* a frame's seq; 0: not a frame */
     int link;              /* a frame's link level (flow.c); -1: a still */
     int pixels;            /* a frame's width x height */
+    size_t image;          /* a frame's image bytes (the rest: its header) */
     unsigned char buf[];   /* LWS_PRE bytes, then len bytes of payload */
 } sc_msg;
 
@@ -75,7 +76,7 @@ enum { FRAME_NONE = 0, FRAME_INTERACTIVE = 1, FRAME_STILL = 2 };
 typedef struct sc_flight {
     uint64_t seq;
     uint64_t sent;         /* ns; 0: queued, not handed to the socket yet */
-    size_t bytes;
+    size_t bytes, image;
     int link, pixels;      /* as in its sc_msg */
     /* for its delivery-rate sample (as TCP BBR's): at its sending, the
      * bytes acknowledged so far, when the last of them was, and when the
@@ -94,6 +95,7 @@ typedef struct sc_link {
     double bpp[SC_LINK_LEVELS];     /* bytes per pixel measured at each link
                                        level in this drag; 0: none */
     double last_bpp;                /* the newest measure (any drag) ... */
+    double overhead;                /* ... the bytes of its header ... */
     int last_level;                 /* ... and its level; -1: none */
     uint64_t delivered;             /* bytes acknowledged */
     uint64_t delivered_time;        /* ns: the last ack */

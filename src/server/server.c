@@ -44,6 +44,7 @@ sc_msg *sc_srv_msg_new(const void *data, size_t len, int binary)
     m->seq = 0;
     m->link = -1;
     m->pixels = 0;
+    m->image = 0;
     if (data)
         memcpy(m->buf + LWS_PRE, data, len);
     return m;

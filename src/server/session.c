@@ -882,6 +882,7 @@ static void render_frame(session *s, int quality, double wait_ms)
             m->seq = s->seq;
             m->link = quality == FRAME_STILL ? -1 : link;
             m->pixels = ro.width * ro.height;
+            m->image = len;
             sc_srv_queue_frame(s, m);
         }
     }
