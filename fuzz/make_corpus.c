@@ -974,6 +974,12 @@ static void server_seeds(void)
          "{\"type\":\"histogram\",\"bins\":0}", "{\"type\":\"set\",\"bogus\":1}",
          "{\"type\":\"open\"}", "{\"type\":\"cancel\"}", "Bstray bytes",
          "{\"type\":\"set\",\"view\":\"x\",\"size\":[0,5]}", "{\"a\":1,\"a\":2}", NULL);
+    msgs("flow", "{\"type\":\"open\",\"name\":\"demo:shepp-logan:24\"}", "W",
+         "{\"type\":\"ack\",\"seq\":1}", "{\"type\":\"set\",\"view\":[10,0,0]}", "W",
+         "{\"type\":\"set\",\"view\":[20,0,0]}", "W", "{\"type\":\"set\",\"view\":[30,0,0]}",
+         "W", "{\"type\":\"set\",\"view\":[40,0,0]}", "W", "{\"type\":\"ack\",\"seq\":3}", "W",
+         "{\"type\":\"ack\",\"seq\":\"x\"}", "{\"type\":\"ack\",\"seq\":1}",
+         "{\"type\":\"ack\",\"seq\":99}", "{\"type\":\"ack\"}", NULL);
     msgs("too-large", "{\"type\":\"open\",\"name\":\"demo\"}",
          "{\"type\":\"set\",\"size\":[5000,10]}", "{\"type\":\"upload\",\"name\":\"z.raw\","
          "\"raw\":\"1x1x1:u8\",\"bytes\":99999999}", NULL);

@@ -439,10 +439,24 @@ static void check_rule(void)
     TU_CHECK(sc_srv_link_choose(&l, 628, 686, 3, 8, 0.03, 2) == 3, "measured over: "
              "level 3, got %d", sc_srv_link_choose(&l, 628, 686, 3, 8, 0.03, 2));
     /* no time left in the cycle: the coarsest */
-    TU_CHECK(sc_srv_link_choose(&l, 628, 686, 3, 8, 0.2, 0) == SC_LINK_LEVELS - 1,
+    TU_CHECK(sc_srv_link_choose(&l, 628, 686, 3, 8, 0.1, 0) == SC_LINK_LEVELS - 1,
              "render + round trip over 3/8 s: the coarsest level");
+    /* a renderer slower than the target (5 frames a second) is the aim:
+     * 180k x min(1/5, 3/5 - 0.29 - 0.2) = 19.8 kB fits level 2 (12 kB) */
+    TU_CHECK(sc_srv_link_choose(&l, 628, 686, 3, 8, 0.2, 0) == 2,
+             "a 200 ms render: level 2, got %d", sc_srv_link_choose(&l, 628, 686, 3, 8, 0.2, 0));
+    /* and on loopback a slow render never shrinks the frame */
+    memset(&l, 0, sizeof l);
+    l.last_level = -1;
+    f.bytes = 22000;
+    f.image = 21300;
+    f.link = 0;
+    f.pixels = 628 * 686;
+    sc_srv_link_measure(&l, &f, 0.02, 22000 / 0.02);   /* decoded in 20 ms */
+    TU_CHECK(sc_srv_link_choose(&l, 628, 686, 3, 8, 0.5, 0) == 0,
+             "loopback, a 500 ms render: level 0");
     sc_srv_link_forget(&l);
-    TU_CHECK(l.bpp[2] == 0 && l.last_level == 2, "a still forgets the levels measured");
+    TU_CHECK(l.bpp[0] == 0 && l.last_level == 0, "a still forgets the levels measured");
 }
 
 int main(void)

@@ -254,6 +254,8 @@ int sc_srv_link_choose(const sc_link *l, int w, int h, int in_flight, double fps
     double rate = sc_srv_link_rate(l), budget, cycle;
     if (rate <= 0 || fps <= 0)
         return 0;   /* not measured: the session's own size and quality */
+    if (render_s > 0 && 1.0 / render_s < fps)
+        fps = 1.0 / render_s;   /* the renderer's own rate: fewer bytes would not help */
     /* a slot is held from the render to the ack: render, base round trip
      * and transfer; in_flight of them must take 1/fps each, and the link
      * must carry fps frames a second */

@@ -319,11 +319,12 @@ void sc_srv_link_measure(sc_link *l, const sc_flight *f, double rtt_s, double ra
 double sc_srv_link_rate(const sc_link *l);
 double sc_srv_link_base_rtt(const sc_link *l);
 /* The link level of the next interactive frame of w x h pixels, for a
- * target of fps frames a second with in_flight frames in flight, render_s
- * the last interactive frame's render and encoding time, coming from level
- * `current`: the finest whose predicted bytes fit rate x min(1/fps,
- * in_flight/fps - base round trip - render_s); a level finer than current
- * only under 0.8 of that; 0 while the link is not measured. */
+ * target of fps frames a second (or 1/render_s if less) with in_flight
+ * frames in flight, render_s the last interactive frame's render and
+ * encoding time, coming from level `current`: the finest whose predicted
+ * bytes fit rate x min(1/fps, in_flight/fps - base round trip - render_s);
+ * a level finer than current only under 0.8 of that; 0 while the link is
+ * not measured. */
 int sc_srv_link_choose(const sc_link *l, int w, int h, int in_flight, double fps,
                        double render_s, int current);
 /* Level `level` applied to a frame's options and JPEG quality. */
