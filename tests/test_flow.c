@@ -250,10 +250,15 @@ static void check_window(void)
         sent_free(&t);
     }
     TU_CHECK(sc_srv_offline_work(srv, 0) == 0, "window full: no work left");
-    /* one ack frees one slot: one frame, of the last set */
+    /* one ack frees one slot: one frame, of the last set, whose wait_ms
+     * counts the wait for the slot */
+    usleep(60 * 1000);
     say(s, "{\"type\":\"ack\",\"seq\":%lld}", (long long)seqs[0]);
     sc_srv_offline_work(srv, 0);
     t = drain(s);
+    TU_CHECK(t.frames == 1 && json_real_value(json_object_get(json_object_get(
+                                  t.hdr[0], "timings"), "wait_ms")) >= 60,
+             "wait_ms counts the wait for a slot");
     TU_CHECK(t.frames == 1 && hdr_int(t.hdr[0], "id") == id &&
              json_real_value(json_array_get(json_object_get(t.hdr[0], "view"), 0)) == 104 &&
              !strcmp(json_string_value(json_object_get(t.hdr[0], "quality")), "interactive"),

@@ -170,6 +170,7 @@ struct session {
     int nflight;
     int rendering;         /* a worker renders a frame: it holds a slot */
     int deferred;          /* FRAME_*: a frame held back for a free slot */
+    uint64_t deferred_t;   /* when the first job it answers arrived (ns) */
     sc_link link;
     double render_s;       /* the last interactive frame's render + encoding */
     int queued;            /* in the ready queue or with a worker */

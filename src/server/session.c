@@ -963,11 +963,15 @@ void sc_session_process(session *s)
         need = FRAME_STILL;   /* of the latest state: also for one held back */
     else if (s->deferred > need)
         need = s->deferred;
+    if (s->deferred && s->deferred_t && (!first || s->deferred_t < first))
+        first = s->deferred_t;   /* its wait_ms counts the wait for a slot */
     s->deferred = FRAME_NONE;
+    s->deferred_t = 0;
     if (need != FRAME_NONE && s->vol && sc_srv_flow_blocked(s)) {
         /* every slot waits for an ack (flow.c): the ack that frees one
          * brings the session back, and its frame is of the state then */
         s->deferred = need;
+        s->deferred_t = first;
         s->still_at = need == FRAME_INTERACTIVE
                           ? sc_now_ns() + (uint64_t)s->still_ms * 1000000u : 0;
         pthread_mutex_unlock(&srv->lock);
