@@ -6,6 +6,8 @@
 // pays for the coarse copies and their caches), and reports per drag:
 //   - fps: interactive frames received per second while the button is down;
 //   - levels: how many of them were rendered at each level of detail;
+//   - links: how many at each link level (docs/protocol.md, "Flow
+//     control"; 0 on loopback: the session's size and JPEG quality);
 //   - frame_ms: their median server time (render; encode apart);
 //   - release_to_still_ms: mouse up to the still frame's arrival, and
 //     release_to_shown_ms to the first animation frame that shows it.
@@ -58,12 +60,13 @@ async function drag(page, budget, n) {
   const log = await page.evaluate(() => ({ frames: window.__log, shown: window.__stillShown }));
   const during = log.frames.filter((f) => f.q === 'interactive' && f.t >= t0 && f.t <= tUp);
   const still = log.frames.find((f) => f.q === 'still' && f.t > tUp);
-  const levels = {};
+  const levels = {}, links = {};
   for (const f of during) levels[f.lod] = (levels[f.lod] || 0) + 1;
+  for (const f of during) links[f.link] = (links[f.link] || 0) + 1;
   return {
     budget_ms: budget, drag: n, seconds: round((tUp - t0) / 1000, 2), size: during[0] ? during[0].size : null,
     interactive_frames: during.length, fps: round(during.length / ((tUp - t0) / 1000)),
-    levels, frame_ms: round(median(during.map((f) => f.ms))), encode_ms: round(median(during.map((f) => f.enc))),
+    levels, links, frame_ms: round(median(during.map((f) => f.ms))), encode_ms: round(median(during.map((f) => f.enc))),
     release_to_still_ms: still ? round(still.t - tUp, 0) : null,
     release_to_shown_ms: log.shown ? round(log.shown - tUp, 0) : null,
     still_frame_ms: still ? round(still.ms) : null,
@@ -83,7 +86,7 @@ try {
         const s = window.shearcast;
         window.__log = [];
         s.conn.on('frame', ({ header: h }) => {
-          window.__log.push({ t: performance.now(), q: h.quality, lod: h.lod ?? 0, ms: h.timings?.frame_ms,
+          window.__log.push({ t: performance.now(), q: h.quality, lod: h.lod ?? 0, link: h.link ?? 0, ms: h.timings?.frame_ms,
             enc: h.timings?.encode_ms, size: [h.width, h.height] });
           if (h.quality === 'still') window.__stillShown = null;
         });
