@@ -1,7 +1,9 @@
 /* The pipeline as a user sees it: handlers switched at run time on one
  * pipeline give the same images as fresh pipelines; the grey modes go
  * through the lut classifier's colours; per-handler timings are counted;
- * VolPack's example brain renders. */
+ * VolPack's example brain renders; a commit that fails (a colour map that
+ * does not exist) changes nothing: the same image as before, every
+ * handler and parameter as it was. */
 #include <math.h>
 #include <unistd.h>
 #include <stdlib.h>
@@ -252,6 +254,68 @@ static void test_volume_reuse(void)
     sc_pipeline_destroy(&p);
 }
 
+static const char *lut_colormap(sc_pipeline *p)
+{
+    sc_handler *h = sc_pipeline_handler(p, SC_CLASSIFY, "lut");
+    const sc_param *q = h ? sc_param_find(h->cls->params, "colormap") : NULL;
+    return q ? *(char **)((char *)h->priv + q->offset) : "(none)";
+}
+
+static double lut_lo(sc_pipeline *p)
+{
+    sc_handler *h = sc_pipeline_handler(p, SC_CLASSIFY, "lut");
+    const sc_param *q = h ? sc_param_find(h->cls->params, "lo") : NULL;
+    return q ? *(double *)((char *)h->priv + q->offset) : NAN;
+}
+
+/* Issue 15: bone and a window, then a commit with a colour map that does
+ * not exist (found only when lut initialises) next to valid changes. */
+static void test_atomic_commit(const sc_volume *vol)
+{
+    sc_context ctx = {0};
+    sc_pipeline *p = NULL, *copy = NULL;
+    sc_image *before = NULL, *after = NULL;
+    sc_frame_stats st;
+    TU_OK(&ctx, sc_pipeline_create(&ctx, &p));
+    TU_OK(&ctx, sc_pipeline_create(&ctx, &copy));
+    if (!p || !copy)
+        return;
+    TU_OK(&ctx, sc_pipeline_select(&ctx, p, SC_INTEGRATE, "ea"));
+    TU_OK(&ctx, sc_pipeline_apply_tf(&ctx, p, "bone"));
+    TU_OK(&ctx, sc_pipeline_set_window(&ctx, p, 40, 110));
+    TU_OK(&ctx, render(&ctx, p, vol, &before, &st, 0));
+
+    TU_OK(&ctx, sc_pipeline_select(&ctx, p, SC_SHADE, "phong"));
+    TU_OK(&ctx, sc_pipeline_select(&ctx, p, SC_INTEGRATE, "mip"));
+    TU_OK(&ctx, sc_pipeline_set(&ctx, p, "lut.max_opacity", "0.25"));
+    TU_OK(&ctx, sc_pipeline_set_window(&ctx, p, 0, 255));
+    TU_OK(&ctx, sc_pipeline_set(&ctx, p, "lut.colormap", "no-such-map"));
+    TU_CHECK(sc_pipeline_commit(&ctx, p) == SC_EINVAL &&
+                 strstr(ctx.msg, "lut.colormap") && strstr(ctx.msg, "no-such-map"),
+             "the commit of an unknown colour map: %s", ctx.msg);
+    TU_CHECK(!strcmp(lut_colormap(p), "bone"), "lut.colormap is now '%s', not bone",
+             lut_colormap(p));
+    TU_CHECK(lut_lo(p) == 40, "lut.lo is now %g, not 40", lut_lo(p));
+    TU_CHECK(!strcmp(sc_pipeline_active(p, SC_INTEGRATE)->cls->name, "ea") &&
+                 !strcmp(sc_pipeline_active(p, SC_SHADE)->cls->name, "none"),
+             "handlers switched by a failed commit");
+    ctx = (sc_context){0};
+    TU_OK(&ctx, render(&ctx, p, vol, &after, &st, 0));
+    TU_CHECK(before && after && identical(before, after),
+             "the image after a failed commit differs from the one before");
+    /* and sc_pipeline_copy commits the same way: a copy of p is p */
+    TU_OK(&ctx, sc_pipeline_copy(&ctx, copy, p));
+    TU_CHECK(!strcmp(lut_colormap(copy), "bone") && lut_lo(copy) == 40,
+             "the copy: %s, lo %g", lut_colormap(copy), lut_lo(copy));
+    sc_image_destroy(&after);
+    TU_OK(&ctx, render(&ctx, copy, vol, &after, &st, 0));
+    TU_CHECK(before && after && identical(before, after), "the copy renders differently");
+    sc_image_destroy(&before);
+    sc_image_destroy(&after);
+    sc_pipeline_destroy(&p);
+    sc_pipeline_destroy(&copy);
+}
+
 int main(void)
 {
     sc_context ctx = {0};
@@ -261,6 +325,7 @@ int main(void)
         test_switching(vol);
         test_colorize(vol);
         test_timings(vol);
+        test_atomic_commit(vol);
     }
     test_den();
     test_volume_reuse();

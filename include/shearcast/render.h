@@ -53,7 +53,11 @@ int sc_pipeline_set(sc_context *ctx, sc_pipeline *p, const char *key,
 /* Parses "KEY=VALUE" and calls sc_pipeline_set. */
 int sc_pipeline_set_arg(sc_context *ctx, sc_pipeline *p, const char *arg);
 /* Applies staged selections and parameters (re-initialising handlers
- * whose non-runtime parameters changed). */
+ * whose non-runtime parameters changed), all or nothing: every staged
+ * change is checked first (a handler is initialised on its staged values,
+ * which is where colour maps and files are read), and on a failure
+ * nothing is applied, the staged changes are dropped and the pipeline is
+ * exactly as before; the error names the handler and the parameter. */
 int sc_pipeline_commit(sc_context *ctx, sc_pipeline *p);
 
 /* With on, parameters flagged SC_PARAM_FILE refuse values that name a file
@@ -73,8 +77,8 @@ void sc_pipeline_drop_cache(sc_pipeline *p);
  * whose parameters are equal is left alone, so copying every frame costs
  * a comparison.  dst keeps its own engine caches: the way to render the
  * same picture from another volume (sc_render_coarse) without
- * rebuilding either volume's caches.  A failed re-initialisation leaves
- * that handler at its defaults and returns its error. */
+ * rebuilding either volume's caches.  Committed like sc_pipeline_commit:
+ * a failed re-initialisation leaves dst as it was and returns its error. */
 int sc_pipeline_copy(sc_context *ctx, sc_pipeline *dst, const sc_pipeline *src);
 
 /* The render command's shorthands, staged like sc_pipeline_set:

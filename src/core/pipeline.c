@@ -327,48 +327,84 @@ int sc_pipeline_set_arg(sc_context *ctx, sc_pipeline *p, const char *arg)
     return sc_pipeline_set(ctx, p, key, eq + 1);
 }
 
-/* Gives instance in the parameter values of values (a private state of
- * its class): terminated first and initialised again when reinit (a
- * non-runtime parameter changed), initialised when it never was.  On a
- * failure the handler is left usable, back at its defaults, and the
- * failure's code and message are returned. */
-static int apply_params(sc_context *ctx, instance *in, const void *values, int reinit)
+/* A parameter's field: its bytes in a private state (BOOL, INT, ENUM:
+ * int; FLOAT: double; STRING: char *). */
+static size_t field_size(const sc_param *q)
 {
-    int rc;
-    if (reinit)
-        terminate_instance(in);
-    rc = sc_param_copy(ctx, in->h.cls->params, in->h.priv, values);
-    if (!rc && (reinit || !in->h.initialised))
-        rc = init_instance(ctx, in);
-    if (rc) {
-        int err = ctx ? ctx->code : rc;
-        char msg[SC_MSG_MAX];
-        if (ctx)
-            memcpy(msg, ctx->msg, sizeof msg);
-        terminate_instance(in);
-        sc_param_free(in->h.cls->params, in->h.priv);
-        sc_param_defaults(NULL, in->h.cls->params, in->h.priv);
-        init_instance(NULL, in);
-        if (ctx) {
-            memcpy(ctx->msg, msg, sizeof msg);
-            ctx->code = err;
-        }
-        return err;
+    switch (q->type) {
+    case SC_PARAM_FLOAT: return sizeof(double);
+    case SC_PARAM_STRING: return sizeof(char *);
+    default: return sizeof(int);
     }
-    return SC_OK;
 }
 
+/* Exchanges the parameter fields of a and b (two private states of one
+ * class), leaving everything else (what init made) where it is: applies
+ * runtime parameters without allocating, so it cannot fail. */
+static void swap_params(const sc_param *table, void *a, void *b)
+{
+    for (const sc_param *q = table; q && q->name; q++) {
+        unsigned char tmp[sizeof(double) > sizeof(char *) ? sizeof(double) : sizeof(char *)];
+        size_t n = field_size(q);
+        memcpy(tmp, (char *)a + q->offset, n);
+        memcpy((char *)a + q->offset, (char *)b + q->offset, n);
+        memcpy((char *)b + q->offset, tmp, n);
+    }
+}
+
+/* The commit, all or nothing.  First every staged change is checked
+ * without touching a committed handler: an instance whose non-runtime
+ * parameter changed (or that was never initialised) is initialised on
+ * its staged state, which is what reads colour maps and files.  Only if
+ * every one succeeded is anything applied, and applying cannot fail: the
+ * staged state, initialised, replaces the handler's (the old one
+ * terminated and freed), or, for runtime parameters, the fields are
+ * exchanged.  On a failure the staged states are terminated and dropped,
+ * the selections discarded, and the pipeline is exactly as it was. */
 int sc_pipeline_commit(sc_context *ctx, sc_pipeline *p)
 {
+    int rc = SC_OK, failed = -1;
+    for (int i = 0; i < p->count && !rc; i++) {
+        instance *in = &p->inst[i];
+        const sc_handler_class *c = in->h.cls;
+        if (!in->pending || !(in->reinit || !in->h.initialised))
+            continue;
+        in->reinit = 1;   /* from here: "pending is an initialised state" */
+        if (c->init) {
+            sc_handler staged = in->h;
+            staged.priv = in->pending;
+            staged.initialised = 0;
+            if ((rc = c->init(&staged, ctx)))
+                failed = i;
+        }
+    }
+    if (rc) {
+        for (int i = 0; i <= failed; i++) {
+            instance *in = &p->inst[i];
+            if (in->pending && in->reinit && in->h.cls->terminate) {
+                sc_handler staged = in->h;   /* terminate survives a partial init */
+                staged.priv = in->pending;
+                in->h.cls->terminate(&staged);
+            }
+        }
+        sc_pipeline_discard(p);
+        return rc;
+    }
     for (int i = 0; i < p->count; i++) {
         instance *in = &p->inst[i];
-        int rc;
         if (!in->pending)
             continue;
-        rc = apply_params(ctx, in, in->pending, in->reinit);
+        if (in->reinit) {
+            terminate_instance(in);
+            sc_param_free(in->h.cls->params, in->h.priv);
+            free(in->h.priv);
+            in->h.priv = in->pending;
+            in->pending = NULL;
+            in->h.initialised = 1;
+        } else {
+            swap_params(in->h.cls->params, in->h.priv, in->pending);
+        }
         drop_pending(in);
-        if (rc)
-            return rc;
     }
     memcpy(p->active, p->staged, sizeof p->active);
     return SC_OK;
@@ -431,12 +467,19 @@ int sc_pipeline_copy(sc_context *ctx, sc_pipeline *dst, const sc_pipeline *src)
         if (!params_differ(d->h.cls->params, d->h.priv, s->h.priv, &reinit) &&
             d->h.initialised)
             continue;
-        if ((rc = apply_params(ctx, d, s->h.priv, reinit)))
+        /* staged like sc_pipeline_set, committed with the rest below */
+        if (!(d->pending = sc_calloc(1, d->h.cls->priv_size ? d->h.cls->priv_size : 1))) {
+            sc_pipeline_discard(dst);
+            return sc_error(ctx, SC_ENOMEM, "out of memory");
+        }
+        if ((rc = sc_param_copy(ctx, d->h.cls->params, d->pending, s->h.priv))) {
+            sc_pipeline_discard(dst);
             return rc;
+        }
+        d->reinit = reinit;
     }
-    memcpy(dst->active, src->active, sizeof dst->active);
     memcpy(dst->staged, src->active, sizeof dst->staged);
-    return SC_OK;
+    return sc_pipeline_commit(ctx, dst);
 }
 
 void sc_pipeline_drop_cache(sc_pipeline *p)
