@@ -149,6 +149,9 @@ static int upload(sc_context *ctx, client_run *r, const char *path, const char *
                   base ? base + 1 : path, "bytes", (json_int_t)st.st_size);
     if (raw)
         json_object_set_new(o, "raw", json_string(raw));
+    /* no preset: the pipeline as shearcast render starts it, so the same
+     * options give render's picture */
+    json_object_set_new(o, "preset", json_string("defaults"));
     if ((rc = send_json(ctx, r, o)) ||
         (rc = wait_for(ctx, r, id, "upload_ready", 0, &none, &reply))) {
         fclose(f);
@@ -401,6 +404,7 @@ int cli_client(int argc, char **argv)
                               "name", open);
         if (raw)
             json_object_set_new(o, "raw", json_string(raw));
+        json_object_set_new(o, "preset", json_string("defaults"));   /* as in upload */
         if (send_json(&ctx, &r, o))
             goto report;
     }

@@ -9,8 +9,10 @@
 static const char info_head[] =
     "usage: shearcast info FILE [options]\n"
     "Prints the file's format, dims, data type, spacing, value range,\n"
-    "scaling, memory size and orientation.  FILE is .nii, .nii.gz, .nrrd,\n"
-    ".nhdr, .den, a raw file with --raw, or demo[:NAME[:N]].\n\n"
+    "scaling, memory size, orientation and the rendering preset it opens\n"
+    "in (shearcast serve; render --preset) with the render options that\n"
+    "preset stands for.  FILE is .nii, .nii.gz, .nrrd, .nhdr, .den, a raw\n"
+    "file with --raw, or demo[:NAME[:N]].\n\n"
     "options:\n"
     "  -h, --help            this text\n";
 
@@ -50,6 +52,13 @@ static void print_text(const char *path, const sc_volume *v)
            (double)bytes / 1048576.0);
     printf("orientation: %s\n", v->orientation[0] ? v->orientation
                                                   : "unknown");
+    {
+        /* the preset the server opens it in, as render options */
+        const sc_preset *pr = sc_preset_find(sc_preset_for_volume(v));
+        char opts[512];
+        if (pr && !sc_preset_options(NULL, pr, v, opts, sizeof opts))
+            printf("preset:      %s (%s)\n", pr->name, opts);
+    }
 }
 
 int cli_info(int argc, char **argv)

@@ -22,6 +22,7 @@ typedef struct render_args {
     sc_load_options lopt;
     cli_operand in;            /* IN */
     const char *out;
+    const char *preset;        /* --preset NAME, or NULL */
     int repeat;
     int timings;               /* -1: none, else an index of timing_formats */
 } render_args;
@@ -34,6 +35,12 @@ static const sc_option render_output[] = {
     {{"output", "PNG to write (required)", SC_PARAM_STRING, R(out)},
      .metavar = "FILE", .short_name = 'o'},
     {{NULL}}};
+static const sc_option render_preset[] = {
+    {{"preset", "a rendering preset (mode, shading, colour map,\n"
+      "opacity, window in one; see below); applied first,\n"
+      "so --mode, --tf, --window, --set ... given anywhere\n"
+      "change it", SC_PARAM_STRING, R(preset)}, .metavar = "NAME"},
+    {{NULL}}};
 static const sc_option render_run[] = {
     {{"repeat", "render the frame N times (for timing)", SC_PARAM_INT, R(repeat),
       {.i = 1}, 1, 100000}, .metavar = "N"},
@@ -42,18 +49,28 @@ static const sc_option render_run[] = {
      .metavar = "[table|json]", .flags = SC_OPTION_OPTIONAL, .implicit = "table"},
     {{NULL}}};
 
+static void print_tail(void)
+{
+    printf("\npresets (--preset):\n");
+    for (const sc_preset *p = sc_presets(); p->name; p++)
+        printf("  %-11s %s (%s data)\n", p->name, p->label,
+               !strcmp(p->modality, "any") ? "any" : !strcmp(p->modality, "ct") ? "CT" : "MR");
+    cli_print_engines();
+}
+
 /* The options into a, the render options into a->f.ro: CLI_GO or the exit
  * status. */
 static int render_parse(int argc, char **argv, render_args *a)
 {
     sc_context ctx = {0};
     const sc_option_group groups[] = {
-        {NULL, render_output, a}, {NULL, cli_frame_options, &a->f},
+        {NULL, render_output, a}, {NULL, render_preset, a},
+        {NULL, cli_frame_options, &a->f},
         {NULL, cli_engine_options(), &a->f}, {NULL, cli_composite_options, &a->f},
         {NULL, render_run, a},
         CLI_LOAD_GROUP(&a->lopt), {NULL}};
     int st = cli_options("render", argc, argv, groups, cli_one_operand, &a->in,
-                         render_head, cli_print_engines);
+                         render_head, print_tail);
     if (st != CLI_GO)
         return st;
     if (!a->in.value)
@@ -67,7 +84,25 @@ static int render_parse(int argc, char **argv, render_args *a)
         return cli_report(&ctx);
     if (a->f.composite >= 0)
         sc_mpi_set_composite((sc_mpi_composite)a->f.composite);
+    const sc_preset *pr;
+    if (a->preset && sc_preset_lookup(&ctx, a->preset, &pr)) {
+        sc_error_prefix(&ctx, "--preset");
+        return cli_report(&ctx);
+    }
     return CLI_GO;
+}
+
+/* The pipeline of the options: the preset first (its window from vol's
+ * data where it takes one: NULL, auto), then the shorthands and every
+ * --set (cli_frame_pipeline), so explicit options win; committed. */
+static int render_pipeline(sc_context *ctx, sc_pipeline *p, const render_args *a,
+                           const sc_volume *vol)
+{
+    if (a->preset && sc_pipeline_apply_preset(ctx, p, a->preset, vol))
+        return sc_error_prefix(ctx, "--preset");
+    if (cli_frame_pipeline(ctx, p, &a->f))
+        return ctx->code;
+    return sc_pipeline_commit(ctx, p);
 }
 
 static int cmp_double(const void *a, const void *b)
@@ -195,22 +230,37 @@ int cli_render(int argc, char **argv)
     a.lopt = (sc_load_options){0};
     a.in = (cli_operand){"render", "input", NULL};
     a.out = NULL;
+    a.preset = NULL;
     if ((status = render_parse(argc, argv, &a)) != CLI_GO)
         goto out;
     sc_render_options ro = a.f.ro;
     const int repeat = a.repeat, timings = a.timings >= 0;
     status = CLI_BAD;
 
-    /* The pipeline: selections first, then the shorthand options, then
-     * --set in order, so an explicit --set wins. */
-    if (sc_pipeline_create(&ctx, &p) || cli_frame_pipeline(&ctx, p, &a.f) ||
-        sc_pipeline_commit(&ctx, p))
+    /* The pipeline, checked before the volume is read: a preset, then
+     * selections, the shorthand options and --set in order, so an
+     * explicit --set wins. */
+    if (sc_pipeline_create(&ctx, &p) || render_pipeline(&ctx, p, &a, NULL))
         goto report;
 
     /* mpi-columns, mpi-bricks: rank 0 reads (raw: every rank its own
      * columns or brick) */
     if (sc_engine_volume_load(&ctx, ro.engine, a.in.value, &a.lopt, &vol))
         goto report;
+    /* a preset's window from the data: staged again over the same
+     * pipeline with the volume, the explicit options again on top */
+    if (a.preset && sc_preset_find(a.preset)->window_kind == SC_PRESET_WINDOW_PERCENTILE) {
+        if ((sc_engine_class_get(ro.engine)->flags & SC_ENGINE_DISTRIBUTED) &&
+            isnan(a.f.window[0])) {
+            sc_error(&ctx, SC_EINVAL, "--preset %s: its window comes from the data's "
+                     "percentiles, which engine %s does not hold on every rank; "
+                     "give --window LO,HI (shearcast info FILE prints the preset's)",
+                     a.preset, sc_engine_name(ro.engine));
+            goto report;
+        }
+        if (render_pipeline(&ctx, p, &a, vol))
+            goto report;
+    }
 
     if (samples_alloc(&m, repeat)) {
         status = CLI_FAIL;

@@ -606,7 +606,7 @@ static void check_errors(running *r)
     expect_error(c, "unknown set member", "{\"type\":\"set\",\"colour\":1}", "bad_field",
                  "colour");
     expect_error(c, "unknown set member: the table's list", "{\"type\":\"set\",\"colour\":1}",
-                 "bad_field", "(valid: view, pan, zoom, size, engine, interactive, still_ms, "
+                 "bad_field", "(valid: preset, view, pan, zoom, size, engine, interactive, still_ms, "
                  "jpeg_quality, frame_budget_ms, mode, tf, window, gain, handlers, params)");
     expect_error(c, "still_ms range", "{\"type\":\"set\",\"still_ms\":0}", "bad_field",
                  "set: 'still_ms' must be an integer 1..60000");

@@ -14,6 +14,7 @@
 #include "handler.h"
 #include "colormap.h"
 #include "render.h"
+#include "preset.h"
 #include "io.h"
 
 #endif

@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <jansson.h>
+#include <shearcast/preset.h>
 #include <shearcast/volume.h>
 #include "core/internal.h"
 
@@ -60,5 +61,40 @@ int sc_volume_histogram(sc_context *ctx, const sc_volume *v, int bins,
             counts[k]++;
         }
     })
+    return SC_OK;
+}
+
+int sc_volume_percentiles(sc_context *ctx, const sc_volume *v, int n,
+                          const double *q, double *out)
+{
+    const int bins = SC_HISTOGRAM_MAX_BINS;
+    uint64_t *counts = malloc((size_t)bins * sizeof *counts), total = 0;
+    int rc;
+    if (!counts)
+        return sc_error(ctx, SC_ENOMEM, "percentiles: out of memory");
+    if ((rc = sc_volume_histogram(ctx, v, bins, counts))) {
+        free(counts);
+        return rc;
+    }
+    for (int b = 0; b < bins; b++)
+        total += counts[b];
+    for (int i = 0; i < n; i++) {
+        double want, below = 0;
+        int b = 0;
+        if (!(q[i] >= 0 && q[i] <= 100)) {
+            free(counts);
+            return sc_error(ctx, SC_EINVAL, "percentile %g outside 0..100", q[i]);
+        }
+        /* the bin holding the q-th fraction, and how far into it */
+        want = q[i] / 100.0 * (double)total;
+        while (b < bins - 1 && below + (double)counts[b] < want)
+            below += (double)counts[b++];
+        {
+            double frac = counts[b] ? (want - below) / (double)counts[b] : 0.0;
+            frac = frac < 0 ? 0 : frac > 1 ? 1 : frac;
+            out[i] = v->vmin + ((double)b + frac) / bins * (v->vmax - v->vmin);
+        }
+    }
+    free(counts);
     return SC_OK;
 }

@@ -127,6 +127,8 @@ struct session {
     sc_pipeline *pipe;
     vol_ref *vol;
     char *vol_name;
+    const char *preset;    /* the rendering preset applied last (the
+                              table's name), NULL: none */
     sc_render_options ro;
     int interactive, still_ms, jpeg_quality;
     int frame_budget_ms;   /* interactive frames' budget; 0: no level of detail */

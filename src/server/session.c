@@ -133,10 +133,11 @@ static json_t *state_json(session *s)
 {
     json_t *handlers = sc_srv_handlers_json(s->pipe);
     json_t *params = sc_srv_params_json(s->pipe, 0);
-    return json_pack("{s:s, s:o?, s:[f,f,f], s:[f,f], s:o, s:[i,i], s:s, s:o, s:o, "
+    return json_pack("{s:s, s:o?, s:o?, s:[f,f,f], s:[f,f], s:o, s:[i,i], s:s, s:o, s:o, "
                      "s:b, s:i, s:i, s:i}",
                      "type", "state",
                      "volume", s->vol_name ? json_string(s->vol_name) : json_null(),
+                     "preset", s->preset ? json_string(s->preset) : json_null(),
                      "view", s->ro.view.az, s->ro.view.el, s->ro.view.roll,
                      "pan", s->ro.view.pan[0], s->ro.view.pan[1],
                      "zoom", s->ro.zoom > 0 ? json_real(s->ro.zoom) : json_null(),
@@ -159,6 +160,7 @@ static int engine_allowed(const sc_server *srv, sc_engine e)
 json_t *sc_srv_hello_fixed(sc_context *ctx, sc_server *srv)
 {
     json_t *engines = json_array(), *presets = json_array(), *demos = json_array();
+    json_t *looks = json_array();   /* the rendering presets */
     json_t *handlers = NULL, *o;
     char *text = NULL;
     if (!sc_handlers_json(ctx, &text))
@@ -175,15 +177,22 @@ json_t *sc_srv_hello_fixed(sc_context *ctx, sc_server *srv)
         free(text);
         json_array_append_new(presets, pv ? pv : json_string(*p));
     }
+    for (const sc_preset *p = sc_presets(); p->name; p++)
+        json_array_append_new(looks, json_pack("{s:s, s:s, s:s, s:s, s:s, s:s}",
+                                               "name", p->name, "label", p->label,
+                                               "help", p->help, "modality", p->modality,
+                                               "mode", p->mode, "shade", p->shade));
     for (const char *const *p = sc_phantom_names(); *p; p++) {
         char d[128];
         snprintf(d, sizeof d, "demo:%s", *p);
         json_array_append_new(demos, json_string(d));
     }
-    o = handlers ? json_pack("{s:o, s:o, s:o, s:o}", "engines", engines, "handlers", handlers,
-                             "presets", presets, "demos", demos)
+    o = handlers ? json_pack("{s:o, s:o, s:o, s:o, s:o}", "engines", engines,
+                             "handlers", handlers, "presets", presets,
+                             "render_presets", looks, "demos", demos)
                  : NULL;
     if (!o) {
+        json_decref(looks);
         json_decref(engines);
         json_decref(presets);
         json_decref(demos);
@@ -278,13 +287,39 @@ void sc_session_cancel_upload(session *s)
     s->up_msg = NULL;
 }
 
+/* The member preset of open and upload: absent or "auto" (the preset
+ * suited to the data), a preset's name, "defaults" (every handler and
+ * parameter at its default: shearcast render's pipeline) or null (keep
+ * the session's pipeline).  0 ok, -1 after the error. */
+static int check_open_preset(session *s, json_t *msg, json_t *id)
+{
+    json_t *v = json_object_get(msg, "preset");
+    const char *type = json_string_value(json_object_get(msg, "type"));
+    sc_context ctx = {0};
+    const sc_preset *pr;
+    if (!v || json_is_null(v))
+        return 0;
+    if (!json_is_string(v)) {
+        sc_srv_send_error(s, "bad_field", id, "%s: 'preset' must be a preset's "
+                          "name, \"auto\", \"defaults\" or null", type);
+        return -1;
+    }
+    if (strcmp(json_string_value(v), "auto") && strcmp(json_string_value(v), "defaults") &&
+        sc_preset_lookup(&ctx, json_string_value(v), &pr)) {
+        sc_srv_send_error(s, "bad_param", id, "%s: preset: %s", type, ctx.msg);
+        return -1;
+    }
+    return 0;
+}
+
 static void on_open(session *s, json_t *msg, json_t *id)
 {
     sc_context ctx = {0};
     char path[4096];
     const char *name, *raw;
     job *j;
-    if (opt_string(s, msg, id, "name", &name) || opt_string(s, msg, id, "raw", &raw))
+    if (opt_string(s, msg, id, "name", &name) || opt_string(s, msg, id, "raw", &raw) ||
+        check_open_preset(s, msg, id))
         return;
     if (!name) {
         sc_srv_send_error(s, "bad_field", id, "open: 'name' is required");
@@ -314,7 +349,8 @@ static void on_upload(session *s, json_t *msg, json_t *id)
     json_t *bytes = json_object_get(msg, "bytes");
     char path[4200];
     int fd;
-    if (opt_string(s, msg, id, "name", &name) || opt_string(s, msg, id, "raw", &raw))
+    if (opt_string(s, msg, id, "name", &name) || opt_string(s, msg, id, "raw", &raw) ||
+        check_open_preset(s, msg, id))
         return;
     if (s->up_fp) {
         sc_srv_send_error(s, "upload", id, "an upload is already in progress "
@@ -572,6 +608,36 @@ static void send_histogram(session *s, json_t *id, int bins)
                                   "id", id));
 }
 
+/* The preset an opened volume gets (check_open_preset's member), applied
+ * and committed; the volume message then carries the state. */
+static void open_preset(session *s, job *j, json_t *id)
+{
+    sc_context ctx = {0};
+    json_t *v = j->msg ? json_object_get(j->msg, "preset") : NULL;
+    const char *name = v ? json_string_value(v) : "auto";
+    if (!name)   /* null: the session's pipeline as it is */
+        return;
+    if (!strcmp(name, "defaults")) {
+        sc_pipeline *fresh = NULL;
+        if (sc_pipeline_create(&ctx, &fresh) || sc_pipeline_copy(&ctx, s->pipe, fresh))
+            sc_srv_send_error(s, "internal", id, "preset defaults: %s", ctx.msg);
+        else
+            s->preset = NULL;
+        sc_pipeline_destroy(&fresh);
+        return;
+    }
+    if (!strcmp(name, "auto"))
+        name = sc_preset_for_volume(s->vol->vol);
+    if (sc_pipeline_apply_preset(&ctx, s->pipe, name, s->vol->vol) ||
+        sc_pipeline_commit(&ctx, s->pipe)) {
+        sc_pipeline_discard(s->pipe);
+        sc_srv_send_error(s, "bad_param", id, "preset %s: %s", name, ctx.msg);
+        return;
+    }
+    s->preset = sc_preset_find(name)->name;
+    s->state_seq++;
+}
+
 /* Opens (or shares) the volume of an OPEN or UPLOADED job. */
 static int open_volume(session *s, job *j)
 {
@@ -658,6 +724,7 @@ static int open_volume(session *s, job *j)
     memset(s->lod_ms, 0, sizeof s->lod_ms);
     free(s->vol_name);
     s->vol_name = sc_strdup(j->name);
+    open_preset(s, j, id);
     if (sc_volume_info_json(&ctx, v->vol, j->name, &text) ||
         !(info = json_loads(text, 0, NULL))) {
         if (!ctx.code)
@@ -666,8 +733,13 @@ static int open_volume(session *s, job *j)
     } else {
         free(text);
     }
-    sc_srv_send_json(s, json_pack("{s:s, s:s, s:o, s:O?}", "type", "volume",
-                                  "name", j->name, "info", info, "id", id));
+    {
+        json_t *state = state_json(s);
+        json_object_del(state, "type");
+        sc_srv_send_json(s, json_pack("{s:s, s:s, s:o, s:o?, s:O?}", "type", "volume",
+                                      "name", j->name, "info", info, "state", state,
+                                      "id", id));
+    }
     if (v->vol->data)   /* MPI, read by offset: only when asked (an error) */
         send_histogram(s, NULL, 256);
     return 1;
@@ -900,6 +972,13 @@ void sc_session_process(session *s)
                 s->state_seq++;
                 json_decref(s->last_id);
                 s->last_id = json_incref(id);
+                if (json_object_get(j->msg, "preset")) {
+                    /* a preset changes much at once: tell the client what */
+                    json_t *o = state_json(s);
+                    if (o && id)
+                        json_object_set(o, "id", id);
+                    sc_srv_send_json(s, o);
+                }
             }
             break;
         case JOB_OPEN:

@@ -32,6 +32,7 @@ static int number_array(json_t *a, double *out, int min, int max)
 typedef struct set_state {
     sc_render_options ro;
     int interactive, still_ms, jpeg_quality, frame_budget_ms;
+    const char *preset;
 } set_state;
 
 enum { SET_OK = 0, SET_SENT = -1, SET_REFUSED = -2 };
@@ -45,6 +46,23 @@ typedef struct set_member {
                           and the range, checked by the generic walk */
     set_apply apply;   /* NULL: a plain BOOL or INT */
 } set_member;
+
+/* First in the table: the other members change what it set. */
+static int set_preset(session *s, set_state *st, sc_context *ctx, json_t *v, json_t *id)
+{
+    if (!json_is_string(v)) {
+        sc_srv_send_error(s, "bad_field", id, "set: 'preset' must be a string "
+                          "(a name of hello's render_presets)");
+        return SET_SENT;
+    }
+    if (sc_pipeline_apply_preset(ctx, s->pipe, json_string_value(v),
+                                 s->vol ? s->vol->vol : NULL)) {
+        sc_error_prefix(ctx, "preset");
+        return SET_REFUSED;
+    }
+    st->preset = sc_preset_find(json_string_value(v))->name;
+    return SET_OK;
+}
 
 static int set_view(session *s, set_state *st, sc_context *ctx, json_t *v, json_t *id)
 {
@@ -241,6 +259,8 @@ static int set_params(session *s, set_state *st, sc_context *ctx, json_t *v,
 
 #define ST(f) offsetof(set_state, f)
 static const set_member set_members[] = {
+    {{"preset", "a rendering preset (hello's render_presets), applied first"},
+     set_preset},
     {{"view", "[az, el, roll] in degrees"}, set_view},
     {{"pan", "[x, y]: the eye-space point at the image centre"}, set_pan},
     {{"zoom", "pixels per object unit; null or 0: fit"}, set_zoom},
@@ -297,7 +317,7 @@ int sc_session_apply_set(session *s, json_t *msg)
     sc_context ctx = {0};
     json_t *id = json_object_get(msg, "id");
     set_state st = {s->ro, s->interactive, s->still_ms, s->jpeg_quality,
-                    s->frame_budget_ms};
+                    s->frame_budget_ms, s->preset};
     int rc = SET_OK;
 
     for (const set_member *m = set_members; m->p.name && rc == SET_OK; m++) {
@@ -320,6 +340,7 @@ int sc_session_apply_set(session *s, json_t *msg)
     if (st.frame_budget_ms != s->frame_budget_ms)
         s->lod = 0;   /* a new budget: measure again from full resolution */
     s->frame_budget_ms = st.frame_budget_ms;
+    s->preset = st.preset;
     return 1;
 }
 
