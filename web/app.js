@@ -28,6 +28,7 @@ const model = {
   dirty: new Set(),      // keys of handlers/params the user changed
   engine: null,
   window: null,          // [lo, hi] last sent with `window`
+  preset: null,          // the rendering preset applied last (state.preset)
 };
 let hello = null;
 let volumeOpen = false;
@@ -309,10 +310,13 @@ function syncTFFromModel() {
 }
 let lastColormap = null;
 
-function openVolume(name, raw) {
+// preset: the open's `preset` member (absent: the server picks the one
+// the data suits).
+function openVolume(name, raw, preset) {
   model.volume = { name, raw };
   const msg = { type: 'open', name };
   if (raw) msg.raw = raw;
+  if (preset) msg.preset = preset;
   // Camera and handlers are kept across `open`: send the size first.
   flushAll();
   conn.send(msg);
@@ -375,6 +379,12 @@ function onHello(msg) {
   reader.limits = msg.limits || {};
   reader.setVolumes(msg.volumes || [], msg.demos || [], model.volume?.name);
 
+  // Rendering presets (hello.render_presets): the menu at the top of the viewer.
+  const looks = msg.render_presets || [];
+  $('#look-preset').replaceChildren(el('option', { value: '' }, looks.length ? '(custom)' : '(none offered)'),
+    ...looks.map((p) => el('option', { value: p.name, title: p.help || '' }, p.label || p.name)));
+  showPreset(model.preset);
+
   // Presets: ParaView preset objects (the editor's only source of their
   // points); a bare name (an older server) is still selectable.
   const names = (msg.presets || []).map((p) => (typeof p === 'string' ? p : p?.Name ?? p?.name)).filter(Boolean);
@@ -403,14 +413,20 @@ function onHello(msg) {
   const part = { size: model.size, view: model.view, interactive: true };
   if (model.zoomFactor !== 1) part.zoom = zoomValue();
   if (hasPan()) part.pan = model.pan;
-  if (Object.keys(mine.handlers).length) part.handlers = mine.handlers;
-  if (Object.keys(mine.params).length) part.params = mine.params;
-  if (mine.engine) part.engine = mine.engine;
+  // This client's edits go after the open below: the open applies a preset.
+  const edits = {};
+  if (Object.keys(mine.handlers).length) edits.handlers = mine.handlers;
+  if (Object.keys(mine.params).length) edits.params = mine.params;
+  if (mine.engine) edits.engine = mine.engine;
   if (model.size[0] > 0) queueSet(part);
 
   if (model.volume) {
-    openVolume(model.volume.name, model.volume.raw);
+    // The same look as before the reconnect: its preset, then the edits.
+    reopening = true;
+    openVolume(model.volume.name, model.volume.raw, model.preset || 'auto');
+    if (Object.keys(edits).length) queueSet(edits);
   } else if (st.volume) {
+    if (Object.keys(edits).length) queueSet(edits);
     // A session that starts with a volume (serve --open) is sent its
     // volume and histogram after hello; ask only if they do not come.
     flush();
@@ -421,9 +437,28 @@ function onHello(msg) {
     model.volume = null;
     uploadName = null;
   } else {
+    if (Object.keys(edits).length) queueSet(edits);
     flush();
   }
 }
+let reopening = false;
+
+// The rendering preset menu shows the one applied last.
+function showPreset(name) {
+  const sel = $('#look-preset');
+  sel.value = name && [...sel.options].some((o) => o.value === name) ? name : '';
+}
+
+$('#look-preset').addEventListener('change', () => {
+  const name = $('#look-preset').value;
+  if (!name) return;
+  // A preset replaces mode, lighting, colour map and window: the edits
+  // before it are no longer this client's to restore.
+  model.preset = name;
+  model.dirty.clear();
+  if (pending) { delete pending.handlers; delete pending.params; delete pending.window; delete pending.mode; delete pending.tf; }
+  queueSet({ preset: name }, true);
+});
 
 // The opacity curve matters to emission–absorption only.
 function modeNote() {
@@ -454,12 +489,21 @@ function onVolume(msg) {
   syncTFFromModel();
   options.update({ params: model.params });
   if (model.zoomFactor !== 1) queueSet({ zoom: zoomValue() });
+  // The session's state with this volume: the open applied a preset
+  // (docs/protocol.md, `open`) that replaces this client's edits; after a
+  // reconnect the re-open's edits follow it and the model already has them.
+  if (msg.state && !reopening) {
+    model.dirty.clear();
+    onState(msg.state);
+  }
+  reopening = false;
 }
 
 function onState(msg) {
   if (msg.handlers) model.handlers = { ...msg.handlers };
   if (msg.params) model.params = { ...msg.params };
   if (msg.engine) model.engine = msg.engine;
+  if ('preset' in msg) { model.preset = msg.preset; showPreset(msg.preset); }
   // The camera from the server, unless a drag is changing it right now.
   if (!viewer.dragging) {
     if (Array.isArray(msg.pan)) model.pan = msg.pan.slice();
@@ -486,6 +530,7 @@ function onError(msg) {
     return;
   }
   if (msg.code === 'not_found' || msg.code === 'bad_volume') {
+    reopening = false;
     if (!volumeOpen) $('#viewer-busy').hidden = true;
     model.volume = volumeOpen ? model.volume : null;
   }

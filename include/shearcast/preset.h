@@ -48,8 +48,9 @@ const sc_preset *sc_preset_find(const char *name);
 int sc_preset_lookup(sc_context *ctx, const char *name, const sc_preset **out);
 
 /* The window a preset gives for vol: fixed values, percentiles of vol's
- * data values (its histogram over SC_HISTOGRAM_MAX_BINS bins,
- * interpolated inside a bin), or NaN, NaN (auto: the data range), which is
+ * data values (sc_volume_percentiles, rounded to a multiple of
+ * 10^(floor(log10(max - min)) - 3): four significant digits of the range),
+ * or NaN, NaN (auto: the data range), which is
  * also the answer for percentiles when vol is NULL or holds no voxels
  * (an MPI rank's header). */
 int sc_preset_window_of(sc_context *ctx, const sc_preset *pr, const sc_volume *vol,

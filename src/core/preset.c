@@ -65,6 +65,17 @@ int sc_preset_window_of(sc_context *ctx, const sc_preset *pr, const sc_volume *v
             return SC_OK;
         if ((rc = sc_volume_percentiles(ctx, vol, 2, pr->window, w)))
             return rc;
+        /* rounded to a quantum of about 1/1000 to 1/10000 of the range
+         * (the histogram's bins are 1/4096): numbers a person can read and
+         * type, 0 .. 178 for ch2 rather than 0.0014906 .. 178.00478 */
+        {
+            double range = vol->vmax - vol->vmin;
+            double q = range > 0 && isfinite(range) ? pow(10, floor(log10(range)) - 3) : 0;
+            if (q > 0) {
+                w[0] = floor(w[0] / q + 0.5) * q;
+                w[1] = floor(w[1] / q + 0.5) * q;
+            }
+        }
         if (w[1] > w[0]) {   /* a constant volume keeps the auto window */
             *lo = w[0];
             *hi = w[1];

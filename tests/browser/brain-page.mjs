@@ -42,14 +42,21 @@ export function launch(extraArgs = []) {
   });
 }
 
-// Opens url, then the volume name, in ea + Phong + mr-default.
+// Opens url, then the volume name, in ea + Phong + mr-default over the
+// data range at full opacity: the look the screenshot and the drag
+// measurements were made with (the page opens in the mr-brain preset,
+// whose window and opacity differ), set through the page's controls.
 export async function openLitBrain(page, url, name) {
   await page.goto(url);
   await page.waitForFunction(() => window.shearcast?.hello);
   await page.selectOption('#volume-select', name);
   await page.click('#volume-open');
-  await page.waitForFunction(() => window.shearcast.volumeOpen);
+  await page.waitForFunction(() => window.shearcast.volumeOpen && window.shearcast.model.preset);
   await page.selectOption('select[data-stage="integrate"]', 'ea');
   await page.selectOption('select[data-stage="shade"]', 'phong');
   await page.selectOption('#tf-preset', 'mr-default');
+  await page.click('#win-auto');
+  const opacity = page.locator('.param[data-param="lut.max_opacity"] input[type="number"]');
+  await opacity.fill('1');
+  await opacity.press('Enter');
 }

@@ -352,7 +352,43 @@ test('loads the real brain', async () => {
   const hist = await page.evaluate(() => document.getElementById('tf-canvas').width);
   assert.ok(hist > 0);
   brainFrame = img;
-  await shot(page, 'brain-mip');
+  // It opens in the lit preset its data suits (MR: mr-brain), named in the menu.
+  const look = await page.evaluate(() => ({ preset: window.shearcast.model.preset, menu: document.getElementById('look-preset').value, h: window.shearcast.model.handlers }));
+  assert.equal(look.preset, 'mr-brain', 'ch2 opens in the MR preset');
+  assert.equal(look.menu, 'mr-brain', 'the preset menu shows it');
+  assert.equal(look.h.integrate, 'ea');
+  assert.equal(look.h.shade, 'phong');
+  assert.equal(await page.inputValue('select[data-stage="integrate"]'), 'ea', 'the options panel shows ea');
+  await shot(page, 'brain-open');
+});
+
+test('the preset menu at the top of the viewer sets mode, lighting, colour map and window in one step', async () => {
+  const labels = await page.$$eval('#look-preset option', (o) => o.map((x) => x.textContent));
+  for (const l of ['MR brain', 'CT bone', 'CT soft tissue', 'MIP angio', 'X-ray']) assert.ok(labels.includes(l), `the menu offers ${l}: ${labels}`);
+  const lit = await canvasPixels(page);
+  let since = await frameCount(page);
+  await page.selectOption('#look-preset', 'mip-angio');
+  await settled(page, { since });
+  await page.waitForFunction(() => window.shearcast.model.params['lut.colormap'] === 'mr-angio', null, { timeout: 30000 });
+  const st = await serverState(page);
+  assert.equal(st.preset, 'mip-angio');
+  assert.equal(st.handlers.integrate, 'mip');
+  assert.equal(st.handlers.shade, 'none');
+  assert.equal(st.params['lut.colormap'], 'mr-angio');
+  assert.ok(st.params['lut.lo'] > 0 && st.params['lut.hi'] > st.params['lut.lo'], `a window from the data: ${st.params['lut.lo']}..${st.params['lut.hi']}`);
+  assert.equal(await page.inputValue('select[data-stage="integrate"]'), 'mip', 'the options panel follows');
+  assert.equal(await page.inputValue('#tf-preset'), 'mr-angio', 'the transfer-function panel follows');
+  const angio = await canvasPixels(page);
+  const d = diff(lit, angio);
+  assert.ok(d.fraction > 0.05, `the picture changed (${JSON.stringify(d)})`);
+  await shot(page, 'preset-mip-angio');
+  // and back to the look the brain opened in, for the tests that follow
+  since = await frameCount(page);
+  await page.selectOption('#look-preset', 'mr-brain');
+  await settled(page, { since });
+  await page.waitForFunction(() => window.shearcast.model.handlers.integrate === 'ea', null, { timeout: 30000 });
+  const back = await canvasPixels(page);
+  assert.ok(diff(lit, back).max <= 2, 'mr-brain again gives the opening picture');
 });
 
 async function setMode(p, mode) {
@@ -706,6 +742,27 @@ test('a server error shows as a message in the page', async () => {
   // The control is put back to the server's value.
   await page.waitForFunction(() => Number(document.querySelector('.param[data-param="ea.termination"] input[type="number"]').value) >= 0.99, null, { timeout: 30000 });
   await shot(page, 'error-toast');
+});
+
+test('a colour map that does not exist: one error, one message, nothing changed', async () => {
+  await page.selectOption('select[data-stage="classify"]', 'lut');
+  await page.waitForFunction(() => window.shearcast.quiet, null, { timeout: 30000 });
+  const before = await serverState(page);
+  const errors0 = await page.evaluate(() => window.shearcast.errors.length);
+  const input = page.locator('.param[data-param="lut.colormap"] input[type="text"]');
+  await input.fill('no-such-map');
+  await input.press('Enter');
+  await page.waitForFunction((n) => window.shearcast.errors.length > n, errors0, { timeout: 30000 });
+  await page.waitForTimeout(1500); // a second error would have come by now
+  const errs = await page.evaluate((n) => window.shearcast.errors.slice(n), errors0);
+  assert.equal(errs.length, 1, `one error for one refused set: ${JSON.stringify(errs)}`);
+  assert.equal(errs[0].code, 'bad_param');
+  assert.match(errs[0].message, /no-such-map/);
+  assert.equal(await page.locator('.toast', { hasText: 'no-such-map' }).count(), 1, 'one message in the page');
+  const after = await serverState(page);
+  for (const k of ['handlers', 'params', 'view', 'size', 'engine']) assert.deepEqual(after[k], before[k], `${k} unchanged by the refused set`);
+  await page.waitForFunction((cm) => document.querySelector('.param[data-param="lut.colormap"] input').value === cm || cm.length > 200, before.params['lut.colormap'], { timeout: 30000 });
+  await page.evaluate(() => document.querySelectorAll('.toast').forEach((t) => t.remove()));
 });
 
 test('light and dark themes; 1280×800 and phone width', async () => {

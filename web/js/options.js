@@ -183,9 +183,10 @@ export class OptionsPanel {
       // colour picker where the value is a #rrggbb colour.
       const colour = typeof p.default === 'string' && /^#[0-9a-f]{6}$/i.test(p.default);
       const input = el('input', { type: colour ? 'color' : 'text', id, title, spellcheck: 'false' });
-      const commit = () => send(input.value);
-      input.addEventListener('change', commit);
-      input.addEventListener('keydown', (e) => { if (e.key === 'Enter') commit(); });
+      // `change` alone: Enter in a text field fires it too (a keydown
+      // handler as well sent every value twice, and a refused value gave
+      // two errors).
+      input.addEventListener('change', () => send(input.value));
       ctl.append(input);
       set = (v) => {
         const s = v === null || v === undefined ? '' : String(v);
