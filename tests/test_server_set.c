@@ -8,7 +8,7 @@
  *   parameter, a colour map that exists only as a name, a bad inline
  *   colour map, a handler switch, mode, tf, window, gain, engine, size,
  *   view, pan, zoom, preset): exactly one error, and `get` returns the
- *   state of before, member for member;
+ *   state of before, member for member; the demo opens lit (mr-brain);
  * - `preset` sets the mode, shade, classifier, colour map, opacity and
  *   window, answered by a state; members of the same set win over it;
  * - opening ch2 (MR) gives mr-brain with the library's percentile window,
@@ -164,7 +164,15 @@ static void check_atomic(sv_running *r)
         return;
     json_decref(sv_expect(c, "hello"));
     sv_send(c, "{\"type\":\"open\",\"id\":0,\"name\":\"demo:shepp-logan:24\"}");
-    json_decref(sv_expect(c, "volume"));
+    before = sv_expect(c, "volume");
+    {
+        /* the demo opens lit (mr-brain), not as the default white MIP */
+        json_t *st = before ? json_object_get(before, "state") : NULL;
+        TU_CHECK(st && !strcmp(json_string_value(json_object_get(st, "preset")), "mr-brain") &&
+                     !strcmp(handler(st, "integrate"), "ea") && !strcmp(handler(st, "shade"), "phong"),
+                 "the demo opens in %s", st ? json_dumps(st, JSON_SORT_KEYS) : "(no state)");
+    }
+    json_decref(before);
     sv_send(c, base_set);
     TU_CHECK(sv_expect_still(c, 1) == 0, "no still frame after the valid set");
     before = get_state(c, 2);
