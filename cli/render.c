@@ -89,6 +89,15 @@ static int render_parse(int argc, char **argv, render_args *a)
         sc_error_prefix(&ctx, "--preset");
         return cli_report(&ctx);
     }
+    /* a window from the data's percentiles: every rank must see the same
+     * data, which the MPI engines' ranks do not hold */
+    if (a->preset && pr->window_kind == SC_PRESET_WINDOW_PERCENTILE &&
+        (sc_engine_class_get(a->f.ro.engine)->flags & SC_ENGINE_DISTRIBUTED) &&
+        isnan(a->f.window[0]))
+        return cli_usage_error("--preset %s: its window comes from the data's "
+                               "percentiles, which engine %s does not hold on every "
+                               "rank; give --window LO,HI (shearcast info FILE prints "
+                               "the preset's)", a->preset, sc_engine_name(a->f.ro.engine));
     return CLI_GO;
 }
 
@@ -249,18 +258,9 @@ int cli_render(int argc, char **argv)
         goto report;
     /* a preset's window from the data: staged again over the same
      * pipeline with the volume, the explicit options again on top */
-    if (a.preset && sc_preset_find(a.preset)->window_kind == SC_PRESET_WINDOW_PERCENTILE) {
-        if ((sc_engine_class_get(ro.engine)->flags & SC_ENGINE_DISTRIBUTED) &&
-            isnan(a.f.window[0])) {
-            sc_error(&ctx, SC_EINVAL, "--preset %s: its window comes from the data's "
-                     "percentiles, which engine %s does not hold on every rank; "
-                     "give --window LO,HI (shearcast info FILE prints the preset's)",
-                     a.preset, sc_engine_name(ro.engine));
-            goto report;
-        }
-        if (render_pipeline(&ctx, p, &a, vol))
-            goto report;
-    }
+    if (a.preset && sc_preset_find(a.preset)->window_kind == SC_PRESET_WINDOW_PERCENTILE &&
+        render_pipeline(&ctx, p, &a, vol))
+        goto report;
 
     if (samples_alloc(&m, repeat)) {
         status = CLI_FAIL;

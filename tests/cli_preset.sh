@@ -76,8 +76,15 @@ fi
 
 expect_error "unknown preset" "--preset: unknown preset 'ct-lung' (valid: mr-brain, ct-bone, ct-soft, mip-angio, xray)" \
   "$bin" render "${ct[@]}" --preset ct-lung -o "$tmp/x.png"
-expect_error "percentile window under an MPI engine" "give --window LO,HI" \
-  "$bin" render "${ct[@]}" --preset mr-brain --engine mpi-bricks -o "$tmp/x.png"
+# (OpenMPI's own allocations live until exit: leak checking off for this
+# one, as tests/mpi_setup.bash does for the ranks)
+if "$bin" render "${ct[@]}" --engine mpi-bricks --size 8x8 -o "$tmp/m.png" 2>&1 | grep -q "not built"; then
+  echo "skip: shearcast built without MPI"
+else
+  ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0" expect_error \
+    "percentile window under an MPI engine" "give --window LO,HI" \
+    "$bin" render "${ct[@]}" --preset mr-brain --engine mpi-bricks -o "$tmp/x.png"
+fi
 help=$("$bin" render --help)
 for p in mr-brain ct-bone ct-soft mip-angio xray; do
   case "$help" in *"  $p "*) pass "render --help lists $p" ;; *) fail "render --help lacks $p" ;; esac
