@@ -20,16 +20,17 @@ static void print_param(const sc_param *p)
         for (int i = 0; p->items && p->items[i].name; i++)
             printf("%s%s", i ? "|" : " ", p->items[i].name);
     }
-    printf("%s\n        %s\n", (p->flags & SC_PARAM_RUNTIME) ? "" : " (re-initialises)",
-           p->help);
+    printf("%s%s\n        %s: %s\n", (p->flags & SC_PARAM_RUNTIME) ? "" : " (re-initialises)",
+           (p->flags & SC_PARAM_ADVANCED) ? " (advanced)" : "",
+           p->label ? p->label : p->name, p->help);
 }
 
 static void print_param_table(const sc_param *table)
 {
     if (!table || !table[0].name)
         return;
-    printf("\n| parameter | type | default | range | runtime | help |\n"
-           "|---|---|---|---|---|---|\n");
+    printf("\n| parameter | label | type | default | range | runtime | help |\n"
+           "|---|---|---|---|---|---|---|\n");
     for (const sc_param *p = table; p->name; p++) {
         char def[64], range[96] = "";
         sc_param_format_default(p, def, sizeof def);
@@ -42,7 +43,9 @@ static void print_param_table(const sc_param *table)
                 len += (size_t)snprintf(range + len, sizeof range - len, "%s%s",
                                         i ? ", " : "", p->items[i].name);
         }
-        printf("| `%s` | %s | `%s` | %s | %s | %s |\n", p->name,
+        printf("| `%s` | %s%s | %s | `%s` | %s | %s | %s |\n", p->name,
+               p->label ? p->label : p->name,
+               (p->flags & SC_PARAM_ADVANCED) ? " (advanced)" : "",
                sc_param_type_name(p->type), def, range,
                (p->flags & SC_PARAM_RUNTIME) ? "yes" : "re-init", p->help);
     }
@@ -63,7 +66,9 @@ static void print_markdown(void)
            "parameter tables; do not edit by hand.\n"
            "Set a parameter with `--set HANDLER.PARAM=VALUE` (or "
            "`STAGE.HANDLER.PARAM=VALUE`).\n"
-           "The first handler of each stage is its default.\n");
+           "The first handler of each stage is its default.\n"
+           "The label is what the browser's Options panel shows (the name in its "
+           "tooltip); advanced parameters are folded away there.\n");
     for (int s = 0; s < SC_STAGE_COUNT; s++) {
         printf("\n## %s\n", sc_stage_name((sc_stage)s));
         for (const sc_handler_class *const *c = sc_handler_classes(); *c; c++) {

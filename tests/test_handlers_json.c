@@ -179,6 +179,17 @@ static void test_json(void)
                   sc_param_type_name(p->type));
             const char *ph = jstr(o, "help");
             CHECK(ph && *ph, "json %s: no help", what);
+            /* the Options panel shows the label, the name in a tooltip */
+            const char *pl = jstr(o, "label");
+            CHECK(p->label && *p->label, "%s: the table gives no label", what);
+            CHECK(pl && p->label && strcmp(pl, p->label) == 0,
+                  "json %s: label '%s', the table's is '%s'", what,
+                  pl ? pl : "(none)", p->label ? p->label : "(none)");
+            json_t *adv = json_object_get(o, "advanced");
+            CHECK(json_is_boolean(adv) &&
+                      json_is_true(adv) == !!(p->flags & SC_PARAM_ADVANCED),
+                  "json %s: advanced must be the boolean %s", what,
+                  (p->flags & SC_PARAM_ADVANCED) ? "true" : "false");
             json_t *rt = json_object_get(o, "runtime");
             CHECK(json_is_boolean(rt) &&
                       json_is_true(rt) == !!(p->flags & SC_PARAM_RUNTIME),
@@ -235,10 +246,23 @@ static void test_json(void)
     free(text);
 }
 
+/* The engines' options have labels too (the JSON carries them as the
+ * handlers' do: one param_json for both). */
+static void test_engine_labels(void)
+{
+    for (int e = 0; e < SC_ENGINE_COUNT; e++) {
+        const sc_engine_class *c = sc_engine_class_get((sc_engine)e);
+        for (const sc_param *p = c->params; p && p->name; p++)
+            CHECK(p->label && *p->label, "engine %s.%s: no label", c->name,
+                  p->name);
+    }
+}
+
 int main(void)
 {
     tu_fail_print = 400;
     test_json();
+    test_engine_labels();
     printf("test_handlers_json: %d checks, %d failed\n", tu_checks,
            tu_failures);
     return tu_failures ? 1 : 0;

@@ -29,7 +29,8 @@ enum {
                                     re-initialising the handler */
     SC_PARAM_AUTO = 1u << 1,     /* FLOAT: NaN (written "auto") means "derive
                                     from the data", e.g. the window */
-    SC_PARAM_ADVANCED = 1u << 2, /* hidden from short listings */
+    SC_PARAM_ADVANCED = 1u << 2, /* for experts: hidden from short listings,
+                                    folded away in the browser's Options */
     SC_PARAM_FILE = 1u << 3      /* STRING: a value ending in ".json" names a
                                     file the handler reads (the server refuses
                                     those; inline JSON text is fine) */
@@ -52,6 +53,10 @@ typedef struct sc_param {
     double min, max;       /* inclusive (INT, FLOAT) */
     unsigned flags;
     const sc_enum_item *items;   /* ENUM choices */
+    const char *label;     /* a person's name for it ("Early ray
+                              termination"): what user interfaces show, the
+                              protocol name in a tooltip; every handler's and
+                              engine's parameter has one (tested) */
 } sc_param;
 
 /* Looks a parameter up by name; NULL if absent. */

@@ -21,13 +21,17 @@ static const sc_param lut_params[] = {
                  "ct-soft-tissue, ct-muscle, mr-default, mr-angio), a ParaView "
                  "preset .json file, or a ParaView preset's JSON text",
      SC_PARAM_STRING, offsetof(struct lut_priv, colormap), {.s = "grey"}, 0, 0,
-     SC_PARAM_FILE, NULL},
+     SC_PARAM_FILE, NULL,
+     "Colour map"},
     {"entry", "which preset of a ParaView JSON file, by Name (empty: the first)",
-     SC_PARAM_STRING, offsetof(struct lut_priv, entry), {.s = ""}, 0, 0, 0, NULL},
+     SC_PARAM_STRING, offsetof(struct lut_priv, entry), {.s = ""}, 0, 0,
+     SC_PARAM_ADVANCED, NULL,
+     "Preset in the file"},
     {"max_opacity", "scales the opacity curve: opacity per unit length where the "
                     "curve is 1",
      SC_PARAM_FLOAT, offsetof(struct lut_priv, max_opacity), {.d = 1.0}, 0.0, 1.0,
-     SC_PARAM_RUNTIME, NULL},
+     SC_PARAM_RUNTIME, NULL,
+     "Opacity scale"},
     {NULL},
 };
 

@@ -12,11 +12,14 @@ struct ramp_priv {
 static const sc_param ramp_params[] = {
     SC_WINDOW_PARAMS(struct ramp_priv),
     {"t0", "T0: t below which the opacity is 0", SC_PARAM_FLOAT,
-     offsetof(struct ramp_priv, t0), {.d = 0.2}, 0.0, 1.0, SC_PARAM_RUNTIME, NULL},
+     offsetof(struct ramp_priv, t0), {.d = 0.2}, 0.0, 1.0, SC_PARAM_RUNTIME, NULL,
+     "Ramp start (t)"},
     {"t1", "T1: t above which the opacity is max_opacity", SC_PARAM_FLOAT,
-     offsetof(struct ramp_priv, t1), {.d = 0.8}, 0.0, 1.0, SC_PARAM_RUNTIME, NULL},
+     offsetof(struct ramp_priv, t1), {.d = 0.8}, 0.0, 1.0, SC_PARAM_RUNTIME, NULL,
+     "Ramp end (t)"},
     {"max_opacity", "AMAX: opacity per unit length at t >= T1", SC_PARAM_FLOAT,
-     offsetof(struct ramp_priv, amax), {.d = 1.0}, 0.0, 1.0, SC_PARAM_RUNTIME, NULL},
+     offsetof(struct ramp_priv, amax), {.d = 1.0}, 0.0, 1.0, SC_PARAM_RUNTIME, NULL,
+     "Maximum opacity"},
     {NULL},
 };
 

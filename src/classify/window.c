@@ -14,7 +14,8 @@ static const sc_param window_params[] = {
     SC_WINDOW_PARAMS(struct window_priv),
     {"opacity", "opacity per unit length at t = 1 (ea only); grows linearly with t",
      SC_PARAM_FLOAT, offsetof(struct window_priv, opacity), {.d = 0.05}, 0.0, 1.0,
-     SC_PARAM_RUNTIME, NULL},
+     SC_PARAM_RUNTIME, NULL,
+     "Opacity"},
     {NULL},
 };
 

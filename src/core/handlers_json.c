@@ -14,6 +14,8 @@ static json_t *param_json(const sc_param *p)
     json_object_set_new(o, "name", json_string(p->name));
     json_object_set_new(o, "type", json_string(sc_param_type_name(p->type)));
     json_object_set_new(o, "help", json_string(p->help));
+    /* what a person reads; the name is the protocol's key */
+    json_object_set_new(o, "label", json_string(p->label ? p->label : p->name));
     switch (p->type) {
     case SC_PARAM_BOOL:
         json_object_set_new(o, "default", json_boolean(p->def.i));

@@ -60,10 +60,10 @@ typedef struct sc_window {
 #define SC_WINDOW_PARAMS(T)                                                   \
     {"lo", "window low: the data value mapped to t = 0 (auto: data minimum)", \
      SC_PARAM_FLOAT, offsetof(T, win.lo), {.d = NAN}, -1e30, 1e30,            \
-     SC_PARAM_RUNTIME | SC_PARAM_AUTO, NULL},                                 \
+     SC_PARAM_RUNTIME | SC_PARAM_AUTO, NULL, "Window low"},                   \
     {"hi", "window high: the data value mapped to t = 1 (auto: data maximum)",\
      SC_PARAM_FLOAT, offsetof(T, win.hi), {.d = NAN}, -1e30, 1e30,            \
-     SC_PARAM_RUNTIME | SC_PARAM_AUTO, NULL}
+     SC_PARAM_RUNTIME | SC_PARAM_AUTO, NULL, "Window high"}
 
 void sc_window_resolve(sc_window *w, const sc_volume *vol);
 

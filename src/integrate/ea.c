@@ -26,9 +26,12 @@ static const sc_param ea_params[] = {
                     "pixel's light: on ch2 with the presets at most 3 of 255 levels, "
                     "PSNR >= 53 dB against 1)",
      SC_PARAM_FLOAT, offsetof(struct ea_priv, termination), {.d = 0.99}, 0.99, 1.0,
-     SC_PARAM_RUNTIME, NULL},
+     SC_PARAM_RUNTIME | SC_PARAM_ADVANCED, NULL,
+     "Early ray termination"},
     {"sampling", "how the ray between slices is integrated", SC_PARAM_ENUM,
-     offsetof(struct ea_priv, sampling), {.i = 0}, 0, 1, SC_PARAM_RUNTIME, ea_samplings},
+     offsetof(struct ea_priv, sampling), {.i = 0}, 0, 1,
+     SC_PARAM_RUNTIME | SC_PARAM_ADVANCED, ea_samplings,
+     "Sampling between slices"},
     {NULL},
 };
 

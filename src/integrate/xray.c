@@ -8,7 +8,8 @@ struct xray_priv {
 
 static const sc_param xray_params[] = {
     {"gain", "GAIN: attenuation per object unit at t = 1", SC_PARAM_FLOAT,
-     offsetof(struct xray_priv, gain), {.d = 0.02}, 0.0, 1e6, SC_PARAM_RUNTIME, NULL},
+     offsetof(struct xray_priv, gain), {.d = 0.02}, 0.0, 1e6, SC_PARAM_RUNTIME, NULL,
+     "Attenuation gain"},
     {NULL},
 };
 
