@@ -147,27 +147,53 @@ function axisView(key) {
 }
 
 const tf = new TFEditor({
-  canvas: $('#tf-canvas'), colorbar: $('#tf-colorbar'), log: $('#hist-log'),
-  ptX: $('#tf-pt-x'), ptY: $('#tf-pt-y'), ptColor: $('#tf-pt-color'), ptDelete: $('#tf-pt-delete'),
+  panel: $('#tf-panel'), canvas: $('#tf-canvas'), colorbar: $('#tf-colorbar'), log: $('#hist-log'),
+  readout: $('#tf-readout'), warning: $('#tf-warning'), message: $('#tf-message'),
+  points: $('#tf-points tbody'), addPoint: $('#tf-add-point'), undo: $('#tf-undo'), redo: $('#tf-redo'),
+  stop: $('#tf-stop'), stopValue: $('#tf-stop-value'), ptColor: $('#tf-pt-color'), ptDelete: $('#tf-pt-delete'),
+  winLo: $('#win-lo'), winHi: $('#win-hi'), winAuto: $('#win-auto'),
 }, {
   onChange(t, final) {
     setTFName(t.name);
-    sendColormap(tf.serverJSON(), final);
+    // A built-in preset as it came goes by name; anything else as JSON.
+    sendColormap(isPreset(t) ? t.name : tf.serverJSON(), final);
   },
+  // The window has one home, model.params (every classifier's lo/hi, as
+  // the `window` shorthand sets them); the editor and the Options panel
+  // both show it from there.
   onWindow(w, final) {
-    showWindow(w);
     model.window = w ? w.slice() : null;
     // `window` ([lo, hi], or null: the data range) sets every classifier's
     // lo/hi; an earlier lo/hi still queued would override it.
+    const shown = {};
     for (const k of classifierWindowKeys()) {
-      model.params[k] = w ? (k.endsWith('.lo') ? w[0] : w[1]) : null;
+      model.params[k] = shown[k] = w ? (k.endsWith('.lo') ? w[0] : w[1]) : null;
       model.dirty.add(k);
       if (pending?.params) delete pending.params[k];
     }
     if (pending?.params && !Object.keys(pending.params).length) delete pending.params;
+    options.update({ params: shown }, { force: true });
     queueSet({ window: w ? w.slice() : null }, final);
   },
 });
+
+function isPreset(t) {
+  const presets = hello?.presets || [];
+  if (!presets.some((p) => (p?.Name ?? p?.name ?? p) === t.name)) return false;
+  const p = fromPreset(t.name, presets);
+  return !p.unknown && JSON.stringify([p.colors, p.opacity]) === JSON.stringify([t.colors, t.opacity]);
+}
+
+// A colour-map preset chosen (the editor's menu, the Options panel): an
+// undoable edit that asks before it replaces a hand-edited curve.
+function choosePreset(name) {
+  if (tf.edited && !window.confirm(`Replace your edited transfer function with the colour map "${name}"?\n(Undo, Ctrl+Z, brings your edits back.)`)) {
+    setTFName(tf.tf.name);
+    options.update({ params: { 'lut.colormap': model.params['lut.colormap'] } }, { force: true });
+    return;
+  }
+  tf.replaceTF(fromPreset(name, hello?.presets || []));
+}
 
 debug.tf = tf; // for tests: the editor's transfer function
 
@@ -212,13 +238,6 @@ function activeWindow() {
   return null;
 }
 
-function showWindow(w) {
-  const r = model.info?.range;
-  const eff = w || (r ? [r.min, r.max] : null);
-  $('#win-lo').value = eff ? fmt(eff[0], 6) : '';
-  $('#win-hi').value = eff ? fmt(eff[1], 6) : '';
-}
-
 function setTFName(name) {
   $('#tf-name').textContent = name ? `(${name})` : '';
   const sel = $('#tf-preset');
@@ -228,22 +247,7 @@ function setTFName(name) {
 
 $('#tf-preset').addEventListener('change', () => {
   const name = $('#tf-preset').value;
-  if (!name) return;
-  tf.setTF(fromPreset(name, hello?.presets || []));
-  setTFName(name);
-  sendColormap(name, true);
-});
-for (const id of ['#win-lo', '#win-hi']) {
-  $(id).addEventListener('change', () => {
-    const lo = Number($('#win-lo').value), hi = Number($('#win-hi').value);
-    if (!Number.isFinite(lo) || !Number.isFinite(hi)) return;
-    tf.setWindow([lo, hi]);
-    tf.cb.onWindow([lo, hi], true);
-  });
-}
-$('#win-auto').addEventListener('click', () => {
-  tf.setWindow(null);
-  tf.cb.onWindow(null, true);
+  if (name) choosePreset(name);
 });
 $('#tf-import').addEventListener('click', () => $('#tf-file').click());
 $('#tf-file').addEventListener('change', async () => {
@@ -252,8 +256,6 @@ $('#tf-file').addEventListener('change', async () => {
   if (!f) return;
   try {
     const { tf: t, names } = tf.importJSON(await f.text());
-    setTFName(t.name);
-    sendColormap(tf.serverJSON(), true);
     toast(`imported ${t.name} from ${f.name}${names.length > 1 ? ` (the first of ${names.length} entries)` : ''}`, { kind: 'info' });
   } catch (e) {
     toast(`${f.name}: ${e.message}`);
@@ -273,10 +275,20 @@ const options = new OptionsPanel($('#options'), {
     if (stage === 'integrate') modeNote();
   },
   onParam(key, value, final) {
+    const h = model.handlers.classify;
+    if (key === 'lut.colormap' && typeof value === 'string' && isPreset(fromPreset(value, hello?.presets || []))) {
+      choosePreset(value);
+      return;
+    }
     model.params[key] = value;
     model.dirty.add(key);
+    if (key === `${h}.lo` || key === `${h}.hi` || key === `classify.${h}.lo` || key === `classify.${h}.hi`) {
+      // The active classifier's window is the editor's: one edit, undoable.
+      if (final) tf.userWindow(activeWindow());
+      return;
+    }
     queueSet({ params: { [key]: value } }, final);
-    if (/^(classify\.)?\w+\.(lo|hi|colormap)$/.test(key)) syncTFFromModel();
+    if (/^(classify\.)?\w+\.colormap$/.test(key)) syncTFFromModel();
   },
   onEngine(name) {
     model.engine = name;
@@ -292,9 +304,7 @@ const reader = new ReaderPanel(conn, {
 
 // Shows the active classifier's window and colour map in the editor.
 function syncTFFromModel() {
-  const w = activeWindow();
-  tf.setWindow(w);
-  showWindow(w);
+  tf.setWindow(activeWindow());
   const cm = model.params['lut.colormap'];
   if (typeof cm !== 'string' || !cm || cm === lastColormap) return;
   lastColormap = cm;
@@ -384,7 +394,7 @@ function onHello(msg) {
   if (names.includes(tf.tf.name)) tf.setTF(fromPreset(tf.tf.name, msg.presets));
 
   const st = msg.state || {};
-  options.build(msg.handlers || { stages: [] }, { engines: msg.engines || [], engine: st.engine || msg.engine });
+  options.build(msg.handlers || { stages: [] }, { engines: msg.engines || [], engine: st.engine || msg.engine, presets: msg.presets || [] });
 
   // The new session's own state, then this client's edits on top.
   const mine = { handlers: {}, params: {} };
@@ -588,6 +598,19 @@ function nextMode() {
   options.cb.onHandler('integrate', next);
   toast(`mode: ${next}`, { kind: 'info', timeout: 1500 });
 }
+
+// Undo and redo of the transfer function (and its window): Ctrl+Z,
+// Ctrl+Shift+Z, Ctrl+Y (Cmd on a Mac), except in a text field outside the
+// editor, which keeps its own.
+document.addEventListener('keydown', (e) => {
+  if (!(e.ctrlKey || e.metaKey) || e.altKey || help.open) return;
+  const k = e.key.toLowerCase();
+  const undo = k === 'z' && !e.shiftKey, redo = (k === 'z' && e.shiftKey) || k === 'y';
+  if (!undo && !redo) return;
+  if (isTextField(e.target) && !e.target.closest('#tf-panel')) return;
+  e.preventDefault();
+  if (undo) tf.undo(); else tf.redo();
+});
 
 document.addEventListener('keydown', (e) => {
   if (e.ctrlKey || e.metaKey || e.altKey) return;

@@ -4,6 +4,7 @@
 // handler or parameter on the server appears here without a client change.
 
 import { el, fmt } from './ui.js';
+import { fromPreset, fromParaView, hex, colorAt } from './colormaps.js';
 
 let uid = 0;
 const nextId = (p) => `${p}-${++uid}`;
@@ -31,8 +32,9 @@ export class OptionsPanel {
     return (stage, handler, param) => (count.get(handler) > 1 ? `${stage}.${handler}.${param}` : `${handler}.${param}`);
   }
 
-  build(desc, { engines = [], engine } = {}) {
+  build(desc, { engines = [], engine, presets = [] } = {}) {
     this.desc = desc;
+    this.presets = presets;
     this.key = OptionsPanel.keys(desc);
     this.controls.clear();
     this.stageSelects.clear();
@@ -99,8 +101,11 @@ export class OptionsPanel {
   param(stage, h, p) {
     const key = this.key(stage.name, h.name, p.name);
     const id = nextId(`p-${h.name}-${p.name}`);
+    // The label is for people; the protocol's name (what --set and `set`
+    // take) is in the tooltip.
     const title = `${key}: ${p.help}` + (p.runtime === false ? ' (re-initializes the handler)' : '');
-    const label = el('label', { for: id, title }, p.name);
+    const text = p.label || p.name;
+    const label = el('label', { for: id, title }, text);
     const ctl = el('div', { class: 'ctl' });
     const row = el('div', { class: 'param', dataset: { param: key, stage: stage.name, handler: h.name, type: p.type }, title }, label, ctl);
     const send = (v, final = true) => this.cb.onParam?.(key, v, final);
@@ -112,7 +117,7 @@ export class OptionsPanel {
       ctl.append(cb);
       set = (v) => { cb.checked = !!v; };
     } else if (p.type === 'enum') {
-      const sel = el('select', { id, title }, (p.items || []).map((it) => el('option', { value: it.name, title: it.help || '' }, it.name)));
+      const sel = el('select', { id, title }, (p.choices || p.items || []).map((it) => el('option', { value: it.name, title: it.help || '' }, it.name)));
       sel.addEventListener('change', () => send(sel.value));
       ctl.append(sel);
       set = (v) => { if (v !== null && v !== undefined) sel.value = String(v); };
@@ -121,7 +126,7 @@ export class OptionsPanel {
       const num = el('input', { type: 'number', id, title, step: isInt ? '1' : 'any' });
       if (Number.isFinite(p.min)) num.min = p.min;
       if (Number.isFinite(p.max)) num.max = p.max;
-      const range = el('input', { type: 'range', title, 'aria-label': `${p.name} slider` });
+      const range = el('input', { type: 'range', title, 'aria-label': `${text} slider` });
       const sliderRange = () => {
         let lo = p.min, hi = p.max;
         if (!(Math.abs(lo) < SANE && Math.abs(hi) < SANE) && this.dataRange) {
@@ -156,7 +161,7 @@ export class OptionsPanel {
       ctl.append(range, num);
       if (p.auto) {
         const aid = nextId('auto');
-        auto = el('input', { type: 'checkbox', id: aid, title: `${p.name}: auto (derived from the data)` });
+        auto = el('input', { type: 'checkbox', id: aid, title: `${text}: auto (derived from the data)` });
         auto.addEventListener('change', () => {
           num.disabled = range.disabled = auto.checked;
           if (auto.checked) send(null);
@@ -178,6 +183,8 @@ export class OptionsPanel {
         else if (this.dataRange && /hi|max/.test(p.name)) { num.value = fmt(this.dataRange[1], 6); range.value = this.dataRange[1]; }
       };
       row.reconfigure = configure;
+    } else if (p.name === 'colormap' && this.presets.length) {
+      set = this.colormapControl(id, title, ctl, send);
     } else {
       // string (and any type this client has not seen): a text field, a
       // colour picker where the value is a #rrggbb colour.
@@ -201,6 +208,29 @@ export class OptionsPanel {
     set(p.default);
     this.controls.set(key, { set, row });
     return row;
+  }
+
+  // A colour map as a person sees one: the preset's name with a swatch of
+  // its colours; a map edited in the transfer-function panel (JSON text)
+  // is "custom", its swatch its own colours.
+  colormapControl(id, title, ctl, send) {
+    const names = this.presets.map((x) => (typeof x === 'string' ? x : x?.Name ?? x?.name)).filter(Boolean);
+    const custom = el('option', { value: '' }, 'custom (transfer-function panel)');
+    const sel = el('select', { id, title }, custom, names.map((n) => el('option', { value: n }, n)));
+    const swatch = el('span', { class: 'swatch-bar', 'aria-hidden': 'true' });
+    sel.addEventListener('change', () => { if (sel.value) send(sel.value); });
+    ctl.append(swatch, sel);
+    return (v) => {
+      const s = v === null || v === undefined ? '' : String(v);
+      let tf = null;
+      if (names.includes(s)) { sel.value = s; tf = fromPreset(s, this.presets); } else {
+        sel.value = '';
+        try { tf = fromParaView(JSON.parse(s)).tf; } catch { tf = null; }
+      }
+      custom.hidden = sel.value !== '';
+      swatch.style.background = tf ? gradient(tf) : '';
+      swatch.title = tf ? `colours of ${sel.value || tf.name || 'the custom map'}` : '';
+    };
   }
 
   // Applies a `state` message (or its handlers / params parts).
@@ -231,4 +261,11 @@ export class OptionsPanel {
     this.dataRange = r;
     for (const { row } of this.controls.values()) row.reconfigure?.();
   }
+}
+
+// CSS gradient of a transfer function's colours.
+function gradient(tf) {
+  const stops = [];
+  for (let i = 0; i <= 16; i++) stops.push(`${hex(colorAt(tf, i / 16))} ${(100 * i / 16).toFixed(2)}%`);
+  return `linear-gradient(to right, ${stops.join(', ')})`;
 }

@@ -1,30 +1,51 @@
 // The transfer-function editor: the volume's histogram (linear or log)
-// under the editable opacity curve, a colour bar with colour stops, and
-// the window lo..hi that maps t in [0, 1] onto data values.
+// under the editable opacity curve, a colour bar with colour stops, the
+// window lo..hi that maps t in [0, 1] onto data values, and a table of the
+// opacity points in data units.  Every finished edit is a step of the
+// undo history (Ctrl+Z, Ctrl+Shift+Z / Ctrl+Y).
+//
+// Points are kept as the server takes them, t in [0, 1] over the window;
+// everything a person reads or types is in data units: the axis ticks, the
+// hover readout, the table.  A typed value that cannot be a point (not a
+// number, outside the window, an opacity outside [0, 1]) is refused with a
+// message, never clamped.
 
-import { clone, colorAt, opacityAt, hex, parseHex, fromPreset, fromParaView, toParaView } from './colormaps.js';
-import { cssVar, fitCanvas, fmt } from './ui.js';
+import { clone, colorAt, opacityAt, hex, parseHex, fromParaView, toParaView } from './colormaps.js';
+import { cssVar, fitCanvas, fmt, el, niceTicks } from './ui.js';
 
 const PAD = 6;        // left and right margin of the plot, CSS pixels
 const BAND = 14;      // height of the window band at the top
+const AXIS = 16;      // height of the value axis at the bottom
 const HIT = 9;        // pick radius for points
+const HISTORY = 200;  // undo steps kept
+
+// The "most of the volume is opaque" warning (docs/architecture.md, "The
+// browser client"): more than OPAQUE_SHARE of the voxels outside the
+// histogram's first bin (the data minimum: air, the background, padding)
+// get a curve opacity of at least OPAQUE.
+export const OPAQUE = 0.9;
+export const OPAQUE_SHARE = 0.5;
 
 export class TFEditor {
-  // callbacks: onChange(tf, final), onWindow([lo, hi] | null, final)
+  // callbacks: onChange(tf, final), onWindow([lo, hi] | null, final),
+  // onHistory() (after undo and redo)
   constructor(els, callbacks) {
     this.els = els;
     this.cb = callbacks;
-    this.tf = fromPreset('grey');
+    this.tf = { name: 'grey', colors: [[0, 0, 0, 0], [1, 1, 1, 1]], opacity: [[0, 0], [1, 1]] };
     this.hist = null;
     this.range = [0, 1];        // data range (volume info or histogram)
     this.window = null;         // [lo, hi]; null: auto = the data range
     this.sel = null;            // {kind: 'opacity' | 'color', index}
     this.drag = null;
     this.log = els.log.checked;
+    this.history = [this.snapshot()];
+    this.pos = 0;
 
     const c = els.canvas, bar = els.colorbar;
     c.addEventListener('pointerdown', (e) => this.plotDown(e));
-    c.addEventListener('pointermove', (e) => this.move(e));
+    c.addEventListener('pointermove', (e) => { this.move(e); this.hover(e); });
+    c.addEventListener('pointerleave', () => { if (!this.drag) els.readout.value = ''; });
     c.addEventListener('pointerup', (e) => this.up(e));
     c.addEventListener('pointercancel', (e) => this.up(e));
     c.addEventListener('dblclick', (e) => this.plotDouble(e));
@@ -37,22 +58,25 @@ export class TFEditor {
     bar.addEventListener('dblclick', (e) => this.barDouble(e));
     bar.addEventListener('keydown', (e) => this.key(e, 'color'));
     els.log.addEventListener('change', () => { this.log = els.log.checked; this.draw(); });
-    els.ptX.addEventListener('change', () => this.editSelected({ t: Number(els.ptX.value) }));
-    els.ptY.addEventListener('change', () => this.editSelected({ a: Number(els.ptY.value) }));
-    els.ptColor.addEventListener('input', () => this.editSelected({ color: els.ptColor.value }, false));
-    els.ptColor.addEventListener('change', () => this.editSelected({ color: els.ptColor.value }, true));
+    els.stopValue.addEventListener('change', () => this.typeStop());
+    els.ptColor.addEventListener('input', () => this.editStopColor(false));
+    els.ptColor.addEventListener('change', () => this.editStopColor(true));
     els.ptDelete.addEventListener('click', () => this.sel && this.deletePoint(this.sel.kind, this.sel.index));
+    els.addPoint.addEventListener('click', () => this.addPoint());
+    els.undo.addEventListener('click', () => this.undo());
+    els.redo.addEventListener('click', () => this.redo());
+    for (const f of [els.winLo, els.winHi]) f.addEventListener('change', () => this.typeWindow());
+    els.winAuto.addEventListener('click', () => this.userWindow(null));
     new ResizeObserver(() => this.draw()).observe(c);
     this.draw();
   }
 
-  // ---- state from outside ----------------------------------------------
+  // ---- state from outside (the server, a reconnect): not an edit --------
 
-  setTF(tf, { emit = false } = {}) {
+  setTF(tf) {
     this.tf = clone(tf);
     this.sel = null;
-    this.draw();
-    if (emit) this.cb.onChange?.(this.tf, true);
+    this.rebase();
   }
 
   setHistogram(h) {
@@ -68,7 +92,7 @@ export class TFEditor {
 
   setWindow(w) {
     this.window = w && Number.isFinite(w[0]) && Number.isFinite(w[1]) ? [w[0], w[1]] : null;
-    this.draw();
+    this.rebase();
   }
 
   get effectiveWindow() {
@@ -82,6 +106,69 @@ export class TFEditor {
     if (!(b > a)) { a -= 0.5; b += 0.5; }
     return [a, b];
   }
+
+  valueOfT(t) {
+    const [lo, hi] = this.effectiveWindow;
+    return lo + t * (hi - lo);
+  }
+
+  // ---- undo history --------------------------------------------------------
+  // One entry per finished edit: the colour map and the window.  State that
+  // comes from outside replaces the current entry (it is not an edit).
+
+  snapshot() {
+    return { tf: clone(this.tf), window: this.window ? this.window.slice() : null };
+  }
+
+  static same(a, b) { return JSON.stringify(a) === JSON.stringify(b); }
+
+  rebase() {
+    this.history[this.pos] = this.snapshot();
+    this.refresh();
+  }
+
+  commit() {
+    const s = this.snapshot();
+    if (TFEditor.same(s, this.history[this.pos])) return;
+    this.history.length = this.pos + 1;
+    this.history.push(s);
+    if (this.history.length > HISTORY) this.history.shift();
+    this.pos = this.history.length - 1;
+    this.refresh();
+  }
+
+  get canUndo() { return this.pos > 0; }
+  get canRedo() { return this.pos < this.history.length - 1; }
+
+  undo() { if (this.canUndo) this.restore(this.pos - 1); }
+  redo() { if (this.canRedo) this.restore(this.pos + 1); }
+
+  restore(pos) {
+    const from = this.history[this.pos], to = this.history[pos];
+    this.pos = pos;
+    this.tf = clone(to.tf);
+    this.window = to.window ? to.window.slice() : null;
+    this.sel = null;
+    this.message('');
+    this.refresh();
+    if (!TFEditor.same(from.window, to.window)) this.cb.onWindow?.(this.window ? this.window.slice() : null, true);
+    if (!TFEditor.same(from.tf, to.tf)) this.cb.onChange?.(this.tf, true);
+    this.cb.onHistory?.();
+  }
+
+  // An edit made somewhere else that belongs to this history (a preset
+  // chosen from a menu, an imported file).
+  replaceTF(tf) {
+    this.tf = clone(tf);
+    this.sel = null;
+    this.message('');
+    this.commit();
+    this.refresh();
+    this.cb.onChange?.(this.tf, true);
+  }
+
+  // The current curve was edited by hand (not a preset or a file as it came).
+  get edited() { return this.tf.name === 'custom'; }
 
   // ---- coordinates -------------------------------------------------------
 
@@ -100,19 +187,18 @@ export class TFEditor {
     return a + (x - PAD) / (w - 2 * PAD) * (b - a);
   }
 
-  xOfT(t, w) {
-    const [lo, hi] = this.effectiveWindow;
-    return this.xOfValue(lo + t * (hi - lo), w);
-  }
+  xOfT(t, w) { return this.xOfValue(this.valueOfT(t), w); }
 
-  tOfX(x, w) {
+  tOfValue(v) {
     const [lo, hi] = this.effectiveWindow;
     if (!(hi > lo)) return 0;
-    return Math.max(0, Math.min(1, (this.valueOfX(x, w) - lo) / (hi - lo)));
+    return Math.max(0, Math.min(1, (v - lo) / (hi - lo)));
   }
 
-  yOfA(a, h) { return h - 4 - a * (h - 4 - BAND - 4); }
-  aOfY(y, h) { return Math.max(0, Math.min(1, (h - 4 - y) / (h - 4 - BAND - 4))); }
+  tOfX(x, w) { return this.tOfValue(this.valueOfX(x, w)); }
+
+  yOfA(a, h) { return h - 4 - AXIS - a * (h - 8 - AXIS - BAND); }
+  aOfY(y, h) { return Math.max(0, Math.min(1, (h - 4 - AXIS - y) / (h - 8 - AXIS - BAND))); }
 
   local(e, canvas) {
     const g = this.geom(canvas);
@@ -137,6 +223,23 @@ export class TFEditor {
       if (d <= bd) { bd = d; best = i; }
     });
     return best;
+  }
+
+  // The histogram bin of a data value: its count, or null.
+  countAt(v) {
+    const h = this.hist;
+    if (!h?.counts?.length || !(h.max > h.min) || v < h.min || v > h.max) return null;
+    const n = h.counts.length;
+    return h.counts[Math.min(n - 1, Math.floor((v - h.min) / (h.max - h.min) * n))];
+  }
+
+  // What is under the pointer: value, the curve's opacity there, voxels.
+  hover(e) {
+    const p = this.local(e, this.els.canvas);
+    const v = this.valueOfX(p.x, p.w);
+    const a = opacityAt(this.tf, this.tOfValue(v));
+    const n = this.countAt(v);
+    this.els.readout.value = `value ${fmt(v)} · opacity ${a.toFixed(2)}${n === null ? '' : ` · ${n.toLocaleString('en')} voxels`}`;
   }
 
   // ---- pointer -----------------------------------------------------------
@@ -191,7 +294,7 @@ export class TFEditor {
     if (!d) return;
     const p = this.local(e, d.canvas);
     if (d.kind === 'opacity') {
-      this.moveOpacity(d.index, this.tOfX(p.x, p.w), this.aOfY(p.y, p.h));
+      d.index = this.moveOpacity(d.index, this.tOfX(p.x, p.w), this.aOfY(p.y, p.h));
       d.moved = true;
       this.emit(false);
     } else if (d.kind === 'color') {
@@ -203,14 +306,14 @@ export class TFEditor {
       if (d.edge === 'lo') lo = Math.min(lo + dv, hi - min);
       else if (d.edge === 'hi') hi = Math.max(hi + dv, lo + min);
       else { lo += dv; hi += dv; }
-      this.windowTo(lo, hi, false);
+      this.windowTo([lo, hi], false);
       d.moved = true;
     } else if (d.kind === 'level') {
       // Horizontal: level (the centre); vertical: width (up narrows).
       const dv = this.valueOfX(p.x, p.w) - this.valueOfX(d.x, p.w);
       const width = Math.max((d.hi - d.lo) * Math.exp((p.y - d.y) * 0.01), (this.range[1] - this.range[0]) * 1e-3 || 1e-6);
       const centre = (d.lo + d.hi) / 2 + dv;
-      this.windowTo(centre - width / 2, centre + width / 2, false);
+      this.windowTo([centre - width / 2, centre + width / 2], false);
       d.moved = true;
     }
   }
@@ -221,7 +324,7 @@ export class TFEditor {
     this.drag = null;
     try { d.canvas.releasePointerCapture(e.pointerId); } catch { /* not captured */ }
     if (d.kind === 'window' || d.kind === 'level') {
-      if (d.moved) this.cb.onWindow?.(this.effectiveWindow.slice(), true);
+      if (d.moved) this.windowTo(this.effectiveWindow.slice(), true);
     } else {
       this.emit(true);
     }
@@ -241,10 +344,131 @@ export class TFEditor {
     input.click();
   }
 
-  windowTo(lo, hi, final) {
-    this.window = [lo, hi];
-    this.draw();
-    this.cb.onWindow?.([lo, hi], final);
+  // ---- the window ----------------------------------------------------------
+
+  windowTo(w, final) {
+    this.window = w ? [w[0], w[1]] : null;
+    if (final) this.commit(); else this.draw();
+    this.showWindowFields();
+    this.cb.onWindow?.(this.window ? this.window.slice() : null, final);
+  }
+
+  // The window from a person (the fields, Auto, the Options panel).
+  userWindow(w) {
+    this.message('');
+    this.windowTo(w, true);
+  }
+
+  typeWindow() {
+    const { winLo, winHi } = this.els;
+    const lo = this.parseNumber(winLo, 'window from');
+    const hi = lo === null ? null : this.parseNumber(winHi, 'window to');
+    if (lo === null || hi === null) { this.showWindowFields(); return; }
+    if (!(lo < hi)) {
+      this.reject(lo === hi ? winHi : winLo, `window: from (${fmt(lo, 6)}) must be below to (${fmt(hi, 6)})`);
+      this.showWindowFields();
+      return;
+    }
+    this.userWindow([lo, hi]);
+  }
+
+  showWindowFields() {
+    const [lo, hi] = this.effectiveWindow;
+    const { winLo, winHi } = this.els;
+    for (const [f, v] of [[winLo, lo], [winHi, hi]]) {
+      if (document.activeElement === f && f.getAttribute('aria-invalid') === 'true') continue;
+      f.value = fmt(v, 6);
+    }
+  }
+
+  // ---- typed values: accepted, or refused with a message ---------------------
+
+  message(text) {
+    this.els.message.textContent = text;
+    if (!text) for (const f of this.els.panel.querySelectorAll('[aria-invalid="true"]')) f.removeAttribute('aria-invalid');
+  }
+
+  // Refuses what was typed in field: the message says why, the field is
+  // marked invalid, the state is unchanged.
+  reject(field, text) {
+    this.message('');
+    field.setAttribute('aria-invalid', 'true');
+    this.els.message.textContent = text;
+    return null;
+  }
+
+  parseNumber(field, what) {
+    const s = field.value.trim();
+    const v = Number(s);
+    if (!s || !Number.isFinite(v)) return this.reject(field, `${what}: "${field.value}" is not a number`);
+    return v;
+  }
+
+  // A data value typed for a point: inside the window, or refused.
+  parseValue(field, what) {
+    const v = this.parseNumber(field, what);
+    if (v === null) return null;
+    const [lo, hi] = this.effectiveWindow;
+    if (v < lo || v > hi) {
+      return this.reject(field, `${what}: ${fmt(v, 6)} is outside the window ${fmt(lo, 6)} … ${fmt(hi, 6)}; widen the window first`);
+    }
+    return v;
+  }
+
+  parseOpacity(field) {
+    const a = this.parseNumber(field, 'opacity');
+    if (a === null) return null;
+    if (a < 0 || a > 1) return this.reject(field, `opacity: ${fmt(a, 6)} is out of range: an opacity is between 0 and 1`);
+    return a;
+  }
+
+  // A row of the table changed: point i gets (value, opacity, colour).
+  typePoint(i, field) {
+    const row = this.els.points.rows[i];
+    if (!row) return;
+    const [vf, af] = [row.querySelector('.pt-value'), row.querySelector('.pt-opacity')];
+    let v = this.valueOfT(this.tf.opacity[i][0]), a = this.tf.opacity[i][1];
+    if (field === vf) { v = this.parseValue(vf, `point ${i + 1} value`); if (v === null) { this.updateTable(true); return; } }
+    if (field === af) { a = this.parseOpacity(af); if (a === null) { this.updateTable(true); return; } }
+    this.message('');
+    const j = this.placeOpacity(i, this.tOfValue(v), a);
+    this.select('opacity', j);
+    this.emit(true);
+    // A new value can move the point past others: the focus goes with it.
+    if (j !== i) this.els.points.rows[j]?.querySelector(`.${field.classList[0]}`)?.focus();
+  }
+
+  typePointColor(i, input, final) {
+    const rgb = parseHex(input.value);
+    if (!rgb) return;
+    this.setColorAt(this.tf.opacity[i][0], rgb);
+    this.emit(final);
+  }
+
+  typeStop() {
+    const s = this.sel;
+    if (!s || s.kind !== 'color') return;
+    const v = this.parseValue(this.els.stopValue, 'colour stop');
+    if (v === null) { this.updateFields(); return; }
+    this.message('');
+    const pts = this.tf.colors, t = this.tOfValue(v);
+    const lo = pts[s.index - 1]?.[0] ?? 0, hi = pts[s.index + 1]?.[0] ?? 1;
+    if (t < lo || t > hi) {
+      this.reject(this.els.stopValue, `colour stop: ${fmt(v, 6)} would pass its neighbours (${fmt(this.valueOfT(lo), 6)} … ${fmt(this.valueOfT(hi), 6)}); add a new stop instead`);
+      this.updateFields();
+      return;
+    }
+    this.moveColor(s.index, t);
+    this.emit(true);
+  }
+
+  editStopColor(final) {
+    const s = this.sel;
+    const rgb = parseHex(this.els.ptColor.value);
+    if (!s || s.kind !== 'color' || !rgb) return;
+    this.tf.colors[s.index].splice(1, 3, ...rgb);
+    this.tf.name = 'custom';
+    this.emit(final);
   }
 
   // ---- editing -----------------------------------------------------------
@@ -267,12 +491,51 @@ export class TFEditor {
     return i;
   }
 
+  // The colour at t becomes rgb: the stop there, or a new one.
+  setColorAt(t, rgb) {
+    const pts = this.tf.colors;
+    let i = pts.findIndex((p) => Math.abs(p[0] - t) < 1e-9);
+    if (i < 0) i = this.insertColor(t, rgb);
+    pts[i].splice(1, 3, ...rgb);
+    this.tf.name = 'custom';
+  }
+
+  // Dragging: a point stays between its neighbours.
   moveOpacity(i, t, a) {
     const pts = this.tf.opacity;
     const lo = i > 0 ? pts[i - 1][0] : 0, hi = i < pts.length - 1 ? pts[i + 1][0] : 1;
     pts[i] = [Math.max(lo, Math.min(hi, t)), Math.max(0, Math.min(1, a))];
     this.tf.name = 'custom';
     this.select('opacity', i);
+    return i;
+  }
+
+  // Typing: a point goes where its value says; returns its new index.
+  placeOpacity(i, t, a) {
+    const pts = this.tf.opacity;
+    const p = [t, a];
+    pts.splice(i, 1);
+    let j = pts.findIndex((q) => q[0] > t);
+    if (j < 0) j = pts.length;
+    pts.splice(j, 0, p);
+    this.tf.name = 'custom';
+    return j;
+  }
+
+  addPoint() {
+    const pts = this.tf.opacity;
+    let t = 0.5;
+    if (pts.length) {
+      // Halfway along the widest gap (the ends count as gaps too).
+      const xs = [0, ...pts.map((p) => p[0]), 1];
+      let best = 0;
+      for (let k = 0; k + 1 < xs.length; k++) if (xs[k + 1] - xs[k] > xs[best + 1] - xs[best]) best = k;
+      t = (xs[best] + xs[best + 1]) / 2;
+    }
+    const i = this.insertOpacity(t, opacityAt(this.tf, t));
+    this.select('opacity', i);
+    this.emit(true);
+    this.els.points.rows[i]?.querySelector('.pt-value')?.focus();
   }
 
   // Colour stops keep t = 0 and t = 1 at the ends: the server maps the
@@ -288,7 +551,7 @@ export class TFEditor {
 
   deletePoint(kind, i) {
     if (kind === 'opacity') {
-      if (this.tf.opacity.length <= 1) return;
+      if (this.tf.opacity.length <= 1) { this.message('the curve keeps at least one point'); return; }
       this.tf.opacity.splice(i, 1);
     } else {
       const pts = this.tf.colors;
@@ -297,51 +560,63 @@ export class TFEditor {
     }
     this.tf.name = 'custom';
     this.sel = null;
-    this.updateFields();
-    this.draw();
     this.emit(true);
-  }
-
-  editSelected({ t, a, color }, final = true) {
-    const s = this.sel;
-    if (!s) return;
-    if (s.kind === 'opacity') {
-      const [t0, a0] = this.tf.opacity[s.index];
-      this.moveOpacity(s.index, Number.isFinite(t) ? t : t0, Number.isFinite(a) ? a : a0);
-    } else {
-      if (Number.isFinite(t)) this.moveColor(s.index, t);
-      const rgb = color && parseHex(color);
-      if (rgb) { this.tf.colors[s.index].splice(1, 3, ...rgb); this.tf.name = 'custom'; }
-      this.select('color', s.index);
-    }
-    this.emit(final);
   }
 
   select(kind, index) {
     this.sel = index === null || index < 0 ? null : { kind, index };
-    this.updateFields();
-    this.draw();
+    this.refresh();
   }
 
+  // The colour-stop row (the opacity points are the table's).
   updateFields() {
-    const { ptX, ptY, ptColor, ptDelete } = this.els;
+    const { stop, stopValue, ptColor, ptDelete } = this.els;
     const s = this.sel;
-    ptX.disabled = ptY.disabled = ptColor.disabled = ptDelete.disabled = !s;
-    if (!s) { ptX.value = ptY.value = ''; return; }
-    if (s.kind === 'opacity') {
-      const [t, a] = this.tf.opacity[s.index];
-      ptX.value = fmt(t, 3); ptY.value = fmt(a, 3);
-      ptColor.disabled = true;
-      ptColor.value = hex(colorAt(this.tf, t));
-    } else {
-      const [t, r, g, b] = this.tf.colors[s.index];
-      ptX.value = fmt(t, 3); ptY.value = '';
-      ptY.disabled = true;
-      ptColor.value = hex([r, g, b]);
-      const end = s.index === 0 || s.index === this.tf.colors.length - 1;
-      ptX.disabled = end;
-      ptDelete.disabled = end;
+    stop.hidden = !(s && s.kind === 'color');
+    if (stop.hidden) return;
+    const [t, r, g, b] = this.tf.colors[s.index];
+    if (stopValue.getAttribute('aria-invalid') !== 'true') stopValue.value = fmt(this.valueOfT(t), 6);
+    ptColor.value = hex([r, g, b]);
+    const end = s.index === 0 || s.index === this.tf.colors.length - 1;
+    stopValue.disabled = end;
+    ptDelete.disabled = end;
+  }
+
+  // The table of opacity points, in data units.  Rows are rebuilt when
+  // their number changes; otherwise their fields are updated in place
+  // (not the one being typed in, unless `all`).
+  updateTable(all = false) {
+    const body = this.els.points;
+    const pts = this.tf.opacity;
+    if (body.rows.length !== pts.length) {
+      const focus = body.contains(document.activeElement) ? document.activeElement.className : null;
+      body.replaceChildren(...pts.map((_, i) => this.row(i)));
+      if (focus && this.sel?.kind === 'opacity') body.rows[this.sel.index]?.querySelector(`.${focus.split(' ')[0]}`)?.focus();
     }
+    pts.forEach(([t, a], i) => {
+      const row = body.rows[i];
+      const [vf, af, cf] = [row.querySelector('.pt-value'), row.querySelector('.pt-opacity'), row.querySelector('.pt-color')];
+      const keep = (f) => !all && document.activeElement === f;
+      if (!keep(vf)) vf.value = fmt(this.valueOfT(t), 6);
+      if (!keep(af)) af.value = fmt(a, 4);
+      cf.value = hex(colorAt(this.tf, t));
+      row.classList.toggle('selected', this.sel?.kind === 'opacity' && this.sel.index === i);
+    });
+  }
+
+  row(i) {
+    const n = i + 1;
+    const vf = el('input', { type: 'number', step: 'any', class: 'pt-value', 'aria-label': `point ${n} value` });
+    const af = el('input', { type: 'number', step: '0.01', min: '0', max: '1', class: 'pt-opacity', 'aria-label': `point ${n} opacity` });
+    const cf = el('input', { type: 'color', class: 'pt-color', 'aria-label': `point ${n} colour`, title: 'the colour at this value (sets a colour stop there)' });
+    const del = el('button', { type: 'button', class: 'pt-delete', 'aria-label': `remove point ${n}`, title: 'Remove this point' }, '✕');
+    vf.addEventListener('change', () => this.typePoint(i, vf));
+    af.addEventListener('change', () => this.typePoint(i, af));
+    cf.addEventListener('input', () => this.typePointColor(i, cf, false));
+    cf.addEventListener('change', () => this.typePointColor(i, cf, true));
+    del.addEventListener('click', () => this.deletePoint('opacity', i));
+    for (const f of [vf, af]) f.addEventListener('focus', () => { if (this.sel?.kind !== 'opacity' || this.sel.index !== i) { this.sel = { kind: 'opacity', index: i }; this.draw(); this.updateTable(); } });
+    return el('tr', {}, el('td', {}, vf), el('td', {}, af), el('td', {}, cf), el('td', {}, del));
   }
 
   key(e, kind) {
@@ -349,10 +624,11 @@ export class TFEditor {
     let s = this.sel && this.sel.kind === kind ? this.sel.index : -1;
     const step = e.shiftKey ? 0.1 : 0.01;
     const k = e.key;
+    if (e.ctrlKey || e.metaKey) return; // undo and redo: the page's
     if (k === '[' || k === ']') {
       s = s < 0 ? 0 : (s + (k === ']' ? 1 : pts.length - 1)) % pts.length;
       this.select(kind, s);
-    } else if ((k === 'Insert' || k === 'n' || k === 'a') && !e.ctrlKey && !e.metaKey) {
+    } else if (k === 'Insert' || k === 'n' || k === 'a') {
       const i = s >= 0 ? s : 0;
       const t = i < pts.length - 1 ? (pts[i][0] + pts[i + 1][0]) / 2 : Math.max(0, pts[i][0] - 0.05);
       const idx = kind === 'opacity' ? this.insertOpacity(t, opacityAt(this.tf, t)) : this.insertColor(t, colorAt(this.tf, t));
@@ -381,8 +657,49 @@ export class TFEditor {
   }
 
   emit(final) {
-    this.draw();
+    if (final) this.commit(); else this.refresh();
     this.cb.onChange?.(this.tf, final);
+  }
+
+  // Everything that shows the state: plot, bar, fields, table, warning,
+  // the undo buttons.
+  refresh() {
+    this.draw();
+    this.updateFields();
+    this.updateTable();
+    this.showWindowFields();
+    this.els.undo.disabled = !this.canUndo;
+    this.els.redo.disabled = !this.canRedo;
+    this.warn();
+  }
+
+  // ---- the opaque-volume warning -------------------------------------------
+
+  // The share of the voxels outside the first histogram bin that the curve
+  // makes (nearly) opaque, or null without a histogram.
+  opaqueShare() {
+    const h = this.hist;
+    if (!h?.counts?.length || !(h.max > h.min)) return null;
+    const n = h.counts.length, bw = (h.max - h.min) / n;
+    let total = 0, opaque = 0;
+    for (let b = 1; b < n; b++) {
+      const c = h.counts[b];
+      if (!c) continue;
+      total += c;
+      if (opacityAt(this.tf, this.tOfValue(h.min + (b + 0.5) * bw)) >= OPAQUE) opaque += c;
+    }
+    return total ? opaque / total : null;
+  }
+
+  warn() {
+    const share = this.opaqueShare();
+    const w = this.els.warning;
+    const on = share !== null && share > OPAQUE_SHARE;
+    w.hidden = !on;
+    w.textContent = on
+      ? `⚠ ${Math.round(100 * share)} % of the volume (the voxels above its lowest values) gets opacity ≥ ${OPAQUE}: ` +
+        'in emission–absorption the picture is a solid block. Lower the curve or narrow the window.'
+      : '';
   }
 
   // The server's form: t in [0, 1].
@@ -396,10 +713,11 @@ export class TFEditor {
     return JSON.stringify(toParaView(this.tf, { x0: lo, x1: hi, name: this.tf.name }), null, 2);
   }
 
+  // A file read: an edit (undoable), sent at once.
   importJSON(text) {
     const json = JSON.parse(text);
     const { tf, names } = fromParaView(json);
-    this.setTF(tf);
+    this.replaceTF(tf);
     return { tf: this.tf, names };
   }
 
@@ -414,10 +732,11 @@ export class TFEditor {
     const { ctx, width: w, height: h } = fitCanvas(this.els.canvas);
     ctx.clearRect(0, 0, w, h);
     const [lo, hi] = this.effectiveWindow;
+    const bottom = h - AXIS;
     // Window band and the window's shade.
     const xl = this.xOfValue(lo, w), xh = this.xOfValue(hi, w);
     ctx.fillStyle = cssVar('--plot-window');
-    ctx.fillRect(xl, 0, xh - xl, h);
+    ctx.fillRect(xl, 0, xh - xl, bottom);
     ctx.fillStyle = cssVar('--plot-curve');
     ctx.globalAlpha = 0.35;
     ctx.fillRect(xl, 2, xh - xl, BAND - 4);
@@ -435,7 +754,7 @@ export class TFEditor {
       const top = this.log ? Math.log1p(sorted[0]) : (sorted[0] > 4 * (sorted[1] || 0) ? (sorted[1] || 1) * 1.2 : sorted[0] || 1);
       ctx.fillStyle = cssVar('--plot-hist');
       const bw = (hist.max - hist.min) / n;
-      const y0 = h - 4, span = h - 4 - BAND - 4;
+      const y0 = bottom - 4, span = bottom - 8 - BAND;
       for (let b = 0; b < n; b++) {
         const c = hist.counts[b];
         if (!c) continue;
@@ -445,6 +764,28 @@ export class TFEditor {
       }
     }
 
+    // The value axis: ticks at round data values.
+    const [a, b] = this.axis();
+    ctx.fillStyle = cssVar('--muted');
+    ctx.strokeStyle = cssVar('--border');
+    ctx.lineWidth = 1;
+    ctx.font = '10px system-ui, sans-serif';
+    ctx.textBaseline = 'top';
+    ctx.beginPath();
+    ctx.moveTo(PAD, bottom + 0.5);
+    ctx.lineTo(w - PAD, bottom + 0.5);
+    const ticks = niceTicks(a, b, Math.max(2, Math.floor(w / 45)));
+    for (const v of ticks) {
+      const x = Math.round(this.xOfValue(v, w)) + 0.5;
+      ctx.moveTo(x, bottom);
+      ctx.lineTo(x, bottom + 4);
+      const label = fmt(v);
+      const tw = ctx.measureText(label).width;
+      ctx.fillText(label, Math.max(0, Math.min(w - tw, x - tw / 2)), bottom + 5);
+    }
+    ctx.stroke();
+    this.ticks = ticks;
+
     // Opacity curve: flat beyond the window (t clamps), linear between.
     const pts = this.tf.opacity;
     ctx.strokeStyle = cssVar('--plot-curve');
@@ -452,22 +793,23 @@ export class TFEditor {
     ctx.beginPath();
     ctx.moveTo(PAD, this.yOfA(opacityAt(this.tf, 0), h));
     ctx.lineTo(xl, this.yOfA(opacityAt(this.tf, 0), h));
-    for (const [t, a] of pts) ctx.lineTo(this.xOfT(t, w), this.yOfA(a, h));
+    for (const [t, op] of pts) ctx.lineTo(this.xOfT(t, w), this.yOfA(op, h));
     ctx.lineTo(xh, this.yOfA(opacityAt(this.tf, 1), h));
     ctx.lineTo(w - PAD, this.yOfA(opacityAt(this.tf, 1), h));
     ctx.stroke();
-    pts.forEach(([t, a], i) => {
+    pts.forEach(([t, op], i) => {
       const sel = this.sel?.kind === 'opacity' && this.sel.index === i;
       ctx.beginPath();
-      ctx.arc(this.xOfT(t, w), this.yOfA(a, h), sel ? 6 : 4.5, 0, 2 * Math.PI);
+      ctx.arc(this.xOfT(t, w), this.yOfA(op, h), sel ? 6 : 4.5, 0, 2 * Math.PI);
       ctx.fillStyle = hex(colorAt(this.tf, t));
       ctx.fill();
       ctx.lineWidth = sel ? 2.5 : 1.5;
       ctx.strokeStyle = sel ? cssVar('--focus') : cssVar('--fg');
       ctx.stroke();
     });
+    const s = this.sel?.kind === 'opacity' ? pts[this.sel.index] : null;
     const aria = `Opacity curve, ${pts.length} points; window ${fmt(lo)} to ${fmt(hi)}` +
-      (this.sel?.kind === 'opacity' ? `; selected point ${this.sel.index + 1}: t ${fmt(pts[this.sel.index][0], 3)}, opacity ${fmt(pts[this.sel.index][1], 3)}` : '');
+      (s ? `; selected point ${this.sel.index + 1}: value ${fmt(this.valueOfT(s[0]))}, opacity ${fmt(s[1], 3)}` : '');
     this.els.canvas.setAttribute('aria-label', aria);
   }
 
@@ -496,7 +838,8 @@ export class TFEditor {
       ctx.strokeStyle = sel ? cssVar('--focus') : cssVar('--fg');
       ctx.stroke();
     });
+    const s = this.sel?.kind === 'color' ? this.tf.colors[this.sel.index] : null;
     this.els.colorbar.setAttribute('aria-label', `Colour bar, ${this.tf.colors.length} colour stops` +
-      (this.sel?.kind === 'color' ? `; selected stop ${this.sel.index + 1} at t ${fmt(this.tf.colors[this.sel.index][0], 3)}, ${hex(this.tf.colors[this.sel.index].slice(1))}` : ''));
+      (s ? `; selected stop ${this.sel.index + 1} at value ${fmt(this.valueOfT(s[0]))}, ${hex(s.slice(1))}` : ''));
   }
 }

@@ -30,6 +30,18 @@ export function fmt(x, digits = 4) {
   return String(Number(x.toPrecision(digits)));
 }
 
+// Round values from a to b for an axis, about `count` of them (steps of
+// 1, 2 or 5 times a power of ten).
+export function niceTicks(a, b, count = 5) {
+  if (!(b > a) || !Number.isFinite(a) || !Number.isFinite(b)) return [];
+  const raw = (b - a) / Math.max(1, count);
+  const p = 10 ** Math.floor(Math.log10(raw));
+  const step = [1, 2, 5, 10].map((m) => m * p).find((s) => s >= raw) || 10 * p;
+  const ticks = [];
+  for (let v = Math.ceil(a / step) * step; v <= b + step * 1e-9; v += step) ticks.push(Number(v.toPrecision(12)));
+  return ticks;
+}
+
 export function bytes(n) {
   if (!Number.isFinite(n)) return '?';
   const u = ['B', 'KiB', 'MiB', 'GiB', 'TiB'];
