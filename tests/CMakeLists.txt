@@ -39,10 +39,13 @@ endforeach()
 
 # The browser client's end-to-end tests (tests/browser): chromium against a
 # real shearcast serve; screenshots under the build folder's browser-artifacts/.
+# client.test.mjs, then editor.test.mjs (the editor, the Options labels, the
+# page's smaller fixes, axe-core), each with its own server and browser.
 # Without node the test skips (77), or fails under CI.
 add_test(NAME browser_client COMMAND sh -c
-  "command -v node >/dev/null || { echo 'node missing'; [ -n \"$CI\" ] && exit 1; exit 77; }; exec node \"$0\" \"$1\""
-  ${CMAKE_CURRENT_SOURCE_DIR}/browser/client.test.mjs $<TARGET_FILE:shearcast-cli>)
+  "command -v node >/dev/null || { echo 'node missing'; [ -n \"$CI\" ] && exit 1; exit 77; }; node \"$0\" \"$2\" && exec node \"$1\" \"$2\""
+  ${CMAKE_CURRENT_SOURCE_DIR}/browser/client.test.mjs ${CMAKE_CURRENT_SOURCE_DIR}/browser/editor.test.mjs
+  $<TARGET_FILE:shearcast-cli>)
 set_tests_properties(browser_client PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 
 # tests/mpi_views.c: several views in one MPI job (the mpi-columns engine's

@@ -196,6 +196,8 @@ function choosePreset(name) {
 }
 
 debug.tf = tf; // for tests: the editor's transfer function
+debug.upload = (file) => reader.start(file); // for tests: past the page's own checks
+Object.defineProperty(debug, 'uploading', { get: () => !!reader.upload });
 
 function sendColormap(value, final) {
   const part = { params: { 'lut.colormap': value } };
@@ -342,6 +344,14 @@ conn.on('open', () => {
   banner(null);
 });
 
+// The controls work only with a server: until its hello they are inert
+// (no focus, no clicks) and look it; the banner says why.
+function setLive(live) {
+  const main = $('#main');
+  main.inert = !live;
+  main.setAttribute('aria-disabled', String(!live));
+}
+
 conn.on('close', (info) => {
   hello = null;
   volumeOpen = false;
@@ -352,6 +362,7 @@ conn.on('close', (info) => {
     ? `Not connected: ${info.reason}.`
     : `Lost the connection to the server (${info.reason}). Reconnecting in ${secs} s…`;
   banner(text, { retry: () => conn.connect() });
+  setLive(false);
   $('#viewer-busy').hidden = true;
   if (reader.upload) reader.fail('the connection was lost');
 });
@@ -374,6 +385,7 @@ conn.on('message', (msg) => {
 
 function onHello(msg) {
   hello = msg;
+  setLive(true);
   shownSeq = -1; // a new session counts its frames from the start
   debug.hello = msg;
   if (msg.protocol !== 1) toast(`the server speaks protocol ${msg.protocol}; this page was written for 1`, { kind: 'info' });
@@ -383,6 +395,7 @@ function onHello(msg) {
   viewer.panEnabled = hasPan();
   $('#help-pan').textContent = hasPan() ? 'pan' : 'pan (not offered by this server: rotates instead)';
   reader.limits = msg.limits || {};
+  reader.clearOpen(); // a new session: nothing open until its `volume`
   reader.setVolumes(msg.volumes || [], msg.demos || [], model.volume?.name);
 
   // Presets: ParaView preset objects (the editor's only source of their
@@ -444,7 +457,8 @@ function modeNote() {
 function onVolume(msg) {
   volumeOpen = true;
   model.info = msg.info || null;
-  if (reader.upload) {
+  const uploaded = !!reader.upload;
+  if (uploaded) {
     uploadName = msg.name;
     reader.finished();
     model.volume = null; // an upload cannot be re-opened by name
@@ -452,7 +466,7 @@ function onVolume(msg) {
     model.volume = { name: msg.name };
   }
   if (model.volume) uploadName = null;
-  reader.showInfo(msg);
+  reader.showInfo(msg, { uploaded });
   $('#viewer-empty').hidden = true;
   $('#volume-title').textContent = `${msg.name}${model.info?.dims ? ` · ${model.info.dims.join('×')} ${model.info.type || ''}` : ''}`;
   document.title = `${msg.name} · shearcast`;
@@ -487,7 +501,9 @@ const RESYNC = new Set(['bad_param', 'bad_field', 'too_large', 'forbidden']);
 function onError(msg) {
   debug.errors.push(msg);
   if (msg.code === 'no_volume' && !volumeOpen) return; // a set before the first open
-  if (msg.code === 'upload' || (msg.code === 'bad_volume' && reader.upload) || (msg.code === 'too_large' && reader.upload)) {
+  // An error about the upload (by its id, or its kind) ends it: the next
+  // file can go.
+  if (reader.upload && (msg.code === 'upload' || msg.id === reader.upload.id || msg.code === 'bad_volume' || msg.code === 'too_large')) {
     reader.fail(msg.message || msg.code);
     return;
   }

@@ -317,11 +317,13 @@ test('the options panel lists every handler and parameter that hello reports', a
           kinds: [...r.querySelectorAll('input, select')].map((i) => (i.tagName === 'SELECT' ? 'select' : i.type)),
           labelled: [...r.querySelectorAll('input, select')].every((i) => i.labels?.length || i.getAttribute('aria-label')),
         }));
-        assert.equal(info.label, p.name, `${key} is labelled`);
+        assert.equal(info.label, p.label, `${key} is labelled`);
         assert.ok(info.title.includes(p.help), `${key} has its help as a tooltip`);
         assert.ok(info.labelled, `every input of ${key} has a label`);
         const want = { bool: 'checkbox', enum: 'select', int: 'number', float: 'number', string: 'text' }[p.type];
-        if (want) assert.ok(info.kinds.includes(want) || (p.type === 'string' && info.kinds.includes('color')), `${key} (${p.type}) has a ${want} control: ${info.kinds}`);
+        // A colour map is a menu of the presets (editor.test.mjs tests it).
+        const ok = info.kinds.includes(want) || (p.type === 'string' && info.kinds.includes('color')) || (key === 'lut.colormap' && info.kinds.includes('select'));
+        if (want) assert.ok(ok, `${key} (${p.type}) has a ${want} control: ${info.kinds}`);
         if (p.auto) assert.ok(info.kinds.filter((k) => k === 'checkbox').length >= 1, `${key} has an auto checkbox`);
         nparams++;
       }
@@ -395,6 +397,7 @@ test('editing the transfer function changes the image', async () => {
   assert.ok(Array.isArray(cm) && cm[0].RGBPoints && cm[0].Points.length >= 12, 'lut.colormap is ParaView preset JSON with the new point');
   // A colour stop: click on the colour bar, then pick a preset, too.
   const since2 = await frameCount(page);
+  page.once('dialog', (d) => d.accept()); // "replace your edited transfer function?"
   await page.selectOption('#tf-preset', 'hot');
   await settled(page, { since: since2 });
   const hot = await canvasPixels(page);
@@ -694,6 +697,8 @@ test('a server error shows as a message in the page', async () => {
   // Out of range for the server (ea.termination >= 0.99): typed into the
   // generated number field.
   await page.selectOption('select[data-stage="integrate"]', 'ea');
+  // An advanced parameter: folded until asked for.
+  await page.click('.handler-params[data-handler="ea"] details.advanced > summary');
   const input = page.locator('.param[data-param="ea.termination"] input[type="number"]');
   await input.fill('0.5');
   await input.press('Enter');

@@ -336,6 +336,179 @@ test('the Options panel shows labels, the protocol name in the tooltip, advanced
   await shot(page, 'options');
 });
 
+// ---- the smaller things ---------------------------------------------------
+
+// `list`, and its `volumes` answer handled.
+async function refreshList(p) {
+  const n = await p.evaluate(() => window.shearcast.messages);
+  await p.click('#volume-refresh');
+  await p.waitForFunction((n) => window.shearcast.messages > n, n, { timeout: 10000 });
+}
+
+test('the volume list shows what is open: a phantom, an upload', async () => {
+  const demo = await page.evaluate(() => window.shearcast.hello.demos[0]);
+  let since = await frames(page);
+  await page.selectOption('#volume-select', demo);
+  await page.click('#volume-open');
+  await page.waitForFunction((d) => window.shearcast.model.volume?.name === d && window.shearcast.volumeOpen, demo, { timeout: 30000 });
+  await settled(page, { since });
+  // A refreshed list (`volumes`) keeps showing it.
+  await refreshList(page);
+  const shown = () => page.$eval('#volume-select', (s) => s.selectedOptions[0]?.textContent);
+  assert.equal(await page.inputValue('#volume-select'), demo, `the list shows ${demo}`);
+  // An upload (not in the data directory): an entry of its own.
+  const up = path.join(data.data, '..', 'my-upload.nii.gz');
+  fs.copyFileSync(brain, up);
+  since = await frames(page);
+  await page.setInputFiles('#file-input', up);
+  await page.waitForFunction(() => /my-upload/.test(document.getElementById('volume-info').textContent) && window.shearcast.volumeOpen, null, { timeout: 30000 });
+  await settled(page, { since });
+  assert.equal(await shown(), 'my-upload.nii.gz (uploaded)');
+  await refreshList(page);
+  assert.equal(await shown(), 'my-upload.nii.gz (uploaded)', 'after a refresh too');
+  fs.rmSync(up);
+});
+
+test('an empty file is refused with a message and the next upload works; a .png names the supported formats', async () => {
+  const empty = path.join(data.data, '..', 'empty.nii');
+  fs.writeFileSync(empty, '');
+  await page.setInputFiles('#file-input', empty);
+  await page.locator('.toast', { hasText: 'empty.nii is empty (0 bytes)' }).waitFor({ timeout: 5000 });
+  // A .png is no volume: refused, not taken for raw voxels.
+  const png = path.join(data.data, '..', 'photo.png');
+  fs.writeFileSync(png, Buffer.from('89504e470d0a1a0a0000000d49484452', 'hex'));
+  await page.setInputFiles('#file-input', png);
+  const t = page.locator('.toast', { hasText: 'photo.png: not a volume format' });
+  await t.waitFor({ timeout: 5000 });
+  assert.match(await t.textContent(), /NIfTI \(\.nii, \.nii\.gz\), NRRD \(\.nrrd\), \.den, and raw voxels/);
+  assert.ok(await page.locator('#raw-form').isHidden(), 'no raw-dimensions form for a .png');
+  // The server refusing an upload (its `bytes: 0`, sent past the page's
+  // own check) ends it too: the next one can go.
+  await page.evaluate(() => window.shearcast.upload(new File([], 'empty.nii')));
+  await page.waitForFunction(() => window.shearcast.errors.some((e) => e.code === 'bad_field' && /upload/.test(e.message)), null, { timeout: 10000 });
+  assert.equal(await page.evaluate(() => window.shearcast.uploading), false, 'the refused upload is over');
+  const since = await frames(page);
+  await page.setInputFiles('#file-input', brain);
+  await page.waitForFunction(() => /ch2/.test(document.getElementById('volume-info').textContent) && window.shearcast.volumeOpen, null, { timeout: 30000 });
+  await settled(page, { since });
+  assert.ok(!(await page.locator('.toast', { hasText: 'already running' }).count()), 'no "an upload is already running"');
+  fs.rmSync(empty);
+  fs.rmSync(png);
+});
+
+// WCAG contrast of two "rgb(r, g, b)" colours.
+function contrast(fg, bg) {
+  const lum = (c) => {
+    const [r, g, b] = c.match(/[\d.]+/g).slice(0, 3).map((v) => Number(v) / 255).map((v) => (v <= 0.03928 ? v / 12.92 : ((v + 0.055) / 1.055) ** 2.4));
+    return 0.2126 * r + 0.7152 * g + 0.0722 * b;
+  };
+  const [a, b] = [lum(fg), lum(bg)].sort((x, y) => y - x);
+  return (a + 0.05) / (b + 0.05);
+}
+
+test('the connection status reads at 4.5:1 or more in both themes', async () => {
+  for (const scheme of ['light', 'dark']) {
+    await page.emulateMedia({ colorScheme: scheme });
+    const c = await page.$eval('#conn-status', (e) => ({ fg: getComputedStyle(e).color, bg: getComputedStyle(e).backgroundColor, cls: e.className }));
+    const r = contrast(c.fg, c.bg);
+    assert.ok(r >= 4.5, `${scheme} ${c.cls}: ${c.fg} on ${c.bg} is ${r.toFixed(2)}:1`);
+  }
+  await page.emulateMedia({ colorScheme: 'light' });
+});
+
+test('the focused image shows its focus ring (not clipped by the viewer)', async () => {
+  await page.focus('#save-png');
+  await page.keyboard.press('Tab');
+  assert.equal(await page.evaluate(() => document.activeElement.id), 'viewer-canvas', 'Tab reaches the image');
+  const box = await page.locator('#viewer').boundingBox();
+  const png = await page.screenshot({ clip: { x: box.x, y: box.y, width: box.width, height: 8 } });
+  // The top rows of the viewer: the ring's orange (--focus, #ff9800).
+  const orange = await page.evaluate(async (b64) => {
+    const bmp = await createImageBitmap(await (await fetch(`data:image/png;base64,${b64}`)).blob());
+    const c = new OffscreenCanvas(bmp.width, bmp.height), x = c.getContext('2d');
+    x.drawImage(bmp, 0, 0);
+    const d = x.getImageData(0, 0, bmp.width, 2).data;
+    let n = 0;
+    for (let i = 0; i < d.length; i += 4) if (d[i] > 200 && d[i + 1] > 120 && d[i + 1] < 190 && d[i + 2] < 60) n++;
+    return n / (d.length / 4);
+  }, png.toString('base64'));
+  assert.ok(orange > 0.8, `the top edge of the focused image is the focus colour (${(100 * orange).toFixed(0)} %)`);
+});
+
+test('disconnected, the controls are disabled; they come back with the connection', async () => {
+  await page.evaluate(() => {
+    const c = window.shearcast.conn;
+    window.__url = c.url;
+    c.url = c.url.replace(/:\d+\//, ':1/'); // nothing listens on port 1
+    c.ws.close();
+  });
+  await page.waitForFunction(() => document.getElementById('main').inert, null, { timeout: 10000 });
+  assert.match(await page.textContent('#conn-status'), /disconnected/);
+  const st = await page.evaluate(() => {
+    const b = document.getElementById('volume-open');
+    b.focus();
+    return { focused: document.activeElement === b, opacity: Number(getComputedStyle(document.getElementById('main')).opacity) };
+  });
+  assert.ok(!st.focused && st.opacity < 0.8, `inert and dimmed: ${JSON.stringify(st)}`);
+  await shot(page, 'disconnected');
+  await page.evaluate(() => { const c = window.shearcast.conn; c.url = window.__url; c.connect(); });
+  await page.waitForFunction(() => !document.getElementById('main').inert && window.shearcast.hello, null, { timeout: 30000 });
+  // The open volume was an upload (lost with the session): open the brain.
+  await openBrain(page);
+});
+
+test('on a phone: two-finger pan, frames at most 2× density, tap targets of 24 px or more', async () => {
+  const ctx = await browser.newContext({ viewport: { width: 390, height: 844 }, deviceScaleFactor: 3, isMobile: true, hasTouch: true });
+  const p = await newPage(ctx);
+  await p.goto(url);
+  await p.waitForFunction(() => window.shearcast?.hello, null, { timeout: 30000 });
+  await openBrain(p);
+  const m = await p.evaluate(() => {
+    const c = document.getElementById('viewer-canvas'), r = c.getBoundingClientRect(), h = window.shearcast.lastHeader;
+    return { css: [r.width, r.height], frame: [h.width, h.height] };
+  });
+  assert.ok(m.frame[0] <= Math.round(2 * m.css[0]) && m.frame[1] <= Math.round(2 * m.css[1]) && m.frame[0] > 1.5 * m.css[0], `the frame is 2× the CSS size, not 3×: ${JSON.stringify(m)}`);
+  // Two fingers moving together pan (CDP touch events: playwright has no multi-touch).
+  const cdp = await ctx.newCDPSession(p);
+  const b = await p.locator('#viewer-canvas').boundingBox();
+  const [cx, cy] = [b.x + b.width / 2, b.y + b.height / 2];
+  const touch = (type, dx, dy) => cdp.send('Input.dispatchTouchEvent', { type,
+    touchPoints: type === 'touchEnd' ? [] : [{ x: cx - 40 + dx, y: cy + dy, id: 1 }, { x: cx + 40 + dx, y: cy + dy, id: 2 }] });
+  const since = await frames(p);
+  await touch('touchStart', 0, 0);
+  for (let i = 1; i <= 6; i++) await touch('touchMove', 8 * i, 5 * i);
+  await touch('touchEnd', 48, 30);
+  await settled(p, { since });
+  const st = await serverState(p);
+  assert.ok(st.pan[0] < 0 && st.pan[1] > 0, `the pan follows the fingers: ${st.pan}`);
+  assert.deepEqual(st.view, [0, 0, 0], 'two fingers do not rotate');
+  // Tap targets: every visible control at least 24 × 24 CSS pixels.
+  const small = await p.evaluate(() => [...document.querySelectorAll('a[href], button, input:not([type="hidden"]), select, summary, [tabindex="0"]')]
+    .map((e) => ({ e, r: e.getBoundingClientRect() }))
+    .filter(({ e, r }) => r.width > 0 && r.height > 0 && r.right > 0 && getComputedStyle(e).visibility !== 'hidden')
+    .filter(({ r }) => r.width < 24 || r.height < 24)
+    .map(({ e, r }) => `${e.tagName.toLowerCase()}#${e.id || e.className || e.textContent.trim().slice(0, 12)} ${Math.round(r.width)}×${Math.round(r.height)}`));
+  assert.deepEqual(small, [], 'no tap target under 24 px');
+  await shot(p, 'phone');
+  await ctx.close();
+});
+
+// ---- axe-core --------------------------------------------------------------
+
+test('axe-core finds no serious or critical violations in either theme', async () => {
+  await page.addScriptTag({ path: axePath });
+  for (const scheme of ['light', 'dark']) {
+    await page.emulateMedia({ colorScheme: scheme });
+    const found = await page.evaluate(async () => {
+      const r = await window.axe.run(document, { resultTypes: ['violations'] });
+      return r.violations.filter((v) => v.impact === 'serious' || v.impact === 'critical')
+        .map((v) => `${v.id} (${v.impact}): ${v.help} — ${v.nodes.slice(0, 4).map((n) => n.target.join(' ')).join('; ')}`);
+    });
+    assert.deepEqual(found, [], `${scheme} theme`);
+  }
+  await page.emulateMedia({ colorScheme: 'light' });
+});
+
 test('no script errors in the page', () => {
   const real = pageErrors.filter((e) => !/WebSocket|ERR_CONNECTION_REFUSED|Failed to load resource/.test(e));
   assert.deepEqual(real, []);

@@ -6,6 +6,10 @@ import { $, el, fmt, bytes, toast } from './ui.js';
 
 const READABLE = /\.(nii|nii\.gz|nrrd|den)$/i;
 const DETACHED = /\.nhdr$/i;
+// Raw voxels: these extensions, or none; anything else (a .png, a .dcm, a
+// .zip) is not a volume this server reads.
+const RAW = /(\.(raw|bin|dat|vol)|^[^.]+)$/i;
+export const SUPPORTED = 'NIfTI (.nii, .nii.gz), NRRD (.nrrd), .den, and raw voxels (.raw, .bin, .dat, .vol or no extension, with their dimensions)';
 const TYPE_SIZE = { uint8: 1, int8: 1, uint16: 2, int16: 2, int32: 4, float32: 4, float64: 8 };
 
 export class ReaderPanel {
@@ -59,6 +63,24 @@ export class ReaderPanel {
     this.select.replaceChildren(...opts);
     const want = current || prev;
     if (want && [...this.select.options].some((o) => o.value === want)) this.select.value = want;
+    this.markOpen();
+  }
+
+  // The list shows the volume that is open: its entry, or (an upload, not
+  // in the list) an entry of its own that cannot be opened again by name.
+  markOpen() {
+    this.select.querySelector('optgroup.open-now')?.remove();
+    const name = this.openName;
+    if (!name) return;
+    if (!this.uploaded && [...this.select.options].some((o) => o.value === name)) {
+      this.select.value = name;
+      return;
+    }
+    // Its own value: a file of the same name in the data directory is
+    // another volume.
+    const opt = el('option', { value: `uploaded:${name}`, disabled: true }, `${name} (uploaded)`);
+    this.select.prepend(el('optgroup', { label: 'open now', class: 'open-now' }, opt));
+    opt.selected = true;
   }
 
   openSelected() {
@@ -76,6 +98,14 @@ export class ReaderPanel {
   pick(file) {
     if (DETACHED.test(file.name)) {
       toast(`${file.name}: a detached NRRD header needs its data file; upload a .nrrd with the data attached, or put both in the server's data directory`);
+      return;
+    }
+    if (file.size === 0) {
+      toast(`${file.name} is empty (0 bytes): there is nothing to upload`);
+      return;
+    }
+    if (!READABLE.test(file.name) && !RAW.test(file.name)) {
+      toast(`${file.name}: not a volume format shearcast reads. Supported: ${SUPPORTED}.`);
       return;
     }
     const max = this.limits.max_upload;
@@ -187,8 +217,18 @@ export class ReaderPanel {
     toast('upload cancelled', { kind: 'info' });
   }
 
-  // The header of the open volume (`volume.info`, shearcast info --json).
-  showInfo(msg) {
+  // No volume open (a new session).
+  clearOpen() {
+    this.openName = null;
+    this.uploaded = false;
+    this.markOpen();
+  }
+
+  // The header of the open volume (`volume.info`, shearcast info --json);
+  // uploaded: it came from this page, not the data directory.
+  showInfo(msg, { uploaded = false } = {}) {
+    this.openName = msg.name;
+    this.uploaded = uploaded;
     const dl = $('#volume-info');
     const i = msg.info || {};
     const rows = [];
@@ -207,6 +247,6 @@ export class ReaderPanel {
       if (v === null || typeof v !== 'object') add(k, String(v));
     }
     dl.replaceChildren(...rows);
-    if (msg.name && [...this.select.options].some((o) => o.value === msg.name)) this.select.value = msg.name;
+    this.markOpen();
   }
 }

@@ -1,8 +1,14 @@
 // The image display: a canvas at the panel's size in device pixels, the
 // frames drawn 1:1, and the camera controls (trackball drag, wheel and
-// pinch zoom, shift-drag pan, double-click reset).
+// pinch zoom, shift-drag or two-finger pan, double-click reset).
 
 import { fromView, toView, trackball, mul, orthonormalize } from './rotation.js';
+
+// The frames asked for: at most 2 device pixels per CSS pixel (a phone's 3×
+// costs 2.25 times the pixels of 2× and looks the same at that size) and
+// at most 4 megapixels in all.
+export const MAX_DENSITY = 2;
+export const MAX_PIXELS = 4 << 20;
 
 export class Viewer {
   // callbacks: onResize(w, h), onView(view, final), onZoom(factor, final),
@@ -37,16 +43,18 @@ export class Viewer {
   }
 
   // The canvas backing store: the container's CSS size times the device
-  // pixel ratio, bounded by the server's max_image (aspect kept).
+  // pixel ratio (at most MAX_DENSITY), bounded by the server's max_image
+  // and MAX_PIXELS (aspect kept).
   measure() {
     const r = this.container.getBoundingClientRect();
-    const dpr = window.devicePixelRatio || 1;
+    const dpr = Math.min(window.devicePixelRatio || 1, MAX_DENSITY);
     let w = Math.max(1, Math.round(r.width * dpr));
     let h = Math.max(1, Math.round(r.height * dpr));
-    const s = Math.min(1, this.maxSize / Math.max(w, h));
+    const s = Math.min(1, this.maxSize / Math.max(w, h), Math.sqrt(MAX_PIXELS / (w * h)));
     if (s < 1) { w = Math.max(1, Math.floor(w * s)); h = Math.max(1, Math.floor(h * s)); }
     this.canvas.style.width = `${w / dpr / s}px`;
     this.canvas.style.height = `${h / dpr / s}px`;
+    this.density = dpr * s; // canvas pixels per CSS pixel
     if (w === this.size[0] && h === this.size[1]) return;
     this.size = [w, h];
     this.canvas.width = w;
@@ -113,10 +121,11 @@ export class Viewer {
     this.canvas.setPointerCapture(e.pointerId);
     this.pointers.set(e.pointerId, { x: e.clientX, y: e.clientY });
     if (this.pointers.size === 2) {
-      // Second finger: a pinch replaces the rotation.
+      // Second finger: a pinch (zoom) and two-finger drag (pan) replace
+      // the rotation.
       this.endDrag(false);
       const [a, b] = [...this.pointers.values()];
-      this.drag = { kind: 'pinch', dist: Math.hypot(a.x - b.x, a.y - b.y) || 1, zoom: this.zoom };
+      this.drag = { kind: 'pinch', dist: Math.hypot(a.x - b.x, a.y - b.y) || 1, zoom: this.zoom, cx: (a.x + b.x) / 2, cy: (a.y + b.y) / 2 };
       return;
     }
     if (this.pointers.size > 2) return;
@@ -140,15 +149,25 @@ export class Viewer {
       this.view = toView(R);
       this.cb.onView?.(this.view, false);
     } else if (d.kind === 'pan') {
-      const dpr = window.devicePixelRatio || 1;
-      const dx = (e.clientX - d.x) * dpr, dy = (e.clientY - d.y) * dpr;
+      const k = this.density || 1;
+      const dx = (e.clientX - d.x) * k, dy = (e.clientY - d.y) * k;
       d.x = e.clientX; d.y = e.clientY;
       d.moved = true;
       this.cb.onPan?.(dx, dy, false);
     } else if (d.kind === 'pinch' && this.pointers.size >= 2) {
       const [a, b] = [...this.pointers.values()];
       const dist = Math.hypot(a.x - b.x, a.y - b.y) || 1;
-      this.setZoom(d.zoom * dist / d.dist, false);
+      const cx = (a.x + b.x) / 2, cy = (a.y + b.y) / 2;
+      if (this.panEnabled && (cx !== d.cx || cy !== d.cy)) {
+        const k = this.density || 1;
+        this.cb.onPan?.((cx - d.cx) * k, (cy - d.cy) * k, false);
+        d.cx = cx; d.cy = cy;
+        d.panned = true;
+      }
+      if (Math.abs(dist / d.dist - 1) > 0.02 || d.zoomed) {
+        this.setZoom(d.zoom * dist / d.dist, false);
+        d.zoomed = true;
+      }
       d.moved = true;
     }
   }
@@ -165,7 +184,10 @@ export class Viewer {
     if (!d || !d.moved || !final) return;
     if (d.kind === 'rotate') this.cb.onView?.(this.view, true);
     else if (d.kind === 'pan') this.cb.onPan?.(0, 0, true);
-    else if (d.kind === 'pinch') this.cb.onZoom?.(this.zoom, true);
+    else if (d.kind === 'pinch') {
+      if (d.panned) this.cb.onPan?.(0, 0, true);
+      if (d.zoomed || !d.panned) this.cb.onZoom?.(this.zoom, true);
+    }
   }
 
   get dragging() { return this.drag !== null; }
