@@ -385,7 +385,7 @@ void sc_fast_frame_release(sc_fast_frame *ff)
      {.i = 0}, 0, 1024, SC_PARAM_RUNTIME, NULL, "Worker threads"},                \
     {"generic", "run the handlers, never a fused kernel (for comparison)",        \
      SC_PARAM_BOOL, offsetof(sc_render_options, generic), {.i = 0}, 0, 1,         \
-     SC_PARAM_RUNTIME | SC_PARAM_ADVANCED, NULL, "Handlers only (no fused kernel)"}, \
+     SC_PARAM_RUNTIME, NULL, "Handlers only (no fused kernel)"},                  \
     {NULL}
 
 const sc_param sc_engine_thread_params[] = {ENGINE_THREAD_PARAMS("worker threads (0: all cores)")};

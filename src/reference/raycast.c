@@ -479,7 +479,7 @@ static int raycast_render(sc_context *ctx, const sc_engine_job *job)
 static const sc_param raycast_params[] = {
     {"ray_step", "ray step in object units (0: a quarter of the smallest spacing)",
      SC_PARAM_FLOAT, offsetof(sc_render_options, ray_step), {.d = 0.0}, 0.0,
-     1e30, SC_PARAM_RUNTIME | SC_PARAM_ADVANCED, NULL,
+     1e30, SC_PARAM_RUNTIME, NULL,
      "Ray step"},
     {NULL},
 };
