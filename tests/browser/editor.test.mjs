@@ -133,11 +133,11 @@ test('the editor\'s axis has data-value ticks and the pointer reads value, opaci
   const n = st.hist.counts.length;
   const bin = Math.min(n - 1, Math.floor((v - st.hist.min) / (st.hist.max - st.hist.min) * n));
   assert.equal(Number(m[3].replace(/,/g, '')), st.hist.counts[bin], 'the voxel count is the histogram bin\'s');
-  const a = await page.evaluate((v) => {
-    const tf = window.shearcast.tf;
-    return tf.tf.opacity.length && tf.tOfValue(v);
-  }, v);
-  assert.ok(Number.isFinite(a));
+  // The opacity is the curve's at that value (piecewise linear in t).
+  const { pts, t } = await page.evaluate((v) => ({ pts: window.shearcast.tf.tf.opacity, t: window.shearcast.tf.tOfValue(v) }), v);
+  const k = pts.findIndex((q) => q[0] > t);
+  const want = k <= 0 ? pts[k < 0 ? pts.length - 1 : 0][1] : pts[k - 1][1] + (t - pts[k - 1][0]) / (pts[k][0] - pts[k - 1][0]) * (pts[k][1] - pts[k - 1][1]);
+  assert.equal(m[2], want.toFixed(2), `the readout's opacity is the curve's at ${v}`);
   await shot(page, 'readout');
 });
 
