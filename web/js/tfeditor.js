@@ -73,7 +73,9 @@ export class TFEditor {
 
   // ---- state from outside (the server, a reconnect): not an edit --------
 
-  setTF(tf) {
+  // emit: it is an edit after all (replaceTF: undoable, sent).
+  setTF(tf, { emit = false } = {}) {
+    if (emit) { this.replaceTF(tf); return; }
     this.tf = clone(tf);
     this.sel = null;
     this.rebase();
