@@ -325,6 +325,13 @@ test('the Options panel shows labels, the protocol name in the tooltip, advanced
   assert.equal(cm.select, '', 'the edited map shows as custom');
   assert.ok(cm.options.includes('hot') && cm.options.includes('viridis'), `names: ${cm.options}`);
   assert.match(cm.swatch, /linear-gradient/);
+  // Nothing of a visible control sticks out of its stage's box.
+  const out = await page.$$eval('.options fieldset', (fs) => fs.flatMap((f) => {
+    const r = f.getBoundingClientRect();
+    return [...f.querySelectorAll('.ctl > *')].filter((e) => e.getBoundingClientRect().width > 0 && e.getBoundingClientRect().right > r.right + 0.5)
+      .map((e) => e.closest('.param').dataset.param);
+  }));
+  assert.deepEqual(out, [], 'controls fit the Options panel');
   // Choosing a name there is the editor's preset change (asks, undoable).
   page.once('dialog', (d) => d.accept());
   const since = await frames(page);
