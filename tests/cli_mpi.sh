@@ -77,6 +77,17 @@ for n in 1 2 3 4; do
   done
   check "nii volume 1 20,70,0 mip" $n -- v.nii --volume 1 "${SIZE[@]}" --view 20,70,0 --mode mip
 done
+# patient space (v_obl.nii: axes swapped, flipped, turned 30 degrees):
+# named views and an angle view through the general factorization, the
+# handlers for lit (the lit kernel refuses a sheared gradient metric)
+for n in 1 2 3 4; do
+  for view in anterior left superior 30,20,10; do
+    check "nii oblique $view ea" $n -- v_obl.nii "${SIZE[@]}" --view $view --mode ea
+  done
+  check "nii oblique 30,20,10 mip" $n -- v_obl.nii "${SIZE[@]}" --view 30,20,10 --mode mip
+  check_lit "nii oblique 30,20,10 ea phong" $n -- v_obl.nii "${SIZE[@]}" --view 30,20,10 \
+    --mode ea --shade phong
+done
 nii_memory_check
 gz_limit_check
 # Hybrid ranks x threads: each rank's tile in bands of rows over --threads

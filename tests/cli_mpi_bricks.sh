@@ -98,6 +98,11 @@ for n in 1 2 3 4; do
     check "nii" $n $view ea -- v.nii
   done
   check "nii-vol1" $n 30,20,40 mip -- v.nii --volume 1
+  # patient space through the general factorization (v_obl.nii, mpi_setup.bash)
+  for view in anterior superior 30,20,10; do
+    check "nii-oblique" $n $view ea -- v_obl.nii
+  done
+  check "nii-oblique" $n left mip -- v_obl.nii
 done
 # Hybrid ranks x threads: a rank's rows interleaved over --threads threads,
 # each pixel's samples in the same order: byte-identical to the same ranks

@@ -79,6 +79,20 @@ for t in range(nt):
             for i in range(nx):
                 d += struct.pack(">h", int(-3000 + 1500 * math.sin(i * 0.4 + t) * math.cos(j * 0.3) + 90 * k))
 open("v.nii", "wb").write(d)
+# The same voxels stored obliquely (issue 13: patient space in every
+# engine): an sform that swaps the first two axes, flips one and turns
+# the grid 30 degrees about the superior axis, so the factorization takes
+# the general path (axes neither diagonal nor positive).
+c, s_ = math.cos(math.radians(30)), math.sin(math.radians(30))
+P = [[0, -1, 0], [-1, 0, 0], [0, 0, 1]]
+Rz = [[c, -s_, 0], [s_, c, 0], [0, 0, 1]]
+sp = [1.2, 0.9, 1.5]
+A = [[sum(Rz[r][m] * P[m][col] for m in range(3)) * sp[col] for col in range(3)] for r in range(3)]
+o = bytearray(d)
+struct.pack_into(">hh", o, 252, 0, 1)                       # qform_code 0, sform_code 1
+for r in range(3):
+    struct.pack_into(">4f", o, 280 + 16 * r, *A[r], [12.0, -7.5, 3.0][r])
+open("v_obl.nii", "wb").write(o)
 PY
 
 # Per-rank memory with an uncompressed NIfTI file read by offset: the real

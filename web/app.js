@@ -44,6 +44,8 @@ const debug = {
 window.shearcast = debug;
 // For scripts and tests: set the view as the trackball would.
 debug.setView = (view) => viewer.setView(view, true);
+// For tests: a `set` as the page's own controls send it (queued, merged, once).
+debug.queueSet = (part) => queueSet(part, true);
 // True when nothing this client wants is still unsent: no queued `set`, no
 // drag, no wheel zoom waiting for its final value.
 Object.defineProperty(debug, 'quiet', { get: () => !pending && !flushScheduled && !viewer.dragging && !viewer.wheeling });

@@ -754,9 +754,10 @@ test('a colour map that does not exist: one error, one message, nothing changed'
   await page.waitForFunction(() => window.shearcast.quiet, null, { timeout: 30000 });
   const before = await serverState(page);
   const errors0 = await page.evaluate(() => window.shearcast.errors.length);
-  const input = page.locator('.param[data-param="lut.colormap"] input[type="text"]');
-  await input.fill('no-such-map');
-  await input.press('Enter');
+  // The Options panel offers only the server's colour maps (a menu), so
+  // the name a client could still send goes the way the page's controls
+  // send a parameter.
+  await page.evaluate(() => window.shearcast.queueSet({ params: { 'lut.colormap': 'no-such-map' } }));
   await page.waitForFunction((n) => window.shearcast.errors.length > n, errors0, { timeout: 30000 });
   await page.waitForTimeout(1500); // a second error would have come by now
   const errs = await page.evaluate((n) => window.shearcast.errors.slice(n), errors0);
@@ -766,7 +767,13 @@ test('a colour map that does not exist: one error, one message, nothing changed'
   assert.equal(await page.locator('.toast', { hasText: 'no-such-map' }).count(), 1, 'one message in the page');
   const after = await serverState(page);
   for (const k of ['handlers', 'params', 'view', 'size', 'engine']) assert.deepEqual(after[k], before[k], `${k} unchanged by the refused set`);
-  await page.waitForFunction((cm) => document.querySelector('.param[data-param="lut.colormap"] input').value === cm || cm.length > 200, before.params['lut.colormap'], { timeout: 30000 });
+  // The menu shows the map it showed before: its name, or "custom" for a
+  // map edited in the transfer-function panel.
+  await page.waitForFunction((cm) => {
+    const sel = document.querySelector('.param[data-param="lut.colormap"] select');
+    const names = [...sel.options].map((o) => o.value).filter(Boolean);
+    return sel.value === (names.includes(cm) ? cm : '');
+  }, before.params['lut.colormap'], { timeout: 30000 });
   await page.evaluate(() => document.querySelectorAll('.toast').forEach((t) => t.remove()));
 });
 
