@@ -18,7 +18,7 @@ int cli_serve(int argc, char **argv);
 int cli_client(int argc, char **argv);
 
 /* Prints "shearcast: <msg>" for the recorded error and returns the exit
- * status for its code (CLI_FAIL for SC_EINTERNAL/SC_ENOMEM, else CLI_BAD). */
+ * status for its code (CLI_FAIL for SC_EINTERNAL/SC_ENOMEM/SC_ERANK, else CLI_BAD). */
 int cli_report(const sc_context *ctx);
 /* Prints "shearcast: " + formatted message to stderr and returns CLI_BAD. */
 int cli_usage_error(const char *fmt, ...)
@@ -73,6 +73,7 @@ typedef struct cli_frame {
     const char *select[SC_STAGE_COUNT];   /* --mode, --resample, ... */
     sc_option_list sets;       /* --set H.P=V, in order */
     int composite;             /* --mpi-composite: sc_mpi_composite, -1: not given */
+    double mpi_timeout;        /* --mpi-timeout SECONDS (0: none) */
 } cli_frame;
 extern const sc_option cli_frame_options[];
 /* The engines' own options (render only), from the engine classes'
@@ -80,6 +81,13 @@ extern const sc_option cli_frame_options[];
  * --mpi-composite, into the same cli_frame. */
 const sc_option *cli_engine_options(void);
 extern const sc_option cli_composite_options[];
+/* --mpi-timeout SECONDS alone (serve), over a double. */
+extern const sc_option cli_mpi_timeout_option[];
+/* After the command, under MPI: when a rank was lost (sc_mpi_failure),
+ * prints the failure on the rank that reports it (a rank past 0 writes to
+ * the stderr it had before main silenced it) and ends the job with
+ * MPI_Abort(status); returns otherwise. */
+void cli_mpi_end(int status);
 /* The end of the help of render and client: the engines. */
 void cli_print_engines(void);
 void cli_frame_init(cli_frame *f);

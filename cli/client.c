@@ -229,20 +229,45 @@ static int cmp_double(const void *a, const void *b)
     return x < y ? -1 : x > y;
 }
 
-/* One set per sample, timed from send to the decoded frame. */
+/* One series' numbers: n samples of ms (sorted here), and every sample in
+ * the order measured (order: a copy before sorting). */
+static void print_series(const char *label, double *ms, const double *order, int n)
+{
+    printf("\"%s\": {\"n\": %d", label, n);
+    if (n > 0) {
+        qsort(ms, (size_t)n, sizeof(double), cmp_double);
+        int p95 = (int)ceil(0.95 * n) - 1;
+        printf(", \"median_ms\": %.3f, \"p95_ms\": %.3f, \"min_ms\": %.3f, "
+               "\"max_ms\": %.3f",
+               n % 2 ? ms[n / 2] : 0.5 * (ms[n / 2 - 1] + ms[n / 2]),
+               ms[p95 < 0 ? 0 : p95], ms[0], ms[n - 1]);
+    }
+    printf(", \"samples_ms\": [");
+    for (int i = 0; i < n; i++)
+        printf("%s%.3f", i ? ", " : "", order[i]);
+    printf("]}");
+}
+
+/* One set per sample, timed from send to the decoded frame.  When the
+ * server fails or goes away mid-way, what was measured is still printed
+ * (the series so far, and "error": the message), then the error. */
 static int latency(sc_context *ctx, client_run *r, int n, json_t *base)
 {
-    double *ms[2];
+    double *ms[2], *order;
     const char *label[2] = {"jpeg", "png"};
+    int rc = SC_OK, k, got = 0;
     ms[0] = calloc((size_t)n, sizeof(double));
     ms[1] = calloc((size_t)n, sizeof(double));
-    if (!ms[0] || !ms[1]) {
+    order = calloc((size_t)n, sizeof(double));
+    if (!ms[0] || !ms[1] || !order) {
         free(ms[0]);
         free(ms[1]);
+        free(order);
         return sc_error(ctx, SC_ENOMEM, "client: out of memory");
     }
     printf("{\"latency\": {");
-    for (int k = 0; k < 2; k++) {
+    for (k = 0; k < 2 && !rc; k++) {
+        got = 0;
         for (int i = 0; i < n + 2; i++) {   /* 2 warm-up frames */
             json_t *o = json_deep_copy(base), *hdr = NULL;
             sc_client_msg m;
@@ -250,7 +275,7 @@ static int latency(sc_context *ctx, client_run *r, int n, json_t *base)
             const char *h;
             size_t hl, il;
             const unsigned char *data;
-            int id = ++r->next_id, rc;
+            int id = ++r->next_id;
             json_object_set_new(o, "type", json_string("set"));
             json_object_set_new(o, "id", json_integer(id));
             json_object_set_new(o, "interactive", json_boolean(k == 0));
@@ -258,7 +283,7 @@ static int latency(sc_context *ctx, client_run *r, int n, json_t *base)
             uint64_t t0 = sc_now_ns();
             if ((rc = send_json(ctx, r, o)) ||
                 (rc = wait_for(ctx, r, id, NULL, k == 1, &m, &hdr)))
-                goto fail;
+                break;
             rc = sc_client_frame(ctx, &m, &h, &hl, &data, &il) ||
                  sc_image_decode(ctx, data, il, &img);
             double t = (double)(sc_now_ns() - t0) / 1e6;
@@ -268,27 +293,30 @@ static int latency(sc_context *ctx, client_run *r, int n, json_t *base)
                 rc = ack_frame(ctx, r, hdr);
             json_decref(hdr);
             if (rc)
-                goto fail;
-            if (i >= 2)
-                ms[k][i - 2] = t;
-            continue;
-        fail:
-            free(ms[0]);
-            free(ms[1]);
-            printf("}}\n");
-            return ctx->code;
+                break;
+            if (i >= 2) {
+                ms[k][got] = order[got] = t;
+                got++;
+            }
         }
-        qsort(ms[k], (size_t)n, sizeof(double), cmp_double);
-        int p95 = (int)ceil(0.95 * n) - 1;
-        printf("%s\"%s\": {\"n\": %d, \"median_ms\": %.3f, \"p95_ms\": %.3f, "
-               "\"min_ms\": %.3f, \"max_ms\": %.3f}", k ? ", " : "", label[k], n,
-               n % 2 ? ms[k][n / 2] : 0.5 * (ms[k][n / 2 - 1] + ms[k][n / 2]),
-               ms[k][p95 < 0 ? 0 : p95], ms[k][0], ms[k][n - 1]);
+        if (k)
+            printf(", ");
+        print_series(label[k], ms[k], order, got);
+    }
+    if (rc) {
+        json_t *e = json_string(ctx->msg);
+        char *text = e ? json_dumps(e, JSON_ENCODE_ANY) : NULL;
+        printf(", \"error\": %s", text ? text : "\"(not UTF-8)\"");
+        free(text);
+        json_decref(e);
+        rc = ctx->code ? ctx->code : SC_EIO;
     }
     printf("}}\n");
+    fflush(stdout);
     free(ms[0]);
     free(ms[1]);
-    return SC_OK;
+    free(order);
+    return rc;
 }
 
 /* The set message of what was given (the server keeps its defaults for

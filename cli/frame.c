@@ -83,6 +83,19 @@ const sc_option cli_composite_options[] = {
       "whichever moves fewer bytes on the critical path)", SC_PARAM_ENUM,
       F(composite), {.i = -1}, .items = composites},
      .metavar = "auto|direct|swap"},
+    {{"mpi-timeout", "under mpirun: the longest any MPI step waits for\n"
+      "the other ranks (seconds, default 60; 0: for ever);\n"
+      "then the job ends naming the rank that did not\n"
+      "answer (docs/distributed.md, Deadlines)", SC_PARAM_FLOAT, F(mpi_timeout),
+      {.d = SC_MPI_TIMEOUT_DEFAULT}, 0, 86400}, .metavar = "SECONDS"},
+    {{NULL}}};
+
+const sc_option cli_mpi_timeout_option[] = {
+    {{"mpi-timeout", "under mpirun: the longest a frame's MPI step waits\n"
+      "for the other ranks (seconds, default 60; 0: for\n"
+      "ever); then every client gets an error naming the\n"
+      "rank that did not answer and the job ends", SC_PARAM_FLOAT, 0,
+      {.d = SC_MPI_TIMEOUT_DEFAULT}, 0, 86400}, .metavar = "SECONDS"},
     {{NULL}}};
 
 /* The engines' own options, walked out of their classes' parameter
@@ -167,7 +180,8 @@ void cli_print_engines(void)
 
 void cli_frame_init(cli_frame *f)
 {
-    *f = (cli_frame){.window = {NAN, NAN}, .composite = -1};
+    *f = (cli_frame){.window = {NAN, NAN}, .composite = -1,
+                     .mpi_timeout = SC_MPI_TIMEOUT_DEFAULT};
     f->ro.engine = SC_ENGINE_COUNT;
     f->ro.view.pan[0] = f->ro.view.pan[1] = NAN;
 }

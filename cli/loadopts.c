@@ -41,7 +41,7 @@ int cli_report(const sc_context *ctx)
         print_line(ctx->msg);
     else
         print_line(sc_strerror(code));
-    return code == SC_EINTERNAL || code == SC_ENOMEM ? CLI_FAIL : CLI_BAD;
+    return code == SC_EINTERNAL || code == SC_ENOMEM || code == SC_ERANK ? CLI_FAIL : CLI_BAD;
 }
 
 int cli_usage_error(const char *fmt, ...)

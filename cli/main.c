@@ -2,10 +2,50 @@
  *
  * shearcast: the command-line tool.  Dispatches to one file per
  * subcommand. */
+#include <signal.h>
 #include <stdio.h>
 #include <string.h>
+#include <time.h>
+#include <unistd.h>
 #include <shearcast/mpi.h>
 #include "cli.h"
+
+static int g_stderr = -1;   /* a rank past 0: its stderr before /dev/null */
+
+/* Under mpirun, SIGTERM (or SIGINT) on rank 0 is OpenMPI's launcher ending
+ * the job — after another rank ended, or on the user's Ctrl-C — with a
+ * SIGKILL one second later: the MPI step in progress checks which ranks
+ * still answer and fails with their names (sc_mpi_interrupt). */
+static void on_term(int sig)
+{
+    (void)sig;
+    sc_mpi_interrupt();
+}
+
+void cli_mpi_end(int status)
+{
+    sc_context ctx = {0};
+    if (!sc_mpi_failure(&ctx))
+        return;
+    if (sc_mpi_failure_reporter()) {
+        /* rank 0 printed it already (cli_report); another rank prints
+         * where rank 0 would have — two seconds later, for it may be a
+         * rank that was itself stopped and woke to a job the launcher is
+         * ending (a SIGCONT, SIGTERM, and SIGKILL one second later: then
+         * it ends before it prints) */
+        if (sc_mpi_rank() > 0 && g_stderr >= 0) {
+            struct timespec ts = {2, 0};
+            nanosleep(&ts, NULL);
+            dprintf(g_stderr, "shearcast: %s\n", ctx.msg);
+        }
+    } else {
+        /* the reporter prints first (and serve tells its clients): its
+         * MPI_Abort ends this rank */
+        struct timespec ts = {5, 0};
+        nanosleep(&ts, NULL);
+    }
+    sc_mpi_abort(status ? status : CLI_FAIL);
+}
 
 
 static const struct {
@@ -69,11 +109,23 @@ int main(int argc, char **argv)
         fprintf(stderr, "shearcast: MPI_Init failed\n");
         return CLI_FAIL;
     }
+    if (sc_mpi_size() > 1) {
+        struct sigaction sa;
+        memset(&sa, 0, sizeof sa);
+        sigemptyset(&sa.sa_mask);
+        sa.sa_handler = sc_mpi_rank() == 0 ? on_term : SIG_IGN;
+        /* the other ranks outlive the launcher's SIGTERM, so that rank 0's
+         * check sees which rank really ended (its SIGKILL ends them) */
+        sigaction(SIGTERM, &sa, NULL);
+        sigaction(SIGINT, &sa, NULL);
+    }
     if (sc_mpi_rank() > 0) {
+        g_stderr = dup(2);
         if (!freopen("/dev/null", "w", stdout) || !freopen("/dev/null", "w", stderr))
             return CLI_FAIL;
     }
     status = dispatch(argc, argv);
+    cli_mpi_end(status);   /* after a lost rank: MPI_Abort, no return */
     sc_mpi_finalize();
     return status;
 }

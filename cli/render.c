@@ -84,6 +84,7 @@ static int render_parse(int argc, char **argv, render_args *a)
         return cli_report(&ctx);
     if (a->f.composite >= 0)
         sc_mpi_set_composite((sc_mpi_composite)a->f.composite);
+    sc_mpi_set_timeout(a->f.mpi_timeout);
     const sc_preset *pr;
     if (a->preset && sc_preset_lookup(&ctx, a->preset, &pr)) {
         sc_error_prefix(&ctx, "--preset");

@@ -74,6 +74,9 @@ static void on_signal(int sig)
 {
     (void)sig;
     sc_server_stop(g_server);
+    /* under mpirun: the launcher's SIGTERM (another rank ended, or the
+     * user): a frame waiting in MPI checks the ranks now */
+    sc_mpi_interrupt();
 }
 
 static void *service(void *arg)
@@ -121,7 +124,9 @@ int cli_serve(int argc, char **argv)
 {
     sc_context ctx = {0};
     sc_server_options o = {0};
-    const sc_option_group groups[] = {{NULL, serve_options, &o}, {NULL}};
+    double mpi_timeout = SC_MPI_TIMEOUT_DEFAULT;
+    const sc_option_group groups[] = {{NULL, serve_options, &o},
+                                      {NULL, cli_mpi_timeout_option, &mpi_timeout}, {NULL}};
     struct sigaction sa;
     int rc, engine_given;
 
@@ -129,6 +134,7 @@ int cli_serve(int argc, char **argv)
     rc = cli_options("serve", argc, argv, groups, NULL, NULL, serve_head, NULL);
     if (rc != CLI_GO)
         return rc;
+    sc_mpi_set_timeout(mpi_timeout);
     engine_given = o.engine != SC_ENGINE_COUNT;
     if (!engine_given)
         o.engine = SC_ENGINE_THREADS;

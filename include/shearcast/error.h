@@ -24,7 +24,9 @@ enum {
     SC_ELIMIT = 5,       /* exceeds a size or memory limit */
     SC_ENOMEM = 6,       /* allocation failed */
     SC_EINTERNAL = 7,    /* a bug: should never happen */
-    SC_EFORBIDDEN = 8    /* names a file the caller may not read (a jail) */
+    SC_EFORBIDDEN = 8,   /* names a file the caller may not read (a jail) */
+    SC_ERANK = 9         /* an MPI rank stopped answering or ended (the job
+                            cannot go on: see sc_mpi_failure) */
 };
 
 #define SC_MSG_MAX 1024

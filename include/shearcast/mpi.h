@@ -57,6 +57,40 @@ int sc_mpi_bricks_volume_load(sc_context *ctx, const char *path,
 /* Collective: MPI_Barrier on MPI_COMM_WORLD (nothing without MPI). */
 void sc_mpi_barrier(void);
 
+/* Deadlines (docs/distributed.md, "Deadlines").  Every MPI step of the
+ * library — each collective, message and strip exchange — waits at most
+ * this long (seconds, default SC_MPI_TIMEOUT_DEFAULT; 0: no deadline)
+ * for the other ranks, polling with naps of up to 1 ms, not spinning.
+ * When it passes, the waiting rank pings every rank, names the ones that
+ * do not answer (and, for a rank on its node, whether its process is
+ * stopped or gone), and the MPI runtime fails for good: that step and
+ * every later one return at once, sc_render and sc_mpi_agree return
+ * SC_ERANK with that message, and the job can only end — MPI_Finalize
+ * would wait for the lost rank; call sc_mpi_abort.  Every rank must set
+ * the same.  The deadlines need sc_mpi_init (which also sets them up
+ * when the caller initialised MPI itself). */
+#define SC_MPI_TIMEOUT_DEFAULT 60.0
+void sc_mpi_set_timeout(double seconds);
+/* Async-signal-safe: the MPI step this rank waits in (or its next) ends
+ * as if its deadline had passed, after the liveness check — for a
+ * SIGTERM from the launcher, which under OpenMPI means another rank
+ * ended. */
+void sc_mpi_interrupt(void);
+/* SC_OK while every step completed; else SC_ERANK with ctx's message set
+ * to "rank R: <what R waited for and which ranks did not answer>". */
+int sc_mpi_failure(sc_context *ctx);
+/* After a failure: 1 on the rank that should print it — the lowest rank
+ * that still answered its check (rank 0 unless rank 0 is the lost one). */
+int sc_mpi_failure_reporter(void);
+/* Not collective: pings every other rank and waits up to seconds for
+ * their answers (each rank answers while it waits in any MPI step).
+ * SC_OK when all answer; else the runtime fails as at a deadline and
+ * this returns SC_ERANK with the message.  SC_OK without MPI. */
+int sc_mpi_check_ranks(sc_context *ctx, double seconds);
+/* MPI_Abort(MPI_COMM_WORLD, code): ends every rank of the job (the way
+ * out after a failure).  Returns only without MPI. */
+void sc_mpi_abort(int code);
+
 /* How mpi-columns re-tiles when the principal axis changes between frames
  * of the same volume.  TRANSPOSE (the default): one MPI_Alltoallv in which
  * each rank sends every other rank the voxels of its current columns that

@@ -47,6 +47,7 @@ const char *sc_strerror(int code)
     case SC_ENOMEM: return "out of memory";
     case SC_EINTERNAL: return "internal error";
     case SC_EFORBIDDEN: return "forbidden";
+    case SC_ERANK: return "an MPI rank was lost";
     default: return "unknown error";
     }
 }

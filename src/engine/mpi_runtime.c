@@ -3,6 +3,7 @@
  * src/engine/mpi_runtime.h: MPI's (mpi_world.c) while MPI is initialised,
  * else one rank's (mpi_single.c).  Which of the two exists is decided
  * here, once, by the build. */
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -58,6 +59,62 @@ void sc_mpi_barrier(void)
     sc_mpi_runtime()->barrier();
 }
 
+/* ---- deadlines ---------------------------------------------------------- */
+
+static double g_timeout = SC_MPI_TIMEOUT_DEFAULT;
+static volatile sig_atomic_t g_interrupt;
+
+void sc_mpi_set_timeout(double seconds)
+{
+    g_timeout = seconds > 0 ? seconds : 0;
+}
+
+double sc_mpi_step_timeout(void)
+{
+    return g_timeout;
+}
+
+void sc_mpi_interrupt(void)
+{
+    g_interrupt = 1;
+}
+
+int sc_mpi_interrupted(void)
+{
+    return g_interrupt != 0;
+}
+
+void sc_mpi_interrupt_clear(void)
+{
+    g_interrupt = 0;
+}
+
+int sc_mpi_bcast_wait(void *buf, size_t bytes, int root, double timeout)
+{
+    return sc_mpi_active() ? world->bcast_wait(buf, bytes, root, timeout) : SC_OK;
+}
+
+int sc_mpi_failure(sc_context *ctx)
+{
+    return sc_mpi_active() ? world->failure(ctx) : SC_OK;
+}
+
+int sc_mpi_failure_reporter(void)
+{
+    return sc_mpi_active() ? world->reporter() : sc_mpi_rank() == 0;
+}
+
+int sc_mpi_check_ranks(sc_context *ctx, double seconds)
+{
+    return sc_mpi_active() ? world->check(ctx, seconds) : SC_OK;
+}
+
+void sc_mpi_abort(int code)
+{
+    if (sc_mpi_active())
+        world->abort(code);
+}
+
 int sc_mpi_engine_check(sc_context *ctx, const char *engine)
 {
     if (!sc_mpi_built())
@@ -71,11 +128,16 @@ int sc_mpi_engine_check(sc_context *ctx, const char *engine)
 
 int sc_mpi_agree(sc_context *ctx, int rc)
 {
+    int f;
     if (!sc_mpi_active())
         return rc;      /* one process: its own status, its own message */
+    if ((f = world->failure(ctx)))
+        return f;   /* a rank was lost: no collective */
     int rank = sc_mpi_rank(), size = sc_mpi_size();
     int first = rc ? rank : size;
     sc_mpi_allreduce(&first, 1, SC_MPI_INT, SC_MPI_MIN);
+    if ((f = world->failure(ctx)))
+        return f;
     if (first == size)
         return SC_OK;
     struct {
@@ -92,6 +154,8 @@ int sc_mpi_agree(sc_context *ctx, int rc)
             snprintf(m.msg, sizeof m.msg, "%s", ctx && ctx->code ? ctx->msg : sc_strerror(rc));
     }
     sc_mpi_bcast(&m, sizeof m, first);
+    if ((f = world->failure(ctx)))
+        return f;
     if (ctx) {
         ctx->code = m.code;
         snprintf(ctx->msg, sizeof ctx->msg, "%s", m.msg);

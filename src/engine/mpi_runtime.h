@@ -56,8 +56,18 @@ typedef struct sc_mpi_ops {
     /* Ranks of the world on this node (MPI_COMM_TYPE_SHARED). */
     int (*node_ranks)(void);
     /* The px × py torus of the grid (src/engine/comm.h): this rank is
-     * worker `rank`; ranks at or past px·py get *out NULL.  Collective. */
+     * worker `rank`; ranks at or past px·py get *out NULL.  Not a collective:
+     * no rank waits in it. */
     int (*grid)(sc_context *ctx, int px, int py, int max_pixels, struct sc_comm **out);
+    /* deadlines (mpi_world.c only; NULL in the one-rank table): the
+     * failure recorded by a step, whether this rank reports it, the
+     * liveness check, MPI_Abort */
+    int (*failure)(sc_context *ctx);
+    int (*reporter)(void);
+    int (*check)(sc_context *ctx, double seconds);
+    void (*abort)(int code);
+    /* a bcast with its own deadline (0: none): SC_OK or SC_ERANK */
+    int (*bcast_wait)(void *buf, size_t bytes, int root, double timeout);
 } sc_mpi_ops;
 
 extern const sc_mpi_ops sc_mpi_single_ops;   /* mpi_single.c */
@@ -95,6 +105,17 @@ static inline void sc_mpi_recv(void *buf, int n, size_t es, int from, int tag)
 {
     sc_mpi_runtime()->recv(buf, n, es, from, tag);
 }
+
+/* The deadline of one MPI step (sc_mpi_set_timeout), and whether
+ * sc_mpi_interrupt was called since (the flag stays set). */
+double sc_mpi_step_timeout(void);
+int sc_mpi_interrupted(void);
+/* Forgets an interrupt (the server: the frame it was for is over). */
+void sc_mpi_interrupt_clear(void);
+/* MPI_Bcast under a deadline of its own (0: none; the serve followers'
+ * wait for the next command: an idle server is no stalled one).  SC_OK,
+ * or SC_ERANK once a rank was lost; nothing without MPI. */
+int sc_mpi_bcast_wait(void *buf, size_t bytes, int root, double timeout);
 
 /* This process' memory: VmHWM and VmRSS from /proc/self/status and
  * getrusage's peak (KiB, −1 where unknown). */

@@ -79,6 +79,13 @@ int sc_render(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     sc_engine_job job = {vol, p, opt, c->flags & SC_ENGINE_SHEAR_WARP ? &f : NULL,
                          *out, stats};
     rc = c->render(ctx, &job);
+    if (distributed) {
+        /* a step that waited past its deadline: the frame unwound through
+         * steps that returned at once; its message, not theirs */
+        int lost = sc_mpi_failure(ctx);
+        if (lost)
+            rc = lost;
+    }
     stats->setup_ms += (double)t_factor * 1e-6;
     stats->frame_ms = (double)(sc_now_ns() - t0) * 1e-6;
     for (int s = 0; s < SC_STAGE_COUNT; s++)

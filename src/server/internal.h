@@ -143,6 +143,9 @@ struct sc_server {
     int stopping;          /* workers: finish and leave */
     volatile int stop;     /* sc_server_stop was called */
     uint64_t mpi_serial;   /* MPI: serial of the volume the ranks hold now */
+    volatile int mpi_lost; /* MPI: a rank was lost; connections close 1011 */
+    volatile int mpi_done; /* MPI: rank 0's worker has ended (sc_srv_mpi_end):
+                              its last messages are queued */
     /* connections that have not sent a complete request yet (server.c,
      * "pending"): the service thread only */
     struct sc_pending *pend_nodes, *pend_free, *pend_head, *pend_tail;
@@ -235,6 +238,9 @@ void sc_srv_send_error(session *s, const char *code, json_t *id,
 #endif
     ;
 void sc_srv_session_unref(session *s);             /* under srv->lock */
+/* An error message without id to every connected session (not under
+ * srv->lock). */
+void sc_srv_broadcast_error(sc_server *srv, const char *code, const char *msg);
 void sc_srv_make_ready(session *s);                /* under srv->lock */
 void sc_srv_add_job(session *s, job *j);
 void job_free(job *j);
@@ -342,7 +348,7 @@ int sc_srv_mpi_load(sc_context *ctx, sc_server *srv, const char *path,
                     const char *raw, int upload, sc_volume **out);
 int sc_srv_mpi_render(sc_context *ctx, session *s, const sc_render_options *ro,
                       sc_frame_stats *st);
-void sc_srv_mpi_quit(void);
+int sc_srv_mpi_end(sc_context *ctx, sc_server *srv);
 
 /* offline.c: a server without a network (fuzz/fuzz_server.c, tests): no
  * listening socket, no worker threads; sessions are fed messages directly

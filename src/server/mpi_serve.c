@@ -25,27 +25,36 @@
 #include "server/internal.h"
 #include <shearcast/mpi.h>
 #include "core/alloc.h"
-#ifdef SC_HAVE_MPI
-#include <mpi.h>
-#endif
+#include "engine/mpi_runtime.h"
 
 #ifdef SC_HAVE_MPI
+/* Rank 0's next command to every rank: its length, then its text, under
+ * the step deadline — except a follower's wait for the length, which has
+ * none (an idle server is no stalled one; it naps, it does not spin).
+ * −1 when a rank was lost (sc_mpi_failure) or out of memory. */
 static int bcast_json(json_t **o)
 {
     char *text = NULL;
     long long n = 0;
-    if (sc_mpi_rank() == 0) {
+    const int root = sc_mpi_rank() == 0;
+    if (root) {
         text = json_dumps(*o, JSON_COMPACT);
         n = text ? (long long)strlen(text) : 0;
     }
-    MPI_Bcast(&n, 1, MPI_LONG_LONG, 0, MPI_COMM_WORLD);
-    if (sc_mpi_rank() != 0) {
+    if (sc_mpi_bcast_wait(&n, sizeof n, 0, root ? -1 : 0)) {
+        free(text);
+        return -1;
+    }
+    if (!root) {
         text = sc_malloc((size_t)n + 1);
         if (!text)
             return -1;   /* the collective below would hang: abort instead */
     }
-    MPI_Bcast(text, (int)n, MPI_CHAR, 0, MPI_COMM_WORLD);
-    if (sc_mpi_rank() != 0) {
+    if (sc_mpi_bcast_wait(text, (size_t)n, 0, -1)) {
+        free(text);
+        return -1;
+    }
+    if (!root) {
         text[n] = '\0';
         *o = json_loads(text, 0, NULL);
     }
@@ -169,12 +178,40 @@ int sc_srv_mpi_render(sc_context *ctx, session *s, const sc_render_options *ro,
 #endif
 }
 
-void sc_srv_mpi_quit(void)
+/* Rank 0 after its work loop (a stop, or a rank lost in a frame).  On a
+ * stop, the ranks are checked first: under OpenMPI a SIGTERM from the
+ * launcher is how rank 0 learns that another rank ended, and the check
+ * (half a second; the launcher's SIGKILL follows in one) names it.  When
+ * a rank was lost every client gets one error "rank_lost" with the
+ * message, then the close (1011); the job cannot go on (docs/
+ * distributed.md, Deadlines).  Else the followers get "quit". */
+int sc_srv_mpi_end(sc_context *ctx, sc_server *srv)
 {
 #ifdef SC_HAVE_MPI
+    /* an interrupt was for the frame in flight; none is now */
+    sc_mpi_interrupt_clear();
+    if (!sc_mpi_failure(ctx))
+        sc_mpi_check_ranks(ctx, 0.5);
+    if (sc_mpi_failure(ctx)) {
+        char msg[SC_MSG_MAX + 160];
+        snprintf(msg, sizeof msg, "%s; the server stops (a job that lost a rank cannot "
+                 "go on)", ctx->msg);
+        srv->mpi_lost = 1;
+        sc_srv_broadcast_error(srv, "rank_lost", msg);
+        srv->mpi_done = 1;
+        sc_server_stop(srv);
+        return SC_ERANK;
+    }
     json_t *cmd = json_pack("{s:s}", "op", "quit");
     bcast_json(&cmd);
     json_decref(cmd);
+    srv->mpi_done = 1;
+    sc_server_stop(srv);   /* wakes the service thread */
+    return SC_OK;
+#else
+    (void)ctx;
+    (void)srv;
+    return SC_OK;
 #endif
 }
 
@@ -191,9 +228,11 @@ int sc_server_follow(sc_context *ctx, sc_engine engine, size_t max_volume)
         json_t *cmd = NULL;
         const char *op;
         if (bcast_json(&cmd) || !cmd) {
+            if ((rc = sc_mpi_failure(ctx)))
+                break;   /* a rank was lost: rank 0 reports, main aborts */
             rc = sc_error(ctx, SC_ENOMEM, "rank %d: cannot receive a command",
                           sc_mpi_rank());
-            MPI_Abort(MPI_COMM_WORLD, 1);
+            sc_mpi_abort(1);
             break;
         }
         op = json_string_value(json_object_get(cmd, "op"));
@@ -220,11 +259,13 @@ int sc_server_follow(sc_context *ctx, sc_engine engine, size_t max_volume)
             int arc = apply_state(&lc, p, json_object_get(cmd, "state"), &ro);
             if (arc) {
                 /* cannot happen with rank 0's own state; never hang it */
-                MPI_Abort(MPI_COMM_WORLD, 1);
+                sc_mpi_abort(1);
             }
             sc_render(&lc, vol, p, &ro, &img, NULL);
         }
         json_decref(cmd);
+        if ((rc = sc_mpi_failure(ctx)))
+            break;   /* a rank was lost in that step */
     }
     sc_image_destroy(&img);
     sc_volume_destroy(&vol);

@@ -131,6 +131,29 @@ void sc_srv_send_error(session *s, const char *code, json_t *id,
     sc_srv_send_json(s, o);
 }
 
+void sc_srv_broadcast_error(sc_server *srv, const char *code, const char *msg)
+{
+    json_t *o = json_pack("{s:s, s:s, s:s}", "type", "error", "code", code, "message", msg);
+    char *text = o ? json_dumps(o, JSON_COMPACT) : NULL;
+    json_decref(o);
+    if (!text)
+        return;
+    pthread_mutex_lock(&srv->lock);
+    for (session *s = srv->all; s; s = s->next_all) {
+        sc_msg *m;
+        if (!s->wsi || !(m = sc_srv_msg_new(text, strlen(text), 0)))
+            continue;
+        /* past the per-session limits too: it is the last message */
+        *s->out_tail = m;
+        s->out_tail = &m->next;
+        s->nout++;
+        s->nout_bytes += m->len;
+    }
+    pthread_mutex_unlock(&srv->lock);
+    free(text);
+    lws_cancel_service(srv->lws);
+}
+
 /* ---- jobs and the ready queue ------------------------------------------ */
 
 void job_discard(job *j)
@@ -648,9 +671,13 @@ static int on_writable(struct lws *wsi, session *s)
     if (s->reject || s->closing) {
         static const char why_busy[] = "server busy";
         static const char why_down[] = "server shutting down";
+        static const char why_lost[] = "an MPI rank was lost";
         if (s->reject)
             lws_close_reason(wsi, LWS_CLOSE_STATUS_POLICY_VIOLATION,
                              (unsigned char *)why_busy, sizeof why_busy - 1);
+        else if (s->srv->mpi_lost)
+            lws_close_reason(wsi, LWS_CLOSE_STATUS_UNEXPECTED_CONDITION,
+                             (unsigned char *)why_lost, sizeof why_lost - 1);
         else
             lws_close_reason(wsi, LWS_CLOSE_STATUS_GOINGAWAY,
                              (unsigned char *)why_down, sizeof why_down - 1);
@@ -1089,6 +1116,16 @@ int sc_server_run(sc_context *ctx, sc_server *srv)
             break;
     /* the frames in progress finish; then every client gets a close frame */
     stop_workers(srv);
+    if (srv->opt.mpi) {
+        /* rank 0's worker (sc_server_work, another thread) checks the
+         * ranks and may have an error for every client: wait for it, up to
+         * the launcher's grace (under OpenMPI its SIGKILL follows a SIGTERM
+         * in a second) or, after a lost rank, its message */
+        deadline = sc_now_ns() + 3000000000ull;
+        while (!srv->mpi_done && sc_now_ns() < deadline)
+            if (lws_service(srv->lws, 0) < 0)
+                break;
+    }
     pthread_mutex_lock(&srv->lock);
     for (session *s = srv->all; s; s = s->next_all)
         s->closing = 1;

@@ -11,6 +11,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 #include "server/internal.h"
+#include <shearcast/mpi.h>
 #include "core/alloc.h"
 
 #define MAX_PENDING_JOBS 1024
@@ -1083,9 +1084,10 @@ int sc_server_work(sc_context *ctx, sc_server *srv)
     while ((s = sc_srv_next_ready(srv))) {
         sc_session_process(s);
         sc_srv_done(s);
+        if (sc_mpi_failure(NULL))
+            break;   /* a rank was lost: no frame can be made any more */
     }
-    sc_srv_mpi_quit();
-    return SC_OK;
+    return sc_srv_mpi_end(ctx, srv);
 }
 
 void *sc_worker_main(void *arg)
