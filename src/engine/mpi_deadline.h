@@ -3,9 +3,14 @@
  * two files that include mpi.h (mpi_world.c, comm_mpi.c).
  *
  * sc_mpi_wait completes n nonblocking requests by MPI_Testall in a loop
- * that spins for SC_MPI_SPIN_NS and then sleeps, the naps doubling from
- * 10 µs to 1 ms (a rank waiting for a stalled one uses about 1 % of a
- * core, not 100 %), answering the other ranks' liveness pings meanwhile.
+ * that spins for SC_MPI_SPIN_NS (with sched_yield when the node has more
+ * ranks than cores, so that the rank we wait for gets one; as OpenMPI's
+ * own blocking calls do) and then sleeps, the naps doubling from
+ * 10 µs to 1 ms (a rank waiting for a stalled one uses about 2 % of a
+ * core, not all it can get), answering the other ranks' pings meanwhile.
+ * Most waits of a frame (the strip exchanges) end within the spin: a nap
+ * costs a wake-up, which on a loaded machine is a trip through the
+ * scheduler per exchange.
  * When the step's deadline passes (sc_mpi_timeout seconds, 0: none), or
  * sc_mpi_interrupt was called (a signal handler), it pings every rank,
  * names those that do not answer within a grace period and why where it
@@ -19,7 +24,7 @@
 
 #include <mpi.h>
 
-#define SC_MPI_SPIN_NS 100000   /* spin 100 µs before the first nap */
+#define SC_MPI_SPIN_NS 50000000   /* spin (yielding) 50 ms before the first nap */
 
 /* SC_OK, or SC_ERANK (the runtime failed: now or before).  step names the
  * MPI call in the message; peer[i] (NULL: unknown, a collective) is the

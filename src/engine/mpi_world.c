@@ -2,6 +2,7 @@
  * MPI_COMM_WORLD.  CMake compiles this file only when it finds MPI; the
  * rest of the library reaches MPI through sc_mpi_world_ops (and the grid's
  * Cartesian hand-over, comm_mpi.c), never through mpi.h. */
+#include <sched.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -32,6 +33,7 @@ static MPI_Comm g_grid = MPI_COMM_NULL;      /* the grids' exchanges */
 static MPI_Request g_ping_req = MPI_REQUEST_NULL;
 static int g_ping_in, g_token = 1;
 static int g_failed, g_reporter;
+static int g_oversubscribed;                 /* more ranks on this node than cores */
 static char g_fail_msg[SC_MSG_MAX];
 
 static double now_s(void)
@@ -299,8 +301,11 @@ int sc_mpi_wait(int n, MPI_Request *req, MPI_Status *st, const char *step,
             }
             return fail_step(step, waited, intr, detail);
         }
-        if (waited * 1e9 < SC_MPI_SPIN_NS)
+        if (waited * 1e9 < SC_MPI_SPIN_NS) {
+            if (g_oversubscribed)
+                sched_yield();   /* let the rank we wait for have the core */
             continue;
+        }
         nap_ns = nap_ns ? (nap_ns * 2 > 1000000 ? 1000000 : nap_ns * 2) : 10000;
         nap(nap_ns);
     }
@@ -364,6 +369,12 @@ static void setup_deadlines(void)
         return;   /* the collective below would hang elsewhere: abort */
     MPI_Allgather(&me, (int)sizeof me, MPI_BYTE, dst, (int)sizeof me, MPI_BYTE,
                   MPI_COMM_WORLD);
+    if (g_ids) {
+        int local = 0;
+        for (int r = 0; r < n; r++)
+            local += !strcmp(g_ids[r].host, me.host);
+        g_oversubscribed = local > sysconf(_SC_NPROCESSORS_ONLN);
+    }
     MPI_Comm_dup(MPI_COMM_WORLD, &g_alive);
     MPI_Comm_dup(MPI_COMM_WORLD, &g_grid);
     MPI_Irecv(&g_ping_in, 1, MPI_INT, MPI_ANY_SOURCE, TAG_PING, g_alive, &g_ping_req);
