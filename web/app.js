@@ -130,6 +130,12 @@ const viewer = new Viewer($('#viewer'), $('#viewer-canvas'), {
     queueSet({ pan: model.pan.slice() }, final);
   },
   onReset() { resetView(); },
+  // The hand has stopped: ask for the still of the final view now rather
+  // than after the server's still_ms quiet time (its answer replaces the
+  // still that time would bring; docs/protocol.md, "render").
+  onGestureEnd() {
+    if (volumeOpen && conn.connected && hello) conn.send({ type: 'render', quality: 'still' });
+  },
 });
 
 function hasPan() { return !!hello && hello.state && 'pan' in hello.state; }

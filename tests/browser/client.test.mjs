@@ -558,6 +558,30 @@ test('dragging rotates (interactive frames while dragging, a still after)', asyn
   await shot(page, 'brain-rotated');
 });
 
+test('the still of a drag comes when the hand stops, not after the server\'s quiet time', async () => {
+  // still_ms 20 s: without the page's render request at the mouse up the
+  // still would come 20 s after the last change.
+  await page.evaluate(() => window.shearcast.queueSet({ still_ms: 20000 }));
+  await page.waitForFunction(() => window.shearcast.quiet, null, { timeout: 30000 });
+  const inter0 = await page.evaluate(() => window.shearcast.interactive);
+  const since = await frameCount(page);
+  const box = await page.locator('#viewer-canvas').boundingBox();
+  const cx = box.x + box.width / 2, cy = box.y + box.height / 2;
+  await page.mouse.move(cx, cy);
+  await page.mouse.down();
+  await page.mouse.move(cx - 100, cy + 40, { steps: 10 });
+  await page.waitForFunction((n) => window.shearcast.interactive > n, inter0, { timeout: 30000, polling: 20 });
+  await page.mouse.up();
+  const t0 = Date.now();
+  await settled(page, { since, timeout: 15000 });
+  const ms = Date.now() - t0;
+  assert.ok(ms < 15000, `the still came ${ms} ms after the mouse up`);
+  const st = await serverState(page);
+  assert.deepEqual(st.view, await page.evaluate(() => window.shearcast.model.view), 'the still is of the final view');
+  await page.evaluate(() => window.shearcast.queueSet({ still_ms: 250 }));
+  await page.waitForFunction(() => window.shearcast.quiet, null, { timeout: 30000 });
+});
+
 test('under a frame budget a drag shows a coarser preview, then "full quality" with the still', async () => {
   // A 1 ms budget for this session (docs/protocol.md, "Level of detail"):
   // every interactive frame is over it, so the drag goes to level 1 and 2.

@@ -12,7 +12,8 @@ export const MAX_PIXELS = 4 << 20;
 
 export class Viewer {
   // callbacks: onResize(w, h), onView(view, final), onZoom(factor, final),
-  // onPan(dx, dy, final) in device pixels, onReset()
+  // onPan(dx, dy, final) in device pixels, onReset(), onGestureEnd() (a drag
+  // or a wheel zoom has ended: its final values were sent just before)
   constructor(container, canvas, callbacks) {
     this.container = container;
     this.canvas = canvas;
@@ -194,6 +195,7 @@ export class Viewer {
       if (d.panned) this.cb.onPan?.(0, 0, true);
       if (d.zoomed || !d.panned) this.cb.onZoom?.(this.zoom, true);
     }
+    this.cb.onGestureEnd?.();
   }
 
   get dragging() { return this.drag !== null; }
@@ -204,7 +206,7 @@ export class Viewer {
     const dy = Math.max(-400, Math.min(400, e.deltaY * unit));
     this.setZoom(this.zoom * Math.exp(-dy * 0.0015), false);
     clearTimeout(this.wheelTimer);
-    this.wheelTimer = setTimeout(() => { this.wheelTimer = null; this.cb.onZoom?.(this.zoom, true); }, 200);
+    this.wheelTimer = setTimeout(() => { this.wheelTimer = null; this.cb.onZoom?.(this.zoom, true); this.cb.onGestureEnd?.(); }, 200);
   }
 
   // A wheel zoom whose final value is not sent yet.
