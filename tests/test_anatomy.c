@@ -161,6 +161,49 @@ static const struct {
     {"right", +1, +1},    {"superior", +1, +1},  {"inferior", -1, +1},
 };
 
+/* A transform's scale and shape (review findings): a volume of 0.1 µm
+ * voxels with an orientation is as valid as without one; two dependent
+ * columns are refused with a message; a sheared box (gantry tilt 45°)
+ * fits the image at the default zoom from every side. */
+static void check_transform_shapes(void)
+{
+    sc_context ctx = {0};
+    sc_volume *v = NULL;
+    const int64_t d[3] = {16, 16, 16};
+    TU_OK(&ctx, sc_volume_create(&ctx, d, SC_U8, 0, &v));
+    if (!v)
+        return;
+    memset(v->data, 200, 16 * 16 * 16);
+    sc_volume_update_range(v);
+    memset(v->to_patient, 0, sizeof v->to_patient);
+    v->to_patient[0] = v->to_patient[5] = v->to_patient[10] = 1e-4;
+    v->has_patient = 1;
+    TU_OK(&ctx, sc_volume_validate(&ctx, v));
+    v->to_patient[1] = v->to_patient[0];   /* column 2 = column 1 */
+    v->to_patient[5] = 0.0;
+    TU_CHECK(sc_volume_validate(&ctx, v) == SC_EFORMAT &&
+             strstr(ctx.msg, "not invertible"), "dependent columns: '%s'", ctx.msg);
+    memset(v->to_patient, 0, sizeof v->to_patient);
+    v->to_patient[0] = v->to_patient[5] = v->to_patient[10] = 1.0;
+    v->to_patient[6] = 1.0;   /* k steps up and anteriorly: a 45° tilt */
+    TU_OK(&ctx, sc_volume_validate(&ctx, v));
+    int touched = 0;
+    for (int az = 0; az < 360; az += 30)
+        for (int el = -60; el <= 60; el += 60) {
+            const sc_view view = {az, el, 0, {0, 0}};
+            sc_image *img = render(v, SC_ENGINE_THREADS, view, SC_SPACE_PATIENT);
+            for (int i = 0; img && i < W; i++)
+                touched += img->px[3 * i] > 0.0f ||
+                           img->px[3 * ((size_t)(H - 1) * W + i)] > 0.0f ||
+                           img->px[3 * ((size_t)i * W)] > 0.0f ||
+                           img->px[3 * ((size_t)i * W + W - 1)] > 0.0f;
+            sc_image_destroy(&img);
+        }
+    TU_CHECK(touched == 0, "sheared box: %d border pixels lit at the default zoom "
+             "(the fit must hold the whole box)", touched);
+    sc_volume_destroy(&v);
+}
+
 int main(void)
 {
     sc_context ctx = {0};
@@ -239,6 +282,7 @@ int main(void)
         }
         sc_image_destroy(&ref);
     }
+    check_transform_shapes();
     printf("anatomy: %d storages x 7 views x 4 engines, worst %.1f dB from the RAS "
            "picture\n", nstore + 1, worst);
     for (int s = 0; s < nstore; s++)

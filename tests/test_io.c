@@ -330,6 +330,9 @@ static void test_nifti_features(void)
               v->to_patient[2], v->to_patient[3], v->to_patient[4], v->to_patient[5],
               v->to_patient[6], v->to_patient[7], v->to_patient[8], v->to_patient[9],
               v->to_patient[10], v->to_patient[11]);
+        /* pixdim says 0.5 x 2 x 1, the sform 1 x 1 x 1: the transform's
+         * voxel size is the one rendered, so it is the spacing */
+        check_spacing("lps.nii (sform unlike pixdim)", v, 1.0, 1.0, 1.0);
         sc_volume_destroy(&v);
     }
     /* no sform, no qform: voxel space */

@@ -33,13 +33,25 @@ void sc_view_rotation(const sc_view *view, double R[9]);
 double sc_fit_zoom(const int64_t dim[3], const double spacing[3], int width,
                    int height);
 
-/* The same for voxel axes (sc_factorize_axes): the box's extent along
- * each axis is its length times the column's length. */
+/* The same for voxel axes (sc_factorize_axes): the diameter of the box
+ * of voxel centres in object space (orthogonal axes: the root of the sum
+ * of the squared extents, extent = index length times column length;
+ * sheared axes: the longest of the parallelepiped's four diagonals). */
 double sc_fit_zoom_axes(const int64_t dim[3], const double axes[9], int width,
                         int height);
 
 /* axes = diag(spacing): voxel space. */
 void sc_axes_diag(const double spacing[3], double axes[9]);
+
+/* Voxel axes (row-major 3×3, column a one index step along axis a):
+ * column a's length; whether they are diag(spacing) with positive
+ * entries (voxel space, or a patient space stored in RAS order: the
+ * arithmetic of voxel space applies bit for bit); and their inverse
+ * (0 when degenerate: |det| at most 1e-12 of the product of the column
+ * lengths, so the test does not depend on the voxels' scale). */
+double sc_axis_length(const double axes[9], int a);
+int sc_axes_diagonal(const double axes[9]);
+int sc_axes_invert(const double axes[9], double inverse[9]);
 
 /* Lower and upper bounds of the contract's domain along one axis in voxel
  * index units: [0, n-1], or [-0.5, 0.5] for an axis of length 1. */

@@ -1,5 +1,6 @@
 /* Volumes in memory: creation, typed access, range, validation. */
 #include <shearcast/volume.h>
+#include <shearcast/view.h>
 #include "core/internal.h"
 #include "core/alloc.h"
 
@@ -205,12 +206,15 @@ int sc_volume_validate(sc_context *ctx, const sc_volume *vol)
                 return sc_error(ctx, SC_EFORMAT, "voxel-to-patient transform: "
                                 "element (%d,%d) is %g, expected finite", i / 4 + 1,
                                 i % 4 + 1, m[i]);
-        double det = m[0] * (m[5] * m[10] - m[6] * m[9]) -
-                     m[1] * (m[4] * m[10] - m[6] * m[8]) +
-                     m[2] * (m[4] * m[9] - m[5] * m[8]);
-        if (!(fabs(det) > 1e-12))
-            return sc_error(ctx, SC_EFORMAT, "voxel-to-patient transform: "
-                            "determinant %g, expected an invertible 3x3 part", det);
+        double A[9], I[9];
+        for (int r = 0; r < 3; r++)
+            for (int c = 0; c < 3; c++)
+                A[3 * r + c] = m[4 * r + c];
+        if (!sc_axes_invert(A, I))
+            return sc_error(ctx, SC_EFORMAT, "voxel-to-patient transform: its 3x3 "
+                            "part is not invertible (columns of length %g, %g, %g, "
+                            "(nearly) dependent)", sc_axis_length(A, 0),
+                            sc_axis_length(A, 1), sc_axis_length(A, 2));
     }
     if (!isfinite(vol->vmin) || !isfinite(vol->vmax))
         return sc_error(ctx, SC_EFORMAT,

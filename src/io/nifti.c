@@ -8,6 +8,7 @@
  */
 #include "io/io_internal.h"
 #include <shearcast/io.h>
+#include <shearcast/view.h>
 
 #include <nifti2_io.h>
 
@@ -226,6 +227,19 @@ static void set_orientation(const nifti_image *nim, sc_volume *vol)
         for (int k = 0; k < 4; k++)
             vol->to_patient[4 * r + k] = m->m[r][k];
     vol->has_patient = 1;
+    /* the voxels' size is the transform's (pixdim can disagree with an
+     * sform): the lengths of its columns, as ITK and 3D Slicer take it */
+    {
+        double A[9];
+        for (int r = 0; r < 3; r++)
+            for (int k = 0; k < 3; k++)
+                A[3 * r + k] = m->m[r][k];
+        for (int a = 0; a < 3; a++) {
+            double len = sc_axis_length(A, a);
+            if (len > 0.0 && isfinite(len))
+                vol->spacing[a] = len;
+        }
+    }
     nifti_dmat44_to_orientation(*m, &c[0], &c[1], &c[2]);
     for (int a = 0; a < 3; a++) {
         char l = orient_letter(c[a]);

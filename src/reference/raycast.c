@@ -203,27 +203,12 @@ static int rc_axes(sc_context *ctx, const sc_volume *vol, sc_space space, rc_fra
 {
     double *A = rf->axes, *I = rf->Ai;
     sc_volume_axes(vol, space, A);
-    rf->diag = !A[1] && !A[2] && !A[3] && !A[5] && !A[6] && !A[7] && A[0] > 0 && A[4] > 0 &&
-               A[8] > 0;
+    rf->diag = sc_axes_diagonal(A);
     for (int c = 0; c < 3; c++)
-        rf->len[c] = rf->diag ? fabs(A[4 * c])
-                              : sqrt(A[c] * A[c] + A[3 + c] * A[3 + c] + A[6 + c] * A[6 + c]);
-    if (rf->diag)
-        return SC_OK;
-    double det = A[0] * (A[4] * A[8] - A[5] * A[7]) - A[1] * (A[3] * A[8] - A[5] * A[6]) +
-                 A[2] * (A[3] * A[7] - A[4] * A[6]);
-    if (!(fabs(det) > 1e-300) || !isfinite(det))
+        rf->len[c] = sc_axis_length(A, c);
+    if (!rf->diag && !sc_axes_invert(A, I))
         return sc_error(ctx, SC_EINVAL, "raycast: the voxel-to-patient transform is "
-                        "not invertible (determinant %g)", det);
-    I[0] = (A[4] * A[8] - A[5] * A[7]) / det;
-    I[1] = (A[2] * A[7] - A[1] * A[8]) / det;
-    I[2] = (A[1] * A[5] - A[2] * A[4]) / det;
-    I[3] = (A[5] * A[6] - A[3] * A[8]) / det;
-    I[4] = (A[0] * A[8] - A[2] * A[6]) / det;
-    I[5] = (A[2] * A[3] - A[0] * A[5]) / det;
-    I[6] = (A[3] * A[7] - A[4] * A[6]) / det;
-    I[7] = (A[1] * A[6] - A[0] * A[7]) / det;
-    I[8] = (A[0] * A[4] - A[1] * A[3]) / det;
+                        "not invertible");
     return SC_OK;
 }
 

@@ -75,8 +75,7 @@ static double dot3(const double *row, const double *B, int c)
     return s;
 }
 
-/* The length of column a of axes (one index step along axis a). */
-static double axis_length(const double axes[9], int a)
+double sc_axis_length(const double axes[9], int a)
 {
     int nz = 0, last = 0;
     for (int r = 0; r < 3; r++)
@@ -89,11 +88,17 @@ static double axis_length(const double axes[9], int a)
     return sqrt(axes[a] * axes[a] + axes[3 + a] * axes[3 + a] + axes[6 + a] * axes[6 + a]);
 }
 
-/* diag(spacing): voxel space, or a patient space that is (RAS order). */
-static int axes_diagonal(const double axes[9])
+int sc_axes_diagonal(const double axes[9])
 {
     return axes[1] == 0 && axes[2] == 0 && axes[3] == 0 && axes[5] == 0 && axes[6] == 0 &&
            axes[7] == 0 && axes[0] > 0 && axes[4] > 0 && axes[8] > 0;
+}
+
+/* Columns a and b at right angles, up to rounding. */
+static int orthogonal(const double axes[9], int a, int b)
+{
+    double dot = axes[a] * axes[b] + axes[3 + a] * axes[3 + b] + axes[6 + a] * axes[6 + b];
+    return fabs(dot) <= 1e-9 * sc_axis_length(axes, a) * sc_axis_length(axes, b);
 }
 
 double sc_fit_zoom(const int64_t dim[3], const double spacing[3], int width,
@@ -106,12 +111,32 @@ double sc_fit_zoom(const int64_t dim[3], const double spacing[3], int width,
 
 double sc_fit_zoom_axes(const int64_t dim[3], const double axes[9], int width, int height)
 {
-    double d2 = 0.0;
+    double ext[3], d2 = 0.0;
     for (int a = 0; a < 3; a++) {
-        double lo, hi, ext;
+        double lo, hi;
         sc_axis_bounds(dim[a], &lo, &hi);
-        ext = (hi - lo) * axis_length(axes, a);
-        d2 += ext * ext;
+        ext[a] = hi - lo;
+    }
+    if (orthogonal(axes, 0, 1) && orthogonal(axes, 0, 2) && orthogonal(axes, 1, 2)) {
+        for (int a = 0; a < 3; a++) {
+            double e = ext[a] * sc_axis_length(axes, a);
+            d2 += e * e;
+        }
+    } else {
+        /* sheared (a gantry tilt): the box is a parallelepiped, and its
+         * longest diagonal, the largest of |sum of +-ext_a col_a|, is the
+         * diameter of its bounding sphere about the centre */
+        for (int sy = -1; sy <= 1; sy += 2)
+            for (int sz = -1; sz <= 1; sz += 2) {
+                double v[3], n2 = 0.0;
+                for (int r = 0; r < 3; r++) {
+                    v[r] = ext[0] * axes[3 * r] + sy * ext[1] * axes[3 * r + 1] +
+                           sz * ext[2] * axes[3 * r + 2];
+                    n2 += v[r] * v[r];
+                }
+                if (n2 > d2)
+                    d2 = n2;
+            }
     }
     int side = width < height ? width : height;
     double diam = sqrt(d2);
@@ -133,12 +158,14 @@ int sc_factorize(sc_context *ctx, const int64_t dim[3],
     return sc_factorize_axes(ctx, dim, axes, view, width, height, zoom, f);
 }
 
-/* The inverse of a 3×3 (NULL result: not invertible). */
-static int invert3(const double A[9], double I[9])
+int sc_axes_invert(const double A[9], double I[9])
 {
     double det = A[0] * (A[4] * A[8] - A[5] * A[7]) - A[1] * (A[3] * A[8] - A[5] * A[6]) +
                  A[2] * (A[3] * A[7] - A[4] * A[6]);
-    if (!(fabs(det) > 1e-300) || !isfinite(det))
+    /* |det| <= the product of the column lengths (Hadamard): their ratio
+     * says how far from degenerate the axes are, whatever their scale */
+    double scale = sc_axis_length(A, 0) * sc_axis_length(A, 1) * sc_axis_length(A, 2);
+    if (!isfinite(det) || !(scale > 0.0) || !(fabs(det) > 1e-12 * scale))
         return 0;
     I[0] = (A[4] * A[8] - A[5] * A[7]) / det;
     I[1] = (A[2] * A[7] - A[1] * A[8]) / det;
@@ -157,7 +184,7 @@ int sc_factorize_axes(sc_context *ctx, const int64_t dim[3], const double axes[9
                       sc_factor *f)
 {
     double R[9], M[9], c[3], Ai[9];
-    const int diag = axes_diagonal(axes);
+    const int diag = sc_axes_diagonal(axes);
     int axis = 2;
 
     memset(f, 0, sizeof *f);
@@ -178,7 +205,7 @@ int sc_factorize_axes(sc_context *ctx, const int64_t dim[3], const double axes[9
         if (!isfinite(axes[i]))
             return sc_error(ctx, SC_EINVAL, "voxel axes: element (%d,%d) is %g, "
                             "expected finite", i / 3 + 1, i % 3 + 1, axes[i]);
-    if (!diag && !invert3(axes, Ai)) {
+    if (!diag && !sc_axes_invert(axes, Ai)) {
         return sc_error(ctx, SC_EINVAL, "voxel axes: not invertible (the "
                         "voxel-to-patient transform is degenerate)");
     }
