@@ -55,6 +55,11 @@ static void print_text(const char *path, const sc_volume *v)
         for (int r = 0; r < 3; r++)
             printf("%s [%.10g %.10g %.10g %.10g]\n", r ? "           " : "to patient:",
                    m[4 * r], m[4 * r + 1], m[4 * r + 2], m[4 * r + 3]);
+        printf("patient from: %s\n", v->patient_from);
+        if (v->form_gap > SC_FORM_TOLERANCE)
+            printf("warning:     sform and qform disagree (largest difference %.6g "
+                   "mm, tolerance %g): used the sform\n", v->form_gap,
+                   SC_FORM_TOLERANCE);
     } else {
         printf("to patient:  none (voxel space)\n");
     }

@@ -52,6 +52,11 @@ typedef struct sc_volume {
      * in voxel space; sc_volume_patient gives diag(spacing) then). */
     double to_patient[12];
     int has_patient;
+    char patient_from[8];  /* where to_patient came from: "sform", "qform"
+                              (NIfTI), "space" (NRRD), "dicom"; "" none */
+    double form_gap;       /* NIfTI with both sform_code and qform_code > 0:
+                              the largest |sform − qform| over the 3×4
+                              elements (mm; the sform is used); else 0 */
     char format[16];       /* "nifti1", "nifti2", "nrrd", "den", "raw", "demo" */
     uint64_t serial;       /* unique per volume made in this process
                               (sc_volume_create, the MPI loaders; 0 for a
@@ -65,6 +70,11 @@ typedef struct sc_volume {
                               reads its part of by offset, or the file rank
                               0 read whole; freed by sc_volume_destroy */
 } sc_volume;
+
+/* form_gap above this (mm) is a disagreement worth telling (the qform's
+ * quaternion is single precision: a qform made from the sform differs by
+ * ~1e-5 mm at most in head-sized volumes). */
+#define SC_FORM_TOLERANCE 1e-3
 
 /* Size in bytes of one element of type t; 0 for an invalid type. */
 size_t sc_dtype_size(sc_dtype t);

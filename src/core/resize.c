@@ -24,6 +24,8 @@ int sc_volume_resize(sc_context *ctx, const sc_volume *vol,
     memcpy(r->format, vol->format, sizeof r->format);
     /* voxel i' is at old index i'·scale (the same corners) */
     r->has_patient = vol->has_patient;
+    memcpy(r->patient_from, vol->patient_from, sizeof r->patient_from);
+    r->form_gap = vol->form_gap;
     for (int q = 0; q < 12; q++)
         r->to_patient[q] = vol->to_patient[q] *
                            (q % 4 < 3 ? r->spacing[q % 4] / vol->spacing[q % 4] : 1.0);
@@ -81,6 +83,8 @@ int sc_volume_downsample(sc_context *ctx, const sc_volume *vol, size_t max_bytes
     /* voxel k' averages old 2k' and 2k'+1: its centre is old index
      * 2k' + 0.5 (a 1-voxel axis keeps its index) */
     r->has_patient = vol->has_patient;
+    memcpy(r->patient_from, vol->patient_from, sizeof r->patient_from);
+    r->form_gap = vol->form_gap;
     memcpy(r->to_patient, vol->to_patient, sizeof r->to_patient);
     for (int row = 0; row < 3; row++)
         for (int a = 0; a < 3; a++)

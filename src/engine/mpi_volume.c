@@ -37,6 +37,8 @@
         memcpy((to)->format, (from)->format, sizeof (to)->format);            \
         memcpy((to)->to_patient, (from)->to_patient, sizeof (to)->to_patient); \
         (to)->has_patient = (from)->has_patient;                              \
+        memcpy((to)->patient_from, (from)->patient_from, sizeof (to)->patient_from); \
+        (to)->form_gap = (from)->form_gap;                                    \
     } while (0)
 
 void sc_mpi_header_of(const sc_volume *v, sc_mpi_header *h)

@@ -18,6 +18,8 @@ typedef struct sc_mpi_header {
     char orientation[4], format[16];
     double to_patient[12];
     int has_patient;
+    char patient_from[8];
+    double form_gap;
 } sc_mpi_header;
 
 void sc_mpi_header_of(const sc_volume *v, sc_mpi_header *h);

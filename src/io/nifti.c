@@ -218,6 +218,14 @@ static void set_orientation(const nifti_image *nim, sc_volume *vol)
         m = &nim->qto_xyz;
     if (!m)
         return;
+    /* both given: how far apart (info says so when they disagree) */
+    vol->form_gap = 0.0;
+    for (int r = 0; nim->sform_code > 0 && nim->qform_code > 0 && r < 3; r++)
+        for (int k = 0; k < 4; k++) {
+            double d = fabs(nim->sto_xyz.m[r][k] - nim->qto_xyz.m[r][k]);
+            if (!(d <= vol->form_gap))
+                vol->form_gap = d;   /* NaN too: "disagree" */
+        }
     for (int r = 0; r < 3; r++)
         for (int k = 0; k < 4; k++)
             if (!isfinite(m->m[r][k]))
@@ -226,6 +234,8 @@ static void set_orientation(const nifti_image *nim, sc_volume *vol)
         for (int k = 0; k < 4; k++)
             vol->to_patient[4 * r + k] = m->m[r][k];
     vol->has_patient = 1;
+    snprintf(vol->patient_from, sizeof vol->patient_from, "%s",
+             m == &nim->sto_xyz ? "sform" : "qform");
     nifti_dmat44_to_orientation(*m, &c[0], &c[1], &c[2]);
     for (int a = 0; a < 3; a++) {
         char l = orient_letter(c[a]);

@@ -778,6 +778,7 @@ static void set_patient(const Nrrd *n, const unsigned ax[3], sc_volume *vol)
         vol->to_patient[4 * r + 3] = isfinite(t) ? sign[r] * t : 0.0;
     }
     vol->has_patient = 1;
+    snprintf(vol->patient_from, sizeof vol->patient_from, "space");
 }
 
 int sc_load_nrrd(sc_context *ctx, const char *path,
