@@ -11,6 +11,7 @@ enum { CLI_OK = 0, CLI_FAIL = 1, CLI_BAD = 2 };
 /* Subcommands: argv[0] is the subcommand name. */
 int cli_render(int argc, char **argv);
 int cli_info(int argc, char **argv);
+int cli_slice(int argc, char **argv);
 int cli_handlers(int argc, char **argv);
 int cli_demo(int argc, char **argv);
 int cli_bench(int argc, char **argv);

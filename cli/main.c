@@ -15,6 +15,7 @@ static const struct {
 } commands[] = {
     {"render", cli_render, "render a volume to a PNG image"},
     {"info", cli_info, "print a volume file's header and value range"},
+    {"slice", cli_slice, "a slice through a volume in patient space to a PNG image"},
     {"handlers", cli_handlers, "list the handlers and their parameters"},
     {"demo", cli_demo, "render the built-in phantom in every integration mode"},
     {"serve", cli_serve, "the render server: browser client and WebSocket protocol"},
@@ -50,7 +51,7 @@ static int dispatch(int argc, char **argv)
         if (!strcmp(argv[1], commands[i].name))
             return commands[i].run(argc - 1, argv + 1);
     return cli_usage_error("unknown command '%s' (valid: render, info, "
-                           "handlers, demo, serve, client, bench; see "
+                           "slice, handlers, demo, serve, client, bench; see "
                            "shearcast --help)", argv[1]);
 }
 

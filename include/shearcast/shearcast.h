@@ -15,5 +15,6 @@
 #include "colormap.h"
 #include "render.h"
 #include "io.h"
+#include "slice.h"
 
 #endif
