@@ -58,19 +58,37 @@ set(Teem_INCLUDE_DIRS ${TEEM_INCLUDE_DIR})
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 pkg_check_modules(LWS REQUIRED IMPORTED_TARGET libwebsockets)
+# DICOM through GDCM (libgdcm-dev), a C++ library: src/io/dicom.cpp is the
+# one C++ source, behind a C API; CXX is enabled for it alone.
+enable_language(CXX)
+set(CMAKE_CXX_STANDARD 11)
+find_path(GDCM_INCLUDE_DIR gdcmImageReader.h PATH_SUFFIXES gdcm-3.0 REQUIRED)
+foreach(lib gdcmMSFF gdcmDSED gdcmDICT gdcmIOD gdcmCommon)
+  find_library(${lib}_LIBRARY ${lib} REQUIRED)
+  list(APPEND GDCM_LIBRARIES ${${lib}_LIBRARY})
+endforeach()
 
 # The rendering library: everything under src/ except the server and the
 # client library, which add libwebsockets.
-file(GLOB_RECURSE SC_LIB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.c)
+file(GLOB_RECURSE SC_LIB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.c
+     ${PROJECT_SOURCE_DIR}/src/*.cpp)
 list(FILTER SC_LIB_SOURCES EXCLUDE REGEX "/src/(server|client)/")
 # MPI itself: added below when CMake finds MPI (src/engine/mpi_runtime.h).
 list(FILTER SC_LIB_SOURCES EXCLUDE REGEX "/src/engine/(mpi_world|comm_mpi)\\.c$")
 add_library(shearcast STATIC ${SC_LIB_SOURCES})
 target_include_directories(shearcast
   PUBLIC ${PROJECT_SOURCE_DIR}/include
-  PRIVATE ${PROJECT_SOURCE_DIR}/src ${NIFTI_INCLUDE_DIR} ${TEEM_INCLUDE_DIR})
+  PRIVATE ${PROJECT_SOURCE_DIR}/src ${NIFTI_INCLUDE_DIR} ${TEEM_INCLUDE_DIR}
+          ${GDCM_INCLUDE_DIR})
 target_compile_definitions(shearcast PUBLIC _POSIX_C_SOURCE=200809L)
-target_compile_options(shearcast PRIVATE ${SC_WARNINGS})
+# the C warnings for C; for the C++ file those that apply to C++
+set(SC_CXX_WARNINGS -Wall -Wextra -Wshadow -Wno-unused-parameter
+    -Wno-missing-field-initializers)
+if(SC_WERROR)
+  list(APPEND SC_CXX_WARNINGS -Werror)
+endif()
+target_compile_options(shearcast PRIVATE "$<$<COMPILE_LANGUAGE:C>:${SC_WARNINGS}>"
+                       "$<$<COMPILE_LANGUAGE:CXX>:${SC_CXX_WARNINGS}>")
 # Vector code must do exactly the scalar code's float operations: no FMA
 # contraction anywhere (tested: every instruction set gives the same bits).
 target_compile_options(shearcast PUBLIC -ffp-contract=off)
@@ -82,7 +100,7 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
 endif()
 target_link_libraries(shearcast
   PUBLIC PNG::PNG ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY} ZLIB::ZLIB BZip2::BZip2 PkgConfig::JANSSON
-         ${TEEM_LIBRARY} PkgConfig::TURBOJPEG Threads::Threads m)
+         ${TEEM_LIBRARY} PkgConfig::TURBOJPEG ${GDCM_LIBRARIES} Threads::Threads m)
 
 # MPI (optional): the MPI engines.  The runtime on MPI is
 # src/engine/mpi_world.c and the grid's Cartesian hand-over comm_mpi.c, the

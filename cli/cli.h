@@ -57,7 +57,7 @@ typedef struct cli_operand {
 int cli_one_operand(sc_context *ctx, void *user, const char *arg);
 
 /* The options of every subcommand that loads a volume, into an
- * sc_load_options: --raw, --raw-offset, --max-memory, --volume. */
+ * sc_load_options: --raw, --raw-offset, --max-memory, --volume, --series. */
 extern const sc_option cli_load_options[];
 #define CLI_LOAD_GROUP(opts) {"volume options:", cli_load_options, (opts)}
 

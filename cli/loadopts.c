@@ -22,6 +22,10 @@ const sc_option cli_load_options[] = {
      .metavar = "SIZE", .parse = sc_option_bytes},
     {{"volume", "which volume of a 4-D file to use (default 0)", SC_PARAM_INT,
       LOAD(volume_index), {.i = 0}, 0, INT_MAX}, .metavar = "N"},
+    {{"series", "DICOM: the SeriesInstanceUID to read from a folder\n"
+      "with several series (default: the only one, or the\n"
+      "series of the file given)", SC_PARAM_STRING, LOAD(series)},
+     .metavar = "UID"},
     {{NULL}}};
 
 /* Prints one line: a message with a newline in it would break the

@@ -9,8 +9,13 @@
  * patient's right on the left, coronal superior up and right on the left,
  * sagittal superior up and anterior on the left.
  */
+#define _DEFAULT_SOURCE   /* realpath */
 #include <shearcast/shearcast.h>
 #include "testutil.h"
+#include "server/internal.h"
+#include <jansson.h>
+#include <limits.h>
+#include <sys/stat.h>
 
 #include <math.h>
 #include <stdint.h>
@@ -285,9 +290,59 @@ static void test_forms(void)
     }
 }
 
+/* ---- the server's data directory: a DICOM folder is one volume -------- */
+
+static void test_jail(void)
+{
+    sc_context ctx = {0};
+    char root[512], real[PATH_MAX], p[600], out[PATH_MAX];
+    unsigned char dcm[200] = {0};
+    memcpy(dcm + 128, "DICM", 4);   /* what sc_is_dicom looks for */
+    tu_tmp_path(root, sizeof root, "jail");
+    snprintf(p, sizeof p, "%s/series", root);
+    tu_mkdir_p(p);
+    snprintf(p, sizeof p, "%s/other", root);
+    tu_mkdir_p(p);
+    for (int k = 0; k < 2; k++) {
+        snprintf(p, sizeof p, "%s/series/%s", root, k ? "IM2" : "IM1");
+        FILE *f = fopen(p, "wb");
+        if (f) {
+            fwrite(dcm, 1, sizeof dcm, f);
+            fclose(f);
+        }
+    }
+    snprintf(p, sizeof p, "%s/other/notes.txt", root);
+    FILE *f = fopen(p, "w");
+    if (f) {
+        fputs("not a volume\n", f);
+        fclose(f);
+    }
+    if (!realpath(root, real)) {
+        TU_CHECK(0, "realpath %s", root);
+        return;
+    }
+    json_t *list = sc_jail_list(real);
+    int series = 0, other = 0;
+    for (size_t i = 0; i < json_array_size(list); i++) {
+        json_t *o = json_array_get(list, i);
+        const char *n = json_string_value(json_object_get(o, "name"));
+        series += n && !strcmp(n, "series") &&
+                  json_integer_value(json_object_get(o, "bytes")) == 2 * (json_int_t)sizeof dcm;
+        other += n && !strncmp(n, "other", 5);
+    }
+    TU_CHECK(series == 1 && other == 0, "listing: series %d (expected 1, 400 bytes), "
+             "other %d (expected 0)", series, other);
+    json_decref(list);
+    TU_OK(&ctx, sc_jail_resolve(&ctx, real, "series", out, sizeof out));
+    int rc = sc_jail_resolve(&ctx, real, "other", out, sizeof out);
+    TU_CHECK(rc == SC_EIO && strstr(ctx.msg, "not a regular file or a folder of DICOM"),
+             "other: rc %d '%s'", rc, ctx.msg);
+}
+
 int main(void)
 {
     test_slices();
     test_forms();
+    test_jail();
     return tu_exit_status();
 }

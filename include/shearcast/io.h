@@ -26,6 +26,10 @@ typedef struct sc_load_options {
        (SC_EFORBIDDEN), as for uploads. */
     const char *data_root;
     int attached_only;
+    /* DICOM: the SeriesInstanceUID to read from a folder that holds
+       several series (NULL: the folder's only series, or the series of
+       the file named) */
+    const char *series;
 } sc_load_options;
 
 /* A NRRD header's limits: the longest line (teem formats its messages,
@@ -39,7 +43,8 @@ size_t sc_default_max_bytes(void);
 
 /* Reads a volume file.  The format comes from opts->raw (raw) or the
  * extension: .nii .nii.gz (NIfTI-1/-2, niftilib), .nrrd .nhdr (teem),
- * .den (VolPack).  "demo", "demo:NAME" and "demo:NAME:N" name a built-in
+ * .den (VolPack); a folder, a .dcm file or a file that starts like
+ * DICOM (the "DICM" preamble) is a DICOM series (sc_load_dicom).  "demo", "demo:NAME" and "demo:NAME:N" name a built-in
  * phantom (see sc_phantom_create).  Every failure names the file and the
  * field.  *out is owned by the caller (sc_volume_destroy). */
 int sc_volume_load(sc_context *ctx, const char *path,
@@ -54,6 +59,19 @@ int sc_load_den(sc_context *ctx, const char *path,
                 const sc_load_options *opts, sc_volume **out);
 int sc_load_raw(sc_context *ctx, const char *path,
                 const sc_load_options *opts, sc_volume **out);
+/* A DICOM series (GDCM): path is a folder, or one file of the series
+ * (which picks its series; opts->series overrides).  Slices sorted along
+ * the normal of ImageOrientationPatient, one size, orientation and
+ * spacing; 8/16-bit, signed or unsigned, one sample per pixel; rescale
+ * slope/intercept (float32 when it differs between slices); to_patient
+ * from ImagePositionPatient/ImageOrientationPatient/PixelSpacing, in RAS.
+ * A folder with several series and no opts->series is SC_EINVAL listing
+ * each UID, description and file count. */
+int sc_load_dicom(sc_context *ctx, const char *path,
+                  const sc_load_options *opts, sc_volume **out);
+/* Whether path is what sc_load_dicom reads: a folder, a .dcm file, or a
+ * file with "DICM" at byte 128. */
+int sc_is_dicom(const char *path);
 
 /* Built-in phantoms: "shepp-logan" (3-D Shepp–Logan head, uint8),
  * "marschner-lobb" (the Marschner–Lobb test signal, uint8),

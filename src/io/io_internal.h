@@ -73,6 +73,11 @@ int sc_io_open(sc_context *ctx, const char *path, FILE **out);
 int sc_io_end(sc_context *ctx, FILE *f, int rc, sc_volume **vol, const char *path,
               const char *format, sc_volume **out);
 
+/* How many regular files (not links) directly in dir are DICOM
+ * (sc_is_dicom), their bytes added into *bytes: the server lists such a
+ * folder as one volume. */
+int sc_dicom_folder(const char *dir, uint64_t *bytes);
+
 /* Where a NIfTI file's chosen volume lies (sc_nifti_probe). */
 typedef struct sc_nifti_layout {
     int64_t offset;        /* byte offset of its first voxel in the file */

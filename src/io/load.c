@@ -3,6 +3,7 @@
  * sc_volume_load: picks the reader from --raw, "demo..." or the extension. */
 #include "io/io_internal.h"
 
+#include <dirent.h>
 #include <errno.h>
 #include <limits.h>
 #include <stdint.h>
@@ -103,6 +104,46 @@ int sc_io_end(sc_context *ctx, FILE *f, int rc, sc_volume **vol, const char *pat
     return rc;
 }
 
+int sc_is_dicom(const char *path)
+{
+    struct stat st;
+    unsigned char b[132];
+    FILE *f;
+    size_t got;
+    if (stat(path, &st) != 0)
+        return 0;
+    if (S_ISDIR(st.st_mode) || ends_with(path, ".dcm"))
+        return 1;
+    if (!S_ISREG(st.st_mode) || !(f = fopen(path, "rb")))
+        return 0;
+    got = fread(b, 1, sizeof b, f);
+    fclose(f);
+    return got == sizeof b && memcmp(b + 128, "DICM", 4) == 0;
+}
+
+int sc_dicom_folder(const char *dir, uint64_t *bytes)
+{
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    int n = 0, seen = 0;
+    *bytes = 0;
+    if (!d)
+        return 0;
+    /* a folder of a server's data directory: a bounded look */
+    while ((e = readdir(d)) && seen++ < 100000) {
+        char p[PATH_MAX];
+        struct stat st;
+        if (e->d_name[0] == '.' ||
+            snprintf(p, sizeof p, "%s/%s", dir, e->d_name) >= (int)sizeof p ||
+            lstat(p, &st) != 0 || !S_ISREG(st.st_mode) || !sc_is_dicom(p))
+            continue;
+        n++;
+        *bytes += (uint64_t)st.st_size;
+    }
+    closedir(d);
+    return n;
+}
+
 /* "demo", "demo:NAME", "demo:NAME:N". */
 static int load_demo(sc_context *ctx, const char *spec, size_t max_bytes,
                      sc_volume **out)
@@ -167,10 +208,13 @@ int sc_volume_load(sc_context *ctx, const char *path,
         return load_demo(ctx, path, o.max_bytes, out);
     else if ((ext = sc_volume_ext_match(path, SC_EXT_RAW)))
         rc = ext->load(ctx, path, &o, out);
+    else if (sc_is_dicom(path))
+        rc = sc_load_dicom(ctx, path, &o, out);
     else
         return sc_error(ctx, SC_EUNSUPPORTED,
-                        "%s: unknown file type (expected %s; use --raw "
-                        "NXxNYxNZ:TYPE[:ENDIAN] for raw data, or demo[:NAME])",
+                        "%s: unknown file type (expected %s, a DICOM file or "
+                        "folder; use --raw NXxNYxNZ:TYPE[:ENDIAN] for raw data, "
+                        "or demo[:NAME])",
                         path, sc_volume_ext_list(list, sizeof list,
                                                  SC_EXT_RAW));
     return rc;   /* every reader ends with sc_volume_finish */

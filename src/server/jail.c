@@ -1,6 +1,7 @@
 /* The data directory as a jail: names are relative, have no "..", and
  * resolve (symbolic links followed) to a regular file inside the
- * directory; the listing shows only such files. */
+ * directory, or to a folder of DICOM files there (a series); the listing
+ * shows only such files and folders. */
 #define _DEFAULT_SOURCE
 #include <dirent.h>
 #include <errno.h>
@@ -52,8 +53,11 @@ int sc_jail_resolve(sc_context *ctx, const char *root, const char *name,
     if (!sc_path_inside(root, real))
         return sc_error(ctx, SC_EFORBIDDEN, "'%s': leads out of the data "
                         "directory", name);
-    if (stat(real, &st) != 0 || !S_ISREG(st.st_mode))
-        return sc_error(ctx, SC_EIO, "'%s': not a regular file", name);
+    uint64_t bytes;
+    if (stat(real, &st) != 0 ||
+        !(S_ISREG(st.st_mode) || (S_ISDIR(st.st_mode) && sc_dicom_folder(real, &bytes))))
+        return sc_error(ctx, SC_EIO, "'%s': not a regular file or a folder of DICOM "
+                        "files", name);
     if (strlen(real) >= size)
         return sc_error(ctx, SC_ELIMIT, "'%s': path too long", name);
     strcpy(out, real);
@@ -86,7 +90,14 @@ static void walk(lister *l, const char *rel, int depth)
         if (!realpath(full, real) || !sc_path_inside(l->root, real) ||
             stat(real, &st) != 0)
             continue;
+        uint64_t bytes;
         if (S_ISDIR(st.st_mode)) {
+            json_t *o;
+            if (sc_dicom_folder(real, &bytes) && strlen(r) <= SC_NAME_MAX &&
+                (o = json_pack("{s:s, s:I}", "name", r, "bytes", (json_int_t)bytes))) {
+                json_array_append_new(l->list, o);   /* a DICOM series */
+                l->count++;
+            }
             walk(l, r, depth + 1);
         } else if (S_ISREG(st.st_mode) && sc_volume_ext_match(r, 0) &&
                    strlen(r) <= SC_NAME_MAX) {

@@ -218,6 +218,11 @@ int sc_slice_image(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
             pt[na] = pos;
             pt[ca] = col[ca] > 0 ? lo[ca] + (i + 0.5) * h : hi[ca] - (i + 0.5) * h;
             pt[ra] = row[ra] > 0 ? lo[ra] + (j + 0.5) * h : hi[ra] - (j + 0.5) * h;
+            /* nearest: a point halfway between two voxels (the centre of an
+             * even axis) takes the one towards +x, +y, +z in patient space,
+             * whichever way the file stores the axis */
+            for (int a = 0; a < 3 && !opts->linear; a++)
+                pt[a] += 1e-6 * h;
             for (int a = 0; a < 3; a++) {
                 x[a] = 0.0;
                 for (int r = 0; r < 3; r++)
