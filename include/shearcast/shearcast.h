@@ -16,5 +16,6 @@
 #include "render.h"
 #include "preset.h"
 #include "io.h"
+#include "slice.h"
 
 #endif
