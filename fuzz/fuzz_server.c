@@ -14,8 +14,9 @@
  * can set any size).
  * At the end the worker runs, the still frames are rendered at once, and
  * the session closes.  Everything the session would send is checked: text
- * messages are JSON objects with a string "type"; frames are "SCF1", a
- * JSON header whose "bytes" is the image's length, then the image.
+ * messages are JSON objects with a string "type"; frames and slice
+ * replies are "SCF1", a JSON header whose "bytes" (a frame's in its
+ * "timings") is the image's length, then the image.
  *
  * The server: no MPI, a data directory with a few small volumes
  * (v.raw 8x8x8 uint8, v.den, v.nrrd, a detached d.nhdr + d.raw, a
@@ -134,7 +135,13 @@ static void drain(session *s)
             if (hl > m->len - 8)
                 fuzz_fail("frame header of %u bytes in a message of %zu", hl, m->len);
             o = json_loadb((const char *)p + 8, hl, JSON_REJECT_DUPLICATES, &err);
-            bytes = o ? json_object_get(json_object_get(o, "timings"), "bytes") : NULL;
+            /* a frame says its image's bytes in timings, a slice reply
+             * (docs/protocol.md, `slice`) at the top */
+            bytes = !o ? NULL
+                    : !strcmp(json_string_value(json_object_get(o, "type")) ?
+                              json_string_value(json_object_get(o, "type")) : "", "slice")
+                        ? json_object_get(o, "bytes")
+                        : json_object_get(json_object_get(o, "timings"), "bytes");
             if (!o || !json_is_integer(bytes) ||
                 (size_t)json_integer_value(bytes) != m->len - 8 - hl)
                 fuzz_fail("frame header is not JSON naming the image's %zu bytes: %.*s",

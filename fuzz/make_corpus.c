@@ -980,6 +980,15 @@ static void server_seeds(void)
          "W", "{\"type\":\"set\",\"view\":[40,0,0]}", "W", "{\"type\":\"ack\",\"seq\":3}", "W",
          "{\"type\":\"ack\",\"seq\":\"x\"}", "{\"type\":\"ack\",\"seq\":1}",
          "{\"type\":\"ack\",\"seq\":99}", "{\"type\":\"ack\"}", NULL);
+    msgs("slice", "{\"type\":\"slice\",\"plane\":\"axial\",\"id\":1}",
+         "{\"type\":\"open\",\"name\":\"demo:shepp-logan:12\"}", "W",
+         "{\"type\":\"slice\",\"plane\":\"coronal\",\"position\":0.5,\"window\":[0,200],"
+         "\"resample\":\"linear\",\"neurological\":true,\"id\":2}",
+         "{\"type\":\"slice\",\"plane\":\"sagittal\",\"position\":null,\"window\":null}",
+         "{\"type\":\"slice\",\"plane\":\"axial\",\"position\":1e308}",
+         "{\"type\":\"slice\",\"plane\":\"oblique\",\"window\":[5,1],\"zoom\":1}",
+         "{\"type\":\"set\",\"view\":\"anterior\"}", "W",
+         "{\"type\":\"set\",\"view\":\"front\"}", NULL);
     msgs("too-large", "{\"type\":\"open\",\"name\":\"demo\"}",
          "{\"type\":\"set\",\"size\":[5000,10]}", "{\"type\":\"upload\",\"name\":\"z.raw\","
          "\"raw\":\"1x1x1:u8\",\"bytes\":99999999}", NULL);

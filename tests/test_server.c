@@ -616,7 +616,7 @@ static void check_errors(running *r)
                  "bad_field", "jpeg_quality");
     expect_error(c, "interactive type", "{\"type\":\"set\",\"interactive\":1}", "bad_field",
                  "set: 'interactive' must be true or false");
-    expect_error(c, "view type", "{\"type\":\"set\",\"view\":\"left\"}", "bad_field", "view");
+    expect_error(c, "view type", "{\"type\":\"set\",\"view\":\"sideways\"}", "bad_field", "view");
     expect_error(c, "size", "{\"type\":\"set\",\"size\":[100000,10]}", "too_large", "4096");
     expect_error(c, "size type", "{\"type\":\"set\",\"size\":[1.5,10]}", "bad_field", "size");
     expect_error(c, "engine", "{\"type\":\"set\",\"engine\":\"warp-drive\"}", "bad_field",

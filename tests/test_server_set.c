@@ -128,7 +128,7 @@ static const struct bad_case {
     {"engine", NULL, "\"engine\":\"warp-drive\"", "bad_field", "warp-drive"},
     {"size", NULL, "\"size\":[0,5]", "bad_field", "size"},
     {"size over the limit", NULL, "\"size\":[100000,10]", "too_large", "4096"},
-    {"view", NULL, "\"view\":\"left\"", "bad_field", "view"},
+    {"view", NULL, "\"view\":\"sideways\"", "bad_field", "view"},
     {"pan", NULL, "\"pan\":[1]", "bad_field", "pan"},
     {"zoom", NULL, "\"zoom\":-1", "bad_field", "zoom"},
     {"preset", NULL, "\"preset\":\"no-such-preset\"", "bad_param", "no-such-preset"},

@@ -47,6 +47,27 @@ typedef struct sc_slice_options {
  * neurological negates the column of axial and coronal. */
 void sc_slice_axes(sc_plane plane, int neurological, double col[3], double row[3]);
 
+/* Where a slice's pixels lie (sc_slice_geometry): the image is width ×
+ * height pixels; the centre of pixel (column u, row v) is the patient point
+ * origin + u·col + v·row (RAS mm; col and row are the plane's screen axes,
+ * sc_slice_axes, times pixel_mm).  position is the one used (the centre of
+ * range when the options ask NaN); range, the positions accepted. */
+typedef struct sc_slice_geometry {
+    int width, height;
+    double position, range[2];
+    double pixel_mm;
+    double origin[3], col[3], row[3];
+    /* the bounding box of the voxels' edges in patient space (mm) */
+    double box_lo[3], box_hi[3];
+} sc_slice_geometry;
+
+/* The geometry of the slice sc_slice_image makes for opts (no pixels are
+ * sampled).  SC_EINVAL for a position outside range (naming it), SC_ELIMIT
+ * for an image over SC_MAX_IMAGE a side, SC_EFORMAT for a transform that
+ * is not invertible. */
+int sc_slice_geometry_get(sc_context *ctx, const sc_volume *vol,
+                          const sc_slice_options *opts, sc_slice_geometry *g);
+
 /* Samples vol on the plane through its patient-space transform
  * (sc_volume_patient: the file's, else diag(spacing)), one pixel per
  * finest voxel spacing (the smallest column norm of the 3×3 part) over the

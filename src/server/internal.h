@@ -17,6 +17,10 @@
 #define SC_MAX_OUT_MESSAGES 4096   /* control messages queued per session */
 #define SC_MAX_OUT_BYTES ((size_t)4 << 20)   /* and their bytes */
 #define SC_NAME_MAX 1024           /* longest volume name in a message */
+#define SC_SLICE_MAX_BYTES ((size_t)1 << 20)
+                                   /* the largest slice reply (its PNG):
+                                      a quarter of SC_MAX_OUT_BYTES, so the
+                                      three planes' replies fit the queue */
 
 /* An outgoing WebSocket message, with libwebsockets' LWS_PRE headroom. */
 typedef struct sc_msg {
@@ -31,7 +35,7 @@ typedef struct sc_msg {
 } sc_msg;
 
 typedef enum job_kind {
-    JOB_SET, JOB_OPEN, JOB_UPLOADED, JOB_RENDER, JOB_HISTOGRAM, JOB_GET
+    JOB_SET, JOB_OPEN, JOB_UPLOADED, JOB_RENDER, JOB_HISTOGRAM, JOB_GET, JOB_SLICE
 } job_kind;
 
 /* Work for a session's render worker, in arrival order. */

@@ -67,9 +67,23 @@ static int set_preset(session *s, set_state *st, sc_context *ctx, json_t *v, jso
 static int set_view(session *s, set_state *st, sc_context *ctx, json_t *v, json_t *id)
 {
     double d[3] = {0, 0, 0};
-    if (number_array(v, d, 1, 3)) {
+    if (json_is_string(v)) {   /* a named view: sc_view_parse's table */
+        sc_view nv = {0};
+        int named = 0;
+        for (int i = 0; sc_view_name(i); i++)
+            named |= !strcmp(json_string_value(v), sc_view_name(i));
+        if (!named || sc_view_parse(NULL, json_string_value(v), &nv)) {
+            sc_srv_send_error(s, "bad_field", id, "set: 'view' \"%.64s\" is not a "
+                              "named view (anterior, posterior, left, right, superior, "
+                              "inferior: hello's views)", json_string_value(v));
+            return SET_SENT;
+        }
+        d[0] = nv.az;
+        d[1] = nv.el;
+        d[2] = nv.roll;
+    } else if (number_array(v, d, 1, 3)) {
         sc_srv_send_error(s, "bad_field", id, "set: 'view' must be [az, el, "
-                          "roll] in degrees (finite numbers)");
+                          "roll] in degrees (finite numbers) or a named view");
         return SET_SENT;
     }
     st->ro.view.az = d[0];
@@ -261,7 +275,7 @@ static int set_params(session *s, set_state *st, sc_context *ctx, json_t *v,
 static const set_member set_members[] = {
     {{"preset", "a rendering preset (hello's render_presets), applied first"},
      set_preset},
-    {{"view", "[az, el, roll] in degrees"}, set_view},
+    {{"view", "[az, el, roll] in degrees, or a named view"}, set_view},
     {{"pan", "[x, y]: the eye-space point at the image centre"}, set_pan},
     {{"zoom", "pixels per object unit; null or 0: fit"}, set_zoom},
     {{"size", "[w, h], each 1 ... limits.max_image"}, set_size},

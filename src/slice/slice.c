@@ -159,15 +159,13 @@ static void colour_row(sc_handler *cls, int n, const float *value, float *t, flo
     }
 }
 
-int sc_slice_image(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
-             const sc_slice_options *opts, sc_image **out)
+int sc_slice_geometry_get(sc_context *ctx, const sc_volume *vol,
+                          const sc_slice_options *opts, sc_slice_geometry *g)
 {
     double m[12], inv[9], lo[3], hi[3], col[3], row[3], h = INFINITY;
-    sc_handler *cls = sc_pipeline_active(p, SC_CLASSIFY);
-    *out = NULL;
-    if (!cls || (unsigned)opts->plane >= SC_PLANE_COUNT)
-        return sc_error(ctx, SC_EINVAL, "slice: no classifier, or plane %d outside "
-                        "0..2", (int)opts->plane);
+    memset(g, 0, sizeof *g);
+    if ((unsigned)opts->plane >= SC_PLANE_COUNT)
+        return sc_error(ctx, SC_EINVAL, "slice: plane %d outside 0..2", (int)opts->plane);
     sc_volume_patient(vol, m);
     if (!invert3(m, inv))
         return sc_error(ctx, SC_EFORMAT, "slice: the voxel-to-patient transform is "
@@ -197,7 +195,47 @@ int sc_slice_image(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
         return sc_error(ctx, SC_ELIMIT, "slice: %.0fx%.0f pixels (%g mm by %g mm at "
                         "%g mm a pixel), expected at most %d a side", fw, fh, wmm, hmm,
                         h, SC_MAX_IMAGE);
-    const int w = fw < 1 ? 1 : (int)fw, ht = fh < 1 ? 1 : (int)fh;
+    g->width = fw < 1 ? 1 : (int)fw;
+    g->height = fh < 1 ? 1 : (int)fh;
+    g->position = pos;
+    g->range[0] = lo[na];
+    g->range[1] = hi[na];
+    g->pixel_mm = h;
+    for (int a = 0; a < 3; a++) {
+        g->box_lo[a] = lo[a];
+        g->box_hi[a] = hi[a];
+        g->col[a] = col[a] * h;
+        g->row[a] = row[a] * h;
+    }
+    g->origin[na] = pos;
+    g->origin[ca] = col[ca] > 0 ? lo[ca] + 0.5 * h : hi[ca] - 0.5 * h;
+    g->origin[ra] = row[ra] > 0 ? lo[ra] + 0.5 * h : hi[ra] - 0.5 * h;
+    return SC_OK;
+}
+
+int sc_slice_image(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
+             const sc_slice_options *opts, sc_image **out)
+{
+    double m[12], inv[9], col[3], row[3];
+    sc_slice_geometry g;
+    sc_handler *cls = sc_pipeline_active(p, SC_CLASSIFY);
+    *out = NULL;
+    if (!cls)
+        return sc_error(ctx, SC_EINVAL, "slice: no classifier");
+    int rc = sc_slice_geometry_get(ctx, vol, opts, &g);
+    if (rc)
+        return rc;
+    sc_volume_patient(vol, m);
+    invert3(m, inv);
+    sc_slice_axes(opts->plane, opts->neurological, col, row);
+    const int na = plane_normal[opts->plane];
+    int ca = 0, ra = 0;
+    for (int a = 0; a < 3; a++) {
+        ca = col[a] != 0.0 ? a : ca;
+        ra = row[a] != 0.0 ? a : ra;
+    }
+    const double *lo = g.box_lo, *hi = g.box_hi, h = g.pixel_mm, pos = g.position;
+    const int w = g.width, ht = g.height;
     sc_frame fr;
     memset(&fr, 0, sizeof fr);
     fr.vol = vol;
@@ -205,7 +243,7 @@ int sc_slice_image(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     if (cls->cls->begin_frame && cls->cls->begin_frame(cls, ctx, &fr))
         return ctx->code;
     float *buf = sc_malloc(sizeof(float) * 6 * (size_t)w);
-    int rc = buf ? sc_image_create(ctx, w, ht, out)
+    rc = buf ? sc_image_create(ctx, w, ht, out)
                  : sc_error(ctx, SC_ENOMEM, "slice: out of memory");
     if (rc) {
         free(buf);
