@@ -48,6 +48,14 @@ add_test(NAME browser_client COMMAND sh -c
   $<TARGET_FILE:shearcast-cli>)
 set_tests_properties(browser_client PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 
+# The patient's orientation in the page (issue 13): letters, named views
+# against `shearcast render --view NAME`, the linked slice views against
+# `shearcast slice`, axe-core with the slices shown.  About 30 s.
+add_test(NAME browser_anatomy COMMAND sh -c
+  "command -v node >/dev/null || { echo 'node missing'; [ -n \"$CI\" ] && exit 1; exit 77; }; exec node \"$0\" \"$1\""
+  ${CMAKE_CURRENT_SOURCE_DIR}/browser/anatomy.test.mjs $<TARGET_FILE:shearcast-cli>)
+set_tests_properties(browser_anatomy PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
 # Dragging in the page through a slow link (tests/support/slowlink.py: 180
 # kB/s, 280 ms, small buffers; issue 15): the still within 4 s of the last
 # change, at most 3 stale frames after it, 3 frames a second while dragging.

@@ -12,6 +12,8 @@ import { fromPreset, fromParaView } from './js/colormaps.js';
 import { OptionsPanel } from './js/options.js';
 import { TimingsPanel } from './js/timings.js';
 import { ReaderPanel } from './js/reader.js';
+import { viewEdges, showEdges } from './js/anatomy.js';
+import { SliceViews } from './js/slices.js';
 import { $, el, fmt, toast, banner, initTheme, isTextField, download } from './js/ui.js';
 
 // ---- the session as this client wants it ---------------------------------
@@ -29,6 +31,7 @@ const model = {
   engine: null,
   window: null,          // [lo, hi] last sent with `window`
   preset: null,          // the rendering preset applied last (state.preset)
+  space: null,           // the open volume's space: 'patient' or 'voxel' (volume.space)
 };
 let hello = null;
 let volumeOpen = false;
@@ -99,6 +102,67 @@ function readout() {
   const out = $('#view-readout');
   out.value = text;
   out.title = `${text} (view az, el, roll in degrees; zoom; pan in object units)`; // the whole text where it is cut short
+  showLetters();
+}
+
+// ---- patient orientation ---------------------------------------------------
+// The six view buttons and keys 1…6: for a volume in patient space the named
+// views (hello.views: the library's table, sc_view_parse) right, left,
+// anterior, posterior, superior, inferior — the sides +x, −x, +y, −y, +z,
+// −z of RAS; for one in voxel space the views from the voxel axes.
+const KEY_AXES = ['+x', '-x', '+y', '-y', '+z', '-z'];
+const KEY_NAMES = ['right', 'left', 'anterior', 'posterior', 'superior', 'inferior'];
+const NAMED_HELP = {
+  right: 'the viewer at the patient\'s right, superior up',
+  left: 'the viewer at the patient\'s left, superior up',
+  anterior: 'the viewer in front of the patient (the face), superior up',
+  posterior: 'the viewer behind the patient, superior up',
+  superior: 'the viewer above the head, anterior up',
+  inferior: 'the viewer below the feet, anterior up',
+};
+
+function namedViews() {
+  return model.space === 'patient' && Array.isArray(hello?.views) ? hello.views : null;
+}
+
+function updateViewButtons() {
+  const named = namedViews();
+  $('#view-buttons').setAttribute('aria-label', named ? 'Named views' : 'Axis views');
+  document.querySelectorAll('[data-view-key]').forEach((b) => {
+    const i = Number(b.dataset.viewKey) - 1;
+    const v = named?.find((x) => x.name === KEY_NAMES[i]);
+    if (v) {
+      const word = v.name;
+      // The letter shows; the whole word is the button's name.
+      b.replaceChildren(word[0].toUpperCase(), el('span', { class: 'sr' }, `${word.slice(1)} view`));
+      b.title = `${word[0].toUpperCase()}${word.slice(1)}: ${NAMED_HELP[word] || ''} (view ${v.view.join(', ')}; key ${i + 1})`;
+      b.dataset.view = word;
+    } else {
+      const a = KEY_AXES[i];
+      b.replaceChildren(a.replace('-', '−'));
+      b.title = `Look from ${a.replace('-', '−')}${a === '+z' ? ', the default view' : ''} (key ${i + 1})`;
+      b.dataset.view = a;
+    }
+  });
+}
+
+function keyView(i) {
+  const named = namedViews();
+  const v = named?.find((x) => x.name === KEY_NAMES[i]);
+  if (v) viewer.setView(v.view, true);
+  else axisView(KEY_AXES[i]);
+}
+
+// Letters on the 3-D view's edges, from the camera: RAS letters in patient
+// space, voxel axes (+i, −j, …) for a volume without orientation, and a
+// note that says which.
+function showLetters() {
+  const box = $('#viewer');
+  const note = $('#orient-note');
+  if (!volumeOpen || !model.space) { showEdges(box, null); note.hidden = true; return; }
+  showEdges(box, viewEdges(model.view, model.space), 'the 3-D view');
+  note.hidden = model.space === 'patient';
+  note.textContent = model.space === 'patient' ? '' : 'voxel axes: the file has no patient orientation';
 }
 
 // ---- panels ----------------------------------------------------------------
@@ -300,6 +364,18 @@ const options = new OptionsPanel($('#options'), {
   },
 });
 
+const slices = new SliceViews($('#slices'), {
+  send: (msg) => conn.send(msg),
+  volumeOpen: () => volumeOpen,
+});
+debug.slices = slices;
+
+function setSlicesShown(on) {
+  $('#layout-slices').setAttribute('aria-pressed', String(on));
+  slices.show(on);
+}
+$('#layout-slices').addEventListener('click', () => setSlicesShown(!slices.visible));
+
 const timings = new TimingsPanel($('#timings-chart'), $('#timings-table tbody'));
 const reader = new ReaderPanel(conn, {
   onOpen(name, raw) { openVolume(name, raw); },
@@ -401,6 +477,7 @@ function onHello(msg) {
   $('#help-pan').textContent = hasPan() ? 'pan' : 'pan (not offered by this server: rotates instead)';
   reader.limits = msg.limits || {};
   reader.clearOpen(); // a new session: nothing open until its `volume`
+  slices.build(msg.planes || []);
   reader.setVolumes(msg.volumes || [], msg.demos || [], model.volume?.name);
 
   // Rendering presets (hello.render_presets): the menu at the top of the viewer.
@@ -493,6 +570,10 @@ function modeNote() {
 function onVolume(msg) {
   volumeOpen = true;
   model.info = msg.info || null;
+  model.space = msg.space || (model.info?.to_patient ? 'patient' : 'voxel');
+  updateViewButtons();
+  slices.reset(model.info?.range);
+  readout();
   const uploaded = !!reader.upload;
   if (uploaded) {
     uploadName = msg.name;
@@ -545,6 +626,7 @@ const resyncIds = new Set();
 const RESYNC = new Set(['bad_param', 'bad_field', 'too_large', 'forbidden']);
 function onError(msg) {
   debug.errors.push(msg);
+  if (slices.onError(msg)) return; // said under its slice view
   if (msg.code === 'no_volume' && !volumeOpen) return; // a set before the first open
   // An error about the upload (by its id, or its kind) ends it: the next
   // file can go.
@@ -583,6 +665,7 @@ function ackFrame(seq) {
 }
 
 conn.on('frame', async ({ header, image }) => {
+  if (header.type === 'slice') { slices.onSlice(header, image); return; } // a reply, not a frame: no ack
   debug.frames++;
   const type = header.format === 'jpeg' ? 'image/jpeg' : 'image/png';
   const seq = Number.isFinite(header.seq) ? header.seq : shownSeq + 1;
@@ -666,7 +749,8 @@ async function savePNG() {
 }
 
 // ---- controls and keyboard -------------------------------------------------
-document.querySelectorAll('[data-axis]').forEach((b) => b.addEventListener('click', () => axisView(b.dataset.axis)));
+document.querySelectorAll('[data-view-key]').forEach((b) => b.addEventListener('click', () => keyView(Number(b.dataset.viewKey) - 1)));
+updateViewButtons();
 $('#reset-view').addEventListener('click', resetView);
 $('#save-png').addEventListener('click', savePNG);
 const theme = initTheme($('#theme-toggle'));
@@ -714,8 +798,9 @@ document.addEventListener('keydown', (e) => {
     '=': () => viewer.setZoom(viewer.zoom * 1.25),
     '-': () => viewer.setZoom(viewer.zoom / 1.25),
     0: resetView,
-    1: () => axisView('+x'), 2: () => axisView('-x'), 3: () => axisView('+y'),
-    4: () => axisView('-y'), 5: () => axisView('+z'), 6: () => axisView('-z'),
+    1: () => keyView(0), 2: () => keyView(1), 3: () => keyView(2),
+    4: () => keyView(3), 5: () => keyView(4), 6: () => keyView(5),
+    l: () => setSlicesShown(!slices.visible),
     m: nextMode,
     s: savePNG,
     t: () => theme.cycle(),

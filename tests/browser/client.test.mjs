@@ -694,16 +694,23 @@ test('shift-drag pans (the server\'s pan, the image moves with the pointer); dou
   assert.deepEqual((await page.evaluate(() => window.shearcast.lastHeader)).pan, [0, 0]);
 });
 
-test('axis views, keyboard and double-click reset', async () => {
+test('view buttons, keyboard and double-click reset', async () => {
+  // ch2 has an orientation (RAS): the first button is the named view
+  // right, with hello's angles for it (anatomy.test.mjs tests them all).
   let since = await frameCount(page);
-  await page.click('button[data-axis="+x"]');
+  await page.click('button[data-view-key="1"]');
   await settled(page, { since });
-  assert.deepEqual(await page.evaluate(() => window.shearcast.model.view), [-90, 0, 0]);
+  const right = await page.evaluate(() => window.shearcast.hello.views.find((v) => v.name === 'right').view);
+  assert.deepEqual(await page.evaluate(() => window.shearcast.model.view), right);
   await page.focus('#viewer-canvas');
+  since = await frameCount(page);
+  await page.keyboard.press('5');
+  await settled(page, { since });
+  assert.deepEqual(await page.evaluate(() => window.shearcast.model.view), [0, 0, 0], 'key 5: superior');
   since = await frameCount(page);
   await page.keyboard.press('ArrowRight');
   await settled(page, { since });
-  assert.deepEqual(await page.evaluate(() => window.shearcast.model.view.map((v) => Math.round(v))), [-85, 0, 0]);
+  assert.deepEqual(await page.evaluate(() => window.shearcast.model.view.map((v) => Math.round(v))), [5, 0, 0]);
   await page.keyboard.press('?');
   assert.ok(await page.evaluate(() => document.getElementById('help').open), '? opens the help');
   await page.keyboard.press('Escape');
