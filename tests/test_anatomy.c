@@ -1,348 +1,248 @@
-/* Anatomy: slices in patient space (sc_slice_image) and the NIfTI
- * sform/qform disagreement that info reports.
+/* Patient space (issue 13): one anatomy stored several ways renders the
+ * same picture.
  *
- * One anatomy, a 5x7x9 volume whose every voxel holds its own value, is
- * written as NIfTI-1 four ways (RAS sform; LPS sform with the axes
- * reversed; the axes permuted to k,i,j; LPS as a qform only).  Every plane
- * must give the same picture from each, and every pixel must show the
- * voxel the radiological layout puts there: axial anterior up and the
- * patient's right on the left, coronal superior up and right on the left,
- * sagittal superior up and anterior on the left.
- */
-#define _DEFAULT_SOURCE   /* realpath */
-#include <shearcast/shearcast.h>
-#include "testutil.h"
-#include "server/internal.h"
-#include <jansson.h>
-#include <limits.h>
-#include <sys/stat.h>
-
+ * The anatomy is a 21×25×17 RAS grid (spacing 1, 1.2, 1.5 mm): a dim
+ * ellipsoid "head" and a bright marker cube in its right-anterior-superior
+ * corner.  It is stored as RAS, LPS, with its axes permuted, permuted and
+ * flipped, and obliquely (the RAS grid turned 30° about the superior axis
+ * in its transform, the voxels the same), each with the voxel-to-patient
+ * transform that says so.  For every named view, an angle view and every
+ * single-process engine (threads, grid, serial, raycast):
+ *
+ * - every storage gives the RAS storage's picture within 35 dB PSNR (the
+ *   sample positions differ by flips, so not bit for bit; measured 38 dB
+ *   at worst, a mirror scores 15), and the oblique storage seen from
+ *   the view turned with it (the superior view rolled −30°) too;
+ * - lit (ea + phong, the lit kernel in threads, the handlers in serial):
+ *   every storage within 35 dB of the RAS picture at the angle view (the
+ *   gradients turn with the transform);
+ * - the marker lands where a radiologist expects it: anterior view — the
+ *   patient's right on the screen's left, superior up; posterior — right on
+ *   the right; left — anterior on the left; right — anterior on the right;
+ *   superior — right on the right, anterior up; inferior — right on the
+ *   left, anterior up;
+ * - --space voxel (SC_SPACE_VOXEL) on the LPS storage is the mirrored
+ *   picture, far from the RAS one (the transform is really applied). */
 #include <math.h>
-#include <stdint.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "testutil.h"
 
-/* ---- NIfTI-1 with a given sform or qform ------------------------------- */
+enum { NI = 21, NJ = 25, NK = 17, W = 96, H = 96 };
+static const double SP[3] = {1.0, 1.2, 1.5};
 
-typedef struct form {
-    int sform;                 /* 0: none, else sform_code 1 with srow */
-    double srow[12];
-    int qform;                 /* 0: none, else qform_code 1 with quatern */
-    double quat[3], qoff[3], qfac;
-} form;
-
-static void put16(unsigned char *b, size_t o, int v)
+/* The anatomy at RAS grid index (i, j, k). */
+static uint8_t anatomy(int64_t i, int64_t j, int64_t k)
 {
-    int16_t x = (int16_t)v;
-    memcpy(b + o, &x, 2);
+    double x = (i - 10.0) / 9.5, y = (j - 12.0) / 11.5, z = (k - 8.0) / 7.5;
+    if (i >= 15 && i <= 18 && j >= 18 && j <= 22 && k >= 12 && k <= 15)
+        return 250;
+    return x * x + y * y + z * z <= 1.0 ? 60 : 0;
 }
 
-static void putf(unsigned char *b, size_t o, double v)
-{
-    float x = (float)v;
-    memcpy(b + o, &x, 4);
-}
-
-/* An int16 NIfTI-1 of dims n[3] (spacing 1) holding data, with fm. */
-static int write_nii(const char *path, const int n[3], const int16_t *data,
-                     const form *fm)
-{
-    size_t nvox = (size_t)n[0] * n[1] * n[2];
-    unsigned char h[352] = {0};
-    int32_t hs = 348;
-    memcpy(h, &hs, 4);
-    put16(h, 40, 3);
-    for (int a = 0; a < 3; a++)
-        put16(h, 42 + 2 * (size_t)a, n[a]);
-    for (int a = 3; a < 7; a++)
-        put16(h, 42 + 2 * (size_t)a, 1);
-    put16(h, 70, 4);    /* int16 */
-    put16(h, 72, 16);
-    putf(h, 76, fm->qform ? fm->qfac : 1.0);
-    for (int a = 1; a <= 3; a++)
-        putf(h, 76 + 4 * (size_t)a, 1.0);
-    putf(h, 108, 352);
-    h[123] = 2;
-    if (fm->qform) {
-        put16(h, 252, 1);
-        for (int q = 0; q < 3; q++) {
-            putf(h, 256 + 4 * (size_t)q, fm->quat[q]);
-            putf(h, 268 + 4 * (size_t)q, fm->qoff[q]);
-        }
-    }
-    if (fm->sform) {
-        put16(h, 254, 1);
-        for (int q = 0; q < 12; q++)
-            putf(h, 280 + 4 * (size_t)q, fm->srow[q]);
-    }
-    memcpy(h + 344, "n+1", 4);
-    FILE *f = fopen(path, "wb");
-    if (!f)
-        return -1;
-    int ok = fwrite(h, 1, sizeof h, f) == sizeof h &&
-             fwrite(data, 2, nvox, f) == nvox;
-    return fclose(f) == 0 && ok ? 0 : -1;
-}
-
-/* ---- the anatomy -------------------------------------------------------- */
-
-enum { NX = 5, NY = 7, NZ = 9 };
-/* RAS of canonical voxel (i, j, k): (i − 2, j − 3, k − 4): centred */
-static int value_at(int x, int y, int z)   /* RAS mm, integers */
-{
-    return 1 + (x + 2) + NX * ((y + 3) + NY * (z + 4));
-}
-
-/* The anatomy stored one way: the file's index (a, b, c) and its dims. */
-typedef struct variant {
+/* A storage: stored index u (x fastest) holds RAS grid index
+ * g = P·u + off (P a signed permutation), the transform diag(SP)·P. */
+typedef struct storage {
     const char *name;
-    int n[3];
-    form fm;
-    /* RAS (integers) of file index (a, b, c) */
-    void (*ras)(int a, int b, int c, int out[3]);
-} variant;
+    int perm[3];    /* RAS axis r is stored axis perm[r] */
+    int flip[3];    /* RAS axis r runs against its stored axis */
+} storage;
 
-static void ras_ras(int a, int b, int c, int o[3]) { o[0] = a - 2; o[1] = b - 3; o[2] = c - 4; }
-static void ras_lps(int a, int b, int c, int o[3]) { o[0] = 2 - a; o[1] = 3 - b; o[2] = c - 4; }
-/* stored k, i, j: file axis 0 is superior, 1 right, 2 anterior */
-static void ras_perm(int a, int b, int c, int o[3]) { o[0] = b - 2; o[1] = c - 3; o[2] = a - 4; }
-
-static const variant variants[] = {
-    {"ras", {NX, NY, NZ}, {1, {1, 0, 0, -2, 0, 1, 0, -3, 0, 0, 1, -4}}, ras_ras},
-    {"lps", {NX, NY, NZ}, {1, {-1, 0, 0, 2, 0, -1, 0, 3, 0, 0, 1, -4}}, ras_lps},
-    {"permuted", {NZ, NX, NY}, {1, {0, 1, 0, -2, 0, 0, 1, -3, 1, 0, 0, -4}}, ras_perm},
-    /* qform only: a half turn about z (quaternion b, c, d = 0, 0, 1) */
-    {"lps-qform", {NX, NY, NZ}, {0, {0}, 1, {0, 0, 1}, {2, 3, -4}, 1.0}, ras_lps},
+static const storage storages[] = {
+    {"RAS", {0, 1, 2}, {0, 0, 0}},
+    {"LPS", {0, 1, 2}, {1, 1, 0}},
+    {"permuted (j, k, i)", {2, 0, 1}, {0, 0, 0}},
+    {"permuted and flipped", {1, 2, 0}, {1, 0, 1}},
 };
-#define NVAR (int)(sizeof variants / sizeof variants[0])
 
-static const char *write_variant(const variant *v, char *path, size_t size)
+static sc_volume *store(const storage *s, double turn_deg)
 {
-    int n = v->n[0] * v->n[1] * v->n[2];
-    int16_t *d = malloc(sizeof *d * (size_t)n);
-    char name[64];
-    snprintf(name, sizeof name, "anatomy-%s.nii", v->name);
-    tu_tmp_path(path, size, name);
-    for (int c = 0; c < v->n[2]; c++)
-        for (int b = 0; b < v->n[1]; b++)
-            for (int a = 0; a < v->n[0]; a++) {
-                int r[3];
-                v->ras(a, b, c, r);
-                d[a + v->n[0] * (b + v->n[1] * c)] = (int16_t)value_at(r[0], r[1], r[2]);
+    sc_context ctx = {0};
+    const int64_t n[3] = {NI, NJ, NK};
+    int64_t d[3];
+    sc_volume *v = NULL;
+    for (int r = 0; r < 3; r++)
+        d[s->perm[r]] = n[r];
+    TU_OK(&ctx, sc_volume_create(&ctx, d, SC_U8, 0, &v));
+    if (!v)
+        return NULL;
+    uint8_t *data = v->data;
+    for (int64_t c = 0; c < d[2]; c++)
+        for (int64_t b = 0; b < d[1]; b++)
+            for (int64_t a = 0; a < d[0]; a++) {
+                const int64_t u[3] = {a, b, c};
+                int64_t g[3];
+                for (int r = 0; r < 3; r++)
+                    g[r] = s->flip[r] ? n[r] - 1 - u[s->perm[r]] : u[s->perm[r]];
+                data[a + d[0] * (b + d[1] * c)] = anatomy(g[0], g[1], g[2]);
             }
-    int rc = write_nii(path, v->n, d, &v->fm);
-    free(d);
-    return rc ? NULL : path;
-}
-
-/* The value each pixel shows (t·1000 of the window 0..1000), −1 black. */
-static int pixel_value(const sc_image *img, int c, int r)
-{
-    const float *p = img->px + 3 * ((size_t)r * img->width + c);
-    return p[0] == 0.0f ? -1 : (int)lround(p[0] * 1000.0);
-}
-
-/* What the radiological layout puts at pixel (c, r) of the plane at pos
- * (mm, an integer) in the anatomy: the RAS point, then its voxel. */
-static int expected(sc_plane plane, int pos, int neuro, int c, int r)
-{
-    switch (plane) {
-    case SC_PLANE_AXIAL:      /* col 0 the patient's right, row 0 anterior */
-        return value_at(neuro ? c - 2 : 2 - c, 3 - r, pos);
-    case SC_PLANE_CORONAL:    /* col 0 right, row 0 superior */
-        return value_at(neuro ? c - 2 : 2 - c, pos, 4 - r);
-    default:                  /* col 0 anterior, row 0 superior */
-        return value_at(pos, 3 - c, 4 - r);
+    /* p = T·diag(SP)·g + o, g from u: column perm[r] of the 3×3 is
+     * ±SP[r]·T's column r; T a turn about the superior axis */
+    const double t = turn_deg * 3.14159265358979323846 / 180.0;
+    const double T[9] = {cos(t), -sin(t), 0, sin(t), cos(t), 0, 0, 0, 1};
+    memset(v->to_patient, 0, sizeof v->to_patient);
+    for (int row = 0; row < 3; row++) {
+        double o = 0.0;
+        for (int r = 0; r < 3; r++) {
+            double step = (s->flip[r] ? -1.0 : 1.0) * SP[r] * T[3 * row + r];
+            v->to_patient[4 * row + s->perm[r]] = step;
+            o += T[3 * row + r] * SP[r] * (s->flip[r] ? (double)(n[r] - 1) : 0.0);
+        }
+        v->to_patient[4 * row + 3] = o - 40.0 * (row + 1);   /* any origin */
     }
+    for (int a = 0; a < 3; a++)
+        v->spacing[a] = SP[0];   /* what a file's pixdim might say; unused */
+    for (int r = 0; r < 3; r++)
+        v->spacing[s->perm[r]] = SP[r];
+    v->has_patient = 1;
+    sc_volume_update_range(v);
+    TU_OK(&ctx, sc_volume_validate(&ctx, v));
+    return v;
 }
 
-static void test_slices(void)
+static sc_image *render_lit(const sc_volume *v, sc_engine e, sc_view view, int lit,
+                           sc_space space)
 {
     sc_context ctx = {0};
     sc_pipeline *p = NULL;
-    sc_volume *vol[NVAR] = {0};
-    char path[512];
+    sc_image *img = NULL;
+    sc_render_options ro;
+    memset(&ro, 0, sizeof ro);
+    ro.engine = e;
+    ro.width = W;
+    ro.height = H;
+    ro.view = view;
+    ro.threads = 2;
+    ro.space = space;
+    ro.ray_step = 0.25;
     TU_OK(&ctx, sc_pipeline_create(&ctx, &p));
-    TU_OK(&ctx, sc_pipeline_set_window(&ctx, p, 0, 1000));
-    TU_OK(&ctx, sc_pipeline_commit(&ctx, p));
-    for (int v = 0; v < NVAR; v++) {
-        const char *f = write_variant(&variants[v], path, sizeof path);
-        TU_CHECK(f != NULL, "cannot write %s", path);
-        if (f)
-            TU_OK(&ctx, sc_volume_load(&ctx, f, NULL, &vol[v]));
+    TU_OK(&ctx, sc_pipeline_select(&ctx, p, SC_INTEGRATE, lit ? "ea" : "mip"));
+    if (lit) {
+        TU_OK(&ctx, sc_pipeline_select(&ctx, p, SC_CLASSIFY, "ramp"));
+        TU_OK(&ctx, sc_pipeline_select(&ctx, p, SC_SHADE, "phong"));
     }
-    const int want_w[3] = {NX, NX, NY}, want_h[3] = {NY, NZ, NZ};
-    const int half[3] = {4, 3, 2};   /* the half extent along each normal */
-    for (int pl = 0; pl < SC_PLANE_COUNT; pl++)
-        for (int neuro = 0; neuro < 2; neuro++)
-            for (int pos = -half[pl]; pos <= half[pl]; pos += half[pl]) {
-                for (int v = 0; v < NVAR && vol[v]; v++) {
-                    sc_slice_options so = {(sc_plane)pl, pos == 0 ? NAN : pos, 0, neuro};
-                    sc_image *img = NULL;
-                    int bad = 0;
-                    TU_OK(&ctx, sc_slice_image(&ctx, vol[v], p, &so, &img));
-                    if (!img)
-                        continue;
-                    TU_CHECK(img->width == want_w[pl] && img->height == want_h[pl],
-                             "%s %s: %dx%d, expected %dx%d", variants[v].name,
-                             sc_plane_name((sc_plane)pl), img->width, img->height,
-                             want_w[pl], want_h[pl]);
-                    for (int r = 0; r < img->height && !bad; r++)
-                        for (int c = 0; c < img->width && !bad; c++) {
-                            int got = pixel_value(img, c, r),
-                                want = expected((sc_plane)pl, pos, neuro, c, r);
-                            if (got != want) {
-                                bad = 1;
-                                TU_CHECK(got == want, "%s %s%s at %d mm: pixel (%d,%d) "
-                                         "shows value %d, expected %d",
-                                         variants[v].name, sc_plane_name((sc_plane)pl),
-                                         neuro ? " neurological" : "", pos, c, r, got,
-                                         want);
-                            }
-                        }
-                    sc_image_destroy(&img);
-                }
-            }
-    /* the right-anterior-superior corner voxel: top-left of the radiological
-     * axial (at the top), coronal (at the front) and, for sagittal at the
-     * right edge, top-left too (anterior on the left) */
-    if (vol[1]) {
-        const int corner = value_at(2, 3, 4);
-        const double at[3] = {4, 3, 2};
-        for (int pl = 0; pl < SC_PLANE_COUNT; pl++) {
-            sc_slice_options so = {(sc_plane)pl, at[pl], 0, 0};
-            sc_image *img = NULL;
-            TU_OK(&ctx, sc_slice_image(&ctx, vol[1], p, &so, &img));
-            if (img)
-                TU_CHECK(pixel_value(img, 0, 0) == corner, "lps %s: top-left %d, "
-                         "expected the right-anterior-superior voxel %d",
-                         sc_plane_name((sc_plane)pl), pixel_value(img, 0, 0), corner);
-            sc_image_destroy(&img);
-        }
-        /* outside the volume: the voxels' edges are at ±4.5 mm in z */
-        sc_slice_options so = {SC_PLANE_AXIAL, 4.6, 0, 0};
-        sc_image *img = NULL;
-        int rc = sc_slice_image(&ctx, vol[1], p, &so, &img);
-        TU_CHECK(rc == SC_EINVAL && strstr(ctx.msg, "outside the volume") &&
-                 strstr(ctx.msg, "-4.5 to 4.5") && !img,
-                 "position 4.6: rc %d '%s', expected outside -4.5 to 4.5", rc, ctx.msg);
-        sc_image_destroy(&img);
-        /* linear at a voxel plane is the nearest picture */
-        sc_image *a = NULL, *b = NULL;
-        sc_slice_options sn = {SC_PLANE_CORONAL, 1, 0, 0}, sl = {SC_PLANE_CORONAL, 1, 1, 0};
-        TU_OK(&ctx, sc_slice_image(&ctx, vol[1], p, &sn, &a));
-        TU_OK(&ctx, sc_slice_image(&ctx, vol[1], p, &sl, &b));
-        if (a && b)
-            TU_CHECK(!memcmp(a->px, b->px, sizeof(float) * 3 * a->width * a->height),
-                     "linear on a voxel plane differs from nearest");
-        sc_image_destroy(&a);
-        sc_image_destroy(&b);
-        /* between two planes linear is their mean: (v(z=0) + v(z=1)) / 2 */
-        sl.position = 0.5;
-        sl.plane = SC_PLANE_AXIAL;
-        TU_OK(&ctx, sc_slice_image(&ctx, vol[1], p, &sl, &b));
-        if (b) {
-            const float *px = b->px;
-            double want = 0.5 * (value_at(2, 3, 0) + value_at(2, 3, 1)) / 1000.0;
-            TU_CHECK(fabs(px[0] - want) < 1e-6, "linear at z 0.5: %g, expected %g",
-                     px[0], want);
-        }
-        sc_image_destroy(&b);
-    }
-    for (int v = 0; v < NVAR; v++)
-        sc_volume_destroy(&vol[v]);
+    TU_OK(&ctx, sc_render(&ctx, v, p, &ro, &img, NULL));
     sc_pipeline_destroy(&p);
+    return img;
 }
 
-/* ---- sform and qform -------------------------------------------------- */
-
-static void test_forms(void)
+static sc_image *render(const sc_volume *v, sc_engine e, sc_view view, sc_space space)
 {
-    sc_context ctx = {0};
-    char path[512];
-    int16_t d[8] = {0};
-    const int n[3] = {2, 2, 2};
-    /* the same LPS transform both ways: they agree */
-    form agree = {1, {-1, 0, 0, 2, 0, -1, 0, 3, 0, 0, 1, -4}, 1, {0, 0, 1}, {2, 3, -4}, 1};
-    /* an RAS sform with that LPS qform: 2 mm apart in x, y and more */
-    form differ = agree;
-    memcpy(differ.srow, (double[12]){1, 0, 0, -2, 0, 1, 0, -3, 0, 0, 1, -4},
-           sizeof differ.srow);
-    const form *fs[2] = {&agree, &differ};
-    for (int k = 0; k < 2; k++) {
-        sc_volume *v = NULL;
-        tu_tmp_path(path, sizeof path, k ? "forms-differ.nii" : "forms-agree.nii");
-        TU_CHECK(write_nii(path, n, d, fs[k]) == 0, "cannot write %s", path);
-        TU_OK(&ctx, sc_volume_load(&ctx, path, NULL, &v));
-        if (!v)
-            continue;
-        TU_CHECK(!strcmp(v->patient_from, "sform"), "%s: from '%s', expected sform",
-                 path, v->patient_from);
-        if (k)
-            TU_CHECK(v->form_gap > SC_FORM_TOLERANCE && fabs(v->form_gap - 6.0) < 1e-6,
-                     "%s: gap %g, expected 6 (the y offsets 3 and -3)", path,
-                     v->form_gap);
-        else
-            TU_CHECK(v->form_gap <= SC_FORM_TOLERANCE, "%s: gap %g, expected agreement",
-                     path, v->form_gap);
-        sc_volume_destroy(&v);
-    }
+    return render_lit(v, e, view, 0, space);
 }
 
-/* ---- the server's data directory: a DICOM folder is one volume -------- */
-
-static void test_jail(void)
+/* The centroid of the marker's pixels (brighter than the head's 60/250),
+ * in units of the image size with (0, 0) the centre, +x right, +y up. */
+static int marker_at(const sc_image *img, double *x, double *y)
 {
-    sc_context ctx = {0};
-    char root[512], real[PATH_MAX], p[600], out[PATH_MAX];
-    unsigned char dcm[200] = {0};
-    memcpy(dcm + 128, "DICM", 4);   /* what sc_is_dicom looks for */
-    tu_tmp_path(root, sizeof root, "jail");
-    snprintf(p, sizeof p, "%s/series", root);
-    tu_mkdir_p(p);
-    snprintf(p, sizeof p, "%s/other", root);
-    tu_mkdir_p(p);
-    for (int k = 0; k < 2; k++) {
-        snprintf(p, sizeof p, "%s/series/%s", root, k ? "IM2" : "IM1");
-        FILE *f = fopen(p, "wb");
-        if (f) {
-            fwrite(dcm, 1, sizeof dcm, f);
-            fclose(f);
-        }
-    }
-    snprintf(p, sizeof p, "%s/other/notes.txt", root);
-    FILE *f = fopen(p, "w");
-    if (f) {
-        fputs("not a volume\n", f);
-        fclose(f);
-    }
-    if (!realpath(root, real)) {
-        TU_CHECK(0, "realpath %s", root);
-        return;
-    }
-    json_t *list = sc_jail_list(real);
-    int series = 0, other = 0;
-    for (size_t i = 0; i < json_array_size(list); i++) {
-        json_t *o = json_array_get(list, i);
-        const char *n = json_string_value(json_object_get(o, "name"));
-        series += n && !strcmp(n, "series") &&
-                  json_integer_value(json_object_get(o, "bytes")) == 2 * (json_int_t)sizeof dcm;
-        other += n && !strncmp(n, "other", 5);
-    }
-    TU_CHECK(series == 1 && other == 0, "listing: series %d (expected 1, 400 bytes), "
-             "other %d (expected 0)", series, other);
-    json_decref(list);
-    TU_OK(&ctx, sc_jail_resolve(&ctx, real, "series", out, sizeof out));
-    int rc = sc_jail_resolve(&ctx, real, "other", out, sizeof out);
-    TU_CHECK(rc == SC_EIO && strstr(ctx.msg, "not a regular file or a folder of DICOM"),
-             "other: rc %d '%s'", rc, ctx.msg);
+    double sx = 0, sy = 0;
+    int64_t n = 0;
+    for (int v = 0; v < img->height; v++)
+        for (int u = 0; u < img->width; u++)
+            if (img->px[3 * ((size_t)v * img->width + u)] > 0.6f) {
+                sx += u + 0.5;
+                sy += v + 0.5;
+                n++;
+            }
+    if (!n)
+        return 0;
+    *x = sx / n / img->width - 0.5;
+    *y = 0.5 - sy / n / img->height;
+    return 1;
 }
+
+/* Where the marker (patient right, anterior, superior) must be on the
+ * screen in each named view: +1 right/up, −1 left/down. */
+static const struct {
+    const char *view;
+    int x, y;
+} expect[] = {
+    {"anterior", -1, +1}, {"posterior", +1, +1}, {"left", -1, +1},
+    {"right", +1, +1},    {"superior", +1, +1},  {"inferior", -1, +1},
+};
 
 int main(void)
 {
-    test_slices();
-    test_forms();
-    test_jail();
+    sc_context ctx = {0};
+    const sc_engine engines[] = {SC_ENGINE_THREADS, SC_ENGINE_GRID, SC_ENGINE_SERIAL,
+                                 SC_ENGINE_RAYCAST};
+    const int nstore = (int)(sizeof storages / sizeof storages[0]);
+    sc_volume *vols[8] = {0}, *oblique = store(&storages[1], 30.0);
+    double worst = INFINITY;
+    for (int s = 0; s < nstore; s++)
+        vols[s] = store(&storages[s], 0.0);
+    for (int ve = 0; ve < 7; ve++) {
+        sc_view view = {0};
+        const char *vname = ve < 6 ? sc_view_name(ve) : "30,20,10";
+        TU_OK(&ctx, sc_view_parse(&ctx, vname, &view));
+        for (size_t e = 0; e < sizeof engines / sizeof engines[0]; e++) {
+            const char *ename = sc_engine_name(engines[e]);
+            sc_image *ref = render(vols[0], engines[e], view, SC_SPACE_PATIENT);
+            if (!ref)
+                continue;
+            if (ve < 6) {
+                double x = 0, y = 0;
+                TU_CHECK(strcmp(expect[ve].view, vname) == 0, "named view %d is %s", ve, vname);
+                TU_CHECK(marker_at(ref, &x, &y), "%s %s: no marker in the picture", ename, vname);
+                TU_CHECK(x * expect[ve].x > 0.05 && y * expect[ve].y > 0.05,
+                         "%s view %s: the right-anterior-superior marker at (%+.2f, %+.2f) "
+                         "of the image, expected %s and %s", ename, vname, x, y,
+                         expect[ve].x > 0 ? "right" : "left", expect[ve].y > 0 ? "up" : "down");
+            }
+            for (int s = 1; s <= nstore; s++) {
+                sc_view turned = view;
+                const sc_volume *v = s < nstore ? vols[s] : oblique;
+                if (s == nstore) {
+                    /* the oblique storage turned back: the view turns with it
+                     * (30° about superior in patient space is, for view
+                     * rotation R, R·Tᵀ: only for superior-up views an
+                     * azimuth; checked at the superior view alone) */
+                    if (strcmp(vname, "superior"))
+                        continue;
+                    turned.roll = -30.0;
+                }
+                sc_image *img = render(v, engines[e], turned, SC_SPACE_PATIENT);
+                if (!img)
+                    continue;
+                tu_diff d = tu_image_diff(img, ref, 16, NULL);
+                const char *sname = s < nstore ? storages[s].name : "oblique (30°)";
+                TU_CHECK(d.psnr >= 35.0, "%s %s: %s storage %.1f dB from the RAS picture "
+                         "(max %d levels), want >= 35", ename, vname, sname, d.psnr,
+                         d.max_diff);
+                worst = d.psnr < worst ? d.psnr : worst;
+                sc_image_destroy(&img);
+            }
+            /* voxel space ignores the transform: LPS comes out mirrored */
+            if (ve == 4) {
+                sc_image *img = render(vols[1], engines[e], view, SC_SPACE_VOXEL);
+                tu_diff d = img ? tu_image_diff(img, ref, 16, NULL) : (tu_diff){0};
+                TU_CHECK(img && d.psnr < 25.0, "%s: LPS in voxel space is %.1f dB from the "
+                         "RAS picture: the mirror should be far", ename, d.psnr);
+                sc_image_destroy(&img);
+            }
+            sc_image_destroy(&ref);
+        }
+    }
+    /* lit: the gradients in patient space */
+    for (int e = 0; e < 2; e++) {
+        const sc_engine eng = e ? SC_ENGINE_SERIAL : SC_ENGINE_THREADS;
+        const sc_view view = {30, 20, 10, {0, 0}};
+        sc_image *ref = render_lit(vols[0], eng, view, 1, SC_SPACE_PATIENT);
+        for (int s = 1; s < nstore && ref; s++) {
+            sc_image *img = render_lit(vols[s], eng, view, 1, SC_SPACE_PATIENT);
+            tu_diff d = img ? tu_image_diff(img, ref, 16, NULL) : (tu_diff){0};
+            TU_CHECK(img && d.psnr >= 35.0, "lit %s: %s storage %.1f dB from the RAS "
+                     "picture, want >= 35", sc_engine_name(eng), storages[s].name, d.psnr);
+            printf("anatomy: lit %s, %s storage %.1f dB from RAS\n", sc_engine_name(eng),
+                   storages[s].name, d.psnr);
+            sc_image_destroy(&img);
+        }
+        sc_image_destroy(&ref);
+    }
+    printf("anatomy: %d storages x 7 views x 4 engines, worst %.1f dB from the RAS "
+           "picture\n", nstore + 1, worst);
+    for (int s = 0; s < nstore; s++)
+        sc_volume_destroy(&vols[s]);
+    sc_volume_destroy(&oblique);
     return tu_exit_status();
 }

@@ -28,6 +28,7 @@ const model = {
   dirty: new Set(),      // keys of handlers/params the user changed
   engine: null,
   window: null,          // [lo, hi] last sent with `window`
+  preset: null,          // the rendering preset applied last (state.preset)
 };
 let hello = null;
 let volumeOpen = false;
@@ -35,7 +36,7 @@ let uploadName = null;
 
 const conn = new Connection({ url: socketUrl() });
 const debug = {
-  conn, model, frames: 0, stills: 0, interactive: 0, lastHeader: null, lastStill: null, lastStillHeader: null,
+  conn, model, frames: 0, stills: 0, interactive: 0, acks: 0, lastHeader: null, lastStill: null, lastStillHeader: null,
   errors: [], messages: 0, hello: null,
   get lastSetId() { return lastSetId; },
   get volumeOpen() { return volumeOpen; },
@@ -147,29 +148,57 @@ function axisView(key) {
 }
 
 const tf = new TFEditor({
-  canvas: $('#tf-canvas'), colorbar: $('#tf-colorbar'), log: $('#hist-log'),
-  ptX: $('#tf-pt-x'), ptY: $('#tf-pt-y'), ptColor: $('#tf-pt-color'), ptDelete: $('#tf-pt-delete'),
+  panel: $('#tf-panel'), canvas: $('#tf-canvas'), colorbar: $('#tf-colorbar'), log: $('#hist-log'),
+  readout: $('#tf-readout'), warning: $('#tf-warning'), message: $('#tf-message'),
+  points: $('#tf-points tbody'), addPoint: $('#tf-add-point'), undo: $('#tf-undo'), redo: $('#tf-redo'),
+  stop: $('#tf-stop'), stopValue: $('#tf-stop-value'), ptColor: $('#tf-pt-color'), ptDelete: $('#tf-pt-delete'),
+  winLo: $('#win-lo'), winHi: $('#win-hi'), winAuto: $('#win-auto'),
 }, {
   onChange(t, final) {
     setTFName(t.name);
-    sendColormap(tf.serverJSON(), final);
+    // A built-in preset as it came goes by name; anything else as JSON.
+    sendColormap(isPreset(t) ? t.name : tf.serverJSON(), final);
   },
+  // The window has one home, model.params (every classifier's lo/hi, as
+  // the `window` shorthand sets them); the editor and the Options panel
+  // both show it from there.
   onWindow(w, final) {
-    showWindow(w);
     model.window = w ? w.slice() : null;
     // `window` ([lo, hi], or null: the data range) sets every classifier's
     // lo/hi; an earlier lo/hi still queued would override it.
+    const shown = {};
     for (const k of classifierWindowKeys()) {
-      model.params[k] = w ? (k.endsWith('.lo') ? w[0] : w[1]) : null;
+      model.params[k] = shown[k] = w ? (k.endsWith('.lo') ? w[0] : w[1]) : null;
       model.dirty.add(k);
       if (pending?.params) delete pending.params[k];
     }
     if (pending?.params && !Object.keys(pending.params).length) delete pending.params;
+    options.update({ params: shown }, { force: true });
     queueSet({ window: w ? w.slice() : null }, final);
   },
 });
 
+function isPreset(t) {
+  const presets = hello?.presets || [];
+  if (!presets.some((p) => (p?.Name ?? p?.name ?? p) === t.name)) return false;
+  const p = fromPreset(t.name, presets);
+  return !p.unknown && JSON.stringify([p.colors, p.opacity]) === JSON.stringify([t.colors, t.opacity]);
+}
+
+// A colour-map preset chosen (the editor's menu, the Options panel): an
+// undoable edit that asks before it replaces a hand-edited curve.
+function choosePreset(name) {
+  if (tf.edited && !window.confirm(`Replace your edited transfer function with the colour map "${name}"?\n(Undo, Ctrl+Z, brings your edits back.)`)) {
+    setTFName(tf.tf.name);
+    options.update({ params: { 'lut.colormap': model.params['lut.colormap'] } }, { force: true });
+    return;
+  }
+  tf.replaceTF(fromPreset(name, hello?.presets || []));
+}
+
 debug.tf = tf; // for tests: the editor's transfer function
+debug.upload = (file) => reader.start(file); // for tests: past the page's own checks
+Object.defineProperty(debug, 'uploading', { get: () => !!reader.upload });
 
 function sendColormap(value, final) {
   const part = { params: { 'lut.colormap': value } };
@@ -212,13 +241,6 @@ function activeWindow() {
   return null;
 }
 
-function showWindow(w) {
-  const r = model.info?.range;
-  const eff = w || (r ? [r.min, r.max] : null);
-  $('#win-lo').value = eff ? fmt(eff[0], 6) : '';
-  $('#win-hi').value = eff ? fmt(eff[1], 6) : '';
-}
-
 function setTFName(name) {
   $('#tf-name').textContent = name ? `(${name})` : '';
   const sel = $('#tf-preset');
@@ -228,22 +250,7 @@ function setTFName(name) {
 
 $('#tf-preset').addEventListener('change', () => {
   const name = $('#tf-preset').value;
-  if (!name) return;
-  tf.setTF(fromPreset(name, hello?.presets || []));
-  setTFName(name);
-  sendColormap(name, true);
-});
-for (const id of ['#win-lo', '#win-hi']) {
-  $(id).addEventListener('change', () => {
-    const lo = Number($('#win-lo').value), hi = Number($('#win-hi').value);
-    if (!Number.isFinite(lo) || !Number.isFinite(hi)) return;
-    tf.setWindow([lo, hi]);
-    tf.cb.onWindow([lo, hi], true);
-  });
-}
-$('#win-auto').addEventListener('click', () => {
-  tf.setWindow(null);
-  tf.cb.onWindow(null, true);
+  if (name) choosePreset(name);
 });
 $('#tf-import').addEventListener('click', () => $('#tf-file').click());
 $('#tf-file').addEventListener('change', async () => {
@@ -252,8 +259,6 @@ $('#tf-file').addEventListener('change', async () => {
   if (!f) return;
   try {
     const { tf: t, names } = tf.importJSON(await f.text());
-    setTFName(t.name);
-    sendColormap(tf.serverJSON(), true);
     toast(`imported ${t.name} from ${f.name}${names.length > 1 ? ` (the first of ${names.length} entries)` : ''}`, { kind: 'info' });
   } catch (e) {
     toast(`${f.name}: ${e.message}`);
@@ -273,10 +278,20 @@ const options = new OptionsPanel($('#options'), {
     if (stage === 'integrate') modeNote();
   },
   onParam(key, value, final) {
+    const h = model.handlers.classify;
+    if (key === 'lut.colormap' && typeof value === 'string' && isPreset(fromPreset(value, hello?.presets || []))) {
+      choosePreset(value);
+      return;
+    }
     model.params[key] = value;
     model.dirty.add(key);
+    if (key === `${h}.lo` || key === `${h}.hi` || key === `classify.${h}.lo` || key === `classify.${h}.hi`) {
+      // The active classifier's window is the editor's: one edit, undoable.
+      if (final) tf.userWindow(activeWindow());
+      return;
+    }
     queueSet({ params: { [key]: value } }, final);
-    if (/^(classify\.)?\w+\.(lo|hi|colormap)$/.test(key)) syncTFFromModel();
+    if (/^(classify\.)?\w+\.colormap$/.test(key)) syncTFFromModel();
   },
   onEngine(name) {
     model.engine = name;
@@ -292,9 +307,7 @@ const reader = new ReaderPanel(conn, {
 
 // Shows the active classifier's window and colour map in the editor.
 function syncTFFromModel() {
-  const w = activeWindow();
-  tf.setWindow(w);
-  showWindow(w);
+  tf.setWindow(activeWindow());
   const cm = model.params['lut.colormap'];
   if (typeof cm !== 'string' || !cm || cm === lastColormap) return;
   lastColormap = cm;
@@ -309,10 +322,13 @@ function syncTFFromModel() {
 }
 let lastColormap = null;
 
-function openVolume(name, raw) {
+// preset: the open's `preset` member (absent: the server picks the one
+// the data suits).
+function openVolume(name, raw, preset) {
   model.volume = { name, raw };
   const msg = { type: 'open', name };
   if (raw) msg.raw = raw;
+  if (preset) msg.preset = preset;
   // Camera and handlers are kept across `open`: send the size first.
   flushAll();
   conn.send(msg);
@@ -332,6 +348,14 @@ conn.on('open', () => {
   banner(null);
 });
 
+// The controls work only with a server: until its hello they are inert
+// (no focus, no clicks) and look it; the banner says why.
+function setLive(live) {
+  const main = $('#main');
+  main.inert = !live;
+  main.setAttribute('aria-disabled', String(!live));
+}
+
 conn.on('close', (info) => {
   hello = null;
   volumeOpen = false;
@@ -342,6 +366,7 @@ conn.on('close', (info) => {
     ? `Not connected: ${info.reason}.`
     : `Lost the connection to the server (${info.reason}). Reconnecting in ${secs} s…`;
   banner(text, { retry: () => conn.connect() });
+  setLive(false);
   $('#viewer-busy').hidden = true;
   if (reader.upload) reader.fail('the connection was lost');
 });
@@ -364,7 +389,9 @@ conn.on('message', (msg) => {
 
 function onHello(msg) {
   hello = msg;
+  setLive(true);
   shownSeq = -1; // a new session counts its frames from the start
+  ackedSeq = 0;
   debug.hello = msg;
   if (msg.protocol !== 1) toast(`the server speaks protocol ${msg.protocol}; this page was written for 1`, { kind: 'info' });
   status.textContent = `connected · ${msg.server || 'shearcast'}`;
@@ -373,7 +400,14 @@ function onHello(msg) {
   viewer.panEnabled = hasPan();
   $('#help-pan').textContent = hasPan() ? 'pan' : 'pan (not offered by this server: rotates instead)';
   reader.limits = msg.limits || {};
+  reader.clearOpen(); // a new session: nothing open until its `volume`
   reader.setVolumes(msg.volumes || [], msg.demos || [], model.volume?.name);
+
+  // Rendering presets (hello.render_presets): the menu at the top of the viewer.
+  const looks = msg.render_presets || [];
+  $('#look-preset').replaceChildren(el('option', { value: '' }, looks.length ? '(custom)' : '(none offered)'),
+    ...looks.map((p) => el('option', { value: p.name, title: p.help || '' }, p.label || p.name)));
+  showPreset(model.preset);
 
   // Presets: ParaView preset objects (the editor's only source of their
   // points); a bare name (an older server) is still selectable.
@@ -384,7 +418,7 @@ function onHello(msg) {
   if (names.includes(tf.tf.name)) tf.setTF(fromPreset(tf.tf.name, msg.presets));
 
   const st = msg.state || {};
-  options.build(msg.handlers || { stages: [] }, { engines: msg.engines || [], engine: st.engine || msg.engine });
+  options.build(msg.handlers || { stages: [] }, { engines: msg.engines || [], engine: st.engine || msg.engine, presets: msg.presets || [] });
 
   // The new session's own state, then this client's edits on top.
   const mine = { handlers: {}, params: {} };
@@ -403,14 +437,20 @@ function onHello(msg) {
   const part = { size: model.size, view: model.view, interactive: true };
   if (model.zoomFactor !== 1) part.zoom = zoomValue();
   if (hasPan()) part.pan = model.pan;
-  if (Object.keys(mine.handlers).length) part.handlers = mine.handlers;
-  if (Object.keys(mine.params).length) part.params = mine.params;
-  if (mine.engine) part.engine = mine.engine;
+  // This client's edits go after the open below: the open applies a preset.
+  const edits = {};
+  if (Object.keys(mine.handlers).length) edits.handlers = mine.handlers;
+  if (Object.keys(mine.params).length) edits.params = mine.params;
+  if (mine.engine) edits.engine = mine.engine;
   if (model.size[0] > 0) queueSet(part);
 
   if (model.volume) {
-    openVolume(model.volume.name, model.volume.raw);
+    // The same look as before the reconnect: its preset, then the edits.
+    reopening = true;
+    openVolume(model.volume.name, model.volume.raw, model.preset || 'auto');
+    if (Object.keys(edits).length) queueSet(edits);
   } else if (st.volume) {
+    if (Object.keys(edits).length) queueSet(edits);
     // A session that starts with a volume (serve --open) is sent its
     // volume and histogram after hello; ask only if they do not come.
     flush();
@@ -421,9 +461,28 @@ function onHello(msg) {
     model.volume = null;
     uploadName = null;
   } else {
+    if (Object.keys(edits).length) queueSet(edits);
     flush();
   }
 }
+let reopening = false;
+
+// The rendering preset menu shows the one applied last.
+function showPreset(name) {
+  const sel = $('#look-preset');
+  sel.value = name && [...sel.options].some((o) => o.value === name) ? name : '';
+}
+
+$('#look-preset').addEventListener('change', () => {
+  const name = $('#look-preset').value;
+  if (!name) return;
+  // A preset replaces mode, lighting, colour map and window: the edits
+  // before it are no longer this client's to restore.
+  model.preset = name;
+  model.dirty.clear();
+  if (pending) { delete pending.handlers; delete pending.params; delete pending.window; delete pending.mode; delete pending.tf; }
+  queueSet({ preset: name }, true);
+});
 
 // The opacity curve matters to emission–absorption only.
 function modeNote() {
@@ -434,7 +493,8 @@ function modeNote() {
 function onVolume(msg) {
   volumeOpen = true;
   model.info = msg.info || null;
-  if (reader.upload) {
+  const uploaded = !!reader.upload;
+  if (uploaded) {
     uploadName = msg.name;
     reader.finished();
     model.volume = null; // an upload cannot be re-opened by name
@@ -442,7 +502,7 @@ function onVolume(msg) {
     model.volume = { name: msg.name };
   }
   if (model.volume) uploadName = null;
-  reader.showInfo(msg);
+  reader.showInfo(msg, { uploaded });
   $('#viewer-empty').hidden = true;
   $('#volume-title').textContent = `${msg.name}${model.info?.dims ? ` · ${model.info.dims.join('×')} ${model.info.type || ''}` : ''}`;
   document.title = `${msg.name} · shearcast`;
@@ -454,12 +514,21 @@ function onVolume(msg) {
   syncTFFromModel();
   options.update({ params: model.params });
   if (model.zoomFactor !== 1) queueSet({ zoom: zoomValue() });
+  // The session's state with this volume: the open applied a preset
+  // (docs/protocol.md, `open`) that replaces this client's edits; after a
+  // reconnect the re-open's edits follow it and the model already has them.
+  if (msg.state && !reopening) {
+    model.dirty.clear();
+    onState(msg.state);
+  }
+  reopening = false;
 }
 
 function onState(msg) {
   if (msg.handlers) model.handlers = { ...msg.handlers };
   if (msg.params) model.params = { ...msg.params };
   if (msg.engine) model.engine = msg.engine;
+  if ('preset' in msg) { model.preset = msg.preset; showPreset(msg.preset); }
   // The camera from the server, unless a drag is changing it right now.
   if (!viewer.dragging) {
     if (Array.isArray(msg.pan)) model.pan = msg.pan.slice();
@@ -477,7 +546,9 @@ const RESYNC = new Set(['bad_param', 'bad_field', 'too_large', 'forbidden']);
 function onError(msg) {
   debug.errors.push(msg);
   if (msg.code === 'no_volume' && !volumeOpen) return; // a set before the first open
-  if (msg.code === 'upload' || (msg.code === 'bad_volume' && reader.upload) || (msg.code === 'too_large' && reader.upload)) {
+  // An error about the upload (by its id, or its kind) ends it: the next
+  // file can go.
+  if (reader.upload && (msg.code === 'upload' || msg.id === reader.upload.id || msg.code === 'bad_volume' || msg.code === 'too_large')) {
     reader.fail(msg.message || msg.code);
     return;
   }
@@ -486,6 +557,7 @@ function onError(msg) {
     return;
   }
   if (msg.code === 'not_found' || msg.code === 'bad_volume') {
+    reopening = false;
     if (!volumeOpen) $('#viewer-busy').hidden = true;
     model.volume = volumeOpen ? model.volume : null;
   }
@@ -497,7 +569,18 @@ function onError(msg) {
 
 // ---- frames ----------------------------------------------------------------
 let shownSeq = -1;
+let ackedSeq = 0;
 let saveWaiter = null;
+
+// Flow control (docs/protocol.md): each frame is acknowledged once it is
+// decoded (or failed to decode), so the server keeps only a few frames on
+// their way and renders the latest state when one arrives.  Acks are
+// cumulative: one for a newer frame covers an older one decoded later.
+function ackFrame(seq) {
+  if (!hello?.flow?.ack || !Number.isFinite(seq) || seq <= ackedSeq) return;
+  ackedSeq = seq;
+  if (conn.send({ type: 'ack', seq }) !== null) debug.acks++;
+}
 
 conn.on('frame', async ({ header, image }) => {
   debug.frames++;
@@ -515,12 +598,17 @@ conn.on('frame', async ({ header, image }) => {
   try {
     bitmap = await createImageBitmap(new Blob([image], { type }), { colorSpaceConversion: 'none', premultiplyAlpha: 'none' });
   } catch (e) {
+    ackFrame(header.seq);
     toast(`a frame could not be decoded (${type}, ${image.length} bytes)`);
     return;
   }
+  ackFrame(header.seq);
   if (seq < shownSeq) { bitmap.close(); return; }
   shownSeq = seq;
-  viewer.show(bitmap);
+  // A frame the server made smaller for the link (header.scale < 1) fills
+  // the canvas it was asked for.
+  const [sw, sh] = Array.isArray(header.size) ? header.size : [];
+  viewer.show(bitmap, header.scale < 1 && sw === viewer.size[0] && sh === viewer.size[1]);
   debug.lastHeader = header;
   if (header.quality === 'still') debug.stills++;
   else debug.interactive++;
@@ -530,7 +618,13 @@ conn.on('frame', async ({ header, image }) => {
   const t0 = sentAt.get(header.id);
   const ms = header.timings?.frame_ms;
   $('#frame-time').value = `${Number.isFinite(ms) ? `${ms.toFixed(1)} ms render` : '–'}${t0 ? ` · ${(performance.now() - t0).toFixed(0)} ms round trip` : ''}`;
-  $('#frame-quality').value = `${header.quality || ''} ${header.width}×${header.height} ${header.format || ''}`;
+  const fq = $('#frame-quality');
+  fq.value = `${header.quality || ''} ${header.width}×${header.height} ${header.format || ''}`;
+  // made smaller or coarser for a slow link (docs/protocol.md, "Flow
+  // control"): said in the tooltip, so that the status line keeps its length
+  fq.title = header.link > 0
+    ? `rendered at ${header.scale} of the size asked for (${header.size?.join('×')}), JPEG quality ${header.jpeg_quality}, to keep the frame rate on this link`
+    : 'the last frame: quality, size in pixels, format';
   showLevel(header);
 });
 
@@ -588,6 +682,19 @@ function nextMode() {
   options.cb.onHandler('integrate', next);
   toast(`mode: ${next}`, { kind: 'info', timeout: 1500 });
 }
+
+// Undo and redo of the transfer function (and its window): Ctrl+Z,
+// Ctrl+Shift+Z, Ctrl+Y (Cmd on a Mac), except in a text field outside the
+// editor, which keeps its own.
+document.addEventListener('keydown', (e) => {
+  if (!(e.ctrlKey || e.metaKey) || e.altKey || help.open) return;
+  const k = e.key.toLowerCase();
+  const undo = k === 'z' && !e.shiftKey, redo = (k === 'z' && e.shiftKey) || k === 'y';
+  if (!undo && !redo) return;
+  if (isTextField(e.target) && !e.target.closest('#tf-panel')) return;
+  e.preventDefault();
+  if (undo) tf.undo(); else tf.redo();
+});
 
 document.addEventListener('keydown', (e) => {
   if (e.ctrlKey || e.metaKey || e.altKey) return;

@@ -30,6 +30,7 @@ int sc_session_init(session *s)
     s->still_ms = s->srv->opt.still_ms;
     s->jpeg_quality = 85;
     s->frame_budget_ms = s->srv->opt.frame_budget_ms;
+    sc_srv_flow_init(s);
     return 0;
 }
 
@@ -133,10 +134,11 @@ static json_t *state_json(session *s)
 {
     json_t *handlers = sc_srv_handlers_json(s->pipe);
     json_t *params = sc_srv_params_json(s->pipe, 0);
-    return json_pack("{s:s, s:o?, s:[f,f,f], s:[f,f], s:o, s:[i,i], s:s, s:o, s:o, "
+    return json_pack("{s:s, s:o?, s:o?, s:[f,f,f], s:[f,f], s:o, s:[i,i], s:s, s:o, s:o, "
                      "s:b, s:i, s:i, s:i}",
                      "type", "state",
                      "volume", s->vol_name ? json_string(s->vol_name) : json_null(),
+                     "preset", s->preset ? json_string(s->preset) : json_null(),
                      "view", s->ro.view.az, s->ro.view.el, s->ro.view.roll,
                      "pan", s->ro.view.pan[0], s->ro.view.pan[1],
                      "zoom", s->ro.zoom > 0 ? json_real(s->ro.zoom) : json_null(),
@@ -159,6 +161,7 @@ static int engine_allowed(const sc_server *srv, sc_engine e)
 json_t *sc_srv_hello_fixed(sc_context *ctx, sc_server *srv)
 {
     json_t *engines = json_array(), *presets = json_array(), *demos = json_array();
+    json_t *looks = json_array();   /* the rendering presets */
     json_t *handlers = NULL, *o;
     char *text = NULL;
     if (!sc_handlers_json(ctx, &text))
@@ -175,15 +178,22 @@ json_t *sc_srv_hello_fixed(sc_context *ctx, sc_server *srv)
         free(text);
         json_array_append_new(presets, pv ? pv : json_string(*p));
     }
+    for (const sc_preset *p = sc_presets(); p->name; p++)
+        json_array_append_new(looks, json_pack("{s:s, s:s, s:s, s:s, s:s, s:s}",
+                                               "name", p->name, "label", p->label,
+                                               "help", p->help, "modality", p->modality,
+                                               "mode", p->mode, "shade", p->shade));
     for (const char *const *p = sc_phantom_names(); *p; p++) {
         char d[128];
         snprintf(d, sizeof d, "demo:%s", *p);
         json_array_append_new(demos, json_string(d));
     }
-    o = handlers ? json_pack("{s:o, s:o, s:o, s:o}", "engines", engines, "handlers", handlers,
-                             "presets", presets, "demos", demos)
+    o = handlers ? json_pack("{s:o, s:o, s:o, s:o, s:o}", "engines", engines,
+                             "handlers", handlers, "presets", presets,
+                             "render_presets", looks, "demos", demos)
                  : NULL;
     if (!o) {
+        json_decref(looks);
         json_decref(engines);
         json_decref(presets);
         json_decref(demos);
@@ -199,7 +209,7 @@ json_t *sc_session_hello(session *s)
     json_t *state = state_json(s), *o;
     json_object_del(state, "type");
     o = json_pack("{s:s, s:i, s:s, s:i, s:s, s:o, "
-                  "s:{s:I, s:I, s:I, s:I, s:i, s:i}, s:o}",
+                  "s:{s:I, s:I, s:I, s:I, s:i, s:i}, s:o, s:o}",
                   "type", "hello", "protocol", SC_PROTOCOL_VERSION,
                   "server", "shearcast " SC_VERSION, "session", s->id,
                   "engine", sc_engine_name(s->ro.engine),
@@ -209,7 +219,7 @@ json_t *sc_session_hello(session *s)
                   "max_upload", (json_int_t)srv->opt.max_upload,
                   "max_volume", (json_int_t)srv->opt.max_volume,
                   "max_image", SC_SERVER_MAX_IMAGE, "still_ms", srv->opt.still_ms,
-                  "state", state);
+                  "flow", sc_srv_flow_hello(srv), "state", state);
     /* the parts that never change: shared, read only */
     if (o)
         json_object_update(o, srv->hello_fixed);
@@ -278,13 +288,39 @@ void sc_session_cancel_upload(session *s)
     s->up_msg = NULL;
 }
 
+/* The member preset of open and upload: absent or "auto" (the preset
+ * suited to the data), a preset's name, "defaults" (every handler and
+ * parameter at its default: shearcast render's pipeline) or null (keep
+ * the session's pipeline).  0 ok, -1 after the error. */
+static int check_open_preset(session *s, json_t *msg, json_t *id)
+{
+    json_t *v = json_object_get(msg, "preset");
+    const char *type = json_string_value(json_object_get(msg, "type"));
+    sc_context ctx = {0};
+    const sc_preset *pr;
+    if (!v || json_is_null(v))
+        return 0;
+    if (!json_is_string(v)) {
+        sc_srv_send_error(s, "bad_field", id, "%s: 'preset' must be a preset's "
+                          "name, \"auto\", \"defaults\" or null", type);
+        return -1;
+    }
+    if (strcmp(json_string_value(v), "auto") && strcmp(json_string_value(v), "defaults") &&
+        sc_preset_lookup(&ctx, json_string_value(v), &pr)) {
+        sc_srv_send_error(s, "bad_param", id, "%s: preset: %s", type, ctx.msg);
+        return -1;
+    }
+    return 0;
+}
+
 static void on_open(session *s, json_t *msg, json_t *id)
 {
     sc_context ctx = {0};
     char path[4096];
     const char *name, *raw;
     job *j;
-    if (opt_string(s, msg, id, "name", &name) || opt_string(s, msg, id, "raw", &raw))
+    if (opt_string(s, msg, id, "name", &name) || opt_string(s, msg, id, "raw", &raw) ||
+        check_open_preset(s, msg, id))
         return;
     if (!name) {
         sc_srv_send_error(s, "bad_field", id, "open: 'name' is required");
@@ -314,7 +350,8 @@ static void on_upload(session *s, json_t *msg, json_t *id)
     json_t *bytes = json_object_get(msg, "bytes");
     char path[4200];
     int fd;
-    if (opt_string(s, msg, id, "name", &name) || opt_string(s, msg, id, "raw", &raw))
+    if (opt_string(s, msg, id, "name", &name) || opt_string(s, msg, id, "raw", &raw) ||
+        check_open_preset(s, msg, id))
         return;
     if (s->up_fp) {
         sc_srv_send_error(s, "upload", id, "an upload is already in progress "
@@ -450,6 +487,10 @@ void sc_session_text(session *s, const char *text, size_t len)
         goto out;
     }
     type = json_string_value(t);
+    if (!strcmp(type, "ack")) {   /* no job: never refused for a backlog */
+        sc_srv_on_ack(s, msg, id);
+        goto out;
+    }
     if (pending_jobs(s) >= MAX_PENDING_JOBS) {
         sc_srv_send_error(s, "too_large", id, "more than %d requests pending: "
                           "%s dropped", MAX_PENDING_JOBS, type);
@@ -505,7 +546,7 @@ void sc_session_text(session *s, const char *text, size_t len)
     } else {
         sc_srv_send_error(s, "unknown_type", id, "unknown message type '%.64s' "
                           "(valid: open, upload, cancel, set, render, "
-                          "histogram, list, get, ping)", type);
+                          "histogram, list, get, ping, ack)", type);
     }
 out:
     json_decref(msg);
@@ -570,6 +611,36 @@ static void send_histogram(session *s, json_t *id, int bins)
                                   "min", vol->vmin, "max", vol->vmax,
                                   "counts", arr, "total", (json_int_t)total,
                                   "id", id));
+}
+
+/* The preset an opened volume gets (check_open_preset's member), applied
+ * and committed; the volume message then carries the state. */
+static void open_preset(session *s, job *j, json_t *id)
+{
+    sc_context ctx = {0};
+    json_t *v = j->msg ? json_object_get(j->msg, "preset") : NULL;
+    const char *name = v ? json_string_value(v) : "auto";
+    if (!name)   /* null: the session's pipeline as it is */
+        return;
+    if (!strcmp(name, "defaults")) {
+        sc_pipeline *fresh = NULL;
+        if (sc_pipeline_create(&ctx, &fresh) || sc_pipeline_copy(&ctx, s->pipe, fresh))
+            sc_srv_send_error(s, "internal", id, "preset defaults: %s", ctx.msg);
+        else
+            s->preset = NULL;
+        sc_pipeline_destroy(&fresh);
+        return;
+    }
+    if (!strcmp(name, "auto"))
+        name = sc_preset_for_volume(s->vol->vol);
+    if (sc_pipeline_apply_preset(&ctx, s->pipe, name, s->vol->vol) ||
+        sc_pipeline_commit(&ctx, s->pipe)) {
+        sc_pipeline_discard(s->pipe);
+        sc_srv_send_error(s, "bad_param", id, "preset %s: %s", name, ctx.msg);
+        return;
+    }
+    s->preset = sc_preset_find(name)->name;
+    s->state_seq++;
 }
 
 /* Opens (or shares) the volume of an OPEN or UPLOADED job. */
@@ -658,6 +729,7 @@ static int open_volume(session *s, job *j)
     memset(s->lod_ms, 0, sizeof s->lod_ms);
     free(s->vol_name);
     s->vol_name = sc_strdup(j->name);
+    open_preset(s, j, id);
     if (sc_volume_info_json(&ctx, v->vol, j->name, &text) ||
         !(info = json_loads(text, 0, NULL))) {
         if (!ctx.code)
@@ -666,8 +738,13 @@ static int open_volume(session *s, job *j)
     } else {
         free(text);
     }
-    sc_srv_send_json(s, json_pack("{s:s, s:s, s:o, s:O?}", "type", "volume",
-                                  "name", j->name, "info", info, "id", id));
+    {
+        json_t *state = state_json(s);
+        json_object_del(state, "type");
+        sc_srv_send_json(s, json_pack("{s:s, s:s, s:o, s:o?, s:O?}", "type", "volume",
+                                      "name", j->name, "info", info, "state", state,
+                                      "id", id));
+    }
     if (v->vol->data)   /* MPI, read by offset: only when asked (an error) */
         send_histogram(s, NULL, 256);
     return 1;
@@ -754,10 +831,20 @@ static void render_frame(session *s, int quality, double wait_ms)
     json_t *hdr, *handlers, *times = json_object();
     const sc_volume *coarse = NULL;
     char *htext;
-    int rc, level = 0, warm;
+    int rc, level = 0, warm, link = 0, jpeg_q = s->jpeg_quality;
     double frame_ms;
 
     ro.timings = 1;
+    if (quality == FRAME_INTERACTIVE) {
+        /* the link's level: image scale and JPEG quality (flow.c) */
+        pthread_mutex_lock(&s->srv->lock);
+        link = s->link.level = sc_srv_link_choose(&s->link, ro.width, ro.height,
+                                                  sc_srv_max_in_flight(s->srv),
+                                                  SC_FLOW_TARGET_FPS, s->render_s,
+                                                  s->link.level);
+        pthread_mutex_unlock(&s->srv->lock);
+        sc_srv_link_apply(link, &ro, &jpeg_q);
+    }
     /* interactive frames under a budget choose their level; under MPI the
      * ranks hold the volume, not its copies: no levels */
     const int adaptive = quality == FRAME_INTERACTIVE && s->frame_budget_ms > 0 &&
@@ -791,8 +878,12 @@ static void render_frame(session *s, int quality, double wait_ms)
                      : sc_render(&ctx, s->vol->vol, s->pipe, &ro, &s->img, &st);
     if (!rc)
         s->lod_warm |= 1u << level;
-    if (quality == FRAME_STILL)   /* a drag ended: the next one measures afresh */
+    if (quality == FRAME_STILL) {   /* a drag ended: the next one measures afresh */
         memset(s->lod_ms, 0, sizeof s->lod_ms);
+        pthread_mutex_lock(&s->srv->lock);
+        sc_srv_link_forget(&s->link);
+        pthread_mutex_unlock(&s->srv->lock);
+    }
     if (quality == FRAME_INTERACTIVE) {
         sc_pipeline_select(NULL, s->pipe, SC_RESAMPLE, keep[SC_RESAMPLE]);
         sc_pipeline_select(NULL, s->pipe, SC_WARP, keep[SC_WARP]);
@@ -806,7 +897,7 @@ static void render_frame(session *s, int quality, double wait_ms)
     }
     t0 = sc_now_ns();
     rc = quality == FRAME_STILL ? sc_png_encode(&ctx, s->img, &img, &len)
-                                : sc_jpeg_encode(&ctx, s->img, s->jpeg_quality, &img, &len);
+                                : sc_jpeg_encode(&ctx, s->img, jpeg_q, &img, &len);
     if (rc) {
         json_decref(handlers);
         json_decref(times);
@@ -814,6 +905,8 @@ static void render_frame(session *s, int quality, double wait_ms)
         return;
     }
     frame_ms = st.frame_ms + (double)(sc_now_ns() - t0) / 1e6;
+    if (quality == FRAME_INTERACTIVE)
+        s->render_s = frame_ms / 1e3;
     if (adaptive)
         s->lod = sc_srv_lod_next(level, warm, frame_ms, s->frame_budget_ms, s->lod_ms);
     for (int i = 0; i < SC_STAGE_COUNT; i++) {
@@ -823,12 +916,16 @@ static void render_frame(session *s, int quality, double wait_ms)
         json_object_set_new(times, k, json_real(st.stage_ms[i]));
     }
     s->seq++;
-    hdr = json_pack("{s:s, s:I, s:s, s:s, s:i, s:i, s:i, s:O?, s:I, s:[f,f,f], s:[f,f], "
+    hdr = json_pack("{s:s, s:I, s:s, s:s, s:i, s:i, s:f, s:o, s:[i,i], s:i, s:i, s:O?, "
+                    "s:I, s:[f,f,f], s:[f,f], "
                     "s:f, s:f, s:s, s:o, s:{s:f, s:f, s:f, s:o, s:f, s:f, s:I}}",
                     "type", "frame", "seq", (json_int_t)s->seq,
                     "format", quality == FRAME_STILL ? "png" : "jpeg",
                     "quality", quality == FRAME_STILL ? "still" : "interactive",
-                    "lod", level,
+                    "lod", level, "link", link,
+                    "scale", sc_srv_link_levels[link].scale,
+                    "jpeg_quality", quality == FRAME_STILL ? json_null() : json_integer(jpeg_q),
+                    "size", s->ro.width, s->ro.height,
                     "width", ro.width, "height", ro.height, "id", s->last_id,
                     "state", (json_int_t)s->state_seq,
                     "view", ro.view.az, ro.view.el, ro.view.roll,
@@ -854,6 +951,10 @@ static void render_frame(session *s, int quality, double wait_ms)
             put_u32le(p + 4, (uint32_t)hl);
             memcpy(p + 8, htext, hl);
             memcpy(p + 8 + hl, img, len);
+            m->seq = s->seq;
+            m->link = quality == FRAME_STILL ? -1 : link;
+            m->pixels = ro.width * ro.height;
+            m->image = len;
             sc_srv_queue_frame(s, m);
         }
     }
@@ -900,6 +1001,13 @@ void sc_session_process(session *s)
                 s->state_seq++;
                 json_decref(s->last_id);
                 s->last_id = json_incref(id);
+                if (json_object_get(j->msg, "preset")) {
+                    /* a preset changes much at once: tell the client what */
+                    json_t *o = state_json(s);
+                    if (o && id)
+                        json_object_set(o, "id", id);
+                    sc_srv_send_json(s, o);
+                }
             }
             break;
         case JOB_OPEN:
@@ -929,8 +1037,27 @@ void sc_session_process(session *s)
         }
         job_free(j);
     }
+    pthread_mutex_lock(&srv->lock);
     if (need == FRAME_NONE && still_due)
-        need = FRAME_STILL;
+        need = FRAME_STILL;   /* of the latest state: also for one held back */
+    else if (s->deferred > need)
+        need = s->deferred;
+    if (s->deferred && s->deferred_t && (!first || s->deferred_t < first))
+        first = s->deferred_t;   /* its wait_ms counts the wait for a slot */
+    s->deferred = FRAME_NONE;
+    s->deferred_t = 0;
+    if (need != FRAME_NONE && s->vol && sc_srv_flow_blocked(s)) {
+        /* every slot waits for an ack (flow.c): the ack that frees one
+         * brings the session back, and its frame is of the state then */
+        s->deferred = need;
+        s->deferred_t = first;
+        s->still_at = need == FRAME_INTERACTIVE
+                          ? sc_now_ns() + (uint64_t)s->still_ms * 1000000u : 0;
+        pthread_mutex_unlock(&srv->lock);
+        return;
+    }
+    s->rendering = need != FRAME_NONE && s->vol;
+    pthread_mutex_unlock(&srv->lock);
     if (need == FRAME_NONE)
         return;
     if (!s->vol) {
@@ -941,6 +1068,7 @@ void sc_session_process(session *s)
     }
     render_frame(s, need, first ? (double)(sc_now_ns() - first) / 1e6 : 0.0);
     pthread_mutex_lock(&srv->lock);
+    s->rendering = 0;
     s->still_at = need == FRAME_INTERACTIVE
                       ? sc_now_ns() + (uint64_t)s->still_ms * 1000000u : 0;
     pthread_mutex_unlock(&srv->lock);
