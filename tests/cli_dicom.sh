@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # DICOM series (GDCM): tests/dicom_series.py writes one anatomy as axial
 # LPS series (shuffled names and InstanceNumbers, reversed, rescaled,
-# uint8), a sagittal acquisition of it, compressed copies (gdcmconv: RLE,
+# uint8, uint16, int8), a sagittal acquisition of it, compressed copies (gdcmconv: RLE,
 # JPEG-LS, JPEG lossless), two series in one folder and hostile folders;
 # each series must give the slices of its NIfTI twin byte for byte.
 # Usage: cli_dicom.sh PATH/TO/shearcast.  Exit 0 pass, 1 fail, 77 skip
@@ -37,6 +37,14 @@ done
     pass "info rescale: slope 2, inter -1000" || fail "info rescale: scaling"
 "$SC" info "$D/unsigned8" | grep -qxF "type:        uint8" && pass "info uint8" ||
     fail "info unsigned8: type"
+"$SC" info "$D/unsigned16" | grep -qxF "type:        uint16" && pass "info uint16" ||
+    fail "info unsigned16: type"
+"$SC" info "$D/unsigned16" | grep -qxF "range:       39700 40345" && pass "info uint16: range" ||
+    fail "info unsigned16: range $("$SC" info "$D/unsigned16" | grep range)"
+"$SC" info "$D/signed8" | grep -qxF "type:        int8" && pass "info int8" ||
+    fail "info signed8: type"
+"$SC" info "$D/signed8" | grep -qxF "range:       -100 45" && pass "info int8: range" ||
+    fail "info signed8: range $("$SC" info "$D/signed8" | grep range)"
 "$SC" info "$D/sagittal" | grep -qxF "orientation: PIR" && pass "info sagittal: PIR" ||
     fail "info sagittal: orientation"
 # one file stands for its series
@@ -65,6 +73,8 @@ for pl in axial coronal sagittal; do
     same "$pl: reversed order = NIfTI twin" "$D/reversed" "$D/axial.nii" $W
     same "$pl: rescale slope = NIfTI twin" "$D/rescale" "$D/rescale.nii" $W
     same "$pl: uint8 = NIfTI twin" "$D/unsigned8" "$D/unsigned8.nii" $W
+    same "$pl: uint16 = NIfTI twin" "$D/unsigned16" "$D/unsigned16.nii" --plane $pl
+    same "$pl: int8 = NIfTI twin" "$D/signed8" "$D/signed8.nii" --plane $pl
     same "$pl: sagittal acquisition = axial" "$D/sagittal" "$D/unit" $W
     for c in rle jpegls jpeg; do
         same "$pl: $c = uncompressed" "$D/c-$c" "$D/axial" $W

@@ -12,6 +12,8 @@ One anatomy, nx*ny*nz int16 voxels each holding its own value, stored as:
   rescale/      stored (value + 1000) / 2 with RescaleSlope 2, intercept -1000;
                 rescale.nii the twin with scl_slope/inter
   unsigned8/    uint8 voxels (value mod 200), unsigned8.nii
+  unsigned16/   uint16 voxels (value + 40000), signed8/ int8 (value mod 200
+                - 100), and their NIfTI twins
   unit/         spacing 1 axial, and sagittal/ the same anatomy acquired
                 sagittally (IOP 0,1,0,0,0,-1, slices along x)
   two/          two series in one folder (descriptions "first", "second")
@@ -100,7 +102,8 @@ def series_of(out, name, vol, spacing, origin, iop=(1, 0, 0, 0, 1, 0), order=Non
 def nifti(path, vol, srow, slope=0.0, inter=0.0):
     """vol[k, j, i] as a NIfTI-1 (i fastest), sform srow (3x4, RAS)"""
     nz, ny, nx = vol.shape
-    code = {np.dtype(np.int16): (4, 16), np.dtype(np.uint8): (2, 8)}[vol.dtype]
+    code = {np.dtype(np.int16): (4, 16), np.dtype(np.uint8): (2, 8),
+            np.dtype(np.uint16): (512, 16), np.dtype(np.int8): (256, 8)}[vol.dtype]
     h = bytearray(352)
     struct.pack_into("<i", h, 0, 348)
     struct.pack_into("<8h", h, 40, 3, nx, ny, nz, 1, 1, 1, 1)
@@ -138,6 +141,13 @@ def main(out):
     u8 = (vol.astype(np.int32) % 200).astype(np.uint8)
     series_of(out, "unsigned8", u8, sp, org)
     nifti(os.path.join(out, "unsigned8.nii"), u8, lps_twin(sp, org))
+    # uint16 past int16's range, int8 with negative values
+    u16 = (vol.astype(np.int32) + 40000).astype(np.uint16)
+    series_of(out, "unsigned16", u16, sp, org)
+    nifti(os.path.join(out, "unsigned16.nii"), u16, lps_twin(sp, org))
+    s8 = (vol.astype(np.int32) % 200 - 100).astype(np.int8)
+    series_of(out, "signed8", s8, sp, org)
+    nifti(os.path.join(out, "signed8.nii"), s8, lps_twin(sp, org))
 
     # spacing 1: axial, and the same anatomy acquired sagittally: rows
     # along +y (posterior), columns along -z (superior first), so the
