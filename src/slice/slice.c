@@ -190,9 +190,11 @@ int sc_slice_image(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
         ca = col[a] != 0.0 ? a : ca;
         ra = row[a] != 0.0 ? a : ra;
     }
-    /* one pixel per finest spacing, the last one reaching the box's edge */
+    /* one pixel per finest spacing, the last one reaching the box's edge
+     * (a thousandth of a pixel over is the float32 of a NIfTI header: 25
+     * voxels of 1.2 mm are 30.0000012 mm there, 30 in DICOM or NRRD) */
     const double wmm = hi[ca] - lo[ca], hmm = hi[ra] - lo[ra];
-    const double fw = ceil(wmm / h - 1e-6), fh = ceil(hmm / h - 1e-6);
+    const double fw = ceil(wmm / h - 1e-3), fh = ceil(hmm / h - 1e-3);
     if (!(fw <= SC_MAX_IMAGE && fh <= SC_MAX_IMAGE))
         return sc_error(ctx, SC_ELIMIT, "slice: %.0fx%.0f pixels (%g mm by %g mm at "
                         "%g mm a pixel), expected at most %d a side", fw, fh, wmm, hmm,
