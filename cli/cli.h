@@ -89,5 +89,9 @@ void cli_frame_free(cli_frame *f);
  * selections, --tf, --window, --gain, then every --set, so an explicit
  * --set wins.  The error names the option. */
 int cli_frame_pipeline(sc_context *ctx, sc_pipeline *p, const cli_frame *f);
+/* With the labels classifier and no labels.table: the table beside the
+ * volume file (sc_labels_beside: mricron's aal.nii.gz and aal.nii.txt),
+ * set and committed; nothing otherwise. */
+int cli_labels_beside(sc_context *ctx, sc_pipeline *p, const char *volume_path);
 
 #endif

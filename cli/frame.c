@@ -195,3 +195,18 @@ int cli_frame_pipeline(sc_context *ctx, sc_pipeline *p, const cli_frame *f)
             return sc_error_prefix(ctx, "--set");
     return SC_OK;
 }
+
+int cli_labels_beside(sc_context *ctx, sc_pipeline *p, const char *volume_path)
+{
+    sc_handler *h = sc_pipeline_active(p, SC_CLASSIFY);
+    char table[4096], path[4096];
+    const sc_param *q = h ? sc_param_find(h->cls->params, "table") : NULL;
+    if (!h || strcmp(h->cls->name, "labels") || !q)
+        return SC_OK;
+    sc_param_format(q, h->priv, table, sizeof table);
+    if (table[0] || !volume_path || !sc_labels_beside(volume_path, path, sizeof path))
+        return SC_OK;
+    if (sc_pipeline_set(ctx, p, "labels.table", path) || sc_pipeline_commit(ctx, p))
+        return sc_error_prefix(ctx, "--tf labels");
+    return SC_OK;
+}

@@ -261,6 +261,8 @@ int cli_render(int argc, char **argv)
     if (a.preset && sc_preset_find(a.preset)->window_kind == SC_PRESET_WINDOW_PERCENTILE &&
         render_pipeline(&ctx, p, &a, vol))
         goto report;
+    if (cli_labels_beside(&ctx, p, a.in.value))
+        goto report;
 
     if (samples_alloc(&m, repeat)) {
         status = CLI_FAIL;

@@ -83,7 +83,7 @@ int cli_slice(int argc, char **argv)
         (a.tf && sc_pipeline_apply_tf(&ctx, p, a.tf) && sc_error_prefix(&ctx, "--tf")) ||
         (!isnan(a.window[0]) && sc_pipeline_set_window(&ctx, p, a.window[0], a.window[1]) &&
          sc_error_prefix(&ctx, "--window")) ||
-        sc_pipeline_commit(&ctx, p) ||
+        sc_pipeline_commit(&ctx, p) || cli_labels_beside(&ctx, p, a.in.value) ||
         sc_volume_load(&ctx, a.in.value, &a.lopt, &vol) ||
         sc_slice_image(&ctx, vol, p, &so, &img) || sc_png_write(&ctx, a.out, img))
         st = cli_report(&ctx);

@@ -309,6 +309,8 @@ static void make_data(void)
     put_text("sub/ramp.NHDR",
              "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 20 18 16\nencoding: raw\n"
              "data file: ramp.raw\n");
+    /* a label table beside the ramp (FreeSurfer's form): in the open reply */
+    put_text("sub/ramp.txt", "# names\n1 One 255 0 0\n7 Seventh 0 255 0\n");
     /* a header line that overflowed teem's message buffer (a crash) */
     snprintf(p, sizeof p, "%s/longline.nrrd", g_data);
     f = fopen(p, "wb");
@@ -450,6 +452,16 @@ static void check_open_and_frame(running *r)
     TU_CHECK(v && json_integer_value(json_object_get(v, "id")) == 1, "volume id");
     TU_CHECK(v && json_integer_value(json_array_get(json_object_get(
                       json_object_get(v, "info"), "dims"), 1)) == 18, "dims");
+    {
+        /* the table beside it, for the browser's hover readout */
+        json_t *labels = json_object_get(v, "labels"), *l1 = json_array_get(labels, 1);
+        TU_CHECK(json_array_size(labels) == 2 &&
+                     json_integer_value(json_object_get(l1, "value")) == 7 &&
+                     !strcmp(json_string_value(json_object_get(l1, "name")), "Seventh") &&
+                     json_integer_value(json_array_get(json_object_get(l1, "rgb"), 1)) == 255,
+                 "labels of sub/ramp.raw from sub/ramp.txt: %s",
+                 labels ? json_dumps(labels, JSON_COMPACT) : "none");
+    }
     json_decref(v);
     hist = expect(c, "histogram");
     if (hist) {

@@ -234,7 +234,11 @@ typedef struct sc_handler_class {
 
 enum {
     SC_HANDLER_NEEDS_RGBA = 1u << 0,     /* integrate: uses classify's RGBA */
-    SC_HANDLER_NEEDS_GRADIENT = 1u << 1  /* shade: uses gradients */
+    SC_HANDLER_NEEDS_GRADIENT = 1u << 1, /* shade: uses gradients */
+    SC_HANDLER_CATEGORICAL = 1u << 2     /* classify: the values are labels, not
+                                            quantities: the engines resample
+                                            nearest (and warp nearest in the grey
+                                            modes), whatever resample is chosen */
 };
 
 /* An instance.  The framework owns it; handlers see priv and stats. */

@@ -31,9 +31,12 @@ enum {
                                     from the data", e.g. the window */
     SC_PARAM_ADVANCED = 1u << 2, /* for experts: hidden from short listings,
                                     folded away in the browser's Options */
-    SC_PARAM_FILE = 1u << 3      /* STRING: a value ending in ".json" names a
+    SC_PARAM_FILE = 1u << 3,     /* STRING: a value ending in ".json" names a
                                     file the handler reads (the server refuses
                                     those; inline JSON text is fine) */
+    SC_PARAM_PATH = 1u << 4      /* STRING: a value without a newline names a
+                                    file the handler reads (the server refuses
+                                    those; text of several lines is fine) */
 };
 
 typedef struct sc_enum_item {

@@ -17,5 +17,6 @@
 #include "preset.h"
 #include "io.h"
 #include "slice.h"
+#include "labels.h"
 
 #endif

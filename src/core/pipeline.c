@@ -293,6 +293,11 @@ int sc_pipeline_set(sc_context *ctx, sc_pipeline *p, const char *key,
                         "%s.%s: '%s' names a file, and this renderer reads "
                         "no files named by parameters (send the preset's "
                         "JSON text instead)", owner, param->name, text);
+    if (p->no_files && (param->flags & SC_PARAM_PATH) && text[0] && !strchr(text, '\n'))
+        return sc_error(ctx, SC_EINVAL,
+                        "%s.%s: '%s' names a file, and this renderer reads "
+                        "no files named by parameters (send the table's text "
+                        "instead)", owner, param->name, text);
     if (!in->pending) {
         int rc;
         in->pending = sc_calloc(1, in->h.cls->priv_size);
@@ -532,6 +537,16 @@ int sc_pipeline_apply_tf(sc_context *ctx, sc_pipeline *p, const char *spec)
             sc_pipeline_set(ctx, p, "ramp.t0", buf[0]) ||
             sc_pipeline_set(ctx, p, "ramp.t1", buf[1]) ||
             sc_pipeline_set(ctx, p, "ramp.max_opacity", buf[2]))
+            return ctx ? ctx->code : SC_EINVAL;
+        return SC_OK;
+    }
+    /* labels, labels:TABLE, or a table file by its extension */
+    size_t n = strlen(spec);
+    if (!strcmp(spec, "labels") || !strncmp(spec, "labels:", 7) ||
+        (n > 4 && (!strcmp(spec + n - 4, ".lut") || !strcmp(spec + n - 4, ".txt")))) {
+        const char *table = !strncmp(spec, "labels", 6) ? (spec[6] ? spec + 7 : NULL) : spec;
+        if (sc_pipeline_select(ctx, p, SC_CLASSIFY, "labels") ||
+            (table && sc_pipeline_set(ctx, p, "labels.table", table)))
             return ctx ? ctx->code : SC_EINVAL;
         return SC_OK;
     }

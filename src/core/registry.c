@@ -5,7 +5,7 @@
 
 extern const sc_handler_class sc_resample_nearest, sc_resample_bilinear;
 extern const sc_handler_class sc_classify_window, sc_classify_ramp,
-    sc_classify_lut;
+    sc_classify_lut, sc_classify_labels;
 extern const sc_handler_class sc_shade_none, sc_shade_phong;
 extern const sc_handler_class sc_integrate_xray, sc_integrate_mip,
     sc_integrate_ea, sc_integrate_minip, sc_integrate_average;
@@ -15,6 +15,7 @@ extern const sc_handler_class sc_warp_nearest, sc_warp_bilinear;
 static const sc_handler_class *const registry[] = {
     &sc_resample_bilinear, &sc_resample_nearest,
     &sc_classify_window,   &sc_classify_ramp,    &sc_classify_lut,
+    &sc_classify_labels,
     &sc_shade_none,        &sc_shade_phong,
     &sc_integrate_mip,     &sc_integrate_xray,   &sc_integrate_ea,
     &sc_integrate_minip,   &sc_integrate_average,

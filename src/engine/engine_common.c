@@ -72,6 +72,16 @@ int sc_engine_prepare(sc_context *ctx, sc_pipeline *p, const sc_volume *vol,
     int64_t so[3] = {1, vol->dim[0], vol->dim[0] * vol->dim[1]};
     for (int s = 0; s < SC_STAGE_COUNT; s++)
         h[s] = sc_pipeline_active(p, (sc_stage)s);
+    if (h[SC_CLASSIFY]->cls->flags & SC_HANDLER_CATEGORICAL) {
+        /* a label map: interpolated labels are labels that are not there;
+         * the grey modes colour the warped t, so they warp nearest too */
+        sc_handler *rn = sc_pipeline_handler(p, SC_RESAMPLE, "nearest");
+        sc_handler *wn = sc_pipeline_handler(p, SC_WARP, "nearest");
+        if (rn)
+            h[SC_RESAMPLE] = rn;
+        if (wn && !(h[SC_INTEGRATE]->cls->flags & SC_HANDLER_NEEDS_RGBA))
+            h[SC_WARP] = wn;
+    }
     if (!h[SC_RESAMPLE]->cls->resample || !h[SC_CLASSIFY]->cls->classify ||
         !h[SC_INTEGRATE]->cls->integrate || !h[SC_INTEGRATE]->cls->finish ||
         !h[SC_WARP]->cls->warp)

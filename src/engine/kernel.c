@@ -129,12 +129,15 @@ int sc_kernel_wants_gradients(sc_handler *const h[SC_STAGE_COUNT], int need_grad
            h[SC_SHADE]->cls->fused == SC_FUSED_PHONG && h[SC_SHADE]->cls->fused_params;
 }
 
-/* Whether the integrator asks for pre-integrated ea (sc_fused_ea). */
+/* Whether the integrator asks for pre-integrated ea (sc_fused_ea); never
+ * for a label map, where a segment from one label to another passes no
+ * labels in between. */
 static int kernel_preintegrated(sc_handler *const h[SC_STAGE_COUNT])
 {
     const sc_handler *in = h[SC_INTEGRATE];
     sc_fused_params fp;
-    if (in->cls->fused != SC_FUSED_EA || !in->cls->fused_params)
+    if (in->cls->fused != SC_FUSED_EA || !in->cls->fused_params ||
+        (h[SC_CLASSIFY]->cls->flags & SC_HANDLER_CATEGORICAL))
         return 0;
     memset(&fp, 0, sizeof fp);
     in->cls->fused_params(in, &fp);
