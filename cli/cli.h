@@ -11,6 +11,7 @@ enum { CLI_OK = 0, CLI_FAIL = 1, CLI_BAD = 2 };
 /* Subcommands: argv[0] is the subcommand name. */
 int cli_render(int argc, char **argv);
 int cli_info(int argc, char **argv);
+int cli_slice(int argc, char **argv);
 int cli_handlers(int argc, char **argv);
 int cli_demo(int argc, char **argv);
 int cli_bench(int argc, char **argv);
@@ -56,7 +57,7 @@ typedef struct cli_operand {
 int cli_one_operand(sc_context *ctx, void *user, const char *arg);
 
 /* The options of every subcommand that loads a volume, into an
- * sc_load_options: --raw, --raw-offset, --max-memory, --volume. */
+ * sc_load_options: --raw, --raw-offset, --max-memory, --volume, --series. */
 extern const sc_option cli_load_options[];
 #define CLI_LOAD_GROUP(opts) {"volume options:", cli_load_options, (opts)}
 
@@ -88,5 +89,9 @@ void cli_frame_free(cli_frame *f);
  * selections, --tf, --window, --gain, then every --set, so an explicit
  * --set wins.  The error names the option. */
 int cli_frame_pipeline(sc_context *ctx, sc_pipeline *p, const cli_frame *f);
+/* With the labels classifier and no labels.table: the table beside the
+ * volume file (sc_labels_beside: mricron's aal.nii.gz and aal.nii.txt),
+ * set and committed; nothing otherwise. */
+int cli_labels_beside(sc_context *ctx, sc_pipeline *p, const char *volume_path);
 
 #endif
