@@ -72,6 +72,8 @@ typedef struct cli_frame {
     const char *tf, *gain;     /* NULL: not given */
     const char *select[SC_STAGE_COUNT];   /* --mode, --resample, ... */
     sc_option_list sets;       /* --set H.P=V, in order */
+    const char *crop;          /* --crop (region.crop); NULL: not given */
+    sc_option_list clips;      /* --clip, each one plane (region.clip) */
     int composite;             /* --mpi-composite: sc_mpi_composite, -1: not given */
 } cli_frame;
 extern const sc_option cli_frame_options[];
@@ -84,6 +86,8 @@ extern const sc_option cli_composite_options[];
 void cli_print_engines(void);
 void cli_frame_init(cli_frame *f);
 void cli_frame_free(cli_frame *f);
+/* The --clip planes joined as region.clip takes them, checked (at most 6). */
+int cli_frame_clip_text(sc_context *ctx, const cli_frame *f, char *buf, size_t size);
 /* Applies the shorthands to a pipeline in the render command's order:
  * selections, --tf, --window, --gain, then every --set, so an explicit
  * --set wins.  The error names the option. */

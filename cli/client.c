@@ -324,6 +324,17 @@ static int client_set(sc_context *ctx, const cli_frame *f, json_t *set, json_t *
         if (f->select[staged[k]])
             json_object_set_new(handlers, sc_stage_name(staged[k]),
                                 json_string(f->select[staged[k]]));
+    if (f->crop)
+        json_object_set_new(params, "region.crop", json_string(f->crop));
+    if (f->clips.n) {
+        char clip[2048];
+        if (cli_frame_clip_text(ctx, f, clip, sizeof clip)) {
+            json_decref(handlers);
+            json_decref(params);
+            return ctx->code;
+        }
+        json_object_set_new(params, "region.clip", json_string(clip));
+    }
     for (int i = 0; i < f->sets.n; i++) {
         const char *v = f->sets.v[i], *eq = strchr(v, '=');
         char key[256];

@@ -20,6 +20,29 @@ static int view_list(sc_context *ctx, const sc_option *o, const char *label,
     return sc_option_append(ctx, o, label, text, field);
 }
 
+/* --crop and --clip: checked when given, as region.crop and one plane of
+ * region.clip (the count of planes when they are joined). */
+static int crop_option(sc_context *ctx, const sc_option *o, const char *label,
+                       const char *text, void *field)
+{
+    (void)o;
+    if (sc_region_parse_check(ctx, "crop", text))
+        return sc_error_prefix(ctx, label);
+    *(const char **)field = text;
+    return SC_OK;
+}
+
+static int clip_option(sc_context *ctx, const sc_option *o, const char *label,
+                       const char *text, void *field)
+{
+    if (strchr(text, ';'))
+        return sc_error(ctx, SC_EINVAL, "%s '%s': one plane NX,NY,NZ,D per --clip", label,
+                        text);
+    if (sc_region_parse_check(ctx, "clip", text))
+        return sc_error_prefix(ctx, label);
+    return sc_option_append(ctx, o, label, text, field);
+}
+
 static const sc_enum_item spaces[] = {
     {"patient", "the file's patient space (RAS millimetres)"},
     {"voxel", "voxel index space times the spacing"},
@@ -61,6 +84,12 @@ const sc_option cli_frame_options[] = {
       F(select[SC_SHADE])}, .metavar = "none|phong"},
     {{"classify", "classifier: window (default), ramp, lut", SC_PARAM_STRING,
       F(select[SC_CLASSIFY])}, .metavar = "C"},
+    {{"crop", "render only voxel index ranges I0..I1, J0..J1,\n"
+      "K0..K1 (inclusive; region.crop)", .offset = F(crop)},
+     .metavar = "I0,I1,J0,J1,K0,K1", .parse = crop_option},
+    {{"clip", "keep the points p (patient mm) with n.p <= D\n"
+      "(repeatable, up to 6 planes; region.clip)", .offset = F(clips)},
+     .metavar = "NX,NY,NZ,D", .parse = clip_option},
     {{"set", "set any handler parameter (repeatable; see\n"
       "shearcast handlers)", .offset = F(sets)}, .metavar = "H.P=V",
      .parse = sc_option_append},
@@ -176,6 +205,21 @@ void cli_frame_free(cli_frame *f)
 {
     sc_option_list_free(&f->views);
     sc_option_list_free(&f->sets);
+    sc_option_list_free(&f->clips);
+}
+
+int cli_frame_clip_text(sc_context *ctx, const cli_frame *f, char *buf, size_t size)
+{
+    size_t len = 0;
+    buf[0] = '\0';
+    for (int i = 0; i < f->clips.n; i++)
+        len += (size_t)snprintf(buf + len, len < size ? size - len : 0, "%s%s", i ? ";" : "",
+                                f->clips.v[i]);
+    if (len >= size)
+        return sc_error(ctx, SC_EINVAL, "--clip: the planes are too long");
+    if (sc_region_parse_check(ctx, "clip", buf))
+        return sc_error_prefix(ctx, "--clip");
+    return SC_OK;
 }
 
 int cli_frame_pipeline(sc_context *ctx, sc_pipeline *p, const cli_frame *f)
@@ -190,6 +234,14 @@ int cli_frame_pipeline(sc_context *ctx, sc_pipeline *p, const cli_frame *f)
         return sc_error_prefix(ctx, "--window");
     if (f->gain && sc_pipeline_set(ctx, p, "xray.gain", f->gain))
         return sc_error_prefix(ctx, "--gain");
+    if (f->crop && sc_pipeline_set(ctx, p, "region.crop", f->crop))
+        return sc_error_prefix(ctx, "--crop");
+    if (f->clips.n) {
+        char clip[2048];
+        if (cli_frame_clip_text(ctx, f, clip, sizeof clip) ||
+            sc_pipeline_set(ctx, p, "region.clip", clip))
+            return ctx->code;
+    }
     for (int i = 0; i < f->sets.n; i++)
         if (sc_pipeline_set_arg(ctx, p, f->sets.v[i]))
             return sc_error_prefix(ctx, "--set");

@@ -78,6 +78,14 @@ static void print_markdown(void)
             print_param_table((*c)->params);
         }
     }
+    {
+        const sc_handler_class *c = sc_pipeline_region_class();
+        printf("\n## region\n\n"
+               "The pipeline's own parameters, of no stage: `--set region.PARAM=VALUE`, "
+               "`--crop`, `--clip` (docs/rendering.md, \"Crop and clip\").\n");
+        printf("\n### `%s`\n\n%s.\n", c->name, c->help);
+        print_param_table(c->params);
+    }
     printf("\n## engines\n\n"
            "`--engine NAME`; the options each engine reads besides the common ones are its "
            "parameter table (`--threads`, `--generic`, `--ray-step`).\n");
@@ -140,6 +148,12 @@ int cli_handlers(int argc, char **argv)
             for (const sc_param *p = (*c)->params; p && p->name; p++)
                 print_param(p);
         }
+    }
+    {
+        const sc_handler_class *c = sc_pipeline_region_class();
+        printf("region:\n  %-10s %s\n", c->name, c->help);
+        for (const sc_param *p = c->params; p && p->name; p++)
+            print_param(p);
     }
     printf("engines:\n");
     for (int e = 0; e < SC_ENGINE_COUNT; e++) {

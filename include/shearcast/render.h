@@ -90,6 +90,20 @@ int sc_pipeline_set_window(sc_context *ctx, sc_pipeline *p, double lo,
                            double hi);
 int sc_pipeline_apply_tf(sc_context *ctx, sc_pipeline *p, const char *spec);
 
+/* The pipeline's own parameters, the region a frame keeps: `region.crop`
+ * ("I0,I1,J0,J1,K0,K1", voxel index ranges, inclusive) and `region.clip`
+ * ("NX,NY,NZ,D;..." planes in patient mm keeping n·p <= D, up to 6), set
+ * like any handler parameter (sc_pipeline_set "region.crop") and walked
+ * like a handler class of no stage (its stage is SC_STAGE_COUNT): the
+ * server's set/state, sc_pipeline_copy and the listings include it.  Every
+ * engine renders only the region (docs/rendering.md, "Crop and clip");
+ * its instance is sc_pipeline_handler(p, SC_STAGE_COUNT, "region"). */
+const sc_handler_class *sc_pipeline_region_class(void);
+/* Checks a value of region parameter param ("crop" or "clip") as
+ * sc_pipeline_set does; the message names the fault, without a prefix
+ * ("I0 = 5 > I1 = 4: an empty range"). */
+int sc_region_parse_check(sc_context *ctx, const char *param, const char *text);
+
 /* The active (committed) handler of a stage. */
 sc_handler *sc_pipeline_active(sc_pipeline *p, sc_stage stage);
 /* The instance of a handler by stage and name (committed state); NULL if
@@ -125,6 +139,11 @@ typedef struct sc_render_options {
     sc_space space;        /* patient (0, the default): object space is the
                               file's patient space when it has one; voxel:
                               diag(spacing) always (sc_volume_axes) */
+    double lod_scale[3], lod_offset[3];
+                           /* set by sc_render_coarse: index i of the volume
+                              rendered is index lod_scale·i + lod_offset of
+                              the volume the region's crop box counts in;
+                              lod_scale[0] 0 (the default): the same volume */
 } sc_render_options;
 
 /* Renders one frame.  *out is created (owned by the caller) or, when it is
@@ -172,6 +191,10 @@ typedef struct sc_engine_job {
                                   the whole volume; NULL otherwise */
     sc_image *out;             /* DISTRIBUTED: lands on rank 0 only */
     sc_frame_stats *stats;
+    /* The region kept (crop ∩ clip, src/core/region.h) in the whole
+     * volume's index space, and for SHEAR_WARP in f's permuted axes; NULL
+     * when nothing is cut. */
+    const struct sc_region *region, *pregion;
 } sc_engine_job;
 
 struct sc_load_options;

@@ -86,6 +86,17 @@ int sc_handlers_json(sc_context *ctx, char **out)
         json_array_append_new(stages, st);
     }
     json_object_set_new(root, "stages", stages);
+    /* the pipeline's own parameters (crop and clip), a handler of no stage */
+    {
+        const sc_handler_class *c = sc_pipeline_region_class();
+        json_t *h = json_object(), *ps = json_array();
+        json_object_set_new(h, "name", json_string(c->name));
+        json_object_set_new(h, "help", json_string(c->help));
+        for (const sc_param *p = c->params; p && p->name; p++)
+            json_array_append_new(ps, param_json(p));
+        json_object_set_new(h, "params", ps);
+        json_object_set_new(root, "region", h);
+    }
     /* the engines: what --engine accepts, what runs where, their options */
     json_t *engines = json_array();
     for (int e = 0; e < SC_ENGINE_COUNT; e++) {

@@ -10,6 +10,7 @@
 #include <shearcast/render.h>
 #include "core/internal.h"
 #include "core/alloc.h"
+#include "core/region.h"
 
 typedef struct instance {
     sc_handler h;
@@ -86,6 +87,7 @@ int sc_pipeline_create(sc_context *ctx, sc_pipeline **out)
     *out = NULL;
     while (reg[n])
         n++;
+    n++;   /* the last instance: the pipeline's region (no stage) */
     p = sc_calloc(1, sizeof *p);
     if (!p || !(p->inst = sc_calloc((size_t)n, sizeof *p->inst))) {
         free(p);
@@ -95,20 +97,21 @@ int sc_pipeline_create(sc_context *ctx, sc_pipeline **out)
         p->active[s] = p->staged[s] = -1;
     for (int i = 0; i < n; i++) {
         instance *in = &p->inst[i];
-        in->h.cls = reg[i];
+        in->h.cls = reg[i] ? reg[i] : &sc_region_class;
         p->count = i + 1;
-        in->h.priv = sc_calloc(1, reg[i]->priv_size ? reg[i]->priv_size : 1);
+        const sc_handler_class *c = in->h.cls;
+        in->h.priv = sc_calloc(1, c->priv_size ? c->priv_size : 1);
         if (!in->h.priv) {
             rc = sc_error(ctx, SC_ENOMEM, "out of memory for handler %s",
-                          reg[i]->name);
+                          c->name);
             break;
         }
-        if ((rc = sc_param_defaults(ctx, reg[i]->params, in->h.priv)))
+        if ((rc = sc_param_defaults(ctx, c->params, in->h.priv)))
             break;
         if ((rc = init_instance(ctx, in)))
             break;
-        if (p->active[reg[i]->stage] < 0)
-            p->active[reg[i]->stage] = p->staged[reg[i]->stage] = i;
+        if (c->stage < SC_STAGE_COUNT && p->active[c->stage] < 0)
+            p->active[c->stage] = p->staged[c->stage] = i;
     }
     if (rc) {
         sc_pipeline_destroy(&p);
@@ -150,11 +153,12 @@ static void list_handlers(const sc_pipeline *p, int stage, char *buf,
         const sc_handler_class *c = p->inst[i].h.cls;
         if (stage >= 0 && (int)c->stage != stage)
             continue;
+        int staged = stage < 0 && c->stage < SC_STAGE_COUNT;   /* region: no stage */
         if (len < size)
             len += (size_t)snprintf(buf + len, size - len, "%s%s%s%s",
                                     len ? ", " : "",
-                                    stage < 0 ? sc_stage_name(c->stage) : "",
-                                    stage < 0 ? "." : "", c->name);
+                                    staged ? sc_stage_name(c->stage) : "",
+                                    staged ? "." : "", c->name);
     }
 }
 
@@ -304,8 +308,10 @@ int sc_pipeline_set(sc_context *ctx, sc_pipeline *p, const char *key,
         }
     }
     {
-        int rc = sc_param_parse(ctx, owner, param, text, in->pending);
-        if (rc)
+        /* the region's strings are checked now, with their exact message */
+        int rc = in->h.cls == &sc_region_class ? sc_region_check(ctx, param->name, text)
+                                               : SC_OK;
+        if (rc || (rc = sc_param_parse(ctx, owner, param, text, in->pending)))
             return rc;
     }
     if (!(param->flags & SC_PARAM_RUNTIME))

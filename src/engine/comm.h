@@ -82,6 +82,8 @@ typedef struct sc_grid {
     const uint8_t *visible;      /* brick visibility in global permuted
                                     bricks, NULL: no skipping */
     int64_t nb[3];
+    const struct sc_region *pregion;   /* the region kept (global permuted
+                                          axes), NULL: nothing cut */
     const float *init;           /* the integrator's acc_init */
     float *acc;                  /* inter_w × inter_h × 4: retired rays */
     sc_comm *comm;

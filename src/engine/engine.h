@@ -25,10 +25,17 @@ typedef struct sc_slice {
     int u0, u1, v0, v1;    /* intermediate pixels whose sample is inside */
     int64_t bx, by;        /* floor(−o(z)): voxel = pixel + b (+ weight) */
     float wx, wy;          /* frac(−o(z)): the slice's bilinear weights */
+    double ox, oy;         /* o(z): pixel (u, v) samples (u − ox, v − oy, z) */
 } sc_slice;
 
 /* Fills s for slice k; returns 0 when no sample of the slice is inside. */
 int sc_slice_setup(const sc_factor *f, int64_t k, sc_slice *s);
+
+/* The pixels [*u0, *u1] of row v of slice sl whose samples lie in the
+ * region r (permuted axes, sc_engine_job.pregion): narrows *u0, *u1 to
+ * them through sc_region_line; 0 when none is. */
+int sc_region_row(const struct sc_region *r, const sc_slice *sl, int64_t v, int *u0,
+                  int *u1);
 
 /* The span of n samples starting at intermediate pixel (u, v). */
 static inline sc_span sc_slice_span(const sc_slice *s, int u, int v, int n)

@@ -6,6 +6,7 @@
 #include "engine/kernel.h"
 #include "engine/accel.h"
 #include "core/alloc.h"
+#include "core/region.h"
 
 #define EPS 1e-9
 
@@ -62,7 +63,24 @@ int sc_slice_setup(const sc_factor *f, int64_t k, sc_slice *s)
     s->by = (int64_t)fy;
     s->wx = (float)(-ox - fx);
     s->wy = (float)(-oy - fy);
+    s->ox = ox;
+    s->oy = oy;
     return s->u0 <= s->u1 && s->v0 <= s->v1;
+}
+
+int sc_region_row(const sc_region *r, const sc_slice *sl, int64_t v, int *u0, int *u1)
+{
+    /* pixel u of the row samples (u − ox, v − oy, z): the line q0 + u·(1,0,0) */
+    const double q0[3] = {-sl->ox, (double)v - sl->oy, (double)sl->z}, dq[3] = {1, 0, 0};
+    double t0 = *u0, t1 = *u1;
+    if (!sc_region_line(r, q0, dq, &t0, &t1))
+        return 0;
+    int a = (int)ceil(t0), b = (int)floor(t1);
+    if (a > b)
+        return 0;
+    *u0 = a;
+    *u1 = b;
+    return 1;
 }
 
 int sc_engine_prepare(sc_context *ctx, sc_pipeline *p, const sc_volume *vol,
@@ -340,9 +358,12 @@ int sc_fast_frame_setup(sc_context *ctx, const sc_engine_job *job, int segments,
             if ((rc = sc_gradients_get(ctx, g, a->pool, &ff->view, ff->f.n)))
                 return rc;
         }
+        /* a pre-integrated segment reads the slice in front of its sample:
+         * at the region's face that one lies outside, so a region samples
+         * once per slice, as the serial engine does */
         int k = sc_kernel_setup(&ff->kernel, sc_isa_best(), &ff->fr, ff->h, sp->need_grad,
                                 ff->stop, g ? g->plane : NULL, g ? g->scale : 1.0,
-                                segments ? &a->pre : NULL);
+                                segments && !job->pregion ? &a->pre : NULL);
         if (k < 0)
             return sc_error(ctx, SC_ENOMEM, "out of memory for the transfer-function table");
         sp->kernel = ff->kernel.span;

@@ -71,12 +71,15 @@ static void slice_tile(const sc_grid *g, tile *t, const sc_slice *sl, sc_worker 
     int64_t va = ov + r0 > sl->v0 ? ov + r0 : sl->v0;
     int64_t vb = ov + r1 - 1 < sl->v1 ? ov + r1 - 1 : sl->v1;
     int64_t bz = sl->z / SC_BRICK;
-    for (int64_t v = va; v <= vb; v++)
-        for (int64_t a = ua; a <= ub;) {
+    for (int64_t v = va; v <= vb; v++) {
+        int ra = (int)ua, rb = (int)ub;
+        if (ua > ub || (g->pregion && !sc_region_row(g->pregion, sl, v, &ra, &rb)))
+            continue;
+        for (int64_t a = ra; a <= rb;) {
             /* up to the wrap of the buffer */
             int64_t e = a + (t->tw - mod(a, t->tw)) - 1;
-            if (e > ub)
-                e = ub;
+            if (e > rb)
+                e = rb;
             sc_span row = sc_slice_span(sl, (int)a, (int)v, (int)(e - a + 1));
             float *acc = slot(t, a, v);
             int64_t by = sc_clamp_i64(row.yi, 0, f->n[1] - 1) / SC_BRICK;
@@ -94,6 +97,7 @@ static void slice_tile(const sc_grid *g, tile *t, const sc_slice *sl, sc_worker 
             }
             a = e + 1;
         }
+    }
 }
 
 /* The window moves from origin (ou, ov) by (−dx, −dy): hand the leaving
@@ -320,6 +324,7 @@ static int grid_render(sc_context *ctx, const sc_engine_job *ej)
     job.g.f = &ff.f;
     job.g.spanner = &ff.spanner;
     job.g.visible = ff.visible;
+    job.g.pregion = ej->pregion;
     memcpy(job.g.nb, ff.nb, sizeof job.g.nb);
     job.g.init = ff.h[SC_INTEGRATE]->cls->acc_init;
     job.g.acc = ff.acc;

@@ -40,7 +40,15 @@ int sc_render_coarse(sc_context *ctx, const sc_volume *full, const sc_volume *co
         shift[a] = 0.5 * (f * (double)coarse->dim[a] - (double)full->dim[a]);
         if (full->dim[a] == 1 || !isfinite(shift[a]))
             shift[a] = 0.0;
+        /* the crop box counts full voxels: coarse I is full f·I + (f−1)/2 */
+        o.lod_scale[a] = full->dim[a] == 1 || !(f > 0) || !isfinite(f) ? 1.0 : f;
+        o.lod_offset[a] = 0.5 * (o.lod_scale[a] - 1.0);
     }
+    if (opt->lod_scale[0] > 0)   /* a coarse level of a coarse level */
+        for (int a = 0; a < 3; a++) {
+            o.lod_offset[a] = opt->lod_scale[a] * o.lod_offset[a] + opt->lod_offset[a];
+            o.lod_scale[a] *= opt->lod_scale[a];
+        }
     /* in object units: the voxel axes times the shift (voxel space:
      * spacing times the shift, the one product) */
     for (int r = 0; r < 3; r++) {

@@ -278,6 +278,8 @@ struct brick_job {
     sc_worker *wks;
     float *acc;
     const int64_t *lo, *hi, *lorg;
+    const struct sc_region *pregion;   /* the region kept (global permuted
+                                          axes), NULL: nothing cut */
 };
 
 static void brick_rows(const struct brick_job *j, int q, int nq)
@@ -296,12 +298,15 @@ static void brick_rows(const struct brick_job *j, int q, int nq)
             continue;
         int64_t v0 = va + ((q - va % nq) % nq + nq) % nq;    /* first v ≡ q */
         for (int64_t v = v0; v <= vb; v += nq) {
-            sc_span s = sc_slice_span(&sl, (int)ua, (int)v, (int)(ub - ua + 1));
+            int ra = (int)ua, rb = (int)ub;
+            if (j->pregion && !sc_region_row(j->pregion, &sl, v, &ra, &rb))
+                continue;
+            sc_span s = sc_slice_span(&sl, ra, (int)v, rb - ra + 1);
             s.xi -= j->lorg[0];      /* into this rank's copy */
             s.yi -= j->lorg[1];
             s.z -= j->lorg[2];
             sc_spanner_run(j->sp, wk, &s, sl.length,
-                           j->acc + 4 * ((size_t)v * f->inter_w + (size_t)ua));
+                           j->acc + 4 * ((size_t)v * f->inter_w + (size_t)ra));
         }
     }
 }
@@ -522,7 +527,8 @@ static int bricks_render(sc_context *ctx, const sc_engine_job *job)
 
     /* 4. the brick's samples, slice by slice front to back */
     if (bf.worker) {
-        struct brick_job bj = {f, &bf.l.sp, bf.wks, bf.acc, bf.lo, bf.hi, bf.lorg};
+        struct brick_job bj = {f, &bf.l.sp, bf.wks, bf.acc, bf.lo, bf.hi, bf.lorg,
+                               job->pregion};
         if (bf.pool)
             sc_pool_run(bf.pool, brick_worker, &bj);
         else

@@ -552,6 +552,7 @@ static int columns_render(sc_context *ctx, const sc_engine_job *job)
     /* 3. the frame over the local copy */
     if ((rc = frame_setup(ctx, st, job->p, opt, f, &st->base.fv.h, px, py, &cf)))
         goto done;
+    cf.g.pregion = job->pregion;   /* the region kept, global permuted axes */
     stats->setup_ms = (double)(sc_now_ns() - t_setup) * 1e-6;
 
     /* 4. composite this rank's columns, handing strips to the neighbours */

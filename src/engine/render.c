@@ -5,26 +5,27 @@
 #include <string.h>
 #include <shearcast/mpi.h>
 #include "core/internal.h"
+#include "core/region.h"
 
 /* The view factored for the whole volume: the engine's geometry hook gives
  * the distributed engines the same dimensions on every rank, and they
  * agree on the outcome (a rank that fails alone must not leave the others
  * waiting). */
 static int factor_view(sc_context *ctx, const sc_engine_class *c, const sc_volume *vol,
-                       sc_pipeline *p, const sc_render_options *opt, sc_factor *f)
+                       sc_pipeline *p, const sc_render_options *opt, sc_factor *f,
+                       sc_volume *hdr)
 {
-    sc_volume hdr;
     double axes[9];
     int rc = SC_OK;
 
-    memset(&hdr, 0, sizeof hdr);
+    memset(hdr, 0, sizeof *hdr);
     if (c->geometry)
-        rc = c->geometry(ctx, vol, p, &hdr);
+        rc = c->geometry(ctx, vol, p, hdr);
     else
-        hdr = *vol;
+        *hdr = *vol;
     if (!rc) {
-        sc_volume_axes(&hdr, opt->space, axes);
-        rc = sc_factorize_axes(ctx, hdr.dim, axes, &opt->view, opt->width, opt->height,
+        sc_volume_axes(hdr, opt->space, axes);
+        rc = sc_factorize_axes(ctx, hdr->dim, axes, &opt->view, opt->width, opt->height,
                                opt->zoom, f);
     }
     return c->flags & SC_ENGINE_DISTRIBUTED ? sc_mpi_agree(ctx, rc) : rc;
@@ -38,6 +39,8 @@ int sc_render(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     const int distributed = c && (c->flags & SC_ENGINE_DISTRIBUTED);
     sc_frame_stats local;
     sc_factor f;
+    sc_volume hdr;
+    sc_region region, pregion;
     uint64_t t0 = sc_now_ns(), t_factor = 0;
     double inner = 0.0;
     int rc;
@@ -72,12 +75,24 @@ int sc_render(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
     }
     if (c->flags & SC_ENGINE_SHEAR_WARP) {
         uint64_t t1 = sc_now_ns();
-        if ((rc = factor_view(ctx, c, vol, p, opt, &f)))
+        if ((rc = factor_view(ctx, c, vol, p, opt, &f, &hdr)))
             return rc;
         t_factor = sc_now_ns() - t1;
+    } else {
+        hdr = *vol;
     }
+    /* the region kept, in the whole volume's index space (every rank has
+     * the same header and parameters: they fail alike, without a word) */
+    rc = sc_region_build(ctx, sc_region_spec_of(sc_pipeline_handler(p, SC_STAGE_COUNT,
+                                                                    "region")),
+                         &hdr, opt, &region);
+    if (rc)
+        return rc;
+    if (region.n && (c->flags & SC_ENGINE_SHEAR_WARP))
+        sc_region_permute(&region, f.perm, &pregion);
     sc_engine_job job = {vol, p, opt, c->flags & SC_ENGINE_SHEAR_WARP ? &f : NULL,
-                         *out, stats};
+                         *out, stats, region.n ? &region : NULL,
+                         region.n && (c->flags & SC_ENGINE_SHEAR_WARP) ? &pregion : NULL};
     rc = c->render(ctx, &job);
     stats->setup_ms += (double)t_factor * 1e-6;
     stats->frame_ms = (double)(sc_now_ns() - t0) * 1e-6;

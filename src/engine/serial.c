@@ -70,8 +70,11 @@ static int serial_render(sc_context *ctx, const sc_engine_job *job)
         if (!sc_slice_setup(&f, k, &sl))
             continue;
         for (int iv = sl.v0; iv <= sl.v1; iv++) {
-            sc_span sp = sc_slice_span(&sl, sl.u0, iv, sl.u1 - sl.u0 + 1);
-            float *arow = acc + 4 * ((size_t)iv * f.inter_w + sl.u0);
+            int u0 = sl.u0, u1 = sl.u1;
+            if (job->pregion && !sc_region_row(job->pregion, &sl, iv, &u0, &u1))
+                continue;
+            sc_span sp = sc_slice_span(&sl, u0, iv, u1 - u0 + 1);
+            float *arow = acc + 4 * ((size_t)iv * f.inter_w + u0);
             TIMED(SC_RESAMPLE,
                   h[SC_RESAMPLE]->cls->resample(h[SC_RESAMPLE], &fr, &sp, value));
             if (need_grad)

@@ -21,6 +21,7 @@
 
 struct job {
     sc_fast_frame *ff;
+    const struct sc_region *pregion;   /* NULL: nothing cut */
     atomic_int next;
     int nbands;
     sc_worker *ws;               /* per worker */
@@ -110,6 +111,8 @@ static void band_worker(void *arg, int wi, int nw)
             int64_t bz = sl.z / SC_BRICK;
             for (int iv = va; iv <= vb; iv++) {
                 int r = iv - v0, a = sl.u0, e = sl.u1;
+                if (job->pregion && !sc_region_row(job->pregion, &sl, iv, &a, &e))
+                    continue;
                 float *arow = ff->acc + 4 * (size_t)iv * W;
                 int *skip = term ? wskip + r * (W + 1) : NULL;
                 if (skip && next_open(skip, arow, ff->stop, W, a) > e)
@@ -145,6 +148,7 @@ static int threads_render(sc_context *ctx, const sc_engine_job *ej)
         goto done;
     nw = sc_pool_size(ff.accel->pool);
     job.ff = &ff;
+    job.pregion = ej->pregion;
     job.ws = sc_calloc((size_t)nw, sizeof *job.ws);
     job.skip = sc_calloc((size_t)nw, sizeof *job.skip);
     if (!job.ws || !job.skip) {

@@ -19,6 +19,7 @@
 #include <shearcast/render.h>
 #include <shearcast/view.h>
 #include "core/alloc.h"
+#include "core/region.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -182,6 +183,7 @@ static int rc_clip(const double q0[3], const double dq[3], const double lo[3],
 typedef struct rc_frame {
     const sc_volume *vol;
     const sc_render_options *opt;
+    const sc_region *region;  /* index space; NULL: nothing cut */
     sc_handler *cls, *sh, *integ;
     sc_mode mode;
     int need_rgba, need_grad;
@@ -243,6 +245,7 @@ static int rc_setup(sc_context *ctx, const sc_engine_job *job, rc_frame *rf)
         return sc_error(ctx, SC_EINVAL, "raycast: NULL argument");
     rf->vol = vol;
     rf->opt = opt;
+    rf->region = job->region;
     rf->W = job->out->width;
     rf->H = job->out->height;
     rf->cls = sc_pipeline_active(job->p, SC_CLASSIFY);
@@ -407,9 +410,26 @@ static void rc_ray(rc_frame *rf, int u, int v, float *px)
     if (N < 1) N = 1;
     delta = len / (double)N;
     rf->frame.delta = delta;
+    /* the region: the samples m_lo .. m_hi − 1 whose positions
+     * s0 + (m + ½)·Δ lie in the ray's interval of it (the samples stay
+     * where they are without a region; those outside are not taken) */
+    int64_t m_lo = 0, m_hi = N;
+    if (rf->region) {
+        double r0 = s0, r1 = s1;
+        if (sc_region_line(rf->region, q0, rf->dq, &r0, &r1)) {
+            double a = ceil((r0 - s0) / delta - 0.5 - 1e-9);
+            double b = floor((r1 - s0) / delta - 0.5 + 1e-9) + 1.0;
+            m_lo = a > 0 ? (int64_t)a : 0;
+            m_hi = b < (double)N ? (int64_t)b : N;
+            if (m_hi < m_lo)
+                m_hi = m_lo;
+        } else {
+            m_hi = m_lo;
+        }
+    }
 
-    for (int64_t m0 = 0; m0 < N && !stop; m0 += RC_CHUNK) {
-        int n = (int)((N - m0) < RC_CHUNK ? (N - m0) : RC_CHUNK);
+    for (int64_t m0 = m_lo; m0 < m_hi && !stop; m0 += RC_CHUNK) {
+        int n = (int)((m_hi - m0) < RC_CHUNK ? (m_hi - m0) : RC_CHUNK);
         for (int m = 0; m < n; m++) {
             double s = s0 + ((double)(m0 + m) + 0.5) * delta;
             double q[3];
@@ -475,13 +495,14 @@ static void rc_ray(rc_frame *rf, int u, int v, float *px)
         px[0] = (float)(1.0 - exp(-rf->gain * sum * delta));
         break;
     case SC_MODE_AVERAGE:
-        px[0] = (float)(sum / (double)N);
+        /* over the samples taken (all N without a region) */
+        px[0] = m_hi > m_lo ? (float)(sum / (double)(m_hi - m_lo)) : 0.0f;
         break;
     case SC_MODE_MIP:
-        px[0] = (float)vmax;
+        px[0] = m_hi > m_lo ? (float)vmax : 0.0f;   /* none taken: empty */
         break;
     case SC_MODE_MINIP:
-        px[0] = (float)vmin;
+        px[0] = m_hi > m_lo ? (float)vmin : 0.0f;
         break;
     default:
         break;

@@ -127,6 +127,15 @@ json_t *sc_srv_params_json(sc_pipeline *pipe, int stage_keys)
             json_object_set_new(o, key, v ? v : json_null());
         }
     }
+    /* the region's (no stage: "region.PARAM" either way) */
+    const sc_handler_class *rc = sc_pipeline_region_class();
+    sc_handler *h = sc_pipeline_handler(pipe, SC_STAGE_COUNT, rc->name);
+    for (const sc_param *p = rc->params; h && p->name; p++) {
+        char key[200];
+        json_t *v = param_json(p, h->priv);
+        snprintf(key, sizeof key, "%s.%s", rc->name, p->name);
+        json_object_set_new(o, key, v ? v : json_null());
+    }
     return o;
 }
 
