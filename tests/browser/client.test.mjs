@@ -414,6 +414,26 @@ test('switching mip → xray → ea changes the image', async () => {
   }
 });
 
+test('a crop typed into the region options changes the picture, and clearing it restores it', async () => {
+  const field = '.param[data-param="region.crop"] input[type="text"]';
+  assert.ok(await page.$(field), 'the Options panel has a region.crop text field (from hello.handlers.region)');
+  const before = await canvasPixels(page);
+  let since = await frameCount(page);
+  await page.fill(field, '0,90,0,216,0,180');   // ch2 is 181x217x181: keep the i <= 90 half
+  await page.press(field, 'Enter');
+  await settled(page, { since });
+  const cut = await canvasPixels(page);
+  await shot(page, 'brain-crop');
+  const d = diff(before, cut);
+  assert.ok(d.fraction > 0.05 && d.mean > 1, `the crop changes the image (${JSON.stringify(d)})`);
+  since = await frameCount(page);
+  await page.fill(field, '');
+  await page.press(field, 'Enter');
+  await settled(page, { since });
+  const back = diff(before, await canvasPixels(page));
+  assert.ok(back.fraction < 0.01, `no crop is the picture before (${JSON.stringify(back)})`);
+});
+
 test('editing the transfer function changes the image', async () => {
   const before = await canvasPixels(page);
   const since = await frameCount(page);

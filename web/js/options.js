@@ -71,6 +71,13 @@ export class OptionsPanel {
       parts.push(fs);
       this.showHandler(stage.name, stage.default);
     }
+    // The pipeline's own parameters (crop and clip): a handler of no stage,
+    // its parameters built like every handler's (keys region.PARAM).
+    if (desc.region) {
+      const stage = { name: desc.region.name };
+      parts.push(el('fieldset', { class: 'stage', dataset: { stage: stage.name } },
+        el('legend', {}, stage.name), this.handlerParams(stage, desc.region)));
+    }
     this.root.replaceChildren(...parts);
   }
 
