@@ -129,6 +129,10 @@ target_link_libraries(shearcast-cli PRIVATE shearcast_server shearcast_client sh
 add_subdirectory(bench)
 target_link_libraries(shearcast-cli PRIVATE shearcast_bench)
 
+# The installed package: libshearcast.so, headers, pkg-config, the CMake
+# package, the command, the web client, the man page (cmake/package.cmake).
+include(cmake/package.cmake)
+
 include(CTest)
 if(BUILD_TESTING)
   add_subdirectory(tests)

@@ -16,6 +16,15 @@ int cli_demo(int argc, char **argv);
 int cli_bench(int argc, char **argv);
 int cli_serve(int argc, char **argv);
 int cli_client(int argc, char **argv);
+int cli_man(int argc, char **argv);
+
+/* The subcommands, in the order of shearcast --help; NULL name ends it. */
+typedef struct cli_command {
+    const char *name;
+    int (*run)(int argc, char **argv);
+    const char *help;
+} cli_command;
+extern const cli_command cli_commands[];
 
 /* Prints "shearcast: <msg>" for the recorded error and returns the exit
  * status for its code (CLI_FAIL for SC_EINTERNAL/SC_ENOMEM, else CLI_BAD). */

@@ -8,11 +8,7 @@
 #include "cli.h"
 
 
-static const struct {
-    const char *name;
-    int (*run)(int argc, char **argv);
-    const char *help;
-} commands[] = {
+const cli_command cli_commands[] = {
     {"render", cli_render, "render a volume to a PNG image"},
     {"info", cli_info, "print a volume file's header and value range"},
     {"handlers", cli_handlers, "list the handlers and their parameters"},
@@ -20,14 +16,15 @@ static const struct {
     {"serve", cli_serve, "the render server: browser client and WebSocket protocol"},
     {"client", cli_client, "drive a render server from a script (PNG frames, timings)"},
     {"bench", cli_bench, "run the benchmark suite (tables, JSON, plots, anchors)"},
-};
+    {"man", cli_man, "print the manual page shearcast(1), roff, from every --help"},
+    {NULL, NULL, NULL}};
 
 static void usage(FILE *out)
 {
     fprintf(out, "usage: shearcast COMMAND [options]   (shearcast COMMAND --help)\n\n"
                  "commands:\n");
-    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
-        fprintf(out, "  %-9s %s\n", commands[i].name, commands[i].help);
+    for (const cli_command *c = cli_commands; c->name; c++)
+        fprintf(out, "  %-9s %s\n", c->name, c->help);
     fprintf(out, "\nshearcast %s — shear-warp volume rendering\n", SC_VERSION);
 }
 
@@ -46,11 +43,11 @@ static int dispatch(int argc, char **argv)
         printf("shearcast %s\n", SC_VERSION);
         return CLI_OK;
     }
-    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
-        if (!strcmp(argv[1], commands[i].name))
-            return commands[i].run(argc - 1, argv + 1);
+    for (const cli_command *c = cli_commands; c->name; c++)
+        if (!strcmp(argv[1], c->name))
+            return c->run(argc - 1, argv + 1);
     return cli_usage_error("unknown command '%s' (valid: render, info, "
-                           "handlers, demo, serve, client, bench; see "
+                           "handlers, demo, serve, client, bench, man; see "
                            "shearcast --help)", argv[1]);
 }
 

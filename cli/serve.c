@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 #include <shearcast/mpi.h>
 #include <shearcast/server.h>
 #include "cli.h"
@@ -35,7 +36,8 @@ static const sc_option serve_options[] = {
     {{"token", "access token (default: a random one); letters,\n"
       "digits, - _ .; at least 16 characters beyond\n"
       "loopback", SC_PARAM_STRING, O(token)}, .metavar = "T"},
-    {{"web", "the browser client's files (default: the source\n"
+    {{"web", "the browser client's files (default: the installed\n"
+      "copy, PREFIX/share/shearcast/web, else the source\n"
       "tree's web/)", SC_PARAM_STRING, O(web_dir)}, .metavar = "DIR"},
     {{"cert", "TLS (https, wss) with this PEM certificate", SC_PARAM_STRING,
       O(cert)}, .metavar = "FILE"},
@@ -69,6 +71,35 @@ static const sc_option serve_options[] = {
     {{NULL}}};
 
 static sc_server *g_server;
+
+/* The installed browser client: SC_INSTALLED_WEB is the data folder
+ * relative to the folder of the installed executable (cmake/package.cmake:
+ * "../share/shearcast/web"), found through /proc/self/exe, so an install
+ * under any --prefix serves its own copy.  NULL when that folder has no
+ * index.html (the build tree's binary): the library then serves the source
+ * tree's web/. */
+static const char *installed_web(char *buf, size_t size)
+{
+#ifdef SC_INSTALLED_WEB
+    char exe[4096], *slash;
+    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    if (n <= 0)
+        return NULL;
+    exe[n] = '\0';
+    if (!(slash = strrchr(exe, '/')))
+        return NULL;
+    *slash = '\0';
+    if ((size_t)snprintf(buf, size, "%s/%s/index.html", exe, SC_INSTALLED_WEB) >= size ||
+        access(buf, R_OK))
+        return NULL;
+    buf[strlen(buf) - strlen("/index.html")] = '\0';
+    return buf;
+#else
+    (void)buf;
+    (void)size;
+    return NULL;
+#endif
+}
 
 static void on_signal(int sig)
 {
@@ -123,12 +154,15 @@ int cli_serve(int argc, char **argv)
     sc_server_options o = {0};
     const sc_option_group groups[] = {{NULL, serve_options, &o}, {NULL}};
     struct sigaction sa;
+    char web[4096 + 64];
     int rc, engine_given;
 
     o.engine = SC_ENGINE_COUNT;   /* not given */
     rc = cli_options("serve", argc, argv, groups, NULL, NULL, serve_head, NULL);
     if (rc != CLI_GO)
         return rc;
+    if (!o.web_dir)
+        o.web_dir = installed_web(web, sizeof web);
     engine_given = o.engine != SC_ENGINE_COUNT;
     if (!engine_given)
         o.engine = SC_ENGINE_THREADS;

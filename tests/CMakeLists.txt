@@ -77,3 +77,16 @@ set_tests_properties(cli_soak PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 # The code's shape (issue 11): no source file over 1200 lines, no function
 # over 200 lines (scripts/check-shape says which).
 add_test(NAME code_shape COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-shape)
+
+# The installed package (issue 14, cmake/package.cmake): libshearcast.so
+# exports only the public API; an install into a temporary prefix has
+# everything (headers, .pc, CMake package, command, web client, man page).
+add_test(NAME package_symbols COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package_symbols.sh
+  $<TARGET_FILE:shearcast_shared> ${PROJECT_SOURCE_DIR} $<TARGET_FILE:shearcast>
+  $<TARGET_FILE:shearcast_server> $<TARGET_FILE:shearcast_client>)
+add_test(NAME package_install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package_install.sh
+  ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+foreach(t package_symbols package_install)
+  set_tests_properties(${t} PROPERTIES SKIP_RETURN_CODE 77
+    ENVIRONMENT "SC_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp/${t};SC_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endforeach()
