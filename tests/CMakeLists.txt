@@ -80,13 +80,17 @@ add_test(NAME code_shape COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-shape)
 
 # The installed package (issue 14, cmake/package.cmake): libshearcast.so
 # exports only the public API; an install into a temporary prefix has
-# everything (headers, .pc, CMake package, command, web client, man page).
+# everything (headers, .pc, CMake package, command, web client, man page);
 add_test(NAME package_symbols COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package_symbols.sh
   $<TARGET_FILE:shearcast_shared> ${PROJECT_SOURCE_DIR} $<TARGET_FILE:shearcast>
   $<TARGET_FILE:shearcast_server> $<TARGET_FILE:shearcast_client>)
 add_test(NAME package_install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package_install.sh
   ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
-foreach(t package_symbols package_install)
+# examples/render.c built against that prefix with pkg-config and with
+# find_package, its PNG the same bytes as shearcast render's.
+add_test(NAME package_example COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package_example.sh
+  ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} "$<$<CONFIG:Asan>:-fsanitize=address,undefined>")
+foreach(t package_symbols package_install package_example)
   set_tests_properties(${t} PROPERTIES SKIP_RETURN_CODE 77
     ENVIRONMENT "SC_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp/${t};SC_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endforeach()
