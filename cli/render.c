@@ -1,4 +1,4 @@
-/* shearcast render: one volume, one view, one PNG — with the contract's
+/* shearcast render: one volume, one view, one PNG or JPEG — with the contract's
  * options, handler selection, --set for any handler parameter, and
  * per-handler timings (the paper's table 2). */
 #include <math.h>
@@ -11,7 +11,7 @@
 #include "cli.h"
 
 static const char render_head[] =
-    "usage: shearcast render IN -o OUT.png [options]\n"
+    "usage: shearcast render IN -o OUT.png|OUT.jpg [options]\n"
     "\n"
     "IN is a volume file (.nii .nii.gz .nrrd .nhdr .den, or raw with --raw)\n"
     "or a built-in phantom: demo, demo:shepp-logan[:N], demo:marschner-lobb[:N].\n"
@@ -22,6 +22,7 @@ typedef struct render_args {
     sc_load_options lopt;
     cli_operand in;            /* IN */
     const char *out;
+    sc_write_options wopt;     /* --bit-depth, --quality (0: not given) */
     const char *preset;        /* --preset NAME, or NULL */
     int repeat;
     int timings;               /* -1: none, else an index of timing_formats */
@@ -32,8 +33,15 @@ static const sc_enum_item timing_formats[] = {
 
 #define R(f) offsetof(render_args, f)
 static const sc_option render_output[] = {
-    {{"output", "PNG to write (required)", SC_PARAM_STRING, R(out)},
+    {{"output", "the image to write (required), in the format its\n"
+      "extension names: .png, .jpg or .jpeg", SC_PARAM_STRING, R(out)},
      .metavar = "FILE", .short_name = 'o'},
+    {{"bit-depth", "PNG bits per channel: 8 (default, RGB) or 16 (grey:\n"
+      "the grey modes, mip xray minip average, without a\n"
+      "colour map)", SC_PARAM_INT, R(wopt.bit_depth), {.i = 0}, 8, 16},
+     .metavar = "8|16"},
+    {{"quality", "JPEG quality 1..100 (default 90)", SC_PARAM_INT, R(wopt.quality),
+      {.i = 0}, 1, 100}, .metavar = "Q"},
     {{NULL}}};
 static const sc_option render_preset[] = {
     {{"preset", "a rendering preset (mode, shading, colour map,\n"
@@ -77,6 +85,18 @@ static int render_parse(int argc, char **argv, render_args *a)
         return cli_usage_error("render: no input volume (see shearcast render --help)");
     if (!a->out)
         return cli_usage_error("render: no output file: give -o OUT.png");
+    /* the output's format from its extension, checked before any work */
+    sc_image_format fmt;
+    if (sc_image_format_of(&ctx, a->out, &fmt))
+        return cli_report(&ctx);
+    if (a->wopt.bit_depth && a->wopt.bit_depth != 8 && a->wopt.bit_depth != 16)
+        return cli_usage_error("render: --bit-depth %d: 8 or 16", a->wopt.bit_depth);
+    if (fmt == SC_IMAGE_JPEG && a->wopt.bit_depth == 16)
+        return cli_usage_error("render: --bit-depth 16: a JPEG is 8-bit (16 bits are "
+                               "PNG only: -o OUT.png)");
+    if (fmt == SC_IMAGE_PNG && a->wopt.quality)
+        return cli_usage_error("render: --quality is for JPEG output (-o OUT.jpg), "
+                               "and %s is a PNG", a->out);
     a->f.ro.width = a->f.size[0];
     a->f.ro.height = a->f.size[1];
     if (a->f.views.n &&
@@ -239,6 +259,7 @@ int cli_render(int argc, char **argv)
     a.lopt = (sc_load_options){0};
     a.in = (cli_operand){"render", "input", NULL};
     a.out = NULL;
+    a.wopt = (sc_write_options){0};
     a.preset = NULL;
     if ((status = render_parse(argc, argv, &a)) != CLI_GO)
         goto out;
@@ -289,7 +310,7 @@ int cli_render(int argc, char **argv)
             m.ntimed++;
         }
     }
-    if (sc_mpi_rank() == 0 && sc_png_write(&ctx, a.out, img))
+    if (sc_mpi_rank() == 0 && sc_image_write(&ctx, a.out, img, &a.wopt))
         goto report;
     if (timings)
         print_timings(&a, &ro, p, &m);

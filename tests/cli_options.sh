@@ -101,7 +101,7 @@ for sub in render info demo handlers serve client; do
     pass "$sub --help" || fail "$sub --help"
 done
 grep -qx '  --size WxH            image size (default 512x512)' "$tmp/help-render.txt" &&
-  grep -qx '  -o, --output FILE     PNG to write (required)' "$tmp/help-render.txt" &&
+  grep -qx '  -o, --output FILE     the image to write (required), in the format its' "$tmp/help-render.txt" &&
   grep -qx '  --port PORT           TCP port (default 8080; 0 picks a free one)' "$tmp/help-serve.txt" &&
   pass "help layout" || fail "help layout"
 # every --option that the docs name is one some subcommand's help lists

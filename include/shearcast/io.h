@@ -73,6 +73,29 @@ int sc_png_encode(sc_context *ctx, const sc_image *img, uint8_t **out,
  * quality 1..100, the same 8-bit values as the PNG; *out is malloc'ed. */
 int sc_jpeg_encode(sc_context *ctx, const sc_image *img, int quality,
                    uint8_t **out, size_t *len);
+/* A 16-bit grey PNG of a grey image (R = G = B at every pixel, as the grey
+ * modes give; else SC_EINVAL naming the first pixel that is not), value
+ * round(65535*clamp(x,0,1)) with halves up. */
+int sc_png_write_grey16(sc_context *ctx, const char *path, const sc_image *img);
+
+/* Image files by extension (`shearcast render -o`). */
+typedef enum sc_image_format {
+    SC_IMAGE_PNG,          /* .png */
+    SC_IMAGE_JPEG          /* .jpg .jpeg */
+} sc_image_format;
+/* The format path's extension names (case ignored); SC_EINVAL otherwise:
+ * "x.tif: unknown image format '.tif' (supported: .png, .jpg, .jpeg)". */
+int sc_image_format_of(sc_context *ctx, const char *path, sc_image_format *out);
+typedef struct sc_write_options {
+    int bit_depth;         /* 8 (0 means 8) or 16 (PNG of a grey image only) */
+    int quality;           /* JPEG quality 1..100; 0: 90 */
+} sc_write_options;
+/* Writes img to path in the format of its extension (sc_image_format_of):
+ * PNG as sc_png_write (8-bit) or sc_png_write_grey16, JPEG as
+ * sc_jpeg_encode's bytes.  opt NULL: the defaults.  A file that could not
+ * be written whole is removed. */
+int sc_image_write(sc_context *ctx, const char *path, const sc_image *img,
+                   const sc_write_options *opt);
 /* Decodes a JPEG or PNG held in memory into an image (tests, the client);
  * *out owned by the caller. */
 int sc_image_decode(sc_context *ctx, const uint8_t *data, size_t len,

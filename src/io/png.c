@@ -13,6 +13,7 @@
 #include <png.h>
 
 #include <errno.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -63,10 +64,22 @@ static void mem_flush(png_structp png)
     (void)png;
 }
 
-/* Encodes img into fp or, when fp is NULL, into mb.  what names the
+/* 16-bit: round(65535*clamp(x,0,1)), halves up (sc_to_u8's rule). */
+static uint16_t to_u16(float x)
+{
+    if (!(x > 0.0f))   /* also NaN */
+        return 0;
+    if (x >= 1.0f)
+        return 65535;
+    return (uint16_t)floor(65535.0 * (double)x + 0.5);
+}
+
+/* Encodes img into fp or, when fp is NULL, into mb: 8-bit RGB, or with
+ * grey16 16-bit grey (the red channel, round(65535*clamp(x,0,1)) with
+ * halves up; the caller checked that R = G = B).  what names the
  * destination in messages. */
 static int encode(sc_context *ctx, const char *what, const sc_image *img,
-                  FILE *fp, membuf *mb)
+                  FILE *fp, membuf *mb, int grey16)
 {
     png_state st = {{0}, {0}};
     png_structp png = NULL;
@@ -78,7 +91,7 @@ static int encode(sc_context *ctx, const char *what, const sc_image *img,
         return sc_error(ctx, SC_EINVAL, "%s: no image to write", what);
     /* One row at a time: a full 8-bit copy of a 16k x 16k image would be
      * 768 MiB for nothing. */
-    row = sc_malloc((size_t)img->width * 3);
+    row = sc_malloc((size_t)img->width * 3);   /* also 2 bytes per grey16 pixel */
     if (!row)
         return sc_error(ctx, SC_ENOMEM, "%s: out of memory for a PNG row",
                         what);
@@ -101,14 +114,23 @@ static int encode(sc_context *ctx, const char *what, const sc_image *img,
         else
             png_set_write_fn(png, mb, mem_write, mem_flush);
         png_set_IHDR(png, info, (png_uint_32)img->width,
-                     (png_uint_32)img->height, 8, PNG_COLOR_TYPE_RGB,
+                     (png_uint_32)img->height, grey16 ? 16 : 8,
+                     grey16 ? PNG_COLOR_TYPE_GRAY : PNG_COLOR_TYPE_RGB,
                      PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
                      PNG_FILTER_TYPE_DEFAULT);
         png_write_info(png, info);
         for (int y = 0; y < img->height; y++) {
             const float *src = img->px + (size_t)y * (size_t)img->width * 3;
-            for (size_t i = 0; i < (size_t)img->width * 3; i++)
-                row[i] = sc_to_u8(src[i]);
+            if (grey16) {
+                for (size_t x = 0; x < (size_t)img->width; x++) {
+                    uint16_t v = to_u16(src[3 * x]);
+                    row[2 * x] = (uint8_t)(v >> 8);   /* PNG is big-endian */
+                    row[2 * x + 1] = (uint8_t)(v & 0xff);
+                }
+            } else {
+                for (size_t i = 0; i < (size_t)img->width * 3; i++)
+                    row[i] = sc_to_u8(src[i]);
+            }
             png_write_row(png, row);
         }
         png_write_end(png, NULL);
@@ -129,7 +151,7 @@ int sc_png_encode(sc_context *ctx, const sc_image *img, uint8_t **out,
     membuf mb = {0};
     *out = NULL;
     *len = 0;
-    if (encode(ctx, "(PNG in memory)", img, NULL, &mb)) {
+    if (encode(ctx, "(PNG in memory)", img, NULL, &mb, 0)) {
         free(mb.data);
         return ctx ? ctx->code : SC_EIO;
     }
@@ -138,7 +160,7 @@ int sc_png_encode(sc_context *ctx, const sc_image *img, uint8_t **out,
     return SC_OK;
 }
 
-int sc_png_write(sc_context *ctx, const char *path, const sc_image *img)
+static int write_file(sc_context *ctx, const char *path, const sc_image *img, int grey16)
 {
     FILE *fp;
     int werr;
@@ -152,7 +174,7 @@ int sc_png_write(sc_context *ctx, const char *path, const sc_image *img)
         return sc_error(ctx, SC_EIO, "%s: cannot open for writing: %s", path,
                         strerror(err));
     }
-    if (encode(ctx, path, img, fp, NULL)) {
+    if (encode(ctx, path, img, fp, NULL, grey16)) {
         fclose(fp);
         /* A half-written PNG would look like a result; remove it. */
         remove(path);
@@ -169,6 +191,27 @@ int sc_png_write(sc_context *ctx, const char *path, const sc_image *img)
                         strerror(werr));
     }
     return SC_OK;
+}
+
+int sc_png_write(sc_context *ctx, const char *path, const sc_image *img)
+{
+    return write_file(ctx, path, img, 0);
+}
+
+int sc_png_write_grey16(sc_context *ctx, const char *path, const sc_image *img)
+{
+    if (img && img->px)
+        for (size_t i = 0; i < (size_t)img->width * (size_t)img->height; i++) {
+            const float *c = img->px + 3 * i;
+            if (c[0] != c[1] || c[0] != c[2])
+                return sc_error(ctx, SC_EINVAL, "%s: a 16-bit PNG is grey, and pixel "
+                                "%zu,%zu is not (R, G, B = %g, %g, %g): 16 bits are for "
+                                "the grey modes (mip, xray, minip, average without a "
+                                "colour map)", path ? path : "(null)",
+                                i % (size_t)img->width, i / (size_t)img->width,
+                                c[0], c[1], c[2]);
+        }
+    return write_file(ctx, path, img, 1);
 }
 
 int sc_png_read(sc_context *ctx, const char *path, sc_image **out)
