@@ -132,6 +132,7 @@ target_link_libraries(shearcast-cli PRIVATE shearcast_bench)
 # The installed package: libshearcast.so, headers, pkg-config, the CMake
 # package, the command, the web client, the man page (cmake/package.cmake).
 include(cmake/package.cmake)
+add_subdirectory(python)
 
 include(CTest)
 if(BUILD_TESTING)

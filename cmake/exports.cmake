@@ -29,8 +29,10 @@ endif()
 # library, so listing it exports nothing.
 string(REGEX REPLACE "[\r\n\t ]+" " " pp "${pp}")
 set(names "")
-# Functions: "sc_name (" outside a function pointer "(*sc_name)".
-string(REGEX MATCHALL "[^A-Za-z0-9_*](sc_[a-z0-9_]+) ?\\(" calls "${pp}")
+# Functions: "sc_name (", also after a "*" (functions returning pointers),
+# once function pointer declarators "(*sc_name)" are out of the way.
+string(REGEX REPLACE "\\( ?\\* ?sc_[a-z0-9_]+ ?\\)" "(*)" pp "${pp}")
+string(REGEX MATCHALL "[^A-Za-z0-9_](sc_[a-z0-9_]+) ?\\(" calls "${pp}")
 foreach(m ${calls})
   string(REGEX REPLACE "^.(sc_[a-z0-9_]+).*" "\\1" n "${m}")
   list(APPEND names ${n})

@@ -88,9 +88,18 @@ add_test(NAME package_install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package_i
   ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 # examples/render.c built against that prefix with pkg-config and with
 # find_package, its PNG the same bytes as shearcast render's.
+# The Python module imported from that prefix renders the command's pixels.
+if(NOT SC_PYTHON)
+  set(SC_PYTHON python-module-not-built)
+endif()
 add_test(NAME package_example COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package_example.sh
-  ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} "$<$<CONFIG:Asan>:-fsanitize=address,undefined>")
-foreach(t package_symbols package_install package_example)
+  ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} "$<$<CONFIG:Asan>:-fsanitize=address,undefined>"
+  "${SC_PYTHON}")
+# The Python module from the build tree against the command (python/,
+# tests/python/test_module.py).
+add_test(NAME python_module COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python_module.sh
+  ${SC_PYTHON} "${SC_PYTHON_DIR}" $<TARGET_FILE:shearcast-cli> $<$<CONFIG:Asan>:asan>)
+foreach(t package_symbols package_install package_example python_module)
   set_tests_properties(${t} PROPERTIES SKIP_RETURN_CODE 77
     ENVIRONMENT "SC_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp/${t};SC_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endforeach()

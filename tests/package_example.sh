@@ -7,12 +7,14 @@
 # library's own) and write, for a generated phantom and the Debian brain
 # (mricron-data), the same bytes as the installed `shearcast render` with
 # the same defaults (cmp).
-#   package_example.sh BUILD_DIR SOURCE_DIR [CFLAGS]
+# Then the Python module, imported from P/lib/python3/dist-packages with
+# P's libshearcast.so, renders the same pixels.
+#   package_example.sh BUILD_DIR SOURCE_DIR [CFLAGS [PYTHON]]
 # CFLAGS: what a program needs to link with that build's library (the
 # sanitizers of the Asan build, whose libshearcast.so needs their runtime
-# loaded first).
+# loaded first).  PYTHON: the interpreter the module was built for.
 set -u
-build=$1 src=$2 flags=${3:-}
+build=$1 src=$2 flags=${3:-} py=${4:-}
 . "$(dirname "${BASH_SOURCE[0]}")/cli_checks.bash"
 tmp=${SC_TEST_TMP:-/tmp/sc_package_example}
 rm -rf "$tmp"; mkdir -p "$tmp"
@@ -67,6 +69,32 @@ for in in "${inputs[@]}"; do
     fi
   done
 done
+
+# Python from the prefix: the module and the library it loads are P's.
+if [ -x "$py" ] && "$py" -c "import numpy" 2>/dev/null; then
+  pre=""
+  [ -n "$flags" ] && pre="$(gcc -print-file-name=libasan.so) $(gcc -print-file-name=libubsan.so)"
+  for in in "${inputs[@]}"; do
+    name=$(basename "$in" | tr ':' '_')
+    out=$(LD_PRELOAD=$pre ASAN_OPTIONS=detect_leaks=0 PYTHONPATH=$P/lib/python3/dist-packages \
+      "$py" -c '
+import sys, numpy, shearcast
+img = shearcast.render(shearcast.load(sys.argv[1]))
+ref = shearcast.read_png(sys.argv[2])
+libs = [l.split()[-1] for l in open("/proc/self/maps") if "libshearcast.so" in l]
+print(shearcast.__file__, sorted(set(libs)), img.shape, numpy.array_equal(img, ref))
+' "$in" "$tmp/$name.cli.png" 2>&1)
+    case "$out" in
+      "$P/lib/python3/dist-packages/shearcast/__init__.py ['$P/lib/libshearcast.so.0.1.0'] (512, 512, 3) True")
+        pass "python from P: render($in) = shearcast render (module and library from P)" ;;
+      *) fail "python from P, $in: $out" ;;
+    esac
+  done
+elif [ -n "${CI:-}" ]; then
+  fail "no Python module or numpy under CI (python3-dev, python3-numpy)"
+else
+  echo "skip: the Python module (no module built or no numpy)"
+fi
 
 # Errors come back with the library's message: a missing file.
 err=$("$tmp/render-pc" "$tmp/nope.nii" "$tmp/x.png" 2>&1); rc=$?

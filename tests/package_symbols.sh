@@ -14,12 +14,15 @@ rm -rf "$tmp"; mkdir -p "$tmp"
 
 nm -D --defined-only "$so" | awk 'NF == 3 && $2 != "A" {print $3}' | sort -u >"$tmp/exported"
 nm -g --defined-only "$@" | awk 'NF == 3 {print $3}' | sort -u >"$tmp/archives"
-# What the public headers declare: every sc_ name followed by "(" or
-# declared extern, after the preprocessor (comments gone).
+# What the public headers declare, from the compiler itself (gcc
+# -aux-info: every prototype with the header it comes from; not the
+# build's own text scan of cmake/exports.cmake): the extern functions.
 for h in "$src"/include/shearcast/*.h; do echo "#include <shearcast/$(basename "$h")>"; done \
   >"$tmp/all.c"
-cc -E -P -I "$src/include" "$tmp/all.c" | tr -s ' \t\n' ' ' \
-  | grep -oE '[^A-Za-z0-9_*]sc_[a-z0-9_]+ ?\(' | grep -oE 'sc_[a-z0-9_]+' | sort -u >"$tmp/declared"
+gcc -fsyntax-only -I "$src/include" -aux-info "$tmp/aux.txt" "$tmp/all.c" \
+  || { fail "gcc -aux-info on the public headers"; exit 1; }
+grep -F "$src/include/shearcast/" "$tmp/aux.txt" | grep -v '\*/ static ' \
+  | sed -E 's|^/\*[^*]*\*/ *||; s| \(.*||; s|.*[ *]||' | sort -u >"$tmp/declared"
 
 n_exp=$(wc -l <"$tmp/exported")
 stray=$(comm -23 "$tmp/exported" "$tmp/declared")
