@@ -106,7 +106,9 @@ grep -qx '  --size WxH            image size (default 512x512)' "$tmp/help-rende
   pass "help layout" || fail "help layout"
 # every --option that the docs name is one some subcommand's help lists
 missing=""
-for opt in $(grep -oh -- '--[a-z][a-z0-9-]*' "$src/docs/protocol.md" "$src/README.md" | sort -u); do
+# (lines running cmake, pkg-config or cc name those programs' options)
+for opt in $(grep -hvE '(cmake|pkg-config|cc) -' "$src/docs/protocol.md" "$src/README.md" |
+             grep -o -- '--[a-z][a-z0-9-]*' | sort -u); do
   case "$opt" in --help|--version) continue ;; esac
   grep -q -- "$opt\b" "$tmp"/help-*.txt || missing="$missing $opt"
 done
