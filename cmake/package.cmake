@@ -43,8 +43,12 @@ target_include_directories(shearcast_shared INTERFACE
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 add_dependencies(shearcast_shared shearcast_exports)
-target_link_options(shearcast_shared PRIVATE
-  -Wl,--version-script=${SC_EXPORT_MAP} -Wl,--no-undefined)
+target_link_options(shearcast_shared PRIVATE -Wl,--version-script=${SC_EXPORT_MAP})
+# Every symbol resolved at link time, but in the libFuzzer build, whose
+# objects call into runtimes that only the fuzz executables link.
+if(NOT SC_FUZZ)
+  target_link_options(shearcast_shared PRIVATE -Wl,--no-undefined)
+endif()
 set_target_properties(shearcast_shared PROPERTIES
   OUTPUT_NAME shearcast EXPORT_NAME shearcast
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
