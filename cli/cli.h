@@ -11,11 +11,21 @@ enum { CLI_OK = 0, CLI_FAIL = 1, CLI_BAD = 2 };
 /* Subcommands: argv[0] is the subcommand name. */
 int cli_render(int argc, char **argv);
 int cli_info(int argc, char **argv);
+int cli_slice(int argc, char **argv);
 int cli_handlers(int argc, char **argv);
 int cli_demo(int argc, char **argv);
 int cli_bench(int argc, char **argv);
 int cli_serve(int argc, char **argv);
 int cli_client(int argc, char **argv);
+int cli_man(int argc, char **argv);
+
+/* The subcommands, in the order of shearcast --help; NULL name ends it. */
+typedef struct cli_command {
+    const char *name;
+    int (*run)(int argc, char **argv);
+    const char *help;
+} cli_command;
+extern const cli_command cli_commands[];
 
 /* Prints "shearcast: <msg>" for the recorded error and returns the exit
  * status for its code (CLI_FAIL for SC_EINTERNAL/SC_ENOMEM/SC_ERANK, else CLI_BAD). */
@@ -56,7 +66,7 @@ typedef struct cli_operand {
 int cli_one_operand(sc_context *ctx, void *user, const char *arg);
 
 /* The options of every subcommand that loads a volume, into an
- * sc_load_options: --raw, --raw-offset, --max-memory, --volume. */
+ * sc_load_options: --raw, --raw-offset, --max-memory, --volume, --series. */
 extern const sc_option cli_load_options[];
 #define CLI_LOAD_GROUP(opts) {"volume options:", cli_load_options, (opts)}
 
@@ -72,6 +82,8 @@ typedef struct cli_frame {
     const char *tf, *gain;     /* NULL: not given */
     const char *select[SC_STAGE_COUNT];   /* --mode, --resample, ... */
     sc_option_list sets;       /* --set H.P=V, in order */
+    const char *crop;          /* --crop (region.crop); NULL: not given */
+    sc_option_list clips;      /* --clip, each one plane (region.clip) */
     int composite;             /* --mpi-composite: sc_mpi_composite, -1: not given */
     double mpi_timeout;        /* --mpi-timeout SECONDS (0: none) */
 } cli_frame;
@@ -92,9 +104,15 @@ void cli_mpi_end(int status);
 void cli_print_engines(void);
 void cli_frame_init(cli_frame *f);
 void cli_frame_free(cli_frame *f);
+/* The --clip planes joined as region.clip takes them, checked (at most 6). */
+int cli_frame_clip_text(sc_context *ctx, const cli_frame *f, char *buf, size_t size);
 /* Applies the shorthands to a pipeline in the render command's order:
  * selections, --tf, --window, --gain, then every --set, so an explicit
  * --set wins.  The error names the option. */
 int cli_frame_pipeline(sc_context *ctx, sc_pipeline *p, const cli_frame *f);
+/* With the labels classifier and no labels.table: the table beside the
+ * volume file (sc_labels_beside: mricron's aal.nii.gz and aal.nii.txt),
+ * set and committed; nothing otherwise. */
+int cli_labels_beside(sc_context *ctx, sc_pipeline *p, const char *volume_path);
 
 #endif

@@ -21,7 +21,8 @@ foreach(src ${SC_TEST_SOURCES})
   else()
     target_link_libraries(${name} PRIVATE shearcast)
   endif()
-  if(name MATCHES "^test_server" OR name STREQUAL "test_alloc" OR name STREQUAL "test_flow")
+  if(name MATCHES "^test_server" OR name STREQUAL "test_alloc" OR name STREQUAL "test_flow"
+     OR name STREQUAL "test_slice")
     target_link_libraries(${name} PRIVATE shearcast_server shearcast_client)
   endif()
   add_test(NAME ${name} COMMAND ${name})
@@ -47,6 +48,14 @@ add_test(NAME browser_client COMMAND sh -c
   ${CMAKE_CURRENT_SOURCE_DIR}/browser/client.test.mjs ${CMAKE_CURRENT_SOURCE_DIR}/browser/editor.test.mjs
   $<TARGET_FILE:shearcast-cli>)
 set_tests_properties(browser_client PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+
+# The patient's orientation in the page (issue 13): letters, named views
+# against `shearcast render --view NAME`, the linked slice views against
+# `shearcast slice`, axe-core with the slices shown.  About 30 s.
+add_test(NAME browser_anatomy COMMAND sh -c
+  "command -v node >/dev/null || { echo 'node missing'; [ -n \"$CI\" ] && exit 1; exit 77; }; exec node \"$0\" \"$1\""
+  ${CMAKE_CURRENT_SOURCE_DIR}/browser/anatomy.test.mjs $<TARGET_FILE:shearcast-cli>)
+set_tests_properties(browser_anatomy PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 # Dragging in the page through a slow link (tests/support/slowlink.py: 180
 # kB/s, 280 ms, small buffers; issue 15): the still within 4 s of the last
@@ -77,3 +86,29 @@ set_tests_properties(cli_soak PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 # The code's shape (issue 11): no source file over 1200 lines, no function
 # over 200 lines (scripts/check-shape says which).
 add_test(NAME code_shape COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-shape)
+
+# The installed package (issue 14, cmake/package.cmake): libshearcast.so
+# exports only the public API; an install into a temporary prefix has
+# everything (headers, .pc, CMake package, command, web client, man page);
+add_test(NAME package_symbols COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package_symbols.sh
+  $<TARGET_FILE:shearcast_shared> ${PROJECT_SOURCE_DIR} $<TARGET_FILE:shearcast>
+  $<TARGET_FILE:shearcast_server> $<TARGET_FILE:shearcast_client>)
+add_test(NAME package_install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package_install.sh
+  ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+# examples/render.c built against that prefix with pkg-config and with
+# find_package, its PNG the same bytes as shearcast render's.
+# The Python module imported from that prefix renders the command's pixels.
+if(NOT SC_PYTHON)
+  set(SC_PYTHON python-module-not-built)
+endif()
+add_test(NAME package_example COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package_example.sh
+  ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} "$<$<CONFIG:Asan>:-fsanitize=address,undefined>"
+  "${SC_PYTHON}")
+# The Python module from the build tree against the command (python/,
+# tests/python/test_module.py).
+add_test(NAME python_module COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python_module.sh
+  ${SC_PYTHON} "${SC_PYTHON_DIR}" $<TARGET_FILE:shearcast-cli> $<$<CONFIG:Asan>:asan>)
+foreach(t package_symbols package_install package_example python_module)
+  set_tests_properties(${t} PROPERTIES SKIP_RETURN_CODE 77
+    ENVIRONMENT "SC_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp/${t};SC_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endforeach()

@@ -26,6 +26,10 @@ typedef struct sc_load_options {
        (SC_EFORBIDDEN), as for uploads. */
     const char *data_root;
     int attached_only;
+    /* DICOM: the SeriesInstanceUID to read from a folder that holds
+       several series (NULL: the folder's only series, or the series of
+       the file named) */
+    const char *series;
 } sc_load_options;
 
 /* A NRRD header's limits: the longest line (teem formats its messages,
@@ -39,7 +43,8 @@ size_t sc_default_max_bytes(void);
 
 /* Reads a volume file.  The format comes from opts->raw (raw) or the
  * extension: .nii .nii.gz (NIfTI-1/-2, niftilib), .nrrd .nhdr (teem),
- * .den (VolPack).  "demo", "demo:NAME" and "demo:NAME:N" name a built-in
+ * .den (VolPack); a folder, a .dcm file or a file that starts like
+ * DICOM (the "DICM" preamble) is a DICOM series (sc_load_dicom).  "demo", "demo:NAME" and "demo:NAME:N" name a built-in
  * phantom (see sc_phantom_create).  Every failure names the file and the
  * field.  *out is owned by the caller (sc_volume_destroy). */
 int sc_volume_load(sc_context *ctx, const char *path,
@@ -54,6 +59,19 @@ int sc_load_den(sc_context *ctx, const char *path,
                 const sc_load_options *opts, sc_volume **out);
 int sc_load_raw(sc_context *ctx, const char *path,
                 const sc_load_options *opts, sc_volume **out);
+/* A DICOM series (GDCM): path is a folder, or one file of the series
+ * (which picks its series; opts->series overrides).  Slices sorted along
+ * the normal of ImageOrientationPatient, one size, orientation and
+ * spacing; 8/16-bit, signed or unsigned, one sample per pixel; rescale
+ * slope/intercept (float32 when it differs between slices); to_patient
+ * from ImagePositionPatient/ImageOrientationPatient/PixelSpacing, in RAS.
+ * A folder with several series and no opts->series is SC_EINVAL listing
+ * each UID, description and file count. */
+int sc_load_dicom(sc_context *ctx, const char *path,
+                  const sc_load_options *opts, sc_volume **out);
+/* Whether path is what sc_load_dicom reads: a folder, a .dcm file, or a
+ * file with "DICM" at byte 128. */
+int sc_is_dicom(const char *path);
 
 /* Built-in phantoms: "shepp-logan" (3-D Shepp–Logan head, uint8),
  * "marschner-lobb" (the Marschner–Lobb test signal, uint8),
@@ -73,6 +91,29 @@ int sc_png_encode(sc_context *ctx, const sc_image *img, uint8_t **out,
  * quality 1..100, the same 8-bit values as the PNG; *out is malloc'ed. */
 int sc_jpeg_encode(sc_context *ctx, const sc_image *img, int quality,
                    uint8_t **out, size_t *len);
+/* A 16-bit grey PNG of a grey image (R = G = B at every pixel, as the grey
+ * modes give; else SC_EINVAL naming the first pixel that is not), value
+ * round(65535*clamp(x,0,1)) with halves up. */
+int sc_png_write_grey16(sc_context *ctx, const char *path, const sc_image *img);
+
+/* Image files by extension (`shearcast render -o`). */
+typedef enum sc_image_format {
+    SC_IMAGE_PNG,          /* .png */
+    SC_IMAGE_JPEG          /* .jpg .jpeg */
+} sc_image_format;
+/* The format path's extension names (case ignored); SC_EINVAL otherwise:
+ * "x.tif: unknown image format '.tif' (supported: .png, .jpg, .jpeg)". */
+int sc_image_format_of(sc_context *ctx, const char *path, sc_image_format *out);
+typedef struct sc_write_options {
+    int bit_depth;         /* 8 (0 means 8) or 16 (PNG of a grey image only) */
+    int quality;           /* JPEG quality 1..100; 0: 90 */
+} sc_write_options;
+/* Writes img to path in the format of its extension (sc_image_format_of):
+ * PNG as sc_png_write (8-bit) or sc_png_write_grey16, JPEG as
+ * sc_jpeg_encode's bytes.  opt NULL: the defaults.  A file that could not
+ * be written whole is removed. */
+int sc_image_write(sc_context *ctx, const char *path, const sc_image *img,
+                   const sc_write_options *opt);
 /* Decodes a JPEG or PNG held in memory into an image (tests, the client);
  * *out owned by the caller. */
 int sc_image_decode(sc_context *ctx, const uint8_t *data, size_t len,

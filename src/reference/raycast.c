@@ -19,6 +19,7 @@
 #include <shearcast/render.h>
 #include <shearcast/view.h>
 #include "core/alloc.h"
+#include "core/region.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -182,6 +183,7 @@ static int rc_clip(const double q0[3], const double dq[3], const double lo[3],
 typedef struct rc_frame {
     const sc_volume *vol;
     const sc_render_options *opt;
+    const sc_region *region;  /* index space; NULL: nothing cut */
     sc_handler *cls, *sh, *integ;
     sc_mode mode;
     int need_rgba, need_grad;
@@ -203,27 +205,12 @@ static int rc_axes(sc_context *ctx, const sc_volume *vol, sc_space space, rc_fra
 {
     double *A = rf->axes, *I = rf->Ai;
     sc_volume_axes(vol, space, A);
-    rf->diag = !A[1] && !A[2] && !A[3] && !A[5] && !A[6] && !A[7] && A[0] > 0 && A[4] > 0 &&
-               A[8] > 0;
+    rf->diag = sc_axes_diagonal(A);
     for (int c = 0; c < 3; c++)
-        rf->len[c] = rf->diag ? fabs(A[4 * c])
-                              : sqrt(A[c] * A[c] + A[3 + c] * A[3 + c] + A[6 + c] * A[6 + c]);
-    if (rf->diag)
-        return SC_OK;
-    double det = A[0] * (A[4] * A[8] - A[5] * A[7]) - A[1] * (A[3] * A[8] - A[5] * A[6]) +
-                 A[2] * (A[3] * A[7] - A[4] * A[6]);
-    if (!(fabs(det) > 1e-300) || !isfinite(det))
+        rf->len[c] = sc_axis_length(A, c);
+    if (!rf->diag && !sc_axes_invert(A, I))
         return sc_error(ctx, SC_EINVAL, "raycast: the voxel-to-patient transform is "
-                        "not invertible (determinant %g)", det);
-    I[0] = (A[4] * A[8] - A[5] * A[7]) / det;
-    I[1] = (A[2] * A[7] - A[1] * A[8]) / det;
-    I[2] = (A[1] * A[5] - A[2] * A[4]) / det;
-    I[3] = (A[5] * A[6] - A[3] * A[8]) / det;
-    I[4] = (A[0] * A[8] - A[2] * A[6]) / det;
-    I[5] = (A[2] * A[3] - A[0] * A[5]) / det;
-    I[6] = (A[3] * A[7] - A[4] * A[6]) / det;
-    I[7] = (A[1] * A[6] - A[0] * A[7]) / det;
-    I[8] = (A[0] * A[4] - A[1] * A[3]) / det;
+                        "not invertible");
     return SC_OK;
 }
 
@@ -243,6 +230,7 @@ static int rc_setup(sc_context *ctx, const sc_engine_job *job, rc_frame *rf)
         return sc_error(ctx, SC_EINVAL, "raycast: NULL argument");
     rf->vol = vol;
     rf->opt = opt;
+    rf->region = job->region;
     rf->W = job->out->width;
     rf->H = job->out->height;
     rf->cls = sc_pipeline_active(job->p, SC_CLASSIFY);
@@ -407,9 +395,26 @@ static void rc_ray(rc_frame *rf, int u, int v, float *px)
     if (N < 1) N = 1;
     delta = len / (double)N;
     rf->frame.delta = delta;
+    /* the region: the samples m_lo .. m_hi − 1 whose positions
+     * s0 + (m + ½)·Δ lie in the ray's interval of it (the samples stay
+     * where they are without a region; those outside are not taken) */
+    int64_t m_lo = 0, m_hi = N;
+    if (rf->region) {
+        double r0 = s0, r1 = s1;
+        if (sc_region_line(rf->region, q0, rf->dq, &r0, &r1)) {
+            double a = ceil((r0 - s0) / delta - 0.5 - 1e-9);
+            double b = floor((r1 - s0) / delta - 0.5 + 1e-9) + 1.0;
+            m_lo = a > 0 ? (int64_t)a : 0;
+            m_hi = b < (double)N ? (int64_t)b : N;
+            if (m_hi < m_lo)
+                m_hi = m_lo;
+        } else {
+            m_hi = m_lo;
+        }
+    }
 
-    for (int64_t m0 = 0; m0 < N && !stop; m0 += RC_CHUNK) {
-        int n = (int)((N - m0) < RC_CHUNK ? (N - m0) : RC_CHUNK);
+    for (int64_t m0 = m_lo; m0 < m_hi && !stop; m0 += RC_CHUNK) {
+        int n = (int)((m_hi - m0) < RC_CHUNK ? (m_hi - m0) : RC_CHUNK);
         for (int m = 0; m < n; m++) {
             double s = s0 + ((double)(m0 + m) + 0.5) * delta;
             double q[3];
@@ -475,13 +480,14 @@ static void rc_ray(rc_frame *rf, int u, int v, float *px)
         px[0] = (float)(1.0 - exp(-rf->gain * sum * delta));
         break;
     case SC_MODE_AVERAGE:
-        px[0] = (float)(sum / (double)N);
+        /* over the samples taken (all N without a region) */
+        px[0] = m_hi > m_lo ? (float)(sum / (double)(m_hi - m_lo)) : 0.0f;
         break;
     case SC_MODE_MIP:
-        px[0] = (float)vmax;
+        px[0] = m_hi > m_lo ? (float)vmax : 0.0f;   /* none taken: empty */
         break;
     case SC_MODE_MINIP:
-        px[0] = (float)vmin;
+        px[0] = m_hi > m_lo ? (float)vmin : 0.0f;
         break;
     default:
         break;
