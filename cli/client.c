@@ -75,6 +75,25 @@ static int send_json(sc_context *ctx, client_run *r, json_t *o)
         return sc_error(ctx, SC_ENOMEM, "client: out of memory");
     rc = sc_client_send(ctx, r->c, t, strlen(t), 0);
     free(t);
+    if (rc) {
+        /* closed: an error the server sent before its close says why
+         * (under MPI, "rank_lost"); the messages before it are moot */
+        sc_context lc = {0};
+        sc_client_msg m;
+        while (!sc_client_recv(&lc, r->c, 0, &m)) {
+            json_t *e = m.binary ? NULL : json_loadb((const char *)m.data, m.len, 0, NULL);
+            sc_client_msg_free(&m);
+            const char *type = json_string_value(json_object_get(e, "type"));
+            if (type && !strcmp(type, "error")) {
+                rc = sc_error(ctx, SC_EINVAL, "server: %s: %s",
+                              json_string_value(json_object_get(e, "code")),
+                              json_string_value(json_object_get(e, "message")));
+                json_decref(e);
+                break;
+            }
+            json_decref(e);
+        }
+    }
     return rc;
 }
 

@@ -11,7 +11,9 @@
 #     (sc_mpi_interrupt); mpirun names it too;
 #   - serve with a `client --latency` rendering: rank 1 stopped, then (a
 #     new job) killed: the client gets an error naming rank 1 before the
-#     close, and prints the samples it measured before it.
+#     close, and prints the samples it measured before it;
+#   - serve with a client connected but idle (stopped): rank 1 killed, the
+#     client must then read the rank_lost error naming it.
 # mpirun gets --mca odls_base_sigkill_timeout 2: the launcher waits 2 s
 # (default 1) before each of its signals to the ranks, so on a loaded
 # 2-core machine rank 0 still finishes its check first.
@@ -150,6 +152,46 @@ for sig in STOP KILL; do
     pass=$((pass + 1))
   fi
 done
+
+# ---- serve, a client connected but idle: the launcher's SIGTERM ------------
+# The client is stopped between frames (connected, sending nothing) when
+# rank 1 is killed: rank 0 is idle, learns of it from the launcher's
+# SIGTERM, checks the ranks, and queues one rank_lost error naming rank 1
+# before the close; the client, resumed, must print it.
+rm -f url.txt
+tag="dl-serve-idle"
+timeout 60 "${MPI[@]}" "$SC" serve --port 0 --mpi-timeout 30 --token "$tag-0123456789abcdef" >url.txt 2>serr.txt &
+mpid=$!
+for _ in $(seq 300); do [ -s url.txt ] && break; sleep 0.1; done
+url=$(head -1 url.txt)
+case "$url" in
+  http://127.0.0.1:*)
+    "$SC" client "$url" --open demo:marschner-lobb:40 --size 48x48 --latency 100000 --timeout 60 >lat.txt 2>cerr.txt &
+    cpid=$!
+    s0=$(wait_pid "$tag" 0)
+    for _ in $(seq 300); do [ "$(ticks "$s0")" -ge 80 ] && break; sleep 0.1; done
+    kill -STOP $cpid
+    sleep 1   # the frame in flight is rendered and sent: rank 0 idles
+    r1=$(wait_pid "$tag" 1)
+    t0=$(now)
+    kill -KILL $r1
+    wait $mpid
+    rc=$?
+    t1=$(now)
+    mpid=
+    kill -CONT $cpid
+    wait $cpid
+    crc=$?
+    dj=$(elapsed $t0 $t1)
+    if [ $rc -eq 124 ] || [ $rc -eq 0 ] || [ $crc -eq 0 ]; then bad "serve idle KILL: exit $rc, client exit $crc"
+    elif ! grep -q "^shearcast: server: rank_lost: rank 0: .*no answer .*from rank 1 (its process $r1 has ended)" cerr.txt; then
+      bad "serve idle KILL: the client's error: $(cat cerr.txt) / server: $(grep '^shearcast' serr.txt)"
+    else
+      echo "ok: serve idle KILL: job ended ${dj} s after the signal; the client then read: $(cat cerr.txt)"
+      pass=$((pass + 1))
+    fi ;;
+  *) bad "serve idle: no URL ($(cat serr.txt))"; kill -9 $mpid; wait $mpid; mpid= ;;
+esac
 
 echo "$pass passed"
 exit $fail

@@ -190,24 +190,27 @@ static int process_state(int r, char *why, size_t cap)
 }
 
 /* Fails the runtime for good with the check's findings: step (the MPI
- * call) waited waited seconds; detail (the peers of the requests still
+ * call) waited waited seconds (interrupted: 1 after sc_mpi_interrupt, 2
+ * for sc_mpi_check_ranks; grace: how long the pings wait, 0: the rule); detail (the peers of the requests still
  * open, or MPI's error) is said only when every rank answered: the
  * silent ones are the cause, the others may only wait for them too. */
-static int fail_step(const char *step, double waited, int interrupted, const char *detail)
+static int fail_step(const char *step, double waited, int interrupted, const char *detail,
+                     double grace)
 {
     const int n = world_size(), me = world_rank();
     unsigned char *silent = calloc((size_t)n, 1);
     char names[SC_MSG_MAX] = "";
     size_t at = 0;
     int nsilent = 0, probed = -1;
-    const double t = sc_mpi_step_timeout();
-    double grace = t > 0 ? t / 4 : 2.0;
-    if (grace < 0.5)
-        grace = 0.5;
-    if (grace > 5.0)
-        grace = 5.0;
-    if (interrupted)
-        grace = 0.5;   /* the launcher's SIGKILL follows its SIGTERM in 1 s */
+    if (grace <= 0) {
+        /* a quarter of the deadline, 0.5–5 s; half a second after an
+         * interrupt: the launcher's SIGKILL follows its SIGTERM in 1 s */
+        const double t = sc_mpi_step_timeout();
+        grace = t > 0 ? t / 4 : 2.0;
+        grace = grace < 0.5 ? 0.5 : grace > 5.0 ? 5.0 : grace;
+        if (interrupted)
+            grace = 0.5;
+    }
     if (silent)
         probed = probe(grace, silent);
     /* the reporter: the lowest rank that answered (or this one) — unless
@@ -235,7 +238,12 @@ static int fail_step(const char *step, double waited, int interrupted, const cha
     if (g_reporter > 0 && ended_below)
         g_reporter = -1;
     free(silent);
-    if (interrupted && nsilent)
+    if (interrupted == 2 && !nsilent)
+        return SC_OK;   /* a check, and this time every rank answered */
+    if (interrupted == 2)
+        snprintf(g_fail_msg, sizeof g_fail_msg, "%s: no answer within %.1f s from %s",
+                 step, waited, names);
+    else if (interrupted && nsilent)
         snprintf(g_fail_msg, sizeof g_fail_msg,
                  "interrupted in %s after %.1f s (the launcher ends the job when a rank "
                  "ends): no answer from %s", step, waited, names);
@@ -279,7 +287,7 @@ int sc_mpi_wait(int n, MPI_Request *req, MPI_Status *st, const char *step,
             int len = 0;
             MPI_Error_string(rc, es, &len);
             snprintf(detail, sizeof detail, "; MPI: %s", es);
-            return fail_step(step, now_s() - t0, 0, detail);
+            return fail_step(step, now_s() - t0, 0, detail, 0);
         }
         if (done)
             return SC_OK;
@@ -299,7 +307,7 @@ int sc_mpi_wait(int n, MPI_Request *req, MPI_Status *st, const char *step,
                     at += (size_t)snprintf(detail + at, sizeof detail - at, "%s%d",
                                            at ? ", " : "; waiting for rank ", peer[i]);
             }
-            return fail_step(step, waited, intr, detail);
+            return fail_step(step, waited, intr, detail, 0);
         }
         if (waited * 1e9 < SC_MPI_SPIN_NS) {
             if (g_oversubscribed)
@@ -342,8 +350,8 @@ static int world_check(sc_context *ctx, double seconds)
     free(silent);
     if (!any)
         return SC_OK;
-    /* again with the message (the probe is cheap) */
-    fail_step("a check of the ranks", seconds, 0, "");
+    /* again, for the message: the ranks that answered answer at once */
+    fail_step("a check of the ranks", seconds, 2, "", seconds);
     return world_failure(ctx);
 }
 
@@ -445,7 +453,7 @@ static int world_bcast_wait(void *buf, size_t bytes, int root, double timeout)
     if (g_failed)
         return SC_ERANK;
     if (MPI_Ibcast(buf, (int)bytes, MPI_BYTE, root, MPI_COMM_WORLD, &r) != MPI_SUCCESS)
-        return fail_step("MPI_Bcast", 0, 0, "");
+        return fail_step("MPI_Bcast", 0, 0, "", 0);
     return sc_mpi_wait(1, &r, MPI_STATUSES_IGNORE, "MPI_Bcast",
                        root == world_rank() ? NULL : &root, timeout);
 }
