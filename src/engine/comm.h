@@ -2,7 +2,8 @@
  * a torus (the MasPar's XNet), each talking to its eight neighbours.  One
  * small interface with a shared-memory implementation (threads: mailboxes
  * and a barrier); the MPI engine implements the same operations on a
- * periodic Cartesian communicator. */
+ * torus of MPI ranks (neighbours computed, messages under the MPI step
+ * deadline). */
 #ifndef SC_COMM_H
 #define SC_COMM_H
 
@@ -54,8 +55,9 @@ int sc_comm_shm_create(sc_context *ctx, int px, int py, int max_pixels,
 
 /* MPI (comm_mpi.c, only in a build with MPI; reached through the
  * runtime's grid, src/engine/mpi_runtime.h): this rank is worker `rank` of
- * a px × py periodic Cartesian communicator made from MPI_COMM_WORLD; ranks
- * at or past px·py get no communicator (*out = NULL, SC_OK).  Strips of at
+ * the px × py torus of the first px·py ranks of MPI_COMM_WORLD (not a
+ * collective: nobody waits in it); ranks at or past px·py get none (*out
+ * = NULL, SC_OK).  Strips of at
  * most max_pixels. */
 int sc_comm_mpi_create(sc_context *ctx, int px, int py, int max_pixels, sc_comm **out);
 

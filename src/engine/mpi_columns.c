@@ -1,5 +1,5 @@
 /* The MPI columns engine: the paper's worker grid (src/engine/grid.c) with
- * one MPI rank per worker, on a periodic Cartesian communicator
+ * one MPI rank per worker, on a periodic torus of ranks
  * (src/engine/comm_mpi.c, through the runtime's grid).  See
  * docs/distributed.md.
  *

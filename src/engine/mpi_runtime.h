@@ -5,7 +5,8 @@
  * Two implementations (IceT's communicator, DESIGN.md habit 8):
  *   - src/engine/mpi_world.c, MPI itself, compiled only when CMake finds
  *     MPI (the one file of the library that includes mpi.h, besides the
- *     grid's Cartesian hand-over in comm_mpi.c);
+ *     grid's torus hand-over in comm_mpi.c; both wait through
+ *     mpi_deadline.h, under the step deadline);
  *   - src/engine/mpi_single.c, one process as rank 0 of 1: every
  *     collective is a copy or nothing, no message is ever sent.
  * sc_mpi_runtime() is MPI's while MPI is initialised, else the one-rank

@@ -1,7 +1,9 @@
 /* The MPI runtime (src/engine/mpi_runtime.h) on MPI itself, over
  * MPI_COMM_WORLD.  CMake compiles this file only when it finds MPI; the
  * rest of the library reaches MPI through sc_mpi_world_ops (and the grid's
- * Cartesian hand-over, comm_mpi.c), never through mpi.h. */
+ * torus hand-over, comm_mpi.c), never through mpi.h.  Every step is a
+ * nonblocking call completed by sc_mpi_wait under the step deadline
+ * (mpi_deadline.h; docs/distributed.md, "Deadlines"). */
 #include <sched.h>
 #include <stdio.h>
 #include <stdlib.h>
