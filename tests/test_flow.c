@@ -153,6 +153,30 @@ static void check_hello_and_no_acks(void)
         sent_free(&t);
     }
     TU_CHECK(frames == 9, "no acks: %d frames for open + 8 sets", frames);
+    /* past SC_FLOW_TRACK frames without an ack, the server forgets the
+     * oldest: their late acks (a client whose acks were delayed) are no
+     * error, an ack of a frame never sent still is */
+    json_int_t first = 0, last = 0;
+    for (int i = 0; i < SC_FLOW_TRACK; i++) {
+        say(s, "{\"type\":\"set\",\"id\":%d,\"view\":[%d,20,0]}", 30 + i, 10 * i);
+        sc_srv_offline_work(srv, 0);
+        t = drain(s);
+        if (t.frames) {
+            last = hdr_int(t.hdr[t.frames - 1], "seq");
+            first = first ? first : hdr_int(t.hdr[0], "seq");
+        }
+        sent_free(&t);
+    }
+    say(s, "{\"type\":\"ack\",\"seq\":%lld}", (long long)first - 9);
+    t = drain(s);
+    TU_CHECK(t.texts == 0 && t.errors == 0, "the late ack of a forgotten frame: %d "
+             "messages, '%s' (expected none)", t.texts, t.errors ? t.error : "");
+    sent_free(&t);
+    say(s, "{\"type\":\"ack\",\"seq\":%lld}", (long long)last);
+    t = drain(s);
+    TU_CHECK(t.texts == 0 && t.errors == 0, "the ack of the newest frame: %d messages",
+             t.texts);
+    sent_free(&t);
     sc_srv_offline_close(s);
     sc_server_destroy(&srv);
 }
@@ -217,6 +241,58 @@ static void check_bad_acks(void)
 
 /* With acks on: W frames unacknowledged; then sets render nothing until an
  * ack, which renders the latest state only. */
+/* A still held back for a slot yields to a change that comes before the
+ * slot frees: the freed slot carries an interactive frame of the new
+ * state (small, cheap on a slow link), and the still follows it. */
+static void check_still_yields(void)
+{
+    sc_server *srv = offline(0);
+    session *s = srv ? open_session(srv, NULL) : NULL;
+    sent t;
+    json_int_t seqs[SC_FLOW_IN_FLIGHT], first;
+    int id = 200;
+    if (!s) {
+        sc_server_destroy(&srv);
+        return;
+    }
+    t = drain(s);
+    first = t.frames ? hdr_int(t.hdr[0], "seq") : 0;
+    sent_free(&t);
+    say(s, "{\"type\":\"ack\",\"seq\":%lld}", (long long)first);   /* acks on */
+    for (int i = 0; i < SC_FLOW_IN_FLIGHT; i++) {
+        say(s, "{\"type\":\"set\",\"id\":%d,\"view\":[%d,0,0]}", ++id, 20 * i);
+        sc_srv_offline_work(srv, 0);
+        t = drain(s);
+        seqs[i] = t.frames ? hdr_int(t.hdr[0], "seq") : 0;
+        sent_free(&t);
+    }
+    sc_srv_offline_work(srv, 1);   /* the still is due: held back, no slot */
+    t = drain(s);
+    TU_CHECK(t.frames == 0, "the still waits for a slot (%d frames)", t.frames);
+    sent_free(&t);
+    say(s, "{\"type\":\"set\",\"id\":%d,\"view\":[77,0,0]}", ++id);
+    sc_srv_offline_work(srv, 0);
+    say(s, "{\"type\":\"ack\",\"seq\":%lld}", (long long)seqs[0]);
+    sc_srv_offline_work(srv, 0);
+    t = drain(s);
+    TU_CHECK(t.frames == 1 && hdr_int(t.hdr[0], "id") == id &&
+             !strcmp(json_string_value(json_object_get(t.hdr[0], "quality")), "interactive"),
+             "a change after a held-back still: the freed slot renders it interactive "
+             "(%d frames, %s)", t.frames,
+             t.frames ? json_string_value(json_object_get(t.hdr[0], "quality")) : "-");
+    json_int_t last = t.frames ? hdr_int(t.hdr[0], "seq") : 0;
+    sent_free(&t);
+    say(s, "{\"type\":\"ack\",\"seq\":%lld}", (long long)last);
+    sc_srv_offline_work(srv, 1);
+    t = drain(s);
+    TU_CHECK(t.frames == 1 && hdr_int(t.hdr[0], "id") == id &&
+             !strcmp(json_string_value(json_object_get(t.hdr[0], "quality")), "still"),
+             "then the still of that state (%d frames)", t.frames);
+    sent_free(&t);
+    sc_srv_offline_close(s);
+    sc_server_destroy(&srv);
+}
+
 static void check_window(void)
 {
     sc_server *srv = offline(0);
@@ -470,6 +546,7 @@ int main(void)
     check_hello_and_no_acks();
     check_bad_acks();
     check_window();
+    check_still_yields();
     check_timeout();
     check_slow_link();
     return tu_exit_status();

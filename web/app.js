@@ -601,6 +601,8 @@ function onVolume(msg) {
     options.setDataRange([r.min, r.max]);
   }
   syncTFFromModel();
+  // Undo does not reach back into another volume's edits.
+  tf.resetHistory();
   options.update({ params: model.params });
   if (model.zoomFactor !== 1) queueSet({ zoom: zoomValue() });
   // The session's state with this volume: the open applied a preset

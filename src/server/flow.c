@@ -90,8 +90,11 @@ void sc_srv_flow_queued(session *s, const sc_msg *old, const sc_msg *m)
                 flight_remove(s, i, 1);
                 break;
             }
-    if (s->nflight == SC_FLOW_TRACK)   /* a client without acks: forget the oldest */
+    if (s->nflight == SC_FLOW_TRACK) {   /* a client without acks: forget the oldest */
+        if (s->flight[0].seq > s->flow_forgot)
+            s->flow_forgot = s->flight[0].seq;
         flight_remove(s, 0, 1);
+    }
     f = &s->flight[s->nflight++];
     memset(f, 0, sizeof *f);
     f->seq = m->seq;
@@ -150,6 +153,12 @@ int sc_srv_on_ack(session *s, json_t *msg, json_t *id)
     for (int i = 0; i < s->nflight; i++)
         if (s->flight[i].seq == seq && s->flight[i].sent)
             found = i;
+    if (found < 0 && seq <= s->flow_forgot) {
+        /* a frame sent while acks were off (or late) and no longer
+         * tracked: it was sent, so its ack is no error; it changes nothing */
+        pthread_mutex_unlock(&srv->lock);
+        return 0;
+    }
     if (found < 0) {
         in_flight_list(s, list, sizeof list);
         pthread_mutex_unlock(&srv->lock);

@@ -172,6 +172,7 @@ struct session {
                               and none timed out since) */
     sc_flight flight[SC_FLOW_TRACK];   /* unacknowledged frames, oldest first */
     int nflight;
+    uint64_t flow_forgot;   /* the newest seq forgotten unacknowledged (flow.c) */
     int rendering;         /* a worker renders a frame: it holds a slot */
     int deferred;          /* FRAME_*: a frame held back for a free slot */
     uint64_t deferred_t;   /* when the first job it answers arrived (ns) */

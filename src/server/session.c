@@ -1281,8 +1281,9 @@ void sc_session_process(session *s)
     pthread_mutex_lock(&srv->lock);
     if (need == FRAME_NONE && still_due)
         need = FRAME_STILL;   /* of the latest state: also for one held back */
-    else if (s->deferred > need)
-        need = s->deferred;
+    else if (s->deferred > need && need != FRAME_INTERACTIVE)
+        need = s->deferred;   /* a change since (interactive) wins over a
+                                 still held back: the still follows it */
     if (s->deferred && s->deferred_t && (!first || s->deferred_t < first))
         first = s->deferred_t;   /* its wait_ms counts the wait for a slot */
     s->deferred = FRAME_NONE;

@@ -399,6 +399,8 @@ test('an empty file is refused with a message and the next upload works; a .png 
   await page.waitForFunction(() => /ch2/.test(document.getElementById('volume-info').textContent) && window.shearcast.volumeOpen, null, { timeout: 30000 });
   await settled(page, { since });
   assert.ok(!(await page.locator('.toast', { hasText: 'already running' }).count()), 'no "an upload is already running"');
+  // The edits above were of the volume open before: undo does not reach them.
+  assert.ok(await page.isDisabled('#tf-undo'), 'a newly opened volume starts the undo history afresh');
   fs.rmSync(empty);
   fs.rmSync(png);
 });

@@ -124,6 +124,13 @@ export class TFEditor {
 
   static same(a, b) { return JSON.stringify(a) === JSON.stringify(b); }
 
+  // A new volume: its state is the first entry; nothing before it.
+  resetHistory() {
+    this.history = [this.snapshot()];
+    this.pos = 0;
+    this.refresh();
+  }
+
   rebase() {
     this.history[this.pos] = this.snapshot();
     this.refresh();
