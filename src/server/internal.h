@@ -276,6 +276,12 @@ int sc_srv_param_text(json_t *v, char *buf, size_t size, const char **out);
 int sc_srv_lod_next(int level, int warm, double ms, double budget_ms,
                     double last[SC_LOD_MAX + 1]);
 
+/* slice.c: a slice message's shape (0, or -1 after the error went out),
+ * and its answer (in a worker); the binary header's little-endian length. */
+int sc_srv_check_slice(session *s, json_t *msg, json_t *id);
+void sc_srv_send_slice(session *s, json_t *msg, json_t *id);
+void sc_srv_put_u32le(unsigned char *p, uint32_t v);
+
 /* The members of a set message (docs/protocol.md), in the order they are
  * applied: the i-th name, NULL past the end. */
 const char *sc_srv_set_member(int i);
