@@ -52,7 +52,9 @@ const sc_option cli_frame_options[] = {
       F(gain)}, .metavar = "G"},
     {{"tf", "ea transfer function: ramp:T0,T1,AMAX, a preset name\n"
       "(grey, hot, viridis, bone, ...) or FILE.json\n"
-      "(ParaView colour-map preset)", SC_PARAM_STRING, F(tf)}, .metavar = "SPEC"},
+      "(ParaView colour-map preset); labels, labels:TABLE,\n"
+      "FILE.lut or FILE.txt for a label map (rendering.md)", SC_PARAM_STRING, F(tf)},
+     .metavar = "SPEC"},
     {{"resample", "slice resampling (default bilinear)", SC_PARAM_STRING,
       F(select[SC_RESAMPLE])}, .metavar = "nearest|bilinear"},
     {{"warp", "final 2-D warp (default bilinear)", SC_PARAM_STRING,

@@ -13,7 +13,8 @@
 static const char render_head[] =
     "usage: shearcast render IN -o OUT.png [options]\n"
     "\n"
-    "IN is a volume file (.nii .nii.gz .nrrd .nhdr .den, or raw with --raw)\n"
+    "IN is a volume file (.nii .nii.gz .nrrd .nhdr .den, or raw with --raw),\n"
+    "a DICOM series (its folder or any of its files)\n"
     "or a built-in phantom: demo, demo:shepp-logan[:N], demo:marschner-lobb[:N].\n"
     "\n";
 

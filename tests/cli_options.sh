@@ -59,9 +59,10 @@ expect_error "render -- two inputs" "more than one input" "$bin" render -o "$tmp
 expect_error "handlers takes no operand" "handlers: unexpected argument 'x'" "$bin" handlers x
 
 # --- unknown options, wherever they stand (the last one was "needs a value")
-declare -A lead=([render]="$d -o $tmp/x.png" [info]="$d" [demo]="$d" [handlers]="--json"
+declare -A lead=([render]="$d -o $tmp/x.png" [info]="$d" [slice]="$d -o $tmp/x.png --plane axial"
+                 [demo]="$d" [handlers]="--json"
                  [serve]="--port 0" [client]="http://127.0.0.1:1/ --open $d")
-for sub in render info demo handlers serve client; do
+for sub in render info slice demo handlers serve client; do
   # shellcheck disable=SC2086
   expect_error "$sub: unknown option last" "$sub: unknown option '--frobnicate' (see shearcast $sub --help)" \
     "$bin" $sub ${lead[$sub]} --frobnicate
@@ -96,7 +97,7 @@ expect_error "info --max-memory 0" "--max-memory '0': expected a size >= 1" "$bi
 
 # --- the help is the tables: each subcommand's help lists its options, in
 # the generated layout (two spaces, the option, help from column 25)
-for sub in render info demo handlers serve client; do
+for sub in render info slice demo handlers serve client; do
   "$bin" $sub --help >"$tmp/help-$sub.txt" 2>&1 && grep -q "^usage: shearcast $sub" "$tmp/help-$sub.txt" &&
     pass "$sub --help" || fail "$sub --help"
 done
