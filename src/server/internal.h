@@ -372,4 +372,11 @@ int sc_jail_resolve(sc_context *ctx, const char *root, const char *name,
                     char *out, size_t size);
 json_t *sc_jail_list(const char *root);
 
+/* The label table beside the data-directory volume at path (labels.h's
+ * sc_labels_beside, its real path in the volume's own folder): set on
+ * pipe's labels classifier as text and committed, and returned as
+ * [{"value", "name", "rgb": [R, G, B]}]; JSON null when there is none or it
+ * cannot be read (src/server/labels.c). */
+json_t *sc_srv_open_labels(sc_pipeline *pipe, const char *path);
+
 #endif

@@ -818,46 +818,6 @@ out:
 
 /* The preset an opened volume gets (check_open_preset's member), applied
  * and committed; the volume message then carries the state. */
-/* The label table beside a volume of the data directory (sc_labels_beside:
- * mricron's aal.nii.gz and aal.nii.lut/.txt), when its real path lies in
- * the volume's own folder: handed to the labels classifier as text (the
- * pipeline reads no files named by parameters) and returned as
- * [{"value", "name", "rgb": [R, G, B] 0..255}] for the browser's hover
- * readout; JSON null when there is none or it cannot be read. */
-static json_t *open_labels(session *s, const char *path)
-{
-    char beside[4096], *real = NULL, *dir = NULL, *text = NULL;
-    sc_labels *t = NULL;
-    json_t *out = json_null();
-    if (!sc_labels_beside(path, beside, sizeof beside))
-        return out;
-    real = realpath(beside, NULL);
-    dir = realpath(path, NULL);
-    char *slash = dir ? strrchr(dir, '/') : NULL;
-    if (!real || !slash || strncmp(real, dir, (size_t)(slash - dir + 1)) ||
-        strchr(real + (slash - dir + 1), '/') || sc_labels_load(NULL, real, &t) ||
-        sc_labels_format(NULL, t, &text) ||
-        sc_pipeline_set(NULL, s->pipe, "labels.table", text) ||
-        sc_pipeline_commit(NULL, s->pipe))
-        goto done;
-    json_decref(out);
-    out = json_array();
-    for (int i = 0; i < t->count; i++) {
-        const sc_label *l = &t->label[i];
-        json_array_append_new(out, json_pack("{s:I, s:s, s:[i,i,i]}", "value",
-                                             (json_int_t)l->value, "name", l->name, "rgb",
-                                             (int)(l->rgb[0] * 255.0f + 0.5f),
-                                             (int)(l->rgb[1] * 255.0f + 0.5f),
-                                             (int)(l->rgb[2] * 255.0f + 0.5f)));
-    }
-done:
-    free(text);
-    free(real);
-    free(dir);
-    sc_labels_destroy(&t);
-    return out;
-}
-
 static void open_preset(session *s, job *j, json_t *id)
 {
     sc_context ctx = {0};
@@ -973,7 +933,7 @@ static int open_volume(session *s, job *j)
     free(s->vol_name);
     s->vol_name = sc_strdup(j->name);
     open_preset(s, j, id);
-    json_t *labels = j->kind == JOB_UPLOADED ? json_null() : open_labels(s, j->path);
+    json_t *labels = j->kind == JOB_UPLOADED ? json_null() : sc_srv_open_labels(s->pipe, j->path);
     if (sc_volume_info_json(&ctx, v->vol, j->name, &text) ||
         !(info = json_loads(text, 0, NULL))) {
         if (!ctx.code)
