@@ -88,10 +88,14 @@ static void report_case(mrun *m, const bengine *e, int iv, const bmode *mode, in
     }
     char grid[16];
     snprintf(grid, sizeof grid, "%dx%d", fr->px, fr->py);
-    say(b, "%-12s %-9s %-4s %5s %9.1f %9.1f %6llu %12llu %12llu %10.2f %10.1f\n", e->name,
+    char per[160] = "";
+    for (int r = 0, at = 0; r < n && at < (int)sizeof per - 12; r++)
+        at += snprintf(per + at, sizeof per - (size_t)at, "%s%.1f", r ? " " : "",
+                       m->rr[r].hwm_kib / 1024.0);
+    say(b, "%-12s %-9s %-4s %5s %9.1f %9.1f %6llu %12llu %12llu %10.2f %10.1f  %s\n", e->name,
         bviews[iv].name, mode->name, columns ? grid : "-", s.med, s.min,
         (unsigned long long)fr->exchanges, (unsigned long long)fr->strip_bytes,
-        (unsigned long long)st->comm_bytes, tile_max / 1048576.0, peak / 1024.0);
+        (unsigned long long)st->comm_bytes, tile_max / 1048576.0, peak / 1024.0, per);
     json_array_append_new(
         m->jcases,
         json_pack("{s:s, s:s, s:s, s:o, s:s, s:i, s:i, s:i, s:i, s:o, s:f, "
@@ -107,21 +111,17 @@ static void report_case(mrun *m, const bengine *e, int iv, const bmode *mode, in
                   "whole_volume_bytes_held", (json_int_t)whole, "per_rank", jr));
 }
 
-/* After a case's frames (collective): every rank's memory into m->rr;
- * the frame report for the columns engine.  Returns the ranks reported
+/* After a case's frames (collective): the engine's per-rank report of the
+ * last frame (either engine) into m->rr, with every rank's memory since
+ * the case began (run_case reset the peaks).  Returns the ranks reported
  * (0 on ranks other than 0). */
-static int gather_reports(mrun *m, int columns, sc_mpi_frame_report *fr)
+static int gather_reports(mrun *m, sc_mpi_frame_report *fr)
 {
     sc_mpi_rank_report *mem = calloc((size_t)m->nranks, sizeof *mem);
     int nm = mem ? sc_mpi_memory_report(mem, m->nranks) : 0;
     memset(fr, 0, sizeof *fr);
-    int n = columns ? sc_mpi_last_frame_report(fr, m->rr, m->nranks) : 0;
-    if (!columns) {
-        memset(m->rr, 0, sizeof *m->rr * (size_t)m->nranks);
-        for (int r = 0; r < m->nranks; r++)
-            m->rr[r].rank = r;
-        n = m->rank == 0 ? m->nranks : 0;
-    }
+    memset(m->rr, 0, sizeof *m->rr * (size_t)m->nranks);
+    int n = sc_mpi_last_frame_report(fr, m->rr, m->nranks);
     for (int r = 0; r < nm && r < n; r++) {
         m->rr[r].peak_rss_kib = mem[r].peak_rss_kib;
         m->rr[r].hwm_kib = mem[r].hwm_kib;
@@ -146,6 +146,10 @@ static int run_case(mrun *m, const bengine *e, int iv, const bmode *mode, int *f
     int rc;
     if (!ms)
         return sc_error(ctx, SC_ENOMEM, "bench: out of memory");
+    /* the case's own peak: the last case's copies are freed (its pipeline
+     * is gone), so the peak starts from what every rank holds now */
+    sc_mpi_barrier();
+    sc_mpi_reset_peak();
     rc = sc_mpi_agree(ctx, make_pipeline(ctx, mode, "bilinear", &p));
     ro.engine = e->id;
     ro.width = b->width;
@@ -175,7 +179,7 @@ static int run_case(mrun *m, const bengine *e, int iv, const bmode *mode, int *f
             ms[k] = t;
     }
     if (!rc && !*failed) {
-        int n = gather_reports(m, e->id == SC_ENGINE_MPI_COLUMNS, &fr);
+        int n = gather_reports(m, &fr);
         if (m->rank == 0)
             report_case(m, e, iv, mode, n, &fr, &st, ms, first_ms);
     }
@@ -255,7 +259,6 @@ static int run_engines(mrun *m)
         const bengine *e = &b->eng[ie];
         int failed = 0;
         sc_volume_destroy(&m->vol);
-        sc_mpi_reset_peak();
         rc = e->id == SC_ENGINE_MPI_BRICKS
                  ? sc_mpi_bricks_volume_load(&b->ctx, m->path, &m->lo, &m->vol)
                  : sc_mpi_volume_load(&b->ctx, m->path, &m->lo, &m->vol);
@@ -297,9 +300,9 @@ static int mpi_volume(bench *b, const mvol *mv, json_t *jvols, json_t *jcases)
                                                (json_int_t)(mv->n * mv->n * mv->n),
                                                "make_ms", make_ms));
         say(b, "\n%s: %s, %s\n", mv->name, mv->what, m.spec);
-        say(b, "%-12s %-9s %-4s %5s %9s %9s %6s %12s %12s %10s %10s\n", "engine", "view",
+        say(b, "%-12s %-9s %-4s %5s %9s %9s %6s %12s %12s %10s %10s  %s\n", "engine", "view",
             "mode", "grid", "ms med", "ms min", "exch", "strip B", "comm B/frame",
-            "tile MiB", "peak MiB");
+            "tile MiB", "peak MiB", "peak MiB per rank");
     }
     if (!(m.rr = calloc((size_t)m.nranks, sizeof *m.rr)))
         return sc_error(&b->ctx, SC_ENOMEM, "bench: out of memory");
@@ -433,8 +436,9 @@ int bench_mpi(int argc, char **argv)
         snprintf(path, sizeof path, "%s/bench-mpi-%d.json", b->outdir, nranks);
         status = write_json(b, path);
         say(b, "\ncomm B/frame: strips between ranks plus the reduction of the intermediate "
-            "image to rank 0; tile MiB: the largest rank's voxel copy (its columns and the "
-            "edges); peak MiB: the largest rank's VmHWM since its volume was loaded\n");
+            "image to rank 0 (columns) or the compositing (bricks); tile MiB: the largest "
+            "rank's voxel copy (its columns or brick and the edges); peak MiB: the largest "
+            "rank's VmHWM during the case (reset at its start), then every rank's\n");
         say(b, "%.2f s in all; results: %s\n", total, path);
     } else {
         status = BENCH_OK;

@@ -198,6 +198,25 @@ static void print_timings(const render_args *a, const sc_render_options *ro_,
                    (unsigned long long)cr.max_recv_bytes,
                    (unsigned long long)cr.cost_direct, (unsigned long long)cr.cost_swap,
                    cr.ms);
+        /* every rank's voxel copy and memory (rank 0 gathered them at the
+         * end of the last frame): the peak is the process' VmHWM so far
+         * (getrusage ru_maxrss where /proc is not there) */
+        int nr = (ro.engine == SC_ENGINE_MPI_COLUMNS || ro.engine == SC_ENGINE_MPI_BRICKS)
+                     ? sc_mpi_last_frame_report(NULL, NULL, 0) : 0;
+        sc_mpi_rank_report *rr = nr ? calloc((size_t)nr, sizeof *rr) : NULL;
+        if (rr && sc_mpi_last_frame_report(NULL, rr, nr) == nr) {
+            printf(", \"ranks\": [");
+            for (int r = 0; r < nr; r++)
+                printf("%s{\"rank\": %d, \"worker\": %d, \"threads\": %d, "
+                       "\"tile_bytes\": %llu, \"whole_volume_bytes\": %llu, "
+                       "\"peak_rss_kib\": %ld, \"rss_kib\": %ld}",
+                       r ? ", " : "", rr[r].rank, rr[r].worker, rr[r].threads,
+                       (unsigned long long)rr[r].tile_bytes,
+                       (unsigned long long)rr[r].whole_bytes,
+                       rr[r].hwm_kib >= 0 ? rr[r].hwm_kib : rr[r].peak_rss_kib, rr[r].rss_kib);
+            printf("]");
+        }
+        free(rr);
         printf("}\n");
     } else {
         double tmed = median(tframe_ms, ntimed);

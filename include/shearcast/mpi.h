@@ -104,17 +104,21 @@ typedef struct sc_mpi_composite_report {
 /* 1 after an mpi-bricks frame (fills *out), 0 when there was none. */
 int sc_mpi_last_composite(sc_mpi_composite_report *out);
 
-/* What the last mpi-columns frame cost, per rank, gathered to rank 0 inside
- * the engine at the end of every frame (an MPI_Gather of a few dozen bytes
- * per rank).  Memory: tile_bytes is the voxel copy a rank renders from (its
- * columns plus the duplicated edges: about volume/N), whole_bytes a whole
- * volume it holds besides (rank 0, for the formats it reads and scatters;
- * 0 for raw files read by offset). */
+/* What the last frame of either MPI engine cost, per rank, gathered to
+ * rank 0 inside the engine at the end of every frame (an MPI_Gather of a
+ * few dozen bytes per rank).  Memory: tile_bytes is the voxel copy a rank
+ * renders from (mpi-columns: its columns plus the duplicated edges;
+ * mpi-bricks: its brick plus the edges; about volume/N), whole_bytes a
+ * whole volume it holds besides (rank 0, for the formats it reads and
+ * scatters; 0 for files read by offset).  The peak a rank reaches is in
+ * docs/distributed.md, "Memory per rank". */
 typedef struct sc_mpi_rank_report {
     int rank;
     int worker;                /* 1: held a tile this frame (0: an idle rank) */
     int threads;               /* threads that composited its tile */
-    int64_t tile[4];           /* owned permuted columns x0, x1, y0, y1 */
+    int64_t tile[4];           /* mpi-columns: owned permuted columns x0,
+                                  x1, y0, y1; mpi-bricks: the owned brick's
+                                  object x0, x1, y0, y1 */
     uint64_t tile_bytes;       /* voxel bytes of its local copy */
     uint64_t whole_bytes;      /* voxel bytes of a whole volume it also holds */
     uint64_t sent_bytes;       /* strip bytes it sent in the frame */
@@ -127,7 +131,7 @@ typedef struct sc_mpi_rank_report {
 } sc_mpi_rank_report;
 
 typedef struct sc_mpi_frame_report {
-    int ranks, px, py, threads;
+    int ranks, px, py, threads; /* px × py: mpi-columns' grid (0: bricks) */
     int axis;                  /* object axis the slices are taken along */
     int retiled;               /* 1: the ranks (re)made their copies */
     uint64_t exchanges;        /* strip exchanges (the same on every rank) */
@@ -139,7 +143,7 @@ typedef struct sc_mpi_frame_report {
                                   transposition of the ranks' copies */
 } sc_mpi_frame_report;
 
-/* On rank 0 after an mpi-columns frame: fills *frame (if non-NULL) and up
+/* On rank 0 after a frame of either MPI engine: fills *frame (if non-NULL) and up
  * to max_ranks entries of ranks (if non-NULL); returns the number of ranks
  * of that frame, 0 when there was none (or on other ranks, or without
  * MPI). */
@@ -153,9 +157,11 @@ int sc_mpi_last_frame_report(sc_mpi_frame_report *frame, sc_mpi_rank_report *ran
 int sc_mpi_memory_report(sc_mpi_rank_report *ranks, int max_ranks);
 
 /* Resets this process' VmHWM (Linux: "5" into /proc/self/clear_refs), so
- * that hwm_kib measures the peak from now on.  0 on success, −1 where the
- * kernel does not allow it (then hwm_kib is the lifetime peak).  Works
- * without MPI too. */
+ * that hwm_kib measures the peak from now on; first hands freed heap
+ * memory back to the system (glibc malloc_trim), so that the peak starts
+ * from what the process holds, not from pages its allocator kept.  0 on
+ * success, −1 where the kernel does not allow it (then hwm_kib is the
+ * lifetime peak).  Works without MPI too. */
 int sc_mpi_reset_peak(void);
 
 #ifdef __cplusplus

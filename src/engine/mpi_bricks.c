@@ -4,12 +4,13 @@
  * The object index space (i, j, k) is split into a p0 × p1 × p2 grid of
  * bricks, one per rank, the shape chosen so that the bricks are near cubic
  * (least brick surface; ranks past the largest product that fits the
- * volume stay idle).  Bricks never move: they do not depend on the view,
- * so a change of principal axis costs no communication, only a local
- * re-layout of the rank's own brick (the fused kernels read x
- * contiguously).  Each rank holds its brick plus the voxels the resampler
- * and central differences read past it: [lo−1, hi+2) on every axis,
- * clamped to the volume.
+ * volume stay idle).  Bricks do not depend on the view, but the fused
+ * kernels read x contiguously, so a rank holds its brick in the layout of
+ * the frame's permutation, and only that one copy: a change of principal
+ * axis frees it and fetches the brick again straight into the new layout
+ * (read by offset, or sent by rank 0).  Each rank holds its brick plus the
+ * voxels the resampler and central differences read past it: [lo−1, hi+2)
+ * on every axis, clamped to the volume.
  *
  * sc_render factors the view of the WHOLE volume once (the geometry hook
  * gives every rank rank 0's header, so the sc_factor is the same on every
@@ -41,8 +42,8 @@
  * raw and uncompressed NIfTI files are read per brick by every rank (pread
  * per object row, no rank holds the whole volume; the value range is an
  * MPI_Allreduce); every other format is read by rank 0, which keeps the
- * whole volume and sends each rank its brick once (cached while the volume
- * and rank count stay).  Errors on any rank are agreed (sc_mpi_agree). */
+ * whole volume and sends each rank its brick (cached while the volume,
+ * the rank count and the principal axis stay).  Errors on any rank are agreed (sc_mpi_agree). */
 #include <stdlib.h>
 #include <string.h>
 #include <shearcast/mpi.h>
@@ -112,11 +113,12 @@ static void brick_bounds(const int64_t dim[3], const int p[3], int b, brick *k)
 
 typedef struct brick_cache {
     int valid;
-    uint64_t key[6];          /* rank 0's volume identity, the grid */
+    uint64_t key[7];          /* rank 0's volume identity, the grid, perm */
     brick b;
-    void *data;               /* object order (i fastest), b.hn */
-    void *pdata;              /* permuted layout of pkey (may be data) */
-    int pkey;                 /* perm of pdata, −1: none */
+    void *data;               /* the held brick in the permuted layout of
+                                 perm (x contiguous, as the fused kernels
+                                 read it): the one copy a rank holds */
+    int perm[3];
     double vmin, vmax;
     double fetch_ms;
     unsigned long long bytes;
@@ -125,7 +127,7 @@ typedef struct brick_cache {
 /* What the engine keeps in a pipeline across frames (its state slot). */
 typedef struct bricks_state {
     sc_mpi_engine_state base; /* the frame's volume, this rank's threads */
-    brick_cache brick;        /* pkey 0 (zeroed) is no permutation's */
+    brick_cache brick;
     sc_mpi_composite_report report;   /* the last frame's compositing */
 } bricks_state;
 
@@ -142,11 +144,8 @@ int sc_mpi_last_composite(sc_mpi_composite_report *out)
 
 static void brick_cache_clear(brick_cache *bc)
 {
-    if (bc->pdata != bc->data)
-        free(bc->pdata);
     free(bc->data);
     memset(bc, 0, sizeof *bc);
-    bc->pkey = -1;
 }
 
 static void bricks_state_free(void *p)
@@ -178,11 +177,13 @@ static void held_box(void *arg, int r, sc_mpi_box *b)
     }
 }
 
-static const int object_order[3] = {0, 1, 2};
-
-/* Makes st->brick hold this rank's brick (collective). */
+/* Makes st->brick hold this rank's brick in the layout of the
+ * permutation perm (collective): read straight into it by offset, or cut
+ * in it by rank 0 and sent.  The old brick is freed first, so a rank never
+ * holds two. */
 static int fetch_brick(sc_context *ctx, bricks_state *st, const sc_volume *vol,
-                       const sc_mpi_frame_volume *fv, const uint64_t key[6], const int p[3])
+                       const sc_mpi_frame_volume *fv, const uint64_t key[7], const int p[3],
+                       const int perm[3])
 {
     const int rank = sc_mpi_rank(), nb = p[0] * p[1] * p[2];
     struct brick_grid grid = {fv->h.dim, p};
@@ -196,7 +197,7 @@ static int fetch_brick(sc_context *ctx, bricks_state *st, const sc_volume *vol,
         size_t bytes = 0;
         brick_bounds(fv->h.dim, p, rank, &bc->b);
         held_box(&grid, rank, &b);
-        rc = sc_mpi_part_fetch(ctx, vol, fv, &b, object_order, &names, 1, &bc->data, &bytes);
+        rc = sc_mpi_part_fetch(ctx, vol, fv, &b, perm, &names, 1, &bc->data, &bytes);
         bc->bytes = bytes;
     }
     if ((rc = sc_mpi_agree(ctx, rc)))
@@ -209,50 +210,18 @@ static int fetch_brick(sc_context *ctx, bricks_state *st, const sc_volume *vol,
     } else {
         bc->vmin = fv->h.vmin;
         bc->vmax = fv->h.vmax;
-        if ((rc = sc_mpi_part_scatter(ctx, vol, fv, nb, held_box, &grid, object_order, &names,
+        if ((rc = sc_mpi_part_scatter(ctx, vol, fv, nb, held_box, &grid, perm, &names,
                                       bc->data, bc->bytes, 200)))
             goto fail;
     }
     memcpy(bc->key, key, sizeof bc->key);
+    memcpy(bc->perm, perm, sizeof bc->perm);
     bc->valid = 1;
     bc->fetch_ms = (double)(sc_now_ns() - t0) * 1e-6;
     return SC_OK;
 fail:
     brick_cache_clear(bc);
     return rc;
-}
-
-/* The held brick in the permuted layout of f (x contiguous, as the fused
- * kernels read it): a local re-layout, no communication. */
-static int brick_layout(sc_context *ctx, brick_cache *bc, const sc_factor *f, sc_dtype type)
-{
-    const int pk = f->perm[0] | f->perm[1] << 2 | f->perm[2] << 4;
-    if (bc->pkey == pk)
-        return SC_OK;
-    if (bc->pdata != bc->data)
-        free(bc->pdata);
-    bc->pdata = NULL;
-    bc->pkey = -1;
-    if (f->perm[0] == 0 && f->perm[1] == 1 && f->perm[2] == 2) {
-        bc->pdata = bc->data;
-    } else {
-        const size_t es = sc_dtype_size(type);
-        const int64_t *hn = bc->b.hn;
-        const int64_t so[3] = {1, hn[0], hn[0] * hn[1]};
-        const int64_t n0 = hn[f->perm[0]], n1 = hn[f->perm[1]], n2 = hn[f->perm[2]];
-        const int64_t s0 = so[f->perm[0]], s1 = so[f->perm[1]], s2 = so[f->perm[2]];
-        unsigned char *d = sc_malloc((size_t)(n0 * n1 * n2) * es);
-        const unsigned char *src = bc->data;
-        if (!d)
-            return sc_error(ctx, SC_ENOMEM, "out of memory re-laying this rank's brick");
-        bc->pdata = d;
-        for (int64_t z = 0; z < n2; z++)
-            for (int64_t y = 0; y < n1; y++)
-                for (int64_t x = 0; x < n0; x++, d += es)
-                    memcpy(d, src + (size_t)(x * s0 + y * s1 + z * s2) * es, es);
-    }
-    bc->pkey = pk;
-    return SC_OK;
 }
 
 static int sgn_d(double a)
@@ -345,7 +314,7 @@ static void frame_volume(bricks_frame *bf, const brick_cache *bc, const sc_mpi_h
         bf->l.lv.dim[0] = bf->l.lv.dim[1] = bf->l.lv.dim[2] = 1;
         return;
     }
-    bf->l.lv.data = bc->pdata;
+    bf->l.lv.data = bc->data;
     for (int q = 0; q < 3; q++) {
         int a = f->perm[q];
         bf->l.lv.dim[q] = bk->hn[a];
@@ -373,6 +342,8 @@ static int frame_setup(sc_context *ctx, bricks_state *st, sc_pipeline *p,
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for the compositing plan");
     if (!rc && rank == 0)
         rc = sc_image_create(ctx, f->inter_w, f->inter_h, &bf->inter);
+    if (!rc)
+        rc = sc_mpi_report_room(ctx, &st->base);
     if (!rc)
         rc = sc_mpi_rank_pool(ctx, &st->base, bf->nthreads, &bf->pool);
     if (!rc && !bf->pool)
@@ -448,6 +419,42 @@ static void depth_order(const sc_factor *f, const int64_t dim[3], const int pg[3
     qsort(order, (size_t)nb, sizeof *order, cmp_order);
 }
 
+/* What each rank holds and spent, to rank 0 (sc_mpi_last_frame_report,
+ * as mpi-columns); collective. */
+static void frame_report(bricks_state *st, const bricks_frame *bf, const sc_factor *f,
+                         const sc_volume *vol, int fetched, double comp_ms,
+                         uint64_t sent)
+{
+    const sc_mpi_frame_volume *fv = &st->base.fv;
+    const brick_cache *bc = &st->brick;
+    const size_t es = sc_dtype_size((sc_dtype)fv->h.type);
+    const uint64_t whole = (uint64_t)(fv->h.dim[0] * fv->h.dim[1] * fv->h.dim[2]) * es;
+    const int rank = sc_mpi_rank();
+    sc_mpi_rank_report me;
+    sc_mpi_frame_report fr;
+    memset(&me, 0, sizeof me);
+    me.worker = bf->worker;
+    me.threads = bf->nthreads;
+    if (bf->worker) {      /* the owned brick's object x and y */
+        me.tile[0] = bc->b.lo[0];
+        me.tile[1] = bc->b.hi[0];
+        me.tile[2] = bc->b.lo[1];
+        me.tile[3] = bc->b.hi[1];
+    }
+    me.tile_bytes = bf->worker ? bc->bytes : 0;
+    me.whole_bytes = rank == 0 && !fv->raw && vol && vol->data ? whole : 0;
+    me.sent_bytes = sent;
+    me.composite_ms = comp_ms;
+    me.fetch_ms = fetched ? bc->fetch_ms : 0.0;
+    memset(&fr, 0, sizeof fr);
+    fr.ranks = sc_mpi_size();
+    fr.threads = bf->nthreads;
+    fr.axis = f->perm[2];
+    fr.retiled = fetched;
+    fr.volume_bytes = whole;
+    sc_mpi_report_gather(&st->base, &me, &fr);
+}
+
 /* The geometry hook: rank 0's volume header on every rank (sc_render
  * factors the whole volume's view with it, the same sc_factor on every
  * rank), kept in the pipeline for render. */
@@ -470,30 +477,28 @@ static int bricks_render(sc_context *ctx, const sc_engine_job *job)
     const sc_mpi_frame_volume *fv = &st->base.fv;
     bricks_frame bf;
     int rc = SC_OK, pg[3] = {1, 1, 1};
-    uint64_t key[6] = {0};
+    uint64_t key[7] = {0};
 
     memset(&bf, 0, sizeof bf);
     bf.wks = &bf.wk1;
     bf.nthreads = opt->threads > 0 ? opt->threads : 1;
     const int rank = sc_mpi_rank(), size = sc_mpi_size();
 
-    /* 1. this rank's brick: fixed while the volume and the rank count
-     * stay.  Agreed: the ranks' pipelines need not have the same history
-     * (a server's sessions on rank 0, one pipeline on the others) */
+    /* 1. this rank's brick, in the layout of the frame's permutation:
+     * kept while the volume, the rank count and the principal axis stay.
+     * Agreed: the ranks' pipelines need not have the same history (a
+     * server's sessions on rank 0, one pipeline on the others) */
     brick_shape(size, fv->h.dim, pg);
     memcpy(key, fv->key, sizeof fv->key);
     key[3] = (uint64_t)pg[0];
     key[4] = (uint64_t)pg[1];
     key[5] = (uint64_t)pg[2];
+    key[6] = (uint64_t)(f->perm[0] | f->perm[1] << 2 | f->perm[2] << 4);
     const int nb = pg[0] * pg[1] * pg[2];
     bf.worker = rank < nb;
     int fetched = !st->brick.valid || memcmp(st->brick.key, key, sizeof key);
     sc_mpi_allreduce(&fetched, 1, SC_MPI_INT, SC_MPI_MAX);
-    if (fetched && (rc = fetch_brick(ctx, st, job->vol, fv, key, pg)))
-        return rc;
-    if (bf.worker)
-        rc = brick_layout(ctx, &st->brick, f, (sc_dtype)fv->h.type);
-    if ((rc = sc_mpi_agree(ctx, rc)))
+    if (fetched && (rc = fetch_brick(ctx, st, job->vol, fv, key, pg, f->perm)))
         return rc;
 
     /* 2. the frame over the local copy, in the permuted layout */
@@ -539,6 +544,7 @@ static int bricks_render(sc_context *ctx, const sc_engine_job *job)
     sc_mpi_reduce(part, sum, 3, SC_MPI_U64, SC_MPI_SUM, 0);
     sc_mpi_composite_record(&bf.comp, comp_ms, &st->report);
     g_last = st;
+    frame_report(st, &bf, f, job->vol, fetched, comp_ms, sent);
 
     /* 6. rank 0 finishes, warps and clips */
     if (rank == 0) {

@@ -56,40 +56,18 @@ typedef struct tile_cache {
 
 /* What the engine keeps in a pipeline across frames (its state slot). */
 typedef struct columns_state {
-    sc_mpi_engine_state base;    /* the frame's volume, this rank's threads */
+    sc_mpi_engine_state base;    /* the frame's volume, this rank's threads,
+                                    the last frame's report */
     tile_cache tile;
-    sc_mpi_frame_report frame;   /* rank 0: the last frame's report, */
-    sc_mpi_rank_report *ranks;   /* with every rank's entry */
-    int nranks;
 } columns_state;
-
-/* The state whose report sc_mpi_last_frame_report returns: the last one
- * written (the public call has no pipeline); cleared when it is freed. */
-static const columns_state *g_last;
-
-int sc_mpi_last_frame_report(sc_mpi_frame_report *frame, sc_mpi_rank_report *ranks,
-                             int max_ranks)
-{
-    const columns_state *st = g_last;
-    if (!st || !st->nranks)
-        return 0;
-    if (frame)
-        *frame = st->frame;
-    for (int r = 0; ranks && r < st->nranks && r < max_ranks; r++)
-        ranks[r] = st->ranks[r];
-    return st->nranks;
-}
 
 static void columns_state_free(void *p)
 {
     columns_state *st = p;
     if (!st)
         return;
-    if (g_last == st)
-        g_last = NULL;
     free(st->tile.data);
     sc_mpi_engine_state_release(&st->base);
-    free(st->ranks);
     free(st);
 }
 
@@ -185,6 +163,31 @@ static void pack_meet(const tile_cache *t, const int pn[3], const sc_mpi_box *m,
         }
 }
 
+/* The most this rank holds while transpose_tile runs, in bytes: the old
+ * copy, the new one and the send buffer while it packs, then the new copy
+ * and both buffers (the old one freed). */
+static uint64_t transpose_need(const tile_cache *old, const sc_factor *f, int px, int py,
+                               size_t es)
+{
+    const int rank = sc_mpi_rank(), size = sc_mpi_size();
+    sc_mpi_box mine_old, mine_new, b, m;
+    const int was = tile_box(old->n, old->perm, old->px, old->py, rank, 0, &mine_old);
+    const int is = tile_box(f->n, f->perm, px, py, rank, 1, &mine_new);
+    int64_t ns = 0, nr = 0;
+    for (int r = 0; r < size; r++) {
+        if (r == rank)
+            continue;
+        if (was && tile_box(f->n, f->perm, px, py, r, 1, &b))
+            ns += box_meet(&mine_old, &b, &m);
+        if (is && tile_box(old->n, old->perm, old->px, old->py, r, 0, &b))
+            nr += box_meet(&b, &mine_new, &m);
+    }
+    const int64_t nold = old->ln[0] * old->ln[1] * old->ln[2];
+    const int64_t nnew = is ? sc_mpi_box_voxels(&mine_new) : 0;
+    const int64_t a = nold + nnew + ns, c = nnew + ns + nr;
+    return (uint64_t)(a > c ? a : c) * es;
+}
+
 /* The new copy *nt (geometry and data buffer set, layout f->perm) made
  * from the old copies of every rank by one MPI_Alltoallv: rank r sends
  * rank r' the voxels it OWNED under the old tiling (the owned columns
@@ -226,11 +229,11 @@ static int transpose_tile(sc_context *ctx, tile_cache *old, tile_cache *nt,
         rc = sc_error(ctx, SC_EINTERNAL, "engine mpi-columns: the transposition covers %lld "
                       "of this rank's %lld voxels (a bug)", (long long)(nr + nself),
                       (long long)(nt->ln[0] * nt->ln[1] * nt->ln[2]));
-    if (!rc && ((ns && !(sbuf = sc_malloc((size_t)ns * es))) ||
-                (nr && !(rbuf = sc_malloc((size_t)nr * es)))))
-        rc = sc_error(ctx, SC_ENOMEM, "out of memory (%lld + %lld bytes) transposing this "
-                      "rank's volume columns", (long long)(ns * (int64_t)es),
-                      (long long)(nr * (int64_t)es));
+    /* the send buffer now, the receive buffer after the old copy is freed
+     * (transpose_need) */
+    if (!rc && ns && !(sbuf = sc_malloc((size_t)ns * es)))
+        rc = sc_error(ctx, SC_ENOMEM, "out of memory (%lld bytes) transposing this rank's "
+                      "volume columns", (long long)(ns * (int64_t)es));
     const int64_t ln0 = nt->ln[0], ln01 = nt->ln[0] * nt->ln[1];
     const int64_t org[3] = {nt->lx0, nt->ly0, 0};
     const int a0 = f->perm[0], a1 = f->perm[1], a2 = f->perm[2];
@@ -248,6 +251,9 @@ static int transpose_tile(sc_context *ctx, tile_cache *old, tile_cache *nt,
     }
     free(old->data);
     old->data = NULL;
+    if (!rc && nr && !(rbuf = sc_malloc((size_t)nr * es)))
+        rc = sc_error(ctx, SC_ENOMEM, "out of memory (%lld bytes) transposing this rank's "
+                      "volume columns", (long long)(nr * (int64_t)es));
     if ((rc = sc_mpi_agree(ctx, rc)))
         goto done;
     sc_mpi_runtime()->alltoallv(sbuf, scount, sdisp, rbuf, rcount, rdisp, es);
@@ -309,6 +315,12 @@ static int fetch_tile(sc_context *ctx, columns_state *st, const sc_volume *vol,
     sc_mpi_allreduce(held[0], 6, SC_MPI_U64, SC_MPI_MIN);
     sc_mpi_allreduce(held[1], 6, SC_MPI_U64, SC_MPI_MAX);
     tr = tr && !memcmp(held[0], held[1], sizeof held[0]);
+    /* and only when every rank's transposition fits --max-memory (it
+     * holds up to three copies a while, transpose_need): else every rank
+     * fetches afresh, holding one */
+    const size_t limit = vol && vol->source ? vol->source->max_bytes : 0;
+    if (tr && limit && transpose_need(&old, f, px, py, es) > limit)
+        tr = 0;
     sc_mpi_allreduce(&tr, 1, SC_MPI_INT, SC_MPI_MIN);
     if (!tr) {
         free(old.data);
@@ -409,14 +421,8 @@ static int frame_setup(sc_context *ctx, columns_state *st, sc_pipeline *p,
                       f->inter_w, f->inter_h);
     if (!rc && rank == 0)
         rc = sc_image_create(ctx, f->inter_w, f->inter_h, &cf->inter);
-    if (!rc && rank == 0 && st->nranks != sc_mpi_size()) {
-        /* room for the report (before the agreement, so that a failure
-         * ends the frame on every rank) */
-        free(st->ranks);
-        st->nranks = 0;
-        if (!(st->ranks = sc_calloc((size_t)sc_mpi_size(), sizeof *st->ranks)))
-            rc = sc_error(ctx, SC_ENOMEM, "out of memory for the ranks' report");
-    }
+    if (!rc)
+        rc = sc_mpi_report_room(ctx, &st->base);
     if (!rc)
         rc = sc_mpi_rank_pool(ctx, &st->base, cf->nthreads, &cf->pool);
     if (!rc) {
@@ -476,8 +482,8 @@ static void frame_report(columns_state *st, const columns_frame *cf, const sc_fa
     const uint64_t whole = (uint64_t)(fv->h.dim[0] * fv->h.dim[1] * fv->h.dim[2]) * es;
     const sc_grid_tile *t = &cf->tile;
     sc_mpi_rank_report me;
+    sc_mpi_frame_report fr;
     memset(&me, 0, sizeof me);
-    me.rank = rank;
     me.worker = cf->worker;
     me.threads = cf->pool ? cf->nthreads : 1;
     me.tile[0] = t->x0 < 0 ? 0 : t->x0;
@@ -489,26 +495,20 @@ static void frame_report(columns_state *st, const columns_frame *cf, const sc_fa
     me.sent_bytes = cf->g.comm ? cf->g.comm->bytes_sent : 0;
     me.composite_ms = comp_ms;
     me.fetch_ms = fetched ? tc->fetch_ms : 0.0;
-    sc_mpi_proc_memory(&me.peak_rss_kib, &me.hwm_kib, &me.rss_kib);
-    sc_mpi_gather(&me, sizeof me, rank == 0 ? (void *)st->ranks : NULL, 0);
-    if (rank != 0)
-        return;
-    sc_mpi_frame_report *fr = &st->frame;
-    st->nranks = nr;
-    g_last = st;
-    memset(fr, 0, sizeof *fr);
-    fr->ranks = nr;
-    fr->px = cf->g.px;
-    fr->py = cf->g.py;
-    fr->threads = me.threads;
-    fr->axis = f->perm[2];
-    fr->retiled = fetched;
-    fr->transposed = fetched && tc->transposed;
-    fr->exchanges = cf->g.comm ? cf->g.comm->exchanges : 0;
-    fr->strip_bytes = strip_bytes;
-    fr->reduce_bytes = (uint64_t)cf->npix * 16;
-    fr->reduce_ms = red_ms;
-    fr->volume_bytes = whole;
+    memset(&fr, 0, sizeof fr);
+    fr.ranks = nr;
+    fr.px = cf->g.px;
+    fr.py = cf->g.py;
+    fr.threads = me.threads;
+    fr.axis = f->perm[2];
+    fr.retiled = fetched;
+    fr.transposed = fetched && tc->transposed;
+    fr.exchanges = cf->g.comm ? cf->g.comm->exchanges : 0;
+    fr.strip_bytes = strip_bytes;
+    fr.reduce_bytes = (uint64_t)cf->npix * 16;
+    fr.reduce_ms = red_ms;
+    fr.volume_bytes = whole;
+    sc_mpi_report_gather(&st->base, &me, &fr);
 }
 
 /* The geometry hook: rank 0's volume header on every rank (sc_render

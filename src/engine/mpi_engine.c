@@ -1,4 +1,5 @@
 /* What the two MPI engines share around a frame (src/engine/mpi_engine.h). */
+#include <stdlib.h>
 #include <string.h>
 #include "engine/mpi_engine.h"
 #include "engine/mpi_runtime.h"
@@ -25,10 +26,58 @@ int sc_mpi_engine_geometry(sc_context *ctx, const sc_engine_class *c, size_t sta
     return SC_OK;
 }
 
+/* The state whose report sc_mpi_last_frame_report returns: the last one
+ * written, by either engine (the public call has no pipeline); cleared
+ * when it is freed. */
+static const sc_mpi_engine_state *g_last;
+
+int sc_mpi_last_frame_report(sc_mpi_frame_report *frame, sc_mpi_rank_report *ranks,
+                             int max_ranks)
+{
+    const sc_mpi_engine_state *st = g_last;
+    if (!st || !st->nranks)
+        return 0;
+    if (frame)
+        *frame = st->frame;
+    for (int r = 0; ranks && r < st->nranks && r < max_ranks; r++)
+        ranks[r] = st->ranks[r];
+    return st->nranks;
+}
+
 void sc_mpi_engine_state_release(sc_mpi_engine_state *st)
 {
+    if (g_last == st)
+        g_last = NULL;
+    free(st->ranks);
+    st->ranks = NULL;
+    st->nranks = 0;
     sc_pool_destroy(&st->pool);
     sc_gradients_free(&st->grad);
+}
+
+int sc_mpi_report_room(sc_context *ctx, sc_mpi_engine_state *st)
+{
+    if (sc_mpi_rank() != 0 || (st->ranks && st->nranks == sc_mpi_size()))
+        return SC_OK;
+    free(st->ranks);
+    st->nranks = 0;
+    if (!(st->ranks = sc_calloc((size_t)sc_mpi_size(), sizeof *st->ranks)))
+        return sc_error(ctx, SC_ENOMEM, "out of memory for the ranks' report");
+    return SC_OK;
+}
+
+void sc_mpi_report_gather(sc_mpi_engine_state *st, sc_mpi_rank_report *me,
+                          const sc_mpi_frame_report *fr)
+{
+    const int rank = sc_mpi_rank();
+    me->rank = rank;
+    sc_mpi_proc_memory(&me->peak_rss_kib, &me->hwm_kib, &me->rss_kib);
+    sc_mpi_gather(me, sizeof *me, rank == 0 ? (void *)st->ranks : NULL, 0);
+    if (rank != 0)
+        return;
+    st->frame = *fr;
+    st->nranks = sc_mpi_size();
+    g_last = st;
 }
 
 int sc_mpi_rank_pool(sc_context *ctx, sc_mpi_engine_state *st, int nthreads, sc_pool **out)

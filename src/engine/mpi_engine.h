@@ -4,6 +4,7 @@
 #ifndef SC_MPI_ENGINE_H
 #define SC_MPI_ENGINE_H
 
+#include <shearcast/mpi.h>
 #include "engine/engine.h"
 #include "engine/mpi_volume.h"
 #include "engine/gradient.h"
@@ -14,6 +15,9 @@ typedef struct sc_mpi_engine_state {
     sc_mpi_frame_volume fv;    /* this frame's volume (the geometry hook) */
     sc_pool *pool;             /* this rank's threads (--threads per rank) */
     sc_gradients grad;         /* the local copy's encoded gradients (lit) */
+    sc_mpi_frame_report frame; /* rank 0: the last frame's report, */
+    sc_mpi_rank_report *ranks; /* with every rank's entry */
+    int nranks;
 } sc_mpi_engine_state;
 
 /* The geometry hook of both: checks that the engine can run (built, MPI
@@ -32,6 +36,18 @@ static inline void *sc_mpi_engine_state_of(sc_pipeline *p, const sc_engine_class
 }
 
 void sc_mpi_engine_state_release(sc_mpi_engine_state *st);
+
+/* Rank 0: room in st for every rank's report (before the frame's
+ * agreement, so that a failure ends the frame on every rank); SC_OK
+ * elsewhere. */
+int sc_mpi_report_room(sc_context *ctx, sc_mpi_engine_state *st);
+
+/* Collective: this rank's entry me (its memory filled in here) gathered to
+ * rank 0 into st with the frame's report fr (rank 0's), which
+ * sc_mpi_last_frame_report then returns.  Both engines call it at the end
+ * of every frame. */
+void sc_mpi_report_gather(sc_mpi_engine_state *st, sc_mpi_rank_report *me,
+                          const sc_mpi_frame_report *fr);
 
 /* This rank's pool of nthreads (kept in st across frames); *out NULL for
  * one thread. */

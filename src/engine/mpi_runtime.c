@@ -7,6 +7,9 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/resource.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include "engine/mpi_runtime.h"
 #include "core/alloc.h"
 
@@ -103,6 +106,11 @@ int sc_mpi_agree(sc_context *ctx, int rc)
 
 int sc_mpi_reset_peak(void)
 {
+#ifdef __GLIBC__
+    /* freed memory back to the system first (glibc keeps freed heap pages
+     * resident): the peak then starts from what the process holds */
+    malloc_trim(0);
+#endif
     FILE *f = fopen("/proc/self/clear_refs", "w");
     if (!f)
         return -1;

@@ -1,12 +1,13 @@
 /* The distributed volume (src/engine/mpi_volume.h): what both MPI engines
  * load and how a rank gets its part of it.
  *
- *   - Raw files and uncompressed NIfTI (rank 0 reads the header with
- *     sc_nifti_probe and broadcasts it with the voxels' offset): every
- *     rank gets a header-only volume whose source says where the voxels
- *     are, and reads its own part by file offset (pread per object row of
- *     the part); no rank ever holds the whole volume; the value range is an
- *     MPI_Allreduce of the parts' ranges.
+ *   - Raw files, uncompressed NIfTI and attached raw NRRD (rank 0 reads
+ *     the header with sc_nifti_probe or sc_nrrd_probe and broadcasts it
+ *     with the voxels' offset): every rank gets a header-only volume whose
+ *     source says where the voxels are, and reads its own part by file
+ *     offset straight into the layout the kernels read (sc_mpi_part_fetch);
+ *     no rank holds more than its part (N = 1 too: one copy); the value
+ *     range is an MPI_Allreduce of the parts' ranges.
  *   - Every other format: rank 0 reads the whole file (for .nii.gz that is
  *     the one decompression) and keeps it; the other ranks get its header.
  *     When the engine needs new parts, rank 0 cuts every rank's part out of
@@ -98,8 +99,9 @@ static struct sc_volume_source *source_new(const char *path)
 
 /* ---- loading ---------------------------------------------------------- */
 
-/* Collective.  When path is a raw file (opts->raw, a spec that parses) or
- * an uncompressed NIfTI file, makes *out a header-only volume read by
+/* Collective.  When path is a raw file (opts->raw, a spec that parses), an
+ * uncompressed NIfTI file or an attached raw NRRD file, makes *out a
+ * header-only volume read by
  * offset and returns SC_OK; every rank checks that it can open the file.
  * Returns SC_OK with *out NULL when the file is neither (then rank 0 reads
  * it whole), *gz set for a gzip'd NIfTI file (*vol_bytes: its
@@ -128,29 +130,43 @@ static int offset_load(sc_context *ctx, const char *path, const sc_load_options 
         h.spacing[0] = h.spacing[1] = h.spacing[2] = 1.0;
         h.slope = 1.0;
         snprintf(h.format, sizeof h.format, "raw");
-    } else if (path && (ends_with(path, ".nii") || ends_with(path, ".nii.gz"))) {
+    } else if (path && (ends_with(path, ".nii") || ends_with(path, ".nii.gz") ||
+                        ends_with(path, ".nrrd"))) {
         /* rank 0 reads the header (the serial reader's checks and
          * messages); the others get it with the voxels' offset */
+        const int nrrd = ends_with(path, ".nrrd");
         struct {
             sc_mpi_header h;
             int64_t offset;
-            int big, gz;
+            int big, gz, whole;
         } m;
         memset(&m, 0, sizeof m);
         if (rank == 0) {
             sc_volume hv;
-            sc_nifti_layout lay;
-            rc = sc_nifti_probe(ctx, path, opts, &hv, &lay);
+            int swapped = 0;
+            if (nrrd) {
+                sc_nrrd_layout lay;
+                rc = sc_nrrd_probe(ctx, path, opts, &hv, &lay);
+                m.whole = !lay.by_offset;
+                m.offset = lay.offset;
+                swapped = lay.swapped;
+            } else {
+                sc_nifti_layout lay;
+                rc = sc_nifti_probe(ctx, path, opts, &hv, &lay);
+                m.gz = lay.gzip;
+                m.offset = lay.offset;
+                swapped = lay.swapped;
+            }
             if (!rc) {
                 sc_mpi_header_of(&hv, &m.h);
-                m.offset = lay.offset;
-                m.big = lay.swapped ? !sc_host_is_big_endian() : sc_host_is_big_endian();
-                m.gz = lay.gzip;
+                m.big = swapped ? !sc_host_is_big_endian() : sc_host_is_big_endian();
             }
         }
         if ((rc = sc_mpi_agree(ctx, rc)))
             return rc;
         sc_mpi_bcast(&m, sizeof m, 0);
+        if (m.whole)
+            return SC_OK;    /* a NRRD file not read by offset: rank 0 reads it */
         if (m.gz) {
             *gz = 1;
             *vol_bytes = (uint64_t)(m.h.dim[0] * m.h.dim[1] * m.h.dim[2]) *
@@ -248,7 +264,9 @@ int sc_mpi_volume_load(sc_context *ctx, const char *path,
                        const sc_load_options *opts, sc_volume **out)
 {
     *out = NULL;
-    if (!sc_mpi_active() || sc_mpi_size() == 1)
+    /* one rank under MPI too: it reads its one part by offset, so that it
+     * holds one copy, not the file and its part */
+    if (!sc_mpi_active())
         return sc_volume_load(ctx, path, opts, out);
     int rc, gz = 0;
     uint64_t gz_bytes = 0;
@@ -324,93 +342,145 @@ static void pack_box(const sc_volume *vol, const sc_mpi_box *b, const int perm[3
         }
 }
 
-static int is_identity(const int perm[3])
+/* The strides of box b's copy in the order perm (object axis perm[0]
+ * fastest), per object axis, in elements. */
+static void box_strides(const sc_mpi_box *b, const int perm[3], int64_t st[3])
 {
-    return perm[0] == 0 && perm[1] == 1 && perm[2] == 2;
+    const int64_t n0 = b->hi[perm[0]] - b->lo[perm[0]], n1 = b->hi[perm[1]] - b->lo[perm[1]];
+    st[perm[0]] = 1;
+    st[perm[1]] = n0;
+    st[perm[2]] = n0 * n1;
 }
 
-/* Reads box b (object order) from the file: one pread per object row,
- * byte-swapped to the host's order. */
-static int read_obj_box(sc_context *ctx, const struct sc_volume_source *src,
-                        const int64_t dim[3], size_t es, const sc_mpi_box *b,
-                        const char *part, unsigned char *dst)
+/* Puts n elements of es bytes from src (contiguous) to dst with a stride
+ * of step elements. */
+static void scatter_row(unsigned char *dst, int64_t step, const unsigned char *src, int64_t n,
+                        size_t es)
 {
-    int rc = SC_OK, fd = open(src->path, O_RDONLY);
+#define SCATTER(T)                                                                \
+    for (int64_t x = 0; x < n; x++, src += sizeof(T))                             \
+        memcpy(dst + (size_t)(x * step) * sizeof(T), src, sizeof(T))
+    switch (es) {
+    case 1: SCATTER(uint8_t); break;
+    case 2: SCATTER(uint16_t); break;
+    case 4: SCATTER(uint32_t); break;
+    default: SCATTER(uint64_t); break;
+    }
+#undef SCATTER
+}
+
+/* pread of want bytes at `at` (rows of `row` voxels from voxel vox on),
+ * whole or an error naming the file, the byte and (at the end of the
+ * file) this rank's first voxel it missed. */
+static int read_at(sc_context *ctx, int fd, const struct sc_volume_source *src,
+                   const int64_t dim[3], size_t es, off_t at, size_t want,
+                   const int64_t vox[3], int64_t row, const char *part, unsigned char *to)
+{
+    size_t got = 0;
+    while (got < want) {
+        ssize_t r = pread(fd, to + got, want - got, at + (off_t)got);
+        if (r < 0 && errno == EINTR)
+            continue;
+        if (r < 0)
+            return sc_error(ctx, SC_EIO, "%s: read error at byte %lld: %s", src->path,
+                            (long long)(at + (off_t)got), strerror(errno));
+        if (r == 0)
+            return sc_error(ctx, SC_EFORMAT, "%s: file ended at byte %lld, before "
+                            "voxel (%lld,%lld,%lld) of this rank's %s "
+                            "(truncated; expected %lld bytes)", src->path,
+                            (long long)(at + (off_t)got),
+                            (long long)(vox[0] + (int64_t)(got / es) % row),
+                            (long long)(vox[1] + (int64_t)(got / es) / row), (long long)vox[2],
+                            part,
+                            (long long)(src->offset + dim[0] * dim[1] * dim[2] * (int64_t)es));
+        got += (size_t)r;
+    }
+    return SC_OK;
+}
+
+static void swap_elements(unsigned char *p, size_t n, size_t es)
+{
+    for (size_t i = 0; i < n; i++, p += es)
+        for (size_t a = 0, c = es - 1; a < c; a++, c--) {
+            unsigned char t = p[a];
+            p[a] = p[c];
+            p[c] = t;
+        }
+}
+
+/* The bounce buffer sc_mpi_part_fetch reads box b through (0: none, the
+ * rows go straight into the part): object rows that lie one after the
+ * other in the file (the box spans x) are read several at a time, up to
+ * SC_MPI_BUFFER_BYTES; a part whose object x is not its fastest axis is
+ * read a row (or those rows) at a time and scattered into place. */
+static size_t read_buffer_bytes(const int64_t dim[3], size_t es, const sc_mpi_box *b,
+                                const int perm[3], int64_t *rows)
+{
+    const int64_t bn0 = b->hi[0] - b->lo[0], bn1 = b->hi[1] - b->lo[1];
+    const size_t row = (size_t)bn0 * es;
+    const int contiguous = bn0 == dim[0];
+    *rows = 1;
+    if (contiguous) {
+        int64_t r = (int64_t)(SC_MPI_BUFFER_BYTES / row);
+        *rows = r < 1 ? 1 : r > bn1 ? bn1 : r;
+    }
+    /* the object order with whole rows: straight into the part */
+    if (perm[0] == 0 && perm[1] == 1)
+        return 0;
+    return (size_t)*rows * row;
+}
+
+/* Box b read from the file straight into dst in the order perm: object
+ * rows in file order, several at a time when they are contiguous in the
+ * file, byte-swapped and scattered into place through a bounce buffer of
+ * read_buffer_bytes (none for the object order). */
+static int read_box(sc_context *ctx, const struct sc_volume_source *src, const int64_t dim[3],
+                    size_t es, const sc_mpi_box *b, const int perm[3], const char *part,
+                    void *dst)
+{
     const int64_t bn[3] = {b->hi[0] - b->lo[0], b->hi[1] - b->lo[1], b->hi[2] - b->lo[2]};
-    if (fd < 0)
+    int64_t rows = 1, st[3];
+    const size_t nbuf = read_buffer_bytes(dim, es, b, perm, &rows);
+    const int swap = src->big != sc_host_is_big_endian() && es > 1;
+    unsigned char *buf = NULL, *d = dst;
+    int rc = SC_OK, fd;
+    box_strides(b, perm, st);
+    if (nbuf && !(buf = sc_malloc(nbuf)))
+        return sc_error(ctx, SC_ENOMEM, "out of memory for a %zu-byte read buffer", nbuf);
+    if ((fd = open(src->path, O_RDONLY)) < 0) {
+        free(buf);
         return sc_error(ctx, SC_EIO, "%s: cannot open: %s", src->path, strerror(errno));
-    unsigned char *to = dst;
-    for (int64_t k = b->lo[2]; k < b->hi[2]; k++)
-        for (int64_t j = b->lo[1]; j < b->hi[1]; j++) {
-            size_t want = (size_t)bn[0] * es, got = 0;
-            off_t at = (off_t)(src->offset + ((k * dim[1] + j) * dim[0] + b->lo[0]) *
-                                                 (int64_t)es);
-            while (got < want) {
-                ssize_t r = pread(fd, to + got, want - got, at + (off_t)got);
-                if (r < 0 && errno == EINTR)
-                    continue;
-                if (r < 0) {
-                    rc = sc_error(ctx, SC_EIO, "%s: read error at byte %lld: %s", src->path,
-                                  (long long)(at + (off_t)got), strerror(errno));
-                    goto done;
-                }
-                if (r == 0) {
-                    rc = sc_error(ctx, SC_EFORMAT, "%s: file ended at byte %lld, before "
-                                  "voxel (%lld,%lld,%lld) of this rank's %s "
-                                  "(truncated; expected %lld bytes)", src->path,
-                                  (long long)(at + (off_t)got), (long long)b->lo[0],
-                                  (long long)j, (long long)k, part,
-                                  (long long)(src->offset +
-                                              dim[0] * dim[1] * dim[2] * (int64_t)es));
-                    goto done;
-                }
-                got += (size_t)r;
-            }
-            to += want;
-        }
-    if (src->big != sc_host_is_big_endian() && es > 1) {
-        unsigned char *p = dst;
-        for (size_t i = 0, n = (size_t)(bn[0] * bn[1] * bn[2]); i < n; i++, p += es)
-            for (size_t a = 0, c = es - 1; a < c; a++, c--) {
-                unsigned char t = p[a];
-                p[a] = p[c];
-                p[c] = t;
-            }
     }
-done:
+    for (int64_t k = b->lo[2]; k < b->hi[2] && !rc; k++)
+        for (int64_t j = b->lo[1]; j < b->hi[1] && !rc; j += rows) {
+            const int64_t nr = b->hi[1] - j < rows ? b->hi[1] - j : rows;
+            const int64_t vox[3] = {b->lo[0], j, k};
+            const off_t at = (off_t)(src->offset +
+                                     ((k * dim[1] + j) * dim[0] + b->lo[0]) * (int64_t)es);
+            /* where voxel (lo0, j, k) goes in the part */
+            unsigned char *to = d + (size_t)((j - b->lo[1]) * st[1] + (k - b->lo[2]) * st[2]) * es;
+            const size_t want = (size_t)(nr * bn[0]) * es;
+            if ((rc = read_at(ctx, fd, src, dim, es, at, want, vox, bn[0], part,
+                                 buf ? buf : to)))
+                break;
+            if (swap)
+                swap_elements(buf ? buf : to, (size_t)(nr * bn[0]), es);
+            for (int64_t r = 0; buf && r < nr; r++)
+                scatter_row(to + (size_t)(r * st[1]) * es, st[0],
+                            buf + (size_t)(r * bn[0]) * es, bn[0], es);
+        }
     close(fd);
+    free(buf);
     return rc;
 }
 
-/* Box b read from the file into dst in the order perm: straight in for
- * the object order, else through an object-order copy. */
-static int read_box(sc_context *ctx, const sc_volume *vol, const sc_mpi_header *h,
-                    const sc_mpi_box *b, const int perm[3], const char *part,
-                    const char *unit, void *dst)
+uint64_t sc_mpi_part_transient(const sc_volume *vol, const sc_mpi_frame_volume *fv,
+                               const sc_mpi_box *b, const int perm[3])
 {
-    const size_t es = sc_dtype_size((sc_dtype)h->type);
-    if (is_identity(perm))
-        return read_obj_box(ctx, vol->source, h->dim, es, b, part, dst);
-    unsigned char *box = sc_malloc((size_t)sc_mpi_box_voxels(b) * es);
-    if (!box)
-        return sc_error(ctx, SC_ENOMEM, "out of memory for a %s", unit);
-    int rc = read_obj_box(ctx, vol->source, h->dim, es, b, part, box);
-    if (!rc) {
-        /* object-order box -> the permuted layout */
-        sc_volume bv;
-        sc_mpi_box all;
-        memset(&bv, 0, sizeof bv);
-        for (int q = 0; q < 3; q++) {
-            bv.dim[q] = b->hi[q] - b->lo[q];
-            all.lo[q] = 0;
-            all.hi[q] = bv.dim[q];
-        }
-        bv.type = (sc_dtype)h->type;
-        bv.data = box;
-        pack_box(&bv, &all, perm, dst);
-    }
-    free(box);
-    return rc;
+    int64_t rows;
+    if (!fv->raw || !vol || !vol->source)
+        return 0;
+    return read_buffer_bytes(fv->h.dim, sc_dtype_size((sc_dtype)fv->h.type), b, perm, &rows);
 }
 
 int sc_mpi_part_fetch(sc_context *ctx, const sc_volume *vol, const sc_mpi_frame_volume *fv,
@@ -421,9 +491,17 @@ int sc_mpi_part_fetch(sc_context *ctx, const sc_volume *vol, const sc_mpi_frame_
     const struct sc_volume_source *src = fv->raw ? vol->source : NULL;
     *dst = NULL;
     *bytes = (size_t)sc_mpi_box_voxels(b) * es;
-    if (src && src->max_bytes && *bytes > src->max_bytes)
+    /* what this rank holds while it reads: the part and the read buffer */
+    const uint64_t buf = from_file ? sc_mpi_part_transient(vol, fv, b, perm) : 0;
+    if (src && src->max_bytes && *bytes + buf > src->max_bytes) {
+        if (buf)
+            return sc_error(ctx, SC_ELIMIT, "%s: this rank's %s %zu bytes and a read buffer "
+                            "of %llu: %llu bytes, more than --max-memory %zu", src->path,
+                            nm->takes, *bytes, (unsigned long long)buf,
+                            (unsigned long long)(*bytes + buf), src->max_bytes);
         return sc_error(ctx, SC_ELIMIT, "%s: this rank's %s %zu bytes, more than --max-memory "
                         "%zu", src->path, nm->takes, *bytes, src->max_bytes);
+    }
     if (*bytes / es > (size_t)INT32_MAX)
         return sc_error(ctx, SC_EINVAL, "a %s of %zu voxels is too large for one MPI "
                         "message: use more ranks", nm->unit, *bytes / es);
@@ -432,7 +510,17 @@ int sc_mpi_part_fetch(sc_context *ctx, const sc_volume *vol, const sc_mpi_frame_
                         "%s", *bytes, nm->part);
     if (!src || !from_file)
         return SC_OK;
-    return read_box(ctx, vol, &fv->h, b, perm, nm->part, nm->unit, *dst);
+    return read_box(ctx, src, fv->h.dim, es, b, perm, nm->part, *dst);
+}
+
+int64_t sc_mpi_scatter_slab(const sc_mpi_box *b, const int perm[3], size_t es, int64_t *plane,
+                            int64_t *planes)
+{
+    const int64_t n2 = b->hi[perm[2]] - b->lo[perm[2]];
+    *plane = (b->hi[perm[0]] - b->lo[perm[0]]) * (b->hi[perm[1]] - b->lo[perm[1]]);
+    int64_t k = (int64_t)(SC_MPI_BUFFER_BYTES / ((size_t)*plane * es));
+    *planes = k < 1 ? 1 : k > n2 ? n2 : k;
+    return *planes;
 }
 
 /* On rank 0, before it sends the parts: its whole volume, its own part and
@@ -465,12 +553,14 @@ int sc_mpi_part_scatter(sc_context *ctx, const sc_volume *vol, const sc_mpi_fram
     sc_mpi_box b;
     int rc = SC_OK;
 
-    /* rank 0's buffer for the largest part, agreed before any send so that
-     * running out of memory ends the frame on every rank */
+    /* rank 0's send buffer, for the largest message (a slab of a part,
+     * sc_mpi_scatter_slab), agreed before any send so that running out of
+     * memory ends the frame on every rank */
     if (rank == 0) {
         for (int r = 1; r < nparts; r++) {
+            int64_t planes, plane;
             box(arg, r, &b);
-            size_t n = (size_t)sc_mpi_box_voxels(&b) * es;
+            size_t n = (size_t)(sc_mpi_scatter_slab(&b, perm, es, &plane, &planes) * plane) * es;
             if (n > cap)
                 cap = n;
         }
@@ -482,17 +572,36 @@ int sc_mpi_part_scatter(sc_context *ctx, const sc_volume *vol, const sc_mpi_fram
     }
     if ((rc = sc_mpi_agree(ctx, rc)))
         return rc;
+    const int a2 = perm[2];
     if (rank == 0) {
-        /* cut and send each rank's part, one rank at a time */
+        /* cut and send each rank's part, one rank at a time, a slab of
+         * planes of its slowest axis a message */
         for (int r = 0; r < nparts; r++) {
+            int64_t planes, plane;
             box(arg, r, &b);
-            pack_box(vol, &b, perm, r == 0 ? own : buf);
-            if (r != 0)
-                sc_mpi_send(buf, (int)sc_mpi_box_voxels(&b), es, r, tag);
+            if (r == 0) {
+                pack_box(vol, &b, perm, own);
+                continue;
+            }
+            sc_mpi_scatter_slab(&b, perm, es, &plane, &planes);
+            sc_mpi_box s = b;
+            for (int64_t z = b.lo[a2]; z < b.hi[a2]; z += planes) {
+                s.lo[a2] = z;
+                s.hi[a2] = z + planes < b.hi[a2] ? z + planes : b.hi[a2];
+                pack_box(vol, &s, perm, buf);
+                sc_mpi_send(buf, (int)sc_mpi_box_voxels(&s), es, r, tag);
+            }
         }
         free(buf);
     } else if (rank < nparts) {
-        sc_mpi_recv(own, (int)(own_bytes / es), es, 0, tag);
+        int64_t planes, plane;
+        box(arg, rank, &b);
+        sc_mpi_scatter_slab(&b, perm, es, &plane, &planes);
+        for (int64_t z = b.lo[a2]; z < b.hi[a2]; z += planes) {
+            const int64_t nz = z + planes < b.hi[a2] ? planes : b.hi[a2] - z;
+            sc_mpi_recv((unsigned char *)own + (size_t)((z - b.lo[a2]) * plane) * es,
+                        (int)(nz * plane), es, 0, tag);
+        }
     }
     return SC_OK;
 }

@@ -79,22 +79,44 @@ typedef struct sc_mpi_part_names {
                               ranks' %s" */
 } sc_mpi_part_names;
 
+/* The largest transient buffer of the distribution, besides the parts
+ * themselves: rank 0's send buffer (sc_mpi_part_scatter sends a part in
+ * slabs of at most this many bytes, or one plane) and a rank's read buffer
+ * (sc_mpi_part_fetch).  Part of the fixed overhead of docs/distributed.md,
+ * "Memory per rank". */
+#define SC_MPI_BUFFER_BYTES ((size_t)1 << 20)
+
 /* This rank's part, box b laid out in the order perm (object axis perm[0]
- * fastest), allocated into *dst (bytes) — checked against --max-memory
- * when the volume is read by offset and against one MPI message — and,
- * when from_file is set and the volume is read by offset, read from the file
- * (one pread per object row, byte-swapped).  Not collective: the caller
- * agrees. */
+ * fastest), allocated into *dst (bytes) and, when from_file is set and the
+ * volume is read by offset, read from the file straight into that layout:
+ * object rows in file order (several in one pread where they are
+ * contiguous in the file), byte-swapped, through a bounce buffer of
+ * sc_mpi_part_transient bytes when the layout is not the object order.
+ * The part plus that buffer are checked against --max-memory (by offset),
+ * the part against one MPI message.  Not collective: the caller agrees. */
 int sc_mpi_part_fetch(sc_context *ctx, const sc_volume *vol, const sc_mpi_frame_volume *fv,
                       const sc_mpi_box *b, const int perm[3], const sc_mpi_part_names *nm,
                       int from_file, void **dst, size_t *bytes);
 
+/* The read buffer sc_mpi_part_fetch uses for box b in the order perm
+ * (0: it reads straight into the part, or the volume is not read by
+ * offset). */
+uint64_t sc_mpi_part_transient(const sc_volume *vol, const sc_mpi_frame_volume *fv,
+                               const sc_mpi_box *b, const int perm[3]);
+
+/* How sc_mpi_part_scatter sends box b in the order perm: slabs of
+ * *planes planes (of *plane voxels) of its slowest axis perm[2], at most
+ * SC_MPI_BUFFER_BYTES or one plane a message.  Returns *planes. */
+int64_t sc_mpi_scatter_slab(const sc_mpi_box *b, const int perm[3], size_t es, int64_t *plane,
+                            int64_t *planes);
+
 /* Collective, for a volume rank 0 holds whole: rank 0 cuts every rank's
- * part (box(arg, r), ranks 0 .. nparts−1, in the order perm) out of its
- * copy and sends it, one message per rank, one rank after the other; rank
- * r < nparts receives it into own (rank 0 packs its own).  Before any
- * message, rank 0's whole volume, own part and send buffer are checked
- * against --max-memory and the buffer allocated; failures agreed. */
+ * part (box(arg, r), ranks 0 .. nparts−1, in the order perm; box is called
+ * on every rank for its own) out of its copy and sends it in slabs
+ * (sc_mpi_scatter_slab), one rank after the other; rank r < nparts
+ * receives it into own (rank 0 packs its own).  Before any message, rank
+ * 0's whole volume, own part and send buffer are checked against
+ * --max-memory and the buffer allocated; failures agreed. */
 int sc_mpi_part_scatter(sc_context *ctx, const sc_volume *vol, const sc_mpi_frame_volume *fv,
                         int nparts, void (*box)(void *arg, int r, sc_mpi_box *b), void *arg,
                         const int perm[3], const sc_mpi_part_names *nm, void *own,

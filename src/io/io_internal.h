@@ -89,4 +89,22 @@ int sc_nifti_probe(sc_context *ctx, const char *path,
                    const sc_load_options *opts, sc_volume *vol,
                    sc_nifti_layout *lay);
 
+/* Where an attached raw NRRD file's voxels lie (sc_nrrd_probe). */
+typedef struct sc_nrrd_layout {
+    int by_offset;         /* 1: attached and raw, read by offset; 0: any
+                              other NRRD (detached, gzip, bzip2, ascii,
+                              hex), read whole by sc_load_nrrd */
+    int64_t offset;        /* by_offset: byte offset of the first voxel */
+    int swapped;           /* by_offset: the file's byte order is not the host's */
+} sc_nrrd_layout;
+
+/* Reads and checks a .nrrd header exactly as sc_load_nrrd does (same
+ * checks, same messages; not the memory limit: nothing is allocated for
+ * the voxels) and fills *vol with the header only (dims, type, spacing,
+ * orientation, patient transform, format; data NULL, range 0) and *lay
+ * with where the voxels are; for an attached raw file also checks that the
+ * file holds them all ("... truncated"). */
+int sc_nrrd_probe(sc_context *ctx, const char *path, const sc_load_options *opts,
+                  sc_volume *vol, sc_nrrd_layout *lay);
+
 #endif

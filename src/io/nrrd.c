@@ -780,8 +780,36 @@ static void set_patient(const Nrrd *n, const unsigned ax[3], sc_volume *vol)
     vol->has_patient = 1;
 }
 
-int sc_load_nrrd(sc_context *ctx, const char *path,
-                 const sc_load_options *opts, sc_volume **out)
+/* Where an attached raw NRRD file's voxels start (probe mode of
+ * nrrd_load): after the header, its line and byte skips (a byte skip of −1:
+ * the data ends the file), checked against the file's size. */
+static int raw_offset(sc_context *ctx, const char *path, Nrrd *n, NrrdIoState *nio,
+                      FILE *f, const sc_volume *vol, int64_t *offset)
+{
+    char why[512];
+    struct stat st;
+    size_t bytes = (size_t)(vol->dim[0] * vol->dim[1] * vol->dim[2]) * sc_dtype_size(vol->type);
+    if (nrrdLineSkip(f, nio) || nrrdByteSkip(f, n, nio)) {
+        biff_line(why, sizeof why);
+        return sc_error(ctx, SC_EFORMAT, "%s: cannot read NRRD data: %s", path,
+                        why[0] ? why : "cannot skip to the data");
+    }
+    long at = ftell(f);
+    if (at < 0 || fstat(fileno(f), &st) != 0)
+        return sc_error(ctx, SC_EIO, "%s: cannot find the data: %s", path, strerror(errno));
+    if ((uint64_t)st.st_size < (uint64_t)at + bytes)
+        return sc_error(ctx, SC_EFORMAT, "%s: cannot read NRRD data: %zu of %zu bytes of "
+                        "raw data: truncated", path,
+                        (size_t)((uint64_t)st.st_size > (uint64_t)at ? st.st_size - at : 0),
+                        bytes);
+    *offset = at;
+    return SC_OK;
+}
+
+/* sc_load_nrrd, or with probe set sc_nrrd_probe: the header into *probe
+ * and where the voxels lie into *lay (nothing allocated for them). */
+static int nrrd_load(sc_context *ctx, const char *path, const sc_load_options *opts,
+                     sc_volume *probe, sc_nrrd_layout *lay, sc_volume **out)
 {
     nrrd_header h = {0};
     Nrrd *n = NULL;
@@ -795,7 +823,8 @@ int sc_load_nrrd(sc_context *ctx, const char *path,
     char magic[5] = {0};
     int rc;
 
-    *out = NULL;
+    if (out)
+        *out = NULL;
     max_bytes = opts && opts->max_bytes ? opts->max_bytes
                                         : sc_default_max_bytes();
     /* teem reports progress on stderr when this is set; keep it quiet. */
@@ -829,6 +858,12 @@ int sc_load_nrrd(sc_context *ctx, const char *path,
         /* cannot happen: the screen took the data file line out */
         rc = sc_error(ctx, SC_EINTERNAL, "%s: teem saw a data file field the "
                       "header screen did not", path);
+        goto fail;
+    }
+    if (probe && (h.data_file || nio->encoding != nrrdEncodingRaw)) {
+        /* a detached or encoded file: not read by offset */
+        lay->by_offset = 0;
+        rc = SC_OK;
         goto fail;
     }
     if (h.data_file) {
@@ -880,8 +915,15 @@ int sc_load_nrrd(sc_context *ctx, const char *path,
         }
         dim[a] = (int64_t)s;
     }
-    /* The memory limit, before teem allocates the data. */
-    if ((rc = sc_volume_create(ctx, dim, type, max_bytes, &vol)) != SC_OK) {
+    /* The memory limit, before teem allocates the data (probe: a header,
+     * nothing allocated for the voxels). */
+    if (probe) {
+        memset(probe, 0, sizeof *probe);
+        memcpy(probe->dim, dim, sizeof probe->dim);
+        probe->type = type;
+        probe->slope = 1.0;
+        vol = probe;
+    } else if ((rc = sc_volume_create(ctx, dim, type, max_bytes, &vol)) != SC_OK) {
         sc_error_prefix(ctx, path);
         goto fail;
     }
@@ -934,6 +976,15 @@ int sc_load_nrrd(sc_context *ctx, const char *path,
         if (o[0])
             set_patient(n, ax, vol);
     }
+    if (probe) {
+        snprintf(probe->format, sizeof probe->format, "nrrd");
+        rc = raw_offset(ctx, path, n, nio, f, probe, &lay->offset);
+        lay->by_offset = rc == SC_OK;
+        lay->swapped = sc_dtype_size(type) > 1 && nio->endian != airEndianUnknown &&
+                       nio->endian != host_endian();
+        vol = NULL;     /* the caller's */
+        goto fail;      /* the same clean-up, rc as it is */
+    }
     rc = read_data(ctx, path, n, nio, data_file ? data_file : f, vol);
     if (rc == SC_OK)
         rc = sc_volume_finish(ctx, vol, path, "nrrd");
@@ -957,6 +1008,21 @@ fail:
     if (n)
         nrrdNuke(n);
     header_free(&h);
-    sc_volume_destroy(&vol);
+    if (vol != probe)
+        sc_volume_destroy(&vol);
     return rc;
+}
+
+int sc_load_nrrd(sc_context *ctx, const char *path,
+                 const sc_load_options *opts, sc_volume **out)
+{
+    return nrrd_load(ctx, path, opts, NULL, NULL, out);
+}
+
+int sc_nrrd_probe(sc_context *ctx, const char *path, const sc_load_options *opts,
+                  sc_volume *vol, sc_nrrd_layout *lay)
+{
+    memset(lay, 0, sizeof *lay);
+    memset(vol, 0, sizeof *vol);
+    return nrrd_load(ctx, path, opts, vol, lay, NULL);
 }
