@@ -32,7 +32,14 @@ cd "$TMP" || exit 1
 
 ENGINE=mpi-columns
 . "$(dirname "${BASH_SOURCE[0]}")/mpi_setup.bash"
-rm -f v.raw v.nii v_obl.nii   # mpi_setup's small volumes: not needed here
+# mpi_setup's odd big-endian uint16 voxels as an attached raw NRRD file
+# (read by offset, byte-swapped), for the images below
+python3 - <<'PY' || { echo "FAIL: cannot write odd.nrrd"; exit 1; }
+d = open("v.raw", "rb").read()[7:]
+open("odd.nrrd", "wb").write(b"NRRD0004\ntype: ushort\ndimension: 3\nsizes: 29 23 17\n"
+                             b"endian: big\nencoding: raw\nspacings: 1.2 0.9 1.5\n\n" + d)
+PY
+rm -f v.raw v.nii v_obl.nii
 
 # The volumes: 256^3 and 16^3 uint8 (raw, .nii, .nrrd with the voxels
 # attached, .nii.gz), smooth values so that every mode has work.
@@ -139,6 +146,23 @@ if peaks big.nrrd mpi-bricks 4 0,89,0 && cmp -s s.png m.png; then
 else
   bad "nrrd -n 4: $(grep '^shearcast' err.txt) (or the image differs from serial)"
 fi
+
+# an odd big-endian uint16 NRRD file read by offset: byte-identical to
+# serial on 3 ranks (mip), both engines, two axes
+for view in 89,0,0 20,70,0; do
+  "$SC" render odd.nrrd --view $view --mode mip --size 97x83 --engine serial -o s.png 2>err.txt ||
+    { bad "odd nrrd serial: $(cat err.txt)"; continue; }
+  for engine in mpi-columns mpi-bricks; do
+    if ! $MPIRUN -n 3 "$SC" render odd.nrrd --view $view --mode mip --size 97x83 \
+         --engine $engine -o m.png >out.txt 2>err.txt; then
+      bad "odd nrrd $engine $view: $(grep '^shearcast' err.txt)"
+    elif ! cmp -s s.png m.png; then
+      bad "odd nrrd $engine $view: image differs from serial"
+    else
+      pass=$((pass + 1))
+    fi
+  done
+done
 
 # --max-memory bounds what a rank holds: its columns and the read buffer
 expect_job_error "max-memory 8530000" 2 \
