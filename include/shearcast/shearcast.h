@@ -16,5 +16,7 @@
 #include "render.h"
 #include "preset.h"
 #include "io.h"
+#include "slice.h"
+#include "labels.h"
 
 #endif
