@@ -782,10 +782,10 @@ static void set_patient(const Nrrd *n, const unsigned ax[3], sc_volume *vol)
 }
 
 /* Where an attached raw NRRD file's voxels start (probe mode of
- * nrrd_load): after the header, its line and byte skips (a byte skip of −1:
- * the data ends the file), checked against the file's size. */
+ * nrrd_load) into *lay: after the header, its line and byte skips (a byte
+ * skip of −1: the data ends the file), checked against the file's size. */
 static int raw_offset(sc_context *ctx, const char *path, Nrrd *n, NrrdIoState *nio,
-                      FILE *f, const sc_volume *vol, int64_t *offset)
+                      FILE *f, sc_volume *vol, sc_nrrd_layout *lay)
 {
     char why[512];
     struct stat st;
@@ -803,7 +803,11 @@ static int raw_offset(sc_context *ctx, const char *path, Nrrd *n, NrrdIoState *n
                         "raw data: truncated", path,
                         (size_t)((uint64_t)st.st_size > (uint64_t)at ? st.st_size - at : 0),
                         bytes);
-    *offset = at;
+    snprintf(vol->format, sizeof vol->format, "nrrd");
+    lay->offset = at;
+    lay->by_offset = 1;
+    lay->swapped = sc_dtype_size(vol->type) > 1 && nio->endian != airEndianUnknown &&
+                   nio->endian != host_endian();
     return SC_OK;
 }
 
@@ -977,14 +981,10 @@ static int nrrd_load(sc_context *ctx, const char *path, const sc_load_options *o
         if (o[0])
             set_patient(n, ax, vol);
     }
-    if (probe) {
-        snprintf(probe->format, sizeof probe->format, "nrrd");
-        rc = raw_offset(ctx, path, n, nio, f, probe, &lay->offset);
-        lay->by_offset = rc == SC_OK;
-        lay->swapped = sc_dtype_size(type) > 1 && nio->endian != airEndianUnknown &&
-                       nio->endian != host_endian();
-        vol = NULL;     /* the caller's */
-        goto fail;      /* the same clean-up, rc as it is */
+    if (probe) {        /* the same clean-up, rc as it is; vol the caller's */
+        rc = raw_offset(ctx, path, n, nio, f, probe, lay);
+        vol = NULL;
+        goto fail;
     }
     rc = read_data(ctx, path, n, nio, data_file ? data_file : f, vol);
     if (rc == SC_OK)
