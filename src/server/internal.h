@@ -279,6 +279,9 @@ int sc_srv_lod_next(int level, int warm, double ms, double budget_ms,
 /* slice.c: a slice message's shape (0, or -1 after the error went out),
  * and its answer (in a worker); the binary header's little-endian length. */
 int sc_srv_check_slice(session *s, json_t *msg, json_t *id);
+/* The session's volume with its voxels, or NULL after a no_volume or
+ * unavailable (MPI: no rank holds them all) error for request `what`. */
+const sc_volume *sc_srv_whole_volume(session *s, json_t *id, const char *what);
 void sc_srv_send_slice(session *s, json_t *msg, json_t *id);
 void sc_srv_put_u32le(unsigned char *p, uint32_t v);
 

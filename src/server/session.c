@@ -606,24 +606,32 @@ int sc_srv_param_text(json_t *v, char *buf, size_t size, const char **out)
     return 0;
 }
 
-static void send_histogram(session *s, json_t *id, int bins)
+const sc_volume *sc_srv_whole_volume(session *s, json_t *id, const char *what)
 {
-    sc_context ctx = {0};
     const sc_volume *vol = s->vol ? s->vol->vol : NULL;
-    uint64_t *counts, total = 0;
-    json_t *arr;
     if (!vol) {
-        sc_srv_send_error(s, "no_volume", id, "histogram: no volume is open");
-        return;
+        sc_srv_send_error(s, "no_volume", id, "%s: no volume is open", what);
+        return NULL;
     }
     if (!vol->data) {
         /* MPI: raw and uncompressed NIfTI files are read by offset, tile by
          * tile, and no rank holds the whole volume */
-        sc_srv_send_error(s, "unavailable", id, "histogram: not available for "
-                          "%s: under MPI no rank holds this volume's voxels",
+        sc_srv_send_error(s, "unavailable", id, "%s: not available for %s: under "
+                          "MPI no rank holds this volume's voxels", what,
                           s->vol_name ? s->vol_name : "this volume");
-        return;
+        return NULL;
     }
+    return vol;
+}
+
+static void send_histogram(session *s, json_t *id, int bins)
+{
+    sc_context ctx = {0};
+    const sc_volume *vol = sc_srv_whole_volume(s, id, "histogram");
+    uint64_t *counts, total = 0;
+    json_t *arr;
+    if (!vol)
+        return;
     counts = sc_malloc((size_t)bins * sizeof *counts);
     arr = json_array();
     if (!counts || !arr || sc_volume_histogram(&ctx, vol, bins, counts)) {

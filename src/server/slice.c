@@ -84,7 +84,7 @@ int sc_srv_check_slice(session *s, json_t *msg, json_t *id)
 void sc_srv_send_slice(session *s, json_t *msg, json_t *id)
 {
     sc_context ctx = {0};
-    const sc_volume *vol = s->vol ? s->vol->vol : NULL;
+    const sc_volume *vol = sc_srv_whole_volume(s, id, "slice");
     sc_slice_options so = {0};
     sc_slice_geometry g;
     sc_pipeline *p = NULL;
@@ -97,16 +97,8 @@ void sc_srv_send_slice(session *s, json_t *msg, json_t *id)
     char *htext = NULL;
     uint64_t t0 = sc_now_ns();
 
-    if (!vol) {
-        sc_srv_send_error(s, "no_volume", id, "slice: no volume is open");
+    if (!vol)
         return;
-    }
-    if (!vol->data) {
-        sc_srv_send_error(s, "unavailable", id, "slice: not available for %s: under "
-                          "MPI no rank holds this volume's voxels",
-                          s->vol_name ? s->vol_name : "this volume");
-        return;
-    }
     sc_plane_parse(&ctx, json_string_value(json_object_get(msg, "plane")), &so.plane);
     so.position = pos && json_is_number(pos) ? json_number_value(pos) : NAN;
     so.linear = res && !strcmp(json_string_value(res), "linear");

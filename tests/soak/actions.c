@@ -190,7 +190,7 @@ static int act_bad_set(soak *s)
         {"size", "[5000, 64]", "too_large"},
         {"params", "{\"ea.termination\": 2}", "bad_param"},
         {"mode", "\"glow\"", "bad_param"},
-        {"view", "\"left\"", "bad_field"},
+        {"view", "\"sideways\"", "bad_field"},   /* "left" is a named view */
         {"colour", "1", "bad_field"},
         {"still_ms", "0", "bad_field"},
         {"handlers", "{\"shade\": \"toon\"}", "bad_param"},
