@@ -175,6 +175,7 @@ struct session {
                               and none timed out since) */
     sc_flight flight[SC_FLOW_TRACK];   /* unacknowledged frames, oldest first */
     int nflight;
+    uint64_t flow_forgot;   /* the newest seq forgotten unacknowledged (flow.c) */
     int rendering;         /* a worker renders a frame: it holds a slot */
     int deferred;          /* FRAME_*: a frame held back for a free slot */
     uint64_t deferred_t;   /* when the first job it answers arrived (ns) */
@@ -281,6 +282,15 @@ int sc_srv_param_text(json_t *v, char *buf, size_t size, const char **out);
 int sc_srv_lod_next(int level, int warm, double ms, double budget_ms,
                     double last[SC_LOD_MAX + 1]);
 
+/* slice.c: a slice message's shape (0, or -1 after the error went out),
+ * and its answer (in a worker); the binary header's little-endian length. */
+int sc_srv_check_slice(session *s, json_t *msg, json_t *id);
+/* The session's volume with its voxels, or NULL after a no_volume or
+ * unavailable (MPI: no rank holds them all) error for request `what`. */
+const sc_volume *sc_srv_whole_volume(session *s, json_t *id, const char *what);
+void sc_srv_send_slice(session *s, json_t *msg, json_t *id);
+void sc_srv_put_u32le(unsigned char *p, uint32_t v);
+
 /* The members of a set message (docs/protocol.md), in the order they are
  * applied: the i-th name, NULL past the end. */
 const char *sc_srv_set_member(int i);
@@ -377,5 +387,12 @@ void sc_srv_offline_close(session *s);             /* the connection's end */
 int sc_jail_resolve(sc_context *ctx, const char *root, const char *name,
                     char *out, size_t size);
 json_t *sc_jail_list(const char *root);
+
+/* The label table beside the data-directory volume at path (labels.h's
+ * sc_labels_beside, its real path in the volume's own folder): set on
+ * pipe's labels classifier as text and committed, and returned as
+ * [{"value", "name", "rgb": [R, G, B]}]; JSON null when there is none or it
+ * cannot be read (src/server/labels.c). */
+json_t *sc_srv_open_labels(sc_pipeline *pipe, const char *path);
 
 #endif
