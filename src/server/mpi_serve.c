@@ -178,6 +178,30 @@ int sc_srv_mpi_render(sc_context *ctx, session *s, const sc_render_options *ro,
 #endif
 }
 
+/* An error without id to every connected session: queued past the
+ * per-session limits, for it is the last message before the close. */
+void sc_srv_broadcast_error(sc_server *srv, const char *code, const char *msg)
+{
+    json_t *o = json_pack("{s:s, s:s, s:s}", "type", "error", "code", code, "message", msg);
+    char *text = o ? json_dumps(o, JSON_COMPACT) : NULL;
+    json_decref(o);
+    if (!text)
+        return;
+    pthread_mutex_lock(&srv->lock);
+    for (session *s = srv->all; s; s = s->next_all) {
+        sc_msg *m;
+        if (!s->wsi || !(m = sc_srv_msg_new(text, strlen(text), 0)))
+            continue;
+        *s->out_tail = m;
+        s->out_tail = &m->next;
+        s->nout++;
+        s->nout_bytes += m->len;
+    }
+    pthread_mutex_unlock(&srv->lock);
+    free(text);
+    lws_cancel_service(srv->lws);
+}
+
 /* Rank 0 after its work loop (a stop, or a rank lost in a frame).  On a
  * stop, the ranks are checked first: under OpenMPI a SIGTERM from the
  * launcher is how rank 0 learns that another rank ended, and the check

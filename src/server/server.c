@@ -131,29 +131,6 @@ void sc_srv_send_error(session *s, const char *code, json_t *id,
     sc_srv_send_json(s, o);
 }
 
-void sc_srv_broadcast_error(sc_server *srv, const char *code, const char *msg)
-{
-    json_t *o = json_pack("{s:s, s:s, s:s}", "type", "error", "code", code, "message", msg);
-    char *text = o ? json_dumps(o, JSON_COMPACT) : NULL;
-    json_decref(o);
-    if (!text)
-        return;
-    pthread_mutex_lock(&srv->lock);
-    for (session *s = srv->all; s; s = s->next_all) {
-        sc_msg *m;
-        if (!s->wsi || !(m = sc_srv_msg_new(text, strlen(text), 0)))
-            continue;
-        /* past the per-session limits too: it is the last message */
-        *s->out_tail = m;
-        s->out_tail = &m->next;
-        s->nout++;
-        s->nout_bytes += m->len;
-    }
-    pthread_mutex_unlock(&srv->lock);
-    free(text);
-    lws_cancel_service(srv->lws);
-}
-
 /* ---- jobs and the ready queue ------------------------------------------ */
 
 void job_discard(job *j)
