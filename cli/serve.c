@@ -105,6 +105,9 @@ static void on_signal(int sig)
 {
     (void)sig;
     sc_server_stop(g_server);
+    /* under mpirun: the launcher's SIGTERM (another rank ended, or the
+     * user): a frame waiting in MPI checks the ranks now */
+    sc_mpi_interrupt();
 }
 
 static void *service(void *arg)
@@ -152,7 +155,9 @@ int cli_serve(int argc, char **argv)
 {
     sc_context ctx = {0};
     sc_server_options o = {0};
-    const sc_option_group groups[] = {{NULL, serve_options, &o}, {NULL}};
+    double mpi_timeout = SC_MPI_TIMEOUT_DEFAULT;
+    const sc_option_group groups[] = {{NULL, serve_options, &o},
+                                      {NULL, cli_mpi_timeout_option, &mpi_timeout}, {NULL}};
     struct sigaction sa;
     char web[4096 + 64];
     int rc, engine_given;
@@ -161,6 +166,7 @@ int cli_serve(int argc, char **argv)
     rc = cli_options("serve", argc, argv, groups, NULL, NULL, serve_head, NULL);
     if (rc != CLI_GO)
         return rc;
+    sc_mpi_set_timeout(mpi_timeout);
     if (!o.web_dir)
         o.web_dir = installed_web(web, sizeof web);
     engine_given = o.engine != SC_ENGINE_COUNT;

@@ -94,6 +94,13 @@ int sc_render(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
                          *out, stats, region.n ? &region : NULL,
                          region.n && (c->flags & SC_ENGINE_SHEAR_WARP) ? &pregion : NULL};
     rc = c->render(ctx, &job);
+    if (distributed) {
+        /* a step that waited past its deadline: the frame unwound through
+         * steps that returned at once; its message, not theirs */
+        int lost = sc_mpi_failure(ctx);
+        if (lost)
+            rc = lost;
+    }
     stats->setup_ms += (double)t_factor * 1e-6;
     stats->frame_ms = (double)(sc_now_ns() - t0) * 1e-6;
     for (int s = 0; s < SC_STAGE_COUNT; s++)
