@@ -32,6 +32,15 @@ cd "$TMP" || exit 1
 
 ENGINE=mpi-columns
 . "$(dirname "${BASH_SOURCE[0]}")/mpi_setup.bash"
+# The tolerance T: 1 MiB; under the ASan build 8 MiB, and its quarantine
+# off, since AddressSanitizer's allocator keeps redzones and freed blocks
+# that the formula does not count (measured 0.2-3.5 MiB over with T = 1):
+# the bounds are exact in the Release build, the lower one in both.
+TOL=1
+if ldd "$SC" 2>/dev/null | grep -q libasan; then
+  TOL=8
+  export ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}quarantine_size_mb=0"
+fi
 # mpi_setup's odd big-endian uint16 voxels as an attached raw NRRD file
 # (read by offset, byte-swapped), for the images below
 python3 - <<'PY' || { echo "FAIL: cannot write odd.nrrd"; exit 1; }
@@ -94,11 +103,11 @@ check() {
   cp peaks.txt base.txt
   if ! peaks "$big" "$engine" "$n" "$view"; then bad "$name: $(grep '^shearcast' err.txt)"; return; fi
   local msg
-  if msg=$(python3 - base.txt peaks.txt "$n" "$V" "$MIB" <<'PY'
+  if msg=$(python3 - base.txt peaks.txt "$n" "$V" "$MIB" "$TOL" <<'PY'
 import sys
 base = {int(l.split()[0]): int(l.split()[2]) for l in open(sys.argv[1])}
 n, V, MIB = int(sys.argv[3]), int(sys.argv[4]), int(sys.argv[5])
-B, I, T = MIB, 256 * 256, MIB
+B, I, T = MIB, 256 * 256, int(sys.argv[6]) * MIB
 rows, bad = [], []
 tiles = 0
 for l in open(sys.argv[2]):
