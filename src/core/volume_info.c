@@ -35,7 +35,9 @@ int sc_volume_info_json(sc_context *ctx, const sc_volume *v, const char *name,
                                                v->to_patient[4 * r + 3]));
         if (json_object_set_new(o, "to_patient", m) ||
             json_object_set_new(o, "patient_from", json_string(v->patient_from)) ||
-            json_object_set_new(o, "form_gap", json_real(v->form_gap))) {
+            json_object_set_new(o, "form_gap", isfinite(v->form_gap)
+                                                   ? json_real(v->form_gap)
+                                                   : json_string("inf"))) {
             json_decref(o);
             o = NULL;
         }

@@ -224,8 +224,8 @@ static void set_orientation(const nifti_image *nim, sc_volume *vol)
     for (int r = 0; nim->sform_code > 0 && nim->qform_code > 0 && r < 3; r++)
         for (int k = 0; k < 4; k++) {
             double d = fabs(nim->sto_xyz.m[r][k] - nim->qto_xyz.m[r][k]);
-            if (!(d <= vol->form_gap))
-                vol->form_gap = d;   /* NaN too: "disagree" */
+            if (!(d <= vol->form_gap))   /* NaN too: they disagree */
+                vol->form_gap = isnan(d) ? INFINITY : d;
         }
     for (int r = 0; r < 3; r++)
         for (int k = 0; k < 4; k++)
