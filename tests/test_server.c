@@ -39,60 +39,31 @@
 #include <shearcast/client.h>
 #include <shearcast/server.h>
 #include "testutil.h"
+#include "server_check.h"
 #include "server/internal.h"   /* sc_srv_set_member: the set table */
 
 #define TIMEOUT 30000
 
 typedef struct running {
-    sc_server *srv;
-    pthread_t thread;
-    char url[512];
+    sv_running sv;         /* tests/support/server_check.h */
     char ws_bad[512];
 } running;
 
-static void *serve_thread(void *arg)
-{
-    sc_context ctx = {0};
-    sc_server_run(&ctx, arg);
-    return NULL;
-}
-
 static int start(running *r, sc_server_options *o)
 {
-    sc_context ctx = {0};
-    char web[4096];
-    snprintf(web, sizeof web, "%s/web", getenv("SC_SOURCE_DIR") ? getenv("SC_SOURCE_DIR") : ".");
-    o->port = 0;
-    o->engine = SC_ENGINE_THREADS;
-    o->threads = 2;
-    if (!o->web_dir)
-        o->web_dir = web;
-    if (sc_server_create(&ctx, o, &r->srv)) {
-        fprintf(stderr, "server: %s\n", ctx.msg);
+    if (sv_start(&r->sv, o))
         return -1;
-    }
-    snprintf(r->url, sizeof r->url, "%s", sc_server_url(r->srv));
     snprintf(r->ws_bad, sizeof r->ws_bad, "ws://127.0.0.1:%d/ws?token=wrong",
-             sc_server_port(r->srv));
-    pthread_create(&r->thread, NULL, serve_thread, r->srv);
+             sc_server_port(r->sv.srv));
     return 0;
 }
 
 static void stop(running *r)
 {
-    sc_server_stop(r->srv);
-    pthread_join(r->thread, NULL);
-    sc_server_destroy(&r->srv);
+    sv_stop(&r->sv);
 }
 
 /* ---- a thin layer over the client for the checks ------------------------ */
-
-static int send_text(sc_client *c, const char *text)
-{
-    sc_context ctx = {0};
-    TU_OK(&ctx, sc_client_send(&ctx, c, text, strlen(text), 0));
-    return ctx.code;
-}
 
 /* Next text message (frames are returned through *frame if non-NULL,
  * else skipped).  NULL on timeout. */
@@ -119,33 +90,6 @@ static json_t *next_msg(sc_client *c, sc_client_msg *frame)
     }
 }
 
-static const char *type_of(json_t *o)
-{
-    const char *t = o ? json_string_value(json_object_get(o, "type")) : NULL;
-    return t ? t : "(none)";
-}
-
-/* Waits for a message of the given type (skipping others); NULL on timeout
- * or on an error message when the wanted type is not "error". */
-static json_t *expect(sc_client *c, const char *type)
-{
-    for (;;) {
-        json_t *o = next_msg(c, NULL);
-        if (!o)
-            return NULL;
-        if (!strcmp(type_of(o), type))
-            return o;
-        if (!strcmp(type_of(o), "error")) {
-            fprintf(stderr, "unexpected error: %s: %s\n",
-                    json_string_value(json_object_get(o, "code")),
-                    json_string_value(json_object_get(o, "message")));
-            json_decref(o);
-            return NULL;
-        }
-        json_decref(o);
-    }
-}
-
 /* The error answering a message: checks its code and that the message
  * contains `part`. */
 static void expect_error(sc_client *c, const char *label, const char *text,
@@ -153,11 +97,11 @@ static void expect_error(sc_client *c, const char *label, const char *text,
 {
     json_t *o;
     if (text)
-        send_text(c, text);
-    o = next_msg(c, NULL);
-    TU_CHECK(o && !strcmp(type_of(o), "error"), "%s: expected an error, got %s",
-             label, type_of(o));
-    if (o && !strcmp(type_of(o), "error")) {
+        sv_send(c, text);
+    o = sv_next(c);
+    TU_CHECK(o && !strcmp(sv_type(o), "error"), "%s: expected an error, got %s",
+             label, sv_type(o));
+    if (o && !strcmp(sv_type(o), "error")) {
         const char *got = json_string_value(json_object_get(o, "code"));
         const char *msg = json_string_value(json_object_get(o, "message"));
         TU_CHECK(got && !strcmp(got, code), "%s: code %s, expected %s (%s)", label,
@@ -167,8 +111,8 @@ static void expect_error(sc_client *c, const char *label, const char *text,
     }
     json_decref(o);
     /* and the session still answers */
-    send_text(c, "{\"type\":\"ping\",\"id\":\"p\"}");
-    o = expect(c, "pong");
+    sv_send(c, "{\"type\":\"ping\",\"id\":\"p\"}");
+    o = sv_expect(c, "pong");
     TU_CHECK(o && !strcmp(json_string_value(json_object_get(o, "id")), "p"),
              "%s: no pong after the error", label);
     json_decref(o);
@@ -193,13 +137,13 @@ static json_t *expect_frame(sc_client *c, json_int_t id, const char *quality,
         json_t *o = next_msg(c, m), *h;
         if (!o)
             return NULL;
-        if (!strcmp(type_of(o), "error")) {
+        if (!strcmp(sv_type(o), "error")) {
             fprintf(stderr, "error while waiting for a frame: %s\n",
                     json_string_value(json_object_get(o, "message")));
             json_decref(o);
             return NULL;
         }
-        if (strcmp(type_of(o), "binary")) {
+        if (strcmp(sv_type(o), "binary")) {
             json_decref(o);
             continue;
         }
@@ -211,14 +155,6 @@ static json_t *expect_frame(sc_client *c, json_int_t id, const char *quality,
         json_decref(h);
         sc_client_msg_free(m);
     }
-}
-
-static sc_client *connect_ok(const char *url)
-{
-    sc_context ctx = {0};
-    sc_client *c = NULL;
-    TU_OK(&ctx, sc_client_connect(&ctx, url, TIMEOUT, &c));
-    return c;
 }
 
 /* ---- raw HTTP ---------------------------------------------------------- */
@@ -329,10 +265,10 @@ static json_t *upload_bytes(sc_client *c, const char *name, const void *data, si
     json_t *o;
     snprintf(msg, sizeof msg, "{\"type\":\"upload\",\"id\":77,\"name\":\"%s\","
              "\"bytes\":%zu}", name, n);
-    send_text(c, msg);
-    json_decref(expect(c, "upload_ready"));
+    sv_send(c, msg);
+    json_decref(sv_expect(c, "upload_ready"));
     TU_OK(&ctx, sc_client_send(&ctx, c, data, n, 1));
-    while ((o = next_msg(c, NULL)) && !strcmp(type_of(o), "progress"))
+    while ((o = sv_next(c)) && !strcmp(sv_type(o), "progress"))
         json_decref(o);
     return o;
 }
@@ -343,8 +279,8 @@ static void check_error_msg(json_t *o, const char *label, const char *code,
 {
     const char *got = json_string_value(json_object_get(o, "code"));
     const char *msg = json_string_value(json_object_get(o, "message"));
-    TU_CHECK(o && !strcmp(type_of(o), "error"), "%s: expected an error, got %s",
-             label, type_of(o));
+    TU_CHECK(o && !strcmp(sv_type(o), "error"), "%s: expected an error, got %s",
+             label, sv_type(o));
     TU_CHECK(got && !strcmp(got, code), "%s: code %s, expected %s (%s)", label, got,
              code, msg);
     TU_CHECK(msg && strstr(msg, part), "%s: message '%s' lacks '%s'", label, msg, part);
@@ -355,24 +291,24 @@ static void check_error_msg(json_t *o, const char *label, const char *code,
  * upload, and teem is never handed a line that crashes it. */
 static void check_hostile_nrrd(running *r)
 {
-    sc_client *c = connect_ok(r->url);
+    sc_client *c = sv_connect(r->sv.url);
     json_t *o;
     char up[600];
     int n;
     if (!c)
         return;
-    json_decref(expect(c, "hello"));
+    json_decref(sv_expect(c, "hello"));
     expect_error(c, "DATA FILE", "{\"type\":\"open\",\"name\":\"upper.nrrd\"}",
                  "forbidden", "outside the data directory");
     expect_error(c, "x.NHDR ..", "{\"type\":\"open\",\"name\":\"sub/x.NHDR\"}",
                  "forbidden", "leads out of the data directory");
     expect_error(c, "long line", "{\"type\":\"open\",\"name\":\"longline.nrrd\"}",
                  "too_large", "longer than 448 bytes");
-    send_text(c, "{\"type\":\"open\",\"id\":3,\"name\":\"sub/ramp.NHDR\"}");
-    o = expect(c, "volume");
+    sv_send(c, "{\"type\":\"open\",\"id\":3,\"name\":\"sub/ramp.NHDR\"}");
+    o = sv_expect(c, "volume");
     TU_CHECK(o != NULL, "a detached NRRD inside the data folder opens");
     json_decref(o);
-    json_decref(expect(c, "histogram"));   /* the open's last text message */
+    json_decref(sv_expect(c, "histogram"));   /* the open's last text message */
     /* uploads: a header naming a file is refused, whatever the case */
     n = snprintf(up, sizeof up, "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 1 1\n"
                  "encoding: raw\nDaTa FiLe: /etc/passwd\nbyte skip: 3\n\n");
@@ -400,12 +336,12 @@ static void check_hostile_nrrd(running *r)
 static void check_hello(running *r)
 {
     sc_context ctx = {0};
-    sc_client *c = connect_ok(r->url);
+    sc_client *c = sv_connect(r->sv.url);
     json_t *h, *mine, *vols;
     char *text;
     if (!c)
         return;
-    h = expect(c, "hello");
+    h = sv_expect(c, "hello");
     TU_CHECK(h != NULL, "no hello");
     if (h) {
         TU_CHECK(json_integer_value(json_object_get(h, "protocol")) == 1, "protocol");
@@ -438,17 +374,17 @@ static void check_hello(running *r)
 static void check_open_and_frame(running *r)
 {
     sc_context ctx = {0};
-    sc_client *c = connect_ok(r->url);
+    sc_client *c = sv_connect(r->sv.url);
     json_t *v, *hist, *h;
     sc_client_msg m;
     const unsigned char *img;
     size_t len;
     if (!c)
         return;
-    json_decref(expect(c, "hello"));
-    send_text(c, "{\"type\":\"open\",\"id\":1,\"name\":\"sub/ramp.raw\","
+    json_decref(sv_expect(c, "hello"));
+    sv_send(c, "{\"type\":\"open\",\"id\":1,\"name\":\"sub/ramp.raw\","
                  "\"raw\":\"20x18x16:uint8\"}");
-    v = expect(c, "volume");
+    v = sv_expect(c, "volume");
     TU_CHECK(v && json_integer_value(json_object_get(v, "id")) == 1, "volume id");
     TU_CHECK(v && json_integer_value(json_array_get(json_object_get(
                       json_object_get(v, "info"), "dims"), 1)) == 18, "dims");
@@ -463,7 +399,7 @@ static void check_open_and_frame(running *r)
                  labels ? json_dumps(labels, JSON_COMPACT) : "none");
     }
     json_decref(v);
-    hist = expect(c, "histogram");
+    hist = sv_expect(c, "histogram");
     if (hist) {
         json_int_t total = 0;
         json_t *counts = json_object_get(hist, "counts");
@@ -481,7 +417,7 @@ static void check_open_and_frame(running *r)
         sc_client_msg_free(&m);
 
     /* a set with every kind of member: the still PNG equals the library's */
-    send_text(c, "{\"type\":\"set\",\"id\":2,\"view\":[30,20,5],\"size\":[97,64],"
+    sv_send(c, "{\"type\":\"set\",\"id\":2,\"view\":[30,20,5],\"size\":[97,64],"
                  "\"mode\":\"ea\",\"tf\":\"ramp:0.2,0.9,0.4\",\"window\":[10,240],"
                  "\"handlers\":{\"shade\":\"phong\"},\"params\":{\"ea.termination\":0.995},"
                  "\"interactive\":true,\"still_ms\":50}");
@@ -541,8 +477,8 @@ static void check_open_and_frame(running *r)
     /* atomic: a good view with a bad parameter changes nothing */
     expect_error(c, "atomic set", "{\"type\":\"set\",\"id\":3,\"view\":[90,0,0],"
                  "\"params\":{\"ea.termination\":2}}", "bad_param", "out of range");
-    send_text(c, "{\"type\":\"get\",\"id\":4}");
-    h = expect(c, "state");
+    sv_send(c, "{\"type\":\"get\",\"id\":4}");
+    h = sv_expect(c, "state");
     TU_CHECK(h && json_real_value(json_array_get(json_object_get(h, "view"), 0)) == 30.0,
              "view changed by a refused set");
     TU_CHECK(h && json_real_value(json_object_get(json_object_get(h, "params"),
@@ -559,7 +495,7 @@ static void check_open_and_frame(running *r)
         char t[160];
         snprintf(t, sizeof t, "{\"type\":\"set\",\"id\":%d,\"view\":[%d,10,0],"
                  "\"still_ms\":5000}", 100 + i, i * 3);
-        send_text(c, t);
+        sv_send(c, t);
     }
     {
         int frames = 0;
@@ -568,7 +504,7 @@ static void check_open_and_frame(running *r)
             json_t *o = next_msg(c, &m);
             if (!o)
                 break;
-            if (!strcmp(type_of(o), "binary")) {
+            if (!strcmp(sv_type(o), "binary")) {
                 json_t *fh = frame_header(&m, &img, &len);
                 frames++;
                 last = json_integer_value(json_object_get(fh, "id"));
@@ -586,11 +522,11 @@ static void check_open_and_frame(running *r)
 
 static void check_errors(running *r)
 {
-    sc_client *c = connect_ok(r->url);
+    sc_client *c = sv_connect(r->sv.url);
     char big[9000];
     if (!c)
         return;
-    json_decref(expect(c, "hello"));
+    json_decref(sv_expect(c, "hello"));
     expect_error(c, "bad json", "{\"type\":", "bad_json", "line 1");
     expect_error(c, "not UTF-8", "{\"type\":\"ping\",\"id\":\"\xff\xfe\"}", "bad_json",
                  "decode byte");
@@ -681,9 +617,9 @@ static void check_errors(running *r)
     /* a detached header would name a data file that is not uploaded */
     expect_error(c, "upload .nhdr", "{\"type\":\"upload\",\"name\":\"a.NHDR\","
                  "\"bytes\":10}", "bad_field", "unknown format");
-    send_text(c, "{\"type\":\"upload\",\"id\":9,\"name\":\"a.raw\",\"raw\":\"2x2x2:uint8\","
+    sv_send(c, "{\"type\":\"upload\",\"id\":9,\"name\":\"a.raw\",\"raw\":\"2x2x2:uint8\","
                  "\"bytes\":8}");
-    json_decref(expect(c, "upload_ready"));
+    json_decref(sv_expect(c, "upload_ready"));
     {
         sc_context ctx = {0};
         TU_OK(&ctx, sc_client_send(&ctx, c, "0123456789", 10, 1));
@@ -706,13 +642,13 @@ static void check_mutations(running *r)
         "{\"type\":\"render\",\"quality\":\"interactive\"}",
         "{\"type\":\"set\",\"tf\":\"ramp:0.1,0.5,0.2\",\"window\":[0,100],\"zoom\":null}",
     };
-    sc_client *c = connect_ok(r->url);
+    sc_client *c = sv_connect(r->sv.url);
     unsigned seed = 12345;
     char buf[1024];
     json_t *o;
     if (!c)
         return;
-    json_decref(expect(c, "hello"));
+    json_decref(sv_expect(c, "hello"));
     for (int i = 0; i < 400; i++) {
         const char *v = valid[i % 6];
         size_t n = strlen(v);
@@ -733,10 +669,10 @@ static void check_mutations(running *r)
             break;
         }
     }
-    send_text(c, "{\"type\":\"ping\",\"id\":\"alive\"}");
+    sv_send(c, "{\"type\":\"ping\",\"id\":\"alive\"}");
     for (;;) {
-        o = next_msg(c, NULL);
-        if (!o || (!strcmp(type_of(o), "pong") &&
+        o = sv_next(c);
+        if (!o || (!strcmp(sv_type(o), "pong") &&
                    !strcmp(json_string_value(json_object_get(o, "id")), "alive")))
             break;
         json_decref(o);
@@ -749,37 +685,37 @@ static void check_mutations(running *r)
 static void check_upload(running *r)
 {
     sc_context ctx = {0};
-    sc_client *c = connect_ok(r->url);
+    sc_client *c = sv_connect(r->sv.url);
     unsigned char vol[20 * 18 * 16];
     json_t *o;
     int progress = 0;
     FILE *f;
     if (!c)
         return;
-    json_decref(expect(c, "hello"));
+    json_decref(sv_expect(c, "hello"));
     f = fopen(g_raw, "rb");
     TU_CHECK(f && fread(vol, 1, sizeof vol, f) == sizeof vol, "read ramp");
     if (f)
         fclose(f);
-    send_text(c, "{\"type\":\"upload\",\"id\":5,\"name\":\"mine.raw\","
+    sv_send(c, "{\"type\":\"upload\",\"id\":5,\"name\":\"mine.raw\","
                  "\"raw\":\"20x18x16:uint8\",\"bytes\":5760}");
-    o = expect(c, "upload_ready");
+    o = sv_expect(c, "upload_ready");
     TU_CHECK(o && json_integer_value(json_object_get(o, "chunk")) >= 1024, "chunk");
     json_decref(o);
     for (int i = 0; i < 3; i++)
         TU_OK(&ctx, sc_client_send(&ctx, c, vol + i * 1920, 1920, 1));
     for (;;) {
-        o = next_msg(c, NULL);
-        if (!o || strcmp(type_of(o), "progress")) {
+        o = sv_next(c);
+        if (!o || strcmp(sv_type(o), "progress")) {
             break;
         }
         progress++;
         json_decref(o);
     }
     TU_CHECK(progress == 3, "%d progress messages for 3 chunks", progress);
-    TU_CHECK(o && !strcmp(type_of(o), "volume") &&
+    TU_CHECK(o && !strcmp(sv_type(o), "volume") &&
              !strcmp(json_string_value(json_object_get(o, "name")), "mine.raw"),
-             "upload -> volume, got %s", type_of(o));
+             "upload -> volume, got %s", sv_type(o));
     json_decref(o);
     sc_client_destroy(&c);
 }
@@ -789,8 +725,8 @@ static void check_token(running *r)
     sc_context ctx = {0};
     sc_client *c = NULL;
     char resp[65536], path[600], cookie[300];
-    int port = sc_server_port(r->srv);
-    const char *tok = strstr(r->url, "token=") + 6;
+    int port = sc_server_port(r->sv.srv);
+    const char *tok = strstr(r->sv.url, "token=") + 6;
 
     TU_CHECK(sc_client_connect(&ctx, r->ws_bad, 5000, &c) != SC_OK && !c,
              "a WebSocket with a wrong token was accepted");
@@ -835,10 +771,10 @@ static void *client_worker(void *p)
         w->failures++;
         return NULL;
     }
-    json_decref(expect(c, "hello"));
+    json_decref(sv_expect(c, "hello"));
     snprintf(t, sizeof t, "{\"type\":\"open\",\"id\":1,\"name\":\"demo:shepp-logan:%d\"}",
              24 + 4 * (w->index % 4));
-    send_text(c, t);
+    sv_send(c, t);
     for (int k = 0; k < 5; k++) {
         sc_client_msg m;
         const unsigned char *img;
@@ -847,7 +783,7 @@ static void *client_worker(void *p)
                  "\"size\":[64,48],\"mode\":\"%s\",\"interactive\":%s}", 10 + k,
                  w->index * 17 + k * 29, k * 11, k % 2 ? "mip" : "ea",
                  k % 2 ? "true" : "false");
-        if (send_text(c, t)) {
+        if (sv_send(c, t)) {
             w->failures++;
             break;
         }
@@ -872,7 +808,7 @@ static void check_many(running *r)
     double t0 = tu_ms();
     int frames = 0, failures = 0;
     for (int i = 0; i < N; i++) {
-        w[i] = (worker_arg){r->url, i, 0, 0};
+        w[i] = (worker_arg){r->sv.url, i, 0, 0};
         pthread_create(&th[i], NULL, client_worker, &w[i]);
     }
     for (int i = 0; i < N; i++) {
@@ -891,17 +827,17 @@ static void check_many(running *r)
  * another one: the server keeps one unsent frame per session. */
 static void check_slow_client(running *r)
 {
-    sc_client *slow = connect_ok(r->url), *fast;
-    worker_arg w = {r->url, 3, 0, 0};
+    sc_client *slow = sv_connect(r->sv.url), *fast;
+    worker_arg w = {r->sv.url, 3, 0, 0};
     double t0;
     if (!slow)
         return;
-    send_text(slow, "{\"type\":\"open\",\"name\":\"demo:shepp-logan:64\"}");
+    sv_send(slow, "{\"type\":\"open\",\"name\":\"demo:shepp-logan:64\"}");
     for (int i = 0; i < 60; i++) {
         char t[200];
         snprintf(t, sizeof t, "{\"type\":\"set\",\"view\":[%d,30,0],\"size\":[1024,1024],"
                  "\"interactive\":false}", i * 5);
-        send_text(slow, t);   /* and never a recv */
+        sv_send(slow, t);   /* and never a recv */
     }
     t0 = tu_ms();
     client_worker(&w);
@@ -909,9 +845,9 @@ static void check_slow_client(running *r)
     TU_CHECK(w.failures == 0 && w.frames == 5, "a client beside a slow one: %d "
              "failures, %d frames", w.failures, w.frames);
     TU_CHECK(tu_ms() - t0 < 60000, "a client beside a slow one took %.0f ms", tu_ms() - t0);
-    fast = connect_ok(r->url);   /* and the server still takes new clients */
+    fast = sv_connect(r->sv.url);   /* and the server still takes new clients */
     if (fast)
-        json_decref(expect(fast, "hello"));
+        json_decref(sv_expect(fast, "hello"));
     sc_client_destroy(&fast);
     sc_client_destroy(&slow);
 }
@@ -932,14 +868,14 @@ static void check_busy_and_shutdown(void)
     if (start(&r, &o))
         return;
     unsetenv("TMPDIR");
-    a = connect_ok(r.url);
-    b = connect_ok(r.url);
-    c = connect_ok(r.url);
+    a = sv_connect(r.sv.url);
+    b = sv_connect(r.sv.url);
+    c = sv_connect(r.sv.url);
     if (c) {
-        e = next_msg(c, NULL);
-        TU_CHECK(e && !strcmp(type_of(e), "error") &&
+        e = sv_next(c);
+        TU_CHECK(e && !strcmp(sv_type(e), "error") &&
                  !strcmp(json_string_value(json_object_get(e, "code")), "busy"),
-                 "third session: expected busy, got %s", type_of(e));
+                 "third session: expected busy, got %s", sv_type(e));
         json_decref(e);
         sc_client_msg m;
         sc_context ctx = {0};
@@ -947,7 +883,7 @@ static void check_busy_and_shutdown(void)
         sc_client_destroy(&c);
     }
     if (a)
-        json_decref(expect(a, "hello"));
+        json_decref(sv_expect(a, "hello"));
     stop(&r);
     if (a) {
         sc_context ctx = {0};
@@ -1010,31 +946,31 @@ static void check_lod(int budget)
     o.frame_budget_ms = budget;
     if (start(&r, &o))
         return;
-    if (!(c = connect_ok(r.url))) {
+    if (!(c = sv_connect(r.sv.url))) {
         stop(&r);
         return;
     }
-    h = expect(c, "hello");
+    h = sv_expect(c, "hello");
     TU_CHECK(h && json_integer_value(json_object_get(json_object_get(h, "state"),
                                                      "frame_budget_ms")) == budget,
              "hello's state has the server's frame_budget_ms %d", budget);
     json_decref(h);
     /* ea + phong on a 128^3 phantom at 320x240: even level 2 (32^3) takes
      * millions of samples, well over 1 ms */
-    send_text(c, "{\"type\":\"set\",\"id\":1,\"size\":[320,240],\"mode\":\"ea\","
+    sv_send(c, "{\"type\":\"set\",\"id\":1,\"size\":[320,240],\"mode\":\"ea\","
                  "\"tf\":\"ramp:0.1,0.9,0.5\",\"handlers\":{\"shade\":\"phong\"},"
                  "\"interactive\":false,\"still_ms\":400}");
-    send_text(c, "{\"type\":\"open\",\"id\":2,\"name\":\"demo:shepp-logan:128\"}");
+    sv_send(c, "{\"type\":\"open\",\"id\":2,\"name\":\"demo:shepp-logan:128\"}");
     json_decref(expect_frame(c, 2, "still", &m, &img, &len));
     sc_client_msg_free(&m);
-    send_text(c, "{\"type\":\"set\",\"id\":3,\"interactive\":true}");
+    sv_send(c, "{\"type\":\"set\",\"id\":3,\"interactive\":true}");
     for (int i = 0; i < 6; i++) {
         char t[128];
         json_int_t id = i ? 10 + i : 3;
         if (i) {
             snprintf(t, sizeof t, "{\"type\":\"set\",\"id\":%lld,\"view\":[%d,15,0]}",
                      (long long)id, 10 * i);
-            send_text(c, t);
+            sv_send(c, t);
         }
         h = expect_frame(c, id, "interactive", &m, &img, &len);
         levels[i] = h ? (int)json_integer_value(json_object_get(h, "lod")) : -1;
@@ -1075,7 +1011,7 @@ static void check_lod(int budget)
     if (h)
         sc_client_msg_free(&m);
     /* the next drag starts where the last one ended */
-    send_text(c, "{\"type\":\"set\",\"id\":16,\"view\":[70,15,0]}");
+    sv_send(c, "{\"type\":\"set\",\"id\":16,\"view\":[70,15,0]}");
     h = expect_frame(c, 16, "interactive", &m, &img, &len);
     TU_CHECK(h && json_integer_value(json_object_get(h, "lod")) == (budget ? 2 : 0),
              "after the still the next interactive frame keeps the level");
@@ -1083,15 +1019,15 @@ static void check_lod(int budget)
     if (h)
         sc_client_msg_free(&m);
     /* the budget per session: 0 turns it off at once */
-    send_text(c, "{\"type\":\"set\",\"id\":20,\"view\":[5,5,0],\"frame_budget_ms\":0}");
+    sv_send(c, "{\"type\":\"set\",\"id\":20,\"view\":[5,5,0],\"frame_budget_ms\":0}");
     h = expect_frame(c, 20, "interactive", &m, &img, &len);
     TU_CHECK(h && json_integer_value(json_object_get(h, "lod")) == 0,
              "frame_budget_ms 0: level 0");
     json_decref(h);
     if (h)
         sc_client_msg_free(&m);
-    send_text(c, "{\"type\":\"get\",\"id\":21}");
-    h = expect(c, "state");
+    sv_send(c, "{\"type\":\"get\",\"id\":21}");
+    h = sv_expect(c, "state");
     TU_CHECK(h && json_integer_value(json_object_get(h, "frame_budget_ms")) == 0,
              "the state has the session's frame_budget_ms");
     json_decref(h);
