@@ -354,12 +354,27 @@ static int apply_step(sc_context *ctx, sc_pipeline *p, const sc_volume *vol, PyO
     return sc_error(ctx, SC_EINVAL, "internal: unknown pipeline step '%s'", kind);
 }
 
+/* (bytearray h*w*3, height, width): the image's 8-bit RGB, as the PNG
+ * writer quantises it; destroys the image. */
+static PyObject *rgb_result(sc_image **img)
+{
+    const sc_image *im = *img;
+    PyObject *out = PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)im->width * im->height * 3);
+    PyObject *res = NULL;
+    if (out) {
+        sc_image_to_rgb8(im, (uint8_t *)PyByteArray_AS_STRING(out));
+        res = Py_BuildValue("(Nii)", out, im->height, im->width);
+    }
+    sc_image_destroy(img);
+    return res;
+}
+
 /* render(volume, steps, engine, width, height, zoom, view, pan_x, pan_y,
  *        space, threads, ray_step, generic) -> (bytearray, height, width) */
 static PyObject *py_render(PyObject *mod, PyObject *args)
 {
     VolumeObject *vo;
-    PyObject *steps, *out = NULL;
+    PyObject *steps;
     const char *engine, *view, *space;
     sc_render_options ro = {0};
     sc_context ctx = {0};
@@ -401,12 +416,7 @@ static PyObject *py_render(PyObject *mod, PyObject *args)
     sc_pipeline_destroy(&p);
     if (rc)
         return raise_ctx(&ctx);
-    out = PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)img->width * img->height * 3);
-    if (out)
-        sc_image_to_rgb8(img, (uint8_t *)PyByteArray_AS_STRING(out));
-    PyObject *res = out ? Py_BuildValue("(Nii)", out, img->height, img->width) : NULL;
-    sc_image_destroy(&img);
-    return res;
+    return rgb_result(&img);
 }
 
 /* encode_png(buffer of h*w*3 uint8, width, height) -> bytes: the PNG that
@@ -448,7 +458,7 @@ static PyObject *py_encode_png(PyObject *mod, PyObject *args)
 /* read_png(path) -> (bytearray h*w*3, height, width): an 8-bit PNG's RGB. */
 static PyObject *py_read_png(PyObject *mod, PyObject *args)
 {
-    PyObject *path_obj, *out;
+    PyObject *path_obj;
     sc_context ctx = {0};
     sc_image *img = NULL;
     int rc;
@@ -459,12 +469,7 @@ static PyObject *py_read_png(PyObject *mod, PyObject *args)
     Py_DECREF(path_obj);
     if (rc)
         return raise_ctx(&ctx);
-    out = PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)img->width * img->height * 3);
-    if (out)
-        sc_image_to_rgb8(img, (uint8_t *)PyByteArray_AS_STRING(out));
-    PyObject *res = out ? Py_BuildValue("(Nii)", out, img->height, img->width) : NULL;
-    sc_image_destroy(&img);
-    return res;
+    return rgb_result(&img);
 }
 
 static PyObject *py_handlers_json(PyObject *mod, PyObject *unused)
