@@ -17,29 +17,10 @@ import { execFileSync } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
-import { fileURLToPath } from 'node:url';
-import { createRequire } from 'node:module';
+import { preflight } from './preflight.mjs';
 
-const here = path.dirname(fileURLToPath(import.meta.url));
-const root = path.resolve(here, '../..');
-const bin = path.resolve(process.argv[2] || process.env.SHEARCAST || path.join(root, 'build/shearcast'));
-const chromiumPath = process.env.CHROMIUM || '/usr/bin/chromium';
-const artifacts = process.env.SC_BROWSER_ARTIFACTS || path.join(path.dirname(bin), 'browser-artifacts');
-const require = createRequire(import.meta.url);
-
-function skip(why) {
-  if (process.env.CI === 'true') { console.error(`browser tests: ${why} (CI=true: a missing dependency fails)`); process.exit(1); }
-  console.log(`browser tests: skipped: ${why}`);
-  process.exit(77);
-}
-let axePath;
-try { require.resolve('playwright-core'); axePath = require.resolve('axe-core/axe.min.js'); } catch {
-  skip('playwright-core or axe-core is not installed (run scripts/setup, or npm ci in tests/browser)');
-}
-if (!fs.existsSync(chromiumPath)) skip(`no chromium at ${chromiumPath} (apt-get install chromium)`);
-if (!fs.existsSync(bin)) { console.error(`browser tests: no shearcast binary at ${bin}`); process.exit(1); }
+const { bin, artifacts, axePath } = preflight();
 const { serve, launch } = await import('./brain-page.mjs');
-fs.mkdirSync(artifacts, { recursive: true });
 
 // ---- the volume ---------------------------------------------------------
 // RAS grid (r0, r1, r2) at 1 mm, centred: x = r0 − (NX−1)/2, ...; stored
