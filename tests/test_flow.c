@@ -241,31 +241,47 @@ static void check_bad_acks(void)
 
 /* With acks on: W frames unacknowledged; then sets render nothing until an
  * ack, which renders the latest state only. */
-/* A still held back for a slot yields to a change that comes before the
- * slot frees: the freed slot carries an interactive frame of the new
- * state (small, cheap on a slow link), and the still follows it. */
-static void check_still_yields(void)
+/* A session with acks on (its open's frame acknowledged) and every slot
+ * taken by a set's frame (ids from *id on): their seqs in seqs.  NULL
+ * (with *srv destroyed) when the session cannot be had. */
+static session *fill_window(sc_server **srv, json_int_t seqs[SC_FLOW_IN_FLIGHT], int *id)
 {
-    sc_server *srv = offline(0);
-    session *s = srv ? open_session(srv, NULL) : NULL;
+    session *s;
     sent t;
-    json_int_t seqs[SC_FLOW_IN_FLIGHT], first;
-    int id = 200;
+    json_int_t first;
+    *srv = offline(0);
+    s = *srv ? open_session(*srv, NULL) : NULL;
     if (!s) {
-        sc_server_destroy(&srv);
-        return;
+        sc_server_destroy(srv);
+        return NULL;
     }
     t = drain(s);
     first = t.frames ? hdr_int(t.hdr[0], "seq") : 0;
     sent_free(&t);
     say(s, "{\"type\":\"ack\",\"seq\":%lld}", (long long)first);   /* acks on */
     for (int i = 0; i < SC_FLOW_IN_FLIGHT; i++) {
-        say(s, "{\"type\":\"set\",\"id\":%d,\"view\":[%d,0,0]}", ++id, 20 * i);
-        sc_srv_offline_work(srv, 0);
+        say(s, "{\"type\":\"set\",\"id\":%d,\"view\":[%d,0,0]}", ++*id, 20 * i);
+        sc_srv_offline_work(*srv, 0);
         t = drain(s);
+        TU_CHECK(t.frames == 1, "slot %d: %d frames", i, t.frames);
         seqs[i] = t.frames ? hdr_int(t.hdr[0], "seq") : 0;
         sent_free(&t);
     }
+    return s;
+}
+
+/* A still held back for a slot yields to a change that comes before the
+ * slot frees: the freed slot carries an interactive frame of the new
+ * state (small, cheap on a slow link), and the still follows it. */
+static void check_still_yields(void)
+{
+    sc_server *srv;
+    sent t;
+    json_int_t seqs[SC_FLOW_IN_FLIGHT];
+    int id = 200;
+    session *s = fill_window(&srv, seqs, &id);
+    if (!s)
+        return;
     sc_srv_offline_work(srv, 1);   /* the still is due: held back, no slot */
     t = drain(s);
     TU_CHECK(t.frames == 0, "the still waits for a slot (%d frames)", t.frames);
@@ -295,27 +311,13 @@ static void check_still_yields(void)
 
 static void check_window(void)
 {
-    sc_server *srv = offline(0);
-    session *s = srv ? open_session(srv, NULL) : NULL;
+    sc_server *srv;
     sent t;
-    json_int_t seqs[SC_FLOW_IN_FLIGHT], first;
+    json_int_t seqs[SC_FLOW_IN_FLIGHT];
     int id = 100;
-    if (!s) {
-        sc_server_destroy(&srv);
+    session *s = fill_window(&srv, seqs, &id);
+    if (!s)
         return;
-    }
-    t = drain(s);
-    first = t.frames ? hdr_int(t.hdr[0], "seq") : 0;
-    sent_free(&t);
-    say(s, "{\"type\":\"ack\",\"seq\":%lld}", (long long)first);   /* acks on */
-    for (int i = 0; i < SC_FLOW_IN_FLIGHT; i++) {
-        say(s, "{\"type\":\"set\",\"id\":%d,\"view\":[%d,0,0]}", ++id, 20 * i);
-        sc_srv_offline_work(srv, 0);
-        t = drain(s);
-        TU_CHECK(t.frames == 1, "slot %d: %d frames", i, t.frames);
-        seqs[i] = t.frames ? hdr_int(t.hdr[0], "seq") : 0;
-        sent_free(&t);
-    }
     /* every slot taken: changes are applied, nothing rendered */
     for (int i = 0; i < 5; i++) {
         say(s, "{\"type\":\"set\",\"id\":%d,\"view\":[%d,33,0]}", ++id, 100 + i);
