@@ -66,6 +66,29 @@ typedef struct sc_frame {
     double delta;              /* object length a full sample stands for */
 } sc_frame;
 
+/* Where a warp's images lie: out is the final image's pixels [out_x,
+ * out_x + out->width) × [out_y, out_y + out->height); in holds the
+ * intermediate pixels [in_x, in_x + in->width) × [in_y, in_y + in->height)
+ * of an intermediate image inter_w × inter_h, and must hold every pixel of
+ * it that the warp reads for out: for final pixel (x, y) at (u, v) =
+ * sc_warp_point, the intermediate pixels (floor(u) + {0, 1}, floor(v) +
+ * {0, 1}) that lie inside the intermediate image. */
+typedef struct sc_warp_window {
+    int out_x, out_y;
+    int in_x, in_y;
+    int inter_w, inter_h;
+} sc_warp_window;
+
+/* The intermediate position (u, v) final pixel (x, y) samples through the
+ * warp matrix w (sc_factor.warp): the one expression every warp, every
+ * clip and every split of the final image evaluates, so that a part of the
+ * image is the same bits as the whole. */
+static inline void sc_warp_point(const double w[6], int x, int y, double *u, double *v)
+{
+    *u = w[0] + w[1] * x + w[2] * y;
+    *v = w[3] + w[4] * x + w[5] * y;
+}
+
 /* A run of n samples along permuted x in slice z: sample m is at
  * permuted voxel position (xi + m + wx, yi + wy, z).  The weights wx, wy in
  * [0,1) are the fractional part of the slice's offset, the same for every
@@ -217,10 +240,14 @@ typedef struct sc_handler_class {
     void (*finish)(const sc_handler *h, int64_t n, const float *acc,
                    float *rgb);
 
-    /* warp: samples the intermediate image `in` for every pixel of `out`
-     * through f->factor->warp; pixels outside `in` read as black. */
+    /* warp: samples the intermediate image for every pixel of `out`
+     * through f->factor->warp (sc_warp_point); pixels outside the
+     * intermediate image read as black.  win NULL: out is the whole final
+     * image and in the whole intermediate image; else win says where the
+     * two rectangles lie (a band of rows on a thread, a rank's part under
+     * MPI), and the pixels are the same bits as the whole image's. */
     void (*warp)(const sc_handler *h, const sc_frame *f, const sc_image *in,
-                 sc_image *out);
+                 sc_image *out, const sc_warp_window *win);
 
     /* Fused kernels (see sc_fused): the stage's capability this class
      * promises, SC_FUSED_NONE by default. */

@@ -63,6 +63,15 @@ int sc_engine_finish(sc_context *ctx, sc_pool *pool, const sc_frame *fr,
                      const float *acc, sc_image *inter, sc_image *out,
                      sc_frame_stats *stats, int timing);
 
+/* The end of a frame on a part of the final image: the warp of the
+ * window win (in: the intermediate pixels it reads, part: the final pixels
+ * it makes), classify.transfer for grey modes, the clip to the projected
+ * box; every pixel the same bits as sc_engine_finish's.  Adds the
+ * handlers' nanoseconds to ns[stage] when ns is non-NULL. */
+void sc_engine_warp_part(const sc_frame *fr, sc_handler *const h[SC_STAGE_COUNT],
+                         int need_rgba, const sc_image *in, sc_image *part,
+                         const sc_warp_window *win, uint64_t *ns);
+
 /* Per-worker scratch and counters. */
 typedef struct sc_worker {
     float *value, *t, *rgba, *grad;   /* one row of samples each */

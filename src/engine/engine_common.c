@@ -163,52 +163,54 @@ static void finish_rows_worker(void *arg, int w, int n)
     if (j->timing) ns[SC_INTEGRATE] += sc_now_ns() - t0;
 }
 
-static void warp_rows_worker(void *arg, int w, int n)
+void sc_engine_warp_part(const sc_frame *fr, sc_handler *const h[SC_STAGE_COUNT],
+                         int need_rgba, const sc_image *in, sc_image *part,
+                         const sc_warp_window *win, uint64_t *ns)
 {
-    struct finish_job *j = arg;
-    const sc_factor *f = j->fr->factor;
-    sc_handler *const *h = j->h;
-    uint64_t *ns = j->wns + (size_t)w * SC_STAGE_COUNT, t0 = 0;
-    int oa = j->out->height * w / n, ob = j->out->height * (w + 1) / n;
-    if (oa >= ob)
-        return;
-    if (j->timing) t0 = sc_now_ns();
-    /* rows [oa, ob) of the final image: a sub-image whose warp starts oa
-     * rows down */
-    sc_factor sub = *f;
-    sc_frame fr = *j->fr;
-    sc_image part = {j->out->width, ob - oa, j->out->px + 3 * (size_t)oa * j->out->width};
-    sub.warp[0] += f->warp[2] * oa;
-    sub.warp[3] += f->warp[5] * oa;
-    fr.factor = &sub;
-    h[SC_WARP]->cls->warp(h[SC_WARP], &fr, j->inter, &part);
-    if (j->timing) { uint64_t t = sc_now_ns(); ns[SC_WARP] += t - t0; t0 = t; }
-    if (!j->need_rgba && h[SC_CLASSIFY]->cls->transfer) {
+    const sc_factor *f = fr->factor;
+    uint64_t t0 = ns ? sc_now_ns() : 0;
+    h[SC_WARP]->cls->warp(h[SC_WARP], fr, in, part, win);
+    if (ns) { uint64_t t = sc_now_ns(); ns[SC_WARP] += t - t0; t0 = t; }
+    if (!need_rgba && h[SC_CLASSIFY]->cls->transfer) {
         /* A grey mode through the transfer function's colours (after the
          * warp, so an edge pixel is the map's colour of its grey value). */
         float t[256], rgba[4 * 256];
-        int64_t npx = (int64_t)part.width * part.height;
+        int64_t npx = (int64_t)part->width * part->height;
         for (int64_t i = 0; i < npx; i += 256) {
             int cnt = npx - i < 256 ? (int)(npx - i) : 256;
             for (int m = 0; m < cnt; m++)
-                t[m] = part.px[3 * (i + m)];
+                t[m] = part->px[3 * (i + m)];
             h[SC_CLASSIFY]->cls->transfer(h[SC_CLASSIFY], cnt, t, rgba);
             for (int m = 0; m < cnt; m++)
-                memcpy(part.px + 3 * (i + m), rgba + 4 * m, 3 * sizeof(float));
+                memcpy(part->px + 3 * (i + m), rgba + 4 * m, 3 * sizeof(float));
         }
-        if (j->timing) { uint64_t t1 = sc_now_ns(); ns[SC_CLASSIFY] += t1 - t0; t0 = t1; }
+        if (ns) { uint64_t t1 = sc_now_ns(); ns[SC_CLASSIFY] += t1 - t0; t0 = t1; }
     }
     /* Clip to the projected box: the warp's bilinear footprint spills about
      * a pixel past it, and the contract's domain ends there. */
-    for (int py = oa; py < ob; py++)
-        for (int px = 0; px < j->out->width; px++) {
-            double u = f->warp[0] + f->warp[1] * px + f->warp[2] * py;
-            double v = f->warp[3] + f->warp[4] * px + f->warp[5] * py;
+    for (int py = 0; py < part->height; py++)
+        for (int px = 0; px < part->width; px++) {
+            double u, v;
+            sc_warp_point(f->warp, win->out_x + px, win->out_y + py, &u, &v);
             if (!sc_factor_ray_hits(f, u, v)) {
-                float *o = j->out->px + 3 * ((size_t)py * j->out->width + px);
+                float *o = part->px + 3 * ((size_t)py * part->width + px);
                 o[0] = o[1] = o[2] = 0.0f;
             }
         }
+}
+
+static void warp_rows_worker(void *arg, int w, int n)
+{
+    struct finish_job *j = arg;
+    uint64_t *ns = j->wns + (size_t)w * SC_STAGE_COUNT;
+    int oa = j->out->height * w / n, ob = j->out->height * (w + 1) / n;
+    if (oa >= ob)
+        return;
+    /* rows [oa, ob) of the final image, the whole intermediate image */
+    sc_image part = {j->out->width, ob - oa, j->out->px + 3 * (size_t)oa * j->out->width};
+    const sc_warp_window win = {0, oa, 0, 0, j->inter->width, j->inter->height};
+    sc_engine_warp_part(j->fr, j->h, j->need_rgba, j->inter, &part, &win,
+                        j->timing ? ns : NULL);
 }
 
 int sc_engine_finish(sc_context *ctx, sc_pool *pool, const sc_frame *fr,
