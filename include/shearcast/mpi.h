@@ -162,6 +162,11 @@ typedef struct sc_mpi_rank_report {
     long hwm_kib;              /* VmHWM: peak since the last
                                   sc_mpi_reset_peak (−1: unknown) */
     long rss_kib;              /* VmRSS after the frame (−1: unknown) */
+    /* image bytes it sent and received in the frame's compositing (the
+     * reduce-scatter of mpi-columns, the swap or direct-send of
+     * mpi-bricks), the warp's halo and the gather of final pixels: pixel
+     * data and its row headers, not the grid's strips (sent_bytes) */
+    uint64_t image_sent_bytes, image_recv_bytes;
 } sc_mpi_rank_report;
 
 typedef struct sc_mpi_frame_report {
@@ -175,6 +180,10 @@ typedef struct sc_mpi_frame_report {
     uint64_t volume_bytes;     /* the whole volume's voxel bytes */
     int transposed;            /* 1: retiled by the MPI_Alltoallv
                                   transposition of the ranks' copies */
+    /* the ranks' image_sent_bytes / image_recv_bytes: summed, into rank 0,
+     * and the most one rank sent and received; final_bytes the final image
+     * rank 0 gathers (3 floats a pixel) */
+    uint64_t image_bytes, rank0_recv_bytes, max_sent_bytes, max_recv_bytes, final_bytes;
 } sc_mpi_frame_report;
 
 /* On rank 0 after a frame of either MPI engine: fills *frame (if non-NULL) and up

@@ -20,9 +20,11 @@
  * ranks transpose the copies they hold among themselves (one
  * MPI_Alltoallv, below) instead.  Retired rays go into a rank-local
  * intermediate accumulator image (each intermediate pixel is retired by
- * exactly one rank), reduced to rank 0 with an operation that keeps the
- * value that is not the integrator's initial one; rank 0 finishes, warps
- * and clips (sc_engine_finish).  Errors on any rank are agreed
+ * exactly one rank), reduce-scattered into N strips of rows, each rank
+ * keeping per pixel of its strip the value that is not the integrator's
+ * initial one; every rank then finishes its strip, warps the final
+ * pixels whose source lies in it and rank 0 gathers those
+ * (src/engine/mpi_warp.c).  Errors on any rank are agreed
  * (sc_mpi_agree) so that every rank returns the same status and rank 0 has
  * the failing rank's message. */
 #include <stdlib.h>
@@ -33,6 +35,7 @@
 #include "engine/mpi_engine.h"
 #include "engine/mpi_runtime.h"
 #include "engine/mpi_volume.h"
+#include "engine/mpi_warp.h"
 #include "core/alloc.h"
 
 static const sc_mpi_part_names names = {"columns", "columns take", "tile", "columns",
@@ -382,13 +385,33 @@ typedef struct columns_frame {
     sc_mpi_local l;            /* the handlers over the local copy */
     sc_grid g;
     sc_grid_tile tile;
-    sc_image *inter;           /* rank 0 */
+    sc_mpi_rect *strips;       /* every rank's rows of the intermediate image */
     float *acc;
     int64_t npix;
     sc_worker *wks;            /* one per thread of pool */
     sc_pool *pool;             /* this rank's threads, NULL: one */
     int nthreads, worker;
 } columns_frame;
+
+/* The intermediate pixels the rays of tile t can be retired at: pixel u
+ * samples permuted column u − o_x(z) in slice z, and a ray is in t's window
+ * while that column is in t (o linear in z: its extremes are the end
+ * slices), with two pixels to spare each side for the floors. */
+static sc_mpi_rect retired_bounds(const sc_factor *f, const sc_grid_tile *t)
+{
+    const int64_t zl = f->n[2] - 1;
+    const double ox0 = sc_factor_offset_x(f, 0), ox1 = sc_factor_offset_x(f, zl);
+    const double oy0 = sc_factor_offset_y(f, 0), oy1 = sc_factor_offset_y(f, zl);
+    double u0 = (double)t->x0 + floor(ox0 < ox1 ? ox0 : ox1) - 2;
+    double u1 = (double)t->x1 + ceil(ox0 > ox1 ? ox0 : ox1) + 2;
+    double v0 = (double)t->y0 + floor(oy0 < oy1 ? oy0 : oy1) - 2;
+    double v1 = (double)t->y1 + ceil(oy0 > oy1 ? oy0 : oy1) + 2;
+    sc_mpi_rect r = {u0 < 0 ? 0 : u0 > f->inter_w ? f->inter_w : (int)u0,
+                     v0 < 0 ? 0 : v0 > f->inter_h ? f->inter_h : (int)v0,
+                     u1 < 0 ? 0 : u1 > f->inter_w ? f->inter_w : (int)u1,
+                     v1 < 0 ? 0 : v1 > f->inter_h ? f->inter_h : (int)v1};
+    return r;
+}
 
 /* Everything the frame allocates, then the grid's communicator; failures
  * agreed (collective). */
@@ -419,8 +442,8 @@ static int frame_setup(sc_context *ctx, columns_state *st, sc_pipeline *p,
     if (!rc && !(cf->acc = sc_malloc(sizeof(float) * 4 * (size_t)cf->npix)))
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for a %dx%d intermediate image",
                       f->inter_w, f->inter_h);
-    if (!rc && rank == 0)
-        rc = sc_image_create(ctx, f->inter_w, f->inter_h, &cf->inter);
+    if (!rc && !(cf->strips = sc_calloc((size_t)sc_mpi_size(), sizeof *cf->strips)))
+        rc = sc_error(ctx, SC_ENOMEM, "out of memory for the ranks' strips");
     if (!rc)
         rc = sc_mpi_report_room(ctx, &st->base);
     if (!rc)
@@ -466,14 +489,14 @@ static void frame_release(columns_frame *cf)
     free(cf->wks);
     sc_kernel_release(&cf->l.kernel);
     free(cf->acc);
-    sc_image_destroy(&cf->inter);
+    free(cf->strips);
 }
 
 /* What each rank holds and spent, to rank 0 (sc_mpi_last_frame_report);
  * collective. */
 static void frame_report(columns_state *st, const columns_frame *cf, const sc_factor *f,
                          const sc_volume *vol, int fetched, double comp_ms, double red_ms,
-                         uint64_t strip_bytes)
+                         uint64_t strip_bytes, const sc_mpi_traffic *tr)
 {
     const tile_cache *tc = &st->tile;
     const sc_mpi_frame_volume *fv = &st->base.fv;
@@ -495,6 +518,8 @@ static void frame_report(columns_state *st, const columns_frame *cf, const sc_fa
     me.sent_bytes = cf->g.comm ? cf->g.comm->bytes_sent : 0;
     me.composite_ms = comp_ms;
     me.fetch_ms = fetched ? tc->fetch_ms : 0.0;
+    me.image_sent_bytes = tr->sent;
+    me.image_recv_bytes = tr->recv;
     memset(&fr, 0, sizeof fr);
     fr.ranks = nr;
     fr.px = cf->g.px;
@@ -505,8 +530,9 @@ static void frame_report(columns_state *st, const columns_frame *cf, const sc_fa
     fr.transposed = fetched && tc->transposed;
     fr.exchanges = cf->g.comm ? cf->g.comm->exchanges : 0;
     fr.strip_bytes = strip_bytes;
-    fr.reduce_bytes = (uint64_t)cf->npix * 16;
+    fr.reduce_bytes = tr->sent;   /* this (rank 0's) part of the reduce-scatter etc. */
     fr.reduce_ms = red_ms;
+    fr.final_bytes = 12 * (uint64_t)f->width * (uint64_t)f->height;
     fr.volume_bytes = whole;
     sc_mpi_report_gather(&st->base, &me, &fr);
 }
@@ -566,24 +592,37 @@ static int columns_render(sc_context *ctx, const sc_engine_job *job)
     if ((rc = sc_mpi_agree(ctx, rc)))
         goto done;
 
-    /* 5. the retired rays to rank 0 */
+    /* 5. the retired rays reduce-scattered into strips of rows; each rank
+     * finishes and warps its strip, rank 0 gathers the final pixels */
     uint64_t t_red = sc_now_ns();
-    sc_mpi_runtime()->reduce_retired(cf.acc, cf.npix, cf.l.h[SC_INTEGRATE]->cls->acc_init);
+    const int size = sc_mpi_size(), W = f->inter_w, H = f->inter_h;
+    sc_mpi_traffic tr = {0, 0};
+    for (int q = 0; q < size; q++)
+        cf.strips[q] = (sc_mpi_rect){0, (int)((int64_t)H * q / size), W,
+                                     (int)((int64_t)H * (q + 1) / size)};
+    rc = sc_mpi_scatter_retired(ctx, cf.acc, W, H, cf.l.h[SC_INTEGRATE]->cls->acc_init,
+                                cf.worker ? retired_bounds(f, &cf.tile)
+                                          : (sc_mpi_rect){0, 0, 0, 0},
+                                cf.strips, &tr);
     double red_ms = (double)(sc_now_ns() - t_red) * 1e-6;
+    if (rc)
+        goto done;
     if (cf.worker)
         sc_workers_stats(cf.pool ? cf.wks : &cf.tile.wk, cf.pool ? cf.nthreads : 1, stats);
-    uint64_t mine[3] = {cf.g.comm ? cf.g.comm->bytes_sent : 0, stats->samples,
-                        cf.worker ? st->tile.bytes : 0}, sum[3];
-    sc_mpi_reduce(mine, sum, 3, SC_MPI_U64, SC_MPI_SUM, 0);
-    frame_report(st, &cf, f, job->vol, fetched, comp_ms, red_ms, sum[0]);
-
-    /* 6. rank 0 finishes, warps and clips */
+    const sc_mpi_warp wj = {&cf.l.fr, cf.l.h, cf.l.sp.need_rgba, cf.strips, cf.acc, W, H,
+                            rank == 0 ? job->out : NULL, f->width, f->height, cf.pool,
+                            opt->timings};
+    if ((rc = sc_mpi_warp_run(ctx, &wj, stats, &tr)))
+        goto done;
+    uint64_t mine[4] = {cf.g.comm ? cf.g.comm->bytes_sent : 0, stats->samples,
+                        cf.worker ? st->tile.bytes : 0, tr.sent}, sum[4];
+    sc_mpi_reduce(mine, sum, 4, SC_MPI_U64, SC_MPI_SUM, 0);
+    frame_report(st, &cf, f, job->vol, fetched, comp_ms, red_ms, sum[0], &tr);
     if (rank == 0) {
         stats->samples = sum[1];
-        rc = sc_engine_finish(ctx, cf.pool, &cf.l.fr, cf.l.h, cf.l.sp.need_rgba, cf.acc,
-                              cf.inter, job->out, stats, opt->timings);
-        /* what the frame sent: strips between ranks and the reduction */
-        stats->comm_bytes = sum[0] + (uint64_t)(cf.npix * 16) * (uint64_t)(sc_mpi_size() - 1);
+        /* what the frame sent: strips between ranks, the reduce-scatter,
+         * the halo and the final pixels */
+        stats->comm_bytes = sum[0] + sum[3];
         stats->comm_ms = red_ms + (fetched ? st->tile.fetch_ms : 0.0);
     }
     rc = sc_mpi_agree(ctx, rc);

@@ -77,6 +77,17 @@ void sc_mpi_report_gather(sc_mpi_engine_state *st, sc_mpi_rank_report *me,
         return;
     st->frame = *fr;
     st->nranks = sc_mpi_size();
+    sc_mpi_frame_report *f = &st->frame;
+    f->image_bytes = f->max_sent_bytes = f->max_recv_bytes = 0;
+    f->rank0_recv_bytes = st->ranks[0].image_recv_bytes;
+    for (int r = 0; r < st->nranks; r++) {
+        const sc_mpi_rank_report *q = &st->ranks[r];
+        f->image_bytes += q->image_sent_bytes;
+        if (q->image_sent_bytes > f->max_sent_bytes)
+            f->max_sent_bytes = q->image_sent_bytes;
+        if (q->image_recv_bytes > f->max_recv_bytes)
+            f->max_recv_bytes = q->image_recv_bytes;
+    }
     g_last = st;
 }
 

@@ -46,14 +46,14 @@ typedef struct sc_mpi_ops {
     /* MPI_Alltoallv with displacements and counts in elements */
     void (*alltoallv)(const void *sbuf, const int *scount, const int *sdisp, void *rbuf,
                       const int *rcount, const int *rdisp, size_t es);
+    /* MPI_Gatherv: n elements of every rank into out on root, rank q's
+     * count[q] at disp[q] (count, disp, out read on root only) */
+    void (*gatherv)(const void *in, int n, size_t es, void *out, const int *count,
+                    const int *disp, int root);
     void (*send)(const void *buf, int n, size_t es, int to, int tag);
     void (*recv)(void *buf, int n, size_t es, int from, int tag);
     void (*sendrecv)(const void *sbuf, int sn, int to, void *rbuf, int rn, int from,
                      int tag, size_t es);
-    /* The intermediate accumulators (npix pixels of 4 floats) of every
-     * rank to rank 0, each pixel the value that is not init (at most one
-     * rank retired it: the mpi-columns engine's gather). */
-    void (*reduce_retired)(float *acc, int64_t npix, const float init[4]);
     /* Ranks of the world on this node (MPI_COMM_TYPE_SHARED). */
     int (*node_ranks)(void);
     /* The px × py torus of the grid (src/engine/comm.h): this rank is

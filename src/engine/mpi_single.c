@@ -71,6 +71,15 @@ static void one_alltoallv(const void *sbuf, const int *scount, const int *sdisp,
                (size_t)n * es);
 }
 
+static void one_gatherv(const void *in, int n, size_t es, void *out, const int *count,
+                        const int *disp, int root)
+{
+    (void)root;
+    int m = n < count[0] ? n : count[0];
+    if (m > 0 && (const char *)out + (size_t)disp[0] * es != in)
+        memcpy((char *)out + (size_t)disp[0] * es, in, (size_t)m * es);
+}
+
 static void one_send(const void *buf, int n, size_t es, int to, int tag)
 {
     (void)buf;
@@ -98,13 +107,6 @@ static void one_sendrecv(const void *sbuf, int sn, int to, void *rbuf, int rn, i
     memcpy(rbuf, sbuf, (size_t)(sn < rn ? sn : rn) * es);
 }
 
-static void one_reduce_retired(float *acc, int64_t npix, const float init[4])
-{
-    (void)acc;    /* rank 0 holds every retired ray already */
-    (void)npix;
-    (void)init;
-}
-
 static int one_node_ranks(void)
 {
     return 1;
@@ -129,10 +131,10 @@ const sc_mpi_ops sc_mpi_single_ops = {
     .gather = one_gather,
     .allgather = one_allgather,
     .alltoallv = one_alltoallv,
+    .gatherv = one_gatherv,
     .send = one_send,
     .recv = one_recv,
     .sendrecv = one_sendrecv,
-    .reduce_retired = one_reduce_retired,
     .node_ranks = one_node_ranks,
     .grid = one_grid,
 };

@@ -540,6 +540,21 @@ static void world_alltoallv(const void *sbuf, const int *scount, const int *sdis
             memset((char *)rbuf + (size_t)rdisp[q] * es, 0, (size_t)rcount[q] * es);
 }
 
+static void world_gatherv(const void *in, int n, size_t es, void *out, const int *count,
+                          const int *disp, int root)
+{
+    MPI_Datatype el = type_of(es);
+    MPI_Request r;
+    const int me = world_rank();
+    int ok = !g_failed && MPI_Igatherv(in, n, el, out, count, disp, el, root, MPI_COMM_WORLD,
+                                       &r) == MPI_SUCCESS &&
+             !wait1(&r, "MPI_Gatherv", me == root ? -1 : root);
+    type_done(&el);
+    for (int q = 0; !ok && me == root && q < world_size(); q++)
+        if (count[q] > 0)
+            memset((char *)out + (size_t)disp[q] * es, 0, (size_t)count[q] * es);
+}
+
 static void world_send(const void *buf, int n, size_t es, int to, int tag)
 {
     MPI_Datatype el = type_of(es);
@@ -579,48 +594,6 @@ static void world_sendrecv(const void *sbuf, int sn, int to, void *rbuf, int rn,
         memset(rbuf, 0, (size_t)rn * es);
 }
 
-/* The initial value of the reduction in progress: an MPI_Op's function
- * gets no argument of ours, so reduce_retired sets it just before. */
-static float g_init[4];
-
-/* Keeps, per pixel, the value that is not the initial one (at most one
- * rank retired each pixel; equal bits either way otherwise). */
-static void keep_retired(void *in, void *inout, int *len, MPI_Datatype *dt)
-{
-    const float *a = in;
-    float *b = inout;
-    (void)dt;
-    for (int i = 0; i < *len; i++)
-        if (memcmp(a + 4 * (size_t)i, g_init, sizeof g_init))
-            memcpy(b + 4 * (size_t)i, a + 4 * (size_t)i, sizeof g_init);
-}
-
-static void world_reduce_retired(float *acc, int64_t npix, const float init[4])
-{
-    MPI_Datatype px4;
-    MPI_Op op;
-    const int rank = world_rank();
-    memcpy(g_init, init, sizeof g_init);
-    MPI_Type_contiguous(4, MPI_FLOAT, &px4);
-    MPI_Type_commit(&px4);
-    MPI_Op_create(keep_retired, 1, &op);
-    /* in chunks: counts are int */
-    const int64_t chunk = 1 << 24;
-    for (int64_t a = 0; a < npix; a += chunk) {
-        int n = (int)(npix - a < chunk ? npix - a : chunk);
-        float *p = acc + 4 * (size_t)a;
-        MPI_Request r;
-        if (g_failed ||
-            (rank == 0 ? MPI_Ireduce(MPI_IN_PLACE, p, n, px4, op, 0, MPI_COMM_WORLD, &r)
-                       : MPI_Ireduce(p, NULL, n, px4, op, 0, MPI_COMM_WORLD, &r)) !=
-                MPI_SUCCESS ||
-            wait1(&r, "MPI_Reduce (the retired rays)", rank == 0 ? -1 : 0))
-            break;
-    }
-    MPI_Op_free(&op);
-    MPI_Type_free(&px4);
-}
-
 static int world_node_ranks(void)
 {
     MPI_Comm node;
@@ -654,10 +627,10 @@ const sc_mpi_ops sc_mpi_world_ops = {
     .gather = world_gather,
     .allgather = world_allgather,
     .alltoallv = world_alltoallv,
+    .gatherv = world_gatherv,
     .send = world_send,
     .recv = world_recv,
     .sendrecv = world_sendrecv,
-    .reduce_retired = world_reduce_retired,
     .node_ranks = world_node_ranks,
     .grid = sc_comm_mpi_create,
     .failure = world_failure,
