@@ -49,6 +49,7 @@
 #include <shearcast/mpi.h>
 #include "engine/engine.h"
 #include "engine/mpi_composite.h"
+#include "engine/mpi_warp.h"
 #include "engine/mpi_engine.h"
 #include "engine/mpi_runtime.h"
 #include "engine/mpi_volume.h"
@@ -296,10 +297,10 @@ typedef struct bricks_frame {
     int nthreads, worker;
     int64_t lo[3], hi[3], lorg[3];   /* owned samples, the copy's origin
                                         (permuted axes) */
-    sc_image *inter;           /* rank 0 */
     float *acc;
     sc_mpi_depth *order;
     sc_mpi_rect *foot;         /* every rank's footprint */
+    sc_mpi_rect *own;          /* every rank's part of the composite */
     sc_mpi_compositor comp;
 } bricks_frame;
 
@@ -336,17 +337,16 @@ static int frame_setup(sc_context *ctx, bricks_state *st, sc_pipeline *p,
                        const sc_render_options *opt, const sc_factor *f, int nb,
                        bricks_frame *bf)
 {
-    const int rank = sc_mpi_rank(), size = sc_mpi_size();
+    const int size = sc_mpi_size();
     const int64_t npix = (int64_t)f->inter_w * f->inter_h;
     int rc = sc_mpi_local_setup(ctx, p, opt, f, 1, &st->base, &bf->l);
     if (!rc && !(bf->acc = sc_malloc(sizeof(float) * 4 * (size_t)npix)))
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for a %dx%d intermediate image",
                       f->inter_w, f->inter_h);
     if (!rc && (!(bf->order = sc_calloc((size_t)nb, sizeof *bf->order)) ||
-                !(bf->foot = sc_calloc((size_t)size, sizeof *bf->foot))))
+                !(bf->foot = sc_calloc((size_t)size, sizeof *bf->foot)) ||
+                !(bf->own = sc_calloc((size_t)size, sizeof *bf->own))))
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for the compositing plan");
-    if (!rc && rank == 0)
-        rc = sc_image_create(ctx, f->inter_w, f->inter_h, &bf->inter);
     if (!rc)
         rc = sc_mpi_report_room(ctx, &st->base);
     if (!rc)
@@ -373,8 +373,8 @@ static void frame_release(bricks_frame *bf)
     free(bf->acc);
     free(bf->order);
     free(bf->foot);
+    free(bf->own);
     sc_mpi_composite_end(&bf->comp);
-    sc_image_destroy(&bf->inter);
 }
 
 /* The pixels this rank's brick touches (the same slice loop that bounds
@@ -428,7 +428,7 @@ static void depth_order(const sc_factor *f, const int64_t dim[3], const int pg[3
  * as mpi-columns); collective. */
 static void frame_report(bricks_state *st, const bricks_frame *bf, const sc_factor *f,
                          const sc_volume *vol, int fetched, double comp_ms,
-                         uint64_t sent)
+                         uint64_t sent, const sc_mpi_traffic *tr)
 {
     const sc_mpi_frame_volume *fv = &st->base.fv;
     const brick_cache *bc = &st->brick;
@@ -449,6 +449,8 @@ static void frame_report(bricks_state *st, const bricks_frame *bf, const sc_fact
     me.tile_bytes = bf->worker ? bc->bytes : 0;
     me.whole_bytes = rank == 0 && !fv->raw && vol && vol->data ? whole : 0;
     me.sent_bytes = sent;
+    me.image_sent_bytes = tr->sent;
+    me.image_recv_bytes = tr->recv;
     me.composite_ms = comp_ms;
     me.fetch_ms = fetched ? bc->fetch_ms : 0.0;
     memset(&fr, 0, sizeof fr);
@@ -457,6 +459,7 @@ static void frame_report(bricks_state *st, const bricks_frame *bf, const sc_fact
     fr.axis = f->perm[2];
     fr.retiled = fetched;
     fr.volume_bytes = whole;
+    fr.final_bytes = 12 * (uint64_t)f->width * (uint64_t)f->height;
     sc_mpi_report_gather(&st->base, &me, &fr);
 }
 
@@ -521,6 +524,8 @@ static int bricks_render(sc_context *ctx, const sc_engine_job *job)
     bf.comp.foot = bf.foot;
     bf.comp.W = f->inter_w;
     bf.comp.H = f->inter_h;
+    bf.comp.out_w = f->width;
+    bf.comp.out_h = f->height;
     bf.comp.mode = bf.l.h[SC_INTEGRATE]->cls->mode;
     bf.comp.stop = bf.l.stop;
     rc = sc_mpi_composite_begin(ctx, &bf.comp);
@@ -540,24 +545,32 @@ static int bricks_render(sc_context *ctx, const sc_engine_job *job)
             brick_rows(&bj, 0, 1);
     }
 
-    /* 5. the partial images composited on rank 0 */
+    /* 5. the partial images composited: on rank 0 (direct-send) or in
+     * regions of every participant (binary swap) */
     uint64_t t_comp = sc_now_ns(), sent = 0;
     sc_mpi_composite_run(&bf.comp, init, bf.acc, mine, &sent);
     double comp_ms = (double)(sc_now_ns() - t_comp) * 1e-6;
     if (bf.worker)
         sc_workers_stats(bf.wks, bf.nthreads, stats);
-    uint64_t part[3] = {sent, stats->samples, bf.worker ? st->brick.bytes : 0}, sum[3];
-    sc_mpi_reduce(part, sum, 3, SC_MPI_U64, SC_MPI_SUM, 0);
+    sc_mpi_traffic tr = {sent, rank < nb ? 16 * (uint64_t)bf.comp.brecv[rank] : 0};
+
+    /* 6. each rank finishes and warps its part, rank 0 gathers the final
+     * pixels (with direct-send: rank 0 holds it all, warps it all) */
+    sc_mpi_composite_owned(&bf.comp, size, bf.own);
+    const sc_mpi_warp wj = {&bf.l.fr, bf.l.h, bf.l.sp.need_rgba, bf.own,
+                            bf.comp.swap || rank != 0 ? bf.acc : bf.comp.res, f->inter_w,
+                            f->inter_h, rank == 0 ? job->out : NULL, f->width, f->height,
+                            bf.pool, opt->timings};
+    if ((rc = sc_mpi_warp_run(ctx, &wj, stats, &tr)))
+        goto done;
+    uint64_t part[4] = {sent, stats->samples, bf.worker ? st->brick.bytes : 0, tr.sent}, sum[4];
+    sc_mpi_reduce(part, sum, 4, SC_MPI_U64, SC_MPI_SUM, 0);
     sc_mpi_composite_record(&bf.comp, comp_ms, &st->report);
     g_last = st;
-    frame_report(st, &bf, f, job->vol, fetched, comp_ms, sent);
-
-    /* 6. rank 0 finishes, warps and clips */
+    frame_report(st, &bf, f, job->vol, fetched, comp_ms, sent, &tr);
     if (rank == 0) {
         stats->samples = sum[1];
-        rc = sc_engine_finish(ctx, bf.pool, &bf.l.fr, bf.l.h, bf.l.sp.need_rgba, bf.comp.res,
-                              bf.inter, job->out, stats, opt->timings);
-        stats->comm_bytes = sum[0] + (fetched && !fv->raw ? sum[2] - st->brick.bytes : 0);
+        stats->comm_bytes = sum[3] + (fetched && !fv->raw ? sum[2] - st->brick.bytes : 0);
         stats->comm_ms = comp_ms + (fetched ? st->brick.fetch_ms : 0.0);
     }
     rc = sc_mpi_agree(ctx, rc);

@@ -181,9 +181,10 @@ static int plan_make(sc_mpi_swap_plan *s, int nb, const sc_mpi_depth *ord,
  * critical paths (the AUTO rule): direct-send, everything rank 0
  * receives (and folds, one brick after another); binary swap, the
  * largest fold of the first step, plus each round's largest receive,
- * plus what rank 0 gathers at the end. */
+ * plus the final pixels rank 0 gathers at the end. */
 static void plan_cost(const sc_mpi_swap_plan *s, int nb, const sc_mpi_depth *ord,
-                      const sc_mpi_rect *foot, int W, int H, int swap, int64_t *sent,
+                      const sc_mpi_rect *foot, int W, int H, int out_w, int out_h, int swap,
+                      int64_t *sent,
                       int64_t *recv, int64_t *cost_direct, int64_t *cost_swap)
 {
     int64_t cd = 0, cs = 0, m;
@@ -221,15 +222,10 @@ static void plan_cost(const sc_mpi_swap_plan *s, int nb, const sc_mpi_depth *ord
         }
         cs += m;
     }
-    for (int v = 0; v < s->P; v++)
-        if (s->vb[v] != 0) {
-            int64_t a = rarea(s->t[(size_t)s->rounds * s->P + v]);
-            if (swap) {
-                sent[s->vb[v]] += a;
-                recv[0] += a;
-            }
-            cs += a;
-        }
+    /* then no intermediate pixel goes to rank 0: each participant warps
+     * its region (mpi_warp.c) and rank 0 gathers final pixels, 12 bytes a
+     * pixel against the 16 here, about (P − 1)/P of the final image */
+    cs += (int64_t)out_w * out_h * 3 / 4 * (s->P - 1) / s->P;
     *cost_swap = cs;
 }
 
@@ -305,7 +301,7 @@ int sc_mpi_composite_begin(sc_context *ctx, sc_mpi_compositor *c)
         plan_make(&c->plan, nb, c->order, c->foot, W, H))
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for the compositing plan");
     if (!rc) {
-        plan_cost(&c->plan, nb, c->order, c->foot, W, H, 0, c->bsent, c->brecv, &c->cost_d,
+        plan_cost(&c->plan, nb, c->order, c->foot, W, H, c->out_w, c->out_h, 0, c->bsent, c->brecv, &c->cost_d,
                   &c->cost_s);
         /* AUTO: with a core per rank, the scheme with fewer bytes on its
          * critical path; on a node with more ranks than cores the ranks'
@@ -313,29 +309,29 @@ int sc_mpi_composite_begin(sc_context *ctx, sc_mpi_compositor *c)
          * direct-send's (every footprint pixel moves once) */
         int64_t ts = 0;
         if (g_composite == SC_MPI_COMPOSITE_AUTO && oversubscribed()) {
-            plan_cost(&c->plan, nb, c->order, c->foot, W, H, 1, c->bsent, c->brecv,
+            plan_cost(&c->plan, nb, c->order, c->foot, W, H, c->out_w, c->out_h, 1, c->bsent, c->brecv,
                       &c->cost_d, &c->cost_s);
             for (int b = 0; b < nb; b++)
                 ts += c->bsent[b];
             c->cost_s = ts;     /* direct: its total is its critical path */
-            plan_cost(&c->plan, nb, c->order, c->foot, W, H, 0, c->bsent, c->brecv,
+            plan_cost(&c->plan, nb, c->order, c->foot, W, H, c->out_w, c->out_h, 0, c->bsent, c->brecv,
                       &c->cost_d, &ts);
         }
         c->swap = nb > 1 && (g_composite == SC_MPI_COMPOSITE_SWAP ||
                              (g_composite == SC_MPI_COMPOSITE_AUTO && c->cost_s < c->cost_d));
         if (c->swap)
-            plan_cost(&c->plan, nb, c->order, c->foot, W, H, 1, c->bsent, c->brecv,
+            plan_cost(&c->plan, nb, c->order, c->foot, W, H, c->out_w, c->out_h, 1, c->bsent, c->brecv,
                       &c->cost_d, &c->cost_s);
     }
     /* buffers: direct-send, rank 0 folds into res what it receives in tmp
      * (the whole image); binary swap, every brick's rank a send and a
      * receive buffer of at most half the image (the first round's
-     * region), rank 0 also res */
+     * region) */
     c->cap = c->swap ? ((int64_t)(W > H ? (W + 1) / 2 : W) * (W > H ? H : (H + 1) / 2)) +
                            W + H : npix;
     if (c->cap > (1 << 24))
         c->cap = 1 << 24;
-    if (!rc && rank == 0 && !(c->res = sc_malloc(sizeof(float) * 4 * (size_t)npix)))
+    if (!rc && rank == 0 && !c->swap && !(c->res = sc_malloc(sizeof(float) * 4 * (size_t)npix)))
         rc = sc_error(ctx, SC_ENOMEM, "out of memory compositing a %dx%d intermediate "
                       "image", W, H);
     if (!rc && (c->swap ? worker : rank == 0) &&
@@ -376,7 +372,8 @@ static void run_direct(sc_mpi_compositor *c, float *acc, sc_mpi_rect mine,
 }
 
 /* Binary swap (the plan): fold the extra ranks into their depth
- * neighbours, swap halves log2 P times, gather the regions on rank 0. */
+ * neighbours, swap halves log2 P times; each participant's region stays
+ * in its acc (the distributed warp takes it from there). */
 static void run_swap(sc_mpi_compositor *c, float *acc, sc_mpi_rect mine,
                      unsigned long long *sent)
 {
@@ -411,36 +408,35 @@ static void run_swap(sc_mpi_compositor *c, float *acc, sc_mpi_rect mine,
         xfer(211 + r, peer, rmeet(t[v], give), peer, rmeet(t[u], keep), acc, NULL, W, sbuf,
              tmp, c->cap, (v >> r) & 1 ? X_FRONT : X_BEHIND, mode, stop, sent);
     }
-    const sc_mpi_rect *fin = plan->t + (size_t)plan->rounds * plan->P;
-    if (v >= 0 && rank != 0)
-        xfer(250, 0, fin[v], -1, fin[v], acc, NULL, W, sbuf, tmp, c->cap, X_COPY, mode, stop,
-             sent);
-    if (rank == 0)
-        for (int u = 0; u < plan->P; u++) {
-            if (plan->vb[u] == 0) {
-                for (int r = fin[u].y0; r < fin[u].y1; r++) {
-                    size_t at = 4 * ((size_t)r * W + (size_t)fin[u].x0);
-                    memcpy(c->res + at, acc + at,
-                           sizeof(float) * 4 * (size_t)(fin[u].x1 - fin[u].x0));
-                }
-                continue;
-            }
-            xfer(250, -1, fin[u], plan->vb[u], fin[u], acc, c->res, W, sbuf, tmp, c->cap,
-                 X_COPY, mode, stop, sent);
-        }
 }
 
 void sc_mpi_composite_run(sc_mpi_compositor *c, const float *init, float *acc,
                           sc_mpi_rect mine, uint64_t *sent)
 {
     unsigned long long s = 0;
-    if (sc_mpi_rank() == 0)
+    if (sc_mpi_rank() == 0 && !c->swap)
         sc_acc_clear(NULL, c->res, (int64_t)c->W * c->H, init);
     if (!c->swap)
         run_direct(c, acc, mine, &s);
     else if (sc_mpi_rank() < c->nb)
         run_swap(c, acc, mine, &s);
     *sent += s;
+}
+
+void sc_mpi_composite_owned(const sc_mpi_compositor *c, int size, sc_mpi_rect *own)
+{
+    for (int q = 0; q < size; q++)
+        own[q] = (sc_mpi_rect){0, 0, 0, 0};
+    if (!c->swap) {
+        own[0] = (sc_mpi_rect){0, 0, c->W, c->H};
+        return;
+    }
+    for (int v = 0; v < c->plan.P; v++) {
+        sc_mpi_rect keep = {0, 0, c->W, c->H};
+        if (c->plan.rounds)
+            swap_region(&c->plan, c->W, c->H, v, c->plan.rounds - 1, &keep, NULL);
+        own[c->plan.vb[v]] = keep;
+    }
 }
 
 void sc_mpi_composite_record(const sc_mpi_compositor *c, double ms,

@@ -32,6 +32,7 @@ typedef struct sc_mpi_compositor {
     const sc_mpi_depth *order;       /* the nb bricks front to back */
     const sc_mpi_rect *foot;         /* every rank's footprint */
     int W, H;                        /* the intermediate image */
+    int out_w, out_h;                /* the final image (the AUTO rule) */
     sc_mode mode;
     float stop;                      /* ea termination (2: none) */
     /* made by begin */
@@ -40,7 +41,9 @@ typedef struct sc_mpi_compositor {
     int64_t *bsent, *brecv;          /* pixels per brick, the scheme run */
     int64_t cost_d, cost_s;          /* the AUTO rule's critical paths */
     int64_t cap;                     /* pixels of a message chunk */
-    float *res;                      /* rank 0: the composite */
+    float *res;                      /* rank 0, direct-send: the composite
+                                        (binary swap: each participant's
+                                        region in its own acc) */
     float *tmp, *sbuf;               /* receive and send buffers */
 } sc_mpi_compositor;
 
@@ -49,10 +52,16 @@ typedef struct sc_mpi_compositor {
  * check the AUTO rule makes once per process: the caller agrees. */
 int sc_mpi_composite_begin(sc_context *ctx, sc_mpi_compositor *c);
 /* Collective: composites every rank's acc (acc_init where it touched
- * nothing; mine its footprint) into c->res on rank 0; adds the bytes this
+ * nothing; mine its footprint): into c->res on rank 0 (direct-send) or
+ * each participant's region of its acc (binary swap); adds the bytes this
  * rank sent to *sent. */
 void sc_mpi_composite_run(sc_mpi_compositor *c, const float *init, float *acc,
                           sc_mpi_rect mine, uint64_t *sent);
+/* After sc_mpi_composite_run: the intermediate pixels each of the size
+ * ranks holds composited (direct-send: rank 0 all of them, in res; binary
+ * swap: each participant its region, in its acc), a partition of the
+ * image, for the distributed warp (mpi_warp.h). */
+void sc_mpi_composite_owned(const sc_mpi_compositor *c, int size, sc_mpi_rect *own);
 /* What ran, for sc_mpi_last_composite (ms: this rank's time). */
 void sc_mpi_composite_record(const sc_mpi_compositor *c, double ms,
                              sc_mpi_composite_report *out);
