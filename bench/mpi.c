@@ -56,12 +56,15 @@ static int make_volume(mrun *m, double *make_ms)
 
 static json_t *jrank(const sc_mpi_rank_report *r)
 {
-    return json_pack("{s:i, s:b, s:i, s:[I,I,I,I], s:I, s:I, s:I, s:f, s:I, s:I, s:I}",
+    return json_pack("{s:i, s:b, s:i, s:[I,I,I,I], s:I, s:I, s:I, s:I, s:I, s:f, s:I, s:I, "
+                     "s:I}",
                      "rank", r->rank, "worker", r->worker, "threads", r->threads, "tile",
                      (json_int_t)r->tile[0], (json_int_t)r->tile[1], (json_int_t)r->tile[2],
                      (json_int_t)r->tile[3], "tile_bytes", (json_int_t)r->tile_bytes,
                      "whole_volume_bytes", (json_int_t)r->whole_bytes, "strip_bytes_sent",
-                     (json_int_t)r->sent_bytes, "composite_ms", r->composite_ms,
+                     (json_int_t)r->sent_bytes, "image_bytes_sent",
+                     (json_int_t)r->image_sent_bytes, "image_bytes_received",
+                     (json_int_t)r->image_recv_bytes, "composite_ms", r->composite_ms,
                      "peak_rss_kib", (json_int_t)r->hwm_kib, "lifetime_peak_rss_kib",
                      (json_int_t)r->peak_rss_kib, "rss_kib", (json_int_t)r->rss_kib);
 }
@@ -92,14 +95,15 @@ static void report_case(mrun *m, const bengine *e, int iv, const bmode *mode, in
     for (int r = 0, at = 0; r < n && at < (int)sizeof per - 12; r++)
         at += snprintf(per + at, sizeof per - (size_t)at, "%s%.1f", r ? " " : "",
                        m->rr[r].hwm_kib / 1024.0);
-    say(b, "%-12s %-9s %-4s %5s %9.1f %9.1f %6llu %12llu %12llu %10.2f %10.1f  %s\n", e->name,
-        bviews[iv].name, mode->name, columns ? grid : "-", s.med, s.min,
+    say(b, "%-12s %-9s %-4s %5s %9.1f %9.1f %6llu %12llu %12llu %10llu %10llu %10.2f %10.1f  "
+        "%s\n", e->name, bviews[iv].name, mode->name, columns ? grid : "-", s.med, s.min,
         (unsigned long long)fr->exchanges, (unsigned long long)fr->strip_bytes,
-        (unsigned long long)st->comm_bytes, tile_max / 1048576.0, peak / 1024.0, per);
+        (unsigned long long)st->comm_bytes, (unsigned long long)fr->rank0_recv_bytes,
+        (unsigned long long)fr->max_recv_bytes, tile_max / 1048576.0, peak / 1024.0, per);
     json_array_append_new(
         m->jcases,
         json_pack("{s:s, s:s, s:s, s:o, s:s, s:i, s:i, s:i, s:i, s:o, s:f, "
-                  "s:I, s:I, s:I, s:I, s:f, s:I, s:I, s:I, s:o}",
+                  "s:I, s:I, s:I, s:I, s:f, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:o}",
                   "volume", m->mv->name, "engine", e->name, "view", bviews[iv].name,
                   "view_angles", jview(&bviews[iv].view), "mode", mode->name, "ranks",
                   m->nranks, "threads_per_rank", b->mpi_threads, "grid_x", fr->px, "grid_y",
@@ -108,7 +112,12 @@ static void report_case(mrun *m, const bengine *e, int iv, const bmode *mode, in
                   "reduce_bytes_per_rank", (json_int_t)fr->reduce_bytes, "comm_bytes",
                   (json_int_t)st->comm_bytes, "reduce_ms", fr->reduce_ms, "max_tile_bytes",
                   (json_int_t)tile_max, "max_peak_rss_kib", (json_int_t)peak,
-                  "whole_volume_bytes_held", (json_int_t)whole, "per_rank", jr));
+                  "whole_volume_bytes_held", (json_int_t)whole, "image_bytes",
+                  (json_int_t)fr->image_bytes, "image_bytes_into_rank0",
+                  (json_int_t)fr->rank0_recv_bytes, "image_bytes_max_received_by_a_rank",
+                  (json_int_t)fr->max_recv_bytes, "image_bytes_max_sent_by_a_rank",
+                  (json_int_t)fr->max_sent_bytes, "final_image_bytes",
+                  (json_int_t)fr->final_bytes, "per_rank", jr));
 }
 
 /* After a case's frames (collective): the engine's per-rank report of the
@@ -300,9 +309,9 @@ static int mpi_volume(bench *b, const mvol *mv, json_t *jvols, json_t *jcases)
                                                (json_int_t)(mv->n * mv->n * mv->n),
                                                "make_ms", make_ms));
         say(b, "\n%s: %s, %s\n", mv->name, mv->what, m.spec);
-        say(b, "%-12s %-9s %-4s %5s %9s %9s %6s %12s %12s %10s %10s  %s\n", "engine", "view",
-            "mode", "grid", "ms med", "ms min", "exch", "strip B", "comm B/frame",
-            "tile MiB", "peak MiB", "peak MiB per rank");
+        say(b, "%-12s %-9s %-4s %5s %9s %9s %6s %12s %12s %10s %10s %10s %10s  %s\n", "engine",
+            "view", "mode", "grid", "ms med", "ms min", "exch", "strip B", "comm B/frame",
+            "rank0 in B", "max in B", "tile MiB", "peak MiB", "peak MiB per rank");
     }
     if (!(m.rr = calloc((size_t)m.nranks, sizeof *m.rr)))
         return sc_error(&b->ctx, SC_ENOMEM, "bench: out of memory");

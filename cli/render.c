@@ -226,15 +226,27 @@ static void print_timings(const render_args *a, const sc_render_options *ro_,
         int nr = (ro.engine == SC_ENGINE_MPI_COLUMNS || ro.engine == SC_ENGINE_MPI_BRICKS)
                      ? sc_mpi_last_frame_report(NULL, NULL, 0) : 0;
         sc_mpi_rank_report *rr = nr ? calloc((size_t)nr, sizeof *rr) : NULL;
-        if (rr && sc_mpi_last_frame_report(NULL, rr, nr) == nr) {
+        sc_mpi_frame_report fr;
+        if (rr && sc_mpi_last_frame_report(&fr, rr, nr) == nr) {
+            /* the image bytes of the frame's compositing, halo and final
+             * gather (mpi_warp.c): into rank 0 against the final image */
+            printf(", \"image_bytes\": {\"total\": %llu, \"into_rank0\": %llu, "
+                   "\"max_recv_rank\": %llu, \"max_sent_rank\": %llu, "
+                   "\"final_image\": %llu}",
+                   (unsigned long long)fr.image_bytes, (unsigned long long)fr.rank0_recv_bytes,
+                   (unsigned long long)fr.max_recv_bytes, (unsigned long long)fr.max_sent_bytes,
+                   (unsigned long long)fr.final_bytes);
             printf(", \"ranks\": [");
             for (int r = 0; r < nr; r++)
                 printf("%s{\"rank\": %d, \"worker\": %d, \"threads\": %d, "
                        "\"tile_bytes\": %llu, \"whole_volume_bytes\": %llu, "
+                       "\"image_sent_bytes\": %llu, \"image_recv_bytes\": %llu, "
                        "\"peak_rss_kib\": %ld, \"rss_kib\": %ld}",
                        r ? ", " : "", rr[r].rank, rr[r].worker, rr[r].threads,
                        (unsigned long long)rr[r].tile_bytes,
                        (unsigned long long)rr[r].whole_bytes,
+                       (unsigned long long)rr[r].image_sent_bytes,
+                       (unsigned long long)rr[r].image_recv_bytes,
                        rr[r].hwm_kib >= 0 ? rr[r].hwm_kib : rr[r].peak_rss_kib, rr[r].rss_kib);
             printf("]");
         }
