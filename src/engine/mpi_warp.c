@@ -11,8 +11,10 @@
  * rectangle, so the counts need no message).  Along a row, u and v move
  * monotonically with x (w·x rounded to nearest is monotone in x, so is
  * the sum), hence so do their clamped floors: a rank's pixels of a row are
- * one run, found by bisection (sc_mpi_warp_row), and rank 0 places every
- * rank's runs from the same computation, so only pixels travel.
+ * one run, found by bisection (sc_mpi_warp_row).  Each rank sends rank 0
+ * its runs less their black ends (all bits 0: outside the projected box
+ * or empty space), each with its row and start; rank 0 zeroes the image
+ * and copies them in.
  *
  * Every final pixel is made by one rank through sc_engine_warp_part, which
  * evaluates the position, the transfer colours and the clip in the whole
@@ -154,12 +156,12 @@ int sc_mpi_warp_run(sc_context *ctx, const sc_mpi_warp *w, sc_frame_stats *stats
     const sc_mpi_rect mine = w->own[rank], win = window_of(mine, W, H);
     const int ww = win.x1 - win.x0, wh = win.y1 - win.y0;
     int rc = SC_OK;
-    float *img = NULL, *sbuf = NULL, *rbuf = NULL, *pix = NULL, *all = NULL;
+    float *img = NULL, *sbuf = NULL, *rbuf = NULL, *pix = NULL, *msg = NULL, *all = NULL;
     int *cnt = sc_calloc((size_t)size * 6, sizeof *cnt);
     int *ra = sc_calloc((size_t)(w->out_h + 1) * 2, sizeof *ra);
     int64_t *at = sc_calloc((size_t)w->out_h + 1, sizeof *at);
     uint64_t *wns = sc_calloc((size_t)nw * SC_STAGE_COUNT, sizeof *wns);
-    int64_t area = 0, hs = 0, hr = 0, mp = 0, gather = 0;
+    int64_t area = 0, hs = 0, hr = 0, mp = 0, rows = 0, gather = 0;
 
     if (!cnt || !ra || !at || !wns)
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for the distributed warp's plan");
@@ -190,19 +192,11 @@ int sc_mpi_warp_run(sc_context *ctx, const sc_mpi_warp *w, sc_frame_stats *stats
         sc_mpi_warp_row(w->fr->factor->warp, W, H, mine, w->out_w, y, &ra[y], &rb[y]);
         at[y] = mp;
         mp += rb[y] - ra[y];
+        rows += rb[y] > ra[y];
     }
-    if (!rc && rank == 0)
-        for (int q = 1; q < size; q++) {
-            int64_t m = 0;
-            for (int y = 0; y < w->out_h; y++) {
-                int a, b;
-                sc_mpi_warp_row(w->fr->factor->warp, W, H, w->own[q], w->out_w, y, &a, &b);
-                m += b - a;
-            }
-            gcount[q] = (int)(3 * m);
-            gdisp[q] = (int)gather;
-            gather += 3 * m;
-        }
+    if (!rc && rank != 0 && 3 * (mp + rows) > INT32_MAX)
+        rc = sc_error(ctx, SC_ELIMIT, "%lld final pixels on one rank: more than MPI's int "
+                      "counts", (long long)mp);
     if (!rc && ww > 0 && !(img = sc_malloc(sizeof(float) * 3 * (size_t)ww * (size_t)wh)))
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for this rank's %dx%d part of the "
                       "intermediate image", ww, wh);
@@ -210,11 +204,11 @@ int sc_mpi_warp_run(sc_context *ctx, const sc_mpi_warp *w, sc_frame_stats *stats
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for the warp's halo");
     if (!rc && hr && !(rbuf = sc_malloc(sizeof(float) * (size_t)hr)))
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for the warp's halo");
-    if (!rc && rank != 0 && mp && !(pix = sc_malloc(sizeof(float) * 3 * (size_t)mp)))
+    if (!rc && rank != 0 && mp &&
+        (!(pix = sc_malloc(sizeof(float) * 3 * (size_t)mp)) ||
+         !(msg = sc_malloc(sizeof(float) * 3 * (size_t)(mp + rows)))))
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for this rank's %lld final pixels",
                       (long long)mp);
-    if (!rc && rank == 0 && gather && !(all = sc_malloc(sizeof(float) * (size_t)gather)))
-        rc = sc_error(ctx, SC_ENOMEM, "out of memory gathering the ranks' final pixels");
     if ((rc = sc_mpi_agree(ctx, rc)))
         goto done;
 
@@ -242,8 +236,11 @@ int sc_mpi_warp_run(sc_context *ctx, const sc_mpi_warp *w, sc_frame_stats *stats
     tr->sent += sizeof(float) * (uint64_t)hs;
     tr->recv += sizeof(float) * (uint64_t)hr;
 
-    /* 3. this rank's final pixels: into the final image on rank 0, packed
+    /* 3. this rank's final pixels: into the final image on rank 0 (zeroed
+     * first: the other ranks send no black ends of their runs), packed
      * elsewhere */
+    if (rank == 0)
+        memset(w->out->px, 0, sizeof(float) * 3 * (size_t)w->out_w * (size_t)w->out_h);
     sc_image in = {ww, wh, img};
     struct rows_job j = {w, &in, win, ra, rb, at, rank == 0 ? w->out->px : pix,
                          rank == 0 ? w->out_w : 0, wns};
@@ -257,22 +254,56 @@ int sc_mpi_warp_run(sc_context *ctx, const sc_mpi_warp *w, sc_frame_stats *stats
                 stats->stage_calls[s]++;
         }
 
-    /* 4. rank 0 gathers them and puts each rank's runs in place */
-    sc_mpi_runtime()->gatherv(pix, rank == 0 ? 0 : (int)(3 * mp), sizeof(float), all, gcount,
-                              gdisp, 0);
+    /* 4. to rank 0, per row of a run: y, the first pixel that is not black
+     * (all bits 0) and how many up to the last one, those pixels.  Rank 0
+     * gathers the lengths, then the rows, and copies each into place */
+    int n = 0;
+    for (int y = 0; rank != 0 && y < w->out_h; y++) {
+        if (ra[y] >= rb[y])
+            continue;
+        static const float black[3];
+        const float *p = pix + 3 * (size_t)at[y];
+        int a = 0, b = rb[y] - ra[y];
+        while (a < b && !memcmp(p + 3 * (size_t)a, black, sizeof black))
+            a++;
+        while (b > a && !memcmp(p + 3 * (size_t)(b - 1), black, sizeof black))
+            b--;
+        if (a == b)
+            continue;
+        const int32_t hdr[3] = {y, ra[y] + a, b - a};
+        memcpy(msg + n, hdr, sizeof hdr);
+        memcpy(msg + n + 3, p + 3 * (size_t)a, sizeof(float) * 3 * (size_t)(b - a));
+        n += 3 + 3 * (b - a);
+    }
+    sc_mpi_gather(&n, sizeof n, rank == 0 ? gcount : NULL, 0);
+    for (int q = 1; rank == 0 && q < size; q++) {
+        gdisp[q] = (int)gather;
+        gather += gcount[q];
+    }
+    if (rank == 0)
+        gcount[0] = 0;
+    if (rank == 0 && gather > INT32_MAX)
+        rc = sc_error(ctx, SC_ELIMIT, "%lld floats of final pixels for rank 0: more than "
+                      "MPI's int counts", (long long)gather);
+    if (!rc && rank == 0 && gather && !(all = sc_malloc(sizeof(float) * (size_t)gather)))
+        rc = sc_error(ctx, SC_ENOMEM, "out of memory gathering the ranks' final pixels");
+    if ((rc = sc_mpi_agree(ctx, rc)))
+        goto done;
+    sc_mpi_runtime()->gatherv(msg, rank == 0 ? 0 : n, sizeof(float), all, gcount, gdisp, 0);
     if (rank != 0) {
-        tr->sent += sizeof(float) * 3 * (uint64_t)mp;
+        tr->sent += sizeof(float) * (uint64_t)n;
     } else {
         tr->recv += sizeof(float) * (uint64_t)gather;
-        for (int q = 1; q < size; q++) {
-            const float *src = all + gdisp[q];
-            for (int y = 0; gcount[q] && y < w->out_h; y++) {
-                int a, b;
-                sc_mpi_warp_row(w->fr->factor->warp, W, H, w->own[q], w->out_w, y, &a, &b);
-                memcpy(w->out->px + 3 * ((size_t)y * w->out_w + (size_t)a), src,
-                       sizeof(float) * 3 * (size_t)(b - a));
-                src += 3 * (size_t)(b - a);
-            }
+        for (const float *p = all, *end = all + gather; p + 3 <= end;) {
+            int32_t hdr[3];
+            memcpy(hdr, p, sizeof hdr);
+            p += 3;
+            if (hdr[0] < 0 || hdr[0] >= w->out_h || hdr[1] < 0 || hdr[2] < 0 ||
+                hdr[1] + hdr[2] > w->out_w || p + 3 * (size_t)hdr[2] > end)
+                break;             /* a bug: cannot happen */
+            memcpy(w->out->px + 3 * ((size_t)hdr[0] * w->out_w + (size_t)hdr[1]), p,
+                   sizeof(float) * 3 * (size_t)hdr[2]);
+            p += 3 * (size_t)hdr[2];
         }
     }
 done:
@@ -280,6 +311,7 @@ done:
     free(sbuf);
     free(rbuf);
     free(pix);
+    free(msg);
     free(all);
     free(cnt);
     free(ra);
