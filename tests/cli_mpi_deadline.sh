@@ -34,6 +34,8 @@ MARGIN=12    # the check (0.75 s), MPI_Abort, a loaded machine
 MPI=(mpirun --oversubscribe --mca odls_base_sigkill_timeout 2 -n 3)
 
 # rank_pid TAG R: the pid of rank R of the job whose command line has TAG
+# (every TAG holds this script's pid: other checkouts may run this test on
+# the same machine at the same time, and their ranks must not be signalled)
 rank_pid() {
   local p
   for p in $(pgrep -f -- "$1"); do
@@ -65,7 +67,7 @@ ready() {
 
 # ---- render ----------------------------------------------------------------
 for sig in STOP KILL; do
-  tag="dl-render-$sig.png"
+  tag="dl-render-$sig-$$.png"
   timeout 60 "${MPI[@]}" "$SC" render demo:marschner-lobb:48 --size 64x64 -o "$tag" \
     --engine mpi-columns --repeat 100000 --mpi-timeout $T >out.txt 2>err.txt &
   mpid=$!
@@ -114,7 +116,7 @@ done
 # ---- serve with a client ---------------------------------------------------
 for sig in STOP KILL; do
   rm -f url.txt
-  tag="dl-serve-$sig"
+  tag="dl-serve-$sig-$$"
   timeout 60 "${MPI[@]}" "$SC" serve --port 0 --mpi-timeout $T --token "$tag-0123456789abcdef" >url.txt 2>serr.txt &
   mpid=$!
   for _ in $(seq 300); do [ -s url.txt ] && break; sleep 0.1; done
@@ -159,7 +161,7 @@ done
 # SIGTERM, checks the ranks, and queues one rank_lost error naming rank 1
 # before the close; the client, resumed, must print it.
 rm -f url.txt
-tag="dl-serve-idle"
+tag="dl-serve-idle-$$"
 timeout 60 "${MPI[@]}" "$SC" serve --port 0 --mpi-timeout 30 --token "$tag-0123456789abcdef" >url.txt 2>serr.txt &
 mpid=$!
 for _ in $(seq 300); do [ -s url.txt ] && break; sleep 0.1; done
