@@ -36,8 +36,11 @@ soname=$(objdump -p "$P/lib/libshearcast.so" | awk '$1 == "SONAME" {print $2}')
 # the other libraries only in the private fields.
 export PKG_CONFIG_PATH=$P/lib/pkgconfig
 libs=$(pkg-config --libs shearcast) || fail "pkg-config --libs shearcast"
+# the libraries named, not the -L folders (a checkout under a path with
+# "mpi" in it, e.g. a worktree called mpiswap, is no leak)
+named=$(printf '%s\n' $libs | grep -v '^-L' | tr '\n' ' ')
 case "$libs" in
-  *-lshearcast*) case "$libs" in *mpi*|*nifti*|*teem*) fail "--libs leaks private libraries: $libs" ;;
+  *-lshearcast*) case "$named" in *mpi*|*nifti*|*teem*) fail "--libs leaks private libraries: $libs" ;;
                    *) pass "pkg-config --libs: $libs" ;; esac ;;
   *) fail "pkg-config --libs lacks -lshearcast: $libs" ;;
 esac
