@@ -6,7 +6,8 @@
  * 200 (a gap of 190 values, so a bilinear sample between them would be a
  * label in between, coloured by the palette as neither), seen obliquely,
  * ea with opacity 1 (opaque surfaces) and the nearest warp: every pixel
- * must be black or exactly the colour of 10 or of 200. */
+ * must be black or exactly the colour of 10 or of 200, in every local
+ * engine, the reference ray caster included. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -179,7 +180,10 @@ static void test_render(void)
     int64_t c[4];
     if (!v)
         return;
-    const sc_engine engines[] = {SC_ENGINE_THREADS, SC_ENGINE_GRID, SC_ENGINE_SERIAL};
+    /* the ray caster too: it samples a categorical classifier nearest
+     * (trilinear made the labels in between at the balls' faces) */
+    const sc_engine engines[] = {SC_ENGINE_THREADS, SC_ENGINE_GRID, SC_ENGINE_SERIAL,
+                                 SC_ENGINE_RAYCAST};
     for (size_t e = 0; e < sizeof engines / sizeof engines[0]; e++) {
         const char *en = sc_engine_name(engines[e]);
         sc_image *img = draw(v, engines[e], 0, NULL);

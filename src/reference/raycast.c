@@ -11,7 +11,10 @@
  * which is divided into N = max(1, ceil((s1-s0)/step)) equal segments of
  * length Δ; one sample sits at the middle of each.  Samples are trilinear
  * interpolations of the data values (neighbour indices clamped at the
- * edges), classified and shaded through the pipeline's active handlers on
+ * edges), or the nearest voxel's value and gradient for a categorical
+ * classifier (a label map: a trilinear sample between labels 10 and 200
+ * is label 105, which is not there; the shear-warp engines resample it
+ * nearest too), classified and shaded through the pipeline's active handlers on
  * spans of samples of one ray, and integrated here, per the contract's
  * mode, from the integrate handler's `mode`.
  */
@@ -67,6 +70,20 @@ static inline void rc_locate(const rc_volume *rv, const double q[3],
         c->step[a] = rv->stride[a];
         c->f[a] = x - (double)i;
     }
+}
+
+/* The offset of the voxel nearest to index-space position q (clamped into
+ * the grid; halves round up, as the nearest resampler's weights >= 0.5). */
+static inline int64_t rc_nearest(const rc_volume *rv, const double q[3])
+{
+    int64_t o = 0;
+    for (int a = 0; a < 3; a++) {
+        double x = q[a];
+        if (!(x > 0.0)) x = 0.0;                 /* also NaN */
+        if (x > (double)(rv->n[a] - 1)) x = (double)(rv->n[a] - 1);
+        o += (int64_t)(x + 0.5) * rv->stride[a];
+    }
+    return o;
 }
 
 static inline double rc_lerp(double a, double b, double f)
@@ -187,6 +204,7 @@ typedef struct rc_frame {
     sc_handler *cls, *sh, *integ;
     sc_mode mode;
     int need_rgba, need_grad;
+    int nearest;              /* a categorical classifier: nearest samples */
     double gain, term;
     double R[9], zoom, step, lo[3], hi[3], dq[3];
     /* the voxel axes (sc_volume_axes) and their inverse: object offset
@@ -262,6 +280,7 @@ static int rc_setup(sc_context *ctx, const sc_engine_job *job, rc_frame *rf)
                         integ->cls->name);
     }
     rf->need_rgba = rf->mode == SC_MODE_EA;
+    rf->nearest = (rf->cls->cls->flags & SC_HANDLER_CATEGORICAL) != 0;
     rf->need_grad = rf->need_rgba && rf->sh && rf->sh->cls && rf->sh->cls->shade &&
                     (rf->sh->cls->flags & SC_HANDLER_NEEDS_GRADIENT);
 
@@ -421,6 +440,14 @@ static void rc_ray(rc_frame *rf, int u, int v, float *px)
             rc_cell cell;
             for (int c = 0; c < 3; c++)
                 q[c] = q0[c] + s * rf->dq[c];
+            if (rf->nearest) {
+                int64_t o = rc_nearest(&rf->rv, q);
+                value[m] = rf->rv.val[o];
+                if (need_grad)
+                    for (int c = 0; c < 3; c++)
+                        grad[3 * m + c] = rf->rv.grad[3 * o + c];
+                continue;
+            }
             rc_locate(&rf->rv, q, &cell);
             value[m] = (float)rc_interp(rf->rv.val, 1, 0, &cell);
             if (need_grad)
