@@ -13,6 +13,9 @@
  *   the axial, coronal and sagittal slices shows the voxel that the
  *   header's origin, col and row put there, found through the test's own
  *   inverse of the file's LPS transform;
+ * - probe: at the centre of every pixel of the nearest radiological slices
+ *   the voxel (index and value) that pixel shows, past the volume's edges
+ *   inside false; every refused probe one error naming the member;
  * - every refused slice is one error naming the member (plane, position,
  *   window, resample, neurological, an unknown member), a position outside
  *   the volume names the range, a slice over 4096 pixels a side is
@@ -224,6 +227,26 @@ static void check_named_view(sc_client *c)
 }
 
 /* A slice through the server and through the library, compared. */
+/* A probe at pt answers inside `in`, and then index (i, j, k) and value. */
+static int probe_is(sc_client *c, const double pt[3], int in, int i, int j, int k, int value)
+{
+    char text[256];
+    snprintf(text, sizeof text, "{\"type\":\"probe\",\"id\":\"q\",\"point\":[%.17g,%.17g,%.17g]}",
+             pt[0], pt[1], pt[2]);
+    sv_send(c, text);
+    json_t *o = sv_expect(c, "probe");
+    int ok = o && json_is_boolean(json_object_get(o, "inside")) &&
+             json_is_true(json_object_get(o, "inside")) == in &&
+             !strcmp(json_string_value(json_object_get(o, "id")), "q");
+    if (ok && in)
+        ok = num(o, "index", 0) == i && num(o, "index", 1) == j && num(o, "index", 2) == k &&
+             num(o, "value", -1) == value;
+    else if (ok)
+        ok = json_is_null(json_object_get(o, "index")) && json_is_null(json_object_get(o, "value"));
+    json_decref(o);
+    return ok;
+}
+
 static void check_slice(sc_client *c, const sc_volume *vol, sc_plane plane, double position,
                         int neuro, int linear, int id)
 {
@@ -276,7 +299,9 @@ static void check_slice(sc_client *c, const sc_volume *vol, sc_plane plane, doub
         TU_CHECK(len == wlen && !memcmp(png, want, len), "%s: the PNG (%zu bytes) is "
                  "sc_slice_image's (%zu bytes)", text, len, wlen);
     /* nearest: every pixel shows the voxel the header's geometry puts there
-     * (the test's own inverse of the LPS transform) */
+     * (the test's own inverse of the LPS transform), and a probe at its
+     * centre names that voxel (radiological only: the points are the same) */
+    int probe = !linear && !neuro;
     for (int v = 0; img && !linear && v < img->height; v++)
         for (int u = 0; u < img->width; u++) {
             double pt[3];
@@ -289,6 +314,12 @@ static void check_slice(sc_client *c, const sc_volume *vol, sc_plane plane, doub
             const float got = img->px[3 * ((size_t)v * img->width + u)] * 255.0f;
             const int in = i >= 0 && i < NX && j >= 0 && j < NY && k >= 0 && k < NZ;
             const int expect = in ? voxel(i, j, k) : 0;
+            if (probe && !probe_is(c, pt, in, i, j, k, expect)) {
+                TU_CHECK(0, "%s: the probe at pixel (%d, %d), (%g, %g, %g) mm, is not the "
+                         "voxel (%d, %d, %d) = %d", text, u, v, pt[0], pt[1], pt[2], i, j, k,
+                         expect);
+                probe = 0;
+            }
             if (fabsf(got - (float)expect) > 0.01f) {
                 TU_CHECK(0, "%s: pixel (%d, %d) at (%g, %g, %g) mm is %g, the voxel "
                          "(%d, %d, %d) there holds %d", text, u, v, pt[0], pt[1], pt[2],
@@ -331,6 +362,13 @@ static void check_slice_errors(sc_client *c)
          "bad_field", "'neurological'"},
         {"unknown member", "{\"type\":\"slice\",\"plane\":\"axial\",\"zoom\":2}", "bad_field",
          "unknown member 'zoom'"},
+        {"probe without a point", "{\"type\":\"probe\"}", "bad_field", "'point' must be"},
+        {"probe of two numbers", "{\"type\":\"probe\",\"point\":[1,2]}", "bad_field",
+         "'point' must be [x, y, z]"},
+        {"probe of a string", "{\"type\":\"probe\",\"point\":[1,\"2\",3]}", "bad_field",
+         "three finite numbers"},
+        {"probe, unknown member", "{\"type\":\"probe\",\"point\":[0,0,0],\"plane\":1}",
+         "bad_field", "probe: unknown member 'plane'"},
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
         one_error(c, bad[i].label, bad[i].msg, bad[i].code, bad[i].part);
@@ -363,6 +401,8 @@ int main(void)
 
     one_error(c, "slice before a volume", "{\"type\":\"slice\",\"plane\":\"axial\",\"id\":1}",
               "no_volume", "no volume");
+    one_error(c, "probe before a volume", "{\"type\":\"probe\",\"point\":[0,0,0]}",
+              "no_volume", "probe: no volume is open");
 
     /* a phantom has no orientation: voxel space */
     sv_send(c, "{\"type\":\"open\",\"name\":\"demo:shepp-logan:16\",\"id\":2}");
@@ -407,6 +447,13 @@ int main(void)
         check_slice(c, vol, SC_PLANE_SAGITTAL, -2.9, 0, 1, id++);
     }
     sc_volume_destroy(&vol);
+    {
+        /* past the voxels' edges (x runs from -3 to 3 mm): nothing there */
+        const double out[3] = {3.01, 0, 0}, edge[3] = {2.99, 3.49, -2.49};
+        TU_CHECK(probe_is(c, out, 0, 0, 0, 0, 0), "a probe at x = 3.01 mm is outside");
+        TU_CHECK(probe_is(c, edge, 1, 0, 0, 0, voxel(0, 0, 0)), "a probe at (2.99, 3.49, "
+                 "-2.49) mm is voxel (0, 0, 0)");
+    }
     check_slice_errors(c);
 
     /* the window by default: the data range, said in the header */

@@ -82,6 +82,14 @@ int sc_slice_geometry_get(sc_context *ctx, const sc_volume *vol,
 int sc_slice_image(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
              const sc_slice_options *opts, sc_image **out);
 
+/* The voxel under patient point p (RAS mm, the slices' coordinates): the
+ * one a nearest slice (sc_slice_image, linear 0) shows at a pixel whose
+ * centre is p, with the same tie-break (a point halfway between voxels
+ * takes the one towards +x, +y, +z).  Its index into idx and its data value
+ * into *value; returns 1, or 0 (idx and *value untouched) when p lies
+ * outside the voxels' edges or the transform is not invertible. */
+int sc_slice_probe(const sc_volume *vol, const double p[3], int64_t idx[3], double *value);
+
 /* The range of positions (mm) along the plane's normal that sc_slice
  * accepts: the bounding box of the voxels' edges. */
 void sc_slice_range(const sc_volume *vol, sc_plane plane, double *lo, double *hi);

@@ -35,7 +35,8 @@ typedef struct sc_msg {
 } sc_msg;
 
 typedef enum job_kind {
-    JOB_SET, JOB_OPEN, JOB_UPLOADED, JOB_RENDER, JOB_HISTOGRAM, JOB_GET, JOB_SLICE
+    JOB_SET, JOB_OPEN, JOB_UPLOADED, JOB_RENDER, JOB_HISTOGRAM, JOB_GET, JOB_SLICE,
+    JOB_PROBE
 } job_kind;
 
 /* Work for a session's render worker, in arrival order. */
@@ -289,6 +290,10 @@ int sc_srv_check_slice(session *s, json_t *msg, json_t *id);
  * unavailable (MPI: no rank holds them all) error for request `what`. */
 const sc_volume *sc_srv_whole_volume(session *s, json_t *id, const char *what);
 void sc_srv_send_slice(session *s, json_t *msg, json_t *id);
+/* The probe message (the voxel under a patient point, for a page's hover
+ * readout): its shape, and its answer in a worker. */
+int sc_srv_check_probe(session *s, json_t *msg, json_t *id);
+void sc_srv_send_probe(session *s, json_t *msg, json_t *id);
 void sc_srv_put_u32le(unsigned char *p, uint32_t v);
 
 /* The members of a set message (docs/protocol.md), in the order they are

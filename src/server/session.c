@@ -576,10 +576,13 @@ void sc_session_text(session *s, const char *text, size_t len)
     } else if (!strcmp(type, "slice")) {
         if (!sc_srv_check_slice(s, msg, id) && (j = job_new(JOB_SLICE, msg)))
             sc_srv_add_job(s, j);
+    } else if (!strcmp(type, "probe")) {
+        if (!sc_srv_check_probe(s, msg, id) && (j = job_new(JOB_PROBE, msg)))
+            sc_srv_add_job(s, j);
     } else {
         sc_srv_send_error(s, "unknown_type", id, "unknown message type '%.64s' "
                           "(valid: open, upload, cancel, set, render, "
-                          "histogram, slice, list, get, ping, ack)", type);
+                          "histogram, slice, probe, list, get, ping, ack)", type);
     }
 out:
     json_decref(msg);
@@ -1067,6 +1070,9 @@ void sc_session_process(session *s)
             break;
         case JOB_SLICE:
             sc_srv_send_slice(s, j->msg, id);
+            break;
+        case JOB_PROBE:
+            sc_srv_send_probe(s, j->msg, id);
             break;
         case JOB_GET: {
             json_t *o = state_json(s);

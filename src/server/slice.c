@@ -1,6 +1,7 @@
 /* The protocol's slice message (docs/protocol.md, `slice`): its shape,
  * checked in the service thread, and its answer, a PNG of sc_slice_image
- * made by a render worker. */
+ * made by a render worker; and the probe message, the voxel a nearest
+ * slice shows at a point (a page's hover readout of values and labels). */
 #define _DEFAULT_SOURCE
 #include <math.h>
 #include <stdlib.h>
@@ -170,4 +171,56 @@ out:
     free(png);
     sc_image_destroy(&img);
     sc_pipeline_destroy(&p);
+}
+
+/* A probe message's shape (docs/protocol.md, `probe`): 0, or -1 after the
+ * error went out. */
+int sc_srv_check_probe(session *s, json_t *msg, json_t *id)
+{
+    const char *key;
+    json_t *v;
+    json_object_foreach(msg, key, v) {
+        if (strcmp(key, "type") && strcmp(key, "id") && strcmp(key, "point")) {
+            sc_srv_send_error(s, "bad_field", id, "probe: unknown member '%.64s' (valid: "
+                              "point)", key);
+            return -1;
+        }
+    }
+    v = json_object_get(msg, "point");
+    int ok = json_is_array(v) && json_array_size(v) == 3;
+    for (size_t a = 0; ok && a < 3; a++) {
+        json_t *c = json_array_get(v, a);
+        ok = json_is_number(c) && isfinite(json_number_value(c));
+    }
+    if (!ok) {
+        sc_srv_send_error(s, "bad_field", id, "probe: 'point' must be [x, y, z], three "
+                          "finite numbers (patient mm, the slices' coordinates)");
+        return -1;
+    }
+    return 0;
+}
+
+/* The voxel under the point: {"type": "probe", "id", "point", "inside",
+ * "index": [i, j, k] or null, "value": number or null}. */
+void sc_srv_send_probe(session *s, json_t *msg, json_t *id)
+{
+    const sc_volume *vol = sc_srv_whole_volume(s, id, "probe");
+    json_t *pt = json_object_get(msg, "point");
+    double p[3], value = 0.0;
+    int64_t idx[3];
+    if (!vol)
+        return;
+    for (int a = 0; a < 3; a++)
+        p[a] = json_number_value(json_array_get(pt, (size_t)a));
+    if (sc_slice_probe(vol, p, idx, &value))
+        sc_srv_send_json(s, json_pack("{s:s, s:O?, s:[f,f,f], s:b, s:[I,I,I], s:f, s:s}",
+                                      "type", "probe", "id", id, "point", p[0], p[1], p[2],
+                                      "inside", 1, "index", (json_int_t)idx[0],
+                                      (json_int_t)idx[1], (json_int_t)idx[2], "value", value,
+                                      "volume", s->vol_name ? s->vol_name : ""));
+    else
+        sc_srv_send_json(s, json_pack("{s:s, s:O?, s:[f,f,f], s:b, s:n, s:n, s:s}",
+                                      "type", "probe", "id", id, "point", p[0], p[1], p[2],
+                                      "inside", 0, "index", "value",
+                                      "volume", s->vol_name ? s->vol_name : ""));
 }

@@ -141,6 +141,52 @@ static float sample(const sc_volume *vol, const double x[3], int linear)
     return (float)v;
 }
 
+/* The finest voxel spacing of transform m (mm): a slice's pixel. */
+static double finest(const double m[12])
+{
+    double h = INFINITY;
+    for (int a = 0; a < 3; a++) {
+        double s = sqrt(m[a] * m[a] + m[4 + a] * m[4 + a] + m[8 + a] * m[8 + a]);
+        h = s < h ? s : h;
+    }
+    return h;
+}
+
+/* The continuous index of patient point pt, nudged as a nearest slice
+ * nudges its samples (1e-6 pixel towards +x, +y, +z). */
+static void to_index(const double m[12], const double inv[9], double h, const double pt[3],
+                     int nudge, double x[3])
+{
+    double q[3];
+    for (int r = 0; r < 3; r++)
+        q[r] = pt[r] + (nudge ? 1e-6 * h : 0.0) - m[4 * r + 3];
+    for (int a = 0; a < 3; a++)
+        x[a] = inv[3 * a] * q[0] + inv[3 * a + 1] * q[1] + inv[3 * a + 2] * q[2];
+}
+
+int sc_slice_probe(const sc_volume *vol, const double p[3], int64_t idx[3], double *value)
+{
+    double m[12], inv[9], x[3];
+    int64_t i[3];
+    if (!vol || !p)
+        return 0;
+    sc_volume_patient(vol, m);
+    if (!invert3(m, inv))
+        return 0;
+    to_index(m, inv, finest(m), p, 1, x);
+    for (int a = 0; a < 3; a++) {
+        if (!(x[a] >= -0.5 && x[a] < (double)vol->dim[a] - 0.5))
+            return 0;
+        i[a] = (int64_t)floor(x[a] + 0.5);
+        if (i[a] > vol->dim[a] - 1)
+            i[a] = vol->dim[a] - 1;
+    }
+    for (int a = 0; a < 3; a++)
+        idx[a] = i[a];
+    *value = sc_volume_value(vol, i[0], i[1], i[2]);
+    return 1;
+}
+
 /* Colours one row of values through the classifier, black where NaN. */
 static void colour_row(sc_handler *cls, int n, const float *value, float *t, float *rgba,
                        float *px)
@@ -162,7 +208,7 @@ static void colour_row(sc_handler *cls, int n, const float *value, float *t, flo
 int sc_slice_geometry_get(sc_context *ctx, const sc_volume *vol,
                           const sc_slice_options *opts, sc_slice_geometry *g)
 {
-    double m[12], inv[9], lo[3], hi[3], col[3], row[3], h = INFINITY;
+    double m[12], inv[9], lo[3], hi[3], col[3], row[3], h;
     memset(g, 0, sizeof *g);
     if ((unsigned)opts->plane >= SC_PLANE_COUNT)
         return sc_error(ctx, SC_EINVAL, "slice: plane %d outside 0..2", (int)opts->plane);
@@ -171,10 +217,7 @@ int sc_slice_geometry_get(sc_context *ctx, const sc_volume *vol,
         return sc_error(ctx, SC_EFORMAT, "slice: the voxel-to-patient transform is "
                         "not invertible");
     patient_box(vol, m, lo, hi);
-    for (int a = 0; a < 3; a++) {
-        double s = sqrt(m[a] * m[a] + m[4 + a] * m[4 + a] + m[8 + a] * m[8 + a]);
-        h = s < h ? s : h;
-    }
+    h = finest(m);
     const int na = plane_normal[opts->plane];
     double pos = isnan(opts->position) ? 0.5 * (lo[na] + hi[na]) : opts->position;
     const double eps = 1e-9 * (hi[na] - lo[na]);
@@ -261,13 +304,7 @@ int sc_slice_image(sc_context *ctx, const sc_volume *vol, sc_pipeline *p,
             /* nearest: a point halfway between two voxels (the centre of an
              * even axis) takes the one towards +x, +y, +z in patient space,
              * whichever way the file stores the axis */
-            for (int a = 0; a < 3 && !opts->linear; a++)
-                pt[a] += 1e-6 * h;
-            for (int a = 0; a < 3; a++) {
-                x[a] = 0.0;
-                for (int r = 0; r < 3; r++)
-                    x[a] += inv[3 * a + r] * (pt[r] - m[4 * r + 3]);
-            }
+            to_index(m, inv, h, pt, !opts->linear, x);
             value[i] = sample(vol, x, opts->linear);
         }
         colour_row(cls, w, value, t, rgba, (*out)->px + 3 * (size_t)j * w);
