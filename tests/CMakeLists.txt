@@ -57,6 +57,15 @@ add_test(NAME browser_anatomy COMMAND sh -c
   ${CMAKE_CURRENT_SOURCE_DIR}/browser/anatomy.test.mjs $<TARGET_FILE:shearcast-cli>)
 set_tests_properties(browser_anatomy PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
+# Looking inside in the page (issue 13): the crop sliders and clip planes
+# (picture, region.crop / region.clip, the Options panel's same text, reset
+# byte for byte), the region's outline on the slices, label names under
+# the pointer (probe), per-label visibility, axe-core.  About 40 s.
+add_test(NAME browser_region COMMAND sh -c
+  "command -v node >/dev/null || { echo 'node missing'; [ -n \"$CI\" ] && exit 1; exit 77; }; exec node \"$0\" \"$1\""
+  ${CMAKE_CURRENT_SOURCE_DIR}/browser/region.test.mjs $<TARGET_FILE:shearcast-cli>)
+set_tests_properties(browser_region PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
 # Dragging in the page through a slow link (tests/support/slowlink.py: 180
 # kB/s, 280 ms, small buffers; issue 15): the still within 4 s of the last
 # change, at most 3 stale frames after it, 3 frames a second while dragging.

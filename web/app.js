@@ -14,6 +14,8 @@ import { TimingsPanel } from './js/timings.js';
 import { ReaderPanel } from './js/reader.js';
 import { viewEdges, showEdges } from './js/anatomy.js';
 import { SliceViews } from './js/slices.js';
+import { RegionPanel, parseCrop, parseClip } from './js/region.js';
+import { LabelsPanel } from './js/labels.js';
 import { $, el, fmt, toast, banner, initTheme, isTextField, download } from './js/ui.js';
 
 // ---- the session as this client wants it ---------------------------------
@@ -32,6 +34,7 @@ const model = {
   window: null,          // [lo, hi] last sent with `window`
   preset: null,          // the rendering preset applied last (state.preset)
   space: null,           // the open volume's space: 'patient' or 'voxel' (volume.space)
+  labels: null,          // the open volume's label table (volume.labels) or null
 };
 let hello = null;
 let volumeOpen = false;
@@ -178,6 +181,7 @@ const viewer = new Viewer($('#viewer'), $('#viewer-canvas'), {
   onView(view, final) {
     model.view = view.slice();
     readout();
+    region.viewChanged(false);   // planes facing the viewer: in the same set
     queueSet({ view: model.view }, final);
   },
   onZoom(f, final) {
@@ -206,6 +210,7 @@ function hasPan() { return !!hello && hello.state && 'pan' in hello.state; }
 
 function resetView() {
   model.view = [0, 0, 0];
+  region.viewChanged(false);
   model.zoomFactor = 1;
   viewer.view = [0, 0, 0];
   viewer.zoom = 1;
@@ -364,6 +369,7 @@ const options = new OptionsPanel($('#options'), {
     }
     queueSet({ params: { [key]: value } }, final);
     if (/^(classify\.)?\w+\.colormap$/.test(key)) syncTFFromModel();
+    showRegionAndLabels();
   },
   onEngine(name) {
     model.engine = name;
@@ -375,8 +381,49 @@ const options = new OptionsPanel($('#options'), {
 const slices = new SliceViews($('#slices'), {
   send: (msg) => conn.send(msg),
   volumeOpen: () => volumeOpen,
+  // the region as the session has it (model.params), for the outline
+  region: () => ({ g: region.g, crop: parseCrop(model.params['region.crop']), planes: parseClip(model.params['region.clip']) }),
+  label: (v) => labels.lookup(v),
 });
 debug.slices = slices;
+
+// A parameter edited by a panel of its own (crop and clip, the label
+// switches): one home, model.params, which the Options panel shows too.
+function sendParam(key, value, final) {
+  model.params[key] = value;
+  model.dirty.add(key);
+  options.update({ params: { [key]: value } }, { force: true });
+  queueSet({ params: { [key]: value } }, final);
+  slices.redrawAll();
+}
+
+const region = new RegionPanel($('#region'), {
+  send: sendParam,
+  view: () => model.view,
+});
+debug.region = region;
+
+const labels = new LabelsPanel($('#labels-panel'), {
+  list: $('#labels-list'), filter: $('#labels-filter'), showAll: $('#labels-show-all'),
+  hideAll: $('#labels-hide-all'), note: $('#labels-note'), use: $('#labels-use'),
+}, {
+  send: sendParam,
+  useLabels: () => {
+    options.update({ handlers: { classify: 'labels' } });
+    options.cb.onHandler('classify', 'labels');
+    showRegionAndLabels();
+  },
+});
+debug.labels = labels;
+
+// The crop, clip and label panels from model.params (after a state, an
+// edit in the Options panel).
+function showRegionAndLabels() {
+  region.update(model.params);
+  if (hello?.handlers) labels.key = OptionsPanel.keys(hello.handlers)('classify', 'labels', 'hide');
+  labels.update(model.params, model.handlers.classify);
+  slices.redrawAll();
+}
 
 function setSlicesShown(on) {
   $('#layout-slices').setAttribute('aria-pressed', String(on));
@@ -409,6 +456,8 @@ let lastColormap = null;
 // preset: the open's `preset` member (absent: the server picks the one
 // the data suits).
 function openVolume(name, raw, preset) {
+  // another volume: the crop's indices and the planes were the old one's
+  if (volumeOpen && model.volume?.name !== name) resetRegion();
   model.volume = { name, raw };
   const msg = { type: 'open', name };
   if (raw) msg.raw = raw;
@@ -466,6 +515,7 @@ conn.on('message', (msg) => {
     case 'upload_ready': reader.ready(msg); break;
     case 'progress': reader.onProgress(msg); break;
     case 'error': onError(msg); break;
+    case 'probe': slices.onProbe(msg); break;
     case 'pong': break;
     default: break; // newer servers may say more
   }
@@ -518,6 +568,7 @@ function onHello(msg) {
   options.update({ handlers: model.handlers, params: model.params, engine: model.engine });
   syncTFFromModel();
   modeNote();
+  showRegionAndLabels();
 
   const part = { size: model.size, view: model.view, interactive: true };
   if (model.zoomFactor !== 1) part.zoom = zoomValue();
@@ -579,8 +630,11 @@ function onVolume(msg) {
   volumeOpen = true;
   model.info = msg.info || null;
   model.space = msg.space || (model.info?.to_patient ? 'patient' : 'voxel');
+  model.labels = Array.isArray(msg.labels) ? msg.labels : null;
   updateViewButtons();
   slices.reset(model.info?.range);
+  region.setVolume(model.info, model.space);
+  labels.setTable(model.labels);
   readout();
   const uploaded = !!reader.upload;
   if (uploaded) {
@@ -613,6 +667,16 @@ function onVolume(msg) {
     onState(msg.state);
   }
   reopening = false;
+  showRegionAndLabels();
+  // an upload keeps the crop of the volume before it (the server keeps
+  // the region across volumes): its indices are not this volume's
+  if (uploaded) resetRegion();
+}
+
+// No crop and no clip planes (for a new volume: the old one's indices and
+// planes do not fit it).
+function resetRegion() {
+  for (const k of ['region.crop', 'region.clip']) if (model.params[k]) sendParam(k, '', true);
 }
 
 function onState(msg) {
@@ -630,6 +694,7 @@ function onState(msg) {
   options.update(msg, { force });
   syncTFFromModel();
   modeNote();
+  showRegionAndLabels();
 }
 
 const resyncIds = new Set();

@@ -8,6 +8,7 @@
 // of the layout: hello.planes only names the planes.
 
 import { sliceEdges, showEdges } from './anatomy.js';
+import { regionOutline } from './region.js';
 import { el, fmt } from './ui.js';
 
 const CLICK_PX = 4;   // a press that moves less is a click
@@ -15,7 +16,9 @@ const CLICK_PX = 4;   // a press that moves less is a click
 const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 
 export class SliceViews {
-  // callbacks: send(msg) -> id or null
+  // callbacks: send(msg) -> id or null; volumeOpen(); region() -> {g,
+  // crop, planes} (the region to outline, region.js); label(value) ->
+  // {name} or null
   constructor(container, callbacks) {
     this.container = container;
     this.cb = callbacks;
@@ -25,6 +28,8 @@ export class SliceViews {
     this.range = null;              // the volume's data range
     this.visible = false;
     this.volume = 0;                // bumps with each volume: stale replies go
+    this.probeFlight = null;        // {id, volume} of the probe on its way
+    this.probeWant = null;          // {pane, point, what}: the one to ask next
     this.observer = new ResizeObserver(() => this.redrawAll());
   }
 
@@ -41,12 +46,14 @@ export class SliceViews {
         'aria-label': `${title} slice. Click to move the crosshair there, drag to change the window (left–right: width, up–down: level), wheel or arrow keys to step through the slices.`,
       });
       const caption = el('output', { class: 'slice-caption', 'aria-live': 'off' });
+      // the voxel under the pointer (or at the crosshair): value, label name
+      const probe = el('output', { class: 'slice-probe', 'aria-live': 'polite' });
       const box = el('div', { class: 'slice-box' }, canvas,
         ...['top', 'bottom', 'left', 'right'].map((e) => el('span', { class: `orient orient-${e}`, dataset: { edge: e }, 'aria-hidden': 'true' })),
-        el('span', { class: 'orient-sr sr' }));
+        el('span', { class: 'orient-sr sr' }), probe);
       const fig = el('figure', { class: 'slice-view', dataset: { plane: p.name } }, box, el('figcaption', {}, el('span', { class: 'slice-name' }, title), ' ', caption));
       this.container.append(fig);
-      const pane = { plane: p.name, title, normal, canvas, ctx: canvas.getContext('2d'), box, caption, header: null, bitmap: null, inflight: null, dirty: false, error: '' };
+      const pane = { plane: p.name, title, normal, canvas, ctx: canvas.getContext('2d'), box, caption, probe, header: null, bitmap: null, inflight: null, dirty: false, error: '', outline: null };
       this.bind(pane);
       this.observer.observe(box);
       this.panes.push(pane);
@@ -69,9 +76,11 @@ export class SliceViews {
       p.inflight = null;
       p.dirty = false;
       p.error = '';
+      p.probe.value = '';
       showEdges(p.box, null);
       this.redraw(p);
     }
+    this.probeWant = null;
     if (this.visible) this.requestAll();
   }
 
@@ -127,6 +136,13 @@ export class SliceViews {
 
   // An error answering a pane's request: said under the pane.
   onError(msg) {
+    if (this.probeFlight && msg.id === this.probeFlight.id) {
+      const p = this.probeFlight.pane;
+      this.probeFlight = null;
+      p.probe.value = msg.message || msg.code;
+      this.sendProbe();
+      return true;
+    }
     const p = this.panes.find((x) => x.inflight?.id === msg.id);
     if (!p) return false;
     p.inflight = null;
@@ -182,8 +198,72 @@ export class SliceViews {
         ctx.stroke();
         ctx.setLineDash([]);
       }
+      // the region kept (crop box and clip planes) where it meets this plane
+      const r = this.cb.region?.();
+      p.outline = r ? regionOutline(p.header, r.g, r.crop, r.planes) : null;
+      if (p.outline) {
+        ctx.strokeStyle = '#ffd54a';
+        ctx.lineWidth = Math.max(1, dpr) * 1.5;
+        ctx.beginPath();
+        p.outline.forEach(([u, v], i) => {
+          const x = L.ox + (u + 0.5) * L.s, y = L.oy + (v + 0.5) * L.s;
+          if (i) ctx.lineTo(x, y); else ctx.moveTo(x, y);
+        });
+        ctx.closePath();
+        ctx.stroke();
+      }
     }
     this.caption(p);
+  }
+
+  // ---- the voxel under the pointer (docs/protocol.md, `probe`) -------------
+  // The centre of the pixel under a pointer event (the point a nearest
+  // slice samples there), or null outside the image.
+  pixelPoint(p, e) {
+    const L = this.layout(p), h = p.header;
+    if (!L) return null;
+    const r = p.canvas.getBoundingClientRect();
+    const k = p.canvas.width / (r.width || 1);
+    const u = Math.round(((e.clientX - r.left) * k - L.ox) / L.s - 0.5), v = Math.round(((e.clientY - r.top) * k - L.oy) / L.s - 0.5);
+    if (u < 0 || v < 0 || u >= h.width || v >= h.height) return null;
+    return [0, 1, 2].map((a) => h.origin[a] + u * h.col[a] + v * h.row[a]);
+  }
+
+  // Asks what lies at point q of pane p (what: 'pointer' or 'crosshair'):
+  // one probe on its way at a time, the latest point next.
+  probeAt(p, q, what) {
+    if (!q || !this.cb.volumeOpen?.()) { p.probe.value = ''; return; }
+    this.probeWant = { pane: p, point: q, what };
+    if (!this.probeFlight) this.sendProbe();
+  }
+
+  sendProbe() {
+    const w = this.probeWant;
+    this.probeWant = null;
+    if (!w) return;
+    const id = this.cb.send({ type: 'probe', point: w.point });
+    if (id === null || id === undefined) return;
+    this.probeFlight = { id, volume: this.volume, ...w };
+  }
+
+  // A probe reply: the value and label name in its pane.
+  onProbe(msg) {
+    const f = this.probeFlight;
+    if (!f || msg.id !== f.id) return;
+    this.probeFlight = null;
+    if (f.volume === this.volume && (f.what !== 'pointer' || f.pane.hovered)) {
+      f.pane.probe.value = this.probeText(msg, f.what);
+      f.pane.probe.dataset.value = msg.inside ? String(msg.value) : '';
+      this.probes = (this.probes || 0) + 1;
+    }
+    this.sendProbe();
+  }
+
+  probeText(msg, what) {
+    if (!msg.inside) return `${what === 'crosshair' ? 'crosshair' : 'pointer'} outside the volume`;
+    const l = this.cb.label?.(msg.value);
+    const at = `(${msg.index.join(', ')})`;
+    return l ? `${l.name} · label ${msg.value} ${at}` : `value ${fmt(msg.value, 6)} ${at}`;
   }
 
   // Image coordinates (column, row; pixel centres at integers) of patient
@@ -214,6 +294,14 @@ export class SliceViews {
     for (const o of this.panes) if (o !== p) this.request(o);
   }
 
+  // The crosshair's point as pane p shows it (its plane at its position).
+  crossPoint(p) {
+    const h = p.header;
+    if (!h) return null;
+    const c = this.cross.map((x, a) => (Number.isFinite(x) ? x : a === p.normal ? h.position : NaN));
+    return c.every(Number.isFinite) ? c : null;
+  }
+
   // One step (pixel_mm) along a pane's normal, within the volume.
   step(p, n) {
     const h = p.header;
@@ -223,6 +311,7 @@ export class SliceViews {
     this.cross[p.normal] = Math.min(hi, Math.max(lo, cur + n * h.pixel_mm));
     this.redrawAll();
     this.request(p);
+    this.probeAt(p, this.crossPoint(p), 'crosshair');
   }
 
   setWindow(w) {
@@ -242,7 +331,7 @@ export class SliceViews {
       press = { x: e.clientX, y: e.clientY, moved: false, w0: w, cross: e.shiftKey };
     });
     c.addEventListener('pointermove', (e) => {
-      if (!press) return;
+      if (!press) { p.hovered = true; this.probeAt(p, this.pixelPoint(p, e), 'pointer'); return; }
       const dx = e.clientX - press.x, dy = e.clientY - press.y;
       if (!press.moved && Math.hypot(dx, dy) < CLICK_PX) return;
       press.moved = true;
@@ -271,6 +360,11 @@ export class SliceViews {
     };
     c.addEventListener('pointerup', end);
     c.addEventListener('pointercancel', end);
+    c.addEventListener('pointerleave', () => {
+      p.hovered = false;
+      if (this.probeWant?.pane === p) this.probeWant = null;
+      p.probe.value = '';
+    });
     c.addEventListener('wheel', (e) => {
       e.preventDefault();
       this.step(p, e.deltaY < 0 ? 1 : -1);
