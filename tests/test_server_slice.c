@@ -16,6 +16,8 @@
  * - probe: at the centre of every pixel of the nearest radiological slices
  *   the voxel (index and value) that pixel shows, past the volume's edges
  *   inside false; every refused probe one error naming the member;
+ * - classify "labels": the session's label colours and hidden labels, the
+ *   library's slice through --tf labels byte for byte;
  * - every refused slice is one error naming the member (plane, position,
  *   window, resample, neurological, an unknown member), a position outside
  *   the volume names the range, a slice over 4096 pixels a side is
@@ -335,6 +337,47 @@ static void check_slice(sc_client *c, const sc_volume *vol, sc_plane plane, doub
     sc_pipeline_destroy(&p);
 }
 
+/* classify "labels": the session's labels classifier colours the slice
+ * (its hidden labels too), byte for byte the library's slice through a
+ * pipeline with --tf labels and the same labels.hide. */
+static void check_label_slice(sc_client *c, const sc_volume *vol)
+{
+    sc_context ctx = {0};
+    sc_pipeline *p = NULL;
+    sc_image *img = NULL;
+    uint8_t *png = NULL, *want = NULL;
+    size_t len = 0, wlen = 0;
+    sc_slice_options so = {SC_PLANE_CORONAL, NAN, 0, 0};
+    sv_send(c, "{\"type\":\"set\",\"id\":350,\"params\":{\"labels.hide\":\"0,20-40\"}}");
+    sv_expect_still(c, 350);
+    sv_send(c, "{\"type\":\"slice\",\"id\":351,\"plane\":\"coronal\",\"classify\":\"labels\"}");
+    json_t *h = expect_slice(c, 351, &png, &len);
+    TU_CHECK(h && !strcmp(json_string_value(json_object_get(h, "classify")), "labels"),
+             "the labels slice's header says classify labels");
+    int rc = sc_pipeline_create(&ctx, &p) || sc_pipeline_apply_tf(&ctx, p, "labels") ||
+             sc_pipeline_set(&ctx, p, "labels.hide", "0,20-40") || sc_pipeline_commit(&ctx, p) ||
+             sc_slice_image(&ctx, vol, p, &so, &img) || sc_png_encode(&ctx, img, &want, &wlen);
+    TU_CHECK(!rc, "the library's labels slice: %s", ctx.msg);
+    TU_CHECK(h && !rc && len == wlen && !memcmp(png, want, len), "the labels slice (%zu bytes) "
+             "is sc_slice_image's through --tf labels with labels.hide=0,20-40 (%zu bytes)",
+             len, wlen);
+    /* and not the grey one */
+    int grey = 0, hidden = 0;
+    for (int i = 0; img && i < img->width * img->height; i++) {
+        const float *px = img->px + 3 * i;
+        grey += px[0] == px[1] && px[1] == px[2] && px[0] > 0;
+        hidden += px[0] == 0 && px[1] == 0 && px[2] == 0;
+    }
+    TU_CHECK(img && grey < img->width * img->height / 2 && hidden > 0 &&
+             hidden < img->width * img->height, "the labels slice is coloured (%d grey pixels, "
+             "%d black ones of %d)", grey, hidden, img ? img->width * img->height : 0);
+    json_decref(h);
+    free(png);
+    free(want);
+    sc_image_destroy(&img);
+    sc_pipeline_destroy(&p);
+}
+
 static void check_slice_errors(sc_client *c)
 {
     static const struct {
@@ -362,6 +405,8 @@ static void check_slice_errors(sc_client *c)
          "bad_field", "'neurological'"},
         {"unknown member", "{\"type\":\"slice\",\"plane\":\"axial\",\"zoom\":2}", "bad_field",
          "unknown member 'zoom'"},
+        {"classify", "{\"type\":\"slice\",\"plane\":\"axial\",\"classify\":\"lut\"}",
+         "bad_field", "'classify' must be \"window\""},
         {"probe without a point", "{\"type\":\"probe\"}", "bad_field", "'point' must be"},
         {"probe of two numbers", "{\"type\":\"probe\",\"point\":[1,2]}", "bad_field",
          "'point' must be [x, y, z]"},
@@ -445,6 +490,7 @@ int main(void)
         check_slice(c, vol, SC_PLANE_AXIAL, -2.5, 0, 0, id++);   /* the edge */
         check_slice(c, vol, SC_PLANE_CORONAL, 1.25, 0, 0, id++);
         check_slice(c, vol, SC_PLANE_SAGITTAL, -2.9, 0, 1, id++);
+        check_label_slice(c, vol);
     }
     sc_volume_destroy(&vol);
     {

@@ -351,7 +351,7 @@ const options = new OptionsPanel($('#options'), {
     model.handlers[stage] = handler;
     model.dirty.add(`handler:${stage}`);
     queueSet({ handlers: { [stage]: handler } }, true);
-    if (stage === 'classify') syncTFFromModel();
+    if (stage === 'classify') { syncTFFromModel(); showRegionAndLabels(); }
     if (stage === 'integrate') modeNote();
   },
   onParam(key, value, final) {
@@ -394,7 +394,7 @@ function sendParam(key, value, final) {
   model.dirty.add(key);
   options.update({ params: { [key]: value } }, { force: true });
   queueSet({ params: { [key]: value } }, final);
-  slices.redrawAll();
+  showRegionAndLabels();
 }
 
 const region = new RegionPanel($('#region'), {
@@ -422,6 +422,11 @@ function showRegionAndLabels() {
   region.update(model.params);
   if (hello?.handlers) labels.key = OptionsPanel.keys(hello.handlers)('classify', 'labels', 'hide');
   labels.update(model.params, model.handlers.classify);
+  // the slices in the label colours while the 3-D view has them
+  const lk = hello?.handlers ? OptionsPanel.keys(hello.handlers) : null;
+  slices.setLabelLook(model.handlers.classify === 'labels' && lk
+    ? JSON.stringify(['table', 'hide', 'opacity', 'opacities'].map((n) => model.params[lk('classify', 'labels', n)]))
+    : null);
   slices.redrawAll();
 }
 

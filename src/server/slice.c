@@ -19,7 +19,7 @@ void sc_srv_put_u32le(unsigned char *p, uint32_t v)
 
 /* The members of a slice message (docs/protocol.md, `slice`). */
 static const char *const slice_members[] = {"type", "id", "plane", "position", "window",
-                                            "resample", "neurological", NULL};
+                                            "resample", "neurological", "classify", NULL};
 
 /* A slice message's shape (the position's range needs the volume: the
  * worker checks it).  0 ok, -1 after the error went out. */
@@ -35,7 +35,8 @@ int sc_srv_check_slice(session *s, json_t *msg, json_t *id)
             known |= !strcmp(key, slice_members[i]);
         if (!known) {
             sc_srv_send_error(s, "bad_field", id, "slice: unknown member '%.64s' (valid: "
-                              "plane, position, window, resample, neurological)", key);
+                              "plane, position, window, resample, neurological, classify)",
+                              key);
             return -1;
         }
     }
@@ -76,12 +77,37 @@ int sc_srv_check_slice(session *s, json_t *msg, json_t *id)
                           "false");
         return -1;
     }
+    v = json_object_get(msg, "classify");
+    if (v && !(json_is_string(v) && (!strcmp(json_string_value(v), "window") ||
+                                     !strcmp(json_string_value(v), "labels")))) {
+        sc_srv_send_error(s, "bad_field", id, "slice: 'classify' must be \"window\" "
+                          "(grey, the slice's own window) or \"labels\" (the session's "
+                          "label colours)");
+        return -1;
+    }
     return 0;
+}
+
+/* The slice's own pipeline: a grey window (lo, hi; NaN: the data range),
+ * or for classify "labels" a copy of the session's with its labels
+ * classifier active (its table, hidden labels and opacities). */
+static int slice_pipeline(sc_context *ctx, session *s, int labels, double lo, double hi,
+                          sc_pipeline **p)
+{
+    if (sc_pipeline_create(ctx, p))
+        return ctx->code;
+    if (labels ? sc_pipeline_copy(ctx, *p, s->pipe) ||
+                     sc_pipeline_select(ctx, *p, SC_CLASSIFY, "labels") ||
+                     sc_pipeline_commit(ctx, *p)
+               : sc_pipeline_set_window(ctx, *p, lo, hi) || sc_pipeline_commit(ctx, *p))
+        return ctx->code;
+    return SC_OK;
 }
 
 /* A slice of the session's volume (docs/protocol.md, `slice`): a binary
  * SCF1 message, header type "slice", the PNG of sc_slice_image coloured by
- * a grey window of its own (the session's pipeline is not touched). */
+ * a grey window of its own or the session's label colours (the session's
+ * pipeline is not touched). */
 void sc_srv_send_slice(session *s, json_t *msg, json_t *id)
 {
     sc_context ctx = {0};
@@ -94,6 +120,8 @@ void sc_srv_send_slice(session *s, json_t *msg, json_t *id)
     size_t len = 0;
     json_t *pos = json_object_get(msg, "position"), *win = json_object_get(msg, "window");
     json_t *res = json_object_get(msg, "resample"), *hdr;
+    json_t *cls = json_object_get(msg, "classify");
+    const int labels = cls && !strcmp(json_string_value(cls), "labels");
     double lo = NAN, hi = NAN;
     char *htext = NULL;
     uint64_t t0 = sc_now_ns();
@@ -119,8 +147,7 @@ void sc_srv_send_slice(session *s, json_t *msg, json_t *id)
                           g.width, g.height, g.pixel_mm, SC_SERVER_MAX_IMAGE);
         return;
     }
-    if (sc_pipeline_create(&ctx, &p) ||
-        sc_pipeline_set_window(&ctx, p, lo, hi) || sc_pipeline_commit(&ctx, p) ||
+    if (slice_pipeline(&ctx, s, labels, lo, hi, &p) ||
         sc_slice_image(&ctx, vol, p, &so, &img) || sc_png_encode(&ctx, img, &png, &len)) {
         sc_srv_send_error(s, ctx.code == SC_ENOMEM ? "internal" : "render", id,
                           "slice: %s", ctx.msg);
@@ -133,7 +160,7 @@ void sc_srv_send_slice(session *s, json_t *msg, json_t *id)
     }
     /* the window used: the data range for null */
     hdr = json_pack("{s:s, s:O?, s:s, s:s, s:f, s:[f,f], s:[f,f], s:s, s:b, s:s, "
-                    "s:i, s:i, s:f, s:[f,f,f], s:[f,f,f], s:[f,f,f], s:s, s:f, s:I}",
+                    "s:i, s:i, s:f, s:[f,f,f], s:[f,f,f], s:[f,f,f], s:s, s:f, s:I, s:s}",
                     "type", "slice", "id", id, "plane", sc_plane_name(so.plane),
                     "space", vol->has_patient ? "patient" : "voxel",
                     "position", g.position, "range", g.range[0], g.range[1],
@@ -145,7 +172,8 @@ void sc_srv_send_slice(session *s, json_t *msg, json_t *id)
                     "col", g.col[0], g.col[1], g.col[2],
                     "row", g.row[0], g.row[1], g.row[2],
                     "volume", s->vol_name ? s->vol_name : "",
-                    "ms", (double)(sc_now_ns() - t0) / 1e6, "bytes", (json_int_t)len);
+                    "ms", (double)(sc_now_ns() - t0) / 1e6, "bytes", (json_int_t)len,
+                    "classify", labels ? "labels" : "window");
     htext = hdr ? json_dumps(hdr, JSON_COMPACT) : NULL;
     json_decref(hdr);
     if (!htext) {

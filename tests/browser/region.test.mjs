@@ -324,6 +324,22 @@ async function hover(p, plane, q) {
   await p.mouse.move(at.x, at.y);
 }
 
+// The colour drawn in a slice pane at patient point q, once its reply says
+// it is coloured by `classify` and nothing is on its way.
+async function paneColour(p, plane, q, classify) {
+  await p.waitForFunction(([pl, c]) => {
+    const pane = window.shearcast.slices.pane(pl);
+    return pane.header?.classify === c && !pane.inflight && !pane.dirty;
+  }, [plane, classify], { timeout: 30000 });
+  return p.evaluate(([pl, q]) => {
+    const s = window.shearcast.slices, pane = s.pane(pl);
+    const c = s.toImage(pane, q), L = s.layout(pane);
+    const d = pane.ctx.getImageData(Math.floor(L.ox + (c[0] + 0.5) * L.s), Math.floor(L.oy + (c[1] + 0.5) * L.s), 1, 1).data;
+    return [d[0], d[1], d[2]];
+  }, [plane, q]);
+}
+const tableRGB = (l) => [(l * 53) % 256, (l * 97) % 256, (l * 151) % 256];
+
 const probeText = (p, plane) => p.$eval(`.slice-view[data-plane="${plane}"] .slice-probe`, (e) => e.value);
 
 test('the label under the pointer: its name and value from the volume\'s table, the voxel the slice shows', async () => {
@@ -376,8 +392,15 @@ test('per-label visibility: the switches edit labels.hide, the picture follows',
   // 0 is hidden by default: its switch is off, the others on
   assert.deepEqual(await page.$$eval('#labels-list input', (b) => b.map((x) => x.checked)), [false, true, true, true, true, true, true, true, true]);
   const all = await stillPNG(page);
+  // the slices take the label colours too: label 8 where the pointer named
+  // it, the axial slice back through the centre (the test before stepped down)
+  await page.locator('.slice-view[data-plane="axial"] canvas').press('ArrowUp');
+  await page.waitForFunction(() => window.shearcast.slices.pane('axial').header.position === 0, null, { timeout: 30000 });
+  assert.deepEqual(await paneColour(page, 'axial', [8.5, 10.5, 0], 'labels'), tableRGB(8), 'the axial slice shows label 8 in its table colour');
   // hide the four superior octants (from above, all that is seen)
   await after_(page, async () => { for (const l of [5, 6, 7, 8]) await page.locator(`#labels-list input[data-value="${l}"]`).uncheck(); });
+  await page.waitForFunction(() => window.shearcast.slices.labelLook?.includes('0,5-8'));
+  assert.deepEqual(await paneColour(page, 'axial', [8.5, 10.5, 0], 'labels'), [0, 0, 0], 'a hidden label is black in the slices too');
   st = await serverState(page);
   assert.equal(st.params['labels.hide'], '0,5-8');
   assert.equal(await optionText(page, 'labels.hide'), '0,5-8', 'the Options panel shows the same text');

@@ -30,6 +30,7 @@ export class SliceViews {
     this.volume = 0;                // bumps with each volume: stale replies go
     this.probeFlight = null;        // {id, volume} of the probe on its way
     this.probeWant = null;          // {pane, point, what}: the one to ask next
+    this.labelLook = null;          // setLabelLook
     this.observer = new ResizeObserver(() => this.redrawAll());
   }
 
@@ -92,6 +93,15 @@ export class SliceViews {
 
   requestAll() { for (const p of this.panes) this.request(p); }
 
+  // What colours the slices: null (their grey window) or, while the session
+  // colours by label, a text that changes with its label parameters (the
+  // slices are asked for again when it does).
+  setLabelLook(look) {
+    if (look === this.labelLook) return;
+    this.labelLook = look;
+    this.requestAll();
+  }
+
   // At most one request in flight per pane: a change meanwhile asks again
   // when its reply comes, for the state then.
   request(p) {
@@ -99,6 +109,8 @@ export class SliceViews {
     if (p.inflight !== null) { p.dirty = true; return; }
     const pos = this.cross[p.normal];
     const msg = { type: 'slice', plane: p.plane, position: Number.isFinite(pos) ? pos : null, window: this.window ? this.window.slice() : null };
+    // a label map shown by label: the session's label colours
+    if (this.labelLook) msg.classify = 'labels';
     const id = this.cb.send(msg);
     if (id === null || id === undefined) return;
     p.inflight = { id, volume: this.volume };
@@ -157,7 +169,8 @@ export class SliceViews {
     const axis = h && h.space === 'voxel' ? 'ijk'[p.normal] : 'xyz'[p.normal];
     const pos = this.cross[p.normal];
     let text = h ? `${axis} = ${fmt(pos, 5)} mm` : '';
-    if (this.window) text += ` · W ${fmt(this.window[1] - this.window[0], 4)} L ${fmt((this.window[0] + this.window[1]) / 2, 4)}`;
+    if (this.labelLook) text += ' · label colours';
+    else if (this.window) text += ` · W ${fmt(this.window[1] - this.window[0], 4)} L ${fmt((this.window[0] + this.window[1]) / 2, 4)}`;
     if (p.error) text = p.error;
     p.caption.value = text;
     p.caption.classList.toggle('error-text', !!p.error);
