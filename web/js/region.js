@@ -266,9 +266,6 @@ export class RegionPanel {
 
   clipText() { return this.planes.filter((p) => p.on).map((p) => this.planeText(p)).join(';'); }
 
-  // The planes sent: [[n, D]] as the server keeps them (for the outline).
-  activePlanes() { return parseClip(this.sent.clip); }
-
   sendClip(final) {
     const text = this.clipText();
     if (text === this.sent.clip && !final) return;
