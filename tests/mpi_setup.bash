@@ -16,7 +16,9 @@ export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 # UBSan stay on.  Our code's leaks are checked by the tests that run the
 # same engine code without MPI (test_engines' grid engine).
 export ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0"
-MPIRUN="timeout 60 mpirun --oversubscribe"
+# $SC_MPIRUN: another launcher taking "-n N CMD..." (tests/cli_mpi_tcp.sh:
+# ranks in network namespaces, over TCP)
+MPIRUN="${SC_MPIRUN:-timeout 60 mpirun --oversubscribe}"
 if ! out=$($MPIRUN -n 1 "$SC" render demo:marschner-lobb:9 -o probe.png --engine "$ENGINE" 2>&1); then
   case "$out" in
     *"not built"*) skip "shearcast built without MPI" ;;
