@@ -13,6 +13,11 @@
  *   the axial, coronal and sagittal slices shows the voxel that the
  *   header's origin, col and row put there, found through the test's own
  *   inverse of the file's LPS transform;
+ * - probe: at the centre of every pixel of the nearest radiological slices
+ *   the voxel (index and value) that pixel shows, past the volume's edges
+ *   inside false; every refused probe one error naming the member;
+ * - classify "labels": the session's label colours and hidden labels, the
+ *   library's slice through --tf labels byte for byte;
  * - every refused slice is one error naming the member (plane, position,
  *   window, resample, neurological, an unknown member), a position outside
  *   the volume names the range, a slice over 4096 pixels a side is
@@ -224,6 +229,26 @@ static void check_named_view(sc_client *c)
 }
 
 /* A slice through the server and through the library, compared. */
+/* A probe at pt answers inside `in`, and then index (i, j, k) and value. */
+static int probe_is(sc_client *c, const double pt[3], int in, int i, int j, int k, int value)
+{
+    char text[256];
+    snprintf(text, sizeof text, "{\"type\":\"probe\",\"id\":\"q\",\"point\":[%.17g,%.17g,%.17g]}",
+             pt[0], pt[1], pt[2]);
+    sv_send(c, text);
+    json_t *o = sv_expect(c, "probe");
+    int ok = o && json_is_boolean(json_object_get(o, "inside")) &&
+             json_is_true(json_object_get(o, "inside")) == in &&
+             !strcmp(json_string_value(json_object_get(o, "id")), "q");
+    if (ok && in)
+        ok = num(o, "index", 0) == i && num(o, "index", 1) == j && num(o, "index", 2) == k &&
+             num(o, "value", -1) == value;
+    else if (ok)
+        ok = json_is_null(json_object_get(o, "index")) && json_is_null(json_object_get(o, "value"));
+    json_decref(o);
+    return ok;
+}
+
 static void check_slice(sc_client *c, const sc_volume *vol, sc_plane plane, double position,
                         int neuro, int linear, int id)
 {
@@ -276,7 +301,9 @@ static void check_slice(sc_client *c, const sc_volume *vol, sc_plane plane, doub
         TU_CHECK(len == wlen && !memcmp(png, want, len), "%s: the PNG (%zu bytes) is "
                  "sc_slice_image's (%zu bytes)", text, len, wlen);
     /* nearest: every pixel shows the voxel the header's geometry puts there
-     * (the test's own inverse of the LPS transform) */
+     * (the test's own inverse of the LPS transform), and a probe at its
+     * centre names that voxel (radiological only: the points are the same) */
+    int probe = !linear && !neuro;
     for (int v = 0; img && !linear && v < img->height; v++)
         for (int u = 0; u < img->width; u++) {
             double pt[3];
@@ -289,6 +316,12 @@ static void check_slice(sc_client *c, const sc_volume *vol, sc_plane plane, doub
             const float got = img->px[3 * ((size_t)v * img->width + u)] * 255.0f;
             const int in = i >= 0 && i < NX && j >= 0 && j < NY && k >= 0 && k < NZ;
             const int expect = in ? voxel(i, j, k) : 0;
+            if (probe && !probe_is(c, pt, in, i, j, k, expect)) {
+                TU_CHECK(0, "%s: the probe at pixel (%d, %d), (%g, %g, %g) mm, is not the "
+                         "voxel (%d, %d, %d) = %d", text, u, v, pt[0], pt[1], pt[2], i, j, k,
+                         expect);
+                probe = 0;
+            }
             if (fabsf(got - (float)expect) > 0.01f) {
                 TU_CHECK(0, "%s: pixel (%d, %d) at (%g, %g, %g) mm is %g, the voxel "
                          "(%d, %d, %d) there holds %d", text, u, v, pt[0], pt[1], pt[2],
@@ -297,6 +330,47 @@ static void check_slice(sc_client *c, const sc_volume *vol, sc_plane plane, doub
                 v = img->height;
             }
         }
+    json_decref(h);
+    free(png);
+    free(want);
+    sc_image_destroy(&img);
+    sc_pipeline_destroy(&p);
+}
+
+/* classify "labels": the session's labels classifier colours the slice
+ * (its hidden labels too), byte for byte the library's slice through a
+ * pipeline with --tf labels and the same labels.hide. */
+static void check_label_slice(sc_client *c, const sc_volume *vol)
+{
+    sc_context ctx = {0};
+    sc_pipeline *p = NULL;
+    sc_image *img = NULL;
+    uint8_t *png = NULL, *want = NULL;
+    size_t len = 0, wlen = 0;
+    sc_slice_options so = {SC_PLANE_CORONAL, NAN, 0, 0};
+    sv_send(c, "{\"type\":\"set\",\"id\":350,\"params\":{\"labels.hide\":\"0,20-40\"}}");
+    sv_expect_still(c, 350);
+    sv_send(c, "{\"type\":\"slice\",\"id\":351,\"plane\":\"coronal\",\"classify\":\"labels\"}");
+    json_t *h = expect_slice(c, 351, &png, &len);
+    TU_CHECK(h && !strcmp(json_string_value(json_object_get(h, "classify")), "labels"),
+             "the labels slice's header says classify labels");
+    int rc = sc_pipeline_create(&ctx, &p) || sc_pipeline_apply_tf(&ctx, p, "labels") ||
+             sc_pipeline_set(&ctx, p, "labels.hide", "0,20-40") || sc_pipeline_commit(&ctx, p) ||
+             sc_slice_image(&ctx, vol, p, &so, &img) || sc_png_encode(&ctx, img, &want, &wlen);
+    TU_CHECK(!rc, "the library's labels slice: %s", ctx.msg);
+    TU_CHECK(h && !rc && len == wlen && !memcmp(png, want, len), "the labels slice (%zu bytes) "
+             "is sc_slice_image's through --tf labels with labels.hide=0,20-40 (%zu bytes)",
+             len, wlen);
+    /* and not the grey one */
+    int grey = 0, hidden = 0;
+    for (int i = 0; img && i < img->width * img->height; i++) {
+        const float *px = img->px + 3 * i;
+        grey += px[0] == px[1] && px[1] == px[2] && px[0] > 0;
+        hidden += px[0] == 0 && px[1] == 0 && px[2] == 0;
+    }
+    TU_CHECK(img && grey < img->width * img->height / 2 && hidden > 0 &&
+             hidden < img->width * img->height, "the labels slice is coloured (%d grey pixels, "
+             "%d black ones of %d)", grey, hidden, img ? img->width * img->height : 0);
     json_decref(h);
     free(png);
     free(want);
@@ -331,6 +405,15 @@ static void check_slice_errors(sc_client *c)
          "bad_field", "'neurological'"},
         {"unknown member", "{\"type\":\"slice\",\"plane\":\"axial\",\"zoom\":2}", "bad_field",
          "unknown member 'zoom'"},
+        {"classify", "{\"type\":\"slice\",\"plane\":\"axial\",\"classify\":\"lut\"}",
+         "bad_field", "'classify' must be \"window\""},
+        {"probe without a point", "{\"type\":\"probe\"}", "bad_field", "'point' must be"},
+        {"probe of two numbers", "{\"type\":\"probe\",\"point\":[1,2]}", "bad_field",
+         "'point' must be [x, y, z]"},
+        {"probe of a string", "{\"type\":\"probe\",\"point\":[1,\"2\",3]}", "bad_field",
+         "three finite numbers"},
+        {"probe, unknown member", "{\"type\":\"probe\",\"point\":[0,0,0],\"plane\":1}",
+         "bad_field", "probe: unknown member 'plane'"},
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
         one_error(c, bad[i].label, bad[i].msg, bad[i].code, bad[i].part);
@@ -363,6 +446,8 @@ int main(void)
 
     one_error(c, "slice before a volume", "{\"type\":\"slice\",\"plane\":\"axial\",\"id\":1}",
               "no_volume", "no volume");
+    one_error(c, "probe before a volume", "{\"type\":\"probe\",\"point\":[0,0,0]}",
+              "no_volume", "probe: no volume is open");
 
     /* a phantom has no orientation: voxel space */
     sv_send(c, "{\"type\":\"open\",\"name\":\"demo:shepp-logan:16\",\"id\":2}");
@@ -405,8 +490,16 @@ int main(void)
         check_slice(c, vol, SC_PLANE_AXIAL, -2.5, 0, 0, id++);   /* the edge */
         check_slice(c, vol, SC_PLANE_CORONAL, 1.25, 0, 0, id++);
         check_slice(c, vol, SC_PLANE_SAGITTAL, -2.9, 0, 1, id++);
+        check_label_slice(c, vol);
     }
     sc_volume_destroy(&vol);
+    {
+        /* past the voxels' edges (x runs from -3 to 3 mm): nothing there */
+        const double out[3] = {3.01, 0, 0}, edge[3] = {2.99, 3.49, -2.49};
+        TU_CHECK(probe_is(c, out, 0, 0, 0, 0, 0), "a probe at x = 3.01 mm is outside");
+        TU_CHECK(probe_is(c, edge, 1, 0, 0, 0, voxel(0, 0, 0)), "a probe at (2.99, 3.49, "
+                 "-2.49) mm is voxel (0, 0, 0)");
+    }
     check_slice_errors(c);
 
     /* the window by default: the data range, said in the header */
