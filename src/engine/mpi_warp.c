@@ -167,6 +167,11 @@ int sc_mpi_warp_run(sc_context *ctx, const sc_mpi_warp *w, sc_frame_stats *stats
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for the distributed warp's plan");
     for (int q = 0; !rc && q < size; q++)
         area += rect_area(w->own[q]);
+    /* rank 0 owning it all (direct-send, one rank): no halo, no gather,
+     * and every rank knows it */
+    int solo = 1;
+    for (int q = 1; q < size; q++)
+        solo = solo && rect_empty(w->own[q]);
     if (!rc && area != (int64_t)W * H)
         rc = sc_error(ctx, SC_EINTERNAL, "the ranks' parts cover %lld of the %dx%d "
                       "intermediate image's pixels (a bug)", (long long)area, W, H);
@@ -227,7 +232,8 @@ int sc_mpi_warp_run(sc_context *ctx, const sc_mpi_warp *w, sc_frame_stats *stats
             sc_mpi_rect s = rect_meet(window_of(w->own[q], W, H), mine);
             copy_rect(s, img, ww, win.x0, win.y0, sbuf + sdisp[q], s.x1 - s.x0, s.x0, s.y0);
         }
-    sc_mpi_runtime()->alltoallv(sbuf, scount, sdisp, rbuf, rcount, rdisp, sizeof(float));
+    if (!solo)
+        sc_mpi_runtime()->alltoallv(sbuf, scount, sdisp, rbuf, rcount, rdisp, sizeof(float));
     for (int q = 0; q < size; q++)
         if (rcount[q]) {
             sc_mpi_rect r = rect_meet(win, w->own[q]);
@@ -275,6 +281,8 @@ int sc_mpi_warp_run(sc_context *ctx, const sc_mpi_warp *w, sc_frame_stats *stats
         memcpy(msg + n + 3, p + 3 * (size_t)a, sizeof(float) * 3 * (size_t)(b - a));
         n += 3 + 3 * (b - a);
     }
+    if (solo)
+        goto done;
     sc_mpi_gather(&n, sizeof n, rank == 0 ? gcount : NULL, 0);
     for (int q = 1; rank == 0 && q < size; q++) {
         gdisp[q] = (int)gather;
