@@ -1,17 +1,20 @@
 /* shearcast render: one volume, one view, one PNG or JPEG — with the contract's
  * options, handler selection, --set for any handler parameter, and
  * per-handler timings (the paper's table 2). */
+#include <errno.h>
 #include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <shearcast/mpi.h>
 #include "cli.h"
 
 static const char render_head[] =
     "usage: shearcast render IN -o OUT.png|OUT.jpg [options]\n"
+    "       shearcast render --state FILE [IN] -o OUT.png|OUT.jpg [options]\n"
     "\n"
     "IN is a volume file (.nii .nii.gz .nrrd .nhdr .den, or raw with --raw),\n"
     "a DICOM series (its folder or any of its files)\n"
@@ -25,6 +28,9 @@ typedef struct render_args {
     const char *out;
     sc_write_options wopt;     /* --bit-depth, --quality (0: not given) */
     const char *preset;        /* --preset NAME, or NULL */
+    const char *state;         /* --state FILE, or NULL */
+    const char *save_state;    /* --save-state FILE, or NULL */
+    sc_state *st;              /* --state's document, read once */
     int repeat;
     int timings;               /* -1: none, else an index of timing_formats */
 } render_args;
@@ -50,6 +56,15 @@ static const sc_option render_preset[] = {
       "so --mode, --tf, --window, --set ... given anywhere\n"
       "change it", SC_PARAM_STRING, R(preset)}, .metavar = "NAME"},
     {{NULL}}};
+static const sc_option render_state[] = {
+    {{"state", "a saved session (docs/sessions.md): volume, camera,\n"
+      "image, engine, handlers and every parameter; applied\n"
+      "first, so IN and the options given change it", SC_PARAM_STRING, R(state)},
+     .metavar = "FILE"},
+    {{"save-state", "also write this image's session to FILE (JSON,\n"
+      "written atomically; --state FILE renders it again)", SC_PARAM_STRING,
+      R(save_state)}, .metavar = "FILE"},
+    {{NULL}}};
 static const sc_option render_run[] = {
     {{"repeat", "render the frame N times (for timing)", SC_PARAM_INT, R(repeat),
       {.i = 1}, 1, 100000}, .metavar = "N"},
@@ -67,13 +82,93 @@ static void print_tail(void)
     cli_print_engines();
 }
 
+/* --state FILE: the document's values take the place of the tables'
+ * defaults, and the command line is walked again over them (without the
+ * defaults), so that every option given, wherever it stands, wins; IN
+ * too.  CLI_GO or the exit status. */
+static int state_options(int argc, char **argv, const sc_option_group *groups,
+                         render_args *a)
+{
+    sc_context ctx = {0};
+    sc_state *s;
+    struct stat sb;
+    int rc;
+    if (sc_state_read(&ctx, a->state, &a->st))
+        return cli_report(&ctx);
+    s = a->st;
+    a->f.ro.engine = s->engine;
+    a->f.ro.zoom = s->zoom;
+    a->f.ro.view = s->view;
+    a->f.ro.space = s->space;
+    a->f.ro.threads = s->threads;
+    a->f.ro.ray_step = s->ray_step;
+    a->f.ro.generic = s->generic;
+    a->f.size[0] = s->width;
+    a->f.size[1] = s->height;
+    a->lopt.raw = s->raw;
+    a->lopt.raw_offset = s->raw_offset;
+    a->lopt.volume_index = s->volume_index;
+    a->lopt.series = s->series;
+    a->wopt.bit_depth = s->bit_depth;
+    a->wopt.quality = s->quality;
+    /* the lists start again: the second walk appends what was given */
+    sc_option_list_free(&a->f.views);
+    sc_option_list_free(&a->f.sets);
+    sc_option_list_free(&a->f.clips);
+    a->in.value = NULL;
+    if ((rc = cli_options_given("render", argc, argv, groups, cli_one_operand, &a->in,
+                                render_head, print_tail)) != CLI_GO)
+        return rc;
+    if (!a->in.value) {
+        a->in.value = s->volume;
+        if (strcmp(s->volume, "demo") && strncmp(s->volume, "demo:", 5) &&
+            stat(s->volume, &sb) != 0)
+            return cli_usage_error("%s: volume.path: '%s': %s (give IN to use another "
+                                   "volume)", a->state, s->volume, strerror(errno));
+    }
+    return CLI_GO;
+}
+
+/* --save-state FILE: the session of the image just written. */
+static int save_state(sc_context *ctx, const render_args *a, const sc_render_options *ro,
+                      sc_pipeline *p)
+{
+    sc_state *s = NULL;
+    int rc;
+    if ((rc = sc_state_create(ctx, &s)) ||
+        (rc = sc_state_set_string(ctx, &s->volume, a->in.value)) ||
+        (rc = sc_state_set_string(ctx, &s->raw, a->lopt.raw)) ||
+        (rc = sc_state_set_string(ctx, &s->series, a->lopt.series)))
+        goto out;
+    s->raw_offset = a->lopt.raw_offset;
+    s->volume_index = a->lopt.volume_index;
+    s->space = ro->space;
+    s->view = ro->view;
+    s->zoom = ro->zoom;
+    s->width = ro->width;
+    s->height = ro->height;
+    s->bit_depth = a->wopt.bit_depth;
+    s->quality = a->wopt.quality;
+    s->engine = ro->engine;
+    s->threads = ro->threads;
+    s->ray_step = ro->ray_step;
+    s->generic = ro->generic;
+    if (!(rc = sc_state_capture(ctx, s, p)))
+        rc = sc_state_write(ctx, a->save_state, s);
+    if (rc)
+        sc_error_prefix(ctx, "--save-state");
+out:
+    sc_state_destroy(&s);
+    return rc;
+}
+
 /* The options into a, the render options into a->f.ro: CLI_GO or the exit
  * status. */
 static int render_parse(int argc, char **argv, render_args *a)
 {
     sc_context ctx = {0};
     const sc_option_group groups[] = {
-        {NULL, render_output, a}, {NULL, render_preset, a},
+        {NULL, render_output, a}, {NULL, render_preset, a}, {NULL, render_state, a},
         {NULL, cli_frame_options, &a->f},
         {NULL, cli_engine_options(), &a->f}, {NULL, cli_composite_options, &a->f},
         {NULL, render_run, a},
@@ -81,6 +176,8 @@ static int render_parse(int argc, char **argv, render_args *a)
     int st = cli_options("render", argc, argv, groups, cli_one_operand, &a->in,
                          render_head, print_tail);
     if (st != CLI_GO)
+        return st;
+    if (a->state && (st = state_options(argc, argv, groups, a)) != CLI_GO)
         return st;
     if (!a->in.value)
         return cli_usage_error("render: no input volume (see shearcast render --help)");
@@ -123,12 +220,15 @@ static int render_parse(int argc, char **argv, render_args *a)
     return CLI_GO;
 }
 
-/* The pipeline of the options: the preset first (its window from vol's
- * data where it takes one: NULL, auto), then the shorthands and every
- * --set (cli_frame_pipeline), so explicit options win; committed. */
+/* The pipeline of the options: --state's handlers and parameters first,
+ * then the preset (its window from vol's data where it takes one: NULL,
+ * auto), then the shorthands and every --set (cli_frame_pipeline), so
+ * explicit options win; committed. */
 static int render_pipeline(sc_context *ctx, sc_pipeline *p, const render_args *a,
                            const sc_volume *vol)
 {
+    if (a->st && sc_state_apply(ctx, a->st, p, a->state))
+        return ctx->code;
     if (a->preset && sc_pipeline_apply_preset(ctx, p, a->preset, vol))
         return sc_error_prefix(ctx, "--preset");
     if (cli_frame_pipeline(ctx, p, &a->f))
@@ -282,6 +382,8 @@ int cli_render(int argc, char **argv)
     a.out = NULL;
     a.wopt = (sc_write_options){0};
     a.preset = NULL;
+    a.state = a.save_state = NULL;
+    a.st = NULL;
     if ((status = render_parse(argc, argv, &a)) != CLI_GO)
         goto out;
     sc_render_options ro = a.f.ro;
@@ -335,6 +437,8 @@ int cli_render(int argc, char **argv)
     }
     if (sc_mpi_rank() == 0 && sc_image_write(&ctx, a.out, img, &a.wopt))
         goto report;
+    if (sc_mpi_rank() == 0 && a.save_state && save_state(&ctx, &a, &ro, p))
+        goto report;
     if (timings)
         print_timings(&a, &ro, p, &m);
     status = CLI_OK;
@@ -343,6 +447,7 @@ report:
     status = cli_report(&ctx);
 out:
     cli_frame_free(&a.f);
+    sc_state_destroy(&a.st);
     samples_free(&m);
     sc_image_destroy(&img);
     sc_volume_destroy(&vol);

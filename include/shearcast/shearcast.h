@@ -18,5 +18,6 @@
 #include "io.h"
 #include "slice.h"
 #include "labels.h"
+#include "state.h"
 
 #endif
