@@ -35,7 +35,8 @@ typedef struct sc_msg {
 } sc_msg;
 
 typedef enum job_kind {
-    JOB_SET, JOB_OPEN, JOB_UPLOADED, JOB_RENDER, JOB_HISTOGRAM, JOB_GET, JOB_SLICE
+    JOB_SET, JOB_OPEN, JOB_UPLOADED, JOB_RENDER, JOB_HISTOGRAM, JOB_GET, JOB_SLICE,
+    JOB_SAVE, JOB_LOAD
 } job_kind;
 
 /* Work for a session's render worker, in arrival order. */
@@ -43,7 +44,8 @@ typedef struct job {
     struct job *next;
     job_kind kind;
     json_t *msg;           /* the client's message (a reference) */
-    char *path;            /* OPEN/UPLOADED: file to read (or demo:...) */
+    char *path;            /* OPEN/UPLOADED: file to read (or demo:...);
+                              SAVE/LOAD: the session file */
     char *name;            /* the name the client knows it by */
     char *raw;             /* raw spec or NULL */
     int quality;           /* RENDER: FRAME_INTERACTIVE or FRAME_STILL */
@@ -387,6 +389,26 @@ void sc_srv_offline_close(session *s);             /* the connection's end */
 int sc_jail_resolve(sc_context *ctx, const char *root, const char *name,
                     char *out, size_t size);
 json_t *sc_jail_list(const char *root);
+
+/* session.c, for saved.c: the state message of a session (its "type"
+ * "state"), and opening the volume of a job (OPEN, UPLOADED, LOAD: path,
+ * name, raw and msg's preset), the volume message sent; 1 done, 0 after
+ * the error went out. */
+json_t *sc_srv_state_json(session *s);
+int sc_srv_open_volume(session *s, job *j);
+
+/* saved.c: saved sessions in the data folder (docs/protocol.md, "Saved
+ * sessions"): NAME.scs.json at its top level.  The service thread checks
+ * save and load (0 queued, -1 after the error went out); the worker
+ * carries them out (load: 1 when the state was applied, a frame due). */
+#define SC_SESSION_EXT ".scs.json"
+#define SC_SESSION_NAME_MAX 64
+int sc_srv_on_save(session *s, json_t *msg, json_t *id);
+int sc_srv_on_load(session *s, json_t *msg, json_t *id);
+void sc_srv_save(session *s, job *j);
+int sc_srv_load(session *s, job *j);
+/* [{"name", "bytes"}] of the sessions saved in root, by name. */
+json_t *sc_srv_sessions_list(const char *root);
 
 /* The label table beside the data-directory volume at path (labels.h's
  * sc_labels_beside, its real path in the volume's own folder): set on

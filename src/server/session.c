@@ -140,7 +140,7 @@ json_t *sc_srv_params_json(sc_pipeline *pipe, int stage_keys)
     return o;
 }
 
-static json_t *state_json(session *s)
+json_t *sc_srv_state_json(session *s)
 {
     json_t *handlers = sc_srv_handlers_json(s->pipe);
     json_t *params = sc_srv_params_json(s->pipe, 0);
@@ -235,14 +235,15 @@ json_t *sc_srv_hello_fixed(sc_context *ctx, sc_server *srv)
 json_t *sc_session_hello(session *s)
 {
     sc_server *srv = s->srv;
-    json_t *state = state_json(s), *o;
+    json_t *state = sc_srv_state_json(s), *o;
     json_object_del(state, "type");
-    o = json_pack("{s:s, s:i, s:s, s:i, s:s, s:o, "
+    o = json_pack("{s:s, s:i, s:s, s:i, s:s, s:o, s:o, "
                   "s:{s:I, s:I, s:I, s:I, s:i, s:i}, s:o, s:o}",
                   "type", "hello", "protocol", SC_PROTOCOL_VERSION,
                   "server", "shearcast " SC_VERSION, "session", s->id,
                   "engine", sc_engine_name(s->ro.engine),
                   "volumes", sc_jail_list(srv->data_real),
+                  "sessions", sc_srv_sessions_list(srv->data_real),
                   "limits", "max_message", (json_int_t)srv->opt.max_message,
                   "chunk", (json_int_t)SC_UPLOAD_CHUNK,
                   "max_upload", (json_int_t)srv->opt.max_upload,
@@ -529,9 +530,14 @@ void sc_session_text(session *s, const char *text, size_t len)
     if (!strcmp(type, "ping")) {
         sc_srv_send_json(s, json_pack("{s:s, s:O?}", "type", "pong", "id", id));
     } else if (!strcmp(type, "list")) {
-        sc_srv_send_json(s, json_pack("{s:s, s:o, s:O?}", "type", "volumes",
+        sc_srv_send_json(s, json_pack("{s:s, s:o, s:o, s:O?}", "type", "volumes",
                                       "volumes", sc_jail_list(s->srv->data_real),
+                                      "sessions", sc_srv_sessions_list(s->srv->data_real),
                                       "id", id));
+    } else if (!strcmp(type, "save")) {
+        sc_srv_on_save(s, msg, id);
+    } else if (!strcmp(type, "load")) {
+        sc_srv_on_load(s, msg, id);
     } else if (!strcmp(type, "open")) {
         on_open(s, msg, id);
     } else if (!strcmp(type, "upload")) {
@@ -579,7 +585,7 @@ void sc_session_text(session *s, const char *text, size_t len)
     } else {
         sc_srv_send_error(s, "unknown_type", id, "unknown message type '%.64s' "
                           "(valid: open, upload, cancel, set, render, "
-                          "histogram, slice, list, get, ping, ack)", type);
+                          "histogram, slice, list, get, save, load, ping, ack)", type);
     }
 out:
     json_decref(msg);
@@ -687,7 +693,7 @@ static void open_preset(session *s, job *j, json_t *id)
 }
 
 /* Opens (or shares) the volume of an OPEN or UPLOADED job. */
-static int open_volume(session *s, job *j)
+int sc_srv_open_volume(session *s, job *j)
 {
     sc_server *srv = s->srv;
     sc_context ctx = {0};
@@ -696,7 +702,7 @@ static int open_volume(session *s, job *j)
     char key[4400], *text;
     vol_ref *v = NULL;
     struct stat st;
-    int shared = j->kind == JOB_OPEN;
+    int shared = j->kind != JOB_UPLOADED;
 
     key[0] = '\0';
     if (shared) {
@@ -783,7 +789,7 @@ static int open_volume(session *s, job *j)
         free(text);
     }
     {
-        json_t *state = state_json(s);
+        json_t *state = sc_srv_state_json(s);
         json_object_del(state, "type");
         /* space: what the frames' object space and the slices are in */
         sc_srv_send_json(s, json_pack("{s:s, s:s, s:o, s:s, s:o?, s:o, s:O?}", "type",
@@ -1041,7 +1047,7 @@ void sc_session_process(session *s)
                 s->last_id = json_incref(id);
                 if (json_object_get(j->msg, "preset")) {
                     /* a preset changes much at once: tell the client what */
-                    json_t *o = state_json(s);
+                    json_t *o = sc_srv_state_json(s);
                     if (o && id)
                         json_object_set(o, "id", id);
                     sc_srv_send_json(s, o);
@@ -1050,7 +1056,7 @@ void sc_session_process(session *s)
             break;
         case JOB_OPEN:
         case JOB_UPLOADED:
-            if (open_volume(s, j)) {
+            if (sc_srv_open_volume(s, j)) {
                 need = FRAME_STILL;
                 json_decref(s->last_id);
                 s->last_id = json_incref(id);
@@ -1068,8 +1074,18 @@ void sc_session_process(session *s)
         case JOB_SLICE:
             sc_srv_send_slice(s, j->msg, id);
             break;
+        case JOB_SAVE:
+            sc_srv_save(s, j);
+            break;
+        case JOB_LOAD:
+            if (sc_srv_load(s, j)) {
+                need = FRAME_STILL;
+                json_decref(s->last_id);
+                s->last_id = json_incref(id);
+            }
+            break;
         case JOB_GET: {
-            json_t *o = state_json(s);
+            json_t *o = sc_srv_state_json(s);
             if (o && id)
                 json_object_set(o, "id", id);
             sc_srv_send_json(s, o);
