@@ -57,6 +57,14 @@ add_test(NAME browser_anatomy COMMAND sh -c
   ${CMAKE_CURRENT_SOURCE_DIR}/browser/anatomy.test.mjs $<TARGET_FILE:shearcast-cli>)
 set_tests_properties(browser_anatomy PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
+# Saved sessions in the page (issue 14): Save session, another view, Open
+# session gives the saved state and still frame byte for byte, and
+# `shearcast render --state` of the file the page's pixels.  About 30 s.
+add_test(NAME browser_sessions COMMAND sh -c
+  "command -v node >/dev/null || { echo 'node missing'; [ -n \"$CI\" ] && exit 1; exit 77; }; exec node \"$0\" \"$1\""
+  ${CMAKE_CURRENT_SOURCE_DIR}/browser/sessions.test.mjs $<TARGET_FILE:shearcast-cli>)
+set_tests_properties(browser_sessions PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
 # Dragging in the page through a slow link (tests/support/slowlink.py: 180
 # kB/s, 280 ms, small buffers; issue 15): the still within 4 s of the last
 # change, at most 3 stale frames after it, 3 frames a second while dragging.

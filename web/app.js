@@ -12,6 +12,7 @@ import { fromPreset, fromParaView } from './js/colormaps.js';
 import { OptionsPanel } from './js/options.js';
 import { TimingsPanel } from './js/timings.js';
 import { ReaderPanel } from './js/reader.js';
+import { SessionsPanel } from './js/sessions.js';
 import { viewEdges, showEdges } from './js/anatomy.js';
 import { SliceViews } from './js/slices.js';
 import { $, el, fmt, toast, banner, initTheme, isTextField, download } from './js/ui.js';
@@ -388,6 +389,8 @@ const timings = new TimingsPanel($('#timings-chart'), $('#timings-table tbody'))
 const reader = new ReaderPanel(conn, {
   onOpen(name, raw) { openVolume(name, raw); },
 });
+// A saved session names a volume of the data folder: not an upload.
+const sessions = new SessionsPanel(conn, { canSave: () => volumeOpen && !!model.volume && !uploadName });
 
 // Shows the active classifier's window and colour map in the editor.
 function syncTFFromModel() {
@@ -461,8 +464,12 @@ conn.on('message', (msg) => {
     case 'hello': onHello(msg); break;
     case 'volume': onVolume(msg); break;
     case 'histogram': tf.setHistogram(msg); break;
-    case 'state': onState(msg); break;
-    case 'volumes': reader.setVolumes(msg.volumes, hello?.demos || [], model.volume?.name); break;
+    case 'state': onState(msg); sessions.onLoaded(msg); break;
+    case 'volumes':
+      reader.setVolumes(msg.volumes, hello?.demos || [], model.volume?.name);
+      if (msg.sessions) sessions.setList(msg.sessions);
+      break;
+    case 'saved': sessions.onSaved(msg); break;
     case 'upload_ready': reader.ready(msg); break;
     case 'progress': reader.onProgress(msg); break;
     case 'error': onError(msg); break;
@@ -487,6 +494,7 @@ function onHello(msg) {
   reader.clearOpen(); // a new session: nothing open until its `volume`
   slices.build(msg.planes || []);
   reader.setVolumes(msg.volumes || [], msg.demos || [], model.volume?.name);
+  sessions.setList(msg.sessions || []);
 
   // Rendering presets (hello.render_presets): the menu at the top of the viewer.
   const looks = msg.render_presets || [];
