@@ -839,6 +839,42 @@ static char *bin(const void *data, size_t n)
     return b;
 }
 
+/* Session documents (fuzz_state.c): one of every member, a minimal one,
+ * one with every parameter of the default pipeline, and broken ones. */
+static void state_seeds(void)
+{
+    sc_context ctx = {0};
+    sc_state *st = NULL;
+    sc_pipeline *p = NULL;
+    char *text = NULL;
+    if (sc_state_create(&ctx, &st) || sc_pipeline_create(&ctx, &p) ||
+        sc_pipeline_select(&ctx, p, SC_SHADE, "phong") ||
+        sc_pipeline_set(&ctx, p, "region.clip", "0,0,1,3") || sc_pipeline_commit(&ctx, p) ||
+        sc_state_set_string(&ctx, &st->volume, "demo:shepp-logan:16") ||
+        sc_state_capture(&ctx, st, p) || sc_state_format(&ctx, st, NULL, &text))
+        die("state seeds: %s", ctx.msg);
+    seed_text("state", "captured.json", text);
+    free(text);
+    sc_state_destroy(&st);
+    sc_pipeline_destroy(&p);
+    seed_text("state", "minimal.json",
+              "{\"format\": \"shearcast-session\", \"version\": 1, \"volume\": {\"path\": \"demo\"}}");
+    seed_text("state", "members.json",
+              "{\"format\": \"shearcast-session\", \"version\": 1,\n"
+              " \"volume\": {\"path\": \"v.raw\", \"raw\": \"8x8x8:uint8\", \"raw_offset\": 4,"
+              " \"index\": 0, \"series\": null, \"space\": \"voxel\"},\n"
+              " \"camera\": {\"view\": [10, 20.5, -3], \"pan\": [0.25, -1], \"zoom\": 2.5},\n"
+              " \"image\": {\"size\": [32, 24], \"bit_depth\": 16, \"quality\": null},\n"
+              " \"engine\": {\"name\": \"raycast\", \"threads\": 2, \"ray_step\": 0.5,"
+              " \"generic\": true},\n"
+              " \"handlers\": {\"integrate\": \"ea\", \"classify\": \"lut\"},\n"
+              " \"params\": {\"classify.lut.colormap\": \"[{\\\"RGBPoints\\\": [0,0,0,0,1,1,1,1]}]\","
+              " \"integrate.ea.termination\": 1, \"classify.lut.lo\": null,"
+              " \"shade.phong.two_sided\": false, \"region.crop\": \"0,3,0,3,0,3\"}}");
+    seed_text("state", "future.json", "{\"format\": \"shearcast-session\", \"version\": 7}");
+    seed_text("state", "truncated.json", "{\"format\": \"shearcast-session\", \"version\": 1, \"vo");
+}
+
 static void server_seeds(void)
 {
     unsigned char vox[512];
@@ -860,6 +896,12 @@ static void server_seeds(void)
          "\"jpeg_quality\":50,\"mode\":\"ea\",\"tf\":\"ramp:0.2,0.8,0.6\",\"window\":[0,200],"
          "\"gain\":1.5,\"handlers\":{\"shade\":\"phong\",\"warp\":\"bilinear\"},"
          "\"params\":{\"ea.termination\":0.99}}", NULL);
+    msgs("save-load", "{\"type\":\"open\",\"name\":\"v.raw\",\"raw\":\"8x8x8:uint8\"}", "W",
+         "{\"type\":\"set\",\"view\":[30,20,5],\"size\":[16,16],\"mode\":\"ea\"}", "W",
+         "{\"type\":\"save\",\"name\":\"s1\",\"id\":1}", "W",
+         "{\"type\":\"set\",\"view\":[100,0,0]}", "W", "{\"type\":\"list\"}",
+         "{\"type\":\"load\",\"name\":\"s1\",\"id\":2}", "W",
+         "{\"type\":\"load\",\"name\":\"../s1\"}", "{\"type\":\"save\",\"name\":7}", NULL);
     msgs("engines", "{\"type\":\"open\",\"name\":\"demo:shepp-logan:10\"}",
          "{\"type\":\"set\",\"engine\":\"grid\",\"size\":[24,24]}", "W",
          "{\"type\":\"set\",\"engine\":\"raycast\",\"mode\":\"mip\"}", "W",
@@ -1019,6 +1061,7 @@ int main(int argc, char **argv)
     raw_seeds();
     colormap_seeds(argc > 2 ? argv[2] : NULL);
     options_seeds();
+    state_seeds();
     server_seeds();
     printf("make_corpus: %d seed files in %s\n", nfiles, outdir);
     return 0;

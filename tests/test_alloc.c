@@ -183,6 +183,70 @@ static void walk_pipeline(void)
     printf("  pipeline edits   %4ld allocations\n", n - 1);
 }
 
+/* Walks N over a saved session (include/shearcast/state.h): capturing a
+ * pipeline, the document, parsing it back and staging it on a pipeline;
+ * the document of the walk's end is the one a never failing walk makes. */
+static void walk_state(void)
+{
+    sc_context ctx = {0};
+    sc_pipeline *src = NULL;
+    char *want = NULL;
+    long n;
+    TU_OK(&ctx, sc_pipeline_create(&ctx, &src));
+    TU_OK(&ctx, sc_pipeline_select(&ctx, src, SC_SHADE, "phong"));
+    TU_OK(&ctx, sc_pipeline_set_arg(&ctx, src, "region.crop=1,10,0,9,2,8"));
+    TU_OK(&ctx, sc_pipeline_commit(&ctx, src));
+    for (n = 1; n < N_MAX; n++) {
+        sc_state *st = NULL, *back = NULL;
+        sc_pipeline *dst = NULL;
+        char *text = NULL, *again = NULL;
+        long made;
+        int rc;
+        sc_error_clear(&ctx);
+        sc_alloc_fail_at(n);
+        rc = sc_state_create(&ctx, &st);
+        if (rc == SC_OK)
+            rc = sc_state_set_string(&ctx, &st->volume, "demo:shepp-logan:24");
+        if (rc == SC_OK)
+            rc = sc_state_capture(&ctx, st, src);
+        if (rc == SC_OK)
+            rc = sc_state_format(&ctx, st, NULL, &text);
+        if (rc == SC_OK)
+            rc = sc_state_parse(&ctx, "s.json", text, strlen(text), NULL, &back);
+        if (rc == SC_OK)
+            rc = sc_pipeline_create(&ctx, &dst);
+        if (rc == SC_OK)
+            rc = sc_state_apply(&ctx, back, dst, "s.json");
+        if (rc == SC_OK)
+            rc = sc_pipeline_commit(&ctx, dst);
+        if (rc == SC_OK)
+            rc = sc_state_capture(&ctx, back, dst);
+        if (rc == SC_OK)
+            rc = sc_state_format(&ctx, back, NULL, &again);
+        made = sc_alloc_fail_at(0);
+        if (rc != SC_OK)
+            TU_CHECK(ctx.msg[0], "state N=%ld: failure %d without a message", n, rc);
+        else
+            TU_CHECK(!strcmp(text, again), "state: the document read back and saved "
+                     "again differs");
+        if (!want && rc == SC_OK && made < n)
+            want = again, again = NULL;
+        free(text);
+        free(again);
+        sc_state_destroy(&st);
+        sc_state_destroy(&back);
+        sc_pipeline_destroy(&dst);
+        if (rc == SC_OK && made < n)
+            break;
+    }
+    TU_CHECK(n < N_MAX, "state: the walk did not end");
+    TU_CHECK(want && strstr(want, "\"region.crop\": \"1,10,0,9,2,8\""),
+             "state: the document lacks the crop");
+    free(want);
+    sc_pipeline_destroy(&src);
+    printf("  saved session    %4ld allocations\n", n - 1);
+}
+
 /* Walks N over the level of detail: sc_volume_downsample, a pipeline for
  * the copy and sc_render_coarse (which copies p into it); the reference is
  * the same never failing. */
@@ -439,6 +503,7 @@ int main(void)
     }
 
     walk_pipeline();
+    walk_state();
     {
         static const sc_engine engines[] = {SC_ENGINE_SERIAL, SC_ENGINE_THREADS,
                                             SC_ENGINE_GRID, SC_ENGINE_RAYCAST};
