@@ -78,7 +78,19 @@ else
   echo "skip: $tpl/ch2.nii.gz missing (apt-get install mricron-data)"
 fi
 if [ -r "$tpl/aal.nii.gz" ] && [ -r "$tpl/aal.nii.txt" ]; then
-  cp "$tpl/aal.nii.gz" "$tpl/aal.nii.txt" "$tmp/"
+  if [ -r "$tpl/aal.nii.lut" ]; then
+    # the binary .lut beside it (colours; names from the .txt): inline as text too
+    cp "$tpl/aal.nii.gz" "$tpl/aal.nii.txt" "$tpl/aal.nii.lut" "$tmp/"
+    roundtrip labels_lut "$tmp/aal.nii.gz" "${small[@]}" --mode ea --tf labels --view 200,20,0
+    mkdir -p "$tmp/lut"
+    mv "$tmp/aal.nii.lut" "$tmp/aal.nii.txt" "$tmp/lut/"
+    "$bin" render --state "$tmp/labels_lut.json" -o "$tmp/labels_lut.c.png" &&
+      same "labels_lut: the table files gone, the document renders the same" \
+        "$tmp/labels_lut.a.png" "$tmp/labels_lut.c.png"
+    mv "$tmp/lut/aal.nii.txt" "$tmp/"
+  else
+    cp "$tpl/aal.nii.gz" "$tpl/aal.nii.txt" "$tmp/"
+  fi
   roundtrip labels "$tmp/aal.nii.gz" "${small[@]}" --mode ea --tf labels --view 200,20,0 \
     --set labels.hide=0,2001-2002
   grep -q '"path": "aal.nii.gz"' "$tmp/labels.json" &&

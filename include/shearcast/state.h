@@ -79,7 +79,8 @@ int sc_state_set_string(sc_context *ctx, char **field, const char *value);
  * every parameter of every handler and of the region, so the document
  * stands alone.  A parameter that names a file the handler reads
  * (SC_PARAM_FILE, SC_PARAM_PATH: a colour-map preset, a label table) is
- * replaced by the file's text, which the handler reads the same way; a
+ * replaced by the file's text, which the handler reads the same way (a
+ * binary label table: the text sc_labels_format makes of it); another
  * binary file stays a path, made absolute. */
 int sc_state_capture(sc_context *ctx, sc_state *st, sc_pipeline *p);
 

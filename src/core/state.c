@@ -10,6 +10,7 @@
 #include <string.h>
 #include <unistd.h>
 #include <jansson.h>
+#include <shearcast/labels.h>
 #include <shearcast/state.h>
 #include "core/alloc.h"
 #include "io/io_internal.h"
@@ -138,7 +139,24 @@ static int inline_file(sc_context *ctx, const char *key, const sc_param *q,
         return SC_OK;
     if ((rc = read_param_file(ctx, key, text, &data, &binary)))
         return rc;
-    if (binary) {
+    if (binary && (q->flags & SC_PARAM_PATH)) {
+        /* a PATH parameter is a label table (labels.table): a binary one
+         * (ImageJ's .lut, with names from the .txt beside it) as the text
+         * sc_labels_parse reads back the same, as the server hands it on */
+        sc_labels *t = NULL;
+        free(data);
+        data = NULL;
+        if (!sc_labels_load(NULL, text, &t) && !sc_labels_format(ctx, t, &data) &&
+            strchr(data, '\n')) {
+            sc_labels_destroy(&t);
+            *out = data;
+            return SC_OK;
+        }
+        sc_labels_destroy(&t);
+        free(data);
+        data = NULL;
+    }
+    if (binary) {   /* nothing the handler reads as text: the file, by its full path */
         free(data);
         if (!realpath(text, real))
             return sc_error(ctx, SC_EIO, "%s: '%s': %s", key, text, strerror(errno));
