@@ -104,6 +104,9 @@ after(async () => {
 });
 
 test('Save session, change the view, Open session: the state and the image come back', async () => {
+  // the Sessions part of the Reader panel is folded until opened
+  assert.equal(await page.locator('#session-save').isVisible(), false, 'folded at first');
+  await page.click('#sessions summary');
   assert.equal(await page.locator('#session-open').isDisabled(), true, 'nothing to open yet');
   // a view and a look of this client's own
   let since = await frames(page);

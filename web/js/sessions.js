@@ -46,6 +46,7 @@ export class SessionsPanel {
 
   save() {
     const name = this.name.value.trim();
+    $('#sessions').open = true;
     if (!this.check()) {
       if (!name) toast('type a name for the session first');
       this.name.focus();
