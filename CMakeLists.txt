@@ -58,6 +58,9 @@ set(Teem_INCLUDE_DIRS ${TEEM_INCLUDE_DIR})
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 pkg_check_modules(LWS REQUIRED IMPORTED_TARGET libwebsockets)
+# WebP stills and animations (turntables): libwebp's encoder and
+# libwebpmux's WebPAnimEncoder (src/io/webp.c).
+pkg_check_modules(WEBP REQUIRED IMPORTED_TARGET libwebpmux libwebp)
 # DICOM through GDCM (libgdcm-dev), a C++ library: src/io/dicom.cpp is the
 # one C++ source, behind a C API; CXX is enabled for it alone.
 enable_language(CXX)
@@ -100,7 +103,7 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
 endif()
 target_link_libraries(shearcast
   PUBLIC PNG::PNG ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY} ZLIB::ZLIB BZip2::BZip2 PkgConfig::JANSSON
-         ${TEEM_LIBRARY} PkgConfig::TURBOJPEG ${GDCM_LIBRARIES} Threads::Threads m)
+         ${TEEM_LIBRARY} PkgConfig::TURBOJPEG PkgConfig::WEBP ${GDCM_LIBRARIES} Threads::Threads m)
 
 # MPI (optional): the MPI engines.  The runtime on MPI is
 # src/engine/mpi_world.c and the grid's Cartesian hand-over comm_mpi.c, the

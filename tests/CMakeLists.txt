@@ -3,6 +3,9 @@
 # Every tests/test_*.c is one executable and one CTest test; every
 # tests/cli_*.sh is a shell test run with the built shearcast binary.
 # Exit status 77 means "skipped" (a data package is missing outside CI).
+# libwebp's decoder, for the tests that read WebP files back (test_turntable,
+# webp_frames): the library itself only encodes.
+pkg_check_modules(WEBPDEMUX REQUIRED IMPORTED_TARGET libwebpdemux)
 file(GLOB SC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
 file(GLOB SC_TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.c)
 if(SC_TEST_SUPPORT)
@@ -25,6 +28,9 @@ foreach(src ${SC_TEST_SOURCES})
      OR name STREQUAL "test_slice")
     target_link_libraries(${name} PRIVATE shearcast_server shearcast_client)
   endif()
+  if(name STREQUAL "test_turntable")
+    target_link_libraries(${name} PRIVATE PkgConfig::WEBPDEMUX)
+  endif()
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77
     ENVIRONMENT "SC_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp;SC_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
@@ -35,7 +41,7 @@ foreach(script ${SC_CLI_TESTS})
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME ${name} COMMAND bash ${script} $<TARGET_FILE:shearcast-cli>)
   set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77
-    ENVIRONMENT "SC_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp/${name};SC_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    ENVIRONMENT "SC_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp/${name};SC_SOURCE_DIR=${PROJECT_SOURCE_DIR};SC_WEBP_FRAMES=$<TARGET_FILE:webp_frames>")
 endforeach()
 
 # The browser client's end-to-end tests (tests/browser): chromium against a
@@ -71,6 +77,12 @@ set_tests_properties(browser_slowlink PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180
 add_executable(mpi_views mpi_views.c)
 target_compile_options(mpi_views PRIVATE ${SC_WARNINGS})
 target_link_libraries(mpi_views PRIVATE shearcast)
+
+# tests/webp_frames.c: a WebP's frames as PNGs, through libwebp's own
+# decoder (libwebpdemux); cli_turntable.sh and cli_output.sh run it.
+add_executable(webp_frames webp_frames.c)
+target_compile_options(webp_frames PRIVATE ${SC_WARNINGS})
+target_link_libraries(webp_frames PRIVATE shearcast PkgConfig::WEBPDEMUX)
 
 # tests/soak/*.c: the soak driver soak_client (many clients, disconnects,
 # readers that never read, RSS and latency of the server); cli_soak.sh runs

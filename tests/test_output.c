@@ -181,13 +181,13 @@ static void test_errors(void)
     if (!img)
         return;
     expect_error(img, "x.tif", (sc_write_options){0},
-                 ": unknown image format '.tif' (supported: .png, .jpg, .jpeg)");
+                 ": unknown image format '.tif' (supported: .png, .jpg, .jpeg, .webp)");
     expect_error(img, "x.png.gz", (sc_write_options){0},
-                 ": unknown image format '.gz' (supported: .png, .jpg, .jpeg)");
+                 ": unknown image format '.gz' (supported: .png, .jpg, .jpeg, .webp)");
     expect_error(img, "noext", (sc_write_options){0},
-                 ": no extension to tell the image format (supported: .png, .jpg, .jpeg)");
+                 ": no extension to tell the image format (supported: .png, .jpg, .jpeg, .webp)");
     expect_error(img, ".png", (sc_write_options){0},
-                 ": no extension to tell the image format (supported: .png, .jpg, .jpeg)");
+                 ": no extension to tell the image format (supported: .png, .jpg, .jpeg, .webp)");
     expect_error(img, "x.jpg", (sc_write_options){.bit_depth = 16},
                  ": a JPEG is 8-bit; 16 bits are PNG only");
     expect_error(img, "x.png", (sc_write_options){.bit_depth = 12}, ": bit depth 12: 8 or 16");

@@ -96,24 +96,80 @@ int sc_jpeg_encode(sc_context *ctx, const sc_image *img, int quality,
  * round(65535*clamp(x,0,1)) with halves up. */
 int sc_png_write_grey16(sc_context *ctx, const char *path, const sc_image *img);
 
-/* Image files by extension (`shearcast render -o`). */
+/* A WebP (libwebp): lossless for quality 0 (the same 8-bit values as the
+ * PNG, exactly), else lossy (VP8) at quality 1..100; *out is malloc'ed. */
+int sc_webp_encode(sc_context *ctx, const sc_image *img, int quality,
+                   uint8_t **out, size_t *len);
+
+/* Image files by extension (`shearcast render -o`, `shearcast client -o`).
+ * The one table of extensions: every command that writes an image file
+ * decides its format here and writes it with sc_image_write. */
 typedef enum sc_image_format {
     SC_IMAGE_PNG,          /* .png */
-    SC_IMAGE_JPEG          /* .jpg .jpeg */
+    SC_IMAGE_JPEG,         /* .jpg .jpeg */
+    SC_IMAGE_WEBP          /* .webp: a still, or an animation (sc_anim) */
 } sc_image_format;
 /* The format path's extension names (case ignored); SC_EINVAL otherwise:
- * "x.tif: unknown image format '.tif' (supported: .png, .jpg, .jpeg)". */
+ * "x.tif: unknown image format '.tif' (supported: .png, .jpg, .jpeg,
+ * .webp)". */
 int sc_image_format_of(sc_context *ctx, const char *path, sc_image_format *out);
+/* Its name: "PNG", "JPEG", "WebP". */
+const char *sc_image_format_name(sc_image_format f);
 typedef struct sc_write_options {
     int bit_depth;         /* 8 (0 means 8) or 16 (PNG of a grey image only) */
-    int quality;           /* JPEG quality 1..100; 0: 90 */
+    int quality;           /* JPEG quality 1..100, 0: 90; WebP: 0 lossless
+                              (the default), 1..100 lossy */
 } sc_write_options;
+/* Checks opt against format f as sc_image_write will (16 bits only for
+ * PNG, a quality only for JPEG and WebP), so that a command can refuse
+ * before any work; the message names path. */
+int sc_write_options_check(sc_context *ctx, const char *path, sc_image_format f,
+                           const sc_write_options *opt);
 /* Writes img to path in the format of its extension (sc_image_format_of):
  * PNG as sc_png_write (8-bit) or sc_png_write_grey16, JPEG as
- * sc_jpeg_encode's bytes.  opt NULL: the defaults.  A file that could not
- * be written whole is removed. */
+ * sc_jpeg_encode's bytes, WebP as sc_webp_encode's.  opt NULL: the
+ * defaults.  A file that could not be written whole is removed. */
 int sc_image_write(sc_context *ctx, const char *path, const sc_image *img,
                    const sc_write_options *opt);
+/* Writes len encoded bytes (an image, an animation) to path; a file that
+ * could not be written whole is removed.  The message names path and
+ * what (e.g. "JPEG"). */
+int sc_image_write_bytes(sc_context *ctx, const char *path, const char *what,
+                         const uint8_t *data, size_t len);
+
+/* Numbered frames: a printf-style pattern with exactly one %d or %0Nd
+ * (N 1..9) and no other conversion ("%%" is a literal %), e.g.
+ * "frames/%03d.png".  *is_pattern is 1 when path is such a pattern, 0
+ * when it holds no '%' at all; anything else is SC_EINVAL with a message
+ * naming path ("frames/%s.png: a frame pattern takes one %d or %0Nd, not
+ * '%s'"). */
+int sc_frame_pattern(sc_context *ctx, const char *path, int *is_pattern);
+/* Frame k's file name of a pattern (sc_frame_pattern 1) into buf;
+ * SC_ELIMIT when it does not fit. */
+int sc_frame_path(sc_context *ctx, const char *pattern, int k, char *buf,
+                  size_t size);
+
+/* Animations (animated WebP through libwebpmux's WebPAnimEncoder): frames
+ * of one size added in order, frame k shown from round(1000·k/fps) ms,
+ * looping forever.  quality as sc_webp_encode (0: lossless, each frame
+ * exactly the 8-bit values of its PNG).  The encoded frames are held in
+ * memory until sc_anim_encode.  As libwebp's encoder does, a frame equal
+ * to the one before is stored once, lasting both, and a single frame
+ * makes a still WebP.  *out owned by the caller (sc_anim_destroy). */
+typedef struct sc_anim sc_anim;
+#define SC_ANIM_MAX_FRAMES 3600
+#define SC_ANIM_FPS_MIN 0.1
+#define SC_ANIM_FPS_MAX 100
+int sc_anim_create(sc_context *ctx, int width, int height, double fps,
+                   int quality, sc_anim **out);
+int sc_anim_add(sc_context *ctx, sc_anim *a, const sc_image *frame);
+/* The frames added so far. */
+int sc_anim_frames(const sc_anim *a);
+/* The whole file's bytes (*out malloc'ed); the animation takes no more
+ * frames after it. */
+int sc_anim_encode(sc_context *ctx, sc_anim *a, uint8_t **out, size_t *len);
+void sc_anim_destroy(sc_anim **a);
+
 /* Decodes a JPEG or PNG held in memory into an image (tests, the client);
  * *out owned by the caller. */
 int sc_image_decode(sc_context *ctx, const uint8_t *data, size_t len,

@@ -27,6 +27,18 @@ typedef struct sc_view {
 /* R = Rz(roll)·Rx(el)·Ry(az), row-major 3x3. */
 void sc_view_rotation(const sc_view *view, double R[9]);
 
+/* A turntable's view: start with the object first turned by angle
+ * degrees about its z axis (in patient space the superior axis: the
+ * patient's right comes to the front for angle > 0), i.e. the rotation
+ * R(start)·Rz(angle), as the angles of R = Rz(roll)·Rx(el)·Ry(az):
+ * el in [-90, 90], az and roll in [-180, 180] (az 0 where el is ±90),
+ * each rounded to 1e-6 degree so that "%.6f" prints exactly the view
+ * (sc_view_parse reads it back to the same doubles).  A multiple of 360
+ * gives start itself; the pan is start's.  SC_EINVAL for non-finite
+ * angles. */
+int sc_view_turntable(sc_context *ctx, const sc_view *start, double angle,
+                      sc_view *out);
+
 /* The zoom (pixels per object unit) that fits the volume's bounding sphere
  * (the box of voxel centres, slabs counted as thickness 1) into W×H, so the
  * zoom does not change as the view rotates. */

@@ -42,6 +42,48 @@ void sc_view_rotation(const sc_view *view, double R[9])
     matmul3(Rz, T, R);
 }
 
+/* x rounded to 1e-6, so that "%.6f" prints it and strtod reads it back
+ * to the same double (n/10^6 is correctly rounded both ways); -0 is 0. */
+static double micro(double x)
+{
+    return round(x * 1e6) / 1e6 + 0.0;
+}
+
+int sc_view_turntable(sc_context *ctx, const sc_view *start, double angle, sc_view *out)
+{
+    double R[9], T[9], t = angle * DEG;
+    if (!isfinite(start->az) || !isfinite(start->el) || !isfinite(start->roll) ||
+        !isfinite(angle))
+        return sc_error(ctx, SC_EINVAL, "turntable: view %g,%g,%g turned by %g degrees: "
+                        "not finite", start->az, start->el, start->roll, angle);
+    *out = *start;
+    if (fmod(angle, 360.0) == 0.0)
+        return SC_OK;   /* the start view itself, bit for bit */
+    /* the object turned by t about its z axis (superior) first, then seen
+     * from the start view: R·Rz(t) */
+    const double Rz[9] = {cos(t), -sin(t), 0, sin(t), cos(t), 0, 0, 0, 1};
+    sc_view_rotation(start, R);
+    matmul3(R, Rz, T);
+    /* T = Rz(c)·Rx(b)·Ry(a) has the bottom row (-cos b·sin a, sin b,
+     * cos b·cos a) and the middle column (-sin c·cos b, cos c·cos b, sin b) */
+    double cb = hypot(T[6], T[8]);
+    if (cb > 1e-12) {
+        out->az = atan2(-T[6], T[8]) / DEG;
+        out->el = atan2(T[7], cb) / DEG;
+        out->roll = atan2(-T[1], T[4]) / DEG;
+    } else {
+        /* b = ±90°: az and roll turn about the same axis; az 0, so
+         * T = Rz(c)·Rx(b), whose first column is (cos c, sin c, 0) */
+        out->az = 0;
+        out->el = T[7] > 0 ? 90 : -90;
+        out->roll = atan2(T[3], T[0]) / DEG;
+    }
+    out->az = micro(out->az);
+    out->el = micro(out->el);
+    out->roll = micro(out->roll);
+    return SC_OK;
+}
+
 void sc_axis_bounds(int64_t n, double *lo, double *hi)
 {
     if (n <= 1) {
