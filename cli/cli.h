@@ -115,4 +115,21 @@ int cli_frame_pipeline(sc_context *ctx, sc_pipeline *p, const cli_frame *f);
  * set and committed; nothing otherwise. */
 int cli_labels_beside(sc_context *ctx, sc_pipeline *p, const char *volume_path);
 
+/* shearcast render --turntable N (cli/turntable.c): its options over a
+ * cli_turntable, the check of -o against them (a .webp animation or a
+ * frame pattern; the start view anterior when no --view was given), and
+ * the N frames rendered with one pipeline and written. */
+typedef struct cli_turntable {
+    int frames;                /* --turntable N; 0: one frame, no turntable */
+    double fps;                /* --fps; 0: not given (25) */
+    int print_views;           /* --print-views */
+    int pattern;               /* -o is a frame pattern (set by the check) */
+} cli_turntable;
+extern const sc_option cli_turntable_options[];
+int cli_turntable_check(cli_turntable *t, const char *out, sc_image_format fmt,
+                        int views_given, sc_view *view);
+int cli_turntable_run(sc_context *ctx, const cli_turntable *t, const sc_volume *vol,
+                      sc_pipeline *p, const sc_render_options *ro, const char *out,
+                      const sc_write_options *wopt);
+
 #endif

@@ -1,6 +1,7 @@
-/* shearcast render: one volume, one view, one PNG or JPEG — with the contract's
- * options, handler selection, --set for any handler parameter, and
- * per-handler timings (the paper's table 2). */
+/* shearcast render: one volume, one view, one PNG, JPEG or WebP — with the
+ * contract's options, handler selection, --set for any handler parameter,
+ * and per-handler timings (the paper's table 2); or a turntable of N views
+ * (cli/turntable.c). */
 #include <math.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -11,7 +12,8 @@
 #include "cli.h"
 
 static const char render_head[] =
-    "usage: shearcast render IN -o OUT.png|OUT.jpg [options]\n"
+    "usage: shearcast render IN -o OUT.png|OUT.jpg|OUT.webp [options]\n"
+    "       shearcast render IN --turntable N -o SPIN.webp|frames/%03d.png [options]\n"
     "\n"
     "IN is a volume file (.nii .nii.gz .nrrd .nhdr .den, or raw with --raw),\n"
     "a DICOM series (its folder or any of its files)\n"
@@ -27,6 +29,7 @@ typedef struct render_args {
     const char *preset;        /* --preset NAME, or NULL */
     int repeat;
     int timings;               /* -1: none, else an index of timing_formats */
+    cli_turntable tt;          /* --turntable N, --fps, --print-views */
 } render_args;
 
 static const sc_enum_item timing_formats[] = {
@@ -35,13 +38,15 @@ static const sc_enum_item timing_formats[] = {
 #define R(f) offsetof(render_args, f)
 static const sc_option render_output[] = {
     {{"output", "the image to write (required), in the format its\n"
-      "extension names: .png, .jpg or .jpeg", SC_PARAM_STRING, R(out)},
+      "extension names: .png, .jpg or .jpeg, .webp\n"
+      "(lossless; an animation with --turntable)", SC_PARAM_STRING, R(out)},
      .metavar = "FILE", .short_name = 'o'},
     {{"bit-depth", "PNG bits per channel: 8 (default, RGB) or 16 (grey:\n"
       "the grey modes, mip xray minip average, without a\n"
       "colour map)", SC_PARAM_INT, R(wopt.bit_depth), {.i = 0}, 8, 16},
      .metavar = "8|16"},
-    {{"quality", "JPEG quality 1..100 (default 90)", SC_PARAM_INT, R(wopt.quality),
+    {{"quality", "JPEG quality 1..100 (default 90); WebP: lossy at\n"
+      "that quality (default lossless)", SC_PARAM_INT, R(wopt.quality),
       {.i = 0}, 1, 100}, .metavar = "Q"},
     {{NULL}}};
 static const sc_option render_preset[] = {
@@ -76,7 +81,7 @@ static int render_parse(int argc, char **argv, render_args *a)
         {NULL, render_output, a}, {NULL, render_preset, a},
         {NULL, cli_frame_options, &a->f},
         {NULL, cli_engine_options(), &a->f}, {NULL, cli_composite_options, &a->f},
-        {NULL, render_run, a},
+        {NULL, render_run, a}, {"turntable:", cli_turntable_options, &a->tt},
         CLI_LOAD_GROUP(&a->lopt), {NULL}};
     int st = cli_options("render", argc, argv, groups, cli_one_operand, &a->in,
                          render_head, print_tail);
@@ -92,17 +97,23 @@ static int render_parse(int argc, char **argv, render_args *a)
         return cli_report(&ctx);
     if (a->wopt.bit_depth && a->wopt.bit_depth != 8 && a->wopt.bit_depth != 16)
         return cli_usage_error("render: --bit-depth %d: 8 or 16", a->wopt.bit_depth);
-    if (fmt == SC_IMAGE_JPEG && a->wopt.bit_depth == 16)
-        return cli_usage_error("render: --bit-depth 16: a JPEG is 8-bit (16 bits are "
-                               "PNG only: -o OUT.png)");
+    if (fmt != SC_IMAGE_PNG && a->wopt.bit_depth == 16)
+        return cli_usage_error("render: --bit-depth 16: a %s is 8-bit (16 bits are "
+                               "PNG only: -o OUT.png)", sc_image_format_name(fmt));
     if (fmt == SC_IMAGE_PNG && a->wopt.quality)
-        return cli_usage_error("render: --quality is for JPEG output (-o OUT.jpg), "
-                               "and %s is a PNG", a->out);
+        return cli_usage_error("render: --quality is for JPEG and WebP output (-o OUT.jpg, "
+                               "OUT.webp), and %s is a PNG", a->out);
     a->f.ro.width = a->f.size[0];
     a->f.ro.height = a->f.size[1];
     if (a->f.views.n &&
         sc_view_parse(&ctx, a->f.views.v[a->f.views.n - 1], &a->f.ro.view))
         return cli_report(&ctx);
+    if ((st = cli_turntable_check(&a->tt, a->out, fmt, a->f.views.n > 0,
+                                  &a->f.ro.view)) != CLI_GO)
+        return st;
+    if (a->tt.frames && (a->repeat > 1 || a->timings >= 0))
+        return cli_usage_error("render: --%s is for one frame, not --turntable",
+                               a->repeat > 1 ? "repeat" : "timings");
     if (a->f.composite >= 0)
         sc_mpi_set_composite((sc_mpi_composite)a->f.composite);
     sc_mpi_set_timeout(a->f.mpi_timeout);
@@ -282,6 +293,7 @@ int cli_render(int argc, char **argv)
     a.out = NULL;
     a.wopt = (sc_write_options){0};
     a.preset = NULL;
+    a.tt = (cli_turntable){0};
     if ((status = render_parse(argc, argv, &a)) != CLI_GO)
         goto out;
     sc_render_options ro = a.f.ro;
@@ -306,6 +318,11 @@ int cli_render(int argc, char **argv)
     if (cli_labels_beside(&ctx, p, a.in.value))
         goto report;
 
+    if (a.tt.frames) {
+        status = cli_turntable_run(&ctx, &a.tt, vol, p, &ro, a.out, &a.wopt) ? cli_report(&ctx)
+                                                                            : CLI_OK;
+        goto out;
+    }
     if (samples_alloc(&m, repeat)) {
         status = CLI_FAIL;
         goto out;

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # render -o decides the format by the extension (issue 14): .png (8-bit
-# RGB, or 16-bit grey with --bit-depth 16), .jpg/.jpeg (--quality), and
+# RGB, or 16-bit grey with --bit-depth 16), .jpg/.jpeg (--quality), .webp
+# (lossless: the PNG's values, read back by libwebp; --quality: lossy), and
 # every other name, or a combination that cannot be, is refused before any
 # work with an exact one-line message and exit status 2, leaving no file.
 set -u
@@ -19,7 +20,7 @@ expect_exact() {
   else fail "$name: exit $rc, '$err'
      expected '$want'"; fi
 }
-S="(supported: .png, .jpg, .jpeg)"
+S="(supported: .png, .jpg, .jpeg, .webp)"
 expect_exact ".tif" "shearcast: $tmp/x.tif: unknown image format '.tif' $S" \
   "$bin" render $in -o "$tmp/x.tif"
 expect_exact ".PNG.gz" "shearcast: $tmp/x.PNG.gz: unknown image format '.gz' $S" \
@@ -30,8 +31,11 @@ expect_exact "16-bit JPEG" \
   "shearcast: render: --bit-depth 16: a JPEG is 8-bit (16 bits are PNG only: -o OUT.png)" \
   "$bin" render $in -o "$tmp/x.jpg" --bit-depth 16
 expect_exact "--quality for a PNG" \
-  "shearcast: render: --quality is for JPEG output (-o OUT.jpg), and $tmp/x.png is a PNG" \
+  "shearcast: render: --quality is for JPEG and WebP output (-o OUT.jpg, OUT.webp), and $tmp/x.png is a PNG" \
   "$bin" render $in -o "$tmp/x.png" --quality 50
+expect_exact "16-bit WebP" \
+  "shearcast: render: --bit-depth 16: a WebP is 8-bit (16 bits are PNG only: -o OUT.png)" \
+  "$bin" render $in -o "$tmp/x.webp" --bit-depth 16
 expect_exact "--bit-depth 12" "shearcast: render: --bit-depth 12: 8 or 16" \
   "$bin" render $in -o "$tmp/x.png" --bit-depth 12
 expect_exact "--bit-depth 4" "shearcast: --bit-depth: 4 is out of range [8, 16]" \
@@ -66,6 +70,25 @@ magic=$(od -An -tx1 -N8 "$tmp/a.png" | tr -d ' ')
 s40=$(stat -c %s "$tmp/b.jpeg") s90=$(stat -c %s "$tmp/a.jpg") s98=$(stat -c %s "$tmp/c.JPG")
 [ "$s40" -lt "$s90" ] && [ "$s90" -lt "$s98" ] && pass "JPEG bytes by quality: 40 $s40, 90 $s90, 98 $s98" \
   || fail "JPEG sizes by quality: 40 $s40, 90 $s90, 98 $s98"
+# .webp: lossless by default (a VP8L bitstream whose pixels, decoded by
+# libwebp, are the PNG's bytes), lossy VP8 with --quality
+frames=${SC_WEBP_FRAMES:-$(dirname "$bin")/tests/webp_frames}
+"$bin" render $in -o "$tmp/a.webp" && "$bin" render $in -o "$tmp/b.WEBP" --quality 60 ||
+  fail "render to .webp/.WEBP"
+for f in a.webp:VP8L b.WEBP:"VP8 "; do
+  chunk=$(dd if="$tmp/${f%%:*}" bs=1 skip=12 count=4 2>/dev/null)
+  head=$(dd if="$tmp/${f%%:*}" bs=1 count=4 2>/dev/null)
+  [ "$head:$chunk" = "RIFF:${f#*:}" ] && pass "${f%%:*}: a RIFF WebP, '$chunk'" \
+    || fail "${f%%:*}: '$head' '$chunk', expected RIFF ${f#*:}"
+done
+if [ -x "$frames" ]; then
+  "$frames" "$tmp/a.webp" "$tmp/a.webp.%d.png" >/dev/null &&
+    cmp -s "$tmp/a.webp.0.png" "$tmp/a.png" && pass "a.webp decodes to the PNG's pixels" \
+    || fail "a.webp differs from a.png"
+else
+  fail "no webp_frames at $frames"
+fi
+
 if command -v compare >/dev/null; then
   psnr=$(compare -metric PSNR "$tmp/a.png" "$tmp/a.jpg" null: 2>&1)
   awk -v p="$psnr" 'BEGIN { exit !(p + 0 >= 35) }' && pass "quality 90 JPEG vs PNG: PSNR $psnr dB (>= 35)" \
