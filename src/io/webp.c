@@ -34,9 +34,10 @@ static int webp_config(sc_context *ctx, int quality, WebPConfig *cfg)
     if (!WebPConfigInit(cfg))
         return sc_error(ctx, SC_EINTERNAL, "WebP: libwebp version mismatch");
     if (quality == 0) {
-        /* level 6 of 9: within a few per cent of the smallest, a third of
-         * the time of level 9 */
-        if (!WebPConfigLosslessPreset(cfg, 6))
+        /* level 3 of 9: a 36-frame turntable of ch2 (512², mr-brain) is
+         * 2.11 MB in 3.3 s of encoding at level 3, 2.51 MB at level 2,
+         * 2.12 MB in 11 s at level 6 */
+        if (!WebPConfigLosslessPreset(cfg, 3))
             return sc_error(ctx, SC_EINTERNAL, "WebP: no lossless preset");
         cfg->exact = 1;
     } else {
