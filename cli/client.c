@@ -1,8 +1,10 @@
 /* shearcast client: the paper's RaycastMaspar module from a script.  It
  * connects to a render server (or launches one and reads the URL it
  * prints), opens or uploads a volume, sets the same options as shearcast
- * render, and saves the server's still frames as PNG files (the bytes the
- * server sent, unchanged).  --latency measures interaction latency. */
+ * render, and saves the server's still frames in the format -o names, as
+ * render does (sc_image_format_of, sc_image_write): a PNG is the bytes the
+ * server sent, unchanged; a JPEG or WebP is made from them.  --latency
+ * measures interaction latency. */
 #define _DEFAULT_SOURCE
 #include <jansson.h>
 #include <math.h>
@@ -18,7 +20,7 @@
 #include "cli.h"
 
 static const char client_head[] =
-    "usage: shearcast client URL|--launch COMMAND [options] -o OUT.png\n"
+    "usage: shearcast client URL|--launch COMMAND [options] -o OUT.png|OUT.jpg|OUT.webp\n"
     "\n"
     "URL is what shearcast serve printed (http://HOST:PORT/?token=T).\n"
     "The camera, image and pipeline options are shearcast render's; those\n"
@@ -29,6 +31,7 @@ typedef struct client_args {
     const char *cmd, *open, *up, *raw, *out;
     cli_frame f;
     int timings, latency, timeout;
+    sc_write_options wopt;     /* --quality (0: not given) */
 } client_args;
 
 #define C(f) offsetof(client_args, f)
@@ -43,9 +46,14 @@ static const sc_option client_options[] = {
       "or raw with --raw)", SC_PARAM_STRING, C(up)}, .metavar = "FILE"},
     {{"raw", "NXxNYxNZ:TYPE[:ENDIAN] of a raw volume", SC_PARAM_STRING, C(raw)},
      .metavar = "SPEC"},
-    {{"output", "the still frame as PNG; with several --view,\n"
-      "FILE-0.png, FILE-1.png, ...", SC_PARAM_STRING, C(out)},
+    {{"output", "the still frame, in the format its extension\n"
+      "names (.png: the server's bytes; .jpg .jpeg .webp);\n"
+      "with several --view, FILE-0.EXT, FILE-1.EXT, ... or\n"
+      "a frame pattern (frames/%03d.png)", SC_PARAM_STRING, C(out)},
      .metavar = "FILE", .short_name = 'o'},
+    {{"quality", "JPEG quality 1..100 (default 90); WebP: lossy at\n"
+      "that quality (default lossless)", SC_PARAM_INT, C(wopt.quality), {.i = 0}, 1,
+      100}, .metavar = "Q"},
     {{NULL}}};
 static const sc_option client_run_options[] = {
     {{"timings", "print each frame's timings (JSON, one line each)", SC_PARAM_BOOL,
@@ -408,6 +416,41 @@ static int client_set(sc_context *ctx, const cli_frame *f, json_t *set, json_t *
     return SC_OK;
 }
 
+/* Frame k's file of -o out: out itself for one view, the pattern's k-th
+ * name, else out with "-K" before its extension. */
+static int frame_file(sc_context *ctx, const char *out, int pattern, size_t k, size_t n,
+                      char *path, size_t size)
+{
+    if (pattern)
+        return sc_frame_path(ctx, out, (int)k, path, size);
+    if (n == 1) {
+        snprintf(path, size, "%s", out);
+        return SC_OK;
+    }
+    const char *slash = strrchr(out, '/'), *dot = strrchr(slash ? slash + 1 : out, '.');
+    int cut = dot ? (int)(dot - out) : (int)strlen(out);
+    if ((size_t)snprintf(path, size, "%.*s-%zu%s", cut, out, k, dot ? dot : "") >= size)
+        return sc_error(ctx, SC_ELIMIT, "%s: frame %zu's name longer than %zu bytes", out, k,
+                        size - 1);
+    return SC_OK;
+}
+
+/* The server's still (PNG bytes) as path: those bytes for a PNG, else
+ * decoded and written in path's format. */
+static int save_frame(sc_context *ctx, const char *path, sc_image_format fmt,
+                      const sc_write_options *wopt, const unsigned char *png, size_t len)
+{
+    sc_image *img = NULL;
+    int rc;
+    if (fmt == SC_IMAGE_PNG)
+        return sc_image_write_bytes(ctx, path, "PNG", png, len);
+    if (sc_image_decode(ctx, png, len, &img))
+        return sc_error_prefix(ctx, "client: the server's frame");
+    rc = sc_image_write(ctx, path, img, wopt);
+    sc_image_destroy(&img);
+    return rc;
+}
+
 int cli_client(int argc, char **argv)
 {
     sc_context ctx = {0};
@@ -420,7 +463,8 @@ int cli_client(int argc, char **argv)
     json_t *set = json_object(), *views = json_array();
     char launched_url[1024];
     pid_t pid = -1;
-    int status, timings, lat;
+    int status, timings, lat, pattern = 0;
+    sc_image_format fmt = SC_IMAGE_PNG;
 
     if (!set || !views)
         return CLI_FAIL;
@@ -456,6 +500,12 @@ int cli_client(int argc, char **argv)
         cli_usage_error("client: no output: give -o OUT.png (or --latency N)");
         goto out;
     }
+    /* the format and the names, checked before connecting */
+    if (out && (sc_image_format_of(&ctx, out, &fmt) ||
+                sc_write_options_check(&ctx, out, fmt, &a.wopt) ||
+                sc_frame_pattern(&ctx, out, &pattern)))
+        goto report;
+
     if (cmd) {
         if (launch(&ctx, cmd, &pid, launched_url, sizeof launched_url))
             goto report;
@@ -514,19 +564,8 @@ int cli_client(int argc, char **argv)
         if (send_json(&ctx, &r, o) || wait_for(&ctx, &r, id, NULL, 1, &m, &hdr))
             goto report;
         sc_client_frame(&ctx, &m, &h, &hl, &img, &il);
-        if (json_array_size(views) == 1) {
-            snprintf(path, sizeof path, "%s", out);
-        } else {
-            size_t n = strlen(out);
-            int cut = n > 4 && !strcmp(out + n - 4, ".png") ? (int)n - 4 : (int)n;
-            snprintf(path, sizeof path, "%.*s-%zu.png", cut, out, k);
-        }
-        FILE *f = fopen(path, "wb");
-        int ok = f && fwrite(img, 1, il, f) == il;
-        if (f && fclose(f))
-            ok = 0;
-        if (!ok) {
-            sc_error(&ctx, SC_EIO, "%s: cannot write", path);
+        if (frame_file(&ctx, out, pattern, k, json_array_size(views), path, sizeof path) ||
+            save_frame(&ctx, path, fmt, &a.wopt, img, il)) {
             sc_client_msg_free(&m);
             json_decref(hdr);
             goto report;

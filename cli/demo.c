@@ -106,7 +106,7 @@ int cli_demo(int argc, char **argv)
             if (sc_pipeline_set_arg(&ctx, p, jb->sets[s]))
                 status = cli_report(&ctx);
         if (status == CLI_OK && (sc_render(&ctx, vol, p, &ro, &img, &st) ||
-                                 sc_png_write(&ctx, path, img)))
+                                 sc_image_write(&ctx, path, img, NULL)))
             status = cli_report(&ctx);
         if (status == CLI_OK)
             printf("  %-8s %-6s -> %s  (%.1f ms)\n", jb->mode, jb->classify, path,

@@ -62,6 +62,40 @@ fi
 "$bin" render "$tmp/data/ch2.nii.gz" -o "$tmp/rv.png" --view 90,0,0 --size 64x64 >/dev/null 2>&1
 cmp -s "$tmp/v-1.png" "$tmp/rv.png" && pass "uploaded volume frame == render" || fail "uploaded volume frame != render"
 
+# -o decides the format as render's does: a JPEG is render's JPEG (the
+# same bytes: both encode the same 8-bit pixels), a WebP is lossless (its
+# pixels are the PNG's), a frame pattern names the views' files
+o="--mode mip --view 30,20,0 --size 96x80"
+# shellcheck disable=SC2086
+if "$bin" client "$url" --open ch2.nii.gz -o "$tmp/cf.jpg" $o 2>"$tmp/cerr" &&
+   "$bin" render "$tmp/data/ch2.nii.gz" -o "$tmp/rf.jpg" $o && cmp -s "$tmp/cf.jpg" "$tmp/rf.jpg"; then
+  pass "client -o x.jpg == render -o x.jpg"
+else
+  fail "client -o x.jpg differs from render's ($(cat "$tmp/cerr"))"
+fi
+# shellcheck disable=SC2086
+if "$bin" client "$url" --open ch2.nii.gz -o "$tmp/cf.webp" --quality 70 $o 2>"$tmp/cerr" &&
+   "$bin" render "$tmp/data/ch2.nii.gz" -o "$tmp/rf.webp" --quality 70 $o &&
+   cmp -s "$tmp/cf.webp" "$tmp/rf.webp"; then
+  pass "client -o x.webp --quality 70 == render's"
+else
+  fail "client -o x.webp --quality 70 differs from render's ($(cat "$tmp/cerr"))"
+fi
+# shellcheck disable=SC2086
+if "$bin" client "$url" --open ch2.nii.gz -o "$tmp/cv-%02d.png" --view 0,0,0 --view 90,0,0 \
+     --size 64x64 2>"$tmp/cerr" && cmp -s "$tmp/cv-01.png" "$tmp/rv.png" &&
+   [ "$(ls "$tmp" | grep -c '^cv-')" -eq 2 ]; then
+  pass "client -o cv-%02d.png: cv-00.png, cv-01.png (= render)"
+else
+  fail "client frame pattern: $(ls "$tmp" | grep '^cv-' | tr '\n' ' ') ($(cat "$tmp/cerr"))"
+fi
+expect_error "client -o x.tif" "x.tif: unknown image format '.tif' (supported: .png, .jpg, .jpeg, .webp)" \
+  "$bin" client "$url" --open ch2.nii.gz -o "$tmp/x.tif"
+expect_error "client --quality for a PNG" "a quality is for JPEG and WebP" \
+  "$bin" client "$url" --open ch2.nii.gz -o "$tmp/x.png" --quality 50
+[ ! -e "$tmp/x.tif" ] && [ ! -e "$tmp/x.png" ] && pass "refused outputs leave no file" \
+  || fail "a refused client output left a file"
+
 # errors: one line, exit 2
 bad=$(printf '%s' "$url" | sed 's/token=.*/token=wrong/')
 expect_error "wrong token" "cannot" "$bin" client "$bad" --open ch2.nii.gz -o "$tmp/x.png" --timeout 5
