@@ -1,8 +1,10 @@
 # The installed package (issue 14): `cmake --install BUILD --prefix P` puts
 #   P/include/shearcast/*.h                the public API
 #   P/lib/libshearcast.so.0.1.0 (SONAME libshearcast.so.0), libshearcast.so
+#   P/lib/libshearcast.a                   the same objects, for a static link
 #   P/lib/pkgconfig/shearcast.pc           pkg-config
-#   P/lib/cmake/shearcast/                 find_package(shearcast): shearcast::shearcast
+#   P/lib/cmake/shearcast/                 find_package(shearcast): shearcast::shearcast,
+#                                          shearcast::shearcast_static
 #   P/bin/shearcast                        the command
 #   P/share/shearcast/web/                 the browser client (serve finds it)
 #   P/share/man/man1/shearcast.1           generated from the option tables
@@ -54,8 +56,43 @@ set_target_properties(shearcast_shared PROPERTIES
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   LINK_DEPENDS ${SC_EXPORT_MAP})
 
-install(TARGETS shearcast_shared EXPORT shearcastTargets
-  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+# The libraries a static link needs after libshearcast.a, as link names
+# (-lNAME, found where the linker looks) for those in the system's library
+# folders, full paths for the others (MPI's): CMake's find results and
+# pkg-config's, which differ from machine to machine, never exported as
+# targets.  SC_STATIC_DEPS for the CMake package, SC_PC_LIBS_PRIVATE
+# below for pkg-config.
+set(SC_STATIC_DEPS "")
+foreach(lib ${PNG_LIBRARIES} ${ZLIB_LIBRARIES} ${BZIP2_LIBRARIES} ${NIFTI2_LIBRARY}
+            ${ZNZ_LIBRARY} ${TEEM_LIBRARY} ${JANSSON_LINK_LIBRARIES}
+            ${TURBOJPEG_LINK_LIBRARIES} ${WEBP_LINK_LIBRARIES} ${LWS_LINK_LIBRARIES}
+            ${GDCM_LIBRARIES} ${MPI_C_LIBRARIES})
+  get_filename_component(dir ${lib} DIRECTORY)
+  get_filename_component(name ${lib} NAME_WE)
+  string(REGEX REPLACE "^lib" "" name ${name})
+  if(dir MATCHES "^/usr/lib(/${CMAKE_LIBRARY_ARCHITECTURE})?$")
+    list(APPEND SC_STATIC_DEPS ${name})
+  else()
+    list(APPEND SC_STATIC_DEPS ${lib})
+  endif()
+endforeach()
+list(REMOVE_DUPLICATES SC_STATIC_DEPS)
+list(APPEND SC_STATIC_DEPS stdc++ m -pthread)   # GDCM is C++ (src/io/dicom.cpp)
+
+# libshearcast.a: the objects of the shared library in one archive (its
+# own folder: the build's internal libshearcast.a has the name already).
+# Every symbol is there, not only the public ones, as in any archive.
+add_library(shearcast_static STATIC $<TARGET_OBJECTS:shearcast>
+  $<TARGET_OBJECTS:shearcast_server> $<TARGET_OBJECTS:shearcast_client>)
+set_target_properties(shearcast_static PROPERTIES OUTPUT_NAME shearcast
+  EXPORT_NAME shearcast_static ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/static)
+target_include_directories(shearcast_static INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(shearcast_static INTERFACE ${SC_STATIC_DEPS})
+
+install(TARGETS shearcast_shared shearcast_static EXPORT shearcastTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/shearcast
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
 install(TARGETS shearcast-cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
@@ -74,14 +111,17 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/shearcastConfig.cmake
   ${CMAKE_CURRENT_BINARY_DIR}/shearcastConfigVersion.cmake DESTINATION ${SC_CMAKE_DIR})
 
 # pkg-config: the prefix relative to the .pc file (${pcfiledir}); the
-# dependencies private (only a static link needs them).  bzip2, niftilib
-# and teem have no .pc files on Debian, MPI's depends on the MPI chosen
-# (CMake found the libraries): those are named in Libs.private.
+# dependencies private (only a static link needs them): those with .pc
+# files in Requires.private (cmake/shearcast.pc.in), the others in
+# Libs.private: bzip2, niftilib, teem and GDCM have none on Debian, MPI's
+# depends on the MPI chosen (CMake found the libraries), and GDCM needs the
+# C++ library.
 set(SC_PC_DIR ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 file(RELATIVE_PATH SC_PC_PREFIX /${SC_PC_DIR} /)
 string(REGEX REPLACE "/$" "" SC_PC_PREFIX "${SC_PC_PREFIX}")
 set(SC_PC_LIBS_PRIVATE "")
-foreach(lib ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY} ${TEEM_LIBRARY} ${BZIP2_LIBRARIES} ${MPI_C_LIBRARIES})
+foreach(lib ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY} ${TEEM_LIBRARY} ${BZIP2_LIBRARIES}
+            ${GDCM_LIBRARIES} ${MPI_C_LIBRARIES})
   get_filename_component(dir ${lib} DIRECTORY)
   get_filename_component(name ${lib} NAME_WE)
   string(REGEX REPLACE "^lib" "" name ${name})
@@ -90,7 +130,7 @@ foreach(lib ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY} ${TEEM_LIBRARY} ${BZIP2_LIBRARIES} 
   endif()
   string(APPEND SC_PC_LIBS_PRIVATE " -l${name}")
 endforeach()
-string(APPEND SC_PC_LIBS_PRIVATE " -lm -pthread")
+string(APPEND SC_PC_LIBS_PRIVATE " -lstdc++ -lm -pthread")
 configure_file(${PROJECT_SOURCE_DIR}/cmake/shearcast.pc.in
   ${CMAKE_CURRENT_BINARY_DIR}/shearcast.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/shearcast.pc DESTINATION ${SC_PC_DIR})

@@ -7,6 +7,9 @@
 # library's own) and write, for a generated phantom and the Debian brain
 # (mricron-data), the same bytes as the installed `shearcast render` with
 # the same defaults (cmp).
+# The static library too: the example linked with libshearcast.a through
+# pkg-config --static and through shearcast::shearcast_static needs no
+# libshearcast.so and writes the same bytes.
 # Then the Python module, imported from P/lib/python3/dist-packages with
 # P's libshearcast.so, renders the same pixels.
 #   package_example.sh BUILD_DIR SOURCE_DIR [CFLAGS [PYTHON]]
@@ -29,15 +32,32 @@ if cc -std=c11 -Wall -Wextra -Werror $flags "$src/examples/render.c" $(pkg-confi
 else
   fail "pkg-config build: $(head -5 "$tmp/pc.log")"
 fi
+# libshearcast.a in the place of -lshearcast (the linker takes the .so
+# beside it otherwise); --static adds the libraries it needs.
+static_libs=$(pkg-config --static --libs shearcast | sed 's/-lshearcast\b/-l:libshearcast.a/')
+if cc -std=c11 -Wall -Wextra -Werror $flags "$src/examples/render.c" $(pkg-config --cflags shearcast) \
+     $static_libs -o "$tmp/render-pc-static" 2>"$tmp/pcs.log"; then
+  pass "static pkg-config build: cc render.c \$(pkg-config --static --libs shearcast) with libshearcast.a"
+else
+  fail "static pkg-config build: $(grep -v 'warning' "$tmp/pcs.log" | head -5)"
+fi
 if cmake -S "$src/examples" -B "$tmp/cmake" -DCMAKE_PREFIX_PATH="$P" -DCMAKE_BUILD_TYPE=Release \
      -DCMAKE_C_FLAGS="-Wall -Wextra -Werror $flags" -DCMAKE_EXE_LINKER_FLAGS="$flags" \
      >"$tmp/cmake.log" 2>&1 &&
    cmake --build "$tmp/cmake" >>"$tmp/cmake.log" 2>&1; then
-  pass "CMake build: find_package(shearcast), shearcast::shearcast"
+  pass "CMake build: find_package(shearcast), shearcast::shearcast and shearcast::shearcast_static"
 else
   fail "CMake build: $(tail -5 "$tmp/cmake.log")"
 fi
 
+for exe in "$tmp/render-pc-static" "$tmp/cmake/render-static"; do
+  [ -x "$exe" ] || { fail "$exe not built"; continue; }
+  needed=$(objdump -p "$exe" | awk '$1 == "NEEDED" {print $2}' | tr '\n' ' ')
+  case "$needed" in
+    *libshearcast*) fail "$(basename "$exe") needs libshearcast: $needed" ;;
+    *) pass "$(basename "$exe"): libshearcast.a linked in, needs $needed" ;;
+  esac
+done
 for exe in "$tmp/render-pc" "$tmp/cmake/render"; do
   [ -x "$exe" ] || continue
   needed=$(objdump -p "$exe" | awk '$1 == "NEEDED" {print $2}' | tr '\n' ' ')
@@ -57,7 +77,7 @@ else echo "skip: $brain missing (only the phantom)"; fi
 for in in "${inputs[@]}"; do
   name=$(basename "$in" | tr ':' '_')
   "$P/bin/shearcast" render "$in" -o "$tmp/$name.cli.png" || { fail "shearcast render $in"; continue; }
-  for exe in "$tmp/render-pc" "$tmp/cmake/render"; do
+  for exe in "$tmp/render-pc" "$tmp/cmake/render" "$tmp/render-pc-static" "$tmp/cmake/render-static"; do
     [ -x "$exe" ] || continue
     out=$tmp/$name.$(basename "$(dirname "$exe")").$(basename "$exe").png
     if ! err=$("$exe" "$in" "$out" 2>&1); then

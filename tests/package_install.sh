@@ -24,7 +24,7 @@ for h in "$src"/include/shearcast/*.h; do
 done
 [ -z "$missing" ] && pass "every public header in P/include/shearcast" || fail "headers missing:$missing"
 
-for f in lib/libshearcast.so lib/libshearcast.so.0 lib/pkgconfig/shearcast.pc \
+for f in lib/libshearcast.so lib/libshearcast.so.0 lib/libshearcast.a lib/pkgconfig/shearcast.pc \
          lib/cmake/shearcast/shearcastConfig.cmake lib/cmake/shearcast/shearcastConfigVersion.cmake \
          bin/shearcast share/shearcast/web/index.html share/man/man1/shearcast.1; do
   [ -e "$P/$f" ] && pass "P/$f" || fail "P/$f missing"
@@ -41,6 +41,27 @@ case "$libs" in
                    *) pass "pkg-config --libs: $libs" ;; esac ;;
   *) fail "pkg-config --libs lacks -lshearcast: $libs" ;;
 esac
+# a static link: every library libshearcast.a calls into, named by --static
+# (package_example.sh links with it)
+slibs=$(pkg-config --static --libs shearcast) || fail "pkg-config --static --libs shearcast"
+smiss=""
+for l in -lnifti2 -lteem -lbz2 -lgdcmMSFF -lmpi -lstdc++ -lpng16 -lz -ljansson -lturbojpeg -lwebpmux -lwebp -lwebsockets; do
+  case " $slibs " in *" $l "*) ;; *) smiss="$smiss $l" ;; esac
+done
+[ -z "$smiss" ] && pass "pkg-config --static --libs names every dependency" \
+  || fail "pkg-config --static --libs lacks$smiss: $slibs"
+# libshearcast.a holds the objects of the whole API: the server's and the
+# client's too
+defined=$(nm -g --defined-only "$P/lib/libshearcast.a" 2>/dev/null | awk 'NF == 3 {print $3}' | sort -u)
+nmiss=0
+for sym in sc_render sc_volume_load sc_anim_create sc_server_create sc_client_connect; do
+  printf '%s\n' "$defined" | grep -qx "$sym" || { nmiss=$((nmiss + 1)); echo "  libshearcast.a lacks $sym"; }
+done
+[ $nmiss -eq 0 ] && pass "libshearcast.a defines the public API (render, io, server, client)" \
+  || fail "$nmiss public symbols missing from libshearcast.a"
+grep -q "add_library(shearcast::shearcast_static STATIC IMPORTED)" "$P"/lib/cmake/shearcast/shearcastTargets.cmake \
+  && pass "the CMake package exports shearcast::shearcast_static" \
+  || fail "no shearcast::shearcast_static in the CMake package"
 [ "$(pkg-config --modversion shearcast)" = "$("$P/bin/shearcast" --version | awk '{print $2}')" ] \
   && pass "pkg-config version = shearcast --version" || fail "version mismatch"
 # MPI stays the library's own: the installed headers never include mpi.h.
