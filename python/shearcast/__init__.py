@@ -20,8 +20,8 @@ import numpy as _np
 from . import _core
 from ._core import Error, __version__
 
-__all__ = ["Error", "Image", "Volume", "load", "render", "handlers", "engines",
-           "presets", "read_png", "__version__"]
+__all__ = ["Error", "Image", "Volume", "load", "render", "turntable", "webp", "handlers",
+           "engines", "presets", "read_png", "__version__"]
 
 
 class Volume(_core.Volume):
@@ -92,6 +92,11 @@ class Image(_np.ndarray):
         """The PNG bytes of the image."""
         return self._repr_png_()
 
+    def webp(self, quality=0):
+        """The WebP bytes of the image: lossless (quality 0, the PNG's
+        pixels exactly), else lossy at quality 1..100."""
+        return webp([self], quality=quality)
+
 
 def _stages():
     return [s["name"] for s in handlers()["stages"]]
@@ -124,6 +129,52 @@ def render(volume, mode=None, view=(0.0, 0.0, 0.0), size=(512, 512), window=None
     ray_step, generic.  Any handler parameter as HANDLER_PARAM=value
     (xray_gain=0.05, lut_colormap="hot") or set=["xray.gain=0.05"]; see
     shearcast.handlers()."""
+    rgb, height, width = _core.render(*_render_args(
+        volume, mode, view, size, window, tf, shade, spacing, engine, threads, zoom, pan,
+        space, preset, resample, warp, classify, gain, ray_step, generic, set,
+        handler_params))
+    return _np.frombuffer(rgb, dtype=_np.uint8).reshape(height, width, 3).view(Image)
+
+
+def turntable(volume, frames, view="anterior", **options):
+    """A turntable, as `shearcast render --turntable N`: a list of frames
+    Images, frame k the view turned 360 k / frames degrees about the
+    patient's superior axis from view (default "anterior"), all rendered
+    with one pipeline.  Each Image's .angles is its view (az, el, roll), which
+    render(view=...) turns into the same pixels.  options: render()'s.
+    shearcast.webp(frames, fps=25) makes the animation."""
+    frames = int(frames)
+    if not 1 <= frames <= 3600:
+        raise ValueError("turntable: %d frames, expected 1..3600" % frames)
+    out = []
+    args = _render_args(volume, view=view, **options)
+    for rgb, height, width, v in _core.render(*args, frames):
+        img = _np.frombuffer(rgb, dtype=_np.uint8).reshape(height, width, 3).view(Image)
+        img.angles = v
+        out.append(img)
+    return out
+
+
+def webp(frames, fps=25, quality=0):
+    """The WebP bytes of a list of (h, w, 3) uint8 images of one size: an
+    animation at fps frames a second, looping (one image: a still), as
+    `shearcast render --turntable N -o x.webp` writes it; lossless for
+    quality 0 (each frame the PNG's pixels exactly), else lossy."""
+    arrays = [_np.ascontiguousarray(f, dtype=_np.uint8) for f in frames]
+    if not arrays or any(a.ndim != 3 or a.shape[2] != 3 or a.shape != arrays[0].shape
+                         for a in arrays):
+        raise ValueError("webp: a list of (h, w, 3) images of one size")
+    h, w = arrays[0].shape[:2]
+    return _core.encode_webp([a.tobytes() for a in arrays], w, h, float(fps), int(quality))
+
+
+def _render_args(volume, mode=None, view=(0.0, 0.0, 0.0), size=(512, 512), window=None,
+                 tf=None, shade=None, spacing=None, engine="threads", threads=0,
+                 zoom=None, pan=(0.0, 0.0), space="patient", preset=None, resample=None,
+                 warp=None, classify=None, gain=None, ray_step=None, generic=False, set=(),
+                 handler_params=None, **more):
+    """render()'s options as _core.render's arguments."""
+    handler_params = dict(handler_params or {}, **more)
     if not isinstance(volume, _core.Volume):
         volume = Volume(volume, spacing if spacing is not None else (1.0, 1.0, 1.0))
     elif spacing is not None:
@@ -160,11 +211,9 @@ def render(volume, mode=None, view=(0.0, 0.0, 0.0), size=(512, 512), window=None
     else:
         view_text = ",".join(repr(float(a)) for a in view)
     w, h = size
-    rgb, height, width = _core.render(
-        volume, steps, str(engine), int(w), int(h), float(zoom) if zoom else 0.0,
-        view_text, float(pan[0]), float(pan[1]), str(space), int(threads),
-        float(ray_step) if ray_step else 0.0, bool(generic))
-    return _np.frombuffer(rgb, dtype=_np.uint8).reshape(height, width, 3).view(Image)
+    return (volume, steps, str(engine), int(w), int(h), float(zoom) if zoom else 0.0,
+            view_text, float(pan[0]), float(pan[1]), str(space), int(threads),
+            float(ray_step) if ray_step else 0.0, bool(generic))
 
 
 def read_png(path):

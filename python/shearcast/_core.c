@@ -370,26 +370,34 @@ static PyObject *rgb_result(sc_image **img)
 }
 
 /* render(volume, steps, engine, width, height, zoom, view, pan_x, pan_y,
- *        space, threads, ray_step, generic) -> (bytearray, height, width) */
+ *        space, threads, ray_step, generic, frames) -> (bytearray, height,
+ * width); with frames > 0 a turntable (`shearcast render --turntable`):
+ * a list of (bytearray, height, width, (az, el, roll)), frame k the view
+ * sc_view_turntable(view, 360 k / frames), every frame from one pipeline. */
 static PyObject *py_render(PyObject *mod, PyObject *args)
 {
     VolumeObject *vo;
-    PyObject *steps;
+    PyObject *steps, *list = NULL;
     const char *engine, *view, *space;
     sc_render_options ro = {0};
     sc_context ctx = {0};
     sc_pipeline *p = NULL;
     sc_image *img = NULL;
-    int rc = SC_OK;
+    sc_view start;
+    int rc = SC_OK, frames = 0;
     (void)mod;
-    if (!PyArg_ParseTuple(args, "O!O!siidsddsidp", &VolumeType, &vo, &PyList_Type, &steps,
+    if (!PyArg_ParseTuple(args, "O!O!siidsddsidp|i", &VolumeType, &vo, &PyList_Type, &steps,
                           &engine, &ro.width, &ro.height, &ro.zoom, &view, &ro.view.pan[0],
-                          &ro.view.pan[1], &space, &ro.threads, &ro.ray_step, &ro.generic))
+                          &ro.view.pan[1], &space, &ro.threads, &ro.ray_step, &ro.generic,
+                          &frames))
         return NULL;
     if (!vo->vol) {
         PyErr_SetString(PyExc_ValueError, "an empty Volume");
         return NULL;
     }
+    if (frames < 0 || frames > SC_ANIM_MAX_FRAMES)
+        return PyErr_Format(PyExc_ValueError, "turntable: %d frames, expected 1..%d", frames,
+                            SC_ANIM_MAX_FRAMES);
     if (!strcmp(space, "patient"))
         ro.space = SC_SPACE_PATIENT;
     else if (!strcmp(space, "voxel"))
@@ -408,15 +416,93 @@ static PyObject *py_render(PyObject *mod, PyObject *args)
         sc_pipeline_destroy(&p);
         return NULL;
     }
-    if (!rc) {
+    if (!rc && frames == 0) {
         Py_BEGIN_ALLOW_THREADS
         rc = sc_render(&ctx, vo->vol, p, &ro, &img, NULL);
         Py_END_ALLOW_THREADS
     }
+    if (!rc && frames > 0 && !(list = PyList_New(0))) {
+        sc_pipeline_destroy(&p);
+        return NULL;
+    }
+    start = ro.view;
+    for (int k = 0; !rc && k < frames; k++) {
+        PyObject *one, *item;
+        if (sc_view_turntable(&ctx, &start, 360.0 * k / frames, &ro.view)) {
+            rc = ctx.code;
+            break;
+        }
+        Py_BEGIN_ALLOW_THREADS
+        rc = sc_render(&ctx, vo->vol, p, &ro, &img, NULL);
+        Py_END_ALLOW_THREADS
+        if (rc)
+            break;
+        /* rgb_result takes the image; the next frame makes a new one */
+        one = rgb_result(&img);
+        item = one ? Py_BuildValue("(OOO(ddd))", PyTuple_GET_ITEM(one, 0),
+                                   PyTuple_GET_ITEM(one, 1), PyTuple_GET_ITEM(one, 2),
+                                   ro.view.az, ro.view.el, ro.view.roll) : NULL;
+        Py_XDECREF(one);
+        if (!item || PyList_Append(list, item)) {
+            Py_XDECREF(item);
+            Py_DECREF(list);
+            sc_pipeline_destroy(&p);
+            return NULL;
+        }
+        Py_DECREF(item);
+    }
     sc_pipeline_destroy(&p);
-    if (rc)
+    if (rc) {
+        Py_XDECREF(list);
+        sc_image_destroy(&img);
         return raise_ctx(&ctx);
-    return rgb_result(&img);
+    }
+    return frames ? list : rgb_result(&img);
+}
+
+/* encode_webp(list of buffers of h*w*3 uint8, width, height, fps, quality)
+ * -> bytes: one frame a still WebP, several an animation (sc_anim), as
+ * `shearcast render -o x.webp` and `--turntable` write them. */
+static PyObject *py_encode_webp(PyObject *mod, PyObject *args)
+{
+    PyObject *frames, *res = NULL;
+    int w, h, quality;
+    double fps;
+    sc_context ctx = {0};
+    sc_anim *anim = NULL;
+    sc_image *img = NULL;
+    uint8_t *data = NULL;
+    size_t len = 0;
+    (void)mod;
+    if (!PyArg_ParseTuple(args, "O!iidi", &PyList_Type, &frames, &w, &h, &fps, &quality))
+        return NULL;
+    if (sc_image_create(&ctx, w, h, &img) || sc_anim_create(&ctx, w, h, fps, quality, &anim))
+        goto done;
+    for (Py_ssize_t k = 0; k < PyList_GET_SIZE(frames); k++) {
+        Py_buffer b;
+        if (PyObject_GetBuffer(PyList_GET_ITEM(frames, k), &b, PyBUF_SIMPLE))
+            goto done;
+        if (b.len != (Py_ssize_t)w * h * 3) {
+            PyBuffer_Release(&b);
+            PyErr_Format(PyExc_ValueError, "encode_webp: frame %zd has %zd bytes, not %dx%dx3",
+                         k, b.len, w, h);
+            goto done;
+        }
+        for (Py_ssize_t i = 0; i < b.len; i++)
+            img->px[i] = (float)((const uint8_t *)b.buf)[i] / 255.0f;
+        PyBuffer_Release(&b);
+        if (sc_anim_add(&ctx, anim, img))
+            goto done;
+    }
+    if (!sc_anim_encode(&ctx, anim, &data, &len))
+        res = PyBytes_FromStringAndSize((const char *)data, (Py_ssize_t)len);
+done:
+    if (!res && !PyErr_Occurred())
+        raise_ctx(&ctx);
+    free(data);
+    sc_anim_destroy(&anim);
+    sc_image_destroy(&img);
+    return res;
 }
 
 /* encode_png(buffer of h*w*3 uint8, width, height) -> bytes: the PNG that
@@ -530,6 +616,8 @@ static PyMethodDef methods[] = {
      "load(path, raw=None, raw_offset=0, volume=0, max_memory=0) -> Volume"},
     {"render", py_render, METH_VARARGS, "the renderer under shearcast.render"},
     {"encode_png", py_encode_png, METH_VARARGS, "encode_png(rgb, w, h) -> PNG bytes"},
+    {"encode_webp", py_encode_webp, METH_VARARGS,
+     "encode_webp([rgb, ...], w, h, fps, quality) -> WebP bytes"},
     {"read_png", py_read_png, METH_VARARGS, "read_png(path) -> (rgb, h, w)"},
     {"handlers_json", py_handlers_json, METH_NOARGS, "the handler table as JSON text"},
     {"engines", py_engines, METH_NOARGS, "the engines"},

@@ -4,7 +4,9 @@ included), for loaded files and for numpy arrays in (z, y, x) order (the
 command reading the same bytes as a raw file); arrays are borrowed without
 a copy; load() gives what `shearcast info --json` says; errors are
 shearcast.Error with the command's message; the handler table is the
-command's.  Run: python3 test_module.py SHEARCAST_BINARY TMPDIR."""
+command's; turntable() gives the frames and views of `shearcast render
+--turntable N`, and webp() of them the command's animation, byte for byte.
+Run: python3 test_module.py SHEARCAST_BINARY TMPDIR."""
 import json
 import os
 import subprocess
@@ -127,6 +129,36 @@ check(not t.flags.c_contiguous and np.array_equal(shearcast.render(t), shearcast
       "a Fortran-ordered array renders as its C-ordered copy")
 
 # errors: shearcast.Error with the command's message
+# turntables: the command's frames (numbered PNGs), views (--print-views)
+# and animation (the same WebP bytes)
+ttdir = os.path.join(tmp, "turntable")
+os.makedirs(ttdir, exist_ok=True)
+targs = ["--size", "96x80", "--mode", "ea", "--tf", "ramp:0.1,0.6,0.2", "--view", "30,20,10",
+         "--turntable", "6"]
+printed = subprocess.run([cli, "render", "demo:shepp-logan:64", "-o",
+                          os.path.join(ttdir, "%d.png"), "--print-views"] + targs,
+                         check=True, capture_output=True, text=True).stdout.split("\n")
+subprocess.run([cli, "render", "demo:shepp-logan:64", "-o", os.path.join(ttdir, "spin.webp"),
+                "--fps", "10"] + targs, check=True)
+frames = shearcast.turntable(shearcast.load("demo:shepp-logan:64"), 6, view=(30, 20, 10),
+                             size=(96, 80), mode="ea", tf="ramp:0.1,0.6,0.2")
+same = [np.array_equal(f, shearcast.read_png(os.path.join(ttdir, "%d.png" % k)))
+        for k, f in enumerate(frames)]
+check(len(frames) == 6 and all(same), "turntable(6) = render --turntable 6 frames (%s)" % same)
+views = ["%d %.6f,%.6f,%.6f" % ((k,) + tuple(f.angles)) for k, f in enumerate(frames)]
+printed = [" ".join(line.split()[:2]) for line in printed[:6]]   # less the file name
+check(views == printed, "turntable(6) views = --print-views: %s" % views[:2])
+with open(os.path.join(ttdir, "spin.webp"), "rb") as f:
+    spin = f.read()
+mine = shearcast.webp(frames, fps=10)
+check(mine == spin, "webp(turntable(6), fps=10) = render --turntable 6 -o spin.webp "
+      "(%d and %d bytes)" % (len(mine), len(spin)))
+try:
+    shearcast.turntable(shearcast.load("demo"), 0)
+    check(False, "turntable(0) accepted")
+except ValueError as e:
+    check("1..3600" in str(e), "turntable(0): ValueError '%s'" % e)
+
 missing = os.path.join(tmp, "missing.nii")
 for args, call in ((["render", missing, "-o", os.path.join(tmp, "m.png")],
                     lambda: shearcast.load(missing)),
