@@ -76,6 +76,30 @@ if command -v script >/dev/null; then
   esac
 fi
 
+# under MPI every rank renders every frame together and rank 0 writes: the
+# same frames as one process (mip: the engines agree bit for bit)
+if command -v mpirun >/dev/null; then
+  export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+  export ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0"   # OpenMPI's own, as mpi_setup.bash
+  m=(--size 64x56 --mode mip --view 20,10,0 --turntable 4)
+  if out=$(timeout 120 mpirun --oversubscribe -n 2 "$bin" render $in "${m[@]}" --engine mpi-columns \
+             -o "$tmp/mpi.webp" 2>&1); then
+    "$bin" render $in "${m[@]}" -o "$tmp/one.webp" && "$frames" "$tmp/mpi.webp" "$tmp/mpi-%d.png" >/dev/null &&
+      "$frames" "$tmp/one.webp" "$tmp/one-%d.png" >/dev/null || fail "decoding the MPI turntable"
+    n=0
+    for k in 0 1 2 3; do cmp -s "$tmp/mpi-$k.png" "$tmp/one-$k.png" && n=$((n + 1)); done
+    [ $n -eq 4 ] && pass "mpirun -n 2 --engine mpi-columns --turntable 4 = one process's frames" \
+      || fail "MPI turntable: $n of 4 frames equal"
+  else
+    case "$out" in
+      *"not built"*) echo "skip: shearcast built without MPI" ;;
+      *) fail "MPI turntable: $out" ;;
+    esac
+  fi
+elif [ -n "${CI:-}" ]; then
+  fail "mpirun missing under CI"
+fi
+
 # refused, exit 2, before any frame (no file left)
 rm -rf "$tmp/bad"; mkdir "$tmp/bad"
 b=$tmp/bad
