@@ -104,7 +104,7 @@ int cli_turntable_run(sc_context *ctx, const cli_turntable *t, const sc_volume *
             } else {
                 sc_anim_add(&wctx, anim, img);
             }
-            if (t->print_views) {
+            if (t->print_views && !wctx.code) {
                 if (bar)
                     fputs("\r\033[K", stderr);   /* the line under the bar */
                 printf("%d %.6f,%.6f,%.6f%s%s\n", k, ro.view.az, ro.view.el, ro.view.roll,
