@@ -153,7 +153,7 @@ static double median(double *v, int n)
 typedef struct samples {
     int nframes, ntimed;
     double *frame_ms, *tframe_ms, *stage_ms[SC_STAGE_COUNT], *setup_ms, *over_ms;
-    uint64_t last_samples, last_comm_bytes;
+    uint64_t last_samples, last_comm_bytes, last_skipped;
     double last_comm_ms;
 } samples;
 
@@ -186,6 +186,7 @@ static void print_timings(const render_args *a, const sc_render_options *ro_,
     double *frame_ms = m->frame_ms, *tframe_ms = m->tframe_ms, *setup_ms = m->setup_ms,
            *over_ms = m->over_ms, **stage_ms = m->stage_ms;
     const uint64_t last_samples = m->last_samples, last_comm_bytes = m->last_comm_bytes;
+    const uint64_t last_skipped = m->last_skipped;
     const double last_comm_ms = m->last_comm_ms;
     double fmin = frame_ms[0], fmax = frame_ms[0];
     for (int r = 1; r < nframes; r++) {
@@ -204,10 +205,10 @@ static void print_timings(const render_args *a, const sc_render_options *ro_,
                    sc_pipeline_active(p, (sc_stage)s)->cls->name,
                    median(stage_ms[s], ntimed));
         printf("}, \"setup_ms\": %.4f, \"overhead_ms\": %.4f, \"samples\": %llu, "
-               "\"comm_bytes\": %llu, \"comm_ms\": %.4f",
+               "\"skipped\": %llu, \"comm_bytes\": %llu, \"comm_ms\": %.4f",
                median(setup_ms, ntimed), median(over_ms, ntimed),
-               (unsigned long long)last_samples, (unsigned long long)last_comm_bytes,
-               last_comm_ms);
+               (unsigned long long)last_samples, (unsigned long long)last_skipped,
+               (unsigned long long)last_comm_bytes, last_comm_ms);
         sc_mpi_composite_report cr;
         if (ro.engine == SC_ENGINE_MPI_BRICKS && sc_mpi_last_composite(&cr))
             printf(", \"composite\": {\"scheme\": \"%s\", \"bricks\": %d, \"rounds\": %d, "
@@ -231,11 +232,13 @@ static void print_timings(const render_args *a, const sc_render_options *ro_,
             for (int r = 0; r < nr; r++)
                 printf("%s{\"rank\": %d, \"worker\": %d, \"threads\": %d, "
                        "\"tile_bytes\": %llu, \"whole_volume_bytes\": %llu, "
-                       "\"peak_rss_kib\": %ld, \"rss_kib\": %ld}",
+                       "\"peak_rss_kib\": %ld, \"rss_kib\": %ld, \"samples\": %llu, "
+                       "\"skipped\": %llu}",
                        r ? ", " : "", rr[r].rank, rr[r].worker, rr[r].threads,
                        (unsigned long long)rr[r].tile_bytes,
                        (unsigned long long)rr[r].whole_bytes,
-                       rr[r].hwm_kib >= 0 ? rr[r].hwm_kib : rr[r].peak_rss_kib, rr[r].rss_kib);
+                       rr[r].hwm_kib >= 0 ? rr[r].hwm_kib : rr[r].peak_rss_kib, rr[r].rss_kib,
+                       (unsigned long long)rr[r].samples, (unsigned long long)rr[r].skipped);
             printf("]");
         }
         free(rr);
@@ -320,6 +323,7 @@ int cli_render(int argc, char **argv)
         if (sc_render(&ctx, vol, p, &ro, &img, &st))
             goto report;
         m.last_samples = st.samples;
+        m.last_skipped = st.skipped;
         m.last_comm_bytes = st.comm_bytes;
         m.last_comm_ms = st.comm_ms;
         if (!ro.timings || repeat == 1)

@@ -122,6 +122,8 @@ typedef struct sc_frame_stats {
     uint64_t comm_bytes;   /* MPI engines: bytes sent between ranks (strips
                               and the reduction to rank 0) */
     double comm_ms;        /* MPI engines: reduction (and tile fetch) time */
+    uint64_t skipped;      /* samples not taken in empty bricks (empty-space
+                              skipping; the MPI engines: all ranks') */
 } sc_frame_stats;
 
 typedef struct sc_render_options {

@@ -8,7 +8,7 @@
 
 #define TF_SAMPLES 4096   /* samples of the transfer function over the data range */
 
-static void bricks_free(sc_bricks *b)
+void sc_bricks_free(sc_bricks *b)
 {
     free(b->vmin);
     free(b->vmax);
@@ -26,16 +26,24 @@ static void layouts_free(sc_accel *a)
         sc_gradients_free(&a->grad[i]);
 }
 
+void sc_accel_release(sc_accel *a)
+{
+    layouts_free(a);
+    sc_bricks_free(&a->bricks);
+    a->have_bricks = 0;
+    sc_pre_table_free(&a->pre);
+    free(a->visible);
+    a->visible = NULL;
+    a->visible_cap = 0;
+}
+
 static void accel_free(void *p)
 {
     sc_accel *a = p;
     if (!a)
         return;
     sc_pool_destroy(&a->pool);
-    layouts_free(a);
-    bricks_free(&a->bricks);
-    sc_pre_table_free(&a->pre);
-    free(a->visible);
+    sc_accel_release(a);
     free(a);
 }
 
@@ -84,10 +92,10 @@ static void brick_worker(void *arg, int w, int n)
     }
 }
 
-static int bricks_build(sc_context *ctx, sc_accel *a, const sc_volume *vol)
+int sc_bricks_build(sc_context *ctx, sc_pool *pool, const sc_volume *vol, sc_bricks *b)
 {
-    sc_bricks *b = &a->bricks;
     size_t count = 1;
+    sc_bricks_free(b);
     for (int i = 0; i < 3; i++) {
         b->nb[i] = (vol->dim[i] + SC_BRICK - 1) / SC_BRICK;
         count *= (size_t)b->nb[i];
@@ -95,12 +103,11 @@ static int bricks_build(sc_context *ctx, sc_accel *a, const sc_volume *vol)
     b->vmin = sc_malloc(count * sizeof(float));
     b->vmax = sc_malloc(count * sizeof(float));
     if (!b->vmin || !b->vmax) {
-        bricks_free(b);
+        sc_bricks_free(b);
         return sc_error(ctx, SC_ENOMEM, "out of memory for %zu bricks", count);
     }
     struct brick_job job = {vol, b};
-    sc_pool_run(a->pool, brick_worker, &job);
-    a->have_bricks = 1;
+    sc_pool_run(pool, brick_worker, &job);
     return SC_OK;
 }
 
@@ -126,15 +133,18 @@ int sc_accel_get(sc_context *ctx, sc_pipeline *p, const sc_volume *vol,
     if (a->data != vol->data || a->serial != vol->serial || a->type != vol->type ||
         memcmp(a->dim, vol->dim, sizeof a->dim) != 0) {
         layouts_free(a);
-        bricks_free(&a->bricks);
+        sc_bricks_free(&a->bricks);
         a->have_bricks = 0;
         a->data = vol->data;
         a->serial = vol->serial;
         a->type = vol->type;
         memcpy(a->dim, vol->dim, sizeof a->dim);
     }
-    if (!a->have_bricks && (rc = bricks_build(ctx, a, vol)))
-        return rc;
+    if (!a->have_bricks) {
+        if ((rc = sc_bricks_build(ctx, a->pool, vol, &a->bricks)))
+            return rc;
+        a->have_bricks = 1;
+    }
     *out = a;
     return SC_OK;
 }
@@ -203,7 +213,7 @@ sc_skip_rule sc_skip_rule_for(const sc_handler *integrate)
 }
 
 int sc_accel_visibility(sc_context *ctx, sc_accel *a, const sc_volume *vol,
-                        const sc_factor *f, sc_handler *cls, sc_skip_rule rule,
+                        const int perm[3], sc_handler *cls, sc_skip_rule rule,
                         int grow, int64_t nb_out[3])
 {
     const sc_bricks *b = &a->bricks;
@@ -214,7 +224,7 @@ int sc_accel_visibility(sc_context *ctx, sc_accel *a, const sc_volume *vol,
     double v0 = vol->vmin, range = vol->vmax - vol->vmin;
 
     for (int q = 0; q < 3; q++)
-        nb_out[q] = b->nb[f->perm[q]];
+        nb_out[q] = b->nb[perm[q]];
     if (a->visible_cap < count) {
         uint8_t *nv = sc_realloc(a->visible, count);
         if (!nv)
@@ -260,7 +270,7 @@ int sc_accel_visibility(sc_context *ctx, sc_accel *a, const sc_volume *vol,
             for (int64_t bx = 0; bx < nb_out[0]; bx++) {
                 int64_t q[3] = {bx, by, bz}, o[3];
                 for (int c = 0; c < 3; c++)
-                    o[f->perm[c]] = q[c];
+                    o[perm[c]] = q[c];
                 size_t i = (size_t)(o[0] + b->nb[0] * (o[1] + b->nb[1] * o[2]));
                 size_t out = (size_t)(bx + nb_out[0] * (by + nb_out[1] * bz));
                 /* the data values a sample can take, computed as the

@@ -39,6 +39,17 @@ typedef struct sc_accel {
     size_t visible_cap;
 } sc_accel;
 
+/* Min/max of every brick of vol, in vol's own index order (whatever axes
+ * they are), in parallel on pool (NULL: this thread).  Replaces b. */
+int sc_bricks_build(sc_context *ctx, sc_pool *pool, const sc_volume *vol, sc_bricks *b);
+void sc_bricks_free(sc_bricks *b);
+
+/* The accel state's voxel-derived caches (layouts, gradients, bricks, the
+ * pre-integration table, the visibility flags) freed; the pool is left to
+ * its owner.  For an sc_accel that an engine embeds (the MPI engines: one
+ * per rank, over its local copy) rather than the pipeline's. */
+void sc_accel_release(sc_accel *a);
+
 /* The pipeline's accel state, created on first use, with a pool of
  * nthreads workers (0: all cores); refreshed when vol is another volume. */
 int sc_accel_get(sc_context *ctx, sc_pipeline *p, const sc_volume *vol,
@@ -58,14 +69,18 @@ typedef enum sc_skip_rule {
 
 sc_skip_rule sc_skip_rule_for(const sc_handler *integrate);
 
-/* Fills a->visible for factor f: one byte per brick in permuted order
- * (bx fastest), 1 where a sample may contribute.  Uses the committed,
- * begin_frame'd classifier.  *nb_out receives the permuted brick counts.
- * With SC_SKIP_NONE every brick is visible.  grow: a brick's values are
- * taken over it and its 26 neighbours (for pre-integrated segments, whose
- * front sample lies up to two voxels away). */
+/* Fills a->visible from a->bricks: one byte per brick in the frame's
+ * permuted order (bx fastest), 1 where a sample may contribute.  perm[q]:
+ * the bricks' axis that is the frame's permuted axis q (the factor's perm
+ * for bricks over the object-order volume, the identity for bricks made
+ * over a layout that is already permuted).  vol gives the value range and
+ * scaling (the whole volume's, also for a rank's part).  Uses the
+ * committed, begin_frame'd classifier.  *nb_out receives the permuted brick
+ * counts.  With SC_SKIP_NONE every brick is visible.  grow: a brick's
+ * values are taken over it and its 26 neighbours (for pre-integrated
+ * segments, whose front sample lies up to two voxels away). */
 int sc_accel_visibility(sc_context *ctx, sc_accel *a, const sc_volume *vol,
-                        const sc_factor *f, sc_handler *classify,
+                        const int perm[3], sc_handler *classify,
                         sc_skip_rule rule, int grow, int64_t nb_out[3]);
 
 #endif

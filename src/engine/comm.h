@@ -81,9 +81,14 @@ typedef struct sc_grid_tile {
 typedef struct sc_grid {
     const sc_factor *f;          /* the global factorization */
     const sc_spanner *spanner;   /* runs a span (local indices) */
-    const uint8_t *visible;      /* brick visibility in global permuted
-                                    bricks, NULL: no skipping */
+    const uint8_t *visible;      /* brick visibility over the bricks of
+                                    what the spans read (the whole layout,
+                                    or a rank's copy: then in its local
+                                    indices), NULL: no skipping */
     int64_t nb[3];
+    int64_t vn[2];               /* x, y dims of what the spans read */
+    float stop;                  /* ea termination (sc_fast_frame's; 2 or
+                                    0 (unset): off) */
     const struct sc_region *pregion;   /* the region kept (global permuted
                                           axes), NULL: nothing cut */
     const float *init;           /* the integrator's acc_init */

@@ -9,6 +9,9 @@
 #include "engine/pool.h"
 #include "engine/kernel.h"
 
+struct sc_accel;
+struct sc_gradients;
+
 /* The engine classes (src/engine/registry.c lists them). */
 extern const sc_engine_class sc_engine_serial_class, sc_engine_raycast_class,
     sc_engine_threads_class, sc_engine_grid_class, sc_engine_mpi_columns_class,
@@ -67,6 +70,7 @@ int sc_engine_finish(sc_context *ctx, sc_pool *pool, const sc_frame *fr,
 typedef struct sc_worker {
     float *value, *t, *rgba, *grad;   /* one row of samples each */
     uint64_t ns[SC_STAGE_COUNT], calls[SC_STAGE_COUNT], samples;
+    uint64_t skipped;                 /* samples not taken: empty bricks */
 } sc_worker;
 
 int sc_worker_init(sc_context *ctx, sc_worker *w, int width);
@@ -87,31 +91,87 @@ typedef struct sc_spanner {
 void sc_spanner_run(const sc_spanner *s, sc_worker *w, const sc_span *sp,
                     float length, float *acc);
 
-/* The set-up the threaded engines share: factorization, the volume in the
- * principal axis' layout, the handlers, the kernel or handler spanner, the
- * ea termination threshold, brick visibility for this transfer function,
- * and the accumulators. */
+/* The set-up the fast engines share (threads, grid, and every rank of the
+ * MPI engines): factorization, the volume in the principal axis' layout
+ * (the whole layout, or a rank's part of it), the handlers, the kernel or
+ * handler spanner (lit kernels with their gradients, pre-integrated ea),
+ * the ea termination threshold, brick visibility for this transfer
+ * function, and the accumulators. */
 typedef struct sc_fast_frame {
     sc_factor f;
-    sc_volume view;              /* the volume seen through the layout */
+    sc_volume view;              /* the voxels the spans read: the permuted
+                                    layout (x contiguous), or a rank's part */
+    int64_t org[3];              /* the view's voxel 0 in the factorization's
+                                    permuted indices (0: the whole layout);
+                                    spans are translated by it */
     sc_frame fr;
     sc_handler *h[SC_STAGE_COUNT];
     sc_spanner spanner;
     sc_kernel kernel;
     float stop;                  /* ea termination (2: off) */
-    const uint8_t *visible;      /* per permuted brick, NULL: no skipping */
+    const uint8_t *visible;      /* per brick of the view (permuted order),
+                                    NULL: no skipping */
     int64_t nb[3];
     struct sc_accel *accel;
     float *acc;                  /* inter_w × inter_h × 4, cleared */
-    sc_image *inter;
+    sc_image *inter;             /* NULL unless asked for */
 } sc_fast_frame;
 
 /* job->f is the frame's factorization (copied into ff->f).  segments: the
  * engine runs spans over the whole layout, so ea may be pre-integrated
- * (sc_kernel_setup). */
+ * (sc_kernel_setup).  The threads and grid engines: the pipeline's accel
+ * state, the whole volume's layout for the axis. */
 int sc_fast_frame_setup(sc_context *ctx, const sc_engine_job *job, int segments,
                         sc_fast_frame *ff);
+
+/* The same over any view: view (dims, data in the permuted layout; its
+ * vmin/vmax the whole volume's, as the transfer function sees them) whose
+ * voxel 0 is the factorization's permuted voxel org; a's pool (NULL: one
+ * thread), a->pre, and a->bricks when a->have_bricks (made over a volume
+ * whose axis brick_perm[q] is the frame's permuted axis q; the identity for
+ * bricks made over the view itself, in the view's brick grid); gradients in
+ * *grad for lit ea (NULL: lit runs through the handlers).  segments: a
+ * pre-integrated segment may read the slice in front of every sample the
+ * engine takes (the view holds it).  inter: also make ff->inter. */
+int sc_fast_frame_view(sc_context *ctx, const sc_engine_job *job, int segments,
+                       struct sc_accel *a, const sc_volume *view, const int64_t org[3],
+                       const int brick_perm[3], struct sc_gradients *grad, int inter,
+                       sc_fast_frame *ff);
 void sc_fast_frame_release(sc_fast_frame *ff);
+
+/* The fast path's row loop, shared by the threads engine (the whole
+ * layout) and the ranks of mpi-bricks (a box of it): bands of BAND rows
+ * taken dynamically by the workers of ff->accel->pool; each band runs every
+ * slice front to back, skipping empty bricks (ff->visible) and, for ea
+ * with termination, the pixels already opaque (Lacroute's dynamic screen:
+ * per band row a list of links past opaque pixels).  A worker's scratch
+ * and skip lists are its own (sc_fast_team). */
+typedef struct sc_fast_team {
+    int n;                       /* workers: the pool's size */
+    sc_worker *ws;
+    int **skip;                  /* per worker: SC_FAST_BAND × (inter_w + 1) */
+} sc_fast_team;
+
+#define SC_FAST_BAND 16
+
+/* Early termination where the pixels cannot be linked across slices (the
+ * worker grid's toroidal windows, whose pixels move): the span sp over the
+ * consecutive accumulators acc, run only over the pixels whose opacity is
+ * still below stop, short opaque gaps bridged as in sc_fast_rows.  Changes
+ * no bit: the integrators leave an opaque pixel as it is. */
+void sc_fast_span_open(const sc_spanner *s, sc_worker *w, const sc_span *sp, float length,
+                       float *acc, float stop);
+
+int sc_fast_team_init(sc_context *ctx, sc_fast_team *t, const sc_fast_frame *ff);
+void sc_fast_team_release(sc_fast_team *t);
+
+/* The samples of rows [v0, v1) whose permuted voxel (the floor of the
+ * sample position: pixel + b) lies in [lo, hi) on each axis (NULL: all
+ * of them), clipped to the region (NULL: none).  Spans run in the view's
+ * indices (translated by ff->org). */
+void sc_fast_rows(const sc_fast_frame *ff, const struct sc_region *pregion,
+                  const int64_t lo[3], const int64_t hi[3], int v0, int v1,
+                  sc_fast_team *team);
 
 /* Empty-space skipping along a row: starting at sample m of a row whose
  * sample 0 reads voxel xi (and xi+1) in a brick row vrow (nx voxels),

@@ -265,6 +265,7 @@ void sc_workers_stats(const sc_worker *w, int n, sc_frame_stats *stats)
             stats->stage_calls[s] += w[i].calls[s];
         }
         stats->samples += w[i].samples;
+        stats->skipped += w[i].skipped;
     }
 }
 
@@ -323,29 +324,49 @@ int sc_fast_frame_setup(sc_context *ctx, const sc_engine_job *job, int segments,
                         sc_fast_frame *ff)
 {
     const sc_volume *vol = job->vol;
+    const void *layout;
+    sc_volume view;
+    sc_accel *a;
+    int rc;
+    static const int64_t org[3] = {0, 0, 0};
+
+    memset(ff, 0, sizeof *ff);
+    if ((rc = sc_accel_get(ctx, job->p, vol, job->opt->threads, &a)))
+        return rc;
+    if ((rc = sc_accel_layout(ctx, a, vol, job->f, &layout)))
+        return rc;
+    /* the frame sees the volume in the axis' layout: contiguous x; the
+     * bricks were made over the object-order volume */
+    view = *vol;
+    view.data = (void *)layout;
+    for (int q = 0; q < 3; q++)
+        view.dim[q] = job->f->n[q];
+    return sc_fast_frame_view(ctx, job, segments, a, &view, org, job->f->perm,
+                              &a->grad[job->f->axis], 1, ff);
+}
+
+int sc_fast_frame_view(sc_context *ctx, const sc_engine_job *job, int segments,
+                       sc_accel *a, const sc_volume *view, const int64_t org[3],
+                       const int brick_perm[3], sc_gradients *grad, int inter,
+                       sc_fast_frame *ff)
+{
     const sc_render_options *opt = job->opt;
     sc_pipeline *p = job->p;
-    const void *layout;
-    sc_accel *a;
     int rc;
 
     memset(ff, 0, sizeof *ff);
     ff->f = *job->f;
-    if ((rc = sc_accel_get(ctx, p, vol, opt->threads, &a)))
-        return rc;
     ff->accel = a;
-    if ((rc = sc_accel_layout(ctx, a, vol, &ff->f, &layout)))
-        return rc;
-    /* the frame sees the volume in the axis' layout: contiguous x */
-    ff->view = *vol;
-    ff->view.data = (void *)layout;
-    for (int q = 0; q < 3; q++)
-        ff->view.dim[q] = ff->f.n[q];
+    ff->view = *view;
+    memcpy(ff->org, org, sizeof ff->org);
     if ((rc = sc_engine_prepare(ctx, p, &ff->view, &ff->f, &ff->fr, ff->h)))
         return rc;
+    /* the frame reads the view with its own dims */
+    for (int q = 0; q < 3; q++)
+        ff->fr.n[q] = ff->view.dim[q];
     ff->fr.stride[0] = 1;
-    ff->fr.stride[1] = ff->f.n[0];
-    ff->fr.stride[2] = ff->f.n[0] * ff->f.n[1];
+    ff->fr.stride[1] = ff->view.dim[0];
+    ff->fr.stride[2] = ff->view.dim[0] * ff->view.dim[1];
 
     sc_spanner *sp = &ff->spanner;
     sp->fr = &ff->fr;
@@ -363,9 +384,9 @@ int sc_fast_frame_setup(sc_context *ctx, const sc_engine_job *job, int segments,
     }
     if (!opt->generic) {
         sc_gradients *g = NULL;
-        if (sc_kernel_wants_gradients(ff->h, sp->need_grad)) {
-            g = &a->grad[ff->f.axis];
-            if ((rc = sc_gradients_get(ctx, g, a->pool, &ff->view, ff->f.n)))
+        if (grad && sc_kernel_wants_gradients(ff->h, sp->need_grad)) {
+            g = grad;
+            if ((rc = sc_gradients_get(ctx, g, a->pool, &ff->view, ff->view.dim)))
                 return rc;
         }
         /* a pre-integrated segment reads the slice in front of its sample:
@@ -376,6 +397,7 @@ int sc_fast_frame_setup(sc_context *ctx, const sc_engine_job *job, int segments,
                                 segments && !job->pregion ? &a->pre : NULL);
         if (k < 0)
             return sc_error(ctx, SC_ENOMEM, "out of memory for the transfer-function table");
+        ff->kernel.kf.z_org = ff->org[2];
         sp->kernel = ff->kernel.span;
         sp->kernel_frame = &ff->kernel.kf;
     }
@@ -383,14 +405,14 @@ int sc_fast_frame_setup(sc_context *ctx, const sc_engine_job *job, int segments,
      * segment (the kernel chosen above) reads the front slice too: a brick
      * stays visible where its neighbours' values may be */
     sc_skip_rule rule = sc_skip_rule_for(ff->h[SC_INTEGRATE]);
-    if (rule != SC_SKIP_NONE) {
+    if (rule != SC_SKIP_NONE && a->have_bricks) {
         int grow = ff->kernel.kf.pre != NULL;
-        if ((rc = sc_accel_visibility(ctx, a, vol, &ff->f, ff->h[SC_CLASSIFY], rule, grow,
-                                      ff->nb)))
+        if ((rc = sc_accel_visibility(ctx, a, &ff->view, brick_perm, ff->h[SC_CLASSIFY], rule,
+                                      grow, ff->nb)))
             return rc;
         ff->visible = a->visible;
     }
-    if ((rc = sc_image_create(ctx, ff->f.inter_w, ff->f.inter_h, &ff->inter)))
+    if (inter && (rc = sc_image_create(ctx, ff->f.inter_w, ff->f.inter_h, &ff->inter)))
         return rc;
     ff->acc = sc_malloc(sizeof(float) * 4 * (size_t)ff->f.inter_w * (size_t)ff->f.inter_h);
     if (!ff->acc)

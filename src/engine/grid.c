@@ -64,7 +64,6 @@ static int sgn(int64_t a)
 static void slice_tile(const sc_grid *g, tile *t, const sc_slice *sl, sc_worker *wk, int r0,
                        int r1)
 {
-    const sc_factor *f = g->f;
     int64_t ou = t->x0 - sl->bx, ov = t->y0 - sl->by;
     int64_t ua = ou > sl->u0 ? ou : sl->u0, ub = ou + t->tw - 1 < sl->u1 ? ou + t->tw - 1 : sl->u1;
     /* the window's rows r0 .. r1−1 (one band of a rank's threads) */
@@ -82,18 +81,25 @@ static void slice_tile(const sc_grid *g, tile *t, const sc_slice *sl, sc_worker 
                 e = rb;
             sc_span row = sc_slice_span(sl, (int)a, (int)v, (int)(e - a + 1));
             float *acc = slot(t, a, v);
-            int64_t by = sc_clamp_i64(row.yi, 0, f->n[1] - 1) / SC_BRICK;
+            row.xi -= t->lx;     /* into the worker's copy */
+            row.yi -= t->ly;
+            int64_t by = sc_clamp_i64(row.yi, 0, g->vn[1] - 1) / SC_BRICK;
             const uint8_t *vrow = g->visible
                 ? g->visible + (size_t)(g->nb[0] * (by + g->nb[1] * bz)) : NULL;
             for (int m = 0, m1; m < row.n; m = m1) {
                 m1 = row.n;
-                if (vrow && !sc_brick_run(vrow, row.xi, m, row.n, f->n[0], &m1))
+                if (vrow && !sc_brick_run(vrow, row.xi, m, row.n, g->vn[0], &m1)) {
+                    wk->skipped += (uint64_t)(m1 - m);
                     continue;
+                }
                 sc_span sp = row;
                 sp.n = m1 - m;
-                sp.xi += m - t->lx;     /* into the worker's copy */
-                sp.yi -= t->ly;
-                sc_spanner_run(g->spanner, wk, &sp, sl->length, acc + 4 * (size_t)m);
+                sp.xi += m;
+                if (g->stop > 0.0f && g->stop <= 1.0f)   /* rays stop once opaque */
+                    sc_fast_span_open(g->spanner, wk, &sp, sl->length, acc + 4 * (size_t)m,
+                                      g->stop);
+                else
+                    sc_spanner_run(g->spanner, wk, &sp, sl->length, acc + 4 * (size_t)m);
             }
             a = e + 1;
         }
@@ -326,6 +332,9 @@ static int grid_render(sc_context *ctx, const sc_engine_job *ej)
     job.g.visible = ff.visible;
     job.g.pregion = ej->pregion;
     memcpy(job.g.nb, ff.nb, sizeof job.g.nb);
+    job.g.stop = ff.stop;
+    job.g.vn[0] = ff.view.dim[0];
+    job.g.vn[1] = ff.view.dim[1];
     job.g.init = ff.h[SC_INTEGRATE]->cls->acc_init;
     job.g.acc = ff.acc;
     sc_grid_shape(nw, ff.f.n[0], ff.f.n[1], &job.g.px, &job.g.py);

@@ -44,6 +44,10 @@ typedef struct sc_kernel_frame {
     double shear[2], trans[2];   /* the factorization's slice offsets */
     int64_t z_first, nz;
     int z_step;
+    int64_t z_org;          /* the factorization's slice index of the data's
+                               slice 0 (a rank's part that starts further
+                               on: mpi-bricks; 0 otherwise): a span's z is
+                               the data's, z + z_org the factorization's */
 } sc_kernel_frame;
 
 typedef void (*sc_span_fn)(const sc_kernel_frame *kf, const sc_span *sp,

@@ -464,15 +464,16 @@ K_INLINE void k_composite(const sc_kernel_frame *kf, int mode, int cn, const flo
  * segment ends here). */
 K_INLINE int k_front(const sc_kernel_frame *kf, const sc_span *sp, int bilinear, k_rows *fr)
 {
-    if (kf->nz > 1 && sp->z == kf->z_first)
+    const int64_t z = sp->z + kf->z_org;     /* the factorization's slice */
+    if (kf->nz > 1 && z == kf->z_first)
         return 0;
-    const int64_t zf = kf->nz > 1 ? sp->z - kf->z_step : sp->z;
-    const double ox = kf->shear[0] * (double)sp->z + kf->trans[0];
-    const double oy = kf->shear[1] * (double)sp->z + kf->trans[1];
-    const double fox = kf->shear[0] * (double)zf + kf->trans[0];
-    const double foy = kf->shear[1] * (double)zf + kf->trans[1];
+    const int64_t step = kf->nz > 1 ? kf->z_step : 0;
+    const double ox = kf->shear[0] * (double)z + kf->trans[0];
+    const double oy = kf->shear[1] * (double)z + kf->trans[1];
+    const double fox = kf->shear[0] * (double)(z - step) + kf->trans[0];
+    const double foy = kf->shear[1] * (double)(z - step) + kf->trans[1];
     const double bx = floor(-ox), by = floor(-oy), fbx = floor(-fox), fby = floor(-foy);
-    *fr = k_rows_at(kf->n0, kf->n1, zf, sp->yi - (int64_t)by + (int64_t)fby,
+    *fr = k_rows_at(kf->n0, kf->n1, sp->z - step, sp->yi - (int64_t)by + (int64_t)fby,
                     sp->xi - (int64_t)bx + (int64_t)fbx, (float)(-fox - fbx),
                     (float)(-foy - fby), bilinear);
     return 1;
