@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
-# The MPI columns engine against the serial engine, byte for byte (cmp of
-# the PNGs): mpirun --oversubscribe with 1, 2, 3, 4, 6 and 9 ranks, an odd
+# The MPI columns engine against the threads engine, byte for byte (cmp
+# of the PNGs: every rank runs the threads engine's fast path over its
+# copy, with pre-integrated ea, empty-space skipping from its own bricks
+# and early termination; mip, xray and the handlers path also equal the
+# serial engine): mpirun --oversubscribe with 1, 2, 3, 4, 6 and 9 ranks, an odd
 # image (97x83), an odd phantom (marschner-lobb:37: rank 0 reads and
 # scatters) and an odd big-endian raw file the test writes (29x23x17
 # uint16 after a 7-byte header: every rank reads its own columns by
@@ -26,11 +29,11 @@ ENGINE=mpi-columns
 # one comparison: NAME RANKS -- render arguments
 check() {
   local name=$1 n=$2; shift 3
-  "$SC" render "$@" -o "ref.png" --engine serial 2>err.txt || { bad "$name: serial: $(cat err.txt)"; return; }
+  "$SC" render "$@" -o "ref.png" --engine threads 2>err.txt || { bad "$name: threads: $(cat err.txt)"; return; }
   if ! $MPIRUN -n "$n" "$SC" render "$@" -o "mpi.png" --engine mpi-columns >out.txt 2>err.txt; then
     bad "$name -n $n: $(head -3 err.txt)"; return
   fi
-  if cmp -s ref.png mpi.png; then pass=$((pass + 1)); else bad "$name -n $n: image differs from serial"; fi
+  if cmp -s ref.png mpi.png; then pass=$((pass + 1)); else bad "$name -n $n: image differs from threads"; fi
 }
 
 # lit ea runs the lit kernel on every rank's copy (its own gradients,
@@ -104,12 +107,12 @@ for n in 2 3; do
 done
 check "hybrid ml37 20,70,0 xray generic threads 3" 2 -- demo:marschner-lobb:37 "${SIZE[@]}" \
   --view 20,70,0 --mode xray --generic --threads 3
-echo "ok: $pass images equal the serial engine's"
+echo "ok: $pass images equal the threads engine's"
 
 # Several views in one job (tests/mpi_views.c, built next to shearcast):
 # every change of principal axis re-tiles the ranks' columns, by default
 # with the MPI_Alltoallv transposition (--refetch: by reading or scattering
-# them again); every frame must equal the serial image, and the frames'
+# them again); every frame must equal the threads engine's image, and the frames'
 # report must say which way they were re-tiled (--sessions: rank 0 renders
 # with two pipelines in turn, as serve does with two sessions).
 MV=${SC_MPI_VIEWS:-$(dirname "$SC")/tests/mpi_views}
@@ -121,8 +124,8 @@ views_check() {   # NAME RANKS MODE [mpi_views options] -- INPUT [load options]
   in=("$@")
   for i in "${!SEQ[@]}"; do
     [ -e "vref-$name-$mode-$i.png" ] || "$SC" render "${in[@]}" "${SIZE[@]}" --view "${SEQ[$i]}" \
-      --mode $mode -o "vref-$name-$mode-$i.png" --engine serial 2>err.txt ||
-      { bad "views $name: serial: $(cat err.txt)"; return; }
+      --mode $mode -o "vref-$name-$mode-$i.png" --engine threads 2>err.txt ||
+      { bad "views $name: threads: $(cat err.txt)"; return; }
   done
   # INPUT first for mpi_views: its load options go before it
   local load=("${in[@]:1}")
@@ -132,7 +135,7 @@ views_check() {   # NAME RANKS MODE [mpi_views options] -- INPUT [load options]
   fi
   for i in "${!SEQ[@]}"; do
     cmp -s "vref-$name-$mode-$i.png" "vout-$i.png" ||
-      { bad "views $name -n $n ${opts[*]}: frame $i (${SEQ[$i]}) differs from serial"; return; }
+      { bad "views $name -n $n ${opts[*]}: frame $i (${SEQ[$i]}) differs from threads"; return; }
   done
   # frame 0 fetches, 4 keeps its columns, the others re-tile
   case " ${opts[*]} " in

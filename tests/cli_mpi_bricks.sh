@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
-# The MPI bricks engine (sort-last) against the serial engine: mpirun
+# The MPI bricks engine (sort-last) against the threads engine (every rank
+# runs its fast path over its brick: pre-integrated ea, empty-space
+# skipping from the brick's own bricks, early termination): mpirun
 # --oversubscribe with 1, 2, 3, 4, 6 and 8 ranks (brick grids 1x1x1 ...
 # 2x2x2), an odd image (97x83), an odd phantom (marschner-lobb:37: rank 0
 # reads and sends the bricks) and an odd big-endian raw file the test writes
@@ -35,8 +37,8 @@ check() {
   local name=$1 n=$2 view=$3 mode=$4; shift 5
   local ref="ref-${name%% *}-$view-$mode.png"
   if [ ! -e "$ref" ]; then
-    "$SC" render "$@" "${SIZE[@]}" --view "$view" --mode "$mode" -o "$ref" --engine serial \
-      2>err.txt || { bad "$name: serial: $(cat err.txt)"; rm -f "$ref"; return; }
+    "$SC" render "$@" "${SIZE[@]}" --view "$view" --mode "$mode" -o "$ref" --engine threads \
+      2>err.txt || { bad "$name: threads: $(cat err.txt)"; rm -f "$ref"; return; }
   fi
   if ! $MPIRUN -n "$n" "$SC" render "$@" "${SIZE[@]}" --view "$view" --mode "$mode" \
        -o b.png --engine mpi-bricks >out.txt 2>err.txt; then
@@ -44,7 +46,7 @@ check() {
   fi
   case $mode in
     mip|minip)
-      cmp -s "$ref" b.png || { bad "$name $view $mode -n $n: not byte-identical to serial"; return; } ;;
+      cmp -s "$ref" b.png || { bad "$name $view $mode -n $n: not byte-identical to threads"; return; } ;;
     *)
       local ae
       ae=$(compare -metric AE -fuzz 0.5% "$ref" b.png null: 2>&1)
@@ -104,9 +106,10 @@ for n in 1 2 3 4; do
   done
   check "nii-oblique" $n left mip -- v_obl.nii
 done
-# Hybrid ranks x threads: a rank's rows interleaved over --threads threads,
-# each pixel's samples in the same order: byte-identical to the same ranks
-# with one thread (cmp), and within the tolerance above of serial.
+# Hybrid ranks x threads: a rank's rows in bands over --threads threads
+# (the threads engine's row loop), each pixel's samples in the same order:
+# byte-identical to the same ranks with one thread (cmp), and within the
+# tolerance above of threads.
 hybrid() {
   local n=$1 t=$2 view=$3 mode=$4; shift 4
   rm -f b.png
@@ -151,7 +154,7 @@ for mode in $ALL; do swap_vs_direct 8 20,70,0 $mode "${ML[@]}"; done
 swap_vs_direct 3 89,0,0 ea v.raw "${RAW[@]}" --set ea.termination=0.99
 nii_memory_check
 gz_limit_check
-echo "ok: $pass images match the serial engine's"
+echo "ok: $pass images match the threads engine's"
 
 # Failure: a truncated raw file.  On 8 ranks (2x2x2 bricks) the file ends
 # inside the far half of k: only the ranks of those bricks (4..7) fail to

@@ -162,6 +162,9 @@ typedef struct sc_mpi_rank_report {
     long hwm_kib;              /* VmHWM: peak since the last
                                   sc_mpi_reset_peak (−1: unknown) */
     long rss_kib;              /* VmRSS after the frame (−1: unknown) */
+    uint64_t samples;          /* samples it took in the frame, and */
+    uint64_t skipped;          /* those it skipped in empty bricks of its
+                                  own copy (empty-space skipping) */
 } sc_mpi_rank_report;
 
 typedef struct sc_mpi_frame_report {

@@ -237,67 +237,22 @@ static int cmp_order(const void *a, const void *b)
     return x->b < y->b ? -1 : x->b > y->b;
 }
 
-/* One rank's brick over its threads: every thread runs every slice of the
- * brick but only the intermediate rows v with v mod T = q, so each pixel
- * sees the same samples in the same order as with one thread and no
- * thread waits for another. */
-struct brick_job {
-    const sc_factor *f;
-    sc_spanner *sp;
-    sc_worker *wks;
-    float *acc;
-    const int64_t *lo, *hi, *lorg;
-    const struct sc_region *pregion;   /* the region kept (global permuted
-                                          axes), NULL: nothing cut */
-};
-
-static void brick_rows(const struct brick_job *j, int q, int nq)
-{
-    const sc_factor *f = j->f;
-    sc_worker *wk = &j->wks[q];
-    for (int64_t k = 0; k < f->n[2]; k++) {
-        sc_slice sl;
-        if (!sc_slice_setup(f, k, &sl) || sl.z < j->lo[2] || sl.z >= j->hi[2])
-            continue;
-        int64_t ua = j->lo[0] - sl.bx > sl.u0 ? j->lo[0] - sl.bx : sl.u0;
-        int64_t ub = j->hi[0] - 1 - sl.bx < sl.u1 ? j->hi[0] - 1 - sl.bx : sl.u1;
-        int64_t va = j->lo[1] - sl.by > sl.v0 ? j->lo[1] - sl.by : sl.v0;
-        int64_t vb = j->hi[1] - 1 - sl.by < sl.v1 ? j->hi[1] - 1 - sl.by : sl.v1;
-        if (ua > ub || va > vb)
-            continue;
-        int64_t v0 = va + ((q - va % nq) % nq + nq) % nq;    /* first v ≡ q */
-        for (int64_t v = v0; v <= vb; v += nq) {
-            int ra = (int)ua, rb = (int)ub;
-            if (j->pregion && !sc_region_row(j->pregion, &sl, v, &ra, &rb))
-                continue;
-            sc_span s = sc_slice_span(&sl, ra, (int)v, rb - ra + 1);
-            s.xi -= j->lorg[0];      /* into this rank's copy */
-            s.yi -= j->lorg[1];
-            s.z -= j->lorg[2];
-            sc_spanner_run(j->sp, wk, &s, sl.length,
-                           j->acc + 4 * ((size_t)v * f->inter_w + (size_t)ra));
-        }
-    }
-}
-
-static void brick_worker(void *arg, int q, int n)
-{
-    brick_rows(arg, q, n);
-}
-
 /* ---- the engine ------------------------------------------------------ */
 
-/* One frame of this rank: its brick seen as a volume, the handlers and
- * what runs a span, the accumulators, the compositing. */
+/* One frame of this rank: its brick seen as a volume through the fast
+ * path of the threads engine (the handlers, what runs a span, empty-space
+ * skipping over the brick's own bricks, ea termination, the accumulators),
+ * the compositing. */
 typedef struct bricks_frame {
-    sc_mpi_local l;            /* the handlers over the brick */
-    sc_worker wk1, *wks;       /* one per thread (wks = &wk1: one thread) */
+    sc_fast_frame l;           /* the frame over the brick */
+    sc_volume lv;              /* the brick as a volume */
+    sc_fast_team team;         /* one worker per thread */
     sc_pool *pool;             /* this rank's threads, NULL: one */
     int nthreads, worker;
     int64_t lo[3], hi[3], lorg[3];   /* owned samples, the copy's origin
                                         (permuted axes) */
-    sc_image *inter;           /* rank 0 */
-    float *acc;
+    sc_image *inter;           /* rank 0 (l's) */
+    float *acc;                /* l's */
     sc_mpi_depth *order;
     sc_mpi_rect *foot;         /* every rank's footprint */
     sc_mpi_compositor comp;
@@ -309,20 +264,20 @@ static void frame_volume(bricks_frame *bf, const brick_cache *bc, const sc_mpi_h
                          const sc_factor *f, const int pg[3])
 {
     const brick *bk = &bc->b;
-    memset(&bf->l.lv, 0, sizeof bf->l.lv);
-    sc_mpi_header_to(hd, &bf->l.lv);
-    bf->l.lv.vmin = bc->vmin;
-    bf->l.lv.vmax = bc->vmax;
+    memset(&bf->lv, 0, sizeof bf->lv);
+    sc_mpi_header_to(hd, &bf->lv);
+    bf->lv.vmin = bc->vmin;
+    bf->lv.vmax = bc->vmax;
     if (!bf->worker) {
         static const unsigned char none[8];   /* an idle rank reads nothing */
-        bf->l.lv.data = (void *)none;
-        bf->l.lv.dim[0] = bf->l.lv.dim[1] = bf->l.lv.dim[2] = 1;
+        bf->lv.data = (void *)none;
+        bf->lv.dim[0] = bf->lv.dim[1] = bf->lv.dim[2] = 1;
         return;
     }
-    bf->l.lv.data = bc->data;
+    bf->lv.data = bc->data;
     for (int q = 0; q < 3; q++) {
         int a = f->perm[q];
-        bf->l.lv.dim[q] = bk->hn[a];
+        bf->lv.dim[q] = bk->hn[a];
         bf->lorg[q] = bk->hlo[a];
         /* owned by the floor of the sample position; the edge bricks take
          * everything past the volume's edge */
@@ -331,50 +286,37 @@ static void frame_volume(bricks_frame *bf, const brick_cache *bc, const sc_mpi_h
     }
 }
 
-/* What the frame allocates before it samples; failures agreed. */
-static int frame_setup(sc_context *ctx, bricks_state *st, sc_pipeline *p,
-                       const sc_render_options *opt, const sc_factor *f, int nb,
-                       bricks_frame *bf)
+/* What the frame allocates before it samples; failures agreed.  fresh:
+ * the brick is new this frame. */
+static int frame_setup(sc_context *ctx, bricks_state *st, const sc_engine_job *job, int fresh,
+                       int nb, bricks_frame *bf)
 {
     const int rank = sc_mpi_rank(), size = sc_mpi_size();
-    const int64_t npix = (int64_t)f->inter_w * f->inter_h;
-    int rc = sc_mpi_local_setup(ctx, p, opt, f, 1, &st->base, &bf->l);
-    if (!rc && !(bf->acc = sc_malloc(sizeof(float) * 4 * (size_t)npix)))
-        rc = sc_error(ctx, SC_ENOMEM, "out of memory for a %dx%d intermediate image",
-                      f->inter_w, f->inter_h);
+    int rc = sc_mpi_rank_pool(ctx, &st->base, bf->nthreads, &bf->pool);
+    if (!rc && !bf->pool)
+        bf->nthreads = 1;
+    if (!rc)
+        rc = sc_mpi_fast_setup(ctx, job, &st->base, &bf->lv, bf->lorg, bf->worker, fresh, 1,
+                               rank == 0, &bf->l);
+    bf->acc = bf->l.acc;
+    bf->inter = bf->l.inter;
     if (!rc && (!(bf->order = sc_calloc((size_t)nb, sizeof *bf->order)) ||
                 !(bf->foot = sc_calloc((size_t)size, sizeof *bf->foot))))
         rc = sc_error(ctx, SC_ENOMEM, "out of memory for the compositing plan");
-    if (!rc && rank == 0)
-        rc = sc_image_create(ctx, f->inter_w, f->inter_h, &bf->inter);
     if (!rc)
         rc = sc_mpi_report_room(ctx, &st->base);
-    if (!rc)
-        rc = sc_mpi_rank_pool(ctx, &st->base, bf->nthreads, &bf->pool);
-    if (!rc && !bf->pool)
-        bf->nthreads = 1;
-    if (!rc && bf->pool && !(bf->wks = sc_calloc((size_t)bf->nthreads, sizeof *bf->wks))) {
-        bf->wks = &bf->wk1;
-        bf->nthreads = 1;
-        rc = sc_error(ctx, SC_ENOMEM, "out of memory for this rank's threads");
-    }
-    for (int q = 0; !rc && bf->worker && q < bf->nthreads; q++)
-        rc = sc_worker_init(ctx, &bf->wks[q], f->inter_w);
+    if (!rc && bf->worker)
+        rc = sc_fast_team_init(ctx, &bf->team, &bf->l);
     return sc_mpi_agree(ctx, rc);
 }
 
 static void frame_release(bricks_frame *bf)
 {
-    for (int q = 0; q < bf->nthreads; q++)
-        sc_worker_release(&bf->wks[q]);
-    if (bf->wks != &bf->wk1)
-        free(bf->wks);
-    sc_kernel_release(&bf->l.kernel);
-    free(bf->acc);
+    sc_fast_team_release(&bf->team);
+    sc_fast_frame_release(&bf->l);   /* acc and inter too */
     free(bf->order);
     free(bf->foot);
     sc_mpi_composite_end(&bf->comp);
-    sc_image_destroy(&bf->inter);
 }
 
 /* The pixels this rank's brick touches (the same slice loop that bounds
@@ -485,7 +427,6 @@ static int bricks_render(sc_context *ctx, const sc_engine_job *job)
     uint64_t key[7] = {0};
 
     memset(&bf, 0, sizeof bf);
-    bf.wks = &bf.wk1;
     bf.nthreads = opt->threads > 0 ? opt->threads : 1;
     const int rank = sc_mpi_rank(), size = sc_mpi_size();
 
@@ -508,7 +449,7 @@ static int bricks_render(sc_context *ctx, const sc_engine_job *job)
 
     /* 2. the frame over the local copy, in the permuted layout */
     frame_volume(&bf, &st->brick, &fv->h, f, pg);
-    if ((rc = frame_setup(ctx, st, job->p, opt, f, nb, &bf)))
+    if ((rc = frame_setup(ctx, st, job, fetched, nb, &bf)))
         goto done;
 
     /* 3. the plan: every brick's footprint, the bricks' depth order, the
@@ -526,28 +467,24 @@ static int bricks_render(sc_context *ctx, const sc_engine_job *job)
     rc = sc_mpi_composite_begin(ctx, &bf.comp);
     if ((rc = sc_mpi_agree(ctx, rc)))
         goto done;
-    const float *init = bf.l.h[SC_INTEGRATE]->cls->acc_init;
-    sc_acc_clear(bf.pool, bf.acc, (int64_t)f->inter_w * f->inter_h, init);
+    const float *init = bf.l.h[SC_INTEGRATE]->cls->acc_init;   /* acc is clear */
     stats->setup_ms = (double)(sc_now_ns() - t_setup) * 1e-6;
 
     /* 4. the brick's samples, slice by slice front to back */
-    if (bf.worker) {
-        struct brick_job bj = {f, &bf.l.sp, bf.wks, bf.acc, bf.lo, bf.hi, bf.lorg,
-                               job->pregion};
-        if (bf.pool)
-            sc_pool_run(bf.pool, brick_worker, &bj);
-        else
-            brick_rows(&bj, 0, 1);
-    }
+    if (bf.worker)
+        sc_fast_rows(&bf.l, job->pregion, bf.lo, bf.hi, mine.y0, mine.y1, &bf.team);
 
     /* 5. the partial images composited on rank 0 */
     uint64_t t_comp = sc_now_ns(), sent = 0;
     sc_mpi_composite_run(&bf.comp, init, bf.acc, mine, &sent);
     double comp_ms = (double)(sc_now_ns() - t_comp) * 1e-6;
     if (bf.worker)
-        sc_workers_stats(bf.wks, bf.nthreads, stats);
-    uint64_t part[3] = {sent, stats->samples, bf.worker ? st->brick.bytes : 0}, sum[3];
-    sc_mpi_reduce(part, sum, 3, SC_MPI_U64, SC_MPI_SUM, 0);
+        sc_workers_stats(bf.team.ws, bf.team.n, stats);
+    st->base.samples = stats->samples;
+    st->base.skipped = stats->skipped;
+    uint64_t part[4] = {sent, stats->samples, bf.worker ? st->brick.bytes : 0,
+                        stats->skipped}, sum[4];
+    sc_mpi_reduce(part, sum, 4, SC_MPI_U64, SC_MPI_SUM, 0);
     sc_mpi_composite_record(&bf.comp, comp_ms, &st->report);
     g_last = st;
     frame_report(st, &bf, f, job->vol, fetched, comp_ms, sent);
@@ -555,7 +492,8 @@ static int bricks_render(sc_context *ctx, const sc_engine_job *job)
     /* 6. rank 0 finishes, warps and clips */
     if (rank == 0) {
         stats->samples = sum[1];
-        rc = sc_engine_finish(ctx, bf.pool, &bf.l.fr, bf.l.h, bf.l.sp.need_rgba, bf.comp.res,
+        stats->skipped = sum[3];
+        rc = sc_engine_finish(ctx, bf.pool, &bf.l.fr, bf.l.h, bf.l.spanner.need_rgba, bf.comp.res,
                               bf.inter, job->out, stats, opt->timings);
         stats->comm_bytes = sum[0] + (fetched && !fv->raw ? sum[2] - st->brick.bytes : 0);
         stats->comm_ms = comp_ms + (fetched ? st->brick.fetch_ms : 0.0);

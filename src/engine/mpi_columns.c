@@ -376,14 +376,15 @@ fail:
 
 /* ---- the engine ------------------------------------------------------ */
 
-/* One frame of this rank: its copy seen as a volume, the handlers and
- * what runs a span, the accumulators, its tile of the grid. */
+/* One frame of this rank: its copy seen as a volume through the fast
+ * path (the handlers, what runs a span, empty-space skipping over the
+ * copy's own bricks, the accumulators), its tile of the grid. */
 typedef struct columns_frame {
-    sc_mpi_local l;            /* the handlers over the local copy */
+    sc_fast_frame l;           /* the frame over the local copy */
     sc_grid g;
     sc_grid_tile tile;
-    sc_image *inter;           /* rank 0 */
-    float *acc;
+    sc_image *inter;           /* rank 0 (l's) */
+    float *acc;                /* l's */
     int64_t npix;
     sc_worker *wks;            /* one per thread of pool */
     sc_pool *pool;             /* this rank's threads, NULL: one */
@@ -391,46 +392,52 @@ typedef struct columns_frame {
 } columns_frame;
 
 /* Everything the frame allocates, then the grid's communicator; failures
- * agreed (collective). */
-static int frame_setup(sc_context *ctx, columns_state *st, sc_pipeline *p,
-                       const sc_render_options *opt, const sc_factor *f,
-                       const sc_mpi_header *hd, int px, int py, columns_frame *cf)
+ * agreed (collective).  fresh: the copy is new this frame. */
+static int frame_setup(sc_context *ctx, columns_state *st, const sc_engine_job *job,
+                       int fresh, const sc_mpi_header *hd, int px, int py, columns_frame *cf)
 {
+    const sc_render_options *opt = job->opt;
+    const sc_factor *f = job->f;
     const int rank = sc_mpi_rank();
     const tile_cache *tc = &st->tile;
+    sc_volume lv;
+    int64_t org[3] = {0, 0, 0};
     int rc;
 
     cf->worker = rank < px * py;
     cf->nthreads = opt->threads > 0 ? opt->threads : 1;
-    memset(&cf->l.lv, 0, sizeof cf->l.lv);
-    sc_mpi_header_to(hd, &cf->l.lv);
-    cf->l.lv.vmin = tc->vmin;
-    cf->l.lv.vmax = tc->vmax;
+    memset(&lv, 0, sizeof lv);
+    sc_mpi_header_to(hd, &lv);
+    lv.vmin = tc->vmin;
+    lv.vmax = tc->vmax;
     if (cf->worker) {
-        cf->l.lv.data = tc->data;
-        memcpy(cf->l.lv.dim, tc->ln, sizeof cf->l.lv.dim);
+        lv.data = tc->data;
+        memcpy(lv.dim, tc->ln, sizeof lv.dim);
+        org[0] = tc->lx0;
+        org[1] = tc->ly0;
     } else {
         static const unsigned char none[8];   /* an idle rank reads nothing */
-        cf->l.lv.data = (void *)none;
-        cf->l.lv.dim[0] = cf->l.lv.dim[1] = cf->l.lv.dim[2] = 1;
+        lv.data = (void *)none;
+        lv.dim[0] = lv.dim[1] = lv.dim[2] = 1;
     }
-    rc = sc_mpi_local_setup(ctx, p, opt, f, 0, &st->base, &cf->l);
     cf->npix = (int64_t)f->inter_w * f->inter_h;
-    if (!rc && !(cf->acc = sc_malloc(sizeof(float) * 4 * (size_t)cf->npix)))
-        rc = sc_error(ctx, SC_ENOMEM, "out of memory for a %dx%d intermediate image",
-                      f->inter_w, f->inter_h);
-    if (!rc && rank == 0)
-        rc = sc_image_create(ctx, f->inter_w, f->inter_h, &cf->inter);
+    rc = sc_mpi_rank_pool(ctx, &st->base, cf->nthreads, &cf->pool);
+    if (!rc)
+        rc = sc_mpi_fast_setup(ctx, job, &st->base, &lv, org, cf->worker, fresh, 0,
+                               rank == 0, &cf->l);
+    cf->acc = cf->l.acc;
+    cf->inter = cf->l.inter;
     if (!rc)
         rc = sc_mpi_report_room(ctx, &st->base);
-    if (!rc)
-        rc = sc_mpi_rank_pool(ctx, &st->base, cf->nthreads, &cf->pool);
     if (!rc) {
         sc_grid *g = &cf->g;
-        sc_acc_clear(cf->pool, cf->acc, cf->npix, cf->l.h[SC_INTEGRATE]->cls->acc_init);
         g->f = f;
-        g->spanner = &cf->l.sp;
-        g->visible = NULL;     /* no empty-space skipping yet: it changes no bit */
+        g->spanner = &cf->l.spanner;
+        g->visible = cf->l.visible;    /* the copy's own bricks, local indices */
+        memcpy(g->nb, cf->l.nb, sizeof g->nb);
+        g->stop = cf->l.stop;
+        g->vn[0] = lv.dim[0];
+        g->vn[1] = lv.dim[1];
         g->init = cf->l.h[SC_INTEGRATE]->cls->acc_init;
         g->acc = cf->acc;
         g->px = px;
@@ -464,9 +471,7 @@ static void frame_release(columns_frame *cf)
     for (int q = 0; cf->wks && q < cf->nthreads; q++)
         sc_worker_release(&cf->wks[q]);
     free(cf->wks);
-    sc_kernel_release(&cf->l.kernel);
-    free(cf->acc);
-    sc_image_destroy(&cf->inter);
+    sc_fast_frame_release(&cf->l);   /* acc and inter too */
 }
 
 /* What each rank holds and spent, to rank 0 (sc_mpi_last_frame_report);
@@ -550,7 +555,7 @@ static int columns_render(sc_context *ctx, const sc_engine_job *job)
         return rc;
 
     /* 3. the frame over the local copy */
-    if ((rc = frame_setup(ctx, st, job->p, opt, f, &st->base.fv.h, px, py, &cf)))
+    if ((rc = frame_setup(ctx, st, job, fetched, &st->base.fv.h, px, py, &cf)))
         goto done;
     cf.g.pregion = job->pregion;   /* the region kept, global permuted axes */
     stats->setup_ms = (double)(sc_now_ns() - t_setup) * 1e-6;
@@ -572,15 +577,18 @@ static int columns_render(sc_context *ctx, const sc_engine_job *job)
     double red_ms = (double)(sc_now_ns() - t_red) * 1e-6;
     if (cf.worker)
         sc_workers_stats(cf.pool ? cf.wks : &cf.tile.wk, cf.pool ? cf.nthreads : 1, stats);
-    uint64_t mine[3] = {cf.g.comm ? cf.g.comm->bytes_sent : 0, stats->samples,
-                        cf.worker ? st->tile.bytes : 0}, sum[3];
-    sc_mpi_reduce(mine, sum, 3, SC_MPI_U64, SC_MPI_SUM, 0);
+    st->base.samples = stats->samples;
+    st->base.skipped = stats->skipped;
+    uint64_t mine[4] = {cf.g.comm ? cf.g.comm->bytes_sent : 0, stats->samples,
+                        cf.worker ? st->tile.bytes : 0, stats->skipped}, sum[4];
+    sc_mpi_reduce(mine, sum, 4, SC_MPI_U64, SC_MPI_SUM, 0);
     frame_report(st, &cf, f, job->vol, fetched, comp_ms, red_ms, sum[0]);
 
     /* 6. rank 0 finishes, warps and clips */
     if (rank == 0) {
         stats->samples = sum[1];
-        rc = sc_engine_finish(ctx, cf.pool, &cf.l.fr, cf.l.h, cf.l.sp.need_rgba, cf.acc,
+        stats->skipped = sum[3];
+        rc = sc_engine_finish(ctx, cf.pool, &cf.l.fr, cf.l.h, cf.l.spanner.need_rgba, cf.acc,
                               cf.inter, job->out, stats, opt->timings);
         /* what the frame sent: strips between ranks and the reduction */
         stats->comm_bytes = sum[0] + (uint64_t)(cf.npix * 16) * (uint64_t)(sc_mpi_size() - 1);

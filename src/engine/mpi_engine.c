@@ -1,4 +1,5 @@
 /* What the two MPI engines share around a frame (src/engine/mpi_engine.h). */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include "engine/mpi_engine.h"
@@ -52,7 +53,8 @@ void sc_mpi_engine_state_release(sc_mpi_engine_state *st)
     st->ranks = NULL;
     st->nranks = 0;
     sc_pool_destroy(&st->pool);
-    sc_gradients_free(&st->grad);
+    st->fast.pool = NULL;
+    sc_accel_release(&st->fast);
 }
 
 int sc_mpi_report_room(sc_context *ctx, sc_mpi_engine_state *st)
@@ -71,6 +73,8 @@ void sc_mpi_report_gather(sc_mpi_engine_state *st, sc_mpi_rank_report *me,
 {
     const int rank = sc_mpi_rank();
     me->rank = rank;
+    me->samples = st->samples;
+    me->skipped = st->skipped;
     sc_mpi_proc_memory(&me->peak_rss_kib, &me->hwm_kib, &me->rss_kib);
     sc_mpi_gather(me, sizeof *me, rank == 0 ? (void *)st->ranks : NULL, 0);
     if (rank != 0)
@@ -95,54 +99,44 @@ int sc_mpi_rank_pool(sc_context *ctx, sc_mpi_engine_state *st, int nthreads, sc_
     return SC_OK;
 }
 
-int sc_mpi_local_setup(sc_context *ctx, sc_pipeline *p, const sc_render_options *opt,
-                       const sc_factor *f, int sort_last, sc_mpi_engine_state *st,
-                       sc_mpi_local *l)
+int sc_mpi_segments_fit(const sc_factor *f)
 {
-    sc_handler **h = l->h;
-    int rc = sc_engine_prepare(ctx, p, &l->lv, f, &l->fr, h);
-    l->stop = 2.0f;
+    for (int64_t k = 1; k < f->n[2]; k++) {
+        const int64_t z = f->z_first + k * f->z_step, zf = z - f->z_step;
+        const double dx = floor(-sc_factor_offset_x(f, z)) - floor(-sc_factor_offset_x(f, zf));
+        const double dy = floor(-sc_factor_offset_y(f, z)) - floor(-sc_factor_offset_y(f, zf));
+        if (fabs(dx) > 1.0 || fabs(dy) > 1.0)
+            return 0;
+    }
+    return 1;
+}
+
+int sc_mpi_fast_setup(sc_context *ctx, const sc_engine_job *job, sc_mpi_engine_state *st,
+                      const sc_volume *lv, const int64_t org[3], int worker, int fresh,
+                      int sort_last, int inter, sc_fast_frame *ff)
+{
+    static const int ident[3] = {0, 1, 2};
+    sc_accel *a = &st->fast;
+    int rc;
+    a->pool = st->pool;
+    /* the bricks of this rank's own copy (idle ranks: none, no skipping) */
+    if (fresh || !worker) {
+        sc_bricks_free(&a->bricks);
+        a->have_bricks = 0;
+        sc_gradients_free(&a->grad[0]);   /* a new copy may reuse the address */
+    }
+    if (worker && !a->have_bricks) {
+        if ((rc = sc_bricks_build(ctx, a->pool, lv, &a->bricks)))
+            return rc;
+        a->have_bricks = 1;
+    }
+    rc = sc_fast_frame_view(ctx, job, sc_mpi_segments_fit(job->f), a, lv, org, ident,
+                            worker ? &a->grad[0] : NULL, inter, ff);
     if (rc)
         return rc;
-    /* the frame reads the rank's copy, with its own dims */
-    l->fr.n[0] = l->lv.dim[0];
-    l->fr.n[1] = l->lv.dim[1];
-    l->fr.n[2] = l->lv.dim[2];
-    l->fr.stride[0] = 1;
-    l->fr.stride[1] = l->lv.dim[0];
-    l->fr.stride[2] = l->lv.dim[0] * l->lv.dim[1];
-    memset(&l->sp, 0, sizeof l->sp);
-    l->sp.fr = &l->fr;
-    l->sp.h = h;
-    l->sp.need_rgba = (h[SC_INTEGRATE]->cls->flags & SC_HANDLER_NEEDS_RGBA) != 0;
-    l->sp.need_grad = l->sp.need_rgba && h[SC_SHADE]->cls->shade &&
-                      (h[SC_SHADE]->cls->flags & SC_HANDLER_NEEDS_GRADIENT);
-    l->sp.timing = opt->timings;
-    if (h[SC_INTEGRATE]->cls->mode == SC_MODE_EA) {
-        double term = sc_param_get_float(h[SC_INTEGRATE]->cls->params,
-                                         h[SC_INTEGRATE]->priv, "termination", 1.0);
-        if (term < 1.0)
-            l->stop = (float)term;
-    }
-    if (sort_last && h[SC_INTEGRATE]->cls->mode == SC_MODE_OTHER)
+    if (sort_last && ff->h[SC_INTEGRATE]->cls->mode == SC_MODE_OTHER)
         return sc_error(ctx, SC_EINVAL, "engine mpi-bricks: integrator '%s' has no "
                         "compositing rule (ea, mip, minip, xray, average)",
-                        h[SC_INTEGRATE]->cls->name);
-    if (!opt->generic) {
-        const sc_gradients *g = NULL;
-        if (sc_kernel_wants_gradients(h, l->sp.need_grad)) {
-            if ((rc = sc_gradients_get(ctx, &st->grad, st->pool, &l->lv, l->lv.dim)))
-                return rc;
-            g = &st->grad;
-        }
-        int k = sc_kernel_setup(&l->kernel, sc_isa_best(), &l->fr, h, l->sp.need_grad,
-                                l->stop, g ? g->plane : NULL, g ? g->scale : 1.0, NULL);
-        if (k < 0)
-            return sc_error(ctx, SC_ENOMEM, "out of memory for the transfer-function table");
-        if (k > 0) {
-            l->sp.kernel = l->kernel.span;
-            l->sp.kernel_frame = &l->kernel.kf;
-        }
-    }
+                        ff->h[SC_INTEGRATE]->cls->name);
     return SC_OK;
 }

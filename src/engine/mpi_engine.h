@@ -7,6 +7,7 @@
 #include <shearcast/mpi.h>
 #include "engine/engine.h"
 #include "engine/mpi_volume.h"
+#include "engine/accel.h"
 #include "engine/gradient.h"
 
 /* The first member of each MPI engine's state (its pipeline slot, made by
@@ -14,7 +15,12 @@
 typedef struct sc_mpi_engine_state {
     sc_mpi_frame_volume fv;    /* this frame's volume (the geometry hook) */
     sc_pool *pool;             /* this rank's threads (--threads per rank) */
-    sc_gradients grad;         /* the local copy's encoded gradients (lit) */
+    sc_accel fast;             /* the fast path's caches over this rank's
+                                  copy: its bricks' min/max, their
+                                  visibility, its encoded gradients (lit),
+                                  the pre-integration table; fast.pool is
+                                  pool, borrowed */
+    uint64_t samples, skipped; /* this rank's in the frame (its report) */
     sc_mpi_frame_report frame; /* rank 0: the last frame's report, */
     sc_mpi_rank_report *ranks; /* with every rank's entry */
     int nranks;
@@ -53,23 +59,25 @@ void sc_mpi_report_gather(sc_mpi_engine_state *st, sc_mpi_rank_report *me,
  * one thread. */
 int sc_mpi_rank_pool(sc_context *ctx, sc_mpi_engine_state *st, int nthreads, sc_pool **out);
 
-/* One frame over a rank's local copy lv: the handlers prepared for it, the
- * frame's dims and strides the copy's own, what runs a span (the fused
- * kernel unless opt->generic), the ea termination. */
-typedef struct sc_mpi_local {
-    sc_volume lv;
-    sc_frame fr;
-    sc_handler *h[SC_STAGE_COUNT];
-    sc_spanner sp;
-    sc_kernel kernel;
-    float stop;                /* ea termination (2: none) */
-} sc_mpi_local;
+/* One frame over a rank's local copy through the fast path of the threads
+ * engine (sc_fast_frame_view): the copy lv (its data in the frame's
+ * permuted layout, its dims; vmin/vmax the whole volume's) whose voxel 0
+ * is the factorization's permuted voxel org.  Empty-space skipping from
+ * the min/max of the copy's own bricks (made again when fresh: the copy
+ * changed), lit ea with the copy's gradients, pre-integrated ea where the
+ * copy holds every front sample (sc_mpi_segments_fit), ea termination;
+ * worker 0: an idle rank (no copy) reads nothing.  sort_last: the
+ * integrator needs a compositing rule (mpi-bricks); inter: also make the
+ * intermediate image (rank 0).  Not collective. */
+int sc_mpi_fast_setup(sc_context *ctx, const sc_engine_job *job, sc_mpi_engine_state *st,
+                      const sc_volume *lv, const int64_t org[3], int worker, int fresh,
+                      int sort_last, int inter, sc_fast_frame *ff);
 
-/* Fills l for lv (set by the caller) and f; sort_last: the integrator
- * needs a compositing rule (mpi-bricks); st keeps the local copy's
- * gradients for the lit kernel.  Not collective. */
-int sc_mpi_local_setup(sc_context *ctx, sc_pipeline *p, const sc_render_options *opt,
-                       const sc_factor *f, int sort_last, sc_mpi_engine_state *st,
-                       sc_mpi_local *l);
+/* Whether pre-integrated segments may run on a rank's copy for f: the
+ * copies hold one voxel before and two past a rank's owned samples, so a
+ * front sample (the same ray on the slice before) must be at most one
+ * voxel away on x and y; a shear of 1 plus an ulp can make floor(−o(z))
+ * jump by 2 between two slices (grid.c), then each slice samples once. */
+int sc_mpi_segments_fit(const sc_factor *f);
 
 #endif
