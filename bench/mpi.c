@@ -5,6 +5,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
 #include <shearcast/mpi.h>
 #include "suite.h"
@@ -56,24 +57,28 @@ static int make_volume(mrun *m, double *make_ms)
 
 static json_t *jrank(const sc_mpi_rank_report *r)
 {
-    return json_pack("{s:i, s:b, s:i, s:[I,I,I,I], s:I, s:I, s:I, s:f, s:I, s:I, s:I}",
+    return json_pack("{s:i, s:b, s:i, s:[I,I,I,I], s:I, s:I, s:I, s:f, s:I, s:I, s:I, s:I, "
+                     "s:I}",
                      "rank", r->rank, "worker", r->worker, "threads", r->threads, "tile",
                      (json_int_t)r->tile[0], (json_int_t)r->tile[1], (json_int_t)r->tile[2],
                      (json_int_t)r->tile[3], "tile_bytes", (json_int_t)r->tile_bytes,
                      "whole_volume_bytes", (json_int_t)r->whole_bytes, "strip_bytes_sent",
                      (json_int_t)r->sent_bytes, "composite_ms", r->composite_ms,
                      "peak_rss_kib", (json_int_t)r->hwm_kib, "lifetime_peak_rss_kib",
-                     (json_int_t)r->peak_rss_kib, "rss_kib", (json_int_t)r->rss_kib);
+                     (json_int_t)r->peak_rss_kib, "rss_kib", (json_int_t)r->rss_kib,
+                     "samples", (json_int_t)r->samples, "skipped", (json_int_t)r->skipped);
 }
 
 /* Rank 0: one case's row and its entry of cases[]. */
 static void report_case(mrun *m, const bengine *e, int iv, const bmode *mode, int n,
                         const sc_mpi_frame_report *fr, const sc_frame_stats *st,
-                        double *ms, double first_ms)
+                        double *ms, double first_ms, double *side_mpi, double *side_thr)
 {
     bench *b = m->b;
     const int columns = e->id == SC_ENGINE_MPI_COLUMNS;
     bstats s = stats_of(ms, b->frames);
+    bstats sm = stats_of(side_mpi, b->frames), sth = stats_of(side_thr, b->frames);
+    const double ratio = sth.med > 0 ? sm.med / sth.med : NAN;
     uint64_t tile_max = 0, whole = 0;
     long peak = 0;
     json_t *jr = json_array();
@@ -92,10 +97,14 @@ static void report_case(mrun *m, const bengine *e, int iv, const bmode *mode, in
     for (int r = 0, at = 0; r < n && at < (int)sizeof per - 12; r++)
         at += snprintf(per + at, sizeof per - (size_t)at, "%s%.1f", r ? " " : "",
                        m->rr[r].hwm_kib / 1024.0);
-    say(b, "%-12s %-9s %-4s %5s %9.1f %9.1f %6llu %12llu %12llu %10.2f %10.1f  %s\n", e->name,
-        bviews[iv].name, mode->name, columns ? grid : "-", s.med, s.min,
-        (unsigned long long)fr->exchanges, (unsigned long long)fr->strip_bytes,
-        (unsigned long long)st->comm_bytes, tile_max / 1048576.0, peak / 1024.0, per);
+    uint64_t skipped = 0;
+    for (int r = 0; r < n; r++)
+        skipped += m->rr[r].skipped;
+    say(b, "%-12s %-9s %-6s %5s %9.1f %9.1f %8.1f %8.1f %6.2f %6llu %12llu %12llu %10.2f "
+        "%10.1f  %s\n", e->name, bviews[iv].name, mode->name, columns ? grid : "-", s.med,
+        s.min, sm.med, sth.med, ratio, (unsigned long long)fr->exchanges,
+        (unsigned long long)fr->strip_bytes, (unsigned long long)st->comm_bytes,
+        tile_max / 1048576.0, peak / 1024.0, per);
     json_array_append_new(
         m->jcases,
         json_pack("{s:s, s:s, s:s, s:o, s:s, s:i, s:i, s:i, s:i, s:o, s:f, "
@@ -109,6 +118,13 @@ static void report_case(mrun *m, const bengine *e, int iv, const bmode *mode, in
                   (json_int_t)st->comm_bytes, "reduce_ms", fr->reduce_ms, "max_tile_bytes",
                   (json_int_t)tile_max, "max_peak_rss_kib", (json_int_t)peak,
                   "whole_volume_bytes_held", (json_int_t)whole, "per_rank", jr));
+    json_t *jc = json_array_get(m->jcases, json_array_size(m->jcases) - 1);
+    json_object_set_new(jc, "skipped_samples", json_integer((json_int_t)skipped));
+    json_object_set_new(
+        jc, "side_by_side",
+        json_pack("{s:s, s:i, s:o, s:o, s:o}", "threads_engine", "threads", "threads",
+                  m->nranks * (b->mpi_threads > 0 ? b->mpi_threads : 1), "mpi_ms",
+                  jstats(&sm), "threads_ms", jstats(&sth), "ratio", jnum(ratio)));
 }
 
 /* After a case's frames (collective): the engine's per-rank report of the
@@ -131,6 +147,63 @@ static int gather_reports(mrun *m, sc_mpi_frame_report *fr)
     return n;
 }
 
+/* Rank 0 sleeps this long before each threads frame of side_by_side, so
+ * that the other ranks, waiting in a barrier, are past their spin
+ * (SC_MPI_SPIN_NS, 50 ms, src/engine/mpi_deadline.h) and nap. */
+#define SIDE_NAP_MS 60
+
+/* The threads engine side by side with the MPI engine, in the same run
+ * (collective): after a warm-up, `frames` rounds of one frame of the MPI
+ * engine on every rank (pipeline p, options ro) and one frame of
+ * `--engine threads` with ranks × threads-per-rank threads on rank 0
+ * alone, over the whole volume (rank 0 reads it for this, after the case's
+ * peaks were taken, and frees it), while the other ranks nap in a barrier:
+ * the threads engine has the same cores.  Alternating frame by frame keeps
+ * the load of a shared machine the same for both.  mpi_ms, thr_ms: the
+ * rounds' frame times (rank 0's). */
+static int side_by_side(mrun *m, const bmode *mode, sc_pipeline *p, const sc_render_options *ro,
+                        double *mpi_ms, double *thr_ms)
+{
+    bench *b = m->b;
+    sc_context *ctx = &b->ctx;
+    sc_volume *whole = NULL;
+    sc_pipeline *tp = NULL;
+    sc_render_options rt = *ro;
+    sc_frame_stats st;
+    const struct timespec nap = {0, SIDE_NAP_MS * 1000000L};
+    int rc = SC_OK;
+    rt.engine = SC_ENGINE_THREADS;
+    rt.threads = m->nranks * (b->mpi_threads > 0 ? b->mpi_threads : 1);
+    if (m->rank == 0) {
+        sc_load_options lo = m->lo;
+        rc = sc_volume_load(ctx, m->path, &lo, &whole);
+        if (!rc)
+            rc = make_pipeline(ctx, mode, "bilinear", &tp);
+    }
+    rc = sc_mpi_agree(ctx, rc);
+    for (int k = -1; k < b->frames && !rc; k++) {
+        double t = 0.0, tt = 0.0;
+        sc_mpi_barrier();
+        rc = render_one(b, m->vol, p, ro, &st, &t);
+        if (rc)
+            break;
+        sc_mpi_barrier();
+        if (m->rank == 0) {
+            nanosleep(&nap, NULL);
+            rc = render_one(b, whole, tp, &rt, &st, &tt);
+        }
+        if ((rc = sc_mpi_agree(ctx, rc)))
+            break;
+        if (k >= 0) {
+            mpi_ms[k] = t;
+            thr_ms[k] = tt;
+        }
+    }
+    sc_pipeline_destroy(&tp);
+    sc_volume_destroy(&whole);
+    return rc;
+}
+
 /* One view and mode: a warm-up frame (it fetches the axis's tiles), then
  * the timed frames.  *failed: the engine refused it (agreed on every rank,
  * reported on rank 0); the other cases of the engine are skipped. */
@@ -142,7 +215,8 @@ static int run_case(mrun *m, const bengine *e, int iv, const bmode *mode, int *f
     sc_render_options ro = {0};
     sc_frame_stats st;
     sc_mpi_frame_report fr;
-    double *ms = calloc((size_t)b->frames, sizeof *ms), first_ms = 0.0;
+    double *ms = calloc((size_t)b->frames * 3, sizeof *ms), first_ms = 0.0;
+    double *side_mpi = ms + b->frames, *side_thr = ms + 2 * b->frames;
     int rc;
     if (!ms)
         return sc_error(ctx, SC_ENOMEM, "bench: out of memory");
@@ -180,8 +254,10 @@ static int run_case(mrun *m, const bengine *e, int iv, const bmode *mode, int *f
     }
     if (!rc && !*failed) {
         int n = gather_reports(m, &fr);
-        if (m->rank == 0)
-            report_case(m, e, iv, mode, n, &fr, &st, ms, first_ms);
+        sc_frame_stats st_case = st;
+        rc = side_by_side(m, mode, p, &ro, side_mpi, side_thr);
+        if (!rc && m->rank == 0)
+            report_case(m, e, iv, mode, n, &fr, &st_case, ms, first_ms, side_mpi, side_thr);
     }
     sc_pipeline_destroy(&p);
     free(ms);
@@ -252,7 +328,8 @@ static int run_retile(mrun *m, const bengine *e)
  * of the raw file; the peaks are from there on), then runs its cases. */
 static int run_engines(mrun *m)
 {
-    static const bmode *const modes[2] = {&bmodes[BM_MIP], &bmodes[BM_EA]};   /* mip, ea */
+    static const bmode *const modes[3] = {&bmodes[BM_MIP], &bmodes[BM_EA],
+                                          &bmodes[BM_EA_LIT]};
     bench *b = m->b;
     int rc = SC_OK;
     for (int ie = 0; ie < b->neng && !rc; ie++) {
@@ -265,7 +342,7 @@ static int run_engines(mrun *m)
         if (rc)
             break;
         for (int iv = 0; iv < 2 && !rc && !failed; iv++)
-            for (int im = 0; im < 2 && !rc && !failed; im++)
+            for (int im = 0; im < 3 && !rc && !failed; im++)
                 rc = run_case(m, e, iv, modes[im], &failed);
         if (!rc && !failed && e->id == SC_ENGINE_MPI_COLUMNS)
             rc = run_retile(m, e);
@@ -300,9 +377,9 @@ static int mpi_volume(bench *b, const mvol *mv, json_t *jvols, json_t *jcases)
                                                (json_int_t)(mv->n * mv->n * mv->n),
                                                "make_ms", make_ms));
         say(b, "\n%s: %s, %s\n", mv->name, mv->what, m.spec);
-        say(b, "%-12s %-9s %-4s %5s %9s %9s %6s %12s %12s %10s %10s  %s\n", "engine", "view",
-            "mode", "grid", "ms med", "ms min", "exch", "strip B", "comm B/frame",
-            "tile MiB", "peak MiB", "peak MiB per rank");
+        say(b, "%-12s %-9s %-6s %5s %9s %9s %8s %8s %6s %6s %12s %12s %10s %10s  %s\n",
+            "engine", "view", "mode", "grid", "ms med", "ms min", "side", "threads", "ratio",
+            "exch", "strip B", "comm B/frame", "tile MiB", "peak MiB", "peak MiB per rank");
     }
     if (!(m.rr = calloc((size_t)m.nranks, sizeof *m.rr)))
         return sc_error(&b->ctx, SC_ENOMEM, "bench: out of memory");
@@ -435,7 +512,11 @@ int bench_mpi(int argc, char **argv)
         json_object_set_new(b->root, "total_s", json_real(total));
         snprintf(path, sizeof path, "%s/bench-mpi-%d.json", b->outdir, nranks);
         status = write_json(b, path);
-        say(b, "\ncomm B/frame: strips between ranks plus the reduction of the intermediate "
+        say(b, "\nside, threads, ratio: medians of the same number of frames of this MPI "
+            "engine and of --engine threads with ranks x threads-per-rank threads on rank 0 "
+            "alone (the other ranks napping), alternating frame by frame in this run; ratio = "
+            "side / threads\n");
+        say(b, "comm B/frame: strips between ranks plus the reduction of the intermediate "
             "image to rank 0 (columns) or the compositing (bricks); tile MiB: the largest "
             "rank's voxel copy (its columns or brick and the edges); peak MiB: the largest "
             "rank's VmHWM during the case (reset at its start), then every rank's\n");

@@ -213,17 +213,24 @@ $MPIRUN -n 3 "$SC" render demo:marschner-lobb:37 "${SIZE[@]}" --engine mpi-colum
 [ "$(grep -c '^frame ' out.txt)" -eq 1 ] || bad "--timings printed $(grep -c '^frame ' out.txt) tables"
 
 # bench --mpi in test mode: runs on 2 ranks and writes valid JSON with
-# every rank's memory
+# every rank's memory and samples, and the threads engine side by side
+# (the ratio of the medians of alternating frames)
 if $MPIRUN -n 2 "$SC" bench --mpi --tiny --engines mpi-columns --out bm >out.txt 2>err.txt; then
   python3 - bm/bench-mpi-2.json <<'EOF' || bad "bench --mpi: bad JSON: $(head -3 err.txt)"
 import json, sys
 d = json.load(open(sys.argv[1]))
 assert d["ranks"] == 2, d["ranks"]
 cases = [c for c in d["cases"] if "ms" in c]
-assert len(cases) == 4, len(cases)
+assert len(cases) == 6, len(cases)
+assert {c["mode"] for c in cases} == {"mip", "ea", "ea-lit"}, [c["mode"] for c in cases]
 for c in cases:
     assert len(c["per_rank"]) == 2 and all(r["peak_rss_kib"] > 0 for r in c["per_rank"])
     assert c["max_tile_bytes"] > 0 and c["comm_bytes"] > 0
+    assert all(r["samples"] > 0 for r in c["per_rank"]), c["per_rank"]
+    sb = c["side_by_side"]
+    assert sb["threads_engine"] == "threads" and sb["threads"] == 2, sb
+    assert sb["mpi_ms"]["median"] > 0 and sb["threads_ms"]["median"] > 0, sb
+    assert abs(sb["ratio"] - sb["mpi_ms"]["median"] / sb["threads_ms"]["median"]) < 1e-6, sb
 assert {c.get("how") for c in d["cases"] if c.get("what") == "retile"} == {"transpose", "refetch"}
 EOF
   grep -q '^mpi-columns  diagonal' out.txt || bad "bench --mpi: no table: $(head -5 out.txt)"
