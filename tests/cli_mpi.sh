@@ -230,7 +230,8 @@ for c in cases:
     sb = c["side_by_side"]
     assert sb["threads_engine"] == "threads" and sb["threads"] == 2, sb
     assert sb["mpi_ms"]["median"] > 0 and sb["threads_ms"]["median"] > 0, sb
-    assert abs(sb["ratio"] - sb["mpi_ms"]["median"] / sb["threads_ms"]["median"]) < 1e-6, sb
+    r = sb["mpi_ms"]["median"] / sb["threads_ms"]["median"]   # printed rounded
+    assert abs(sb["ratio"] - r) <= 1e-3 * r, sb
 assert {c.get("how") for c in d["cases"] if c.get("what") == "retile"} == {"transpose", "refetch"}
 EOF
   grep -q '^mpi-columns  diagonal' out.txt || bad "bench --mpi: no table: $(head -5 out.txt)"
