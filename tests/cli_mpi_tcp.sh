@@ -13,7 +13,7 @@
 # host r mod 2, so neighbouring ranks are on different hosts and their
 # exchanges cross a veth.  The same scripts as the shared
 # memory run then run unchanged with $SC_MPIRUN set to that launcher:
-# cli_mpi.sh (columns vs the serial engine, cmp), cli_mpi_bricks.sh and
+# cli_mpi.sh (columns vs the threads engine, cmp), cli_mpi_bricks.sh and
 # cli_mpi_region.sh (crop/clip; under ASan only this one).  Last, one
 # job's veth byte count must be at least the bytes its ranks say they sent
 # each other, so a run that silently used shared memory cannot pass.
