@@ -37,7 +37,7 @@ soname=$(objdump -p "$P/lib/libshearcast.so" | awk '$1 == "SONAME" {print $2}')
 export PKG_CONFIG_PATH=$P/lib/pkgconfig
 libs=$(pkg-config --libs shearcast) || fail "pkg-config --libs shearcast"
 case "$libs" in
-  *-lshearcast*) case "$libs" in *mpi*|*nifti*|*teem*) fail "--libs leaks private libraries: $libs" ;;
+  *-lshearcast*) case "$libs" in *-lmpi*|*-lnifti*|*-lteem*) fail "--libs leaks private libraries: $libs" ;;
                    *) pass "pkg-config --libs: $libs" ;; esac ;;
   *) fail "pkg-config --libs lacks -lshearcast: $libs" ;;
 esac
