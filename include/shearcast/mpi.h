@@ -167,6 +167,9 @@ typedef struct sc_mpi_rank_report {
      * mpi-bricks), the warp's halo and the gather of final pixels: pixel
      * data and its row headers, not the grid's strips (sent_bytes) */
     uint64_t image_sent_bytes, image_recv_bytes;
+    uint64_t samples;          /* samples it took in the frame, and */
+    uint64_t skipped;          /* those it skipped in empty bricks of its
+                                  own copy (empty-space skipping) */
 } sc_mpi_rank_report;
 
 typedef struct sc_mpi_frame_report {
