@@ -8,8 +8,9 @@
 #    columns; 5, 7, 9 for bricks with binary swap), a zoomed-in and a
 #    zoomed-out view (the halo and ranks without final pixels), the
 #    nearest warp and a grey mode through a colour map (the transfer after
-#    the warp): columns cmp-identical to the serial engine; bricks mip cmp,
-#    ea within cli_mpi_bricks.sh's tolerance;
+#    the warp): columns cmp-identical to the threads engine (the ranks run
+#    its fast path: pre-integrated ea); bricks mip cmp, ea within
+#    cli_mpi_bricks.sh's tolerance;
 #  - bytes (render --timings json, "image_bytes"): into rank 0 at most the
 #    final image (3 floats a pixel), and the most any other rank sends and
 #    receives falls from 2 to 4 ranks, for both engines.
@@ -24,19 +25,19 @@ ENGINE=mpi-columns
 . "$(dirname "${BASH_SOURCE[0]}")/mpi_setup.bash"
 
 # check NAME RANKS ENGINE TOLERANCE -- render arguments: the MPI image
-# against the serial one (TOLERANCE cmp, or ae: no pixel off by more than
-# 0.5%)
+# against the threads engine's (TOLERANCE cmp, or ae: no pixel off by more
+# than 0.5%)
 check() {
   local name=$1 n=$2 eng=$3 tol=$4; shift 5
-  "$SC" render "$@" -o ref.png --engine serial 2>err.txt || { bad "$name: serial: $(cat err.txt)"; return; }
+  "$SC" render "$@" -o ref.png --engine threads 2>err.txt || { bad "$name: threads: $(cat err.txt)"; return; }
   if ! $MPIRUN -n "$n" "$SC" render "$@" -o mpi.png --engine "$eng" >out.txt 2>err.txt; then
     bad "$name $eng -n $n: $(head -3 err.txt)"; return
   fi
   if [ "$tol" = cmp ]; then
-    cmp -s ref.png mpi.png || { bad "$name $eng -n $n: image differs from serial"; return; }
+    cmp -s ref.png mpi.png || { bad "$name $eng -n $n: image differs from threads"; return; }
   else
     ae=$(compare -metric AE -fuzz 0.5% ref.png mpi.png null: 2>&1)
-    [ "$ae" = 0 ] || { bad "$name $eng -n $n: $ae pixels differ from serial by more than 0.5%"; return; }
+    [ "$ae" = 0 ] || { bad "$name $eng -n $n: $ae pixels differ from threads by more than 0.5%"; return; }
   fi
   pass=$((pass + 1))
 }

@@ -3,6 +3,10 @@
 # without MPI (fails under CI), sets up mpirun for root on 2 cores, and
 # writes the odd raw volume both tests render.
 
+# Images an earlier run of the same test left in its scratch folder would
+# be taken for cached references: start without them.
+rm -f -- ./*.png
+
 skip() {
   if [ -n "${CI:-}" ]; then echo "FAIL (CI): $*"; exit 1; fi
   echo "skip: $*"; exit 77
