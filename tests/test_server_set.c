@@ -327,6 +327,38 @@ static void check_open_auto(sv_running *r)
     sc_client_destroy(&c);
 }
 
+/* A crop and a clip plane set on one volume do not follow the session to
+ * the next one: its indices and millimetres are the old volume's. */
+static void check_open_uncut(sv_running *r)
+{
+    sc_client *c = sv_connect(r->url);
+    json_t *v, *st;
+    if (!c)
+        return;
+    json_decref(sv_expect(c, "hello"));
+    sv_send(c, "{\"type\":\"open\",\"id\":1,\"name\":\"ct.raw\",\"raw\":\"24x20x16:int16\"}");
+    json_decref(sv_expect(c, "volume"));
+    TU_CHECK(sv_expect_still(c, 1) == 0, "no still frame after opening the CT");
+    sv_send(c, "{\"type\":\"set\",\"id\":2,\"params\":{\"region.crop\":\"2,20,1,18,0,15\","
+               "\"region.clip\":\"0,0,1,3\"}}");
+    st = get_state(c, 3);
+    TU_CHECK(st && !strcmp(param_str(st, "region.crop"), "2,20,1,18,0,15") &&
+                 !strcmp(param_str(st, "region.clip"), "0,0,1,3"),
+             "the crop and the clip plane are set: %s", st ? json_dumps(st, 0) : "no state");
+    json_decref(st);
+    sv_send(c, "{\"type\":\"open\",\"id\":4,\"name\":\"demo:marschner-lobb:12\"}");
+    v = sv_expect(c, "volume");
+    st = v ? json_object_get(v, "state") : NULL;
+    TU_CHECK(st && !strcmp(param_str(st, "region.crop"), "") &&
+                 !strcmp(param_str(st, "region.clip"), ""),
+             "a 12^3 volume opens uncut after a crop to 2..20 of a 24x20x16 one: %s",
+             st ? json_dumps(st, 0) : "no volume reply");
+    json_decref(v);
+    TU_CHECK(sv_expect_still(c, 4) == 0, "no still frame of the new volume (the old crop "
+             "would be past its dims)");
+    sc_client_destroy(&c);
+}
+
 int main(void)
 {
     sv_running r;
@@ -339,6 +371,7 @@ int main(void)
     check_atomic(&r);
     check_preset_set(&r);
     check_open_auto(&r);
+    check_open_uncut(&r);
     sv_stop(&r);
     return tu_exit_status();
 }

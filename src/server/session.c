@@ -781,6 +781,12 @@ int sc_srv_open_volume(session *s, job *j)
     memset(s->lod_ms, 0, sizeof s->lod_ms);
     free(s->vol_name);
     s->vol_name = sc_strdup(j->name);
+    /* the old volume's crop (voxel indices) and clip planes (its patient
+     * mm) need not fit this one: a new volume opens uncut, for every
+     * client, not only for the page that clears them itself */
+    if (sc_pipeline_set(&ctx, s->pipe, "region.crop", "") ||
+        sc_pipeline_set(&ctx, s->pipe, "region.clip", "") || sc_pipeline_commit(&ctx, s->pipe))
+        sc_pipeline_discard(s->pipe);
     open_preset(s, j, id);
     json_t *labels = j->kind == JOB_UPLOADED ? json_null() : sc_srv_open_labels(s->pipe, j->path);
     if (sc_volume_info_json(&ctx, v->vol, j->name, &text) ||
