@@ -17,6 +17,7 @@ import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { createRequire } from 'node:module';
+import { settled, serverState, stillPNG } from './page.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const root = path.resolve(here, '../..');
@@ -113,12 +114,6 @@ async function shot(p, name) {
 // (a frame after an upload has the upload's id, larger; one that answers
 // no message has the id null).  The viewer draws a frame synchronously when
 // it sets lastHeader, so the canvas holds its pixels by then.
-async function settled(p, { since = 0, timeout = 60000 } = {}) {
-  await p.waitForFunction((since) => {
-    const s = window.shearcast, h = s.lastHeader;
-    return s.quiet && h && h.quality === 'still' && s.frames > since && (h.id === null || h.id >= s.lastSetId);
-  }, since, { timeout, polling: 50 });
-}
 
 async function frameCount(p) { return p.evaluate(() => window.shearcast.frames); }
 
@@ -175,32 +170,6 @@ function litFraction(img) {
   let lit = 0;
   for (let i = 0; i < img.data.length; i += 4) if (img.data[i] + img.data[i + 1] + img.data[i + 2] > 30) lit++;
   return lit / (img.w * img.h);
-}
-
-async function stillPNG(p) {
-  const b64 = await p.evaluate(() => {
-    const u = window.shearcast.lastStill;
-    let s = '';
-    for (let i = 0; i < u.length; i += 0x8000) s += String.fromCharCode(...u.subarray(i, i + 0x8000));
-    return btoa(s);
-  });
-  return Buffer.from(b64, 'base64');
-}
-
-async function serverState(p) {
-  return p.evaluate(() => new Promise((resolve, reject) => {
-    const s = window.shearcast;
-    const ws = s.conn.ws;
-    const id = `test-get-${Date.now()}`;
-    const onmsg = (ev) => {
-      if (typeof ev.data !== 'string') return;
-      const m = JSON.parse(ev.data);
-      if (m.type === 'state' && m.id === id) { ws.removeEventListener('message', onmsg); resolve(m); }
-    };
-    ws.addEventListener('message', onmsg);
-    ws.send(JSON.stringify({ type: 'get', id }));
-    setTimeout(() => reject(new Error('no state reply')), 30000);
-  }));
 }
 
 // `shearcast render` arguments for a session state (docs/protocol.md's

@@ -16,6 +16,7 @@ import { execFileSync } from 'node:child_process';
 import fs from 'node:fs';
 import path from 'node:path';
 import { preflight } from './preflight.mjs';
+import { frames, settled, serverState } from './page.mjs';
 
 const brain = process.env.SC_BRAIN || '/usr/share/mricron/templates/ch2.nii.gz';
 const { bin, artifacts, axePath } = preflight({ files: [[brain, 'apt-get install mricron-data']] });
@@ -35,27 +36,6 @@ async function shot(p, name) { await p.screenshot({ path: path.join(artifacts, `
 
 // As client.test.mjs: nothing left to send and the still frame of the last
 // `set` shown.
-async function settled(p, { since = 0, timeout = 60000 } = {}) {
-  await p.waitForFunction((since) => {
-    const s = window.shearcast, h = s.lastHeader;
-    return s.quiet && h && h.quality === 'still' && s.frames > since && (h.id === null || h.id >= s.lastSetId);
-  }, since, { timeout, polling: 50 });
-}
-const frames = (p) => p.evaluate(() => window.shearcast.frames);
-
-async function serverState(p) {
-  return p.evaluate(() => new Promise((resolve, reject) => {
-    const ws = window.shearcast.conn.ws, id = `test-get-${Math.random()}`;
-    const onmsg = (ev) => {
-      if (typeof ev.data !== 'string') return;
-      const m = JSON.parse(ev.data);
-      if (m.type === 'state' && m.id === id) { ws.removeEventListener('message', onmsg); resolve(m); }
-    };
-    ws.addEventListener('message', onmsg);
-    ws.send(JSON.stringify({ type: 'get', id }));
-    setTimeout(() => reject(new Error('no state reply')), 30000);
-  }));
-}
 
 // Types into a field as a person does: the text, then Enter (a change).
 async function type(p, sel, text) {

@@ -22,6 +22,7 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { preflight } from './preflight.mjs';
+import { frames, settled, serverState, stillPNG } from './page.mjs';
 
 const { bin, artifacts, axePath } = preflight();
 const { serve, launch } = await import('./brain-page.mjs');
@@ -65,37 +66,6 @@ let tmp, data, server, url, browser, context, page;
 const pageErrors = [];
 
 async function shot(p, name) { await p.screenshot({ path: path.join(artifacts, `region-${name}.png`) }); }
-const frames = (p) => p.evaluate(() => window.shearcast.frames);
-
-async function settled(p, { since = 0, timeout = 60000 } = {}) {
-  await p.waitForFunction((since) => {
-    const s = window.shearcast, h = s.lastHeader;
-    return s.quiet && h && h.quality === 'still' && s.frames > since && (h.id === null || h.id >= s.lastSetId);
-  }, since, { timeout, polling: 50 });
-}
-
-async function serverState(p) {
-  return p.evaluate(() => new Promise((resolve, reject) => {
-    const ws = window.shearcast.conn.ws, id = `test-get-${Math.random()}`;
-    const onmsg = (ev) => {
-      if (typeof ev.data !== 'string') return;
-      const m = JSON.parse(ev.data);
-      if (m.type === 'state' && m.id === id) { ws.removeEventListener('message', onmsg); resolve(m); }
-    };
-    ws.addEventListener('message', onmsg);
-    ws.send(JSON.stringify({ type: 'get', id }));
-    setTimeout(() => reject(new Error('no state reply')), 30000);
-  }));
-}
-
-async function stillPNG(p) {
-  return Buffer.from(await p.evaluate(() => {
-    const u = window.shearcast.lastStill;
-    let s = '';
-    for (let i = 0; i < u.length; i += 0x8000) s += String.fromCharCode(...u.subarray(i, i + 0x8000));
-    return btoa(s);
-  }), 'base64');
-}
 
 // The number of pixels of the last still that are not black.
 const litPixels = (p) => p.evaluate(async () => {

@@ -17,6 +17,7 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { preflight } from './preflight.mjs';
+import { frames, settled, serverState, stillPNG } from './page.mjs';
 
 const brain = process.env.SC_BRAIN || '/usr/share/mricron/templates/ch2.nii.gz';
 const { bin, artifacts } = preflight({ files: [[brain, 'apt-get install mricron-data']] });
@@ -24,24 +25,6 @@ const { brainFolder, serve, launch } = await import('./brain-page.mjs');
 
 let data, server, url, browser, page;
 const pageErrors = [];
-
-async function settled(p, { since = 0, timeout = 60000 } = {}) {
-  await p.waitForFunction((since) => {
-    const s = window.shearcast, h = s.lastHeader;
-    return s.quiet && h && h.quality === 'still' && s.frames > since && (h.id === null || h.id >= s.lastSetId);
-  }, since, { timeout, polling: 50 });
-}
-const frames = (p) => p.evaluate(() => window.shearcast.frames);
-
-async function stillPNG(p) {
-  const b64 = await p.evaluate(() => {
-    const u = window.shearcast.lastStill;
-    let s = '';
-    for (let i = 0; i < u.length; i += 0x8000) s += String.fromCharCode(...u.subarray(i, i + 0x8000));
-    return btoa(s);
-  });
-  return Buffer.from(b64, 'base64');
-}
 
 // RGBA pixels of a PNG, decoded by the browser.
 async function decodePNG(p, bytes) {
@@ -59,20 +42,6 @@ async function decodePNG(p, bytes) {
     return { w: bmp.width, h: bmp.height, b64: btoa(s) };
   }, Buffer.from(bytes).toString('base64'));
   return { w: r.w, h: r.h, data: Buffer.from(r.b64, 'base64') };
-}
-
-async function serverState(p) {
-  return p.evaluate(() => new Promise((resolve, reject) => {
-    const ws = window.shearcast.conn.ws, id = `test-get-${Math.random()}`;
-    const onmsg = (ev) => {
-      if (typeof ev.data !== 'string') return;
-      const m = JSON.parse(ev.data);
-      if (m.type === 'state' && m.id === id) { ws.removeEventListener('message', onmsg); resolve(m); }
-    };
-    ws.addEventListener('message', onmsg);
-    ws.send(JSON.stringify({ type: 'get', id }));
-    setTimeout(() => reject(new Error('no state reply')), 30000);
-  }));
 }
 
 before(async () => {
