@@ -784,8 +784,9 @@ int sc_srv_open_volume(session *s, job *j)
     /* the old volume's crop (voxel indices) and clip planes (its patient
      * mm) need not fit this one: a new volume opens uncut, for every
      * client, not only for the page that clears them itself */
-    if (sc_pipeline_set(&ctx, s->pipe, "region.crop", "") ||
-        sc_pipeline_set(&ctx, s->pipe, "region.clip", "") || sc_pipeline_commit(&ctx, s->pipe))
+    sc_context rctx = {0};
+    if (sc_pipeline_set(&rctx, s->pipe, "region.crop", "") ||
+        sc_pipeline_set(&rctx, s->pipe, "region.clip", "") || sc_pipeline_commit(&rctx, s->pipe))
         sc_pipeline_discard(s->pipe);
     open_preset(s, j, id);
     json_t *labels = j->kind == JOB_UPLOADED ? json_null() : sc_srv_open_labels(s->pipe, j->path);
