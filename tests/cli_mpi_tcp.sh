@@ -5,13 +5,14 @@
 #
 # Three namespaces joined by veth pairs on a bridge, with private addresses
 # that exist only inside them: "head" (10.213.0.1, runs mpirun and no rank)
-# and two "hosts" (10.213.0.2 and .3).  mpirun reaches the hosts through an
-# rsh agent this test writes (`ip netns exec NS sh -c CMD` in place of ssh),
-# starts an orted in each, and the ranks talk over --mca btl tcp,self on
-# 10.213.0.0/24 only (the ob1 PML: no UCX, whose shared memory would
-# reach across namespaces; no shared memory BTL); --map-by node puts rank r on
-# host r mod 2, so neighbouring ranks are on different hosts and their
-# exchanges cross a veth.  The same scripts as the shared
+# and two "hosts" (10.213.0.2 and .3).  mpirun starts rank r through
+# `ip netns exec` in host r mod 2 (one app context per rank; its PMIx
+# server listens on the bridge address, not loopback), so neighbouring
+# ranks are on different hosts and their exchanges cross a veth; they talk
+# over --mca btl tcp,self on 10.213.0.0/24 only (the ob1 PML: no UCX,
+# whose shared memory would reach across namespaces; no shared memory
+# BTL).  (Orteds started in the namespaces through an rsh agent were tried
+# first: 2-7% of those launches hung in ORTE's routing.)  The same scripts as the shared
 # memory run then run unchanged with $SC_MPIRUN set to that launcher:
 # cli_mpi.sh (columns vs the threads engine, cmp), cli_mpi_bricks.sh and
 # cli_mpi_region.sh (crop/clip; under ASan only this one).  Last, one
@@ -61,46 +62,38 @@ for k in 1 2; do
 done
 set +e
 
-# The rsh agent: "AGENT HOST CMD..." runs CMD in HOST's namespace.
-cat > "$TMP/agent" <<EOF
-#!/bin/sh
-host=\$1; shift
-case "\$host" in
-  10.213.0.2) ns=${NS[1]} ;;
-  10.213.0.3) ns=${NS[2]} ;;
-  *) echo "agent: no namespace for host \$host" >&2; exit 1 ;;
-esac
-exec ip netns exec "\$ns" /bin/sh -c "\$*"
-EOF
-printf '10.213.0.2 slots=16\n10.213.0.3 slots=16\n' > "$TMP/hosts"
-# Every variable the scripts give their ranks that is set when the
-# launcher runs is passed on with -x: an orted started by the agent does
-# not inherit mpirun's environment.
+# The launcher: "mpirun -n N CMD..." becomes N app contexts of one rank,
+# rank r's CMD run by `ip netns exec` in host r mod 2.  mpirun (in the
+# head namespace) starts them itself: no ssh, no orted.  Its PMIx server
+# listens on the bridge (10.213.0.1) instead of loopback, which the ranks
+# in the other namespaces could not reach.
 cat > "$TMP/mpirun" <<'EOF'
-#!/bin/sh
-# mpirun -n N CMD...: the ranks on the namespace hosts, over TCP only
-xs=
-for v in OMPI_ALLOW_RUN_AS_ROOT OMPI_ALLOW_RUN_AS_ROOT_CONFIRM ASAN_OPTIONS UBSAN_OPTIONS \
-         LSAN_OPTIONS LD_LIBRARY_PATH PATH; do
-  if printenv "$v" >/dev/null; then xs="$xs -x $v"; fi
+#!/usr/bin/env bash
+[ "${1:-}" = -n ] && [ -n "${2:-}" ] || { echo "cli_mpi_tcp launcher: usage: mpirun -n N CMD..." >&2; exit 2; }
+n=$2
+shift 2
+hosts=(@A@ @B@)
+apps=()
+for ((r = 0; r < n; r++)); do
+  [ $r -gt 0 ] && apps+=(:)
+  apps+=(-n 1 ip netns exec "${hosts[r % 2]}" "$@")
 done
-timeout 90 ip netns exec @HEAD@ mpirun --oversubscribe --hostfile @TMP@/hosts \
-  --map-by node --mca plm_rsh_agent @TMP@/agent --mca plm_rsh_no_tree_spawn 1 \
-  --mca pml ob1 --mca btl tcp,self --mca btl_tcp_if_include 10.213.0.0/24 \
-  --mca oob_tcp_if_include 10.213.0.0/24 $xs "$@"
+export PMIX_MCA_ptl_tcp_remote_connections=1 PMIX_MCA_ptl_tcp_if_include=10.213.0.0/24
+timeout 90 ip netns exec @HEAD@ mpirun --oversubscribe --mca pml ob1 --mca btl tcp,self \
+  --mca btl_tcp_if_include 10.213.0.0/24 --mca oob_tcp_if_include 10.213.0.0/24 "${apps[@]}"
 rc=$?
-[ $rc -eq 124 ] && echo "cli_mpi_tcp launcher: mpirun $* timed out after 90 s" >&2
+[ $rc -eq 124 ] && echo "cli_mpi_tcp launcher: mpirun -n $n $* timed out after 90 s" >&2
 exit $rc
 EOF
-sed -i "s|@HEAD@|${NS[0]}|; s|@TMP@|$TMP|g" "$TMP/mpirun"
-chmod +x "$TMP/agent" "$TMP/mpirun"
+sed -i "s|@HEAD@|${NS[0]}|; s|@A@|${NS[1]}|; s|@B@|${NS[2]}|" "$TMP/mpirun"
+chmod +x "$TMP/mpirun"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 
 rx() { ip -n "$1" -s -j link show "$2" | python3 -c 'import json,sys; print(json.load(sys.stdin)[0]["stats64"]["rx"]["bytes"])'; }
 veth() { echo $(( $(rx "${NS[1]}" "${P}v1") + $(rx "${NS[2]}" "${P}v2") )); }
 
 # The launcher works and places rank 1 on the other host; what it moves
-# across the veths itself (orteds, stdout), without any MPI traffic, is
+# across the veths itself (PMIx, stdout), without any MPI traffic, is
 # the launch cost subtracted below.
 v0=$(veth)
 where=$("$TMP/mpirun" -n 2 sh -c 'echo "$OMPI_COMM_WORLD_RANK $(ip -4 -o addr show scope global | awk "{print \$4}")"' 2>&1)
@@ -117,9 +110,9 @@ before=$(veth)
 fail=0
 export SC_MPIRUN="$TMP/mpirun"
 # Under AddressSanitizer (about 3x slower) only the crop/clip set runs, to
-# keep CI's time; the Release build runs all three.  $SC_TCP_SETS: a
+# keep CI's time; the Release build runs all four.  $SC_TCP_SETS: a
 # space-separated list instead.
-sets=(cli_mpi cli_mpi_bricks cli_mpi_region)
+sets=(cli_mpi cli_mpi_bricks cli_mpi_region cli_mpi_warp)
 if ldd "$SC" 2>/dev/null | grep -q libasan; then sets=(cli_mpi_region); fi
 if [ -n "${SC_TCP_SETS:-}" ]; then read -ra sets <<< "$SC_TCP_SETS"; fi
 for t in "${sets[@]}"; do
