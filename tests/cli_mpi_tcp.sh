@@ -88,6 +88,10 @@ EOF
 sed -i "s|@HEAD@|${NS[0]}|; s|@A@|${NS[1]}|; s|@B@|${NS[2]}|" "$TMP/mpirun"
 chmod +x "$TMP/mpirun"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+# Leak checking off for the ranks this script starts itself, as
+# tests/mpi_setup.bash does for the others: OpenMPI keeps allocations of
+# its own until exit.
+export ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0"
 
 rx() { ip -n "$1" -s -j link show "$2" | python3 -c 'import json,sys; print(json.load(sys.stdin)[0]["stats64"]["rx"]["bytes"])'; }
 veth() { echo $(( $(rx "${NS[1]}" "${P}v1") + $(rx "${NS[2]}" "${P}v2") )); }
