@@ -18,7 +18,7 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { preflight } from './preflight.mjs';
-import { frames, settled, serverState, stillPNG } from './page.mjs';
+import { frames, settled, serverState, stillPNG, decodePNG, writeLpsNifti } from './page.mjs';
 
 const { bin, artifacts, axePath } = preflight();
 const { serve, launch } = await import('./brain-page.mjs');
@@ -38,21 +38,7 @@ function anatomy(r0, r1, r2) {
 }
 
 function writeLPS(file) {
-  const h = Buffer.alloc(352);
-  h.writeInt32LE(348, 0);
-  h.writeInt16LE(3, 40);
-  [NX, NY, NZ, 1, 1, 1, 1].forEach((n, i) => h.writeInt16LE(n, 42 + 2 * i));
-  h.writeInt16LE(2, 70);    // uint8
-  h.writeInt16LE(8, 72);
-  [1, 1, 1, 1].forEach((v, i) => h.writeFloatLE(v, 76 + 4 * i));
-  h.writeFloatLE(352, 108);
-  h.writeInt16LE(1, 254);   // sform_code: scanner
-  const srow = [-1, 0, 0, (NX - 1) / 2, 0, -1, 0, (NY - 1) / 2, 0, 0, 1, -(NZ - 1) / 2];
-  srow.forEach((v, i) => h.writeFloatLE(v, 280 + 4 * i));
-  h.write('n+1\0', 344, 'latin1');
-  const d = Buffer.alloc(NX * NY * NZ);
-  for (let c = 0; c < NZ; c++) for (let b = 0; b < NY; b++) for (let a = 0; a < NX; a++) d[a + NX * (b + NY * c)] = anatomy(NX - 1 - a, NY - 1 - b, c);
-  fs.writeFileSync(file, Buffer.concat([h, d]));
+  writeLpsNifti(file, NX, NY, NZ, anatomy);
 }
 
 // ---- page helpers (as client.test.mjs) ------------------------------------
@@ -67,25 +53,7 @@ async function newPage(ctx) {
 }
 async function shot(p, name) { await p.screenshot({ path: path.join(artifacts, `anatomy-${name}.png`) }); }
 
-const b64 = (u8) => Buffer.from(u8).toString('base64');
 
-// PNG bytes decoded by the page's browser: {w, h, data (RGBA)}.
-async function decodePNG(p, bytes) {
-  const r = await p.evaluate(async (s) => {
-    const bin = atob(s);
-    const u = new Uint8Array(bin.length);
-    for (let i = 0; i < bin.length; i++) u[i] = bin.charCodeAt(i);
-    const bmp = await createImageBitmap(new Blob([u], { type: 'image/png' }), { colorSpaceConversion: 'none', premultiplyAlpha: 'none' });
-    const c = new OffscreenCanvas(bmp.width, bmp.height);
-    const x = c.getContext('2d');
-    x.drawImage(bmp, 0, 0);
-    const d = x.getImageData(0, 0, bmp.width, bmp.height).data;
-    let t = '';
-    for (let i = 0; i < d.length; i += 0x8000) t += String.fromCharCode(...d.subarray(i, i + 0x8000));
-    return { w: bmp.width, h: bmp.height, b64: btoa(t) };
-  }, b64(bytes));
-  return { w: r.w, h: r.h, data: Buffer.from(r.b64, 'base64') };
-}
 
 // The centre of the pixels at least `min` of the brightest (the marker),
 // relative to the image centre: x right, y down, in pixels.

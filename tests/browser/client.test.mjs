@@ -17,7 +17,7 @@ import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { createRequire } from 'node:module';
-import { settled, serverState, stillPNG } from './page.mjs';
+import { settled, serverState, stillPNG, decodePNG } from './page.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const root = path.resolve(here, '../..');
@@ -129,23 +129,6 @@ async function canvasPixels(p) {
   return { w: r.w, h: r.h, data: Buffer.from(r.b64, 'base64') };
 }
 
-// A PNG decoded by the same browser (the same decoder as the viewer's).
-async function decodePNG(p, bytes) {
-  const r = await p.evaluate(async (b64) => {
-    const bin = atob(b64);
-    const u = new Uint8Array(bin.length);
-    for (let i = 0; i < bin.length; i++) u[i] = bin.charCodeAt(i);
-    const bmp = await createImageBitmap(new Blob([u], { type: 'image/png' }), { colorSpaceConversion: 'none', premultiplyAlpha: 'none' });
-    const c = new OffscreenCanvas(bmp.width, bmp.height);
-    const x = c.getContext('2d');
-    x.drawImage(bmp, 0, 0);
-    const d = x.getImageData(0, 0, bmp.width, bmp.height).data;
-    let s = '';
-    for (let i = 0; i < d.length; i += 0x8000) s += String.fromCharCode(...d.subarray(i, i + 0x8000));
-    return { w: bmp.width, h: bmp.height, b64: btoa(s) };
-  }, Buffer.from(bytes).toString('base64'));
-  return { w: r.w, h: r.h, data: Buffer.from(r.b64, 'base64') };
-}
 
 // Per-pixel RGB difference of two images of the same size.
 function diff(a, b) {

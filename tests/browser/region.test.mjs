@@ -22,7 +22,7 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { preflight } from './preflight.mjs';
-import { frames, settled, serverState, stillPNG } from './page.mjs';
+import { frames, settled, serverState, stillPNG, writeLpsNifti } from './page.mjs';
 
 const { bin, artifacts, axePath } = preflight();
 const { serve, launch } = await import('./brain-page.mjs');
@@ -40,21 +40,7 @@ function label(r0, r1, r2) {
 }
 
 function writeAtlas(dir) {
-  const h = Buffer.alloc(352);
-  h.writeInt32LE(348, 0);
-  h.writeInt16LE(3, 40);
-  [NX, NY, NZ, 1, 1, 1, 1].forEach((n, i) => h.writeInt16LE(n, 42 + 2 * i));
-  h.writeInt16LE(2, 70);    // uint8
-  h.writeInt16LE(8, 72);
-  [1, 1, 1, 1].forEach((v, i) => h.writeFloatLE(v, 76 + 4 * i));
-  h.writeFloatLE(352, 108);
-  h.writeInt16LE(1, 254);   // sform_code: scanner
-  const srow = [-1, 0, 0, (NX - 1) / 2, 0, -1, 0, (NY - 1) / 2, 0, 0, 1, -(NZ - 1) / 2];
-  srow.forEach((v, i) => h.writeFloatLE(v, 280 + 4 * i));
-  h.write('n+1\0', 344, 'latin1');
-  const d = Buffer.alloc(NX * NY * NZ);
-  for (let c = 0; c < NZ; c++) for (let b = 0; b < NY; b++) for (let a = 0; a < NX; a++) d[a + NX * (b + NY * c)] = label(NX - 1 - a, NY - 1 - b, c);
-  fs.writeFileSync(path.join(dir, 'atlas.nii'), Buffer.concat([h, d]));
+  writeLpsNifti(path.join(dir, 'atlas.nii'), NX, NY, NZ, label);
   // ITK-SNAP: IDX R G B A VIS MSH "NAME"
   const rows = ['0 0 0 0 0 0 0 "Clear Label"'];
   for (let l = 1; l <= 8; l++) rows.push(`${l} ${(l * 53) % 256} ${(l * 97) % 256} ${(l * 151) % 256} 1 1 1 "${nameOf(l)}"`);

@@ -17,7 +17,7 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { preflight } from './preflight.mjs';
-import { frames, settled, serverState, stillPNG } from './page.mjs';
+import { frames, settled, serverState, stillPNG, decodePNG } from './page.mjs';
 
 const brain = process.env.SC_BRAIN || '/usr/share/mricron/templates/ch2.nii.gz';
 const { bin, artifacts } = preflight({ files: [[brain, 'apt-get install mricron-data']] });
@@ -26,23 +26,6 @@ const { brainFolder, serve, launch } = await import('./brain-page.mjs');
 let data, server, url, browser, page;
 const pageErrors = [];
 
-// RGBA pixels of a PNG, decoded by the browser.
-async function decodePNG(p, bytes) {
-  const r = await p.evaluate(async (b64) => {
-    const bin = atob(b64);
-    const u = new Uint8Array(bin.length);
-    for (let i = 0; i < bin.length; i++) u[i] = bin.charCodeAt(i);
-    const bmp = await createImageBitmap(new Blob([u], { type: 'image/png' }), { colorSpaceConversion: 'none', premultiplyAlpha: 'none' });
-    const c = new OffscreenCanvas(bmp.width, bmp.height);
-    const x = c.getContext('2d');
-    x.drawImage(bmp, 0, 0);
-    const d = x.getImageData(0, 0, bmp.width, bmp.height).data;
-    let s = '';
-    for (let i = 0; i < d.length; i += 0x8000) s += String.fromCharCode(...d.subarray(i, i + 0x8000));
-    return { w: bmp.width, h: bmp.height, b64: btoa(s) };
-  }, Buffer.from(bytes).toString('base64'));
-  return { w: r.w, h: r.h, data: Buffer.from(r.b64, 'base64') };
-}
 
 before(async () => {
   data = brainFolder(brain, 'sc-sessions-');
